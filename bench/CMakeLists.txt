@@ -1,0 +1,1 @@
+# bench/: programs printing figures and ratios; never timed assertions.

@@ -1,0 +1,345 @@
+/*
+ * scene.c — the scene's defaults, its field table and its validation.
+ *
+ * DESIGN. One static table lists every scalar field with its JSON path, offset, default, range,
+ * unit and a sentence of documentation. arch_scene_init fills defaults from it, the codec decodes
+ * JSON through it, validation checks ranges from it, and docs/scene.md is written from it. Rules
+ * that involve more than one field (Q a multiple of 1/(1-ell)...) are checked after the table.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "arch.h"
+#include "arch_int.h"
+
+static const char *const names_hydro[] = {"nonlocal", "local", NULL};
+static const char *const names_head[] = {"ellipsoid", "none", NULL};
+static const char *const names_anchor[] = {"free", "clamped", NULL};
+static const char *const names_repulsion[] = {"on", "off", "auto", NULL};
+static const char *const names_active[] = {"arch", "passive", "constant", NULL};
+static const char *const names_stiffness[] = {"tapered", "uniform", NULL};
+static const char *const names_rep_head[] = {"per_point", "area", NULL};
+static const char *const names_initial[] = {"parabola", "parabola_vertex", "user", NULL};
+static const char *const names_jacobian[] = {"structured", "fd", NULL};
+
+#define OFF(member) offsetof(arch_scene, member)
+#define REAL(path, member, def, lo, hi, open, unit, doc)                                          \
+    {path, ARCH_FIELD_REAL, OFF(member), def, lo, hi, open, NULL, unit, doc}
+#define COUNT(path, member, def, lo, hi, unit, doc)                                               \
+    {path, ARCH_FIELD_COUNT, OFF(member), def, lo, hi, 0, NULL, unit, doc}
+#define ENUM(path, member, names, doc)                                                            \
+    {path, ARCH_FIELD_ENUM, OFF(member), 0, 0, 0, 0, names, "", doc}
+#define BOOL(path, member, def, doc) {path, ARCH_FIELD_BOOL, OFF(member), def, 0, 1, 0, NULL, "", doc}
+
+static const arch_field fields[] = {
+    REAL("params.S", params.S, 18.0, 0.0, 100.0, 1, "dimensionless",
+         "Swimming parameter L(mu/(E_d tau_d))^(1/4); S^4 multiplies the hydrodynamic moment."),
+    REAL("params.rho", params.rho, 36.4, 1.0, 1000.0, 0, "dimensionless",
+         "Stiffness ratio E_p/E_d between the flagellum base and the distal flagellum."),
+    REAL("params.M", params.M, 900.0, 0.0, 1.0e5, 0, "dimensionless",
+         "Active moment parameter L^2 m_c / E_d."),
+    REAL("params.kappa_c", params.kappa_c, 1.5, 0.0, 1000.0, 1, "dimensionless (1/L)",
+         "Critical curvature at which the active moment switches direction."),
+    REAL("params.d", params.d, 0.78, 0.0, 1.0, 1, "flagellum lengths",
+         "Taper length: E(s) falls quadratically from rho at s=0 to 1 at s=d (model.md 9.4)."),
+    REAL("params.ell", params.ell, 0.95, 0.0, 1.0, 1, "flagellum lengths",
+         "Start of the inactive end piece: no active moment on s > ell."),
+    REAL("params.head_a1", params.head_a1, 0.04, 0.0, 0.5, 1, "flagellum lengths",
+         "Head semi-axis along the flagellum tangent at the base."),
+    REAL("params.head_a2", params.head_a2, 0.032, 0.0, 0.5, 1, "flagellum lengths",
+         "Head semi-axis in the beat plane, normal to the tangent."),
+    REAL("params.head_a3", params.head_a3, 0.02, 0.0, 0.5, 1, "flagellum lengths",
+         "Head semi-axis normal to the beat plane."),
+    REAL("params.rep_A", params.rep_A, 100.0, 0.0, 1.0e6, 0, "force per length (units of f)",
+         "Repulsion strength A in A exp(-Bd)/(1-exp(-Bd)) (model.md 5)."),
+    REAL("params.rep_B_eps", params.rep_B_eps, 4.0, 0.0, 100.0, 1, "dimensionless",
+         "Repulsion decay: B = rep_B_eps / eps_flag."),
+    REAL("params.rep_cutoff_eps", params.rep_cutoff_eps, 4.0, 0.0, 100.0, 1, "eps_flag",
+         "Pairs farther apart than rep_cutoff_eps * eps_flag feel no repulsion."),
+    REAL("params.rep_exclusion_eps", params.rep_exclusion_eps, 8.0, 0.0, 100.0, 1, "eps_flag",
+         "Arclength window (rounded up to whole segments) inside which flagellum points do not "
+         "repel; must be at least rep_cutoff_eps."),
+    ENUM("params.rep_head_weight", params.rep_head_weight, names_rep_head,
+         "Weight of each head point in the head repulsion: 1 per point, or area per point."),
+
+    ENUM("effects.hydrodynamics", effects.hydrodynamics, names_hydro,
+         "nonlocal: regularised stokeslets with a NEAREST head (the paper)."),
+    ENUM("effects.head", effects.head, names_head,
+         "ellipsoid: rigid head clamped to the flagellum base; none: a free flagellum."),
+    ENUM("effects.anchor", effects.anchor, names_anchor,
+         "free: force- and moment-free swimming."),
+    ENUM("effects.repulsion", effects.repulsion, names_repulsion,
+         "Short-range repulsion that prevents self-intersection (model.md 5)."),
+    ENUM("effects.active", effects.active, names_active,
+         "arch: curvature-switched active moment; passive: none; constant: m frozen at m0."),
+    ENUM("effects.stiffness", effects.stiffness, names_stiffness,
+         "tapered: E(s) with rho and d; uniform: E = 1."),
+    BOOL("effects.end_piece", effects.end_piece, 1,
+         "Switch the active moment off on the distal end piece s > ell."),
+
+    COUNT("numerics.Q", numerics.Q, 40, 4, 400, "segments",
+          "Number of flagellum segments; with the end piece on, ell*Q must be an integer."),
+    COUNT("numerics.head_nf", numerics.head_nf, 4, 1, 12, "per cube face",
+          "Head force points: 6 n^2 cube-sphere points; use an even n."),
+    COUNT("numerics.head_nq", numerics.head_nq, 10, 1, 48, "per cube face",
+          "Head quadrature points: 6 n^2 cube-sphere points; use an even n."),
+    REAL("numerics.eps_flag", numerics.eps_flag, 0.01, 0.0, 0.1, 1, "flagellum lengths",
+         "Regularisation length of the flagellum segments and of the repulsion."),
+    REAL("numerics.eps_head", numerics.eps_head, 0.01, 0.0, 0.1, 1, "flagellum lengths",
+         "Regularisation length of the head stokeslets."),
+    REAL("numerics.rtol", numerics.rtol, 1.0e-4, 1.0e-12, 0.1, 0, "dimensionless",
+         "CVODE relative tolerance."),
+    REAL("numerics.atol", numerics.atol, 1.0e-6, 1.0e-14, 0.1, 0, "state units",
+         "CVODE absolute tolerance on X0, theta and m."),
+    ENUM("numerics.jacobian", numerics.jacobian, names_jacobian,
+         "structured: frozen-geometry Jacobian (model.md 7.3); fd: finite differences of the RHS."),
+    COUNT("numerics.max_order", numerics.max_order, 5, 1, 5, "", "Maximum BDF order."),
+
+    REAL("run.t_end", run.t_end, 60.0, 0.0, 1.0e5, 1, "tau_d", "Simulated time at which the run stops."),
+    REAL("run.output_dt", run.output_dt, 0.1, 0.0, 1.0e5, 1, "tau_d", "Spacing of the stored samples."),
+    REAL("run.wall_budget", run.wall_budget, 0.0, 0.0, 1.0e7, 0, "s",
+         "Wall-clock budget; 0 means none."),
+    COUNT("run.max_steps", run.max_steps, 0, 0, 1.0e9, "steps", "CVODE step budget; 0 means none."),
+    ENUM("run.initial", run.initial, names_initial,
+         "parabola: unit-arclength section of y = a x^2 centred on the vertex, rescaled "
+         "(model.md 0 D9); parabola_vertex: the arc of y = a x^2 from the vertex; user: "
+         "initial.theta."),
+    REAL("run.parabola_a", run.parabola_a, 0.1, 0.0, 10.0, 1, "dimensionless",
+         "Coefficient a of the initial parabola y = a x^2."),
+    REAL("run.m0", run.m0, 1.0, -10.0, 10.0, 0, "dimensionless",
+         "Initial active moment at every node; must be non-zero (m = 0 never moves)."),
+};
+
+const arch_field *arch_scene_fields(size_t *count)
+{
+    if (count)
+        *count = sizeof fields / sizeof fields[0];
+    return fields;
+}
+
+void arch_scene_init(arch_scene *sc)
+{
+    if (!sc)
+        return;
+    memset(sc, 0, sizeof *sc);
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; ++i) {
+        const arch_field *f = &fields[i];
+        char *p = (char *)sc + f->offset;
+        switch (f->type) {
+        case ARCH_FIELD_REAL:
+            *(double *)p = f->def;
+            break;
+        case ARCH_FIELD_COUNT:
+            *(size_t *)p = (size_t)f->def;
+            break;
+        case ARCH_FIELD_ENUM:
+        case ARCH_FIELD_BOOL:
+            *(int *)p = (int)f->def;
+            break;
+        }
+    }
+}
+
+void arch_scene_fini(arch_scene *sc)
+{
+    if (!sc)
+        return;
+    free(sc->initial.theta);
+    free(sc->initial.m);
+    sc->initial.theta = NULL;
+    sc->initial.m = NULL;
+    sc->initial.n_theta = sc->initial.n_m = 0;
+}
+
+arch_status arch_scene_copy(arch_scene *dst, const arch_scene *src)
+{
+    *dst = *src;
+    dst->initial.theta = NULL;
+    dst->initial.m = NULL;
+    if (src->initial.n_theta) {
+        dst->initial.theta = malloc(src->initial.n_theta * sizeof(double));
+        if (!dst->initial.theta)
+            goto fail;
+        memcpy(dst->initial.theta, src->initial.theta, src->initial.n_theta * sizeof(double));
+    }
+    if (src->initial.n_m) {
+        dst->initial.m = malloc(src->initial.n_m * sizeof(double));
+        if (!dst->initial.m)
+            goto fail;
+        memcpy(dst->initial.m, src->initial.m, src->initial.n_m * sizeof(double));
+    }
+    return ARCH_OK;
+fail:
+    arch_scene_fini(dst);
+    return ARCH_ENOMEM;
+}
+
+/* J_ell: index (1-based) of the last joint carrying an active moment [model.md 0 D2]. */
+size_t arch_scene_j_ell(const arch_scene *sc)
+{
+    size_t Q = sc->numerics.Q;
+    if (!sc->effects.end_piece)
+        return Q; /* m on every interior joint 2..Q */
+    return (size_t)lround(sc->params.ell * (double)Q) + 1;
+}
+
+size_t arch_scene_n_m(const arch_scene *sc)
+{
+    if (sc->effects.active == ARCH_ACTIVE_PASSIVE)
+        return 0;
+    return arch_scene_j_ell(sc) - 1;
+}
+
+size_t arch_scene_n_state(const arch_scene *sc)
+{
+    return 2 + sc->numerics.Q + arch_scene_n_m(sc);
+}
+
+/* Fill err for field `path`. fmt starts with "%s", which stands for the path; the remaining
+ * conversions take the variadic arguments. */
+static arch_status fail_field(arch_error *err, const char *path, const char *fmt, ...)
+{
+    if (err) {
+        char rest[sizeof err->message];
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(rest, sizeof rest, strncmp(fmt, "%s", 2) == 0 ? fmt + 2 : fmt, ap);
+        va_end(ap);
+        err->code = ARCH_EINVAL;
+        err->foreign = 0;
+        err->t = NAN;
+        snprintf(err->field, sizeof err->field, "%s", path);
+        snprintf(err->message, sizeof err->message, "%s%s", path, rest);
+    }
+    return ARCH_EINVAL;
+}
+
+static arch_status check_table_field(const arch_scene *sc, const arch_field *f, arch_error *err)
+{
+    const char *p = (const char *)sc + f->offset;
+    switch (f->type) {
+    case ARCH_FIELD_REAL: {
+        double v = *(const double *)p;
+        if (!isfinite(v) || v < f->min || v > f->max || (f->min_open && v == f->min))
+            return fail_field(err, f->path,
+                              f->min_open ? "%s must be a finite number in (%g, %g]"
+                                          : "%s must be a finite number in [%g, %g]",
+                              f->min, f->max);
+        break;
+    }
+    case ARCH_FIELD_COUNT: {
+        size_t v = *(const size_t *)p;
+        if ((double)v < f->min || (double)v > f->max)
+            return fail_field(err, f->path, "%s must be an integer in [%g, %g]", f->min, f->max);
+        break;
+    }
+    case ARCH_FIELD_ENUM: {
+        int v = *(const int *)p;
+        int n = 0;
+        while (f->names[n])
+            ++n;
+        if (v < 0 || v >= n)
+            return fail_field(err, f->path, "%s: enumeration value out of range (0..%d)", n - 1);
+        break;
+    }
+    case ARCH_FIELD_BOOL: {
+        int v = *(const int *)p;
+        if (v != 0 && v != 1)
+            return fail_field(err, f->path, "%s must be true or false");
+        break;
+    }
+    }
+    return ARCH_OK;
+}
+
+arch_status arch_scene_validate(const arch_scene *sc, arch_error *err)
+{
+    if (!sc)
+        return ARCH_EINVAL;
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; ++i) {
+        arch_status rc = check_table_field(sc, &fields[i], err);
+        if (rc != ARCH_OK)
+            return rc;
+    }
+    const size_t Q = sc->numerics.Q;
+    if (sc->effects.hydrodynamics != ARCH_HYDRO_NONLOCAL)
+        return fail_field(err, "effects.hydrodynamics",
+                          "%s: only \"nonlocal\" is implemented in this engine version");
+    if (sc->effects.anchor != ARCH_ANCHOR_FREE)
+        return fail_field(err, "effects.anchor",
+                          "%s: only \"free\" is implemented in this engine version");
+    if (sc->effects.end_piece) {
+        double lq = sc->params.ell * (double)Q;
+        if (fabs(lq - round(lq)) > 1e-9)
+            return fail_field(err, "numerics.Q",
+                              "%s: ell*Q must be an integer with the end piece on (ell = %g, Q = %g); "
+                              "with ell = 0.95 use a multiple of 20",
+                              sc->params.ell, (double)Q);
+        if (lround(lq) < 2)
+            return fail_field(err, "numerics.Q", "%s: ell*Q = %g must be at least 2 (Q = %g)", lq,
+                              (double)Q);
+    }
+    if (sc->params.rep_exclusion_eps < sc->params.rep_cutoff_eps)
+        return fail_field(err, "params.rep_exclusion_eps",
+                          "%s must be at least params.rep_cutoff_eps (%g < %g): a straight "
+                          "filament must feel no repulsion",
+                          sc->params.rep_exclusion_eps, sc->params.rep_cutoff_eps);
+    if (sc->effects.head == ARCH_HEAD_ELLIPSOID) {
+        if (sc->numerics.head_nf % 2 || sc->numerics.head_nq % 2)
+            return fail_field(err, sc->numerics.head_nf % 2 ? "numerics.head_nf" : "numerics.head_nq",
+                              "%s must be even so that no head point lies on the beat plane "
+                              "(head_nf = %g, head_nq = %g)",
+                              (double)sc->numerics.head_nf, (double)sc->numerics.head_nq);
+        if (sc->numerics.head_nq < sc->numerics.head_nf)
+            return fail_field(err, "numerics.head_nq",
+                              "%s must be at least numerics.head_nf (%g < %g): quadrature is finer "
+                              "than force",
+                              (double)sc->numerics.head_nq, (double)sc->numerics.head_nf);
+    }
+    if (sc->run.output_dt > sc->run.t_end)
+        return fail_field(err, "run.output_dt", "%s must not exceed run.t_end (%g > %g)",
+                          sc->run.output_dt, sc->run.t_end);
+    if (sc->run.t_end / sc->run.output_dt > 1.0e6)
+        return fail_field(err, "run.output_dt",
+                          "%s: at most 1e6 samples per run (t_end/output_dt = %g, limit %g)",
+                          sc->run.t_end / sc->run.output_dt, 1.0e6);
+    if (sc->effects.active != ARCH_ACTIVE_PASSIVE && sc->run.m0 == 0.0 && !sc->initial.m)
+        return fail_field(err, "run.m0",
+                          "%s must be non-zero: m = 0 is a fixed point of the ARCH law");
+    if (sc->run.initial == ARCH_INITIAL_USER) {
+        if (!sc->initial.theta || sc->initial.n_theta != Q)
+            return fail_field(err, "initial.theta",
+                              "%s must hold numerics.Q = %g tangent angles (got %g)", (double)Q,
+                              (double)sc->initial.n_theta);
+    } else if (sc->initial.theta) {
+        return fail_field(err, "initial.theta",
+                          "%s is given but run.initial is not \"user\"");
+    }
+    for (size_t k = 0; k < sc->initial.n_theta; ++k) {
+        if (!isfinite(sc->initial.theta[k])) {
+            char path[64];
+            snprintf(path, sizeof path, "initial.theta[%zu]", k);
+            return fail_field(err, path, "%s must be finite");
+        }
+    }
+    if (sc->initial.m) {
+        size_t P = arch_scene_n_m(sc);
+        if (sc->initial.n_m != P)
+            return fail_field(err, "initial.m", "%s must hold %g active moments (got %g)",
+                              (double)P, (double)sc->initial.n_m);
+        for (size_t k = 0; k < sc->initial.n_m; ++k) {
+            if (!isfinite(sc->initial.m[k]) || sc->initial.m[k] == 0.0) {
+                char path[64];
+                snprintf(path, sizeof path, "initial.m[%zu]", k);
+                return fail_field(err, path, "%s must be finite and non-zero");
+            }
+        }
+    }
+    for (int i = 0; i < 2; ++i)
+        if (!isfinite(sc->initial.x0[i]))
+            return fail_field(err, i ? "initial.x0[1]" : "initial.x0[0]", "%s must be finite");
+    return ARCH_OK;
+}

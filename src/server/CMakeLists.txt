@@ -1,0 +1,1 @@
+# src/server: archsimd (issue 4).

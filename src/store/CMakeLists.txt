@@ -1,0 +1,1 @@
+# src/store: SQLite result cache and job queue (issue 4).
