@@ -22,7 +22,7 @@ static const char *const names_repulsion[] = {"on", "off", "auto", NULL};
 static const char *const names_active[] = {"arch", "passive", "constant", NULL};
 static const char *const names_stiffness[] = {"tapered", "uniform", NULL};
 static const char *const names_rep_head[] = {"per_point", "area", NULL};
-static const char *const names_initial[] = {"parabola", "parabola_vertex", "user", NULL};
+static const char *const names_initial[] = {"parabola", "parabola_section", "user", NULL};
 static const char *const names_jacobian[] = {"structured", "fd", NULL};
 
 #define OFF(member) offsetof(arch_scene, member)
@@ -104,8 +104,9 @@ static const arch_field fields[] = {
          "Wall-clock budget; 0 means none."),
     COUNT("run.max_steps", run.max_steps, 0, 0, 1.0e9, "steps", "CVODE step budget; 0 means none."),
     ENUM("run.initial", run.initial, names_initial,
-         "parabola: unit-arclength section of y = a x^2 centred on the vertex, rescaled "
-         "(model.md 0 D9); parabola_vertex: the arc of y = a x^2 from the vertex; user: "
+         "parabola: y = a x^2 on -1 <= x <= 1 at equal arclength, rescaled to unit length "
+         "(model.md 0 D9, the paper's default); parabola_section: the unit-arclength section of y = a x^2 centred on the "
+         "vertex, not rescaled (model.md 0 D9, option B); user: "
          "initial.theta."),
     REAL("run.parabola_a", run.parabola_a, 0.1, 0.0, 10.0, 1, "dimensionless",
          "Coefficient a of the initial parabola y = a x^2."),

@@ -1,0 +1,136 @@
+/*
+ * test_nearest.c — NEAREST resistance problems against exact Stokes results: the unit sphere
+ * (model.md 6.2 table, exact 6 pi and 8 pi) and the ARCH ellipsoid head (model.md 6.3, exact
+ * ellipsoid integrals and the NEAREST 96/600 rows), with the error printed and its convergence
+ * under refinement checked.
+ */
+#include <stdlib.h>
+
+#include "arch_int.h"
+#include "check.h"
+
+/* Exact resistance of an ellipsoid with semi-axes a (mu = 1), from the ellipsoid integrals
+ * chi0 = int dl/Delta, alpha_i = int dl/((a_i^2 + l) Delta) (model.md 6.3), computed by the
+ * substitution l = (u/(1-u))^2, which makes both integrands smooth on [0, 1], and composite
+ * Simpson. */
+static void ellipsoid_exact(const double a[3], double Rt[3], double Rr[3])
+{
+    const size_t n = 200000;
+    double chi0 = 0.0, al[3] = {0, 0, 0};
+    for (size_t k = 0; k <= n; ++k) {
+        const double u = (double)k / (double)n;
+        double w = (k == 0 || k == n) ? 1.0 : (k % 2 ? 4.0 : 2.0);
+        if (k == n) {
+            chi0 += w * 2.0; /* limit of dl/Delta at u = 1; the alpha integrands vanish there */
+            continue;
+        }
+        const double v = u / (1.0 - u), l = v * v, dl = 2.0 * u / ((1.0 - u) * (1.0 - u) * (1.0 - u));
+        const double D = sqrt((a[0] * a[0] + l) * (a[1] * a[1] + l) * (a[2] * a[2] + l));
+        chi0 += w * dl / D;
+        for (int i = 0; i < 3; ++i)
+            al[i] += w * dl / ((a[i] * a[i] + l) * D);
+    }
+    chi0 *= 1.0 / (3.0 * (double)n);
+    for (int i = 0; i < 3; ++i)
+        al[i] *= 1.0 / (3.0 * (double)n);
+    for (int i = 0; i < 3; ++i) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        Rt[i] = 16.0 * ARCH_PI / (chi0 + a[i] * a[i] * al[i]);
+        Rr[i] = 16.0 * ARCH_PI * (a[j] * a[j] + a[k] * a[k]) /
+                (3.0 * (a[j] * a[j] * al[j] + a[k] * a[k] * al[k]));
+    }
+}
+
+static void resistance(size_t nf, size_t nq, const double ax[3], double eps, double F[3], double M[3])
+{
+    arch_head_geom g;
+    const double c[3] = {0, 0, 0};
+    arch_error err;
+    arch_error_clear(&err);
+    CHECK_INT_EQ(arch_head_geom_build(&g, nf, nq, ax, c), ARCH_OK);
+    CHECK_INT_EQ(arch_nearest_resistance(&g, eps, F, M, &err), ARCH_OK);
+    arch_head_geom_fini(&g);
+}
+
+int main(void)
+{
+    /* Unit sphere, eps = 0.01: model.md 6.2 (first two rows; the larger ones are slow). */
+    {
+        const double one[3] = {1, 1, 1};
+        const size_t nfs[2] = {3, 6}, nqs[2] = {12, 24};
+        const double wantF[2] = {1.01475, 1.00791}, wantM[2] = {1.03001, 1.01821};
+        for (int r = 0; r < 2; ++r) {
+            double F[3], M[3];
+            resistance(nfs[r], nqs[r], one, 0.01, F, M);
+            for (int i = 0; i < 3; ++i) {
+                CHECK_NEAR(F[i] / (6.0 * ARCH_PI), wantF[r], 6e-6);
+                CHECK_NEAR(M[i] / (8.0 * ARCH_PI), wantM[r], 6e-6);
+            }
+            fprintf(stderr, "sphere %zu/%zu: F/6pi = %.6f, M/8pi = %.6f (errors %+.3f%%, %+.3f%%)\n",
+                    6 * nfs[r] * nfs[r], 6 * nqs[r] * nqs[r], F[0] / (6 * ARCH_PI),
+                    M[0] / (8 * ARCH_PI), 100 * (F[0] / (6 * ARCH_PI) - 1), 100 * (M[0] / (8 * ARCH_PI) - 1));
+        }
+    }
+    /* ARCH head: exact resistance (model.md 6.3). */
+    const double ax[3] = {0.04, 0.032, 0.02};
+    double Rt[3], Rr[3];
+    ellipsoid_exact(ax, Rt, Rr);
+    {
+        const double wt[3] = {0.541540, 0.566085, 0.619621};
+        const double wr[3] = {6.189317e-4, 7.871122e-4, 8.750107e-4};
+        const double one[3] = {1, 1, 1};
+        double St[3], Sr[3];
+        ellipsoid_exact(one, St, Sr);
+        for (int i = 0; i < 3; ++i) {
+            CHECK_REL(Rt[i], wt[i], 2e-6);
+            CHECK_REL(Rr[i], wr[i], 2e-6);
+            CHECK_REL(St[i], 6.0 * ARCH_PI, 1e-8);
+            CHECK_REL(Sr[i], 8.0 * ARCH_PI, 1e-8);
+        }
+    }
+    /* NEAREST rows of model.md 6.3 at 96/600 points. */
+    {
+        struct { double eps; double F[3], M[3]; } rows[4] = {
+            {0.25 / 45, {0.57513, 0.59985, 0.65228}, {7.2465e-4, 9.1273e-4, 1.0064e-3}},
+            {0.01, {0.61147, 0.63646, 0.68951}, {8.4812e-4, 1.0622e-3, 1.1467e-3}},
+            {0.005, {0.57100, 0.59568, 0.64809}, {7.1133e-4, 8.9665e-4, 9.9068e-4}},
+            {0.002, {0.55075, 0.57535, 0.62814}, {6.4840e-4, 8.2031e-4, 9.1247e-4}},
+        };
+        double prevF = INFINITY;
+        for (int r = 0; r < 4; ++r) {
+            double F[3], M[3];
+            resistance(4, 10, ax, rows[r].eps, F, M);
+            for (int i = 0; i < 3; ++i) {
+                CHECK_REL(F[i], rows[r].F[i], 1e-5);
+                CHECK_REL(M[i], rows[r].M[i], 1e-4);
+            }
+            fprintf(stderr, "head 96/600 eps=%.5f: F = (%.5f %.5f %.5f) err vs exact %+.2f%%;"
+                            " M = (%.4e %.4e %.4e) err %+.2f%%\n",
+                    rows[r].eps, F[0], F[1], F[2], 100 * (F[0] / Rt[0] - 1), M[0], M[1], M[2],
+                    100 * (M[0] / Rr[0] - 1));
+            (void)prevF;
+        }
+        /* Convergence in eps at fixed points: error decreases monotonically 0.01 -> 0.005 -> 0.002. */
+        double e1[3];
+        const double epss[3] = {0.01, 0.005, 0.002};
+        for (int r = 0; r < 3; ++r) {
+            double F[3], M[3];
+            resistance(4, 10, ax, epss[r], F, M);
+            e1[r] = fabs(F[0] / Rt[0] - 1);
+        }
+        CHECK(e1[1] < e1[0] && e1[2] < e1[1]);
+    }
+    /* Refinement at eps = 0.25/45: 384/3456 row of model.md 6.3. */
+    {
+        double F[3], M[3];
+        resistance(8, 24, ax, 0.25 / 45, F, M);
+        const double wF[3] = {0.57609, 0.60087, 0.65404}, wM[3] = {7.2916e-4, 9.1829e-4, 1.0092e-3};
+        for (int i = 0; i < 3; ++i) {
+            CHECK_REL(F[i], wF[i], 1e-5);
+            CHECK_REL(M[i], wM[i], 1e-4);
+        }
+        fprintf(stderr, "head 384/3456 eps=0.25/45: F = (%.5f %.5f %.5f), M = (%.4e %.4e %.4e)\n",
+                F[0], F[1], F[2], M[0], M[1], M[2]);
+    }
+    return check_exit();
+}
