@@ -1,0 +1,274 @@
+/*
+ * store.h — the result cache and the job queue of archsim, in one SQLite database.
+ *
+ * What it does
+ *   The store is the only module that speaks SQL. It keeps two tables (docs/store.md has the
+ *   schema and the blob formats):
+ *     results  one row per cache key (64 hex chars, made by codec_cache_key): the canonical scene
+ *              text, model version, initial-condition lineage, how the run ended, metrics and
+ *              cost (JSON text), the sampled waveform (a blob, format named in the row) and the
+ *              creation time;
+ *     jobs     the persistent queue: id, key, the scene to run, state (QUEUED RUNNING COMPLETE
+ *              NUMERICAL_ERROR SYSTEM_ERROR CANCELED), progress (JSON text), created / started /
+ *              finished times and an error code, message and field.
+ *   The schema is versioned with PRAGMA user_version and migrated forward inside store_open; a
+ *   database newer than this code is refused (STORE_ESCHEMA), never rewritten.
+ *
+ * Durability
+ *   WAL journal, synchronous=FULL: once a call that changes jobs returns STORE_OK the change
+ *   survives a crash of the process (kill -9) and of the machine. Every change of more than one
+ *   row runs inside one BEGIN IMMEDIATE transaction, so a job never appears COMPLETE without its
+ *   result, and a submit never creates two active jobs for one key (a partial unique index backs
+ *   this up). SQLite is never to be opened over a network file system (WAL needs shared memory).
+ *
+ * Threads
+ *   A store handle is ONE SQLite connection with its prepared statements; it is NOT thread-safe.
+ *   Each thread opens its own handle (store_open) — the recommended and only supported way;
+ *   handles to one file in one process or several processes may be used at once, SQLite's file
+ *   locks and busy_timeout serialise the writers. The connection is opened with
+ *   SQLITE_OPEN_NOMUTEX (no connection mutex: the handle is never shared).
+ *
+ * Errors
+ *   Every function returns a store_status and, when err is non-NULL, fills it: the SQLite result
+ *   code (sqlite_rc) and sqlite3_errmsg copied at once into message. Nothing aborts or prints.
+ *
+ * Ownership
+ *   Strings passed in are borrowed for the duration of the call. Records handed out
+ *   (store_job, store_result) own their strings; release them with store_job_fini /
+ *   store_result_fini (both accept zeroed records and may be called twice).
+ *
+ * Time
+ *   Timestamps are milliseconds since the Unix epoch (UTC), 0 meaning "not yet".
+ */
+#ifndef STORE_H
+#define STORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Schema version this code writes (PRAGMA user_version after store_open). */
+#define STORE_SCHEMA_VERSION 1
+
+/* Format tag of the waveform blob written by this code (docs/store.md). */
+#define STORE_WAVEFORM_JSON "samples-json/1"
+
+#define STORE_STATUS_TABLE(X)                                                                    \
+    X(STORE_OK, "ok", "success")                                                                 \
+    X(STORE_ENOTFOUND, "not_found", "no such row")                                               \
+    X(STORE_ECONFLICT, "conflict", "the row is not in a state that allows this")                 \
+    X(STORE_EFULL, "queue_full", "the job queue is full")                                        \
+    X(STORE_EINVAL, "invalid", "invalid argument")                                               \
+    X(STORE_ENOMEM, "nomem", "out of memory")                                                    \
+    X(STORE_EBUSY, "busy", "database busy or locked past the busy timeout")                      \
+    X(STORE_ESCHEMA, "schema", "database schema is newer than this program or not an archsim db") \
+    X(STORE_ESQL, "sql", "SQLite error")
+
+typedef enum {
+#define STORE_X_ENUM(name, slug, msg) name,
+    STORE_STATUS_TABLE(STORE_X_ENUM)
+#undef STORE_X_ENUM
+        STORE_STATUS_COUNT
+} store_status;
+
+const char *store_strerror(store_status code); /* fixed message, never NULL */
+const char *store_status_name(store_status code); /* stable slug, never NULL */
+
+typedef struct {
+    store_status code;
+    int sqlite_rc;      /* extended SQLite result code, 0 if none */
+    char message[256];  /* sqlite3_errmsg or our own detail; one line */
+} store_error;
+
+/* Job states after GA4GH TES. The numeric values are not stored (the column holds the name). */
+#define STORE_JOB_STATE_TABLE(X)                                                                 \
+    X(STORE_JOB_QUEUED, "QUEUED")                                                                \
+    X(STORE_JOB_RUNNING, "RUNNING")                                                              \
+    X(STORE_JOB_COMPLETE, "COMPLETE")                                                            \
+    X(STORE_JOB_NUMERICAL_ERROR, "NUMERICAL_ERROR")                                              \
+    X(STORE_JOB_SYSTEM_ERROR, "SYSTEM_ERROR")                                                    \
+    X(STORE_JOB_CANCELED, "CANCELED")
+
+typedef enum {
+#define STORE_X_STATE(name, text) name,
+    STORE_JOB_STATE_TABLE(STORE_X_STATE)
+#undef STORE_X_STATE
+        STORE_JOB_STATE_COUNT
+} store_job_state;
+
+const char *store_job_state_name(store_job_state s); /* "QUEUED", ...; "UNKNOWN" if out of range */
+/* Parse a state name (exact, upper case). Returns 0 and sets *out, or -1 if unknown. */
+int store_job_state_parse(const char *text, store_job_state *out);
+/* 1 for COMPLETE, NUMERICAL_ERROR, SYSTEM_ERROR, CANCELED. */
+int store_job_state_is_terminal(store_job_state s);
+
+typedef struct {
+    int64_t id;
+    char key[65];
+    store_job_state state;
+    char *scene;          /* canonical scene text to run */
+    char *lineage;
+    char *progress;       /* JSON text or NULL */
+    int cancel_requested; /* a cancel arrived while RUNNING */
+    int attempts;         /* times the job was claimed (restarts count) */
+    int64_t created, started, finished;
+    char *error_code;     /* stable slug or NULL */
+    char *error_message;
+    char *error_field;
+} store_job;
+
+void store_job_fini(store_job *job);
+
+/* One cached result. On insert every pointer may be NULL except scene, lineage, status and
+ * waveform_format; on read, waveform is filled only when asked for. */
+typedef struct {
+    char key[65];
+    char *scene;            /* canonical scene text */
+    int model_version;
+    char *lineage;
+    char *status;           /* arch_status_name of how the run ended ("ok", "cvode", ...) */
+    char *error;            /* JSON error object text or NULL */
+    double S, rho, M, kappa_c; /* copied from the scene for queries (dimensionless) */
+    char *metrics;          /* JSON text or NULL */
+    char *cost;             /* JSON text or NULL */
+    char *waveform_format;  /* STORE_WAVEFORM_JSON */
+    unsigned char *waveform;
+    size_t waveform_len;
+    int64_t created;
+} store_result;
+
+void store_result_fini(store_result *res);
+
+/* ---------------------------------------------------------------------------------------------
+ * Lifecycle.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    const char *path;        /* database file; created if absent unless read_only */
+    int read_only;           /* open SQLITE_OPEN_READONLY; no migration (ESCHEMA if not current) */
+    int busy_timeout_ms;     /* wait this long for a lock; 0 = 5000 */
+} store_config;
+
+typedef struct store store;
+
+/* Open (creating and migrating as needed). On failure *out is NULL and err says why. */
+store_status store_open(const store_config *cfg, store **out, store_error *err);
+/* Finalise every statement and close the connection. Accepts NULL. */
+void store_close(store *st);
+
+/* ---------------------------------------------------------------------------------------------
+ * Jobs.
+ * ------------------------------------------------------------------------------------------- */
+typedef enum {
+    STORE_SUBMIT_CREATED = 0, /* a new QUEUED job; *job is it */
+    STORE_SUBMIT_DUPLICATE,   /* a QUEUED or RUNNING job with this key existed; *job is it */
+    STORE_SUBMIT_CACHED       /* results holds this key with status "ok"; *job untouched (id 0) */
+} store_submit_outcome;
+
+/* In one transaction: a cache hit, or the active job with this key, or a new QUEUED job.
+ * queue_max > 0 bounds the number of QUEUED jobs: a new job beyond it is STORE_EFULL (a cache
+ * hit or a duplicate is still answered). job is filled (caller finis it) except for a cache hit. */
+store_status store_job_submit(store *st, const char *key, const char *scene, const char *lineage,
+                              size_t queue_max, store_submit_outcome *outcome, store_job *job,
+                              store_error *err);
+
+/* Claim the oldest QUEUED job: state RUNNING, started = now, attempts + 1, atomically (two
+ * claimers never get one job). STORE_ENOTFOUND when the queue is empty. */
+store_status store_job_claim(store *st, store_job *job, store_error *err);
+
+/* At start-up: every RUNNING job back to QUEUED (progress and cancel flag kept; a job whose
+ * cancel was requested becomes CANCELED instead). *n_requeued counts them (may be NULL). */
+store_status store_job_requeue_running(store *st, size_t *n_requeued, store_error *err);
+
+/* Cancel: QUEUED → CANCELED at once; RUNNING → cancel_requested = 1 (the worker ends it);
+ * terminal → STORE_ECONFLICT. *job (may be NULL) receives the row after the change. */
+store_status store_job_cancel(store *st, int64_t id, store_job *job, store_error *err);
+
+/* Record progress of a RUNNING job (progress_json borrowed). *cancel_requested (may be NULL)
+ * reports the cancel flag; STORE_ENOTFOUND if the job is not RUNNING. */
+store_status store_job_progress(store *st, int64_t id, const char *progress_json,
+                                int *cancel_requested, store_error *err);
+
+/* Finish a RUNNING job in one transaction: store res (may be NULL; an existing row with the
+ * same key is replaced only if it is not status "ok") and set the terminal state, finished =
+ * now and the error triple (each may be NULL). state QUEUED puts the job back in the queue
+ * (shutdown); RUNNING is STORE_EINVAL. STORE_ENOTFOUND if the job is not RUNNING. */
+store_status store_job_finish(store *st, int64_t id, store_job_state state, const store_result *res,
+                              const char *error_code, const char *error_message,
+                              const char *error_field, store_error *err);
+
+store_status store_job_get(store *st, int64_t id, store_job *job, store_error *err);
+
+/* Jobs with id > after_id (0 = from the start), optionally only one state (filter_state < 0 =
+ * all), ascending id, at most limit (>= 1). fn is called once per job (borrowed record, valid
+ * during the call); a non-zero return stops the walk. *n_seen (may be NULL) counts calls. */
+typedef int (*store_job_fn)(void *user, const store_job *job);
+store_status store_job_list(store *st, int filter_state, int64_t after_id, size_t limit,
+                            store_job_fn fn, void *user, size_t *n_seen, store_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * Results.
+ * ------------------------------------------------------------------------------------------- */
+/* Insert or replace per the rule of store_job_finish (keep an "ok" row). */
+store_status store_result_put(store *st, const store_result *res, store_error *err);
+
+/* Fetch by key; waveform only if with_waveform. STORE_ENOTFOUND if absent. */
+store_status store_result_get(store *st, const char *key, int with_waveform, store_result *res,
+                              store_error *err);
+
+/* Query the cache: each has_* selects an exact match on that parameter; keys > after_key ("" =
+ * from the start) ascending, at most limit. The waveform is never filled here. */
+typedef struct {
+    int has_S, has_rho, has_M, has_kappa_c;
+    double S, rho, M, kappa_c;
+    const char *after_key;
+    size_t limit;
+    int with_waveform;      /* for export */
+} store_result_query;
+
+typedef int (*store_result_fn)(void *user, const store_result *res);
+store_status store_result_list(store *st, const store_result_query *q, store_result_fn fn,
+                               void *user, size_t *n_seen, store_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * Maintenance (archsim db ...).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    size_t jobs[STORE_JOB_STATE_COUNT]; /* jobs by state */
+    size_t results;                     /* rows in results */
+    size_t results_ok;                  /* of which status "ok" */
+    uint64_t waveform_bytes;            /* sum of waveform blob sizes */
+    uint64_t file_bytes;                /* page_count * page_size */
+    int schema_version;
+} store_stats;
+
+store_status store_get_stats(store *st, store_stats *stats, store_error *err);
+
+typedef struct {
+    size_t inserted;   /* keys new to this database */
+    size_t replaced;   /* keys whose non-"ok" row was replaced by an "ok" one */
+    size_t kept;       /* keys already here and kept */
+} store_merge_stats;
+
+/* Fold the results of another archsim database (path) into this one in one transaction:
+ * a key is never duplicated; on conflict the row here is kept unless it is not "ok" and the
+ * other one is. Jobs are not merged (the queue is local to each database). The other file is
+ * opened read-only; it must have this schema version (else STORE_ESCHEMA). */
+store_status store_merge(store *st, const char *other_path, store_merge_stats *ms,
+                         store_error *err);
+
+/* Checkpoint the WAL and VACUUM the file. */
+store_status store_vacuum(store *st, store_error *err);
+
+/* PRAGMA integrity_check: STORE_OK if "ok", else STORE_ESQL with the first message. */
+store_status store_check(store *st, store_error *err);
+
+/* Milliseconds since the epoch (the clock the store stamps rows with). */
+int64_t store_now_ms(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* STORE_H */

@@ -1,0 +1,622 @@
+/*
+ * test_store.c — unit tests of src/store: schema and migrations, the job life cycle, the
+ * transactional finish, cache rules, merge, maintenance, and many threads each with its own
+ * connection (claims never doubled, concurrent identical submits never duplicated).
+ * Every documented error return is provoked on purpose.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "store.h"
+
+static char tmpdir[256];
+
+static void path_in_tmp(char *out, size_t cap, const char *name)
+{
+    snprintf(out, cap, "%s/%s", tmpdir, name);
+}
+
+static store *open_db(const char *name)
+{
+    char path[512];
+    path_in_tmp(path, sizeof path, name);
+    store_config cfg = {.path = path};
+    store *st = NULL;
+    store_error err;
+    store_status rc = store_open(&cfg, &st, &err);
+    if (rc != STORE_OK)
+        fprintf(stderr, "open %s: %s\n", path, err.message);
+    CHECK_INT_EQ(rc, STORE_OK);
+    return st;
+}
+
+/* A deterministic 64-hex key from a number. */
+static void make_key(char out[65], unsigned n)
+{
+    for (int i = 0; i < 64; ++i)
+        out[i] = "0123456789abcdef"[(n * 2654435761u >> (i % 28)) % 16 ^ (unsigned)(i % 16)];
+    snprintf(out + 56, 9, "%08x", n);
+}
+
+static store_result sample_result(const char *key, const char *status, double S)
+{
+    static unsigned char blob[] = "{\"t\":[0,0.25],\"x0\":[0,0.001]}";
+    store_result r;
+    memset(&r, 0, sizeof r);
+    snprintf(r.key, sizeof r.key, "%s", key);
+    r.scene = (char *)"{\"params\":{\"S\":14.385}}";
+    r.model_version = 3;
+    r.lineage = (char *)"parabola";
+    r.status = (char *)status;
+    r.S = S;
+    r.rho = 2.385;
+    r.M = 0.0417;
+    r.kappa_c = 7.25;
+    r.metrics = (char *)"{\"period\":1.733}";
+    r.cost = (char *)"{\"steps\":1284}";
+    r.waveform_format = (char *)STORE_WAVEFORM_JSON;
+    r.waveform = blob;
+    r.waveform_len = sizeof blob - 1;
+    return r;
+}
+
+static void test_vocabulary(void)
+{
+    CHECK_STR_EQ(store_status_name(STORE_EFULL), "queue_full");
+    CHECK_STR_EQ(store_strerror(STORE_OK), "success");
+    CHECK_STR_EQ(store_status_name((store_status)99), "unknown");
+    CHECK_STR_EQ(store_job_state_name(STORE_JOB_NUMERICAL_ERROR), "NUMERICAL_ERROR");
+    CHECK_STR_EQ(store_job_state_name((store_job_state)-1), "UNKNOWN");
+    store_job_state s;
+    CHECK_INT_EQ(store_job_state_parse("CANCELED", &s), 0);
+    CHECK_INT_EQ(s, STORE_JOB_CANCELED);
+    CHECK_INT_EQ(store_job_state_parse("canceled", &s), -1);
+    CHECK_INT_EQ(store_job_state_parse(NULL, &s), -1);
+    CHECK(store_job_state_is_terminal(STORE_JOB_SYSTEM_ERROR));
+    CHECK(!store_job_state_is_terminal(STORE_JOB_RUNNING));
+}
+
+static void test_open_errors(void)
+{
+    store *st = (store *)0x1;
+    store_error err;
+    CHECK_INT_EQ(store_open(NULL, &st, &err), STORE_EINVAL);
+    CHECK(st == NULL);
+    store_config cfg = {.path = ""};
+    CHECK_INT_EQ(store_open(&cfg, &st, &err), STORE_EINVAL);
+
+    /* Not a database. */
+    char path[512];
+    path_in_tmp(path, sizeof path, "garbage.db");
+    FILE *f = fopen(path, "wb");
+    CHECK(f != NULL);
+    for (int i = 0; f && i < 512; ++i)
+        fputc("not sqlite "[i % 11], f);
+    if (f)
+        fclose(f);
+    cfg.path = path;
+    CHECK_INT_EQ(store_open(&cfg, &st, &err), STORE_ESCHEMA);
+    CHECK(st == NULL);
+
+    /* A newer schema is refused, never rewritten. */
+    st = open_db("newer.db");
+    store_close(st);
+    path_in_tmp(path, sizeof path, "newer.db");
+    char cmd[700];
+    snprintf(cmd, sizeof cmd, "sqlite3 '%s' 'PRAGMA user_version = 97'", path);
+    if (system(cmd) == 0) {
+        cfg.path = path;
+        CHECK_INT_EQ(store_open(&cfg, &st, &err), STORE_ESCHEMA);
+        CHECK(strstr(err.message, "97") != NULL);
+    } else {
+        fprintf(stderr, "note: sqlite3 CLI absent, newer-schema case skipped\n");
+    }
+
+    /* Read-only open of a missing file. */
+    path_in_tmp(path, sizeof path, "absent.db");
+    cfg.path = path;
+    cfg.read_only = 1;
+    CHECK(store_open(&cfg, &st, &err) != STORE_OK);
+    store_close(NULL); /* accepts NULL */
+}
+
+static void test_reopen_keeps_data(void)
+{
+    char key[65];
+    make_key(key, 11);
+    store *st = open_db("reopen.db");
+    store_job job;
+    store_submit_outcome oc;
+    store_error err;
+    CHECK_INT_EQ(store_job_submit(st, key, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_CREATED);
+    int64_t id = job.id;
+    store_job_fini(&job);
+    store_close(st);
+    st = open_db("reopen.db");
+    CHECK_INT_EQ(store_job_get(st, id, &job, &err), STORE_OK);
+    CHECK_STR_EQ(job.key, key);
+    CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
+    store_job_fini(&job);
+    store_stats stats;
+    CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
+    CHECK_INT_EQ(stats.schema_version, STORE_SCHEMA_VERSION);
+    CHECK_INT_EQ(stats.jobs[STORE_JOB_QUEUED], 1);
+    CHECK(stats.file_bytes > 0);
+    store_close(st);
+}
+
+static void test_job_lifecycle(void)
+{
+    store *st = open_db("life.db");
+    store_error err;
+    store_job job, job2;
+    store_submit_outcome oc;
+    char k1[65], k2[65], k3[65];
+    make_key(k1, 1);
+    make_key(k2, 2);
+    make_key(k3, 3);
+
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_job_submit(st, "ABC", "{}", "parabola", 0, &oc, &job, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_job_submit(st, k1, "{\"a\":1}", "parabola", 2, &oc, &job, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_CREATED);
+    CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
+    CHECK_STR_EQ(job.scene, "{\"a\":1}");
+    CHECK(job.created > 0);
+    CHECK_INT_EQ(job.started, 0);
+    int64_t id1 = job.id;
+    store_job_fini(&job);
+
+    /* The same key again: the same job. */
+    CHECK_INT_EQ(store_job_submit(st, k1, "{\"a\":1}", "parabola", 2, &oc, &job, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_DUPLICATE);
+    CHECK_INT_EQ(job.id, id1);
+    store_job_fini(&job);
+
+    CHECK_INT_EQ(store_job_submit(st, k2, "{\"a\":2}", "parabola", 2, &oc, &job, &err), STORE_OK);
+    int64_t id2 = job.id;
+    store_job_fini(&job);
+    /* Queue bound: two QUEUED, a third new key is refused; a duplicate still answered. */
+    CHECK_INT_EQ(store_job_submit(st, k3, "{\"a\":3}", "parabola", 2, &oc, &job, &err), STORE_EFULL);
+    CHECK_STR_EQ(store_status_name(err.code), "queue_full");
+    CHECK_INT_EQ(store_job_submit(st, k2, "{\"a\":2}", "parabola", 2, &oc, &job, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_DUPLICATE);
+    store_job_fini(&job);
+
+    /* Claim takes the oldest. */
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.id, id1);
+    CHECK_INT_EQ(job.state, STORE_JOB_RUNNING);
+    CHECK_INT_EQ(job.attempts, 1);
+    CHECK(job.started >= job.created);
+    store_job_fini(&job);
+
+    /* Progress, cancel flag. */
+    int cancel = -1;
+    CHECK_INT_EQ(store_job_progress(st, id1, "{\"t\":0.125}", &cancel, &err), STORE_OK);
+    CHECK_INT_EQ(cancel, 0);
+    CHECK_INT_EQ(store_job_progress(st, id2, "{\"t\":0.125}", &cancel, &err), STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_job_cancel(st, id1, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_RUNNING);
+    CHECK_INT_EQ(job.cancel_requested, 1);
+    CHECK_STR_EQ(job.progress, "{\"t\":0.125}");
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_progress(st, id1, "{\"t\":0.25}", &cancel, &err), STORE_OK);
+    CHECK_INT_EQ(cancel, 1);
+    CHECK_INT_EQ(store_job_finish(st, id1, STORE_JOB_CANCELED, NULL, "canceled", "canceled by request",
+                                  NULL, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_job_cancel(st, id1, &job, &err), STORE_ECONFLICT);
+    CHECK(strstr(err.message, "CANCELED") != NULL);
+    CHECK_INT_EQ(store_job_cancel(st, 987654, &job, &err), STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_job_get(st, 987654, &job, &err), STORE_ENOTFOUND);
+
+    /* Cancel while queued: at once. */
+    CHECK_INT_EQ(store_job_cancel(st, id2, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_CANCELED);
+    CHECK(job.finished > 0);
+    CHECK_STR_EQ(job.error_code, "canceled");
+    store_job_fini(&job);
+
+    /* A canceled key may be submitted again (a new job). */
+    CHECK_INT_EQ(store_job_submit(st, k1, "{\"a\":1}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_CREATED);
+    CHECK(job.id != id1);
+    int64_t id3 = job.id;
+    store_job_fini(&job);
+
+    /* Finish with a result: one transaction, then a cache hit. */
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.id, id3);
+    store_job_fini(&job);
+    store_result r = sample_result(k1, "ok", 14.385);
+    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_RUNNING, &r, NULL, NULL, NULL, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_COMPLETE, &r, NULL, NULL, NULL, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_COMPLETE, &r, NULL, NULL, NULL, &err),
+                 STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_job_get(st, id3, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_COMPLETE);
+    CHECK(job.finished >= job.started);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_submit(st, k1, "{\"a\":1}", "parabola", 0, &oc, &job2, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_CACHED);
+
+    store_result got;
+    CHECK_INT_EQ(store_result_get(st, k1, 0, &got, &err), STORE_OK);
+    CHECK(got.waveform == NULL);
+    CHECK_STR_EQ(got.status, "ok");
+    CHECK_STR_EQ(got.metrics, "{\"period\":1.733}");
+    CHECK_NEAR(got.rho, 2.385, 0);
+    CHECK_INT_EQ(got.model_version, 3);
+    store_result_fini(&got);
+    CHECK_INT_EQ(store_result_get(st, k1, 1, &got, &err), STORE_OK);
+    CHECK_INT_EQ(got.waveform_len, r.waveform_len);
+    CHECK(got.waveform && memcmp(got.waveform, r.waveform, r.waveform_len) == 0);
+    store_result_fini(&got);
+    store_result_fini(&got); /* twice is fine */
+    CHECK_INT_EQ(store_result_get(st, k3, 0, &got, &err), STORE_ENOTFOUND);
+
+    /* Failure with a partial result: stored, but not a cache hit; an ok row is never
+     * replaced by a failed one. */
+    CHECK_INT_EQ(store_job_submit(st, k2, "{\"a\":2}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    int64_t id4 = job.id;
+    store_job_fini(&job);
+    store_result bad = sample_result(k2, "cvode", 14.385);
+    CHECK_INT_EQ(store_job_finish(st, id4, STORE_JOB_NUMERICAL_ERROR, &bad, "cvode",
+                                  "CVODE integrator failure", NULL, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_job_submit(st, k2, "{\"a\":2}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_CREATED);
+    store_job_fini(&job);
+    store_result bad1 = sample_result(k1, "cvode", 1.0);
+    CHECK_INT_EQ(store_result_put(st, &bad1, &err), STORE_OK);
+    CHECK_INT_EQ(store_result_get(st, k1, 0, &got, &err), STORE_OK);
+    CHECK_STR_EQ(got.status, "ok");
+    store_result_fini(&got);
+    store_result invalid = sample_result("short", "ok", 1.0);
+    CHECK_INT_EQ(store_result_put(st, &invalid, &err), STORE_EINVAL);
+
+    /* A failed finish rolls back: the result is not written either. */
+    char k9[65];
+    make_key(k9, 9);
+    store_result orphan = sample_result(k9, "ok", 1.0);
+    CHECK_INT_EQ(store_job_finish(st, 555555, STORE_JOB_COMPLETE, &orphan, NULL, NULL, NULL, &err),
+                 STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_result_get(st, k9, 0, &got, &err), STORE_ENOTFOUND);
+
+    /* Put back in the queue (shutdown path). */
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    int64_t id5 = job.id;
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_finish(st, id5, STORE_JOB_QUEUED, NULL, NULL, NULL, NULL, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_get(st, id5, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
+    store_job_fini(&job);
+    store_close(st);
+}
+
+static void test_requeue(void)
+{
+    store *st = open_db("requeue.db");
+    store_error err;
+    store_job job;
+    store_submit_outcome oc;
+    int64_t ids[3];
+    for (unsigned i = 0; i < 3; ++i) {
+        char k[65];
+        make_key(k, 100 + i);
+        CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+        ids[i] = job.id;
+        store_job_fini(&job);
+    }
+    for (int i = 0; i < 2; ++i) {
+        CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+        store_job_fini(&job);
+    }
+    CHECK_INT_EQ(store_job_cancel(st, ids[1], NULL, &err), STORE_OK); /* running, flagged */
+    size_t n = 99;
+    CHECK_INT_EQ(store_job_requeue_running(st, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 1);
+    CHECK_INT_EQ(store_job_get(st, ids[0], &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_get(st, ids[1], &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_CANCELED);
+    store_job_fini(&job);
+    /* The requeued job is claimed again before the never-started one. */
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.id, ids[0]);
+    CHECK_INT_EQ(job.attempts, 2);
+    store_job_fini(&job);
+    store_close(st);
+}
+
+typedef struct {
+    int64_t ids[64];
+    size_t n;
+} id_list;
+
+static int collect_job(void *user, const store_job *job)
+{
+    id_list *l = user;
+    if (l->n < 64)
+        l->ids[l->n++] = job->id;
+    return 0;
+}
+
+static int collect_result(void *user, const store_result *res)
+{
+    id_list *l = user;
+    if (l->n < 64)
+        l->ids[l->n++] = (int64_t)res->key[63];
+    return 0;
+}
+
+static int stop_at_once(void *user, const store_job *job)
+{
+    (void)user;
+    (void)job;
+    return 1;
+}
+
+static void test_lists(void)
+{
+    store *st = open_db("lists.db");
+    store_error err;
+    store_job job;
+    store_submit_outcome oc;
+    for (unsigned i = 0; i < 7; ++i) {
+        char k[65];
+        make_key(k, 200 + i);
+        CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+        store_job_fini(&job);
+    }
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    store_job_fini(&job);
+    id_list l = {0};
+    size_t seen = 0;
+    CHECK_INT_EQ(store_job_list(st, -1, 0, 3, collect_job, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 3);
+    CHECK(l.ids[0] < l.ids[1] && l.ids[1] < l.ids[2]);
+    int64_t cursor = l.ids[2];
+    l.n = 0;
+    CHECK_INT_EQ(store_job_list(st, -1, cursor, 100, collect_job, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 4);
+    CHECK(l.ids[0] > cursor);
+    l.n = 0;
+    CHECK_INT_EQ(store_job_list(st, STORE_JOB_RUNNING, 0, 100, collect_job, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 1);
+    CHECK_INT_EQ(store_job_list(st, STORE_JOB_QUEUED, 0, 100, collect_job, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 6);
+    CHECK_INT_EQ(store_job_list(st, -1, 0, 100, stop_at_once, NULL, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 1);
+    CHECK_INT_EQ(store_job_list(st, -1, 0, 0, collect_job, &l, &seen, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_job_list(st, 17, 0, 5, collect_job, &l, &seen, &err), STORE_EINVAL);
+
+    double S[] = {14.385, 14.385, 16.2};
+    for (unsigned i = 0; i < 3; ++i) {
+        char k[65];
+        make_key(k, 300 + i);
+        store_result r = sample_result(k, "ok", S[i]);
+        CHECK_INT_EQ(store_result_put(st, &r, &err), STORE_OK);
+    }
+    store_result_query q = {.limit = 50};
+    l.n = 0;
+    CHECK_INT_EQ(store_result_list(st, &q, collect_result, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 3);
+    q.has_S = 1;
+    q.S = 14.385;
+    CHECK_INT_EQ(store_result_list(st, &q, collect_result, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 2);
+    q.has_rho = 1;
+    q.rho = 2.5;
+    CHECK_INT_EQ(store_result_list(st, &q, collect_result, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 0);
+    q.limit = 0;
+    CHECK_INT_EQ(store_result_list(st, &q, collect_result, &l, &seen, &err), STORE_EINVAL);
+    store_close(st);
+}
+
+static void test_merge_and_maintenance(void)
+{
+    store *a = open_db("merge_a.db");
+    store *b = open_db("merge_b.db");
+    store_error err;
+    char k[4][65];
+    for (unsigned i = 0; i < 4; ++i)
+        make_key(k[i], 400 + i);
+    /* a: k0 ok, k1 failed.  b: k1 ok, k2 ok, k0 failed (must not replace a's ok). */
+    store_result r;
+    r = sample_result(k[0], "ok", 12.5);
+    CHECK_INT_EQ(store_result_put(a, &r, &err), STORE_OK);
+    r = sample_result(k[1], "cvode", 13.5);
+    CHECK_INT_EQ(store_result_put(a, &r, &err), STORE_OK);
+    r = sample_result(k[1], "ok", 13.5);
+    CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
+    r = sample_result(k[2], "ok", 14.5);
+    CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
+    r = sample_result(k[0], "nonfinite", 12.5);
+    CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
+    store_close(b);
+
+    char pb[512];
+    path_in_tmp(pb, sizeof pb, "merge_b.db");
+    store_merge_stats ms;
+    CHECK_INT_EQ(store_merge(a, pb, &ms, &err), STORE_OK);
+    CHECK_INT_EQ(ms.inserted, 1);
+    CHECK_INT_EQ(ms.replaced, 1);
+    CHECK_INT_EQ(ms.kept, 1);
+    /* Merging again changes nothing and duplicates nothing. */
+    CHECK_INT_EQ(store_merge(a, pb, &ms, &err), STORE_OK);
+    CHECK_INT_EQ(ms.inserted, 0);
+    CHECK_INT_EQ(ms.replaced, 0);
+    CHECK_INT_EQ(ms.kept, 3);
+    store_stats stats;
+    CHECK_INT_EQ(store_get_stats(a, &stats, &err), STORE_OK);
+    CHECK_INT_EQ(stats.results, 3);
+    CHECK_INT_EQ(stats.results_ok, 3);
+    CHECK(stats.waveform_bytes > 0);
+    store_result got;
+    CHECK_INT_EQ(store_result_get(a, k[0], 0, &got, &err), STORE_OK);
+    CHECK_STR_EQ(got.status, "ok");
+    store_result_fini(&got);
+    CHECK_INT_EQ(store_result_get(a, k[1], 1, &got, &err), STORE_OK);
+    CHECK_STR_EQ(got.status, "ok");
+    CHECK(got.waveform_len > 0);
+    store_result_fini(&got);
+
+    char missing[512];
+    path_in_tmp(missing, sizeof missing, "no_such.db");
+    CHECK(store_merge(a, missing, &ms, &err) != STORE_OK);
+    CHECK_INT_EQ(store_merge(a, NULL, &ms, &err), STORE_EINVAL);
+
+    CHECK_INT_EQ(store_vacuum(a, &err), STORE_OK);
+    CHECK_INT_EQ(store_check(a, &err), STORE_OK);
+    CHECK_INT_EQ(store_vacuum(NULL, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_check(NULL, &err), STORE_EINVAL);
+    store_close(a);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Threads: each with its own connection.
+ * ------------------------------------------------------------------------------------------- */
+#define N_THREADS 4
+#define N_JOBS 40
+
+typedef struct {
+    const char *name;
+    int64_t got[N_JOBS];
+    size_t n;
+    int64_t submitted_id;
+    store_submit_outcome outcome;
+    store_status rc;
+} thread_arg;
+
+static void *claimer(void *p)
+{
+    thread_arg *a = p;
+    store *st = open_db(a->name);
+    store_error err;
+    store_job job;
+    for (;;) {
+        store_status rc = store_job_claim(st, &job, &err);
+        if (rc == STORE_ENOTFOUND)
+            break;
+        if (rc != STORE_OK) {
+            a->rc = rc;
+            break;
+        }
+        if (a->n < N_JOBS)
+            a->got[a->n++] = job.id;
+        store_job_finish(st, job.id, STORE_JOB_SYSTEM_ERROR, NULL, "internal", "test", NULL, &err);
+        store_job_fini(&job);
+    }
+    store_close(st);
+    return NULL;
+}
+
+static void *submitter(void *p)
+{
+    thread_arg *a = p;
+    store *st = open_db(a->name);
+    store_error err;
+    store_job job;
+    char k[65];
+    make_key(k, 777);
+    a->rc = store_job_submit(st, k, "{\"same\":true}", "parabola", 0, &a->outcome, &job, &err);
+    if (a->rc == STORE_OK) {
+        a->submitted_id = job.id;
+        store_job_fini(&job);
+    }
+    store_close(st);
+    return NULL;
+}
+
+static void test_threads(void)
+{
+    store *st = open_db("threads.db");
+    store_error err;
+    store_job job;
+    store_submit_outcome oc;
+    for (unsigned i = 0; i < N_JOBS; ++i) {
+        char k[65];
+        make_key(k, 1000 + i);
+        CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+        store_job_fini(&job);
+    }
+    pthread_t th[N_THREADS];
+    thread_arg args[N_THREADS];
+    memset(args, 0, sizeof args);
+    for (int i = 0; i < N_THREADS; ++i) {
+        args[i].name = "threads.db";
+        CHECK_INT_EQ(pthread_create(&th[i], NULL, claimer, &args[i]), 0);
+    }
+    for (int i = 0; i < N_THREADS; ++i)
+        pthread_join(th[i], NULL);
+    int seen[N_JOBS + 1] = {0};
+    size_t total = 0;
+    for (int i = 0; i < N_THREADS; ++i) {
+        CHECK_INT_EQ(args[i].rc, STORE_OK);
+        for (size_t j = 0; j < args[i].n; ++j) {
+            int64_t id = args[i].got[j];
+            CHECK(id >= 1 && id <= N_JOBS);
+            if (id >= 1 && id <= N_JOBS)
+                seen[id]++;
+            ++total;
+        }
+    }
+    CHECK_INT_EQ(total, N_JOBS);
+    for (int id = 1; id <= N_JOBS; ++id)
+        CHECK_INT_EQ(seen[id], 1);
+
+    /* Concurrent identical submits: exactly one job. */
+    memset(args, 0, sizeof args);
+    for (int i = 0; i < N_THREADS; ++i) {
+        args[i].name = "threads.db";
+        CHECK_INT_EQ(pthread_create(&th[i], NULL, submitter, &args[i]), 0);
+    }
+    for (int i = 0; i < N_THREADS; ++i)
+        pthread_join(th[i], NULL);
+    int created = 0;
+    for (int i = 0; i < N_THREADS; ++i) {
+        CHECK_INT_EQ(args[i].rc, STORE_OK);
+        CHECK_INT_EQ(args[i].submitted_id, args[0].submitted_id);
+        created += args[i].outcome == STORE_SUBMIT_CREATED;
+    }
+    CHECK_INT_EQ(created, 1);
+    store_stats stats;
+    CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
+    CHECK_INT_EQ(stats.jobs[STORE_JOB_QUEUED], 1);
+    CHECK_INT_EQ(stats.jobs[STORE_JOB_SYSTEM_ERROR], N_JOBS);
+    store_close(st);
+}
+
+int main(void)
+{
+    snprintf(tmpdir, sizeof tmpdir, "/tmp/archsim_test_store.XXXXXX");
+    if (!mkdtemp(tmpdir)) {
+        perror("mkdtemp");
+        return 1;
+    }
+    test_vocabulary();
+    test_open_errors();
+    test_reopen_keeps_data();
+    test_job_lifecycle();
+    test_requeue();
+    test_lists();
+    test_merge_and_maintenance();
+    test_threads();
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
+    if (check_failures_ == 0 && system(cmd) != 0)
+        fprintf(stderr, "note: could not remove %s\n", tmpdir);
+    return check_exit();
+}
