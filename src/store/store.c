@@ -109,6 +109,7 @@ void store_result_fini(store_result *res)
     free(res->cost);
     free(res->waveform_format);
     free(res->waveform);
+    free(res->final_state);
     memset(res, 0, sizeof *res);
 }
 
@@ -129,6 +130,8 @@ static const char *const migrations[] = {
     "  cost TEXT,"
     "  waveform_format TEXT NOT NULL,"
     "  waveform BLOB,"
+    "  t_final REAL,"
+    "  final_state TEXT,"
     "  created INTEGER NOT NULL);"
     "CREATE INDEX results_params ON results (S, rho, M, kappa_c);"
     "CREATE TABLE jobs ("
@@ -158,7 +161,7 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     "finished, error_code, error_message, error_field"
 #define RES_COLS                                                                                 \
     "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "     \
-    "waveform_format, created"
+    "waveform_format, created, t_final, final_state"
 
 /* Statements prepared once per handle. */
 #define STMT_TABLE(X)                                                                            \
@@ -192,14 +195,15 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     X(S_JOB_LIST, "SELECT " JOB_COLS " FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) " \
                   "ORDER BY id LIMIT ?3")                                                        \
     X(S_RES_PUT, "INSERT INTO results (" RES_COLS ", waveform) VALUES "                        \
-                 "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15) "           \
+                 "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17) "           \
                  "ON CONFLICT (key) DO UPDATE SET scene = excluded.scene, "                      \
                  "model_version = excluded.model_version, lineage = excluded.lineage, "          \
                  "status = excluded.status, error = excluded.error, S = excluded.S, "            \
                  "rho = excluded.rho, M = excluded.M, kappa_c = excluded.kappa_c, "              \
                  "metrics = excluded.metrics, cost = excluded.cost, "                            \
                  "waveform_format = excluded.waveform_format, waveform = excluded.waveform, "    \
-                 "created = excluded.created WHERE results.status <> 'ok'")                      \
+                 "created = excluded.created, t_final = excluded.t_final, "                      \
+                 "final_state = excluded.final_state WHERE results.status <> 'ok'")                      \
     X(S_RES_GET, "SELECT " RES_COLS ", CASE WHEN ?2 THEN waveform END FROM results WHERE key = ?1") \
     X(S_RES_LIST, "SELECT " RES_COLS ", CASE WHEN ?7 THEN waveform END FROM results "           \
                   "WHERE key > ?1 AND (?2 IS NULL OR S = ?2) AND (?3 IS NULL OR rho = ?3) "      \
@@ -373,7 +377,7 @@ static store_status job_from_row(sqlite3_stmt *s, store_job *job, store_error *e
     return STORE_OK;
 }
 
-/* Fill a result from a row in RES_COLS order plus the waveform column at index 14. */
+/* Fill a result from a row in RES_COLS order plus the waveform column at index 16. */
 static store_status result_from_row(sqlite3_stmt *s, store_result *res, store_error *err)
 {
     int oom = 0;
@@ -392,8 +396,10 @@ static store_status result_from_row(sqlite3_stmt *s, store_result *res, store_er
     res->cost = col_dup(s, 11, &oom);
     res->waveform_format = col_dup(s, 12, &oom);
     res->created = sqlite3_column_int64(s, 13);
-    const void *blob = sqlite3_column_blob(s, 14);
-    size_t n = (size_t)sqlite3_column_bytes(s, 14);
+    res->t_final = sqlite3_column_double(s, 14);
+    res->final_state = col_dup(s, 15, &oom);
+    const void *blob = sqlite3_column_blob(s, 16);
+    size_t n = (size_t)sqlite3_column_bytes(s, 16);
     if (blob && n > 0) {
         res->waveform = malloc(n);
         if (res->waveform) {
@@ -849,8 +855,12 @@ static store_status result_put_locked(store *st, const store_result *r, store_er
     if (rc == SQLITE_OK)
         rc = sqlite3_bind_int64(s, 14, r->created ? r->created : store_now_ms());
     if (rc == SQLITE_OK)
-        rc = r->waveform ? sqlite3_bind_blob64(s, 15, r->waveform, r->waveform_len, SQLITE_STATIC)
-                         : sqlite3_bind_null(s, 15);
+        rc = sqlite3_bind_double(s, 15, r->t_final);
+    if (rc == SQLITE_OK)
+        rc = bind_text(s, 16, r->final_state);
+    if (rc == SQLITE_OK)
+        rc = r->waveform ? sqlite3_bind_blob64(s, 17, r->waveform, r->waveform_len, SQLITE_STATIC)
+                         : sqlite3_bind_null(s, 17);
     if (rc == SQLITE_OK)
         rc = step_done(s);
     sqlite3_clear_bindings(s); /* the blob was bound SQLITE_STATIC: drop it now */
@@ -1165,7 +1175,8 @@ store_status store_merge(store *st, const char *other_path, store_merge_stats *m
                       "o.model_version, lineage = o.lineage, status = o.status, error = o.error, "
                       "S = o.S, rho = o.rho, M = o.M, kappa_c = o.kappa_c, metrics = o.metrics, "
                       "cost = o.cost, waveform_format = o.waveform_format, waveform = o.waveform, "
-                      "created = o.created FROM merge_src.results AS o "
+                      "created = o.created, t_final = o.t_final, final_state = o.final_state "
+                      "FROM merge_src.results AS o "
                       "WHERE r.key = o.key AND r.status <> 'ok' AND o.status = 'ok'",
                       &ms->replaced, err);
     if (code != STORE_OK)

@@ -137,6 +137,8 @@ typedef struct {
     char *waveform_format;  /* STORE_WAVEFORM_JSON */
     unsigned char *waveform;
     size_t waveform_len;
+    double t_final;         /* simulated time reached (tau_d) */
+    char *final_state;      /* JSON array of the last state (continuation), or NULL */
     int64_t created;
 } store_result;
 
