@@ -242,6 +242,15 @@ typedef struct {
     double *y;         /* [n*(Q+1)] */
 } arch_samples;
 
+/* Numerical health of a run (issue 5): balance residuals, proximity, conditioning. */
+typedef struct {
+    double max_force_imbalance;  /* max over RHS evaluations of |total hydrodynamic force| */
+    double max_moment_imbalance; /* max of |total z-moment about X0| */
+    double min_dist_flag;        /* min distance between non-neighbouring flagellum points */
+    double min_dist_head;        /* min distance of a flagellum midpoint (s > delta) to the head */
+    double rcond;                /* LAPACK dgecon reciprocal condition of the reduced system, last RHS */
+} arch_diagnostics;
+
 typedef struct {
     arch_status status;     /* ARCH_OK or the failure that ended the run */
     arch_error error;       /* detail when status != ARCH_OK */
@@ -250,6 +259,7 @@ typedef struct {
     double *z_final;        /* [n_state] last state (continuation), owned */
     size_t n_state;
     arch_cost cost;
+    arch_diagnostics diag;
 } arch_result;
 
 void arch_result_init(arch_result *res);
@@ -276,6 +286,235 @@ arch_status arch_run(const arch_scene *sc, const arch_callbacks *cb, arch_result
 /* Library version string ("0.1.0") and model version. */
 const char *arch_version(void);
 int arch_model_version(void);
+
+/* =============================================================================================
+ * Analysis: beat detection, metrics, pictures
+ *
+ * What the paper measures, computed from an arch_samples trajectory (docs/metrics.md has every
+ * definition with its formula). Three parts:
+ *   - arch_beat_tracker: an incremental detector the run loop feeds with every stored sample; it
+ *     counts beats (upward zero crossings of a phase signal), measures how periodic the last beats
+ *     are, and recognises an equilibrium (no beat) [model.md 4.2].
+ *   - arch_metrics_compute: period, velocities, amplitudes, wavenumber, the time-averaged |kappa|
+ *     profile and the beat class of the final stable beats, from the samples alone (so a saved
+ *     result can be analysed again).
+ *   - SVG pictures and CSV tables written into a caller-owned growable buffer (arch_buf).
+ * Contract: pure functions of their arguments; no I/O, no globals; reentrant. The tracker and
+ * arch_buf are caller-owned and must not be shared between threads while in use. Units are the
+ * engine's (flagellum lengths L, switching times tau_d, radians).
+ * =========================================================================================== */
+
+/* Longest window of beats the stable-beat test can look at (bound on arch_beat_opts.stable_beats). */
+#define ARCH_BEAT_MAX_WINDOW 16
+
+typedef enum {
+    ARCH_PHASE_KAPPA = 0, /* curvature kappa(s*, t) (default) */
+    ARCH_PHASE_M          /* active moment m(s*, t) */
+} arch_phase_signal;
+
+/* Options of beat detection, metrics and classification. Defaults (arch_beat_opts_init) follow
+ * model.md 4.2; each field will become a scene field (run.periodicity_tol, run.max_beats, ...). */
+typedef struct {
+    int phase_signal;          /* arch_phase_signal; default ARCH_PHASE_KAPPA */
+    double phase_s;            /* s* where the phase signal is read (fraction of L); default 0.5 */
+    double phase_hysteresis;   /* h >= 0: a crossing counts only if the signal fell below -h since
+                                  the last one (signal units); default 0 */
+    size_t stable_beats;       /* N_b: beats in the stable-beat window, 2..ARCH_BEAT_MAX_WINDOW;
+                                  also the beats metrics average over; default 3 */
+    double period_tol;         /* max |T_i - T_{i-1}| / T_i in the window (dimensionless); 1e-2 */
+    double periodicity_tol;    /* max body-frame shape difference at equal phase (rad); 0.05 */
+    double amplitude_tol;      /* max relative change of the phase signal's RMS per beat; 1e-2 */
+    size_t max_beats;          /* stop after this many beats without a stable one; 0 = none; 100 */
+    double still_window;       /* Delta of the no-beat rule (tau_d); default 5 */
+    double still_psi_tol;      /* max_k |psi_k(t) - psi_k(t - Delta)| (rad); default 1e-4 */
+    double still_m_tol;        /* max_j |m_j(t) - m_j(t - Delta)| (dimensionless); default 1e-3 */
+    double still_x0_tol;       /* |X0(t) - X0(t - Delta)| (L); default 1e-4 */
+    size_t still_windows;      /* consecutive still windows that make a no_beat; default 3 */
+    double sustain_periods;    /* a beat is sustained only if the last crossing is at most this
+                                  many periods before the last sample; default 2 */
+    double class_progressive_vsl;       /* progressive iff vsl_per_beat >= this (L/beat); 0.01 */
+    double class_penetrative_yaw;       /* penetrative needs yaw below this (rad); 0.1 */
+    double class_penetrative_amplitude; /* penetrative needs amplitude below this (L); 0.1 */
+} arch_beat_opts;
+
+/* Fill every field with its documented default. */
+void arch_beat_opts_init(arch_beat_opts *opts);
+/* ARCH_OK or ARCH_EINVAL with err->field naming the offending member ("periodicity_tol"). */
+arch_status arch_beat_opts_validate(const arch_beat_opts *opts, arch_error *err);
+
+typedef enum {
+    ARCH_BEAT_CONTINUE = 0, /* keep integrating */
+    ARCH_BEAT_PERIODIC,     /* the last stable_beats beats repeat to the tolerances */
+    ARCH_BEAT_NO_BEAT,      /* shape, m and X0 have stopped changing: an equilibrium */
+    ARCH_BEAT_MAX_BEATS     /* max_beats beats completed without a stable beat */
+} arch_beat_state;
+
+/* What the tracker knows after the last push (for progress: "beat 7/<=100, residual 3e-3"). */
+typedef struct {
+    size_t beats;            /* complete beats (periods between upward crossings) so far */
+    double period;           /* the last period (tau_d); NaN before the first complete beat */
+    double residual;         /* max shape residual (rad) over the comparisons in the window; NaN
+                                before two beats */
+    double period_change;    /* max relative period change over the same comparisons; NaN */
+    double amplitude_change; /* max relative RMS change over the same comparisons; NaN */
+    double t_crossing;       /* time of the last upward crossing; NaN if none */
+    double t_still;          /* length of the current unbroken run of still checks (tau_d) */
+} arch_beat_info;
+
+/* Incremental beat tracker. Caller-owned; members are private (read them through
+ * arch_beat_tracker_state). It keeps no copy of the samples: at each push it reads the
+ * caller's arch_samples, whose rows 0..i must be unchanged since they were pushed (the run loop
+ * only appends). It never allocates. */
+typedef struct {
+    arch_beat_opts opts;
+    size_t next;               /* index the next push must carry */
+    double sig_prev;           /* phase signal at sample next-1 */
+    int armed;                 /* signal fell below -h since the last crossing */
+    size_t n_cross;            /* upward crossings seen */
+    double cross_t[ARCH_BEAT_MAX_WINDOW + 1]; /* last crossings, oldest first */
+    size_t beat_start;         /* first sample at or after the last crossing */
+    int periodic;              /* the window passed the stable-beat test at the last crossing */
+    double sq_acc;             /* integral of signal^2 since the last crossing */
+    double rms_prev;           /* RMS of the phase signal over the last complete beat */
+    size_t n_cmp;              /* comparisons stored (<= ARCH_BEAT_MAX_WINDOW) */
+    double cmp_resid[ARCH_BEAT_MAX_WINDOW];  /* beat vs previous beat, newest last */
+    double cmp_period[ARCH_BEAT_MAX_WINDOW];
+    double cmp_amp[ARCH_BEAT_MAX_WINDOW];
+    size_t lag;                /* sample just before t - still_window */
+    int still;                 /* in an unbroken run of still checks */
+    double still_since;        /* time that run began */
+    arch_beat_state state;
+    arch_beat_info info;
+} arch_beat_tracker;
+
+/* Start a tracker with a copy of opts (NULL = defaults). ARCH_EINVAL for invalid opts. */
+arch_status arch_beat_tracker_init(arch_beat_tracker *tr, const arch_beat_opts *opts,
+                                   arch_error *err);
+/* Nothing to release (kept for the init/fini pairing); accepts NULL. */
+void arch_beat_tracker_fini(arch_beat_tracker *tr);
+/* Feed sample i of s (borrowed for the call). Pushes must come in order i = 0, 1, 2, ... with
+ * strictly increasing t and the same Q. Returns ARCH_OK, ARCH_EINVAL (out of order, bad sample
+ * sizes) or ARCH_ENONFINITE (non-finite phase signal); the state is unchanged on error. */
+arch_status arch_beat_tracker_push(arch_beat_tracker *tr, const arch_samples *s, size_t i,
+                                   arch_error *err);
+/* Current state; fills *info when non-NULL. Precedence NO_BEAT > PERIODIC > MAX_BEATS. */
+arch_beat_state arch_beat_tracker_state(const arch_beat_tracker *tr, arch_beat_info *info);
+
+/* Why a run stopped. */
+#define ARCH_STOP_TABLE(X)                                                                        \
+    X(ARCH_STOP_PERIODIC, "periodic")                                                             \
+    X(ARCH_STOP_NO_BEAT, "no_beat")                                                               \
+    X(ARCH_STOP_MAX_BEATS, "max_beats")                                                           \
+    X(ARCH_STOP_T_END, "t_end")                                                                   \
+    X(ARCH_STOP_SELF_CONTACT, "self_contact")                                                     \
+    X(ARCH_STOP_WALL_BUDGET, "wall_budget")                                                       \
+    X(ARCH_STOP_NUMERICAL_FAILURE, "numerical_failure")                                           \
+    X(ARCH_STOP_CANCELED, "canceled")
+
+typedef enum {
+#define ARCH_X_ENUM(name, slug) name,
+    ARCH_STOP_TABLE(ARCH_X_ENUM)
+#undef ARCH_X_ENUM
+        ARCH_STOP_COUNT
+} arch_stop_reason;
+
+/* Stable slug ("no_beat"); "unknown" out of range. */
+const char *arch_stop_reason_name(arch_stop_reason r);
+/* Slug to value; ARCH_EINVAL if unknown. */
+arch_status arch_stop_reason_from_name(const char *name, arch_stop_reason *out);
+/* The stop reason of a run that ended with status st while the tracker was in state bs:
+ * ARCH_OK maps by bs (CONTINUE = t_end); ECONTACT self_contact; EWALL wall_budget; ECANCELED
+ * canceled; every other failure (CVODE, singular, non-finite, step budget, ...) numerical_failure. */
+arch_stop_reason arch_stop_reason_from(arch_status st, arch_beat_state bs);
+
+#define ARCH_BEAT_CLASS_TABLE(X)                                                                  \
+    X(ARCH_CLASS_NONE, "none")                                                                    \
+    X(ARCH_CLASS_PENETRATIVE, "penetrative")                                                      \
+    X(ARCH_CLASS_ACTIVATED, "activated")                                                          \
+    X(ARCH_CLASS_HYPERACTIVATED, "hyperactivated")
+
+typedef enum {
+#define ARCH_X_ENUM(name, slug) name,
+    ARCH_BEAT_CLASS_TABLE(ARCH_X_ENUM)
+#undef ARCH_X_ENUM
+        ARCH_CLASS_COUNT
+} arch_beat_class;
+
+const char *arch_beat_class_name(arch_beat_class c);
+arch_status arch_beat_class_from_name(const char *name, arch_beat_class *out);
+
+/* Metrics of the final stable beats (docs/metrics.md). Caller-owned: arch_metrics_init, then
+ * arch_metrics_compute (any number of times), then arch_metrics_fini. Quantities that do not
+ * exist for the run (no complete beat) are NaN. */
+typedef struct {
+    int beating;              /* bool: a sustained beat (see docs/metrics.md) */
+    double period;            /* mean period of the averaged beats (tau_d), phase-signal crossings */
+    double frequency;         /* 1/period (1/tau_d) */
+    double vsl_per_beat;      /* straight-line displacement of X0 per beat (L) */
+    double vap_per_beat;      /* path length of the one-period moving average of X0, per beat (L) */
+    double yaw;               /* head-angle amplitude, half peak-to-peak per beat (rad) */
+    double lateral_amplitude; /* X0 half peak-to-peak normal to the beat's net displacement (L) */
+    double amplitude;         /* tip half peak-to-peak across the head axis, body frame (L) */
+    double wavenumber;        /* waves per L, > 0 for waves travelling base to tip */
+    double *mean_abs_curvature; /* [n_curvature] time-averaged |kappa| at s_j = j/Q, j = 0..Q
+                                   (model.md 0 D10 for the ends); owned */
+    size_t n_curvature;       /* Q + 1 */
+    int beat_class;           /* arch_beat_class */
+    double periodicity_residual; /* max body-frame shape difference between consecutive averaged
+                                    beats at equal phase (rad) */
+    double period_change;     /* max relative period change between consecutive averaged beats */
+    size_t beats_simulated;   /* complete beats in the record */
+    size_t beats_averaged;    /* N: beats the metrics average over (<= stable_beats) */
+    int stop_reason;          /* arch_stop_reason, as passed in */
+    double t_begin, t_end;    /* the averaged window [first, last crossing] (tau_d); NaN if none */
+} arch_metrics;
+
+void arch_metrics_init(arch_metrics *m);
+void arch_metrics_fini(arch_metrics *m); /* accepts NULL */
+/* Compute the metrics of s (borrowed) over its final min(stable_beats, beats found) beats, with
+ * opts (NULL = defaults) and the run's stop reason (recorded; no_beat forces beating = 0).
+ * Returns ARCH_OK, ARCH_EINVAL (fewer than 2 samples, Q < 2, bad opts) or ARCH_ENOMEM;
+ * *out is reset on every call. */
+arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *opts,
+                                 arch_stop_reason stop, arch_metrics *out, arch_error *err);
+
+/* Growable byte buffer, caller-owned. data is NUL-terminated whenever non-NULL; len excludes the
+ * NUL. Writers append; arch_buf_reset empties it keeping the memory. */
+typedef struct {
+    char *data;
+    size_t len, cap;
+} arch_buf;
+
+void arch_buf_init(arch_buf *b);
+void arch_buf_fini(arch_buf *b); /* accepts NULL */
+void arch_buf_reset(arch_buf *b);
+
+/* Standalone SVG 1.1 pictures appended to out. s and m are borrowed; m must come from
+ * arch_metrics_compute on the same s. Each returns ARCH_OK, ARCH_EINVAL (no samples) or
+ * ARCH_ENOMEM (out keeps what was written before the call).
+ *   waveform:    body-frame shapes over the final beat (paper Fig. 1b)
+ *   track:       path of X0 with the final flagellum (Fig. 1d)
+ *   limit_cycle: m against kappa over the final beat at s = 0.1 ... 0.9 (Fig. 1c)
+ *   kymograph:   kappa(s, t), diverging colours, over the final beats or the whole record */
+arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                              arch_error *err);
+arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                           arch_error *err);
+arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                                 arch_error *err);
+arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                               arch_error *err);
+
+/* CSV tables (header row, comma-separated, '\n' line ends, empty cell = not defined), appended:
+ *   waveform:  t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless; one row per sample per
+ *              joint j = 0..Q (n (Q + 1) rows)
+ *   curvature: s_L,mean_abs_kappa_per_L; n_curvature rows
+ *   metrics:   one row, one column per scalar metric (names in docs/metrics.md)
+ * Return ARCH_OK, ARCH_EINVAL (no samples / no profile) or ARCH_ENOMEM. */
+arch_status arch_csv_waveform(const arch_samples *s, arch_buf *out, arch_error *err);
+arch_status arch_csv_curvature(const arch_metrics *m, arch_buf *out, arch_error *err);
+arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *err);
+/* ============================ end of Analysis: beat detection, metrics, pictures ========== */
 
 #ifdef __cplusplus
 }

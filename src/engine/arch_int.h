@@ -60,3 +60,81 @@ void arch_gemm(int ta, int tb, size_t m, size_t n, size_t k, double alpha, const
                size_t lda, const double *B, size_t ldb, double beta, double *C, size_t ldc);
 
 #endif
+
+/* ---- model.c: the elastohydrodynamic system (model.md 2, 5, 7.3) -------------------------- */
+typedef struct {
+    double max_force_imbalance;  /* max |total hydrodynamic force| seen at an RHS */
+    double max_moment_imbalance; /* max |total z-moment about X0| */
+    double min_dist_flag;        /* min distance between non-neighbouring flagellum points */
+    double min_dist_head;        /* min distance from a flagellum midpoint (s > delta) to the head */
+    double last_force_imbalance; /* the same at the last RHS */
+    double last_moment_imbalance;
+    double anorm;                /* 1-norm of the reduced system at the last factorisation */
+    int contact;                 /* 1 if repulsion acted at the last RHS */
+    int last_fail;               /* reason of the last recoverable RHS failure (ARCH_ESINGULAR,
+                                  * ARCH_ENONFINITE) or ARCH_OK */
+} arch_model_diag;
+
+typedef struct {
+    /* sizes and constants */
+    size_t Q, P, J_ell, nz, n, nh;
+    double ds, S4, M, kappa_c;
+    double eps_f, eps_h;
+    int active, has_head, repulsion;
+    double rep_A, rep_B, rep_cut;
+    size_t rep_excl;       /* exclusion window in whole segments */
+    double rep_w;          /* head repulsion weight per quadrature point */
+    double head_reach;     /* max semi-axis, for the head repulsion early-out */
+    double head_centre[2]; /* body-frame head centre */
+    double *E;             /* [Q+1] stiffness at joints 1..Q+1 */
+    double *wI;            /* [(Q-1) x P] I_j = sum_p wI[(j-2) + p] m_p (column-major) */
+    /* head constants (body frame) */
+    arch_head_geom head;
+    double *H;             /* [nh x nh] LU of S_hh */
+    int *Hpiv;
+    double *GK;            /* [nh x 3] S_hh^{-1} K_h */
+    double *crow;          /* [3 x nh] rows C_x, C_y, L_h (force and moment of the strengths) */
+    double CG[9];          /* [3 x 3] crow GK, column-major */
+    /* workspaces, allocated once */
+    double *jx, *jy, *mx, *my, *alpha;
+    double *xmid3;         /* [3 Q] midpoints as 3-vectors */
+    double *Dhf;           /* [nh x 2Q], becomes W = S_hh^{-1} D_hf */
+    double *Sfh;           /* [2Q x nh] */
+    double *SG;            /* [2Q x 3] Sfh GK */
+    double *CW;            /* [3 x 2Q] crow W */
+    double *A;             /* [n x n] reduced system, then its LU */
+    int *piv;
+    double *u;             /* [n] solution / right-hand side */
+    double *frep;          /* [2Q] repulsion force per length at midpoints */
+    double *brep;          /* repulsion moments, and a copy for the Jacobian */
+    double *brep2;
+    double *Bj;            /* [n x (Q+P)] Jacobian right-hand sides */
+    double *gvec;          /* [nh] head strengths (diagnostics) */
+    double *zfact;         /* [nz] state whose LU A holds */
+    int fact_valid;
+    double *work;          /* [4n] dgecon */
+    int *iwork;            /* [n] */
+    arch_model_diag diag;
+    arch_cost *cost;       /* borrowed: statistics accumulate here */
+    arch_error *err;       /* borrowed: where callbacks write the reason for failing */
+} arch_model;
+
+arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cost, arch_error *err);
+void arch_model_fini(arch_model *mo);
+/* zdot = F(z). Returns 0, >0 (recoverable: singular system or non-finite), <0 fatal. */
+int arch_model_rhs(arch_model *mo, const double *z, double *zdot);
+/* Structured Jacobian (model.md 7.3) at z into J (column-major nz x nz). Same return codes. */
+int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj);
+/* Initial state z0[nz] for the scene (model.md 0 D9). */
+arch_status arch_model_initial_state(const arch_model *mo, const arch_scene *sc, double *z0,
+                                     arch_error *err);
+/* Joint positions in the lab frame from a state. x, y have Q+1 entries. */
+void arch_model_positions(const arch_model *mo, const double *z, double *x, double *y);
+/* Reciprocal 1-norm condition estimate (dgecon) of the last factorised reduced system. */
+double arch_model_rcond(arch_model *mo);
+/* Monotonic wall clock in seconds (C11 timespec_get). */
+double arch_wall_clock(void);
+/* Stiffness E(s) of the scene (model.md 1). */
+double arch_stiffness_at(const arch_scene *sc, double s);
+/* ARCH rate law at one node (model.md 1, 2.6): sgn(0) = 0, H(0) = 0. */
+double arch_law_rate(double m, double kappa, double kappa_c);

@@ -1,8 +1,10 @@
 /* errors.c — the engine's error vocabulary, generated from ARCH_STATUS_TABLE in arch.h. */
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 #include "arch.h"
+#include "arch_int.h"
 
 static const char *const messages[] = {
 #define ARCH_X_MSG(name, slug, msg) msg,
@@ -47,4 +49,12 @@ const char *arch_version(void)
 int arch_model_version(void)
 {
     return ARCH_MODEL_VERSION;
+}
+
+double arch_wall_clock(void)
+{
+    struct timespec ts;
+    if (timespec_get(&ts, TIME_UTC) != TIME_UTC)
+        return 0.0;
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }

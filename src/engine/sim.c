@@ -1,14 +1,120 @@
-/* sim.c — run driver (work in progress: the integrator lands in the next commits). */
+/*
+ * sim.c — the run driver: CVODE (BDF, Newton with the structured Jacobian of model.c) from
+ * t = 0 to run.t_end, samples every output_dt, progress, cancellation, budgets and named
+ * failures with the partial result kept.
+ *
+ * DESIGN. CVODE is stepped one step at a time (CV_ONE_STEP with a stop time), so that after
+ * every accepted step the driver can emit the samples the step passed (by CVODE's dense output,
+ * CVodeGetDky), check the state for NaN/Inf, honour the wall-clock and step budgets and ask the
+ * caller's progress callback whether to go on. Each arch_sim owns its SUNContext. SUNDIALS'
+ * error messages are captured by our handler into the run's error record, never printed.
+ */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
 
 #include "arch.h"
 #include "arch_int.h"
 
 struct arch_sim {
     arch_scene scene;
+    arch_model model;
+    arch_cost cost;
+    arch_error cb_err;   /* written by callbacks and the SUNDIALS error handler */
+    SUNContext ctx;
+    void *cvode;
+    N_Vector y, ytmp;
+    SUNMatrix J;
+    SUNLinearSolver LS;
+    double *xbuf, *ybuf; /* Q+1 positions for samples */
+    int ran;
 };
+
+/* CVODE's flag name into buf (CVodeGetReturnFlagName returns a malloc'ed string). */
+static const char *flag_name(int flag, char *buf, size_t len)
+{
+    char *name = CVodeGetReturnFlagName(flag);
+    snprintf(buf, len, "%s", name ? name : "CV_UNKNOWN");
+    free(name);
+    return buf;
+}
+
+/* ---- CVODE callbacks: 0 ok, > 0 recoverable, < 0 fatal ------------------------------------ */
+static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *ud)
+{
+    arch_sim *sim = ud;
+    (void)t;
+    return arch_model_rhs(&sim->model, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+}
+
+static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud, N_Vector t1,
+                  N_Vector t2, N_Vector t3)
+{
+    arch_sim *sim = ud;
+    (void)t, (void)fy, (void)t1, (void)t2, (void)t3;
+    return arch_model_jac(&sim->model, N_VGetArrayPointer(y), SUNDenseMatrix_Data(J),
+                          (size_t)SUNDenseMatrix_Rows(J));
+}
+
+/* Error weights w_i = 1/(rtol min(|y_i|, 1) + atol) (model.md 0 D6). */
+static int cv_ewt(N_Vector y, N_Vector w, void *ud)
+{
+    arch_sim *sim = ud;
+    const double rt = sim->scene.numerics.rtol, at = sim->scene.numerics.atol;
+    const double *yy = N_VGetArrayPointer(y);
+    double *ww = N_VGetArrayPointer(w);
+    for (size_t i = 0; i < sim->model.nz; ++i)
+        ww[i] = 1.0 / (rt * fmin(fabs(yy[i]), 1.0) + at);
+    return 0;
+}
+
+static void cv_err_handler(int code, const char *module, const char *function, char *msg, void *ud)
+{
+    arch_sim *sim = ud;
+    sim->cb_err.foreign = code;
+    snprintf(sim->cb_err.message, sizeof sim->cb_err.message, "%s:%s: %s", module ? module : "",
+             function ? function : "", msg ? msg : "");
+}
+
+void arch_sim_destroy(arch_sim *sim)
+{
+    if (!sim)
+        return;
+    if (sim->cvode)
+        CVodeFree(&sim->cvode);
+    if (sim->LS)
+        SUNLinSolFree(sim->LS);
+    if (sim->J)
+        SUNMatDestroy(sim->J);
+    if (sim->y)
+        N_VDestroy(sim->y);
+    if (sim->ytmp)
+        N_VDestroy(sim->ytmp);
+    if (sim->ctx)
+        SUNContext_Free(&sim->ctx);
+    arch_model_fini(&sim->model);
+    arch_scene_fini(&sim->scene);
+    free(sim->xbuf);
+    free(sim->ybuf);
+    free(sim);
+}
+
+static arch_status set_err(arch_error *err, arch_status code, int foreign, const char *msg)
+{
+    if (err) {
+        err->code = code;
+        err->foreign = foreign;
+        snprintf(err->message, sizeof err->message, "%s", msg);
+    }
+    return code;
+}
 
 arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *err)
 {
@@ -16,27 +122,266 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     arch_status rc = arch_scene_validate(sc, err);
     if (rc != ARCH_OK)
         return rc;
-    if (err) {
-        err->code = ARCH_EINTERNAL;
-        snprintf(err->message, sizeof err->message, "integrator not yet built");
+    arch_sim *sim = calloc(1, sizeof *sim);
+    if (!sim)
+        return set_err(err, ARCH_ENOMEM, 0, "cannot allocate the simulation");
+    arch_error_clear(&sim->cb_err);
+    rc = arch_scene_copy(&sim->scene, sc);
+    if (rc != ARCH_OK) {
+        free(sim);
+        return set_err(err, rc, 0, "cannot copy the scene");
     }
-    return ARCH_EINTERNAL;
+    const double t0 = arch_wall_clock();
+    rc = arch_model_init(&sim->model, &sim->scene, &sim->cost, &sim->cb_err);
+    if (rc != ARCH_OK) {
+        if (err) {
+            *err = sim->cb_err;
+            err->code = rc;
+        }
+        arch_sim_destroy(sim);
+        return rc;
+    }
+    sim->cost.wall_setup = arch_wall_clock() - t0;
+    const size_t nz = sim->model.nz, Q = sim->model.Q;
+    sim->xbuf = malloc((Q + 1) * sizeof(double));
+    sim->ybuf = malloc((Q + 1) * sizeof(double));
+    if (!sim->xbuf || !sim->ybuf || SUNContext_Create(NULL, &sim->ctx) != 0) {
+        arch_sim_destroy(sim);
+        return set_err(err, ARCH_ENOMEM, 0, "cannot create the SUNDIALS context");
+    }
+    sim->y = N_VNew_Serial((sunindextype)nz, sim->ctx);
+    sim->ytmp = N_VNew_Serial((sunindextype)nz, sim->ctx);
+    sim->J = SUNDenseMatrix((sunindextype)nz, (sunindextype)nz, sim->ctx);
+    sim->cvode = CVodeCreate(CV_BDF, sim->ctx);
+    if (!sim->y || !sim->ytmp || !sim->J || !sim->cvode) {
+        arch_sim_destroy(sim);
+        return set_err(err, ARCH_ENOMEM, 0, "cannot allocate the CVODE workspaces");
+    }
+    sim->LS = SUNLinSol_Dense(sim->y, sim->J, sim->ctx);
+    rc = arch_model_initial_state(&sim->model, &sim->scene, N_VGetArrayPointer(sim->y), err);
+    if (rc != ARCH_OK || !sim->LS) {
+        arch_sim_destroy(sim);
+        return rc != ARCH_OK ? rc : set_err(err, ARCH_ENOMEM, 0, "cannot create the linear solver");
+    }
+    void *cv = sim->cvode;
+    int flag = CVodeSetErrHandlerFn(cv, cv_err_handler, sim);
+    flag = flag ? flag : CVodeInit(cv, cv_rhs, 0.0, sim->y);
+    flag = flag ? flag : CVodeSetUserData(cv, sim);
+    flag = flag ? flag : CVodeWFtolerances(cv, cv_ewt);
+    flag = flag ? flag : CVodeSetLinearSolver(cv, sim->LS, sim->J);
+    if (!flag && sim->scene.numerics.jacobian == ARCH_JACOBIAN_STRUCTURED)
+        flag = CVodeSetJacFn(cv, cv_jac);
+    flag = flag ? flag : CVodeSetMaxOrd(cv, (int)sim->scene.numerics.max_order);
+    flag = flag ? flag : CVodeSetStopTime(cv, sim->scene.run.t_end);
+    /* The RHS is discontinuous at every switch of the ARCH law (model.md 4.1, 7.3 item 7):
+     * tolerate many error-test and convergence failures before giving up on a step. */
+    flag = flag ? flag : CVodeSetMaxErrTestFails(cv, 50);
+    flag = flag ? flag : CVodeSetMaxConvFails(cv, 50);
+    flag = flag ? flag : CVodeSetMaxNumSteps(cv, 1000000);
+    if (flag) {
+        char msg[160], nb[32];
+        snprintf(msg, sizeof msg, "CVODE set-up failed: %s", flag_name(flag, nb, sizeof nb));
+        arch_sim_destroy(sim);
+        return set_err(err, ARCH_ECVODE, flag, msg);
+    }
+    *out = sim;
+    return ARCH_OK;
 }
 
-void arch_sim_destroy(arch_sim *sim)
+/* ---- samples ---------------------------------------------------------------------------- */
+static arch_status samples_reserve(arch_samples *s, size_t Q, size_t cap)
 {
-    if (!sim)
-        return;
-    arch_scene_fini(&sim->scene);
-    free(sim);
+    if (cap <= s->cap)
+        return ARCH_OK;
+    struct { double **p; size_t per; } arr[] = {
+        {&s->t, 1},     {&s->x0, 1},        {&s->y0, 1},        {&s->phi, 1},    {&s->theta, Q},
+        {&s->m, Q - 1}, {&s->kappa, Q - 1}, {&s->x, Q + 1},     {&s->y, Q + 1},
+    };
+    for (size_t i = 0; i < sizeof arr / sizeof arr[0]; ++i) {
+        double *p = realloc(*arr[i].p, cap * arr[i].per * sizeof(double));
+        if (!p)
+            return ARCH_ENOMEM;
+        *arr[i].p = p;
+    }
+    s->cap = cap;
+    return ARCH_OK;
+}
+
+static arch_status store_sample(arch_sim *sim, arch_samples *s, double t, const double *z)
+{
+    const arch_model *mo = &sim->model;
+    const size_t Q = mo->Q;
+    if (s->n == s->cap) {
+        arch_status rc = samples_reserve(s, Q, s->cap ? 2 * s->cap : 64);
+        if (rc != ARCH_OK)
+            return rc;
+    }
+    const size_t i = s->n;
+    s->t[i] = t;
+    s->x0[i] = z[0];
+    s->y0[i] = z[1];
+    s->phi[i] = z[2];
+    memcpy(s->theta + i * Q, z + 2, Q * sizeof(double));
+    for (size_t j = 2; j <= Q; ++j) {
+        s->kappa[i * (Q - 1) + j - 2] = (z[2 + j - 1] - z[2 + j - 2]) * (double)Q;
+        s->m[i * (Q - 1) + j - 2] = (j - 2 < mo->P) ? z[2 + Q + j - 2] : 0.0;
+    }
+    arch_model_positions(mo, z, s->x + i * (Q + 1), s->y + i * (Q + 1));
+    s->n++;
+    return ARCH_OK;
+}
+
+static int finite_vec(const double *v, size_t n)
+{
+    for (size_t i = 0; i < n; ++i)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+/* Map a CVODE failure to our vocabulary; prefer the reason our callbacks recorded. */
+static arch_status cvode_failure(arch_sim *sim, int flag, double t, arch_error *e)
+{
+    arch_status code = ARCH_ECVODE;
+    const int why = sim->model.diag.last_fail;
+    if ((flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_UNREC_RHSFUNC_ERR ||
+         flag == CV_FIRST_RHSFUNC_ERR || flag == CV_LSETUP_FAIL || flag == CV_CONV_FAILURE) &&
+        (why == ARCH_ESINGULAR || why == ARCH_ENONFINITE))
+        code = (arch_status)why;
+    e->code = code;
+    e->foreign = flag;
+    e->t = t;
+    char detail[sizeof e->message];
+    snprintf(detail, sizeof detail, "%s", sim->cb_err.message);
+    char nb[32];
+    snprintf(e->message, sizeof e->message, "%s at t = %.6g%s%s%s", flag_name(flag, nb, sizeof nb), t,
+             code == ARCH_ECVODE ? "" : " (", code == ARCH_ECVODE ? "" : arch_strerror(code),
+             code == ARCH_ECVODE ? "" : ")");
+    if (detail[0]) {
+        size_t len = strlen(e->message);
+        snprintf(e->message + len, sizeof e->message - len, ": %s", detail);
+    }
+    return code;
+}
+
+static void collect_stats(arch_sim *sim, arch_result *res)
+{
+    long v = 0;
+    sunrealtype h = 0;
+    void *cv = sim->cvode;
+    if (CVodeGetNumSteps(cv, &v) == CV_SUCCESS)
+        sim->cost.steps = v;
+    if (CVodeGetNumErrTestFails(cv, &v) == CV_SUCCESS)
+        sim->cost.err_test_fails = v;
+    if (CVodeGetNumNonlinSolvConvFails(cv, &v) == CV_SUCCESS)
+        sim->cost.nonlin_conv_fails = v;
+    if (CVodeGetNumNonlinSolvIters(cv, &v) == CV_SUCCESS)
+        sim->cost.nonlin_iters = v;
+    if (CVodeGetLastStep(cv, &h) == CV_SUCCESS)
+        sim->cost.last_step = h;
+    res->cost = sim->cost;
+    const arch_model_diag *d = &sim->model.diag;
+    res->diag.max_force_imbalance = d->max_force_imbalance;
+    res->diag.max_moment_imbalance = d->max_moment_imbalance;
+    res->diag.min_dist_flag = d->min_dist_flag;
+    res->diag.min_dist_head = sim->model.has_head ? d->min_dist_head : INFINITY;
+    res->diag.rcond = arch_model_rcond(&sim->model);
 }
 
 arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *res)
 {
-    (void)sim;
-    (void)cb;
-    res->status = ARCH_EINTERNAL;
-    return ARCH_EINTERNAL;
+    const double wall0 = arch_wall_clock();
+    arch_error *e = &res->error;
+    arch_error_clear(e);
+    if (sim->ran) {
+        res->status = set_err(e, ARCH_EINVAL, 0, "arch_sim_run: a simulation runs only once");
+        return res->status;
+    }
+    sim->ran = 1;
+    const arch_run_opts *ro = &sim->scene.run;
+    const size_t Q = sim->model.Q, nz = sim->model.nz;
+    arch_samples *s = &res->samples;
+    s->Q = Q;
+    s->n_m = sim->model.P;
+    const size_t nout = (size_t)floor(ro->t_end / ro->output_dt * (1.0 + 1e-12)) + 1;
+    arch_status rc = samples_reserve(s, Q, nout + 1);
+    double *z = N_VGetArrayPointer(sim->y);
+    if (rc == ARCH_OK)
+        rc = store_sample(sim, s, 0.0, z);
+    if (rc != ARCH_OK) {
+        res->status = set_err(e, rc, 0, "cannot allocate the sample buffers");
+        return rc;
+    }
+    size_t next = 1;
+    double t = 0.0, last_cb = wall0;
+    while (t < ro->t_end) {
+        const int flag = CVode(sim->cvode, ro->t_end, sim->y, &t, CV_ONE_STEP);
+        if (flag < 0) {
+            rc = cvode_failure(sim, flag, t, e);
+            break;
+        }
+        if (!finite_vec(z, nz)) {
+            rc = set_err(e, ARCH_ENONFINITE, 0, "non-finite state after an accepted step");
+            e->t = t;
+            break;
+        }
+        /* Samples passed by this step, from CVODE's interpolant. */
+        while (next < nout && (double)next * ro->output_dt <= t * (1.0 + 1e-13)) {
+            const double tout = (double)next * ro->output_dt;
+            double *zo = N_VGetArrayPointer(sim->ytmp);
+            if (CVodeGetDky(sim->cvode, tout, 0, sim->ytmp) != CV_SUCCESS)
+                memcpy(zo, z, nz * sizeof(double));
+            if (!finite_vec(zo, nz)) {
+                rc = set_err(e, ARCH_ENONFINITE, 0, "non-finite interpolated state at an output time");
+                e->t = tout;
+                break;
+            }
+            rc = store_sample(sim, s, tout, zo);
+            if (rc != ARCH_OK) {
+                set_err(e, rc, 0, "cannot grow the sample buffers");
+                break;
+            }
+            ++next;
+        }
+        if (rc != ARCH_OK)
+            break;
+        long nst = 0;
+        CVodeGetNumSteps(sim->cvode, &nst);
+        const double wall = arch_wall_clock();
+        if (ro->wall_budget > 0.0 && wall - wall0 > ro->wall_budget) {
+            char msg[128];
+            snprintf(msg, sizeof msg, "wall-clock budget of %g s spent at t = %.6g", ro->wall_budget, t);
+            rc = set_err(e, ARCH_EWALL, 0, msg);
+            e->t = t;
+            break;
+        }
+        if (ro->max_steps > 0 && (size_t)nst >= ro->max_steps && t < ro->t_end) {
+            char msg[128];
+            snprintf(msg, sizeof msg, "step budget of %zu steps spent at t = %.6g", ro->max_steps, t);
+            rc = set_err(e, ARCH_ESTEPS, 0, msg);
+            e->t = t;
+            break;
+        }
+        if (cb && cb->progress && (wall - last_cb >= cb->progress_interval || t >= ro->t_end)) {
+            last_cb = wall;
+            const arch_progress p = {t, ro->t_end, nst, wall - wall0};
+            if (cb->progress(cb->user, &p) != 0) {
+                rc = set_err(e, ARCH_ECANCELED, 0, "canceled by the caller");
+                e->t = t;
+                break;
+            }
+        }
+    }
+    res->t_final = t;
+    res->n_state = nz;
+    res->z_final = malloc(nz * sizeof(double));
+    if (res->z_final)
+        memcpy(res->z_final, z, nz * sizeof(double));
+    collect_stats(sim, res);
+    res->cost.wall = arch_wall_clock() - wall0 + sim->cost.wall_setup;
+    res->status = rc;
+    e->code = rc;
+    return rc;
 }
 
 void arch_result_init(arch_result *res)
@@ -69,6 +414,7 @@ arch_status arch_run(const arch_scene *sc, const arch_callbacks *cb, arch_result
     arch_status rc = arch_sim_create(sc, &sim, &res->error);
     if (rc != ARCH_OK) {
         res->status = rc;
+        res->error.code = rc;
         return rc;
     }
     rc = arch_sim_run(sim, cb, res);
