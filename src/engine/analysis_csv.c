@@ -1,0 +1,103 @@
+/*
+ * analysis_csv.c — the sampled waveform and the metrics as CSV text (arch.h, "Analysis").
+ *
+ * DESIGN. Tidy tables that pandas.read_csv and MATLAB readtable open without options: one header
+ * row of plain identifiers whose suffix names the unit (t_tau_d, s_L, kappa_per_L), commas, '\n'
+ * line ends, numbers in %.10g, an empty cell where a value is not defined (both tools read it
+ * as NaN), text values (class, stop reason) as bare lower-case words.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "analysis_int.h"
+
+/* A number or an empty cell, followed by sep. */
+static arch_status cell(arch_buf *b, double v, char sep)
+{
+    if (!isfinite(v))
+        return arch_buf_append(b, &sep, 1);
+    return arch_buf_printf(b, "%.10g%c", v, sep);
+}
+
+arch_status arch_csv_waveform(const arch_samples *s, arch_buf *out, arch_error *err)
+{
+    if (!s || !out || s->n < 1 || s->Q < 2 || !s->t || !s->theta || !s->kappa || !s->x || !s->y)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to export");
+    size_t Q = s->Q, np = Q + 1;
+    size_t len0 = out->len;
+    arch_status rc =
+        arch_buf_printf(out, "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n");
+    for (size_t i = 0; i < s->n && rc == ARCH_OK; ++i) {
+        const double *th = s->theta + i * Q, *kr = s->kappa + i * (Q - 1);
+        const double *mr = s->m ? s->m + i * (Q - 1) : NULL;
+        for (size_t j = 0; j < np && rc == ARCH_OK; ++j) {
+            /* Joint j (0-based, s = j/Q): theta is the mean of the two adjacent segments (one at
+             * the ends); kappa and m follow model.md 0 D10 (v(0) := v_2, v(1) := 0). */
+            double theta = j == 0 ? th[0] : j == Q ? th[Q - 1] : 0.5 * (th[j - 1] + th[j]);
+            double kap = arch_an_profile(kr, Q, (double)j);
+            double mm = mr ? arch_an_profile(mr, Q, (double)j) : NAN;
+            rc = arch_buf_printf(out, "%.10g,%.10g,%.10g,%.10g,", s->t[i], (double)j / (double)Q,
+                                 s->x[i * np + j], s->y[i * np + j]);
+            if (rc == ARCH_OK)
+                rc = cell(out, theta, ',');
+            if (rc == ARCH_OK)
+                rc = cell(out, kap, ',');
+            if (rc == ARCH_OK)
+                rc = cell(out, mm, '\n');
+        }
+    }
+    if (rc != ARCH_OK) {
+        out->len = len0;
+        if (out->data)
+            out->data[len0] = '\0';
+        return arch_an_fail(err, rc, "", "could not write the waveform CSV");
+    }
+    return ARCH_OK;
+}
+
+arch_status arch_csv_curvature(const arch_metrics *m, arch_buf *out, arch_error *err)
+{
+    if (!m || !out || !m->mean_abs_curvature || m->n_curvature < 2)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no curvature profile to export");
+    size_t Q = m->n_curvature - 1;
+    arch_status rc = arch_buf_printf(out, "s_L,mean_abs_kappa_per_L\n");
+    for (size_t j = 0; j <= Q && rc == ARCH_OK; ++j) {
+        rc = cell(out, (double)j / (double)Q, ',');
+        if (rc == ARCH_OK)
+            rc = cell(out, m->mean_abs_curvature[j], '\n');
+    }
+    if (rc != ARCH_OK)
+        return arch_an_fail(err, rc, "", "could not write the curvature CSV");
+    return ARCH_OK;
+}
+
+arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *err)
+{
+    if (!m || !out)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no metrics to export");
+    arch_status rc = arch_buf_printf(
+        out, "beating,beat_class,stop_reason,period_tau_d,frequency_per_tau_d,"
+             "vsl_per_beat_L,vap_per_beat_L,yaw_rad,lateral_amplitude_L,amplitude_L,"
+             "wavenumber_per_L,periodicity_residual_rad,period_change,beats_simulated,"
+             "beats_averaged,t_begin_tau_d,t_end_tau_d\n");
+    if (rc == ARCH_OK)
+        rc = arch_buf_printf(out, "%d,%s,%s,", m->beating ? 1 : 0,
+                             arch_beat_class_name((arch_beat_class)m->beat_class),
+                             arch_stop_reason_name((arch_stop_reason)m->stop_reason));
+    const double v[] = {m->period,       m->frequency,         m->vsl_per_beat,
+                        m->vap_per_beat, m->yaw,               m->lateral_amplitude,
+                        m->amplitude,    m->wavenumber,        m->periodicity_residual,
+                        m->period_change};
+    for (size_t k = 0; k < sizeof v / sizeof v[0] && rc == ARCH_OK; ++k)
+        rc = cell(out, v[k], ',');
+    if (rc == ARCH_OK)
+        rc = arch_buf_printf(out, "%zu,%zu,", m->beats_simulated, m->beats_averaged);
+    if (rc == ARCH_OK)
+        rc = cell(out, m->t_begin, ',');
+    if (rc == ARCH_OK)
+        rc = cell(out, m->t_end, '\n');
+    if (rc != ARCH_OK)
+        return arch_an_fail(err, rc, "", "could not write the metrics CSV");
+    return ARCH_OK;
+}

@@ -1,0 +1,587 @@
+/*
+ * analysis_svg.c — the four pictures of a run as standalone SVG 1.1 text (arch.h, "Analysis"),
+ * and the arch_buf they are written into.
+ *
+ * DESIGN. Each picture is a fixed-size canvas with one plot area: a frame maps data to pixels
+ * (y up), axes get "nice" ticks (1, 2, 5 x 10^k) with %g labels, shapes use equal aspect. Only
+ * basic elements are used (svg, g, rect, line, polyline, circle, text) so that any viewer and a
+ * simple XML checker accept the output. Colours: a viridis-like sequential map for phase and
+ * arclength, a blue-white-red diverging map for the sign of curvature. Pixel sizes, margins and
+ * point caps below are layout choices, not model constants.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "analysis_int.h"
+
+#define CANVAS_W 640.0
+#define CANVAS_H 480.0
+#define MARGIN_L 72.0
+#define MARGIN_R 24.0
+#define MARGIN_R_BAR 96.0 /* room for a colour bar */
+#define MARGIN_T 40.0
+#define MARGIN_B 56.0
+#define MAX_TRACK_POINTS 4000 /* the X0 track is thinned to at most this many vertices */
+#define MAX_KYMO_COLUMNS 400  /* kymograph columns (time) */
+#define N_WAVEFORM_SHAPES 12  /* shapes drawn over one beat */
+#define N_CYCLE_CURVES 9      /* m-kappa loops at s = 0.1 ... 0.9 */
+
+/* ---- arch_buf ----------------------------------------------------------------------------- */
+
+void arch_buf_init(arch_buf *b)
+{
+    if (b)
+        memset(b, 0, sizeof *b);
+}
+
+void arch_buf_fini(arch_buf *b)
+{
+    if (!b)
+        return;
+    free(b->data);
+    memset(b, 0, sizeof *b);
+}
+
+void arch_buf_reset(arch_buf *b)
+{
+    if (!b)
+        return;
+    b->len = 0;
+    if (b->data)
+        b->data[0] = '\0';
+}
+
+static arch_status buf_reserve(arch_buf *b, size_t extra)
+{
+    if (b->len + extra + 1 <= b->cap)
+        return ARCH_OK;
+    size_t cap = b->cap ? b->cap : 4096;
+    while (cap < b->len + extra + 1)
+        cap *= 2;
+    char *p = realloc(b->data, cap);
+    if (!p)
+        return ARCH_ENOMEM;
+    b->data = p;
+    b->cap = cap;
+    return ARCH_OK;
+}
+
+arch_status arch_buf_append(arch_buf *b, const char *text, size_t len)
+{
+    if (buf_reserve(b, len) != ARCH_OK)
+        return ARCH_ENOMEM;
+    memcpy(b->data + b->len, text, len);
+    b->len += len;
+    b->data[b->len] = '\0';
+    return ARCH_OK;
+}
+
+arch_status arch_buf_printf(arch_buf *b, const char *fmt, ...)
+{
+    char small[256];
+    va_list ap;
+    va_start(ap, fmt);
+    int k = vsnprintf(small, sizeof small, fmt, ap);
+    va_end(ap);
+    if (k < 0)
+        return ARCH_EINTERNAL;
+    if ((size_t)k < sizeof small)
+        return arch_buf_append(b, small, (size_t)k);
+    if (buf_reserve(b, (size_t)k) != ARCH_OK)
+        return ARCH_ENOMEM;
+    va_start(ap, fmt);
+    vsnprintf(b->data + b->len, (size_t)k + 1, fmt, ap);
+    va_end(ap);
+    b->len += (size_t)k;
+    return ARCH_OK;
+}
+
+/* ---- drawing context ---------------------------------------------------------------------- */
+
+/* A picture being written: the buffer, the first error, the frame of the plot area. */
+typedef struct {
+    arch_buf *b;
+    arch_status rc;
+    double x0, x1, y0, y1; /* data range */
+    double L, T, W, H;     /* plot area in pixels */
+} pic;
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+static void put(pic *p, const char *fmt, ...)
+{
+    if (p->rc != ARCH_OK)
+        return;
+    char small[512];
+    va_list ap;
+    va_start(ap, fmt);
+    int k = vsnprintf(small, sizeof small, fmt, ap);
+    va_end(ap);
+    if (k < 0 || (size_t)k >= sizeof small) {
+        p->rc = ARCH_EINTERNAL; /* every fragment written here is short */
+        return;
+    }
+    p->rc = arch_buf_append(p->b, small, (size_t)k);
+}
+
+static double px(const pic *p, double x)
+{
+    return p->L + (x - p->x0) / (p->x1 - p->x0) * p->W;
+}
+
+static double py(const pic *p, double y)
+{
+    return p->T + p->H - (y - p->y0) / (p->y1 - p->y0) * p->H;
+}
+
+/* Pad a range by 5 % each side; widen a degenerate one. */
+static void pad_range(double *lo, double *hi)
+{
+    if (!(isfinite(*lo) && isfinite(*hi))) {
+        *lo = -1.0;
+        *hi = 1.0;
+        return;
+    }
+    double d = *hi - *lo;
+    if (!(d > 1e-12 * (fabs(*lo) + fabs(*hi)) && d > 1e-300)) {
+        double m = fabs(*lo) > 0.0 ? 0.1 * fabs(*lo) : 1.0;
+        *lo -= m;
+        *hi += m;
+        return;
+    }
+    *lo -= 0.05 * d;
+    *hi += 0.05 * d;
+}
+
+static void pic_begin(pic *p, arch_buf *b, double margin_r, const char *title)
+{
+    memset(p, 0, sizeof *p);
+    p->b = b;
+    p->L = MARGIN_L;
+    p->T = MARGIN_T;
+    p->W = CANVAS_W - MARGIN_L - margin_r;
+    p->H = CANVAS_H - MARGIN_T - MARGIN_B;
+    put(p,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"%.0f\" height=\"%.0f\" "
+        "viewBox=\"0 0 %.0f %.0f\" font-family=\"sans-serif\" font-size=\"12\">\n",
+        CANVAS_W, CANVAS_H, CANVAS_W, CANVAS_H);
+    put(p, "<rect x=\"0\" y=\"0\" width=\"%.0f\" height=\"%.0f\" fill=\"white\"/>\n", CANVAS_W,
+        CANVAS_H);
+    put(p, "<text x=\"%.1f\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">%s</text>\n",
+        CANVAS_W / 2.0, title);
+}
+
+/* Set the data range (padded); with equal set, widen one axis so one unit is as long in x as y. */
+static void pic_range(pic *p, double x0, double x1, double y0, double y1, int equal)
+{
+    pad_range(&x0, &x1);
+    pad_range(&y0, &y1);
+    if (equal) {
+        double sx = (x1 - x0) / p->W, sy = (y1 - y0) / p->H;
+        if (sx > sy) {
+            double c = 0.5 * (y0 + y1), h = 0.5 * sx * p->H;
+            y0 = c - h;
+            y1 = c + h;
+        } else {
+            double c = 0.5 * (x0 + x1), h = 0.5 * sy * p->W;
+            x0 = c - h;
+            x1 = c + h;
+        }
+    }
+    p->x0 = x0;
+    p->x1 = x1;
+    p->y0 = y0;
+    p->y1 = y1;
+}
+
+static double nice_step(double range)
+{
+    double raw = range / 6.0;
+    double e = pow(10.0, floor(log10(raw)));
+    double f = raw / e;
+    return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * e;
+}
+
+/* Frame, ticks with labels, axis titles. */
+static void pic_axes(pic *p, const char *xlabel, const char *ylabel)
+{
+    put(p,
+        "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"none\" "
+        "stroke=\"black\" stroke-width=\"1\"/>\n",
+        p->L, p->T, p->W, p->H);
+    put(p, "<g stroke=\"black\" stroke-width=\"1\">\n");
+    double st = nice_step(p->x1 - p->x0);
+    for (double v = ceil(p->x0 / st) * st; v <= p->x1 + 1e-9 * st; v += st) {
+        double x = px(p, v);
+        put(p, "<line x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\"/>\n", x, p->T + p->H, x,
+            p->T + p->H + 5.0);
+    }
+    double sy = nice_step(p->y1 - p->y0);
+    for (double v = ceil(p->y0 / sy) * sy; v <= p->y1 + 1e-9 * sy; v += sy) {
+        double y = py(p, v);
+        put(p, "<line x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\"/>\n", p->L - 5.0, y, p->L, y);
+    }
+    put(p, "</g>\n<g text-anchor=\"middle\">\n");
+    for (double v = ceil(p->x0 / st) * st; v <= p->x1 + 1e-9 * st; v += st)
+        put(p, "<text x=\"%.2f\" y=\"%.2f\">%g</text>\n", px(p, v), p->T + p->H + 19.0,
+            fabs(v) < 1e-9 * st ? 0.0 : v);
+    put(p, "</g>\n<g text-anchor=\"end\">\n");
+    for (double v = ceil(p->y0 / sy) * sy; v <= p->y1 + 1e-9 * sy; v += sy)
+        put(p, "<text x=\"%.2f\" y=\"%.2f\">%g</text>\n", p->L - 8.0, py(p, v) + 4.0,
+            fabs(v) < 1e-9 * sy ? 0.0 : v);
+    put(p, "</g>\n");
+    put(p, "<text x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\">%s</text>\n", p->L + p->W / 2.0,
+        CANVAS_H - 14.0, xlabel);
+    put(p,
+        "<text x=\"18\" y=\"%.2f\" text-anchor=\"middle\" transform=\"rotate(-90 18 %.2f)\">%s"
+        "</text>\n",
+        p->T + p->H / 2.0, p->T + p->H / 2.0, ylabel);
+}
+
+static arch_status pic_end(pic *p, arch_error *err)
+{
+    put(p, "</svg>\n");
+    if (p->rc != ARCH_OK)
+        return arch_an_fail(err, p->rc, "", "could not write the SVG");
+    return ARCH_OK;
+}
+
+/* Colour maps: control points interpolated linearly in RGB. */
+static void colour(const double (*cp)[3], size_t n, double v, char out[8])
+{
+    v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
+    double u = v * (double)(n - 1);
+    size_t k = (size_t)u;
+    if (k >= n - 1)
+        k = n - 2;
+    double w = u - (double)k;
+    int rgb[3];
+    for (int c = 0; c < 3; ++c)
+        rgb[c] = (int)lround((1.0 - w) * cp[k][c] + w * cp[k + 1][c]);
+    snprintf(out, 8, "#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
+}
+
+static void sequential(double v, char out[8])
+{
+    static const double cp[5][3] = {
+        {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+    colour(cp, 5, v, out);
+}
+
+/* v in [-1, 1]: blue (negative), white (0), red (positive). */
+static void diverging(double v, char out[8])
+{
+    static const double cp[5][3] = {
+        {33, 102, 172}, {146, 197, 222}, {247, 247, 247}, {244, 165, 130}, {178, 24, 43}};
+    colour(cp, 5, 0.5 * (v + 1.0), out);
+}
+
+/* Vertical colour bar at the right of the plot area with labels at the ends and the middle. */
+static void colour_bar(pic *p, int div, double lo, double hi, const char *label)
+{
+    double x = p->L + p->W + 16.0, w = 14.0;
+    const int steps = 64;
+    for (int k = 0; k < steps; ++k) {
+        char col[8];
+        double v = (k + 0.5) / steps;
+        if (div)
+            diverging(2.0 * v - 1.0, col);
+        else
+            sequential(v, col);
+        double y = p->T + p->H * (1.0 - (double)(k + 1) / steps);
+        put(p, "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"/>\n", x, y,
+            w, p->H / steps + 0.5, col);
+    }
+    put(p,
+        "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"none\" "
+        "stroke=\"black\"/>\n",
+        x, p->T, w, p->H);
+    put(p, "<text x=\"%.2f\" y=\"%.2f\">%.3g</text>\n", x + w + 4.0, p->T + 4.0, hi);
+    put(p, "<text x=\"%.2f\" y=\"%.2f\">%.3g</text>\n", x + w + 4.0, p->T + p->H / 2.0 + 4.0,
+        0.5 * (lo + hi));
+    put(p, "<text x=\"%.2f\" y=\"%.2f\">%.3g</text>\n", x + w + 4.0, p->T + p->H + 4.0, lo);
+    put(p, "<text x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\">%s</text>\n", x + w / 2.0,
+        p->T - 8.0, label);
+}
+
+/* ---- data helpers ------------------------------------------------------------------------- */
+
+static int samples_ok(const arch_samples *s)
+{
+    return s && s->n >= 1 && s->Q >= 2 && s->t && s->theta && s->kappa && s->x0 && s->y0;
+}
+
+/* The final beat [*ta, *tb] from the metrics; 0 when there is none. */
+static int final_beat(const arch_samples *s, const arch_metrics *m, double *ta, double *tb)
+{
+    if (!m || !isfinite(m->t_end) || !isfinite(m->period) || s->n < 2)
+        return 0;
+    *tb = m->t_end;
+    *ta = m->t_end - m->period;
+    if (*ta < s->t[0])
+        *ta = s->t[0];
+    return *tb > *ta;
+}
+
+/* theta row at time tq, linearly interpolated, into th[Q]. */
+static void theta_at(const arch_samples *s, double tq, double *th)
+{
+    size_t Q = s->Q;
+    if (s->n < 2) {
+        memcpy(th, s->theta, Q * sizeof *th);
+        return;
+    }
+    size_t a = arch_an_interval(s->t, s->n, tq);
+    double w = (tq - s->t[a]) / (s->t[a + 1] - s->t[a]);
+    w = w < 0.0 ? 0.0 : w > 1.0 ? 1.0 : w;
+    for (size_t k = 0; k < Q; ++k)
+        th[k] = (1.0 - w) * s->theta[a * Q + k] + w * s->theta[(a + 1) * Q + k];
+}
+
+/* Body-frame joint positions (X - X0 rotated by -theta_1) from a theta row: xy[2(Q+1)]. */
+static void body_shape(const double *th, size_t Q, double *xy)
+{
+    double ds = 1.0 / (double)Q;
+    xy[0] = xy[1] = 0.0;
+    for (size_t k = 0; k < Q; ++k) {
+        xy[2 * (k + 1)] = xy[2 * k] + ds * cos(th[k] - th[0]);
+        xy[2 * (k + 1) + 1] = xy[2 * k + 1] + ds * sin(th[k] - th[0]);
+    }
+}
+
+static void polyline(pic *p, const double *xy, size_t npts, const char *col, double width)
+{
+    put(p, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"%.2f\" "
+           "stroke-linejoin=\"round\" points=\"", col, width);
+    for (size_t k = 0; k < npts; ++k)
+        put(p, "%.2f,%.2f ", px(p, xy[2 * k]), py(p, xy[2 * k + 1]));
+    put(p, "\"/>\n");
+}
+
+static void extend(double v, double *lo, double *hi)
+{
+    if (!isfinite(v))
+        return;
+    *lo = v < *lo ? v : *lo;
+    *hi = v > *hi ? v : *hi;
+}
+
+/* ---- (a) waveform overlay ----------------------------------------------------------------- */
+
+arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                              arch_error *err)
+{
+    if (!samples_ok(s) || !out)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to draw");
+    size_t Q = s->Q, np = Q + 1;
+    double ta = 0.0, tb = 0.0;
+    int beat = final_beat(s, m, &ta, &tb);
+    size_t nshape = beat ? N_WAVEFORM_SHAPES : 1;
+    double *th = malloc(Q * sizeof *th);
+    double *xy = malloc(nshape * 2 * np * sizeof *xy);
+    if (!th || !xy) {
+        free(th);
+        free(xy);
+        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory drawing the waveform");
+    }
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (size_t q = 0; q < nshape; ++q) {
+        double tq = beat ? ta + (tb - ta) * (double)q / (double)nshape : s->t[s->n - 1];
+        theta_at(s, tq, th);
+        body_shape(th, Q, xy + q * 2 * np);
+        for (size_t k = 0; k < np; ++k) {
+            extend(xy[q * 2 * np + 2 * k], &x0, &x1);
+            extend(xy[q * 2 * np + 2 * k + 1], &y0, &y1);
+        }
+    }
+    pic p;
+    char title[160];
+    if (beat)
+        snprintf(title, sizeof title, "Waveform over one beat, body frame (T = %.4g &#964;d)",
+                 m->period);
+    else
+        snprintf(title, sizeof title, "Final shape, body frame (no complete beat)");
+    pic_begin(&p, out, beat ? MARGIN_R_BAR : MARGIN_R, title);
+    pic_range(&p, x0, x1, y0, y1, 1);
+    pic_axes(&p, "body-frame x / L", "body-frame y / L");
+    for (size_t q = 0; q < nshape; ++q) {
+        char col[8];
+        sequential(nshape > 1 ? (double)q / (double)(nshape - 1) : 0.0, col);
+        polyline(&p, xy + q * 2 * np, np, col, 1.6);
+    }
+    put(&p, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"black\"/>\n", px(&p, 0.0),
+        py(&p, 0.0));
+    if (beat)
+        colour_bar(&p, 0, 0.0, 1.0, "phase");
+    free(xy);
+    free(th);
+    return pic_end(&p, err);
+}
+
+/* ---- (b) swimming track ------------------------------------------------------------------- */
+
+arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                           arch_error *err)
+{
+    if (!samples_ok(s) || !out)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to draw");
+    size_t Q = s->Q, n = s->n, np = Q + 1;
+    size_t stride = (n + MAX_TRACK_POINTS - 1) / MAX_TRACK_POINTS;
+    size_t nt = (n - 1) / stride + 2; /* thinned points plus the last */
+    double *tr = malloc(2 * nt * sizeof *tr), *fl = malloc(2 * np * sizeof *fl);
+    if (!tr || !fl) {
+        free(tr);
+        free(fl);
+        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory drawing the track");
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < n; i += stride, ++k) {
+        tr[2 * k] = s->x0[i];
+        tr[2 * k + 1] = s->y0[i];
+    }
+    if ((n - 1) % stride != 0) {
+        tr[2 * k] = s->x0[n - 1];
+        tr[2 * k + 1] = s->y0[n - 1];
+        ++k;
+    }
+    for (size_t j = 0; j < np; ++j) {
+        if (s->x && s->y) {
+            fl[2 * j] = s->x[(n - 1) * np + j];
+            fl[2 * j + 1] = s->y[(n - 1) * np + j];
+        } else { /* rebuild from theta */
+            const double *th = s->theta + (n - 1) * Q;
+            fl[2 * j] = j ? fl[2 * j - 2] + cos(th[j - 1]) / (double)Q : s->x0[n - 1];
+            fl[2 * j + 1] = j ? fl[2 * j - 1] + sin(th[j - 1]) / (double)Q : s->y0[n - 1];
+        }
+    }
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (size_t q = 0; q < k; ++q) {
+        extend(tr[2 * q], &x0, &x1);
+        extend(tr[2 * q + 1], &y0, &y1);
+    }
+    for (size_t q = 0; q < np; ++q) {
+        extend(fl[2 * q], &x0, &x1);
+        extend(fl[2 * q + 1], &y0, &y1);
+    }
+    pic p;
+    char title[160];
+    if (m && m->beats_simulated > 0)
+        snprintf(title, sizeof title, "Track of X0 over %zu beats, final flagellum",
+                 m->beats_simulated);
+    else
+        snprintf(title, sizeof title, "Track of X0, final flagellum");
+    pic_begin(&p, out, MARGIN_R, title);
+    pic_range(&p, x0, x1, y0, y1, 1);
+    pic_axes(&p, "x / L", "y / L");
+    polyline(&p, tr, k, "#3b528b", 1.0);
+    polyline(&p, fl, np, "black", 2.0);
+    put(&p, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"#b2182b\"/>\n", px(&p, fl[0]),
+        py(&p, fl[1]));
+    free(fl);
+    free(tr);
+    return pic_end(&p, err);
+}
+
+/* ---- (c) m against kappa ------------------------------------------------------------------ */
+
+arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                                 arch_error *err)
+{
+    if (!samples_ok(s) || !s->m || !out)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no samples (with m) to draw");
+    size_t Q = s->Q, n = s->n;
+    double ta = s->t[0], tb = s->t[n - 1];
+    int beat = final_beat(s, m, &ta, &tb);
+    size_t i0 = 0, i1 = n; /* samples drawn: [i0, i1) */
+    if (beat) {
+        i0 = arch_an_interval(s->t, n, ta);
+        i1 = arch_an_interval(s->t, n, tb) + 2;
+        i1 = i1 < n ? i1 : n;
+    }
+    size_t cols[N_CYCLE_CURVES];
+    for (size_t c = 0; c < N_CYCLE_CURVES; ++c) {
+        long u = lround((double)(c + 1) / (N_CYCLE_CURVES + 1) * (double)Q); /* joint u: s = u/Q */
+        u = u < 1 ? 1 : u > (long)Q - 1 ? (long)Q - 1 : u;
+        cols[c] = (size_t)u - 1;
+    }
+    double *xy = malloc(2 * (i1 - i0) * sizeof *xy);
+    if (!xy)
+        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory drawing the limit cycles");
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (size_t c = 0; c < N_CYCLE_CURVES; ++c)
+        for (size_t i = i0; i < i1; ++i) {
+            extend(s->kappa[i * (Q - 1) + cols[c]], &x0, &x1);
+            extend(s->m[i * (Q - 1) + cols[c]], &y0, &y1);
+        }
+    pic p;
+    pic_begin(&p, out, MARGIN_R_BAR,
+              beat ? "Active moment against curvature over one beat"
+                   : "Active moment against curvature (no complete beat)");
+    pic_range(&p, x0, x1, y0, y1, 0);
+    pic_axes(&p, "curvature &#954; (1/L)", "active moment m");
+    for (size_t c = 0; c < N_CYCLE_CURVES; ++c) {
+        for (size_t i = i0; i < i1; ++i) {
+            xy[2 * (i - i0)] = s->kappa[i * (Q - 1) + cols[c]];
+            xy[2 * (i - i0) + 1] = s->m[i * (Q - 1) + cols[c]];
+        }
+        char col[8];
+        sequential((double)(cols[c] + 1) / (double)Q, col);
+        polyline(&p, xy, i1 - i0, col, 1.4);
+    }
+    colour_bar(&p, 0, 0.0, 1.0, "s / L");
+    free(xy);
+    return pic_end(&p, err);
+}
+
+/* ---- (d) curvature kymograph -------------------------------------------------------------- */
+
+arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+                               arch_error *err)
+{
+    if (!samples_ok(s) || !out)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to draw");
+    size_t Q = s->Q, n = s->n;
+    size_t i0 = 0;
+    if (m && isfinite(m->period) && m->period > 0.0) /* the last six periods at most */
+        i0 = n >= 2 ? arch_an_interval(s->t, n, s->t[n - 1] - 6.0 * m->period) : 0;
+    size_t count = n - i0;
+    size_t stride = (count + MAX_KYMO_COLUMNS - 1) / MAX_KYMO_COLUMNS;
+    double kmax = 0.0;
+    for (size_t i = i0; i < n; ++i)
+        for (size_t j = 0; j + 1 < Q; ++j) {
+            double v = fabs(s->kappa[i * (Q - 1) + j]);
+            kmax = (isfinite(v) && v > kmax) ? v : kmax;
+        }
+    if (!(kmax > 0.0))
+        kmax = 1.0;
+    double t0 = s->t[i0], t1 = s->t[n - 1];
+    if (!(t1 > t0))
+        t1 = t0 + 1.0;
+    pic p;
+    pic_begin(&p, out, MARGIN_R_BAR, "Curvature kymograph &#954;(s, t)");
+    p.x0 = t0;
+    p.x1 = t1;
+    p.y0 = 0.0;
+    p.y1 = 1.0;
+    put(&p, "<g shape-rendering=\"crispEdges\">\n");
+    for (size_t i = i0; i < n; i += stride) {
+        size_t inext = i + stride < n ? i + stride : n - 1;
+        double xa = px(&p, s->t[i]);
+        double xb = inext > i ? px(&p, s->t[inext]) : p.L + p.W;
+        for (size_t j = 0; j + 1 < Q; ++j) {
+            double sj = (double)(j + 1) / (double)Q, h = 0.5 / (double)Q;
+            char col[8];
+            diverging(s->kappa[i * (Q - 1) + j] / kmax, col);
+            double ya = py(&p, sj + h), yb = py(&p, sj - h);
+            put(&p, "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"/>\n",
+                xa, ya, xb - xa + 0.3, yb - ya + 0.3, col);
+        }
+    }
+    put(&p, "</g>\n");
+    pic_axes(&p, "t / &#964;d", "s / L");
+    colour_bar(&p, 1, -kmax, kmax, "&#954; (1/L)");
+    return pic_end(&p, err);
+}
