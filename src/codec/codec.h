@@ -9,6 +9,16 @@
  * Thread-safety: every function is reentrant; call json_object_seed() once before threads start
  * (codec_global_init() does it). Ownership: returned json_t are new references the caller decrefs;
  * returned char * are malloc'ed and freed by the caller with free().
+ *
+ * Numbers: every number this module writes as text (canonical scene, result stream, codec_dumps)
+ * is the shortest decimal that strtod() reads back to the same double, except that integral
+ * values below 1e16 in magnitude are written as integers (900, not 9e2); -0 is written as 0 and
+ * non-finite values as null. Formatting assumes the "C" numeric locale (the default of
+ * a program that never calls setlocale).
+ *
+ * Errors: arch_error.field is a JSON path — "params.S", "initial.theta[3]", "samples.t[7]"; a key
+ * that is not an identifier is written in brackets: params["a b"]. The message repeats the path
+ * and says what was expected (type, allowed names or keys, range).
  */
 #ifndef CODEC_H
 #define CODEC_H
@@ -27,11 +37,20 @@ void codec_global_init(void);
 
 /* Decode a scene from a JSON value. sc is initialised here (caller does not call
  * arch_scene_init first) and must be arch_scene_fini'd by the caller on success; on failure it
- * is left finalised. Returns ARCH_OK or ARCH_EINVAL with err->field = JSON path ("params.S",
- * "run.initial.theta[3]") and err->message naming the allowed range or the expected type. */
+ * is left finalised. Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL with err->field = JSON path
+ * ("params.S", "initial.theta[3]") and err->message naming the allowed range or the expected
+ * type. Sections: params, effects, numerics, run (scalars from arch_scene_fields()) and initial
+ * ({"theta": [Q numbers], "m": [P numbers], "x0": [x, y]}). Missing keys keep their defaults;
+ * unknown keys, wrong types and out-of-range values are errors; arch_scene_validate() runs last. */
 arch_status codec_scene_from_json(const json_t *root, arch_scene *sc, arch_error *err);
 
-/* Same from text (len bytes, need not be NUL-terminated). Malformed JSON, duplicate keys and
+/* Parse JSON text (len bytes, need not be NUL-terminated) the way every scene and request is
+ * parsed: one object or array, duplicate keys rejected, UTF-8 checked, nothing after the value.
+ * Returns a new reference, or NULL with err filled (ARCH_EINVAL, field "", message "duplicate
+ * key at line 1, column 12: ..." naming the parser's complaint; ARCH_ENOMEM). */
+json_t *codec_json_parse(const char *text, size_t len, arch_error *err);
+
+/* Same as codec_scene_from_json, from text (len bytes, need not be NUL-terminated). Malformed JSON, duplicate keys and
  * invalid UTF-8 are ARCH_EINVAL with field "" (or the path reached) and the parser's message. */
 arch_status codec_scene_from_text(const char *text, size_t len, arch_scene *sc, arch_error *err);
 
@@ -45,15 +64,74 @@ char *codec_scene_canonical(const arch_scene *sc);
 /* Cache key: lower-case hex SHA-256 (64 chars + NUL into out[65]) of
  *   "archsim-key/1\n" model_version "\n" lineage "\n" canonical_text
  * lineage is "parabola" (the default initial shape), "user:<sha256 of the initial arrays>" or
- * "result:<parent key>" for continuation. Returns ARCH_OK or ARCH_ENOMEM. */
+ * "result:<parent key>" for continuation. lineage NULL means "derive it from the scene":
+ * "user:<hex SHA-256 of the canonical text of the scene's "initial" object>" when run.initial is
+ * "user", else "parabola" (docs/cache.md). Returns ARCH_OK, ARCH_ENOMEM, or ARCH_EINVAL when
+ * lineage is not one of those forms (the hex parts must be 64 lower-case hex digits). */
 arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[65]);
 
-/* Result as JSON: {"scene": ..., "status": ..., "error": ..., "cost": {...}, "samples": {...}}.
- * samples holds t, x0, y0, phi, theta, m, kappa, x, y as arrays (per-sample arrays of arrays). */
+/* Apply one "path=value" override to a scene JSON object before decoding (CLI --set, sweeps).
+ * path is a scalar field path from arch_scene_fields() or initial.theta / initial.m /
+ * initial.x0; value is JSON text (2.5, true, [0.1, 0.2]), except that an enum field also takes a
+ * bare name (effects.head=none). Missing sections are created in root (borrowed, modified).
+ * Type and range checks happen when the object is decoded. Returns ARCH_OK, ARCH_ENOMEM or
+ * ARCH_EINVAL (no '=', unknown path, value not JSON, section not an object). */
+arch_status codec_scene_override(json_t *root, const char *assignment, arch_error *err);
+
+/* Result as JSON:
+ *   {"model_version": n, "scene": {...}, "status": slug, "error": {...} or null, "t_final": t,
+ *    "cost": {every arch_cost field},
+ *    "samples": {"Q", "n_m", "s_segments": [Q midpoint arclengths (k-1/2)/Q],
+ *                "s_joints": [Q-1 interior joint arclengths (j-1)/Q, j = 2..Q],
+ *                "t", "x0", "y0", "phi": [n], "theta": [n][Q], "m", "kappa": [n][Q-1],
+ *                "x", "y": [n][Q+1]},
+ *    "z_final": [n_state]}
+ * Non-finite numbers are null. The result's samples must have samples.Q == numerics.Q when
+ * samples.n > 0. New reference, or NULL (ENOMEM, or samples inconsistent with the scene). */
 json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res);
 
-/* Error object {"code": name, "message": ..., "field": ...} for APIs and the CLI. */
+/* Sink for streamed text: return 0 on success, non-zero to stop the writer. */
+typedef int (*codec_write_fn)(void *user, const char *data, size_t len);
+
+/* Stream the same JSON as codec_result_to_json (compact, one trailing newline) to write(user,
+ * ...), in chunks of about 64 KiB, without building a json_t tree: the fast path for large
+ * results (files, HTTP bodies). Returns ARCH_OK, ARCH_ENOMEM, ARCH_EINVAL (samples inconsistent
+ * with the scene) or ARCH_EINTERNAL when write returned non-zero (the sink keeps its own errno). */
+arch_status codec_result_write(const arch_scene *sc, const arch_result *res, codec_write_fn write,
+                               void *user);
+
+/* Decode a result written by codec_result_to_json / codec_result_write (for `archsim plot`, the
+ * store and the service). sc and res are initialised here; on ARCH_OK the caller owns both
+ * (arch_scene_fini, arch_result_fini); on failure both are left finalised. Unknown top-level keys
+ * are ignored (forward compatibility); the scene is decoded strictly; null numbers become NaN.
+ * Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL with err->field the JSON path ("samples.theta[4]"). */
+arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_result *res,
+                                   arch_error *err);
+
+/* Error object {"code": slug, "message": ..., "field": path or null, "t": time or null,
+ * "foreign": int} for APIs and the CLI. New reference or NULL (ENOMEM). NULL err gives the
+ * object of ARCH_EINTERNAL. */
 json_t *codec_error_to_json(const arch_error *err);
+
+/* Parse an error object written by codec_error_to_json into *err. Returns ARCH_OK, or ARCH_EINVAL
+ * with *err describing what was malformed. */
+arch_status codec_error_from_json(const json_t *obj, arch_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * Text helpers shared by the CLI and the service.
+ * ------------------------------------------------------------------------------------------- */
+#define CODEC_REAL_MAX 32
+
+/* Shortest round-trip decimal form of v into out (NUL-terminated): tries %.1g ... %.17g until
+ * strtod reads the text back to v; integral |v| < 1e16 is printed as an integer ("900"); -0 is
+ * "0"; exponents are written without '+' or leading zeros ("1e-6", "2.5e20"); non-finite values
+ * give "null". Returns the length. */
+size_t codec_format_real(double v, char out[CODEC_REAL_MAX]);
+
+/* Serialise any JSON value with codec_format_real numbers: indent 0 = compact (no spaces),
+ * otherwise that many spaces per level; sort_keys != 0 sorts object keys bytewise. malloc'ed,
+ * NUL-terminated, no trailing newline; NULL on ENOMEM. */
+char *codec_dumps(const json_t *v, int indent, int sort_keys);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,131 @@
+/*
+ * cli.h — the archsim command line: the subcommand table's function type, the subcommands, the
+ * exit codes and the helpers every subcommand shares (messages, scene loading, atomic output).
+ *
+ * Adding a subcommand: write cmd_<name>.c with `int cli_cmd_<name>(int argc, char **argv)`,
+ * declare it below and add one line to the table in main.c. argv[0] is the subcommand's name;
+ * the function returns the process exit code. Messages go to stderr as "archsim: ...", results
+ * to stdout or a file; nothing but the result is ever written to stdout.
+ *
+ * Single-threaded; the SIGINT flag is the only process-wide state (cmd_run.c).
+ */
+#ifndef ARCHSIM_CLI_H
+#define ARCHSIM_CLI_H
+
+#include <stdio.h>
+
+#include "arch.h"
+#include "codec.h"
+
+/* Exit codes. Engine failures get one code per class so that batch scripts (Slurm arrays) can
+ * tell a numerical failure from a budget stop without parsing the result. */
+#define CLI_EXIT_TABLE(X)                                                                         \
+    X(CLI_EXIT_OK, 0, "success")                                                                  \
+    X(CLI_EXIT_FAILURE, 1, "other failure (a subcommand's own error)")                            \
+    X(CLI_EXIT_USAGE, 2, "bad usage, bad scene or bad --set")                                     \
+    X(CLI_EXIT_IO, 3, "cannot read the input or write the output")                                \
+    X(CLI_EXIT_CVODE, 10, "run ended: CVODE integrator failure (cvode)")                          \
+    X(CLI_EXIT_SINGULAR, 11, "run ended: singular elastohydrodynamic system (singular)")          \
+    X(CLI_EXIT_NONFINITE, 12, "run ended: non-finite value in the state (nonfinite)")             \
+    X(CLI_EXIT_STEPS, 13, "run ended: step budget run.max_steps exhausted (step_budget)")         \
+    X(CLI_EXIT_WALL, 14, "run ended: wall-clock budget run.wall_budget exhausted (wall_budget)")  \
+    X(CLI_EXIT_CANCELED, 15, "run ended: interrupted by SIGINT (canceled)")                       \
+    X(CLI_EXIT_CONTACT, 16, "run ended: self-contact (self_contact)")                             \
+    X(CLI_EXIT_INTERNAL, 17, "internal error or out of memory (internal, nomem)")
+
+enum {
+#define CLI_X_ENUM(name, value, doc) name = value,
+    CLI_EXIT_TABLE(CLI_X_ENUM)
+#undef CLI_X_ENUM
+};
+
+/* Exit code for the status a run ended with (ARCH_EINVAL: CLI_EXIT_USAGE). */
+int cli_exit_code(arch_status status);
+
+/* One row of the subcommand table. */
+typedef struct {
+    const char *name;
+    int (*fn)(int argc, char **argv);
+    const char *summary; /* one line for `archsim help` */
+} cli_command;
+
+int cli_cmd_run(int argc, char **argv);
+int cli_cmd_scene(int argc, char **argv);
+int cli_cmd_fields(int argc, char **argv);
+int cli_cmd_version(int argc, char **argv);
+
+/* ---------------------------------------------------------------------------------------------
+ * Helpers (cli_util.c).
+ * ------------------------------------------------------------------------------------------- */
+
+/* "archsim: " + message + newline on stderr. */
+void cli_message(const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 1, 2)))
+#endif
+    ;
+
+/* "archsim: <field>: <detail>" (the message's leading repetition of the field dropped), or
+ * "archsim: <message>" when there is no field. */
+void cli_print_error(const arch_error *err);
+
+/* Option matching for "--name VALUE" and "--name=VALUE". Returns 1 and sets *value (borrowed
+ * from argv) if argv[*i] is the option, advancing *i past a separate value; 0 if argv[*i] is not
+ * the option; -1 (message printed) if the value is missing. */
+int cli_option(int argc, char **argv, int *i, const char *name, const char **value);
+
+/* Read a whole file, or stdin for "-". *text is malloc'ed and NUL-terminated (the caller frees).
+ * Returns CLI_EXIT_OK, or CLI_EXIT_IO with a message printed. */
+int cli_read_file(const char *path, char **text, size_t *len);
+
+/* Where a scene comes from: a file (or "-"), or the defaults; then --set overrides in order. */
+typedef struct {
+    const char *path;   /* NULL with defaults set */
+    int defaults;       /* start from the default scene instead of reading path */
+    const char **sets;  /* "path=value" strings, borrowed */
+    size_t n_sets;
+} cli_scene_source;
+
+/* Parsing of the scene arguments shared by subcommands that take a scene: one positional
+ * SCENE (a file or "-"), --defaults, and repeatable --set path=value. Not copyable (src.sets
+ * points into the struct). */
+#define CLI_MAX_SETS 256
+typedef struct {
+    cli_scene_source src;
+    const char *sets[CLI_MAX_SETS];
+} cli_scene_args;
+
+void cli_scene_args_init(cli_scene_args *a);
+/* Consume argv[*i] if it is a scene argument. Returns 1 (consumed; *i may advance), 0 (not a
+ * scene argument: an option for the caller), or -1 (usage error, message printed). */
+int cli_scene_arg(cli_scene_args *a, const char *cmd, int argc, char **argv, int *i);
+/* After the loop: rejects SCENE with --defaults, makes a missing SCENE stdin. Returns
+ * CLI_EXIT_OK or CLI_EXIT_USAGE (message printed). */
+int cli_scene_args_finish(cli_scene_args *a, const char *cmd);
+
+/* Load, override, decode and validate a scene. sc is initialised here and owned by the caller
+ * on CLI_EXIT_OK (arch_scene_fini). Returns CLI_EXIT_OK, CLI_EXIT_USAGE (bad scene or --set,
+ * message printed), CLI_EXIT_IO or CLI_EXIT_INTERNAL. */
+int cli_load_scene(const cli_scene_source *src, arch_scene *sc);
+
+/* An output that appears whole or not at all: a file written as a temporary in the same
+ * directory and renamed over path on commit, or stdout (path NULL or "-"). */
+typedef struct {
+    FILE *fp;
+    char *path;   /* final path, NULL for stdout */
+    char *tmp;    /* temporary path, NULL for stdout */
+    int failed;   /* a write failed; errno_saved has why */
+    int errno_saved;
+} cli_output;
+
+/* Returns CLI_EXIT_OK or CLI_EXIT_IO (message printed). */
+int cli_output_open(cli_output *out, const char *path);
+/* codec_write_fn-compatible sink; user is the cli_output. */
+int cli_output_write(void *user, const char *data, size_t len);
+/* Flush, close and rename into place. Returns CLI_EXIT_OK or CLI_EXIT_IO (message printed; the
+ * temporary is removed). */
+int cli_output_commit(cli_output *out);
+/* Close and remove the temporary without touching path. Accepts a never-opened output. */
+void cli_output_abort(cli_output *out);
+
+#endif

@@ -1,0 +1,146 @@
+/*
+ * cmd_run.c — `archsim run`: load a scene, integrate it, write the result JSON.
+ *
+ * The result is written whatever the run's outcome (a failed run keeps its samples up to the
+ * failure), atomically when it goes to a file. SIGINT cancels through the engine's progress
+ * callback, so a Ctrl-C still leaves a partial result; a second SIGINT kills as usual. The
+ * progress bar is drawn on stderr only when stderr is a terminal.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+#define BAR_WIDTH 30
+
+static const char usage[] =
+    "usage: archsim run [SCENE.json|-] [--defaults] [--out FILE] [--quiet] [--set path=value ...]\n"
+    "  Integrate SCENE (a file, or - / nothing for stdin; --defaults: the default scene) and\n"
+    "  write the result JSON to stdout or, atomically, to FILE. --set overrides one scene field\n"
+    "  (repeatable, applied in order): --set params.kappa_c=2.5 --set effects.head=none.\n"
+    "  Exit codes: see `archsim help`.\n";
+
+/* Set by the SIGINT handler, read by the progress callback: the only process-wide state. */
+static volatile sig_atomic_t interrupted = 0;
+
+static void on_sigint(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+}
+
+typedef struct {
+    int draw;  /* stderr is a terminal and --quiet was not given */
+    int drawn; /* a bar is on the screen (needs a newline before the next message) */
+} progress_state;
+
+static int on_progress(void *user, const arch_progress *p)
+{
+    progress_state *ps = user;
+    if (ps->draw) {
+        double frac = p->t_end > 0 ? p->t / p->t_end : 0.0;
+        frac = frac < 0 ? 0 : frac > 1 ? 1 : frac;
+        int fill = (int)lround(frac * BAR_WIDTH);
+        char bar[BAR_WIDTH + 1];
+        memset(bar, '#', (size_t)fill);
+        memset(bar + fill, '.', (size_t)(BAR_WIDTH - fill));
+        bar[BAR_WIDTH] = '\0';
+        fprintf(stderr, "\r[%s] t = %.3g / %.3g  steps %ld  wall %.1f s ", bar, p->t, p->t_end,
+                p->steps, p->wall);
+        fflush(stderr);
+        ps->drawn = 1;
+    }
+    return interrupted ? 1 : 0;
+}
+
+static void report(const arch_result *res, int quiet)
+{
+    if (res->status == ARCH_OK) {
+        if (!quiet)
+            cli_message("ok: t = %g, %zu samples, %ld steps, %.2f s wall", res->t_final,
+                        res->samples.n, res->cost.steps, res->cost.wall);
+        return;
+    }
+    const arch_error *e = &res->error;
+    char when[48] = "";
+    if (isfinite(e->t))
+        snprintf(when, sizeof when, " at t = %g", e->t);
+    cli_message("run ended with %s%s: %s%s%s", arch_status_name(res->status), when,
+                e->field[0] ? e->field : "", e->field[0] ? ": " : "",
+                e->message[0] ? e->message : arch_strerror(res->status));
+}
+
+int cli_cmd_run(int argc, char **argv)
+{
+    cli_scene_args args;
+    const char *out_path = NULL, *value;
+    int quiet = 0, rc = CLI_EXIT_OK;
+    cli_scene_args_init(&args);
+    for (int i = 1; i < argc; ++i) {
+        int m;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            fputs(usage, stdout);
+            return CLI_EXIT_OK;
+        } else if (strcmp(argv[i], "--quiet") == 0 || strcmp(argv[i], "-q") == 0) {
+            quiet = 1;
+        } else if ((m = cli_option(argc, argv, &i, "--out", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            out_path = value;
+        } else if ((m = cli_scene_arg(&args, "run", argc, argv, &i)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+        } else {
+            cli_message("run: unknown option %s\n%s", argv[i], usage);
+            return CLI_EXIT_USAGE;
+        }
+    }
+    if ((rc = cli_scene_args_finish(&args, "run")) != CLI_EXIT_OK)
+        return rc;
+
+    arch_scene sc;
+    arch_result res;
+    cli_output out;
+    arch_result_init(&res);
+    if ((rc = cli_load_scene(&args.src, &sc)) != CLI_EXIT_OK)
+        return rc;
+    /* Open the output before the run: a bad path should not cost a simulation. */
+    if ((rc = cli_output_open(&out, out_path)) != CLI_EXIT_OK)
+        goto done;
+
+    progress_state ps = {.draw = !quiet && isatty(STDERR_FILENO), .drawn = 0};
+    arch_callbacks cb = {.progress = on_progress, .user = &ps, .progress_interval = 0.2};
+    struct sigaction sa, old;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_sigint;
+    sa.sa_flags = SA_RESETHAND; /* the second Ctrl-C is not caught */
+    sigemptyset(&sa.sa_mask);
+    interrupted = 0;
+    sigaction(SIGINT, &sa, &old);
+    arch_run(&sc, &cb, &res);
+    sigaction(SIGINT, &old, NULL);
+    if (ps.drawn)
+        fputc('\n', stderr);
+
+    arch_status wrc = codec_result_write(&sc, &res, cli_output_write, &out);
+    if (wrc == ARCH_EINTERNAL || wrc == ARCH_OK) {
+        rc = cli_output_commit(&out); /* reports a failed write with its errno */
+    } else {
+        cli_output_abort(&out);
+        cli_message("cannot encode the result: %s", arch_strerror(wrc));
+        rc = CLI_EXIT_INTERNAL;
+    }
+    report(&res, quiet);
+    if (rc == CLI_EXIT_OK)
+        rc = cli_exit_code(res.status);
+done:
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return rc;
+}

@@ -1,0 +1,427 @@
+/*
+ * jsonw.c — the codec's JSON text writer: a growable (optionally streaming) buffer, shortest
+ * round-trip number formatting, string escaping and a serialiser for jansson values.
+ *
+ * DESIGN. jansson prints reals with %.17g (0.1 becomes 0.10000000000000001) and has no notion of
+ * a streaming sink, so every text this module emits goes through codec_buf: canonical scene text
+ * must not depend on how a number was spelt in the input, and a result with 10^6 numbers must
+ * not need a tree of 10^6 json_t. Shortest form: %.15g reads back exactly iff some %.pg with
+ * p <= 15 does (15-digit decimals are coarser than doubles, so at most one lies in a double's
+ * rounding interval), which lets full-precision values skip the p = 1..14 tries.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "codec_int.h"
+
+void codec_buf_init(codec_buf *b, codec_write_fn sink, void *user)
+{
+    memset(b, 0, sizeof *b);
+    b->sink = sink;
+    b->user = user;
+    b->status = ARCH_OK;
+}
+
+void codec_buf_fini(codec_buf *b)
+{
+    if (!b)
+        return;
+    free(b->data);
+    b->data = NULL;
+    b->len = b->cap = 0;
+}
+
+char *codec_buf_take(codec_buf *b)
+{
+    char *out = NULL;
+    if (b->status == ARCH_OK && !b->data) {
+        out = malloc(1);
+        if (out)
+            out[0] = '\0';
+    } else if (b->status == ARCH_OK) {
+        out = b->data;
+        b->data = NULL;
+    }
+    codec_buf_fini(b);
+    return out;
+}
+
+arch_status codec_buf_status(const codec_buf *b)
+{
+    return b->status;
+}
+
+arch_status codec_buf_flush(codec_buf *b)
+{
+    if (b->status != ARCH_OK || !b->sink || b->len == 0)
+        return b->status;
+    if (b->sink(b->user, b->data, b->len) != 0)
+        b->status = ARCH_EINTERNAL;
+    b->len = 0;
+    return b->status;
+}
+
+static int buf_reserve(codec_buf *b, size_t extra)
+{
+    if (b->status != ARCH_OK)
+        return -1;
+    if (b->len + extra + 1 <= b->cap)
+        return 0;
+    size_t cap = b->cap ? b->cap : 256;
+    while (cap < b->len + extra + 1) {
+        if (cap > SIZE_MAX / 2) {
+            b->status = ARCH_ENOMEM;
+            return -1;
+        }
+        cap *= 2;
+    }
+    char *p = realloc(b->data, cap);
+    if (!p) {
+        b->status = ARCH_ENOMEM;
+        return -1;
+    }
+    b->data = p;
+    b->cap = cap;
+    return 0;
+}
+
+void codec_buf_put(codec_buf *b, const char *s, size_t n)
+{
+    if (buf_reserve(b, n) != 0)
+        return;
+    memcpy(b->data + b->len, s, n);
+    b->len += n;
+    b->data[b->len] = '\0';
+    if (b->sink && b->len >= CODEC_BUF_FLUSH)
+        codec_buf_flush(b);
+}
+
+void codec_buf_puts(codec_buf *b, const char *s)
+{
+    codec_buf_put(b, s, strlen(s));
+}
+
+void codec_buf_putc(codec_buf *b, char c)
+{
+    codec_buf_put(b, &c, 1);
+}
+
+/* Rewrite the exponent of a %g result in place: "1e-06" -> "1e-6", "2.5e+20" -> "2.5e20". */
+static size_t tidy_exponent(char *s, size_t n)
+{
+    char *e = strchr(s, 'e');
+    if (!e)
+        return n;
+    char *src = e + 1, *dst = e + 1;
+    if (*src == '+')
+        ++src;
+    else if (*src == '-')
+        *dst++ = *src++;
+    while (*src == '0' && src[1] != '\0')
+        ++src;
+    memmove(dst, src, strlen(src) + 1);
+    return strlen(s);
+}
+
+static int reads_back(const char *s, double v)
+{
+    return strtod(s, NULL) == v;
+}
+
+size_t codec_format_real(double v, char out[CODEC_REAL_MAX])
+{
+    if (!isfinite(v)) {
+        memcpy(out, "null", 5);
+        return 4;
+    }
+    if (v == 0.0) { /* also -0: the sign of zero carries no meaning in a scene or a result */
+        memcpy(out, "0", 2);
+        return 1;
+    }
+    if (fabs(v) < 1e16 && v == floor(v)) /* exact: 900, not 9e2 */
+        return (size_t)snprintf(out, CODEC_REAL_MAX, "%.0f", v);
+    int p = 15;
+    snprintf(out, CODEC_REAL_MAX, "%.15g", v);
+    if (reads_back(out, v)) {
+        for (int q = 1; q < 15; ++q) {
+            snprintf(out, CODEC_REAL_MAX, "%.*g", q, v);
+            if (reads_back(out, v)) {
+                p = q;
+                break;
+            }
+        }
+        if (p == 15)
+            snprintf(out, CODEC_REAL_MAX, "%.15g", v);
+    } else {
+        snprintf(out, CODEC_REAL_MAX, "%.16g", v);
+        if (!reads_back(out, v))
+            snprintf(out, CODEC_REAL_MAX, "%.17g", v);
+    }
+    return tidy_exponent(out, strlen(out));
+}
+
+void codec_buf_put_real(codec_buf *b, double v)
+{
+    char tmp[CODEC_REAL_MAX];
+    size_t n = codec_format_real(v, tmp);
+    codec_buf_put(b, tmp, n);
+}
+
+void codec_buf_put_size(codec_buf *b, size_t v)
+{
+    char tmp[32];
+    int n = snprintf(tmp, sizeof tmp, "%zu", v);
+    codec_buf_put(b, tmp, (size_t)n);
+}
+
+void codec_buf_put_reals(codec_buf *b, const double *v, size_t n)
+{
+    codec_buf_putc(b, '[');
+    for (size_t i = 0; i < n; ++i) {
+        if (i)
+            codec_buf_putc(b, ',');
+        codec_buf_put_real(b, v[i]);
+    }
+    codec_buf_putc(b, ']');
+}
+
+void codec_buf_put_string(codec_buf *b, const char *s)
+{
+    static const char hex[] = "0123456789abcdef";
+    codec_buf_putc(b, '"');
+    const char *run = s;
+    for (const char *p = s;; ++p) {
+        unsigned char c = (unsigned char)*p;
+        if (c != '\0' && c >= 0x20 && c != '"' && c != '\\')
+            continue;
+        codec_buf_put(b, run, (size_t)(p - run));
+        if (c == '\0')
+            break;
+        char esc[7] = {'\\', 0, 0, 0, 0, 0, 0};
+        size_t n = 2;
+        switch (c) {
+        case '"': esc[1] = '"'; break;
+        case '\\': esc[1] = '\\'; break;
+        case '\n': esc[1] = 'n'; break;
+        case '\t': esc[1] = 't'; break;
+        case '\r': esc[1] = 'r'; break;
+        case '\b': esc[1] = 'b'; break;
+        case '\f': esc[1] = 'f'; break;
+        default:
+            esc[1] = 'u';
+            esc[2] = '0';
+            esc[3] = '0';
+            esc[4] = hex[c >> 4];
+            esc[5] = hex[c & 15];
+            n = 6;
+        }
+        codec_buf_put(b, esc, n);
+        run = p + 1;
+    }
+    codec_buf_putc(b, '"');
+}
+
+static void put_newline(codec_buf *b, int indent, int depth)
+{
+    if (indent <= 0)
+        return;
+    codec_buf_putc(b, '\n');
+    for (int i = 0; i < indent * depth; ++i)
+        codec_buf_putc(b, ' ');
+}
+
+static int cmp_keys(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+static void put_object(codec_buf *b, const json_t *v, int indent, int sort_keys, int depth)
+{
+    size_t n = json_object_size(v);
+    if (n == 0) {
+        codec_buf_puts(b, "{}");
+        return;
+    }
+    const char **keys = malloc(n * sizeof *keys);
+    if (!keys) {
+        b->status = ARCH_ENOMEM;
+        return;
+    }
+    size_t k = 0;
+    const char *key;
+    json_t *val;
+    json_object_foreach((json_t *)v, key, val) keys[k++] = key;
+    if (sort_keys)
+        qsort(keys, n, sizeof *keys, cmp_keys);
+    codec_buf_putc(b, '{');
+    for (size_t i = 0; i < n; ++i) {
+        if (i)
+            codec_buf_putc(b, ',');
+        put_newline(b, indent, depth + 1);
+        codec_buf_put_string(b, keys[i]);
+        codec_buf_puts(b, indent > 0 ? ": " : ":");
+        codec_buf_put_json(b, json_object_get(v, keys[i]), indent, sort_keys, depth + 1);
+    }
+    put_newline(b, indent, depth);
+    codec_buf_putc(b, '}');
+    free(keys);
+}
+
+/* Arrays of scalars stay on one line even when indenting: a theta profile is one row. */
+static void put_array(codec_buf *b, const json_t *v, int indent, int sort_keys, int depth)
+{
+    size_t n = json_array_size(v);
+    int flat = 1;
+    for (size_t i = 0; i < n && flat; ++i)
+        flat = !json_is_object(json_array_get(v, i)) && !json_is_array(json_array_get(v, i));
+    codec_buf_putc(b, '[');
+    for (size_t i = 0; i < n; ++i) {
+        if (i)
+            codec_buf_puts(b, flat && indent > 0 ? ", " : ",");
+        if (!flat)
+            put_newline(b, indent, depth + 1);
+        codec_buf_put_json(b, json_array_get(v, i), indent, sort_keys, depth + 1);
+    }
+    if (!flat && n)
+        put_newline(b, indent, depth);
+    codec_buf_putc(b, ']');
+}
+
+void codec_buf_put_json(codec_buf *b, const json_t *v, int indent, int sort_keys, int depth)
+{
+    char tmp[32];
+    switch (json_typeof(v)) {
+    case JSON_OBJECT:
+        put_object(b, v, indent, sort_keys, depth);
+        break;
+    case JSON_ARRAY:
+        put_array(b, v, indent, sort_keys, depth);
+        break;
+    case JSON_STRING:
+        codec_buf_put_string(b, json_string_value(v));
+        break;
+    case JSON_INTEGER:
+        snprintf(tmp, sizeof tmp, "%" JSON_INTEGER_FORMAT, json_integer_value(v));
+        codec_buf_puts(b, tmp);
+        break;
+    case JSON_REAL:
+        codec_buf_put_real(b, json_real_value(v));
+        break;
+    case JSON_TRUE:
+        codec_buf_puts(b, "true");
+        break;
+    case JSON_FALSE:
+        codec_buf_puts(b, "false");
+        break;
+    case JSON_NULL:
+        codec_buf_puts(b, "null");
+        break;
+    }
+}
+
+char *codec_dumps(const json_t *v, int indent, int sort_keys)
+{
+    if (!v)
+        return NULL;
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    codec_buf_put_json(&b, v, indent, sort_keys, 0);
+    return codec_buf_take(&b);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Paths and errors.
+ * ------------------------------------------------------------------------------------------- */
+static int is_identifier(const char *s)
+{
+    if (!((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || *s == '_'))
+        return 0;
+    for (++s; *s; ++s)
+        if (!((*s >= 'a' && *s <= 'z') || (*s >= 'A' && *s <= 'Z') || (*s >= '0' && *s <= '9') ||
+              *s == '_'))
+            return 0;
+    return 1;
+}
+
+void codec_path_key(char *out, size_t cap, const char *parent, const char *key)
+{
+    if (is_identifier(key)) {
+        snprintf(out, cap, "%s%s%s", parent, parent[0] ? "." : "", key);
+        return;
+    }
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    codec_buf_puts(&b, parent);
+    codec_buf_putc(&b, '[');
+    codec_buf_put_string(&b, key);
+    codec_buf_putc(&b, ']');
+    snprintf(out, cap, "%s", b.status == ARCH_OK && b.data ? b.data : parent);
+    codec_buf_fini(&b);
+}
+
+void codec_path_index(char *out, size_t cap, const char *parent, size_t i)
+{
+    snprintf(out, cap, "%s[%zu]", parent, i);
+}
+
+arch_status codec_fail(arch_error *err, arch_status code, const char *path, const char *fmt, ...)
+{
+    if (err) {
+        va_list ap;
+        err->code = code;
+        err->foreign = 0;
+        err->t = NAN;
+        snprintf(err->field, sizeof err->field, "%s", path ? path : "");
+        va_start(ap, fmt);
+        vsnprintf(err->message, sizeof err->message, fmt, ap);
+        va_end(ap);
+    }
+    return code;
+}
+
+const char *codec_json_type_name(const json_t *v)
+{
+    switch (json_typeof(v)) {
+    case JSON_OBJECT: return "object";
+    case JSON_ARRAY: return "array";
+    case JSON_STRING: return "string";
+    case JSON_INTEGER: return "integer";
+    case JSON_REAL: return "real";
+    case JSON_TRUE: return "true";
+    case JSON_FALSE: return "false";
+    case JSON_NULL: return "null";
+    }
+    return "unknown";
+}
+
+arch_status codec_get_real(const json_t *v, const char *path, int allow_null, double *out,
+                           arch_error *err)
+{
+    if (json_is_number(v)) {
+        *out = json_number_value(v);
+        return ARCH_OK;
+    }
+    if (allow_null && json_is_null(v)) {
+        *out = NAN;
+        return ARCH_OK;
+    }
+    return codec_fail(err, ARCH_EINVAL, path, "%s must be a number%s (got %s)", path,
+                      allow_null ? " or null" : "", v ? codec_json_type_name(v) : "nothing");
+}
+
+arch_status codec_get_reals(const json_t *a, const char *path, int allow_null, double *v, size_t n,
+                            arch_error *err)
+{
+    char elem[160];
+    for (size_t i = 0; i < n; ++i) {
+        codec_path_index(elem, sizeof elem, path, i);
+        arch_status rc = codec_get_real(json_array_get(a, i), elem, allow_null, &v[i], err);
+        if (rc != ARCH_OK)
+            return rc;
+    }
+    return ARCH_OK;
+}

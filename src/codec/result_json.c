@@ -1,0 +1,437 @@
+/*
+ * result_json.c — result JSON: the streaming writer, the json_t form and the decoder.
+ *
+ * DESIGN. One writer (write_result) is the definition of the result's JSON shape; the json_t
+ * form is that text parsed back, so the two can never disagree. The writer emits a sample
+ * matrix row by row through a codec_buf that flushes every 64 KiB, so a 10^4-sample, Q = 40
+ * result (about 2·10^6 numbers) never exists as a tree. Two tables, cost_fields and
+ * sample_arrays, list what is written and read, so the writer and the decoder share one list.
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "codec_int.h"
+
+#define PATH_MAX_LEN 128
+
+typedef struct {
+    const char *name;
+    size_t offset; /* in arch_cost */
+    int is_long;   /* long counter, else double */
+} cost_field;
+
+static const cost_field cost_fields[] = {
+    {"wall", offsetof(arch_cost, wall), 0},
+    {"wall_setup", offsetof(arch_cost, wall_setup), 0},
+    {"wall_assembly", offsetof(arch_cost, wall_assembly), 0},
+    {"wall_solve", offsetof(arch_cost, wall_solve), 0},
+    {"wall_jacobian", offsetof(arch_cost, wall_jacobian), 0},
+    {"steps", offsetof(arch_cost, steps), 1},
+    {"rhs_evals", offsetof(arch_cost, rhs_evals), 1},
+    {"jac_evals", offsetof(arch_cost, jac_evals), 1},
+    {"lin_solves", offsetof(arch_cost, lin_solves), 1},
+    {"factorizations", offsetof(arch_cost, factorizations), 1},
+    {"err_test_fails", offsetof(arch_cost, err_test_fails), 1},
+    {"nonlin_conv_fails", offsetof(arch_cost, nonlin_conv_fails), 1},
+    {"nonlin_iters", offsetof(arch_cost, nonlin_iters), 1},
+    {"last_step", offsetof(arch_cost, last_step), 0},
+};
+#define N_COST (sizeof cost_fields / sizeof cost_fields[0])
+
+/* Row width of a sample array, relative to Q. */
+typedef enum { W_ONE, W_Q, W_QM1, W_QP1 } row_width;
+
+typedef struct {
+    const char *name;
+    size_t offset; /* of the double * in arch_samples */
+    row_width width;
+} sample_array;
+
+static const sample_array sample_arrays[] = {
+    {"t", offsetof(arch_samples, t), W_ONE},         {"x0", offsetof(arch_samples, x0), W_ONE},
+    {"y0", offsetof(arch_samples, y0), W_ONE},       {"phi", offsetof(arch_samples, phi), W_ONE},
+    {"theta", offsetof(arch_samples, theta), W_Q},   {"m", offsetof(arch_samples, m), W_QM1},
+    {"kappa", offsetof(arch_samples, kappa), W_QM1}, {"x", offsetof(arch_samples, x), W_QP1},
+    {"y", offsetof(arch_samples, y), W_QP1},
+};
+#define N_ARRAYS (sizeof sample_arrays / sizeof sample_arrays[0])
+
+static size_t width_of(row_width w, size_t Q)
+{
+    switch (w) {
+    case W_ONE: return 1;
+    case W_Q: return Q;
+    case W_QM1: return Q - 1;
+    case W_QP1: return Q + 1;
+    }
+    return 1;
+}
+
+static double **array_slot(arch_samples *s, const sample_array *a)
+{
+    return (double **)((char *)s + a->offset);
+}
+
+static const double *array_of(const arch_samples *s, const sample_array *a)
+{
+    return *(const double *const *)((const char *)s + a->offset);
+}
+
+static int samples_consistent(const arch_scene *sc, const arch_samples *s)
+{
+    if (s->n == 0)
+        return 1;
+    if (s->Q != sc->numerics.Q || s->Q < 2)
+        return 0;
+    for (size_t i = 0; i < N_ARRAYS; ++i)
+        if (!array_of(s, &sample_arrays[i]))
+            return 0;
+    return 1;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Writing.
+ * ------------------------------------------------------------------------------------------- */
+static void put_key(codec_buf *b, const char *key, int first)
+{
+    if (!first)
+        codec_buf_putc(b, ',');
+    codec_buf_put_string(b, key);
+    codec_buf_putc(b, ':');
+}
+
+static void put_new_json(codec_buf *b, json_t *v)
+{
+    if (!v) {
+        b->status = ARCH_ENOMEM;
+        return;
+    }
+    codec_buf_put_json(b, v, 0, 0, 0);
+    json_decref(v);
+}
+
+static void put_cost(codec_buf *b, const arch_cost *c)
+{
+    char tmp[32];
+    codec_buf_putc(b, '{');
+    for (size_t i = 0; i < N_COST; ++i) {
+        const char *p = (const char *)c + cost_fields[i].offset;
+        put_key(b, cost_fields[i].name, i == 0);
+        if (cost_fields[i].is_long) {
+            snprintf(tmp, sizeof tmp, "%ld", *(const long *)p);
+            codec_buf_puts(b, tmp);
+        } else {
+            codec_buf_put_real(b, *(const double *)p);
+        }
+    }
+    codec_buf_putc(b, '}');
+}
+
+/* [(first + off)/Q, (first + 1 + off)/Q, ...], count values: arclengths on the grid ds = 1/Q. */
+static void put_grid(codec_buf *b, size_t first, size_t count, double off, size_t Q)
+{
+    codec_buf_putc(b, '[');
+    for (size_t k = first; k < first + count; ++k) {
+        if (k > first)
+            codec_buf_putc(b, ',');
+        codec_buf_put_real(b, ((double)k + off) / (double)Q);
+    }
+    codec_buf_putc(b, ']');
+}
+
+static void put_samples(codec_buf *b, const arch_scene *sc, const arch_samples *s)
+{
+    const size_t Q = sc->numerics.Q;
+    codec_buf_putc(b, '{');
+    put_key(b, "Q", 1);
+    codec_buf_put_size(b, Q);
+    put_key(b, "n_m", 0);
+    codec_buf_put_size(b, arch_scene_n_m(sc));
+    put_key(b, "s_segments", 0);
+    put_grid(b, 0, Q, 0.5, Q);
+    put_key(b, "s_joints", 0);
+    put_grid(b, 1, Q - 1, 0.0, Q);
+    for (size_t i = 0; i < N_ARRAYS; ++i) {
+        const sample_array *a = &sample_arrays[i];
+        const double *v = array_of(s, a);
+        put_key(b, a->name, 0);
+        if (a->width == W_ONE) {
+            codec_buf_put_reals(b, v, s->n);
+            continue;
+        }
+        size_t w = width_of(a->width, Q);
+        codec_buf_putc(b, '[');
+        for (size_t r = 0; r < s->n; ++r) {
+            if (r)
+                codec_buf_putc(b, ',');
+            codec_buf_put_reals(b, v + r * w, w);
+        }
+        codec_buf_putc(b, ']');
+    }
+    codec_buf_putc(b, '}');
+}
+
+static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_result *res)
+{
+    if (!sc || !res || !samples_consistent(sc, &res->samples))
+        return ARCH_EINVAL;
+    char tmp[32];
+    codec_buf_putc(b, '{');
+    put_key(b, "model_version", 1);
+    snprintf(tmp, sizeof tmp, "%d", arch_model_version());
+    codec_buf_puts(b, tmp);
+    put_key(b, "scene", 0);
+    put_new_json(b, codec_scene_to_json(sc));
+    put_key(b, "status", 0);
+    codec_buf_put_string(b, arch_status_name(res->status));
+    put_key(b, "error", 0);
+    if (res->status == ARCH_OK) {
+        codec_buf_puts(b, "null");
+    } else {
+        arch_error e = res->error;
+        e.code = res->status;
+        put_new_json(b, codec_error_to_json(&e));
+    }
+    put_key(b, "t_final", 0);
+    codec_buf_put_real(b, res->t_final);
+    put_key(b, "cost", 0);
+    put_cost(b, &res->cost);
+    put_key(b, "samples", 0);
+    put_samples(b, sc, &res->samples);
+    put_key(b, "z_final", 0);
+    codec_buf_put_reals(b, res->z_final, res->z_final ? res->n_state : 0);
+    codec_buf_puts(b, "}\n");
+    return codec_buf_flush(b);
+}
+
+arch_status codec_result_write(const arch_scene *sc, const arch_result *res, codec_write_fn write,
+                               void *user)
+{
+    codec_buf b;
+    codec_buf_init(&b, write, user);
+    arch_status rc = write_result(&b, sc, res);
+    codec_buf_fini(&b);
+    return rc;
+}
+
+json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res)
+{
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    json_t *root = NULL;
+    if (write_result(&b, sc, res) == ARCH_OK)
+        root = json_loadb(b.data, b.len, 0, NULL);
+    codec_buf_fini(&b);
+    return root;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Reading.
+ * ------------------------------------------------------------------------------------------- */
+
+/* Prefix err's path (and the path at the start of its message) with `prefix`. */
+static void prefix_error(arch_error *err, const char *prefix)
+{
+    if (!err)
+        return;
+    char field[sizeof err->field + 16], message[sizeof err->message + sizeof err->field + 16];
+    size_t flen = strlen(err->field);
+    if (flen && strncmp(err->message, err->field, flen) == 0)
+        snprintf(message, sizeof message, "%s.%s", prefix, err->message);
+    else if (flen)
+        snprintf(message, sizeof message, "%s", err->message);
+    else
+        snprintf(message, sizeof message, "%s: %s", prefix, err->message);
+    snprintf(field, sizeof field, "%s%s%s", prefix, flen ? "." : "", err->field);
+    snprintf(err->field, sizeof err->field, "%.*s", (int)sizeof err->field - 1, field);
+    snprintf(err->message, sizeof err->message, "%.*s", (int)sizeof err->message - 1, message);
+}
+
+static const json_t *member(const json_t *obj, const char *parent, const char *key, arch_error *err)
+{
+    char path[PATH_MAX_LEN];
+    const json_t *v = json_object_get(obj, key);
+    if (!v) {
+        codec_path_key(path, sizeof path, parent, key);
+        codec_fail(err, ARCH_EINVAL, path, "%s is missing", path);
+    }
+    return v;
+}
+
+/* An array of `n` numbers or nulls (NaN) at path into v[0..n). */
+static arch_status read_row(const json_t *a, const char *path, size_t n, double *v, arch_error *err)
+{
+    if (!json_is_array(a) || json_array_size(a) != n)
+        return codec_fail(err, ARCH_EINVAL, path, "%s must be an array of %zu numbers (got %s of %zu)",
+                          path, n, codec_json_type_name(a), json_array_size(a));
+    return codec_get_reals(a, path, 1, v, n, err);
+}
+
+static arch_status read_cost(const json_t *obj, arch_cost *c, arch_error *err)
+{
+    char path[PATH_MAX_LEN];
+    if (!json_is_object(obj))
+        return codec_fail(err, ARCH_EINVAL, "cost", "cost must be an object (got %s)",
+                          codec_json_type_name(obj));
+    for (size_t i = 0; i < N_COST; ++i) {
+        char *p = (char *)c + cost_fields[i].offset;
+        const json_t *v = member(obj, "cost", cost_fields[i].name, err);
+        if (!v)
+            return ARCH_EINVAL;
+        codec_path_key(path, sizeof path, "cost", cost_fields[i].name);
+        if (cost_fields[i].is_long) {
+            if (!json_is_integer(v))
+                return codec_fail(err, ARCH_EINVAL, path, "%s must be an integer (got %s)", path,
+                                  codec_json_type_name(v));
+            *(long *)p = (long)json_integer_value(v);
+        } else {
+            arch_status rc = codec_get_real(v, path, 1, (double *)p, err);
+            if (rc != ARCH_OK)
+                return rc;
+        }
+    }
+    return ARCH_OK;
+}
+
+static arch_status read_sample_array(const json_t *samples, const sample_array *a, size_t n,
+                                     size_t Q, arch_samples *s, arch_error *err)
+{
+    char path[PATH_MAX_LEN], row[PATH_MAX_LEN];
+    const json_t *v = member(samples, "samples", a->name, err);
+    if (!v)
+        return ARCH_EINVAL;
+    codec_path_key(path, sizeof path, "samples", a->name);
+    size_t w = width_of(a->width, Q);
+    if (!json_is_array(v) || json_array_size(v) != n)
+        return codec_fail(err, ARCH_EINVAL, path, "%s must be an array of %zu %s (got %s of %zu)",
+                          path, n, a->width == W_ONE ? "numbers" : "rows",
+                          codec_json_type_name(v), json_array_size(v));
+    if (n == 0)
+        return ARCH_OK;
+    double *data = malloc(n * w * sizeof *data);
+    if (!data)
+        return codec_fail(err, ARCH_ENOMEM, path, "%s: out of memory", path);
+    *array_slot(s, a) = data; /* owned by s from here on */
+    if (a->width == W_ONE)
+        return read_row(v, path, n, data, err);
+    for (size_t r = 0; r < n; ++r) {
+        codec_path_index(row, sizeof row, path, r);
+        arch_status rc = read_row(json_array_get(v, r), row, w, data + r * w, err);
+        if (rc != ARCH_OK)
+            return rc;
+    }
+    return ARCH_OK;
+}
+
+static arch_status read_samples(const json_t *obj, const arch_scene *sc, arch_samples *s,
+                                arch_error *err)
+{
+    if (!json_is_object(obj))
+        return codec_fail(err, ARCH_EINVAL, "samples", "samples must be an object (got %s)",
+                          codec_json_type_name(obj));
+    const size_t Q = sc->numerics.Q;
+    const json_t *q = member(obj, "samples", "Q", err), *nm = member(obj, "samples", "n_m", err);
+    if (!q || !nm)
+        return ARCH_EINVAL;
+    if (!json_is_integer(q) || (size_t)json_integer_value(q) != Q)
+        return codec_fail(err, ARCH_EINVAL, "samples.Q", "samples.Q must equal scene numerics.Q = %zu",
+                          Q);
+    if (!json_is_integer(nm) || (size_t)json_integer_value(nm) != arch_scene_n_m(sc))
+        return codec_fail(err, ARCH_EINVAL, "samples.n_m",
+                          "samples.n_m must equal %zu, the m nodes of the scene", arch_scene_n_m(sc));
+    const json_t *t = member(obj, "samples", "t", err);
+    if (!t)
+        return ARCH_EINVAL;
+    if (!json_is_array(t))
+        return codec_fail(err, ARCH_EINVAL, "samples.t", "samples.t must be an array (got %s)",
+                          codec_json_type_name(t));
+    size_t n = json_array_size(t);
+    s->Q = Q;
+    s->n_m = arch_scene_n_m(sc);
+    for (size_t i = 0; i < N_ARRAYS; ++i) {
+        arch_status rc = read_sample_array(obj, &sample_arrays[i], n, Q, s, err);
+        if (rc != ARCH_OK)
+            return rc;
+    }
+    s->n = s->cap = n;
+    return ARCH_OK;
+}
+
+static arch_status read_status(const json_t *v, arch_status *out, arch_error *err)
+{
+    const char *slug = json_string_value(v);
+    for (int c = 0; slug && c < ARCH_STATUS_COUNT; ++c) {
+        if (strcmp(arch_status_name((arch_status)c), slug) == 0) {
+            *out = (arch_status)c;
+            return ARCH_OK;
+        }
+    }
+    return codec_fail(err, ARCH_EINVAL, "status", "status must be a status name such as \"ok\" or "
+                      "\"cvode\" (got %s)", slug ? slug : codec_json_type_name(v));
+}
+
+static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *res, arch_error *err)
+{
+    if (!json_is_object(root))
+        return codec_fail(err, ARCH_EINVAL, "", "a result must be a JSON object (got %s)",
+                          root ? codec_json_type_name(root) : "nothing");
+    const json_t *scene = member(root, "", "scene", err);
+    if (!scene)
+        return ARCH_EINVAL;
+    arch_status rc = codec_scene_from_json(scene, sc, err);
+    if (rc != ARCH_OK) {
+        prefix_error(err, "scene");
+        arch_scene_init(sc);
+        return rc;
+    }
+    const json_t *status = member(root, "", "status", err), *error = member(root, "", "error", err);
+    const json_t *t_final = member(root, "", "t_final", err), *cost = member(root, "", "cost", err);
+    const json_t *samples = member(root, "", "samples", err);
+    if (!status || !error || !t_final || !cost || !samples)
+        return ARCH_EINVAL;
+    if ((rc = read_status(status, &res->status, err)) != ARCH_OK)
+        return rc;
+    if (!json_is_null(error)) {
+        if (codec_error_from_json(error, &res->error) != ARCH_OK) {
+            if (err)
+                *err = res->error;
+            prefix_error(err, "error");
+            return ARCH_EINVAL;
+        }
+    }
+    if ((rc = codec_get_real(t_final, "t_final", 1, &res->t_final, err)) != ARCH_OK)
+        return rc;
+    if ((rc = read_cost(cost, &res->cost, err)) != ARCH_OK)
+        return rc;
+    if ((rc = read_samples(samples, sc, &res->samples, err)) != ARCH_OK)
+        return rc;
+    const json_t *z = json_object_get(root, "z_final");
+    if (z && json_array_size(z) > 0) {
+        res->z_final = malloc(json_array_size(z) * sizeof *res->z_final);
+        if (!res->z_final)
+            return codec_fail(err, ARCH_ENOMEM, "z_final", "z_final: out of memory");
+        res->n_state = json_array_size(z);
+        return read_row(z, "z_final", res->n_state, res->z_final, err);
+    }
+    if (z && !json_is_array(z))
+        return codec_fail(err, ARCH_EINVAL, "z_final", "z_final must be an array (got %s)",
+                          codec_json_type_name(z));
+    return ARCH_OK;
+}
+
+arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_result *res,
+                                   arch_error *err)
+{
+    arch_result_init(res);
+    arch_scene_init(sc);
+    arch_status rc = read_result(root, sc, res, err);
+    if (rc != ARCH_OK) {
+        arch_result_fini(res);
+        arch_result_init(res);
+        arch_scene_fini(sc);
+    }
+    return rc;
+}
