@@ -1,0 +1,877 @@
+/*
+ * api.c — archsimd's /v1 endpoints (contract: openapi.yaml at the top of the repository).
+ *
+ * parse → validate → enqueue / look up → encode. Every handler answers through an srv_reply;
+ * bad input is always a 4xx naming the field (a JSON path for scene fields, the parameter or
+ * header name otherwise), never a 500. A 500 means the database failed.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <microhttpd.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <time.h>
+
+#include "arch.h"
+#include "codec.h"
+#include "srv.h"
+
+#ifndef ARCHSIM_BUILD
+#define ARCHSIM_BUILD "unknown"
+#endif
+
+#define LIST_LIMIT_DEFAULT 100
+#define LIST_LIMIT_MAX 1000
+#define MAX_QUERY_ARGS 16
+
+/* ---------------------------------------------------------------------------------------------
+ * Small helpers.
+ * ------------------------------------------------------------------------------------------- */
+static void reply_obj(srv_reply *r, unsigned status, json_t *obj)
+{
+    char *text = obj ? codec_dumps(obj, 0, 0) : NULL;
+    json_decref(obj);
+    srv_reply_json(r, status, text);
+}
+
+/* Map a store failure to a reply: busy → 503, anything else → 500. */
+static void reply_store_error(srv_reply *r, const store_error *err)
+{
+    if (err->code == STORE_EBUSY) {
+        srv_reply_error(r, SRV_E_UNAVAILABLE, NULL, "database busy: %s", err->message);
+        r->retry_after = 1;
+        return;
+    }
+    srv_reply_error(r, SRV_E_INTERNAL, NULL, "database error: %s", err->message);
+}
+
+/* RFC 3339 UTC with milliseconds, or JSON null for 0. */
+static json_t *time_json(int64_t ms)
+{
+    if (ms <= 0)
+        return json_null();
+    time_t s = (time_t)(ms / 1000);
+    struct tm tm;
+    gmtime_r(&s, &tm);
+    char buf[96];
+    snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+             tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, (int)(ms % 1000));
+    return json_string(buf);
+}
+
+/* Parse stored JSON text (NULL → null). Stored text is ours, so a parse failure is a null. */
+static json_t *stored_json(const char *text)
+{
+    if (!text)
+        return json_null();
+    json_t *v = json_loads(text, JSON_DECODE_ANY | JSON_ALLOW_NUL, NULL);
+    return v ? v : json_null();
+}
+
+static json_t *str_or_null(const char *s)
+{
+    return s ? json_string(s) : json_null();
+}
+
+static int key_valid(const char *s, size_t len)
+{
+    if (len != 64)
+        return 0;
+    for (size_t i = 0; i < 64; ++i) {
+        char c = s[i];
+        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f')))
+            return 0;
+    }
+    return 1;
+}
+
+/* A positive decimal integer of at most 18 digits. */
+static int parse_id(const char *s, size_t len, int64_t *out)
+{
+    if (len == 0 || len > 18)
+        return 0;
+    int64_t v = 0;
+    for (size_t i = 0; i < len; ++i) {
+        if (s[i] < '0' || s[i] > '9')
+            return 0;
+        v = v * 10 + (s[i] - '0');
+    }
+    if (v <= 0)
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static json_t *job_to_json(const store_job *j)
+{
+    char self[64], result[96];
+    snprintf(self, sizeof self, "/v1/jobs/%lld", (long long)j->id);
+    snprintf(result, sizeof result, "/v1/results/%s", j->key);
+    int has_result = j->state == STORE_JOB_COMPLETE || j->state == STORE_JOB_NUMERICAL_ERROR;
+    json_t *err = j->error_code ? json_pack("{s:s,s:o,s:o}", "code", j->error_code, "message",
+                                            str_or_null(j->error_message), "field",
+                                            str_or_null(j->error_field))
+                                : json_null();
+    json_t *links = json_pack("{s:s}", "self", self);
+    if (links && has_result)
+        json_object_set_new(links, "result", json_string(result));
+    return json_pack("{s:I,s:s,s:s,s:o,s:b,s:i,s:o,s:o,s:o,s:o,s:o}", "id", (json_int_t)j->id,
+                     "key", j->key, "state", store_job_state_name(j->state), "progress",
+                     stored_json(j->progress), "cancel_requested", j->cancel_requested,
+                     "attempts", j->attempts, "created", time_json(j->created), "started",
+                     time_json(j->started), "finished", time_json(j->finished), "error", err,
+                     "links", links);
+}
+
+/* Query arguments, collected once, checked against the endpoint's allowed names. */
+typedef struct {
+    const char *name[MAX_QUERY_ARGS];
+    const char *value[MAX_QUERY_ARGS];
+    size_t n;
+    int overflow;
+} query_args;
+
+static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const char *key,
+                                   const char *value)
+{
+    query_args *q = cls;
+    if (q->n == MAX_QUERY_ARGS) {
+        q->overflow = 1;
+        return MHD_NO;
+    }
+    q->name[q->n] = key;
+    q->value[q->n] = value;
+    q->n++;
+    return MHD_YES;
+}
+
+/* Collect and check: every name must be in allowed (NULL-terminated), none twice, each with a
+ * value. Returns 0, or -1 after filling reply. */
+static int get_args(const srv_request *req, const char *const *allowed, query_args *q,
+                    srv_reply *reply)
+{
+    memset(q, 0, sizeof *q);
+    MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, collect_arg, q);
+    if (q->overflow) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "query", "more than %d query parameters",
+                        MAX_QUERY_ARGS);
+        return -1;
+    }
+    for (size_t i = 0; i < q->n; ++i) {
+        const char *const *a = allowed;
+        while (*a && strcmp(*a, q->name[i]) != 0)
+            ++a;
+        if (!*a) {
+            char name[64];
+            srv_sanitize(name, sizeof name, q->name[i], strlen(q->name[i]));
+            srv_reply_error(reply, SRV_E_BAD_REQUEST, name, "unknown query parameter '%s'", name);
+            return -1;
+        }
+        if (!q->value[i] || !q->value[i][0]) {
+            srv_reply_error(reply, SRV_E_BAD_REQUEST, q->name[i], "query parameter '%s' is empty",
+                            q->name[i]);
+            return -1;
+        }
+        for (size_t j = 0; j < i; ++j) {
+            if (strcmp(q->name[j], q->name[i]) == 0) {
+                srv_reply_error(reply, SRV_E_BAD_REQUEST, q->name[i],
+                                "query parameter '%s' given twice", q->name[i]);
+                return -1;
+            }
+        }
+    }
+    return 0;
+}
+
+static const char *arg(const query_args *q, const char *name)
+{
+    for (size_t i = 0; i < q->n; ++i)
+        if (strcmp(q->name[i], name) == 0)
+            return q->value[i];
+    return NULL;
+}
+
+/* limit: 1..LIST_LIMIT_MAX, default LIST_LIMIT_DEFAULT. Returns 0 or -1 (reply filled). */
+static int arg_limit(const query_args *q, size_t *limit, srv_reply *reply)
+{
+    const char *v = arg(q, "limit");
+    int64_t n = LIST_LIMIT_DEFAULT;
+    if (v && (!parse_id(v, strlen(v), &n) || n > LIST_LIMIT_MAX)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "limit", "limit must be an integer in 1..%d",
+                        LIST_LIMIT_MAX);
+        return -1;
+    }
+    *limit = (size_t)n;
+    return 0;
+}
+
+/* A finite decimal number, the whole string. */
+static int arg_real(const query_args *q, const char *name, int *has, double *out, srv_reply *reply)
+{
+    const char *v = arg(q, name);
+    *has = 0;
+    if (!v)
+        return 0;
+    char *end = NULL;
+    double d = strtod(v, &end);
+    if (end == v || *end != '\0' || !isfinite(d)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, name, "%s must be a finite number", name);
+        return -1;
+    }
+    *has = 1;
+    *out = d;
+    return 0;
+}
+
+/* Content type application/json, parameters allowed (charset). */
+static int is_json_type(const char *ct)
+{
+    if (!ct)
+        return 0;
+    while (*ct == ' ')
+        ++ct;
+    size_t n = strlen("application/json");
+    return strncasecmp(ct, "application/json", n) == 0 &&
+           (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Endpoints.
+ * ------------------------------------------------------------------------------------------- */
+static void api_health(const srv_request *req, srv_reply *reply)
+{
+    srv_ctx *ctx = req->ctx;
+    store *st = srv_dbpool_borrow(ctx->db);
+    store_stats stats;
+    store_error err;
+    store_status rc = store_get_stats(st, &stats, &err);
+    srv_dbpool_return(ctx->db, st);
+    if (rc != STORE_OK) {
+        srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL, "database unavailable: %s", err.message);
+        return;
+    }
+    int stopping = atomic_load(&ctx->stopping);
+    reply_obj(reply, stopping ? 503 : 200,
+              json_pack("{s:s,s:I,s:I,s:I,s:I}", "status", stopping ? "stopping" : "ok", "workers",
+                        (json_int_t)srv_pool_size(ctx->pool), "busy",
+                        (json_int_t)srv_pool_busy(ctx->pool), "queue_length",
+                        (json_int_t)stats.jobs[STORE_JOB_QUEUED], "queue_max",
+                        (json_int_t)ctx->cfg->queue_max));
+}
+
+static void api_version(const srv_request *req, srv_reply *reply)
+{
+    reply_obj(reply, 200,
+              json_pack("{s:s,s:i,s:s,s:i,s:s}", "version", arch_version(), "model_version",
+                        arch_model_version(), "build", ARCHSIM_BUILD, "schema_version",
+                        STORE_SCHEMA_VERSION, "api", "v1"));
+}
+
+static void api_metrics(const srv_request *req, srv_reply *reply)
+{
+    srv_ctx *ctx = req->ctx;
+    store *st = srv_dbpool_borrow(ctx->db);
+    store_stats stats;
+    store_error err;
+    store_status rc = store_get_stats(st, &stats, &err);
+    srv_dbpool_return(ctx->db, st);
+    if (rc != STORE_OK) {
+        reply_store_error(reply, &err);
+        return;
+    }
+    char *text = srv_metrics_render(ctx->metrics, &stats, srv_pool_size(ctx->pool),
+                                    srv_pool_busy(ctx->pool));
+    if (!text) {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    reply->status = 200;
+    reply->body = text;
+    reply->len = strlen(text);
+    reply->content_type = "text/plain; version=0.0.4; charset=utf-8";
+}
+
+static void api_submit(const srv_request *req, srv_reply *reply)
+{
+    srv_ctx *ctx = req->ctx;
+    static const char *const none[] = {NULL};
+    query_args q;
+    if (get_args(req, none, &q, reply) != 0)
+        return;
+    const char *ct = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND,
+                                                 MHD_HTTP_HEADER_CONTENT_TYPE);
+    if (!is_json_type(ct)) {
+        srv_reply_error(reply, SRV_E_MEDIA_TYPE, "Content-Type",
+                        "the scene must be sent as application/json");
+        return;
+    }
+    if (atomic_load(&ctx->stopping)) {
+        srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL, "the daemon is shutting down");
+        reply->retry_after = 5;
+        return;
+    }
+    arch_scene sc;
+    arch_error aerr;
+    arch_error_clear(&aerr);
+    arch_status ac = codec_scene_from_text(req->body, req->body_len, &sc, &aerr);
+    if (ac != ARCH_OK) {
+        if (ac == ARCH_ENOMEM)
+            srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory decoding the scene");
+        else
+            srv_reply_error(reply, SRV_E_BAD_REQUEST, aerr.field[0] ? aerr.field : "body", "%s",
+                            aerr.message[0] ? aerr.message : "invalid scene");
+        return;
+    }
+    char key[65];
+    char *canonical = codec_scene_canonical(&sc);
+    ac = canonical ? codec_cache_key(&sc, NULL, key) : ARCH_ENOMEM;
+    /* The lineage column records what the key was made from (docs/cache.md). */
+    const char *lineage = sc.run.initial == ARCH_INITIAL_USER ? "user" : "parabola";
+    arch_scene_fini(&sc);
+    if (ac != ARCH_OK) {
+        free(canonical);
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "could not make the cache key");
+        return;
+    }
+    store *st = srv_dbpool_borrow(ctx->db);
+    store_submit_outcome outcome = STORE_SUBMIT_CREATED;
+    store_job job;
+    memset(&job, 0, sizeof job);
+    store_error err;
+    store_status rc = store_job_submit(st, key, canonical, lineage, ctx->cfg->queue_max, &outcome,
+                                       &job, &err);
+    srv_dbpool_return(ctx->db, st);
+    free(canonical);
+    if (rc == STORE_EFULL) {
+        srv_reply_error(reply, SRV_E_QUEUE_FULL, NULL, "the job queue is full (%zu queued)",
+                        ctx->cfg->queue_max);
+        reply->retry_after = 5;
+        return;
+    }
+    if (rc != STORE_OK) {
+        reply_store_error(reply, &err);
+        return;
+    }
+    srv_metrics_submit(ctx->metrics, outcome);
+    char result[96];
+    snprintf(result, sizeof result, "/v1/results/%s", key);
+    if (outcome == STORE_SUBMIT_CACHED) {
+        reply_obj(reply, 200,
+                  json_pack("{s:n,s:s,s:s,s:b,s:b,s:{s:s}}", "id", "key", key, "state",
+                            "COMPLETE", "cached", 1, "deduplicated", 0, "links", "result", result));
+        return;
+    }
+    if (outcome == STORE_SUBMIT_CREATED)
+        srv_pool_notify(ctx->pool);
+    char self[64];
+    snprintf(self, sizeof self, "/v1/jobs/%lld", (long long)job.id);
+    reply_obj(reply, 202,
+              json_pack("{s:I,s:s,s:s,s:b,s:b,s:{s:s,s:s}}", "id", (json_int_t)job.id, "key", key,
+                        "state", store_job_state_name(job.state), "cached", 0, "deduplicated",
+                        outcome == STORE_SUBMIT_DUPLICATE, "links", "self", self, "result", result));
+    store_job_fini(&job);
+}
+
+static void api_job_get(const srv_request *req, srv_reply *reply, int64_t id)
+{
+    static const char *const none[] = {NULL};
+    query_args q;
+    if (get_args(req, none, &q, reply) != 0)
+        return;
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    store_job job;
+    store_error err;
+    store_status rc = store_job_get(st, id, &job, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    if (rc == STORE_ENOTFOUND) {
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "id", "no job %lld", (long long)id);
+        return;
+    }
+    if (rc != STORE_OK) {
+        reply_store_error(reply, &err);
+        return;
+    }
+    reply_obj(reply, 200, job_to_json(&job));
+    store_job_fini(&job);
+}
+
+static int append_job(void *user, const store_job *job)
+{
+    json_t *arr = user;
+    return json_array_append_new(arr, job_to_json(job)) != 0;
+}
+
+static void api_job_list(const srv_request *req, srv_reply *reply)
+{
+    static const char *const allowed[] = {"state", "limit", "cursor", NULL};
+    query_args q;
+    if (get_args(req, allowed, &q, reply) != 0)
+        return;
+    int state = -1;
+    const char *sv = arg(&q, "state");
+    if (sv) {
+        store_job_state s;
+        if (store_job_state_parse(sv, &s) != 0) {
+            srv_reply_error(reply, SRV_E_BAD_REQUEST, "state",
+                            "state must be one of QUEUED, RUNNING, COMPLETE, NUMERICAL_ERROR, "
+                            "SYSTEM_ERROR, CANCELED");
+            return;
+        }
+        state = (int)s;
+    }
+    size_t limit;
+    if (arg_limit(&q, &limit, reply) != 0)
+        return;
+    int64_t cursor = 0;
+    const char *cv = arg(&q, "cursor");
+    if (cv && !parse_id(cv, strlen(cv), &cursor)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "cursor",
+                        "cursor must be a next_cursor value from a previous page");
+        return;
+    }
+    json_t *arr = json_array();
+    if (!arr) {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    size_t n = 0;
+    store_error err;
+    store_status rc = store_job_list(st, state, cursor, limit, append_job, arr, &n, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    if (rc != STORE_OK) {
+        json_decref(arr);
+        reply_store_error(reply, &err);
+        return;
+    }
+    json_t *next = json_null();
+    if (n == limit && n > 0) {
+        json_t *last = json_array_get(arr, n - 1);
+        char buf[32];
+        snprintf(buf, sizeof buf, "%lld",
+                 (long long)json_integer_value(json_object_get(last, "id")));
+        json_decref(next);
+        next = json_string(buf);
+    }
+    reply_obj(reply, 200, json_pack("{s:o,s:o}", "jobs", arr, "next_cursor", next));
+}
+
+static void api_job_cancel(const srv_request *req, srv_reply *reply, int64_t id)
+{
+    static const char *const none[] = {NULL};
+    query_args q;
+    if (get_args(req, none, &q, reply) != 0)
+        return;
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    store_job job;
+    store_error err;
+    store_status rc = store_job_cancel(st, id, &job, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    if (rc == STORE_ENOTFOUND) {
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "id", "no job %lld", (long long)id);
+        return;
+    }
+    if (rc == STORE_ECONFLICT) {
+        srv_reply_error(reply, SRV_E_CONFLICT, "id", "%s", err.message);
+        return;
+    }
+    if (rc != STORE_OK) {
+        reply_store_error(reply, &err);
+        return;
+    }
+    unsigned status = 200;
+    if (job.state == STORE_JOB_RUNNING) {
+        srv_pool_cancel(req->ctx->pool, id);
+        status = 202; /* the worker stops it within a second */
+    }
+    reply_obj(reply, status, job_to_json(&job));
+    store_job_fini(&job);
+}
+
+static json_t *result_summary(const store_result *r)
+{
+    char self[96], wave[112];
+    snprintf(self, sizeof self, "/v1/results/%s", r->key);
+    snprintf(wave, sizeof wave, "/v1/results/%s/waveform", r->key);
+    return json_pack("{s:s,s:s,s:i,s:s,s:{s:f,s:f,s:f,s:f},s:o,s:{s:s,s:s}}", "key", r->key,
+                     "status", r->status ? r->status : "unknown", "model_version", r->model_version,
+                     "lineage", r->lineage ? r->lineage : "", "params", "S", r->S, "rho", r->rho,
+                     "M", r->M, "kappa_c", r->kappa_c, "created", time_json(r->created), "links",
+                     "self", self, "waveform", wave);
+}
+
+/* Look a result up; fills reply on failure. Returns 0 if *res was filled. */
+static int fetch_result(const srv_request *req, const char *key, int with_waveform,
+                        store_result *res, srv_reply *reply)
+{
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    store_error err;
+    store_status rc = store_result_get(st, key, with_waveform, res, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    if (rc == STORE_ENOTFOUND) {
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "key", "no result with key %s", key);
+        return -1;
+    }
+    if (rc != STORE_OK) {
+        reply_store_error(reply, &err);
+        return -1;
+    }
+    snprintf(reply->etag_buf, sizeof reply->etag_buf, "\"%s\"", key);
+    return 0;
+}
+
+static void api_result_get(const srv_request *req, srv_reply *reply, const char *key)
+{
+    static const char *const none[] = {NULL};
+    query_args q;
+    if (get_args(req, none, &q, reply) != 0)
+        return;
+    store_result r;
+    if (fetch_result(req, key, 0, &r, reply) != 0)
+        return;
+    json_t *o = result_summary(&r);
+    if (o) {
+        json_object_set_new(o, "scene", stored_json(r.scene));
+        json_object_set_new(o, "error", stored_json(r.error));
+        json_object_set_new(o, "metrics", stored_json(r.metrics));
+        json_object_set_new(o, "cost", stored_json(r.cost));
+        json_object_set_new(o, "t_final", json_real(r.t_final));
+        json_object_set_new(o, "waveform_format", str_or_null(r.waveform_format));
+    }
+    store_result_fini(&r);
+    reply_obj(reply, 200, o);
+}
+
+/* Growable text for the CSV body. */
+typedef struct {
+    char *buf;
+    size_t len, cap;
+    int oom;
+} csv_buf;
+
+static void csv_put(csv_buf *b, const char *s, size_t n)
+{
+    if (b->oom)
+        return;
+    if (b->len + n + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 65536;
+        while (cap < b->len + n + 1)
+            cap *= 2;
+        char *nb = realloc(b->buf, cap);
+        if (!nb) {
+            b->oom = 1;
+            return;
+        }
+        b->buf = nb;
+        b->cap = cap;
+    }
+    memcpy(b->buf + b->len, s, n);
+    b->len += n;
+    b->buf[b->len] = '\0';
+}
+
+/* Append "," then the number (empty for null or absent). */
+static void csv_num(csv_buf *b, const json_t *v)
+{
+    char num[CODEC_REAL_MAX + 1];
+    num[0] = ',';
+    size_t n = 0;
+    if (json_is_number(v))
+        n = codec_format_real(json_number_value(v), num + 1);
+    if (n == 4 && strcmp(num + 1, "null") == 0)
+        n = 0;
+    csv_put(b, num, n + 1);
+}
+
+/* Long ("tidy") CSV: one row per sample i and joint j = 0..Q (docs/service.md). */
+static char *waveform_csv(const unsigned char *blob, size_t len, size_t *out_len)
+{
+    json_t *s = json_loadb((const char *)blob, len, 0, NULL);
+    if (!s)
+        return NULL;
+    csv_buf b = {0};
+    const char *head = "i,t,j,s,x,y,theta,kappa,m\n";
+    csv_put(&b, head, strlen(head));
+    size_t Q = (size_t)json_integer_value(json_object_get(s, "Q"));
+    const json_t *t = json_object_get(s, "t"), *x = json_object_get(s, "x"),
+                 *y = json_object_get(s, "y"), *th = json_object_get(s, "theta"),
+                 *ka = json_object_get(s, "kappa"), *m = json_object_get(s, "m");
+    size_t n = json_array_size(t);
+    for (size_t i = 0; i < n && !b.oom; ++i) {
+        const json_t *xi = json_array_get(x, i), *yi = json_array_get(y, i),
+                     *ti = json_array_get(th, i), *ki = json_array_get(ka, i),
+                     *mi = json_array_get(m, i);
+        for (size_t j = 0; j <= Q; ++j) {
+            char lead[48];
+            int k = snprintf(lead, sizeof lead, "%zu", i);
+            csv_put(&b, lead, (size_t)k);
+            csv_num(&b, json_array_get(t, i));
+            k = snprintf(lead, sizeof lead, ",%zu", j);
+            csv_put(&b, lead, (size_t)k);
+            json_t *sj = json_real(Q ? (double)j / (double)Q : 0.0);
+            csv_num(&b, sj);
+            json_decref(sj);
+            csv_num(&b, json_array_get(xi, j));
+            csv_num(&b, json_array_get(yi, j));
+            csv_num(&b, j < Q ? json_array_get(ti, j) : NULL);
+            csv_num(&b, j >= 1 && j < Q ? json_array_get(ki, j - 1) : NULL);
+            csv_num(&b, j >= 1 && j < Q ? json_array_get(mi, j - 1) : NULL);
+            csv_put(&b, "\n", 1);
+        }
+    }
+    json_decref(s);
+    if (b.oom) {
+        free(b.buf);
+        return NULL;
+    }
+    *out_len = b.len;
+    return b.buf;
+}
+
+static void api_waveform(const srv_request *req, srv_reply *reply, const char *key)
+{
+    static const char *const none[] = {NULL};
+    query_args q;
+    if (get_args(req, none, &q, reply) != 0)
+        return;
+    const char *accept = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND,
+                                                     MHD_HTTP_HEADER_ACCEPT);
+    int csv = accept && strstr(accept, "text/csv") != NULL;
+    if (accept && !csv && !strstr(accept, "application/json") && !strstr(accept, "*/*") &&
+        !strstr(accept, "application/*")) {
+        srv_reply_error(reply, SRV_E_NOT_ACCEPTABLE, "Accept",
+                        "the waveform is available as application/json or text/csv");
+        return;
+    }
+    store_result r;
+    if (fetch_result(req, key, 1, &r, reply) != 0)
+        return;
+    if (!r.waveform) {
+        store_result_fini(&r);
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "key", "result %s has no samples", key);
+        return;
+    }
+    reply->status = 200;
+    if (csv) {
+        size_t n = 0;
+        char *text = waveform_csv(r.waveform, r.waveform_len, &n);
+        if (!text) {
+            store_result_fini(&r);
+            srv_reply_error(reply, SRV_E_INTERNAL, NULL, "the stored waveform could not be read");
+            return;
+        }
+        reply->body = text;
+        reply->len = n;
+        reply->content_type = "text/csv; charset=utf-8";
+    } else {
+        reply->body = (char *)r.waveform; /* the blob is the JSON samples object */
+        reply->len = r.waveform_len;
+        r.waveform = NULL;
+        reply->content_type = "application/json";
+    }
+    store_result_fini(&r);
+}
+
+static void api_plot(const srv_request *req, srv_reply *reply, const char *key, const char *name,
+                     size_t name_len)
+{
+    static const char *const none[] = {NULL};
+    query_args q;
+    if (get_args(req, none, &q, reply) != 0)
+        return;
+    int ok = name_len > 0 && name_len <= 32;
+    for (size_t i = 0; ok && i < name_len; ++i) {
+        char c = name[i];
+        ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    }
+    if (!ok) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "name",
+                        "plot name must be 1..32 characters of [a-z0-9_-]");
+        return;
+    }
+    store_result r;
+    if (fetch_result(req, key, 0, &r, reply) != 0)
+        return;
+    store_result_fini(&r);
+    reply->etag_buf[0] = '\0';
+    char nm[40];
+    srv_sanitize(nm, sizeof nm, name, name_len);
+    srv_reply_error(reply, SRV_E_NOT_FOUND, "name",
+                    "plot '%s' is not available: this build renders no plots yet", nm);
+}
+
+static int append_result(void *user, const store_result *r)
+{
+    json_t *arr = user;
+    return json_array_append_new(arr, result_summary(r)) != 0;
+}
+
+static void api_result_list(const srv_request *req, srv_reply *reply)
+{
+    static const char *const allowed[] = {"S", "rho", "M", "kappa_c", "limit", "cursor", NULL};
+    query_args q;
+    if (get_args(req, allowed, &q, reply) != 0)
+        return;
+    store_result_query rq;
+    memset(&rq, 0, sizeof rq);
+    if (arg_real(&q, "S", &rq.has_S, &rq.S, reply) || arg_real(&q, "rho", &rq.has_rho, &rq.rho, reply) ||
+        arg_real(&q, "M", &rq.has_M, &rq.M, reply) ||
+        arg_real(&q, "kappa_c", &rq.has_kappa_c, &rq.kappa_c, reply) ||
+        arg_limit(&q, &rq.limit, reply))
+        return;
+    const char *cv = arg(&q, "cursor");
+    if (cv && !key_valid(cv, strlen(cv))) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "cursor",
+                        "cursor must be a next_cursor value from a previous page");
+        return;
+    }
+    rq.after_key = cv ? cv : "";
+    json_t *arr = json_array();
+    if (!arr) {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    size_t n = 0;
+    store_error err;
+    store_status rc = store_result_list(st, &rq, append_result, arr, &n, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    if (rc != STORE_OK) {
+        json_decref(arr);
+        reply_store_error(reply, &err);
+        return;
+    }
+    json_t *next = json_null();
+    if (n == rq.limit && n > 0) {
+        json_decref(next);
+        next = json_string(json_string_value(json_object_get(json_array_get(arr, n - 1), "key")));
+    }
+    reply_obj(reply, 200, json_pack("{s:o,s:o}", "results", arr, "next_cursor", next));
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Routing.
+ * ------------------------------------------------------------------------------------------- */
+typedef enum { M_GET = 1, M_POST = 2 } method_bit;
+
+/* 405 unless the method is allowed (HEAD counts as GET). Returns 1 if allowed. */
+static int method_ok(const srv_request *req, unsigned allowed, srv_reply *reply)
+{
+    unsigned m = 0;
+    if (strcmp(req->method, "GET") == 0 || strcmp(req->method, "HEAD") == 0)
+        m = M_GET;
+    else if (strcmp(req->method, "POST") == 0)
+        m = M_POST;
+    if (m & allowed)
+        return 1;
+    char meth[16];
+    srv_sanitize(meth, sizeof meth, req->method, strlen(req->method));
+    srv_reply_error(reply, SRV_E_METHOD, "method", "method %s is not allowed here", meth);
+    reply->allow = allowed == (M_GET | M_POST) ? "GET, HEAD, POST"
+                   : allowed == M_GET          ? "GET, HEAD"
+                                               : "POST";
+    return 0;
+}
+
+static int has_prefix(const char *s, const char *p, const char **rest)
+{
+    size_t n = strlen(p);
+    if (strncmp(s, p, n) != 0)
+        return 0;
+    *rest = s + n;
+    return 1;
+}
+
+static void route_job(const srv_request *req, srv_reply *reply, const char *rest)
+{
+    const char *cancel = strstr(rest, ":cancel");
+    int is_cancel = cancel && strcmp(cancel, ":cancel") == 0;
+    size_t id_len = is_cancel ? (size_t)(cancel - rest) : strlen(rest);
+    if (memchr(rest, '/', id_len)) {
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "path", "no such resource");
+        return;
+    }
+    int64_t id;
+    if (!parse_id(rest, id_len, &id)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "id", "job id must be a positive integer");
+        return;
+    }
+    if (is_cancel) {
+        if (method_ok(req, M_POST, reply))
+            api_job_cancel(req, reply, id);
+    } else if (method_ok(req, M_GET, reply)) {
+        api_job_get(req, reply, id);
+    }
+}
+
+static void route_result(const srv_request *req, srv_reply *reply, const char *rest)
+{
+    const char *slash = strchr(rest, '/');
+    size_t key_len = slash ? (size_t)(slash - rest) : strlen(rest);
+    const char *sub = slash ? slash + 1 : NULL;
+    const char *name = NULL;
+    int known = !sub || strcmp(sub, "waveform") == 0 ||
+                (has_prefix(sub, "plots/", &name) && !strchr(name, '/'));
+    if (!known) {
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "path", "no such resource");
+        return;
+    }
+    if (!key_valid(rest, key_len)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "key",
+                        "result key must be 64 lower-case hexadecimal digits");
+        return;
+    }
+    if (!method_ok(req, M_GET, reply))
+        return;
+    char key[65];
+    memcpy(key, rest, 64);
+    key[64] = '\0';
+    if (!sub) {
+        api_result_get(req, reply, key);
+    } else if (!name) {
+        api_waveform(req, reply, key);
+    } else {
+        size_t nl = strlen(name);
+        if (nl < 4 || strcmp(name + nl - 4, ".svg") != 0) {
+            srv_reply_error(reply, SRV_E_NOT_FOUND, "name", "plots are served as NAME.svg");
+            return;
+        }
+        api_plot(req, reply, key, name, nl - 4);
+    }
+}
+
+void srv_api_dispatch(const srv_request *req, srv_reply *reply)
+{
+    const char *p = req->path;
+    const char *rest;
+    if (strcmp(p, "/v1/health") == 0) {
+        if (method_ok(req, M_GET, reply))
+            api_health(req, reply);
+    } else if (strcmp(p, "/v1/version") == 0) {
+        if (method_ok(req, M_GET, reply))
+            api_version(req, reply);
+    } else if (strcmp(p, "/metrics") == 0) {
+        if (method_ok(req, M_GET, reply))
+            api_metrics(req, reply);
+    } else if (strcmp(p, "/v1/jobs") == 0) {
+        if (!method_ok(req, M_GET | M_POST, reply))
+            return;
+        if (req->method[0] == 'P')
+            api_submit(req, reply);
+        else
+            api_job_list(req, reply);
+    } else if (has_prefix(p, "/v1/jobs/", &rest)) {
+        route_job(req, reply, rest);
+    } else if (strcmp(p, "/v1/results") == 0) {
+        if (method_ok(req, M_GET, reply))
+            api_result_list(req, reply);
+    } else if (has_prefix(p, "/v1/results/", &rest)) {
+        route_result(req, reply, rest);
+    } else {
+        char path[80];
+        srv_sanitize(path, sizeof path, p, strlen(p));
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "path", "no such resource: %s", path);
+    }
+}

@@ -1,0 +1,286 @@
+/*
+ * http.c — libmicrohttpd glue for archsimd: daemon start/stop, per-request state, the body
+ * cap, bearer-token auth, the error shape and turning an srv_reply into an MHD response.
+ * Routing and the endpoints are in api.c.
+ *
+ * DESIGN
+ *   libmicrohttpd runs its own thread pool (MHD_USE_AUTO_INTERNAL_THREAD + THREAD_POOL_SIZE).
+ *   The access handler is called once with the headers, then once per body chunk, then once
+ *   more with no data. Per-request state (the body buffer) is allocated on the first call and
+ *   freed in the completed callback — whatever happened to the connection. The body is capped:
+ *   a Content-Length above the cap is refused with 413 on the first call (the body is never
+ *   read); a chunked body that grows past it is discarded as it arrives and answered with 413
+ *   at the end. Nothing here allocates in proportion to anything but the capped body.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <arpa/inet.h>
+#include <microhttpd.h>
+#include <netinet/in.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+
+#include "codec.h"
+#include "srv.h"
+
+static const unsigned error_status[] = {
+#define SRV_X_STATUS(name, status, slug) status,
+    SRV_ERROR_TABLE(SRV_X_STATUS)
+#undef SRV_X_STATUS
+};
+static const char *const error_slug[] = {
+#define SRV_X_SLUG(name, status, slug) slug,
+    SRV_ERROR_TABLE(SRV_X_SLUG)
+#undef SRV_X_SLUG
+};
+
+struct srv_http {
+    struct MHD_Daemon *daemon;
+    srv_ctx *ctx;
+};
+
+typedef struct {
+    char *body;
+    size_t len, cap;
+    int too_large;
+} req_state;
+
+void srv_sanitize(char *dst, size_t cap, const char *src, size_t len)
+{
+    size_t o = 0;
+    for (size_t i = 0; src && i < len && src[i] && o + 1 < cap; ++i) {
+        unsigned char c = (unsigned char)src[i];
+        dst[o++] = (c >= 0x20 && c < 0x7f) ? (char)c : '?';
+    }
+    if (cap)
+        dst[o] = '\0';
+}
+
+void srv_reply_json(srv_reply *r, unsigned status, char *text)
+{
+    if (!text) {
+        srv_reply_error(r, SRV_E_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    free(r->body);
+    r->status = status;
+    r->body = text;
+    r->len = strlen(text);
+    r->content_type = "application/json";
+}
+
+void srv_reply_error(srv_reply *r, srv_error_code code, const char *field, const char *fmt, ...)
+{
+    char raw[512], msg[512], fld[160];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(raw, sizeof raw, fmt, ap);
+    va_end(ap);
+    srv_sanitize(msg, sizeof msg, raw, sizeof raw);
+    if (field)
+        srv_sanitize(fld, sizeof fld, field, strlen(field));
+    json_t *e = json_pack("{s:{s:s,s:s,s:o}}", "error", "code", error_slug[code], "message", msg,
+                          "field", field ? json_string(fld) : json_null());
+    char *text = e ? codec_dumps(e, 0, 0) : NULL;
+    json_decref(e);
+    free(r->body);
+    r->body = NULL;
+    r->len = 0;
+    r->status = error_status[code];
+    r->content_type = "application/json";
+    if (text) {
+        r->body = text;
+        r->len = strlen(text);
+    }
+}
+
+/* Send a reply; frees its body (MHD takes it). */
+static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv_reply *r)
+{
+    struct MHD_Response *resp;
+    if (r->body) {
+        resp = MHD_create_response_from_buffer_with_free_callback(r->len, r->body, free);
+        if (!resp)
+            free(r->body);
+    } else {
+        resp = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
+    }
+    r->body = NULL;
+    if (!resp)
+        return MHD_NO;
+    int ok = 1;
+    if (r->content_type)
+        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, r->content_type) == MHD_YES;
+    if (r->allow)
+        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, r->allow) == MHD_YES;
+    if (r->etag_buf[0])
+        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_ETAG, r->etag_buf) == MHD_YES;
+    if (r->retry_after > 0) {
+        char ra[16];
+        snprintf(ra, sizeof ra, "%d", r->retry_after);
+        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra) == MHD_YES;
+    }
+    if (r->status == MHD_HTTP_UNAUTHORIZED)
+        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer") == MHD_YES;
+    enum MHD_Result rc = ok ? MHD_queue_response(conn, r->status, resp) : MHD_NO;
+    MHD_destroy_response(resp);
+    srv_metrics_http(ctx->metrics, r->status);
+    return rc;
+}
+
+static enum MHD_Result send_error(srv_ctx *ctx, struct MHD_Connection *conn, srv_error_code code,
+                                  const char *field, const char *message)
+{
+    srv_reply r;
+    memset(&r, 0, sizeof r);
+    srv_reply_error(&r, code, field, "%s", message);
+    return send_reply(ctx, conn, &r);
+}
+
+/* Constant-time comparison of the presented bearer token. */
+static int token_ok(const srv_config *cfg, struct MHD_Connection *conn, const char *path)
+{
+    if (!cfg->token[0] || strcmp(path, "/v1/health") == 0)
+        return 1;
+    const char *h = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION);
+    if (!h || strncmp(h, "Bearer ", 7) != 0)
+        return 0;
+    h += 7;
+    size_t n = strlen(cfg->token), m = strlen(h);
+    unsigned char diff = (unsigned char)(n != m);
+    for (size_t i = 0; i < n; ++i)
+        diff |= (unsigned char)(cfg->token[i] ^ (i < m ? h[i] : 0));
+    return diff == 0;
+}
+
+static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const char *url,
+                                 const char *method, const char *version, const char *upload_data,
+                                 size_t *upload_data_size, void **con_cls)
+{
+    srv_ctx *ctx = cls;
+    const srv_config *cfg = ctx->cfg;
+    req_state *rs = *con_cls;
+    if (!rs) {
+        rs = calloc(1, sizeof *rs);
+        if (!rs)
+            return MHD_NO;
+        *con_cls = rs;
+        if (!token_ok(cfg, conn, url)) {
+            rs->too_large = 1; /* discard any body */
+            return send_error(ctx, conn, SRV_E_UNAUTHORIZED, "Authorization",
+                              "a valid bearer token is required");
+        }
+        const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
+                                                     MHD_HTTP_HEADER_CONTENT_LENGTH);
+        if (cl) {
+            char *end = NULL;
+            unsigned long long n = strtoull(cl, &end, 10);
+            if (end != cl && n > cfg->body_max) {
+                rs->too_large = 1;
+                char msg[96];
+                snprintf(msg, sizeof msg, "request body larger than %zu bytes", cfg->body_max);
+                return send_error(ctx, conn, SRV_E_TOO_LARGE, "body", msg);
+            }
+        }
+        return MHD_YES;
+    }
+    if (*upload_data_size != 0) {
+        size_t n = *upload_data_size;
+        *upload_data_size = 0;
+        if (rs->too_large)
+            return MHD_YES;
+        if (n > cfg->body_max - rs->len) {
+            rs->too_large = 1;
+            free(rs->body);
+            rs->body = NULL;
+            rs->len = rs->cap = 0;
+            return MHD_YES;
+        }
+        if (rs->len + n + 1 > rs->cap) {
+            size_t cap = rs->cap ? rs->cap : 4096;
+            while (cap < rs->len + n + 1)
+                cap *= 2;
+            if (cap > cfg->body_max + 1)
+                cap = cfg->body_max + 1;
+            char *nb = realloc(rs->body, cap);
+            if (!nb)
+                return MHD_NO;
+            rs->body = nb;
+            rs->cap = cap;
+        }
+        memcpy(rs->body + rs->len, upload_data, n);
+        rs->len += n;
+        rs->body[rs->len] = '\0';
+        return MHD_YES;
+    }
+    if (rs->too_large) {
+        char msg[96];
+        snprintf(msg, sizeof msg, "request body larger than %zu bytes", cfg->body_max);
+        return send_error(ctx, conn, SRV_E_TOO_LARGE, "body", msg);
+    }
+    srv_request req = {.ctx = ctx, .conn = conn, .method = method, .path = url,
+                       .body = rs->body ? rs->body : "", .body_len = rs->len};
+    srv_reply reply;
+    memset(&reply, 0, sizeof reply);
+    srv_api_dispatch(&req, &reply);
+    return send_reply(ctx, conn, &reply);
+}
+
+static void completed_cb(void *cls, struct MHD_Connection *conn, void **con_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    req_state *rs = *con_cls;
+    if (rs) {
+        free(rs->body);
+        free(rs);
+        *con_cls = NULL;
+    }
+}
+
+int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap)
+{
+    *out = NULL;
+    const srv_config *cfg = ctx->cfg;
+    struct sockaddr_in sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_port = htons((uint16_t)cfg->port);
+    if (inet_pton(AF_INET, cfg->listen_host, &sa.sin_addr) != 1) {
+        snprintf(errbuf, errcap, "--listen: '%s' is not an IPv4 address", cfg->listen_host);
+        return -1;
+    }
+    srv_http *h = calloc(1, sizeof *h);
+    if (!h) {
+        snprintf(errbuf, errcap, "out of memory");
+        return -1;
+    }
+    h->ctx = ctx;
+    h->daemon = MHD_start_daemon(
+        MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG, (uint16_t)cfg->port, NULL, NULL,
+        access_cb, ctx, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sa,
+        MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)cfg->http_threads,
+        MHD_OPTION_NOTIFY_COMPLETED, completed_cb, NULL,
+        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)60,
+        MHD_OPTION_CONNECTION_LIMIT, (unsigned int)4000,
+        MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
+        MHD_OPTION_END);
+    if (!h->daemon) {
+        snprintf(errbuf, errcap, "could not listen on %s:%u", cfg->listen_host, cfg->port);
+        free(h);
+        return -1;
+    }
+    const union MHD_DaemonInfo *info = MHD_get_daemon_info(h->daemon, MHD_DAEMON_INFO_BIND_PORT);
+    *bound_port = info ? info->port : cfg->port;
+    *out = h;
+    return 0;
+}
+
+void srv_http_stop(srv_http *http)
+{
+    if (!http)
+        return;
+    MHD_stop_daemon(http->daemon);
+    free(http);
+}

@@ -1,0 +1,213 @@
+/*
+ * srv.h — archsimd, the HTTP/JSON simulation daemon (internal header of src/server).
+ *
+ * Pieces
+ *   srv_main     flags, signals, start-up and shutdown order (main.c); archsimd's main() and
+ *                `archsim serve` both call it.
+ *   srv_pool     the worker pool: a fixed number of threads that claim jobs from the persistent
+ *                queue in the database and run them through arch_run (pool.c).
+ *   srv_dbpool   a fixed set of store connections lent to the HTTP threads (dbpool.c).
+ *   srv_metrics  counters for GET /metrics (metrics.c).
+ *   srv_http     libmicrohttpd glue: per-request state, body cap, auth, routing, replies
+ *                (http.c); the endpoint handlers are in api.c.
+ *
+ * Threads and locks (the lock order — no lock is ever held while taking another):
+ *   - srv_pool.mu   guards the pool's slots and its stop flag; leaf lock. Never held while
+ *                   calling SQLite or the engine.
+ *   - srv_dbpool.mu guards the free list of connections; leaf lock, held only to pop/push.
+ *   - srv_metrics.mu guards the counters; leaf lock.
+ *   SQLite's own file locks are taken only with none of these held. Each thread that touches the
+ *   database uses a connection nobody else uses at that moment (a worker its own, an HTTP thread
+ *   one borrowed from srv_dbpool for the length of one request).
+ *   Simulations run only on worker threads, never on libmicrohttpd's threads.
+ *
+ * Errors: HTTP failures are one table (SRV_ERROR_TABLE) mapping a stable code to a status; the
+ * reply body is always {"error": {"code", "message", "field"}} and matches openapi.yaml.
+ */
+#ifndef SRV_H
+#define SRV_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "store.h"
+
+/* ---------------------------------------------------------------------------------------------
+ * Configuration (flags of archsimd; defaults in srv_config_init).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    char listen_host[64];     /* IPv4 address to bind; "127.0.0.1" */
+    unsigned port;            /* 8080; 0 = ephemeral (printed on stderr, written to port_file) */
+    const char *db_path;      /* "archsim.db" */
+    size_t workers;           /* simulation threads; 2 */
+    size_t queue_max;         /* QUEUED jobs accepted before 503; 64 */
+    size_t http_threads;      /* libmicrohttpd thread pool; 4 */
+    size_t body_max;          /* bytes of request body before 413; 1 MiB */
+    const char *token_file;   /* file holding the bearer token; NULL = no auth */
+    const char *port_file;    /* write the bound port here; NULL = no */
+    double progress_write_s;  /* seconds between progress writes to the db; 1.0 */
+    double poll_s;            /* idle workers look at the queue at least this often; 1.0 */
+    char token[256];          /* loaded from token_file; "" = none */
+} srv_config;
+
+void srv_config_init(srv_config *cfg);
+
+/* Parse flags (argv[0] is the program name). Returns 0 and fills cfg, 1 after printing help,
+ * or -1 after writing a message to stderr. cfg points into argv (borrowed). */
+int srv_config_parse(srv_config *cfg, int argc, char **argv);
+
+/* The whole daemon: returns the process exit status (0 after a clean signal shutdown). */
+int srv_main(int argc, char **argv);
+
+/* ---------------------------------------------------------------------------------------------
+ * Metrics. Thread-safe (mu).
+ * ------------------------------------------------------------------------------------------- */
+#define SRV_WALL_BUCKETS 10
+
+typedef struct {
+    uint64_t cache_hits, cache_misses, deduplicated;
+    uint64_t jobs_finished[STORE_JOB_STATE_COUNT];
+    uint64_t wall_bucket[SRV_WALL_BUCKETS + 1]; /* cumulative counts come from these; last = +Inf */
+    double wall_sum;
+    uint64_t wall_count;
+    uint64_t http_requests, http_errors;
+} srv_counters;
+
+typedef struct {
+    pthread_mutex_t mu;
+    srv_counters c; /* guarded by mu */
+} srv_metrics;
+
+int srv_metrics_init(srv_metrics *m);
+void srv_metrics_fini(srv_metrics *m);
+void srv_metrics_submit(srv_metrics *m, store_submit_outcome outcome);
+void srv_metrics_job_done(srv_metrics *m, store_job_state state, double wall_s);
+void srv_metrics_http(srv_metrics *m, unsigned status);
+/* Prometheus text exposition (malloc'ed). stats from the store, busy from the pool. */
+char *srv_metrics_render(srv_metrics *m, const store_stats *stats, size_t workers, size_t busy);
+
+/* ---------------------------------------------------------------------------------------------
+ * Connection pool for the HTTP threads. Thread-safe (mu, cv).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    store **conns;   /* all connections, owned */
+    store **free;    /* stack of free ones */
+    size_t n, n_free;
+} srv_dbpool;
+
+/* Open n connections to path. Returns 0, or -1 with err filled. */
+int srv_dbpool_init(srv_dbpool *p, const char *path, size_t n, store_error *err);
+void srv_dbpool_fini(srv_dbpool *p);
+store *srv_dbpool_borrow(srv_dbpool *p);        /* blocks until one is free */
+void srv_dbpool_return(srv_dbpool *p, store *st);
+
+/* ---------------------------------------------------------------------------------------------
+ * Worker pool.
+ *
+ * The pool's queue is the jobs table (persistent, bounded by queue_max at submit time in one
+ * transaction); the pool itself holds only a wake-up counter and one slot per worker naming the
+ * job it runs and its cancel flag. A claimed job belongs to its worker until the worker has
+ * written its terminal state; the worker step cannot fail — every error ends up in the job row.
+ * Shutdown: stop flag, every running job flagged "shutdown" (its worker returns it to QUEUED, so
+ * the next start resumes it), wake everyone, join.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct srv_pool srv_pool;
+
+typedef struct {
+    const char *db_path;
+    size_t workers;
+    double progress_write_s;
+    double poll_s;
+    srv_metrics *metrics;     /* borrowed, outlives the pool */
+} srv_pool_config;
+
+/* Start the workers (each opens its own store connection first). Returns 0, or -1 with a
+ * message in errbuf (nothing left running). */
+int srv_pool_create(const srv_pool_config *cfg, srv_pool **out, char *errbuf, size_t errcap);
+/* Stop and join (see above). Accepts NULL. */
+void srv_pool_destroy(srv_pool *pool);
+/* A job was queued: wake one idle worker. */
+void srv_pool_notify(srv_pool *pool);
+/* Ask the worker running job id to stop (canceled by request). Returns 1 if one was. */
+int srv_pool_cancel(srv_pool *pool, int64_t id);
+/* Workers currently running a job. */
+size_t srv_pool_busy(srv_pool *pool);
+size_t srv_pool_size(const srv_pool *pool);
+
+/* ---------------------------------------------------------------------------------------------
+ * HTTP.
+ * ------------------------------------------------------------------------------------------- */
+#define SRV_ERROR_TABLE(X)                                                                       \
+    X(SRV_E_BAD_REQUEST, 400, "bad_request")                                                     \
+    X(SRV_E_UNAUTHORIZED, 401, "unauthorized")                                                   \
+    X(SRV_E_NOT_FOUND, 404, "not_found")                                                         \
+    X(SRV_E_METHOD, 405, "method_not_allowed")                                                   \
+    X(SRV_E_NOT_ACCEPTABLE, 406, "not_acceptable")                                               \
+    X(SRV_E_CONFLICT, 409, "conflict")                                                           \
+    X(SRV_E_TOO_LARGE, 413, "payload_too_large")                                                 \
+    X(SRV_E_MEDIA_TYPE, 415, "unsupported_media_type")                                           \
+    X(SRV_E_INTERNAL, 500, "internal")                                                           \
+    X(SRV_E_QUEUE_FULL, 503, "queue_full")                                                       \
+    X(SRV_E_UNAVAILABLE, 503, "unavailable")
+
+typedef enum {
+#define SRV_X_ENUM(name, status, slug) name,
+    SRV_ERROR_TABLE(SRV_X_ENUM)
+#undef SRV_X_ENUM
+        SRV_E_COUNT
+} srv_error_code;
+
+/* Shared state of a running daemon, read-only after start except through the locked members. */
+typedef struct {
+    const srv_config *cfg;
+    srv_pool *pool;
+    srv_dbpool *db;
+    srv_metrics *metrics;
+    atomic_int stopping;
+} srv_ctx;
+
+/* What a handler answers. body is malloc'ed (or NULL) and owned by the reply. */
+typedef struct {
+    unsigned status;
+    char *body;
+    size_t len;
+    const char *content_type;  /* static string */
+    const char *allow;         /* 405: static list of methods */
+    char etag_buf[72];         /* ETag header value, "" = none */
+    int retry_after;           /* seconds, 0 = no header */
+} srv_reply;
+
+/* One request as the handlers see it. */
+typedef struct {
+    srv_ctx *ctx;
+    struct MHD_Connection *conn;
+    const char *method;
+    const char *path;
+    const char *body;
+    size_t body_len;
+} srv_request;
+
+/* Fill reply with the error shape. field may be NULL (null in JSON); fmt is printf-like. Any
+ * text copied from the request is made printable ASCII first. */
+void srv_reply_error(srv_reply *r, srv_error_code code, const char *field, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+/* Take a malloc'ed JSON text as the body (NULL → 500 out of memory). */
+void srv_reply_json(srv_reply *r, unsigned status, char *text);
+
+/* Route and answer one complete request (api.c). Never fails: errors are replies. */
+void srv_api_dispatch(const srv_request *req, srv_reply *reply);
+
+typedef struct srv_http srv_http;
+/* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */
+int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);
+/* Stop accepting, finish in-flight requests, free. Accepts NULL. */
+void srv_http_stop(srv_http *http);
+
+/* Copy src into dst (cap bytes) replacing anything outside printable ASCII by '?'. */
+void srv_sanitize(char *dst, size_t cap, const char *src, size_t len);
+
+#endif /* SRV_H */
