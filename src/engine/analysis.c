@@ -359,7 +359,7 @@ static void on_crossing(arch_beat_tracker *tr, const arch_samples *s, size_t i, 
         tr->info.beats++;
         tr->info.period = T;
     }
-    if (tr->n_cross == W + 1)
+    if (tr->n_cross >= W + 1) /* full: drop the oldest */
         memmove(tr->cross_t, tr->cross_t + 1, W * sizeof(double));
     size_t slot = tr->n_cross < W + 1 ? tr->n_cross : W;
     tr->cross_t[slot] = tc;
