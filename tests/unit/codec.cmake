@@ -1,0 +1,4 @@
+# Codec unit tests (issue 2): scene decoding and errors, canonical text, cache key, result JSON.
+archsim_add_test(test_codec SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_codec.c
+                 LIBS archsim_codec PkgConfig::NETTLE LABELS unit TIMEOUT 300)
+target_include_directories(test_codec PRIVATE ${CMAKE_SOURCE_DIR}/src/codec)

@@ -1,0 +1,144 @@
+#!/bin/sh
+# test_cli.sh ARCHSIM SOURCE_DIR — exit codes and messages of the archsim command line.
+# Every check prints what it expected and what it got; the script fails if any check failed.
+set -u
+A=$1
+SRC=$2
+T=$(mktemp -d "${TMPDIR:-/tmp}/archsim-cli.XXXXXX")
+trap 'rm -rf "$T"' EXIT
+fails=0
+checks=0
+
+fail() {
+    fails=$((fails + 1))
+    echo "FAIL: $*" >&2
+}
+
+# expect CODE STDERR_SUBSTRING [STDIN_TEXT] -- ARGS...: run archsim, check exit code and stderr.
+expect() {
+    code=$1; msg=$2; input=$3; shift 4
+    checks=$((checks + 1))
+    printf '%s' "$input" | "$A" "$@" >"$T/out" 2>"$T/err"
+    rc=$?
+    if [ "$rc" -ne "$code" ]; then
+        fail "archsim $* : exit $rc, expected $code; stderr: $(cat "$T/err")"
+    elif [ -n "$msg" ] && ! grep -qF -- "$msg" "$T/err"; then
+        fail "archsim $* : stderr lacks '$msg'; got: $(cat "$T/err")"
+    fi
+}
+
+# Usage and dispatch.
+expect 2 "usage: archsim COMMAND" "" --
+expect 2 "archsim: unknown command 'frob' (try 'archsim help')" "" -- frob
+expect 0 "" "" -- help
+grep -q "^  run " "$T/out" || fail "help lists no run"
+grep -q "^   13  run ended: step budget" "$T/out" || fail "help lacks the exit code table"
+expect 0 "" "" -- --help
+expect 0 "" "" -- help run
+grep -q "^usage: archsim run" "$T/out" || fail "help run prints no usage"
+expect 2 "archsim: help: unknown command 'nope'" "" -- help nope
+expect 0 "" "" -- version
+grep -q "^archsim [0-9]" "$T/out" && grep -q "^model version [0-9]" "$T/out" || fail "version output: $(cat "$T/out")"
+expect 2 "version: takes no arguments" "" -- version extra
+
+# Input errors.
+expect 3 "archsim: $T/missing.json: No such file or directory" "" -- run "$T/missing.json"
+expect 3 "archsim: $T/missing.json: No such file or directory" "" -- scene "$T/missing.json"
+printf '{"params":{"S":18,}}' >"$T/bad.json"
+expect 2 "archsim: $T/bad.json: invalid JSON at line 1" "" -- run "$T/bad.json"
+
+# Bad scenes on stdin: exact message lines.
+expect 2 "archsim: params.S: must be a finite number in (0, 100]" '{"params":{"S":0}}' -- run
+expect 2 "archsim: params.kappa: unknown key; allowed: S, rho, M, kappa_c" '{"params":{"kappa":1}}' -- run -
+expect 2 "archsim: parms: unknown section; allowed: params, effects, numerics, run, initial" '{"parms":{}}' -- scene
+expect 2 "archsim: stdin: duplicate key at line 1" '{"run":{"t_end":1,"t_end":2}}' -- run
+expect 2 "archsim: numerics.Q: ell*Q must be an integer" '{"numerics":{"Q":30}}' -- run
+expect 2 "archsim: effects.head: must be one of \"ellipsoid\", \"none\" (got \"ball\")" '{"effects":{"head":"ball"}}' -- run
+expect 2 "archsim: initial.theta[1]: must be a number (got string)" '{"initial":{"theta":[1,"a"]}}' -- scene
+expect 2 "archsim: stdin: invalid JSON" '{"params":{"S":NaN}}' -- run
+expect 2 "a scene must be a JSON object (got array)" '[1]' -- scene
+
+# --set parsing.
+expect 2 "archsim: --set: expected path=value" "" -- scene --defaults --set params.S
+expect 2 "archsim: --set needs a value" "" -- run --defaults --set
+expect 2 "archsim: params.nope: unknown key; allowed: S" "" -- run --defaults --set params.nope=1
+expect 2 "archsim: nope: unknown section" "" -- run --defaults --set nope.S=1
+expect 2 "archsim: params.S: value \"abc\" is not JSON" "" -- run --defaults --set params.S=abc
+expect 2 "archsim: params.S: must be a number (got string)" "" -- run --defaults --set 'params.S="18"'
+expect 2 "archsim: effects.head: must be one of" "" -- run --defaults --set effects.head=sphere
+expect 2 "archsim: numerics.Q: must be an integer (got 40.5)" "" -- scene --defaults --set numerics.Q=40.5
+expect 2 "archsim: params.S: must be a finite number in (0, 100]" '{}' -- scene --set params.S=-1
+expect 0 "" "" -- scene --defaults --set params.kappa_c=2.5 --set=effects.head=none --canonical
+grep -qF '"kappa_c":2.5,' "$T/out" && grep -qF '"head":"none"' "$T/out" || fail "--set not applied: $(cat "$T/out")"
+expect 0 "" '{"params":{"kappa_c":1.50}}' -- scene --canonical
+cp "$T/out" "$T/c1"
+expect 0 "" '{"params":{"kappa_c":15e-1}}' -- scene --canonical
+cmp -s "$T/out" "$T/c1" || fail "canonical text depends on spelling"
+expect 0 "" "" -- scene --defaults --key
+k1=$(cat "$T/out")
+expect 0 "" "" -- scene --defaults --key --set params.rho=30
+k2=$(cat "$T/out")
+[ ${#k1} -eq 64 ] && [ "$k1" != "$k2" ] || fail "keys: '$k1' '$k2'"
+expect 0 "" "" -- scene "$SRC/examples/quick.json"
+grep -q '"Q": 20,' "$T/out" || fail "scene quick.json: $(cat "$T/out")"
+expect 2 "scene: --canonical and --key exclude each other" "" -- scene --defaults --canonical --key
+
+# Option errors of run.
+expect 2 "run: unknown option --frob" "" -- run --defaults --frob
+expect 2 "run: more than one scene" "" -- run a.json b.json
+expect 2 "run: give a scene or --defaults, not both" "" -- run a.json --defaults
+expect 2 "--out needs a value" "" -- run --defaults --out
+expect 2 "fields: unexpected argument --bogus" "" -- fields --bogus
+
+# Outputs: nothing partial is left behind.
+expect 3 "archsim: $T/no/dir/r.json: No such file or directory" "" -- run "$SRC/examples/quick.json" --out "$T/no/dir/r.json"
+expect 2 "params.S" '{"params":{"S":0}}' -- run --out "$T/r.json"
+[ -e "$T/r.json" ] && fail "a bad scene left $T/r.json"
+
+# A run: the exit code is the one of the status written into the result.
+code_of() {
+    case $1 in
+    ok) echo 0 ;; cvode) echo 10 ;; singular) echo 11 ;; nonfinite) echo 12 ;;
+    step_budget) echo 13 ;; wall_budget) echo 14 ;; canceled) echo 15 ;;
+    self_contact) echo 16 ;; internal | nomem) echo 17 ;; *) echo 99 ;;
+    esac
+}
+status_of() {
+    sed -n 's/.*"status":"\([a-z_]*\)".*/\1/p' "$1" | head -n 1
+}
+checks=$((checks + 1))
+"$A" run "$SRC/examples/quick.json" --set run.t_end=0.3 --out "$T/r.json" --quiet 2>"$T/err"
+rc=$?
+if [ ! -s "$T/r.json" ]; then
+    fail "run wrote no result (exit $rc): $(cat "$T/err")"
+else
+    st=$(status_of "$T/r.json")
+    [ "$(code_of "$st")" -eq "$rc" ] || fail "run exit $rc but status '$st'"
+    tail -c 1 "$T/r.json" | od -c | grep -q '\\n' || fail "result lacks a final newline"
+fi
+ls "$T" | grep -q '\.tmp\.' && fail "temporary left behind: $(ls "$T")"
+
+# Step budget: a stop rule, exit 13 (when the engine can run at all).
+checks=$((checks + 1))
+"$A" run "$SRC/examples/quick.json" --set run.max_steps=5 --out "$T/s.json" --quiet 2>"$T/err"
+rc=$?
+st=$(status_of "$T/s.json")
+if [ "$st" != internal ]; then
+    [ "$rc" -eq 13 ] && [ "$st" = step_budget ] || fail "max_steps=5: exit $rc, status '$st'"
+fi
+
+# SIGINT cancels through the progress callback and still writes the partial result.
+checks=$((checks + 1))
+"$A" run "$SRC/examples/progressive.json" --out "$T/c.json" --quiet 2>"$T/err" &
+pid=$!
+sleep 2
+kill -INT "$pid" 2>/dev/null
+wait "$pid"
+rc=$?
+st=$(status_of "$T/c.json")
+if [ "$st" != internal ]; then
+    [ "$rc" -eq 15 ] && [ "$st" = canceled ] || fail "SIGINT: exit $rc, status '$st': $(cat "$T/err")"
+fi
+
+echo "$checks checks, $fails failed" >&2
+[ "$fails" -eq 0 ]
