@@ -53,6 +53,8 @@ int cli_cmd_run(int argc, char **argv);
 int cli_cmd_scene(int argc, char **argv);
 int cli_cmd_fields(int argc, char **argv);
 int cli_cmd_version(int argc, char **argv);
+int cli_cmd_plot(int argc, char **argv);   /* cmd_plot.c */
+int cli_cmd_export(int argc, char **argv); /* cmd_plot.c */
 
 /* ---------------------------------------------------------------------------------------------
  * Helpers (cli_util.c).

@@ -22,6 +22,8 @@ static const cli_command commands[] = {
     {"run", cli_cmd_run, "integrate a scene and write the result JSON"},
     {"scene", cli_cmd_scene, "print a scene as used (defaults filled), its canonical text or key"},
     {"fields", cli_cmd_fields, "list the scene fields with defaults, ranges and units"},
+    {"plot", cli_cmd_plot, "draw the SVG pictures of a saved result into a directory"},
+    {"export", cli_cmd_export, "write the waveform and metrics of a saved result as CSV"},
     {"version", cli_cmd_version, "print the program, model and library versions"},
     {"help", cmd_help, "this list, or `archsim help CMD` for one subcommand's usage"},
 };

@@ -1,0 +1,123 @@
+/* plotout.c — analysis, pictures and tables of a run written into a directory (plotout.h). */
+#define _POSIX_C_SOURCE 200809L
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+#include "plotout.h"
+
+int cli_analyse(const arch_result *res, const arch_beat_opts *opts, arch_metrics *m)
+{
+    arch_beat_tracker tr;
+    arch_error err;
+    arch_error_clear(&err);
+    if (arch_beat_tracker_init(&tr, opts, &err) != ARCH_OK) {
+        cli_print_error(&err);
+        return CLI_EXIT_FAILURE;
+    }
+    arch_beat_state state = ARCH_BEAT_CONTINUE;
+    for (size_t i = 0; i < res->samples.n && state == ARCH_BEAT_CONTINUE; ++i) {
+        if (arch_beat_tracker_push(&tr, &res->samples, i, &err) != ARCH_OK)
+            break; /* a non-finite tail (failed run): analyse what came before */
+        state = arch_beat_tracker_state(&tr, NULL);
+    }
+    arch_beat_tracker_fini(&tr);
+    arch_stop_reason stop = arch_stop_reason_from(res->status, state);
+    arch_status rc = arch_metrics_compute(&res->samples, opts, stop, m, &err);
+    if (rc != ARCH_OK) {
+        cli_print_error(&err);
+        return rc == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_FAILURE;
+    }
+    return CLI_EXIT_OK;
+}
+
+static int make_dir(const char *dir)
+{
+    if (mkdir(dir, 0777) == 0 || errno == EEXIST)
+        return CLI_EXIT_OK;
+    cli_message("cannot create %s: %s", dir, strerror(errno));
+    return CLI_EXIT_IO;
+}
+
+/* Write buf to dir/name atomically. */
+static int write_file(const char *dir, const char *name, const arch_buf *buf)
+{
+    size_t n = strlen(dir) + strlen(name) + 2;
+    char *path = malloc(n);
+    if (!path) {
+        cli_message("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    snprintf(path, n, "%s/%s", dir, name);
+    cli_output out;
+    int rc = cli_output_open(&out, path);
+    if (rc == CLI_EXIT_OK) {
+        cli_output_write(&out, buf->data ? buf->data : "", buf->len);
+        rc = cli_output_commit(&out);
+    }
+    free(path);
+    return rc;
+}
+
+typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *,
+                              arch_error *);
+
+int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *m)
+{
+    static const struct {
+        const char *name;
+        svg_fn fn;
+    } pics[] = {{"waveform.svg", arch_svg_waveform},
+                {"track.svg", arch_svg_track},
+                {"limit_cycle.svg", arch_svg_limit_cycle},
+                {"kymograph.svg", arch_svg_kymograph}};
+    int rc = make_dir(dir);
+    arch_buf buf;
+    arch_buf_init(&buf);
+    for (size_t k = 0; k < sizeof pics / sizeof pics[0] && rc == CLI_EXIT_OK; ++k) {
+        arch_error err;
+        arch_error_clear(&err);
+        arch_buf_reset(&buf);
+        arch_status st = pics[k].fn(s, m, &buf, &err);
+        if (st == ARCH_EINVAL) {
+            cli_message("%s skipped: %s", pics[k].name, err.message);
+            continue;
+        }
+        if (st != ARCH_OK) {
+            cli_print_error(&err);
+            rc = CLI_EXIT_INTERNAL;
+            break;
+        }
+        rc = write_file(dir, pics[k].name, &buf);
+    }
+    arch_buf_fini(&buf);
+    return rc;
+}
+
+int cli_write_tables(const char *dir, const arch_samples *s, const arch_metrics *m)
+{
+    int rc = make_dir(dir);
+    arch_buf buf;
+    arch_buf_init(&buf);
+    for (int k = 0; k < 3 && rc == CLI_EXIT_OK; ++k) {
+        static const char *const names[3] = {"waveform.csv", "curvature.csv", "metrics.csv"};
+        arch_error err;
+        arch_error_clear(&err);
+        arch_buf_reset(&buf);
+        arch_status st = k == 0   ? arch_csv_waveform(s, &buf, &err)
+                         : k == 1 ? arch_csv_curvature(m, &buf, &err)
+                                  : arch_csv_metrics(m, &buf, &err);
+        if (st != ARCH_OK) {
+            cli_print_error(&err);
+            rc = st == ARCH_EINVAL ? CLI_EXIT_FAILURE : CLI_EXIT_INTERNAL;
+            break;
+        }
+        rc = write_file(dir, names[k], &buf);
+    }
+    arch_buf_fini(&buf);
+    return rc;
+}
