@@ -127,6 +127,7 @@ typedef struct {
     double atol;       /* CVODE absolute tolerance (theta, m, X0) */
     int jacobian;      /* arch_jacobian */
     size_t max_order;  /* BDF maximum order 1..5 */
+    int head_symmetry; /* bool: solve for the upper half of the head only (mirror reduction) */
 } arch_numerics;
 
 typedef struct {

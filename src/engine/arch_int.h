@@ -30,6 +30,14 @@ typedef struct {
     double *count;   /* [nf] c_n = number of quadrature points of force point n */
     double *lever;   /* [2 nf] sum over those quadrature points of (Y_x, Y_y) (moment lever) */
     double area;     /* ellipsoid surface area */
+    /* Mirror reduction about the beat plane z = 0 (model.md 3.5), set by arch_head_geom_mirror:
+     * the unknowns are the strengths of the upper points (z > 0) only; an image point carries
+     * (g_x, g_y, -g_z) of its partner. */
+    int mirrored;
+    size_t nu_f;     /* force points carrying unknowns: nf, or nf/2 when mirrored */
+    size_t *col;     /* [nf] unknown block of force point n */
+    double *zsign;   /* [nf] +1, or -1 for an image point */
+    double *xu;      /* [3 nu_f] the force points carrying unknowns (collocation points) */
 } arch_head_geom;
 
 /* 6 n^2 unit-sphere points, interleaved, in the NEAREST reference order. */
@@ -38,8 +46,12 @@ void arch_cube_sphere(size_t n, double *pts);
 arch_status arch_head_geom_build(arch_head_geom *g, size_t nf_face, size_t nq_face,
                                  const double axes[3], const double centre[3]);
 void arch_head_geom_fini(arch_head_geom *g);
+/* Pair every point with its mirror image in z = 0 and switch the operator to the half set.
+ * ARCH_EINVAL if a point lies on the plane, has no image, or the nearest-neighbour map is not
+ * mirror-symmetric (ties). */
+arch_status arch_head_geom_mirror(arch_head_geom *g, arch_error *err);
 /* A (column-major, leading dimension lda): rows rows_per_point*ncol (velocity components 0..rows-1
- * at each field point xcol[a]), columns 3 nf (strength components of each force point). */
+ * at each field point xcol[a]), columns 3 nu_f (strength components of each unknown block). */
 void arch_nearest_operator(const arch_head_geom *g, double eps, const double *xcol, size_t ncol,
                            int rows_per_point, double *A, size_t lda);
 /* Rigid-body resistance of the point set alone (centred body, mu = 1): F[i] = drag for unit

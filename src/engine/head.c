@@ -9,6 +9,7 @@
  * that point's force point. Matrices are column-major (LAPACK order).
  */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -53,6 +54,9 @@ void arch_head_geom_fini(arch_head_geom *g)
     free(g->nu);
     free(g->count);
     free(g->lever);
+    free(g->col);
+    free(g->zsign);
+    free(g->xu);
     memset(g, 0, sizeof *g);
 }
 
@@ -90,7 +94,10 @@ arch_status arch_head_geom_build(arch_head_geom *g, size_t nf_face, size_t nq_fa
     g->nu = malloc(g->nq * sizeof(size_t));
     g->count = calloc(g->nf, sizeof(double));
     g->lever = calloc(2 * g->nf, sizeof(double));
-    if (!g->xf || !g->yq || !g->nu || !g->count || !g->lever)
+    g->col = malloc(g->nf * sizeof(size_t));
+    g->zsign = malloc(g->nf * sizeof(double));
+    g->xu = malloc(3 * g->nf * sizeof(double));
+    if (!g->xf || !g->yq || !g->nu || !g->count || !g->lever || !g->col || !g->zsign || !g->xu)
         goto fail;
 
     arch_cube_sphere(nf_face, g->xf);
@@ -122,28 +129,108 @@ arch_status arch_head_geom_build(arch_head_geom *g, size_t nf_face, size_t nq_fa
         g->lever[2 * best + 1] += g->yq[3 * q + 1];
     }
     g->area = ellipsoid_area(axes);
+    g->mirrored = 0;
+    g->nu_f = g->nf;
+    for (size_t n = 0; n < g->nf; ++n) {
+        g->col[n] = n;
+        g->zsign[n] = 1.0;
+    }
+    memcpy(g->xu, g->xf, 3 * g->nf * sizeof(double));
     return ARCH_OK;
 fail:
     arch_head_geom_fini(g);
     return rc;
 }
 
+/* Index of the mirror image of point p in pts (n points), or n if none. */
+static size_t find_image(const double *pts, size_t n, size_t p)
+{
+    const double *a = pts + 3 * p;
+    for (size_t k = 0; k < n; ++k) {
+        const double *b = pts + 3 * k;
+        if (fabs(b[0] - a[0]) <= 1e-14 && fabs(b[1] - a[1]) <= 1e-14 && fabs(b[2] + a[2]) <= 1e-14 &&
+            k != p)
+            return k;
+    }
+    return n;
+}
+
+arch_status arch_head_geom_mirror(arch_head_geom *g, arch_error *err)
+{
+    size_t *img = malloc(g->nf * sizeof(size_t));
+    arch_status rc = ARCH_OK;
+    if (!img)
+        return ARCH_ENOMEM;
+    size_t nu = 0;
+    for (size_t n = 0; n < g->nf && rc == ARCH_OK; ++n) {
+        img[n] = find_image(g->xf, g->nf, n);
+        if (g->xf[3 * n + 2] == 0.0 || img[n] == g->nf)
+            rc = ARCH_EINVAL;
+    }
+    for (size_t n = 0; n < g->nf && rc == ARCH_OK; ++n) {
+        if (g->xf[3 * n + 2] > 0.0) {
+            g->col[n] = nu;
+            g->zsign[n] = 1.0;
+            memcpy(g->xu + 3 * nu, g->xf + 3 * n, 3 * sizeof(double));
+            ++nu;
+        }
+    }
+    for (size_t n = 0; n < g->nf && rc == ARCH_OK; ++n) {
+        if (g->xf[3 * n + 2] < 0.0) {
+            g->col[n] = g->col[img[n]];
+            g->zsign[n] = -1.0;
+        }
+    }
+    /* The nearest-neighbour map must commute with the reflection. */
+    for (size_t q = 0; q < g->nq && rc == ARCH_OK; ++q) {
+        const size_t qi = find_image(g->yq, g->nq, q);
+        if (qi == g->nq || g->nu[qi] != img[g->nu[q]])
+            rc = ARCH_EINVAL;
+    }
+    free(img);
+    if (rc != ARCH_OK) {
+        if (err) {
+            err->code = rc;
+            snprintf(err->field, sizeof err->field, "numerics.head_symmetry");
+            snprintf(err->message, sizeof err->message,
+                     "numerics.head_symmetry: the head point sets are not mirror-symmetric about the "
+                     "beat plane (use even head_nf and head_nq, or switch the reduction off)");
+        }
+        /* back to the full set */
+        for (size_t n = 0; n < g->nf; ++n) {
+            g->col[n] = n;
+            g->zsign[n] = 1.0;
+        }
+        memcpy(g->xu, g->xf, 3 * g->nf * sizeof(double));
+        g->nu_f = g->nf;
+        g->mirrored = 0;
+        return rc;
+    }
+    g->nu_f = nu;
+    g->mirrored = 1;
+    return ARCH_OK;
+}
+
 void arch_nearest_operator(const arch_head_geom *g, double eps, const double *xcol, size_t ncol,
                            int rows_per_point, double *A, size_t lda)
 {
-    /* A(rows_per_point*a + i, 3n + j) += S_ij(x_a - Y_q) for nu(q) = n. */
-    for (size_t jc = 0; jc < 3 * g->nf; ++jc)
+    /* A(rows_per_point*a + i, 3 col(n) + j) += S_ij(x_a - Y_q) zsign_j(n) for nu(q) = n. */
+    for (size_t jc = 0; jc < 3 * g->nu_f; ++jc)
         memset(A + jc * lda, 0, (size_t)rows_per_point * ncol * sizeof(double));
     for (size_t q = 0; q < g->nq; ++q) {
-        const size_t n = g->nu[q];
+        const size_t n = g->col[g->nu[q]];
+        const double sz = g->zsign[g->nu[q]];
         const double *Y = g->yq + 3 * q;
         for (size_t a = 0; a < ncol; ++a) {
             const double r[3] = {xcol[3 * a] - Y[0], xcol[3 * a + 1] - Y[1], xcol[3 * a + 2] - Y[2]};
             double S[9];
             arch_stokeslet(r, eps, S);
-            for (int i = 0; i < rows_per_point; ++i)
-                for (int j = 0; j < 3; ++j)
-                    A[(rows_per_point * a + (size_t)i) + (3 * n + (size_t)j) * lda] += S[3 * i + j];
+            for (int i = 0; i < rows_per_point; ++i) {
+                double *Ai = A + (size_t)rows_per_point * a + (size_t)i + 3 * n * lda;
+                Ai[0] += S[3 * i];
+                Ai[lda] += S[3 * i + 1];
+                Ai[2 * lda] += sz * S[3 * i + 2];
+            }
         }
     }
 }
@@ -153,6 +240,8 @@ arch_status arch_nearest_resistance(const arch_head_geom *g, double eps, double 
 {
     const size_t n = 3 * g->nf;
     arch_status rc = ARCH_ENOMEM;
+    if (g->mirrored)
+        return ARCH_EINVAL; /* rotations about e1, e2 are not mirror-symmetric */
     double *A = malloc(n * n * sizeof(double));
     double *B = malloc(n * 6 * sizeof(double));
     int *ipiv = malloc(n * sizeof(int));

@@ -81,7 +81,12 @@ static arch_status build_head(arch_model *mo, const arch_scene *sc, arch_error *
                                           axes, centre);
     if (rc != ARCH_OK)
         return rc;
-    const size_t nf = mo->head.nf, nh = 3 * nf;
+    if (sc->numerics.head_symmetry) {
+        rc = arch_head_geom_mirror(&mo->head, err);
+        if (rc != ARCH_OK)
+            return rc;
+    }
+    const size_t nf = mo->head.nf, nu = mo->head.nu_f, nh = 3 * nu;
     mo->nh = nh;
     mo->head_centre[0] = centre[0];
     mo->head_centre[1] = 0.0;
@@ -95,19 +100,23 @@ static arch_status build_head(arch_model *mo, const arch_scene *sc, arch_error *
     mo->Hpiv = malloc(nh * sizeof(int));
     if (!ok || !mo->Hpiv)
         return ARCH_ENOMEM;
-    arch_nearest_operator(&mo->head, mo->eps_h, mo->head.xf, nf, 3, mo->H, nh);
-    for (size_t a = 0; a < nf; ++a) {
-        const double *x = mo->head.xf + 3 * a;
-        /* K_h: rigid velocity U + thetadot_1 e3 x (x - X0) at force point a (X0 = 0 here). */
+    arch_nearest_operator(&mo->head, mo->eps_h, mo->head.xu, nu, 3, mo->H, nh);
+    for (size_t a = 0; a < nu; ++a) {
+        const double *x = mo->head.xu + 3 * a;
+        /* K_h: rigid velocity U + thetadot_1 e3 x (x - X0) at collocation point a (X0 = 0). */
         COL(mo->GK, nh, 3 * a + 0, 0) = 1.0;
         COL(mo->GK, nh, 3 * a + 1, 1) = 1.0;
         COL(mo->GK, nh, 3 * a + 0, 2) = -x[1];
         COL(mo->GK, nh, 3 * a + 1, 2) = x[0];
-        /* Total force sum_n c_n g_n and z-moment sum_n (lever_n x g_n). */
-        COL(mo->crow, 3, 0, 3 * a + 0) = mo->head.count[a];
-        COL(mo->crow, 3, 1, 3 * a + 1) = mo->head.count[a];
-        COL(mo->crow, 3, 2, 3 * a + 0) = -mo->head.lever[2 * a + 1];
-        COL(mo->crow, 3, 2, 3 * a + 1) = mo->head.lever[2 * a];
+    }
+    /* Total force sum_n c_n g_n and z-moment sum_n lever_n x g_n over all force points, each
+     * through its unknown block (an image carries the same in-plane components). */
+    for (size_t p = 0; p < nf; ++p) {
+        const size_t b = mo->head.col[p];
+        COL(mo->crow, 3, 0, 3 * b + 0) += mo->head.count[p];
+        COL(mo->crow, 3, 1, 3 * b + 1) += mo->head.count[p];
+        COL(mo->crow, 3, 2, 3 * b + 0) -= mo->head.lever[2 * p + 1];
+        COL(mo->crow, 3, 2, 3 * b + 1) += mo->head.lever[2 * p];
     }
     rc = arch_lu_factor(mo->H, nh, nh, mo->Hpiv, err);
     if (rc != ARCH_OK) {
@@ -345,13 +354,13 @@ static void assemble(arch_model *mo)
     if (!mo->has_head)
         return;
 
-    /* Head: D_hf (flagellum segments seen at head force points), then W = S_hh^{-1} D_hf. */
-    const size_t nf = mo->head.nf;
+    /* Head: D_hf (flagellum segments seen at the head collocation points), W = S_hh^{-1} D_hf. */
+    const size_t nu = mo->head.nu_f;
     for (size_t l = 0; l < Q; ++l) {
         const double xc[3] = {mo->mx[l], mo->my[l], 0.0};
-        for (size_t a = 0; a < nf; ++a) {
+        for (size_t a = 0; a < nu; ++a) {
             double D[9];
-            arch_segment_integral(xc, mo->alpha[l], h, mo->eps_f, mo->head.xf + 3 * a, D);
+            arch_segment_integral(xc, mo->alpha[l], h, mo->eps_f, mo->head.xu + 3 * a, D);
             for (int i = 0; i < 3; ++i) {
                 COL(mo->Dhf, nh, 3 * a + (size_t)i, 2 * l) = D[3 * i];
                 COL(mo->Dhf, nh, 3 * a + (size_t)i, 2 * l + 1) = D[3 * i + 1];

@@ -97,6 +97,9 @@ static const arch_field fields[] = {
     ENUM("numerics.jacobian", numerics.jacobian, names_jacobian,
          "structured: frozen-geometry Jacobian (model.md 7.3); fd: finite differences of the RHS."),
     COUNT("numerics.max_order", numerics.max_order, 5, 1, 5, "", "Maximum BDF order."),
+    BOOL("numerics.head_symmetry", numerics.head_symmetry, 1,
+         "Use the head's mirror symmetry about the beat plane to halve its unknowns "
+         "(model.md 3.5); changes results only at round-off."),
 
     REAL("run.t_end", run.t_end, 60.0, 0.0, 1.0e5, 1, "tau_d", "Simulated time at which the run stops."),
     REAL("run.output_dt", run.output_dt, 0.1, 0.0, 1.0e5, 1, "tau_d", "Spacing of the stored samples."),

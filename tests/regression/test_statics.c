@@ -180,8 +180,47 @@ static void mirror_rhs(void)
     arch_scene_fini(&sc);
 }
 
+/* The mirror reduction of the head (numerics.head_symmetry) changes the RHS only at round-off. */
+static void symmetry_reduction(void)
+{
+    arch_scene sc;
+    arch_scene_init(&sc);
+    arch_cost c1 = {0}, c2 = {0};
+    arch_error err;
+    arch_error_clear(&err);
+    arch_model full, half;
+    sc.numerics.head_symmetry = 0;
+    CHECK_INT_EQ(arch_model_init(&full, &sc, &c1, &err), ARCH_OK);
+    sc.numerics.head_symmetry = 1;
+    CHECK_INT_EQ(arch_model_init(&half, &sc, &c2, &err), ARCH_OK);
+    CHECK_INT_EQ(half.nh * 2, full.nh);
+    const size_t nz = full.nz, Q = full.Q;
+    double *z = malloc(nz * sizeof(double)), *f1 = malloc(nz * sizeof(double)),
+           *f2 = malloc(nz * sizeof(double));
+    double worst = 0.0;
+    for (int trial = 0; trial < 3; ++trial) {
+        for (size_t i = 0; i < nz; ++i)
+            z[i] = i < 2 ? 0.1 * trial : (i < 2 + Q ? 0.9 * sin(5.3 * (double)i / (double)Q + trial)
+                                                   : cos(1.7 * (double)i + trial));
+        CHECK_INT_EQ(arch_model_rhs(&full, z, f1), 0);
+        CHECK_INT_EQ(arch_model_rhs(&half, z, f2), 0);
+        for (size_t i = 0; i < nz; ++i)
+            worst = fmax(worst, fabs(f1[i] - f2[i]) / (1.0 + fabs(f1[i])));
+    }
+    fprintf(stderr, "head mirror reduction: max relative RHS difference %.2e (unknowns %zu -> %zu)\n",
+            worst, full.nh, half.nh);
+    CHECK(worst < 1e-11);
+    free(z);
+    free(f1);
+    free(f2);
+    arch_model_fini(&full);
+    arch_model_fini(&half);
+    arch_scene_fini(&sc);
+}
+
 int main(void)
 {
+    symmetry_reduction();
     mirror_rhs();
     static_check();
     straight_at_rest();
