@@ -1,0 +1,1165 @@
+/*
+ * test_service.c — integration tests of archsimd: the real daemon on port 0 against a temporary
+ * database, driven with libcurl.
+ *
+ *   test_service PHASE ARCHSIMD_PATH OUT_DIR [OPENAPI_YAML]
+ *
+ * Phases (one ctest each, so they run in parallel): basic, dedupe, cancel, queue, restart,
+ * kill9, malformed, auth, methods; and contract, which runs after all of them (a ctest fixture)
+ * and checks that every path, method and status in openapi.yaml was answered by the live
+ * daemon in some phase. Each phase appends "METHOD TEMPLATE STATUS" lines to OUT_DIR/PHASE.seen.
+ *
+ * Scenes are tiny (Q = 20, head_nf = 2, head_nq = 4) so that runs take a fraction of a second;
+ * a "long" run is the same scene with a large t_end, always canceled or interrupted.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <curl/curl.h>
+#include <errno.h>
+#include <jansson.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "store.h"
+
+static const char *archsimd_path;
+static const char *out_dir;
+static char tmp_dir[256];
+static FILE *seen_file;
+static pthread_mutex_t seen_mu = PTHREAD_MUTEX_INITIALIZER;
+
+/* ---------------------------------------------------------------------------------------------
+ * Time.
+ * ------------------------------------------------------------------------------------------- */
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void sleep_s(double s)
+{
+    struct timespec ts = {(time_t)s, (long)((s - (double)(time_t)s) * 1e9)};
+    nanosleep(&ts, NULL);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * The daemon.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    pid_t pid;
+    unsigned port;
+    char db[320];
+    char log[320];
+    char base[64];
+} daemon_t;
+
+/* Start archsimd on port 0 with db_name in the temp dir and extra flags (NULL-terminated). */
+static int daemon_start(daemon_t *d, const char *db_name, const char *const *extra)
+{
+    snprintf(d->db, sizeof d->db, "%s/%s", tmp_dir, db_name);
+    snprintf(d->log, sizeof d->log, "%s/%s.log", tmp_dir, db_name);
+    char port_file[340];
+    snprintf(port_file, sizeof port_file, "%s/%s.port", tmp_dir, db_name);
+    unlink(port_file);
+    const char *argv[32];
+    int n = 0;
+    argv[n++] = archsimd_path;
+    argv[n++] = "--listen";
+    argv[n++] = "127.0.0.1:0";
+    argv[n++] = "--db";
+    argv[n++] = d->db;
+    argv[n++] = "--port-file";
+    argv[n++] = port_file;
+    for (int i = 0; extra && extra[i] && n < 31; ++i)
+        argv[n++] = extra[i];
+    argv[n] = NULL;
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid < 0)
+        return -1;
+    if (pid == 0) {
+        FILE *lf = freopen(d->log, "a", stderr);
+        (void)lf;
+        execv(archsimd_path, (char *const *)argv);
+        _exit(127);
+    }
+    d->pid = pid;
+    for (int i = 0; i < 400; ++i) {
+        FILE *f = fopen(port_file, "r");
+        if (f) {
+            int ok = fscanf(f, "%u", &d->port) == 1;
+            fclose(f);
+            if (ok) {
+                snprintf(d->base, sizeof d->base, "http://127.0.0.1:%u", d->port);
+                return 0;
+            }
+        }
+        int st;
+        if (waitpid(pid, &st, WNOHANG) == pid) {
+            fprintf(stderr, "archsimd exited at start-up; log %s\n", d->log);
+            d->pid = 0;
+            return -1;
+        }
+        sleep_s(0.025);
+    }
+    fprintf(stderr, "archsimd did not announce its port\n");
+    return -1;
+}
+
+/* Send sig and wait; returns the exit status (128 + signal if killed), -1 on timeout. */
+static int daemon_stop(daemon_t *d, int sig)
+{
+    if (d->pid <= 0)
+        return -1;
+    kill(d->pid, sig);
+    for (int i = 0; i < 600; ++i) {
+        int st;
+        if (waitpid(d->pid, &st, WNOHANG) == d->pid) {
+            d->pid = 0;
+            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        }
+        sleep_s(0.025);
+    }
+    kill(d->pid, SIGKILL);
+    waitpid(d->pid, NULL, 0);
+    d->pid = 0;
+    return -1;
+}
+
+static int log_contains(const daemon_t *d, const char *needle)
+{
+    FILE *f = fopen(d->log, "r");
+    if (!f)
+        return 0;
+    char line[1024];
+    int found = 0;
+    while (!found && fgets(line, sizeof line, f))
+        found = strstr(line, needle) != NULL;
+    fclose(f);
+    return found;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * HTTP.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    long status;
+    char *body;
+    size_t len;
+    char ctype[128];
+    char retry_after[16];
+    char allow[64];
+    json_t *json; /* parsed body if JSON */
+    double seconds;
+} resp;
+
+static void resp_fini(resp *r)
+{
+    free(r->body);
+    json_decref(r->json);
+    memset(r, 0, sizeof *r);
+}
+
+static size_t on_body(char *p, size_t size, size_t n, void *user)
+{
+    resp *r = user;
+    size_t add = size * n;
+    char *nb = realloc(r->body, r->len + add + 1);
+    if (!nb)
+        return 0;
+    r->body = nb;
+    memcpy(r->body + r->len, p, add);
+    r->len += add;
+    r->body[r->len] = '\0';
+    return add;
+}
+
+static void header_value(const char *line, size_t n, const char *name, char *out, size_t cap)
+{
+    size_t k = strlen(name);
+    if (n > k + 1 && strncasecmp(line, name, k) == 0 && line[k] == ':') {
+        const char *v = line + k + 1;
+        while (*v == ' ')
+            ++v;
+        size_t len = n - (size_t)(v - line);
+        while (len && (v[len - 1] == '\r' || v[len - 1] == '\n'))
+            --len;
+        snprintf(out, cap, "%.*s", (int)len, v);
+    }
+}
+
+static size_t on_header(char *p, size_t size, size_t n, void *user)
+{
+    resp *r = user;
+    size_t len = size * n;
+    header_value(p, len, "Content-Type", r->ctype, sizeof r->ctype);
+    header_value(p, len, "Retry-After", r->retry_after, sizeof r->retry_after);
+    header_value(p, len, "Allow", r->allow, sizeof r->allow);
+    return len;
+}
+
+static void record(const char *method, const char *tmpl, long status)
+{
+    if (!tmpl)
+        return;
+    pthread_mutex_lock(&seen_mu);
+    if (seen_file) {
+        fprintf(seen_file, "%s %s %ld\n", method, tmpl, status);
+        fflush(seen_file);
+    }
+    pthread_mutex_unlock(&seen_mu);
+}
+
+/* One request. tmpl is the openapi path template it exercises (NULL = not an operation).
+ * headers: NULL-terminated extra header lines. body NULL = no body; body_len < 0 = strlen. */
+static int http(const daemon_t *d, const char *method, const char *tmpl, const char *path,
+                const char *const *headers, const char *body, long body_len, resp *r)
+{
+    memset(r, 0, sizeof *r);
+    CURL *c = curl_easy_init();
+    if (!c)
+        return -1;
+    char url[4096];
+    snprintf(url, sizeof url, "%s%s", d->base, path);
+    curl_easy_setopt(c, CURLOPT_URL, url);
+    curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, on_body);
+    curl_easy_setopt(c, CURLOPT_WRITEDATA, r);
+    curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_header);
+    curl_easy_setopt(c, CURLOPT_HEADERDATA, r);
+    curl_easy_setopt(c, CURLOPT_TIMEOUT, 30L);
+    curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
+    curl_easy_setopt(c, CURLOPT_PATH_AS_IS, 1L);
+    if (strcmp(method, "HEAD") == 0)
+        curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
+    else if (strcmp(method, "GET") != 0)
+        curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
+    if (body) {
+        curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE,
+                         (curl_off_t)(body_len < 0 ? (long)strlen(body) : body_len));
+    } else if (strcmp(method, "POST") == 0) {
+        curl_easy_setopt(c, CURLOPT_POSTFIELDS, "");
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)0);
+    }
+    struct curl_slist *hl = curl_slist_append(NULL, "Expect:");
+    for (int i = 0; headers && headers[i]; ++i)
+        hl = curl_slist_append(hl, headers[i]);
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
+    double t0 = now_s();
+    CURLcode rc = curl_easy_perform(c);
+    r->seconds = now_s() - t0;
+    if (rc == CURLE_OK)
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r->status);
+    else
+        fprintf(stderr, "curl %s %s: %s\n", method, path, curl_easy_strerror(rc));
+    curl_slist_free_all(hl);
+    curl_easy_cleanup(c);
+    if (rc != CURLE_OK)
+        return -1;
+    if (r->body && strncmp(r->ctype, "application/json", 16) == 0)
+        r->json = json_loadb(r->body, r->len, 0, NULL);
+    record(method, tmpl, r->status);
+    return 0;
+}
+
+static const char *const JSON_CT[] = {"Content-Type: application/json", NULL};
+
+static long get(const daemon_t *d, const char *tmpl, const char *path, resp *r)
+{
+    if (http(d, "GET", tmpl, path, NULL, NULL, 0, r) != 0)
+        return -1;
+    return r->status;
+}
+
+static long post_json(const daemon_t *d, const char *tmpl, const char *path, const char *body,
+                      resp *r)
+{
+    if (http(d, "POST", tmpl, path, JSON_CT, body, -1, r) != 0)
+        return -1;
+    return r->status;
+}
+
+static const char *jstr(const json_t *o, const char *key)
+{
+    return json_string_value(json_object_get(o, key));
+}
+
+static const char *err_field(const resp *r)
+{
+    return json_string_value(json_object_get(json_object_get(r->json, "error"), "field"));
+}
+
+static const char *err_code(const resp *r)
+{
+    return json_string_value(json_object_get(json_object_get(r->json, "error"), "code"));
+}
+
+/* A tiny scene; S picks a distinct cache key per test, t_end its length. */
+static void scene(char *out, size_t cap, const char *S, const char *t_end)
+{
+    snprintf(out, cap,
+             "{\"params\":{\"S\":%s},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+             "\"run\":{\"t_end\":%s}}",
+             S, t_end);
+}
+
+/* Submit; returns the job id (0 on failure or cache hit). */
+static long long submit(const daemon_t *d, const char *body, long expect_status)
+{
+    resp r;
+    long st = post_json(d, "/v1/jobs", "/v1/jobs", body, &r);
+    CHECK_INT_EQ(st, expect_status);
+    long long id = (long long)json_integer_value(json_object_get(r.json, "id"));
+    if (st != expect_status)
+        fprintf(stderr, "  body: %s\n", r.body ? r.body : "");
+    resp_fini(&r);
+    return id;
+}
+
+/* Poll until the job is in state (or timeout); returns the final state name (static buffer). */
+static const char *wait_state(const daemon_t *d, long long id, const char *state, double timeout)
+{
+    static char last[32];
+    double t0 = now_s();
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    last[0] = '\0';
+    while (now_s() - t0 < timeout) {
+        resp r;
+        if (get(d, "/v1/jobs/{id}", path, &r) == 200) {
+            const char *s = jstr(r.json, "state");
+            snprintf(last, sizeof last, "%s", s ? s : "");
+        }
+        resp_fini(&r);
+        if (strcmp(last, state) == 0)
+            return last;
+        if (strcmp(state, "RUNNING") != 0 && strcmp(state, "QUEUED") != 0 && last[0] &&
+            strcmp(last, "QUEUED") != 0 && strcmp(last, "RUNNING") != 0)
+            return last; /* terminal but not the one wanted */
+        sleep_s(0.02);
+    }
+    return last;
+}
+
+static json_t *job_json(const daemon_t *d, long long id)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld", id);
+    resp r;
+    get(d, "/v1/jobs/{id}", path, &r);
+    json_t *j = json_incref(r.json);
+    resp_fini(&r);
+    return j;
+}
+
+static void check_healthy(const daemon_t *d)
+{
+    resp r;
+    CHECK_INT_EQ(get(d, "/v1/health", "/v1/health", &r), 200);
+    CHECK_STR_EQ(jstr(r.json, "status"), "ok");
+    resp_fini(&r);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Phases.
+ * ------------------------------------------------------------------------------------------- */
+static void phase_basic(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "2", NULL};
+    if (daemon_start(&d, "basic.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    resp r;
+    check_healthy(&d);
+    CHECK_INT_EQ(get(&d, "/v1/version", "/v1/version", &r), 200);
+    CHECK(json_integer_value(json_object_get(r.json, "model_version")) >= 1);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/metrics", "/metrics", &r), 200);
+    CHECK(r.body && strstr(r.body, "archsim_jobs{state=\"QUEUED\"}") != NULL);
+    CHECK(strncmp(r.ctype, "text/plain", 10) == 0);
+    resp_fini(&r);
+
+    /* Submit and poll; then the cache answers 1.50 and 15e-1 for 1.5. */
+    const char *s1 = "{\"params\":{\"S\":14.385,\"kappa_c\":1.5},\"numerics\":{\"Q\":20,"
+                     "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":0.5}}";
+    const char *s2 = "{\"run\":{\"t_end\":0.50},\"numerics\":{\"head_nq\":4,\"Q\":20,\"head_nf\":2},"
+                     "\"params\":{\"kappa_c\":1.50,\"S\":14.3850}}";
+    const char *s3 = "{\"params\":{\"S\":14385e-3,\"kappa_c\":15e-1},\"numerics\":{\"Q\":20,"
+                     "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":5e-1}}";
+    CHECK_INT_EQ(post_json(&d, "/v1/jobs", "/v1/jobs", s1, &r), 202);
+    long long id = (long long)json_integer_value(json_object_get(r.json, "id"));
+    char key[65];
+    snprintf(key, sizeof key, "%s", jstr(r.json, "key") ? jstr(r.json, "key") : "");
+    CHECK_INT_EQ(strlen(key), 64);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_state(&d, id, "COMPLETE", 60), "COMPLETE");
+    json_t *job = job_json(&d, id);
+    CHECK(json_is_string(json_object_get(job, "finished")));
+    CHECK(json_is_object(json_object_get(job, "progress")));
+    json_decref(job);
+
+    const char *again[] = {s2, s3};
+    for (int i = 0; i < 2; ++i) {
+        CHECK_INT_EQ(post_json(&d, "/v1/jobs", "/v1/jobs", again[i], &r), 200);
+        CHECK_STR_EQ(jstr(r.json, "key"), key);
+        CHECK_STR_EQ(jstr(r.json, "state"), "COMPLETE");
+        CHECK(json_is_true(json_object_get(r.json, "cached")));
+        CHECK(json_is_null(json_object_get(r.json, "id")));
+        resp_fini(&r);
+    }
+
+    /* The result, its waveform as JSON and CSV, plots. */
+    char path[256];
+    snprintf(path, sizeof path, "/v1/results/%s", key);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}", path, &r), 200);
+    CHECK_STR_EQ(jstr(r.json, "status"), "ok");
+    CHECK(json_is_object(json_object_get(r.json, "scene")));
+    CHECK(json_is_object(json_object_get(r.json, "cost")));
+    CHECK_NEAR(json_number_value(json_object_get(json_object_get(r.json, "params"), "S")), 14.385, 0);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/results/%s/waveform", key);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", path, &r), 200);
+    CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "Q")), 20);
+    size_t n_t = json_array_size(json_object_get(r.json, "t"));
+    CHECK(n_t >= 2);
+    resp_fini(&r);
+    const char *csv_hdr[] = {"Accept: text/csv", NULL};
+    CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", path, csv_hdr, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    CHECK(strncmp(r.ctype, "text/csv", 8) == 0);
+    CHECK(r.body && strncmp(r.body, "i,t,j,s,x,y,theta,kappa,m\n", 26) == 0);
+    size_t lines = 0;
+    for (size_t i = 0; r.body && i < r.len; ++i)
+        lines += r.body[i] == '\n';
+    CHECK_INT_EQ(lines, 1 + n_t * 21);
+    resp_fini(&r);
+    const char *xml_hdr[] = {"Accept: application/xml", NULL};
+    CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", path, xml_hdr, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 406);
+    CHECK_STR_EQ(err_field(&r), "Accept");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/results/%s/plots/waveform.svg", key);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", path, &r), 404);
+    CHECK_STR_EQ(err_field(&r), "name");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/results/%s/plots/Bad!.svg", key);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", path, &r), 400);
+    CHECK_STR_EQ(err_field(&r), "name");
+    resp_fini(&r);
+    const char *absent = "0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef";
+    snprintf(path, sizeof path, "/v1/results/%s", absent);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}", path, &r), 404);
+    CHECK_STR_EQ(err_field(&r), "key");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/results/%s/waveform", absent);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", path, &r), 404);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/results/%s/plots/waveform.svg", absent);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", path, &r), 404);
+    CHECK_STR_EQ(err_field(&r), "key");
+    resp_fini(&r);
+
+    /* Lists and paging. */
+    CHECK_INT_EQ(get(&d, "/v1/results", "/v1/results?S=14.385&kappa_c=1.5", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "results")), 1);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/results", "/v1/results?S=16.125", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "results")), 0);
+    resp_fini(&r);
+    char sc[256];
+    scene(sc, sizeof sc, "12.875", "0.25");
+    long long id2 = submit(&d, sc, 202);
+    CHECK_STR_EQ(wait_state(&d, id2, "COMPLETE", 60), "COMPLETE");
+    CHECK_INT_EQ(get(&d, "/v1/jobs", "/v1/jobs?state=COMPLETE&limit=1", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "jobs")), 1);
+    const char *cursor = jstr(r.json, "next_cursor");
+    CHECK(cursor != NULL);
+    snprintf(path, sizeof path, "/v1/jobs?state=COMPLETE&limit=5&cursor=%s", cursor ? cursor : "1");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/jobs", path, &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "jobs")), 1);
+    CHECK(json_is_null(json_object_get(r.json, "next_cursor")));
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/results", "/v1/results?limit=1", &r), 200);
+    cursor = jstr(r.json, "next_cursor");
+    CHECK(cursor != NULL);
+    snprintf(path, sizeof path, "/v1/results?cursor=%s", cursor ? cursor : "");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/results", path, &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "results")), 1);
+    resp_fini(&r);
+
+    /* Not found, conflict. */
+    CHECK_INT_EQ(get(&d, "/v1/jobs/{id}", "/v1/jobs/987654", &r), 404);
+    CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", "/v1/jobs/987654:cancel", NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 404);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", id);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 409);
+    CHECK_STR_EQ(err_code(&r), "conflict");
+    resp_fini(&r);
+
+    /* Media type and body cap (declared length, and chunked without a length). */
+    const char *text_ct[] = {"Content-Type: text/plain", NULL};
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", text_ct, "{}", -1, &r), 0);
+    CHECK_INT_EQ(r.status, 415);
+    CHECK_STR_EQ(err_field(&r), "Content-Type");
+    resp_fini(&r);
+    size_t big = (1u << 20) + 4096;
+    char *huge = malloc(big + 1);
+    CHECK(huge != NULL);
+    if (huge) {
+        memset(huge, ' ', big);
+        huge[0] = '{';
+        huge[big - 1] = '}';
+        huge[big] = '\0';
+        CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", JSON_CT, huge, (long)big, &r), 0);
+        CHECK_INT_EQ(r.status, 413);
+        CHECK_STR_EQ(err_field(&r), "body");
+        resp_fini(&r);
+        const char *chunked[] = {"Content-Type: application/json", "Transfer-Encoding: chunked", NULL};
+        CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", chunked, huge, (long)big, &r), 0);
+        CHECK_INT_EQ(r.status, 413);
+        resp_fini(&r);
+        free(huge);
+    }
+    check_healthy(&d);
+    CHECK_INT_EQ(get(&d, "/metrics", "/metrics", &r), 200);
+    CHECK(r.body && strstr(r.body, "archsim_cache_hits_total 2") != NULL);
+    CHECK(r.body && strstr(r.body, "archsim_job_wall_seconds_count 2") != NULL);
+    resp_fini(&r);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+typedef struct {
+    const daemon_t *d;
+    const char *body;
+    pthread_barrier_t *barrier;
+    long status;
+    long long id;
+    int deduplicated;
+} dedupe_arg;
+
+static void *dedupe_client(void *p)
+{
+    dedupe_arg *a = p;
+    pthread_barrier_wait(a->barrier);
+    resp r;
+    a->status = post_json(a->d, "/v1/jobs", "/v1/jobs", a->body, &r);
+    a->id = (long long)json_integer_value(json_object_get(r.json, "id"));
+    a->deduplicated = json_is_true(json_object_get(r.json, "deduplicated"));
+    resp_fini(&r);
+    return NULL;
+}
+
+static void phase_dedupe(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "2", "--http-threads", "4", NULL};
+    if (daemon_start(&d, "dedupe.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    enum { N = 8 };
+    char sc[256];
+    scene(sc, sizeof sc, "13.625", "1.5");
+    pthread_barrier_t barrier;
+    pthread_barrier_init(&barrier, NULL, N);
+    pthread_t th[N];
+    dedupe_arg args[N];
+    for (int i = 0; i < N; ++i) {
+        args[i] = (dedupe_arg){.d = &d, .body = sc, .barrier = &barrier};
+        CHECK_INT_EQ(pthread_create(&th[i], NULL, dedupe_client, &args[i]), 0);
+    }
+    for (int i = 0; i < N; ++i)
+        pthread_join(th[i], NULL);
+    pthread_barrier_destroy(&barrier);
+    int fresh = 0;
+    for (int i = 0; i < N; ++i) {
+        CHECK_INT_EQ(args[i].status, 202);
+        CHECK_INT_EQ(args[i].id, args[0].id);
+        fresh += !args[i].deduplicated;
+    }
+    CHECK_INT_EQ(fresh, 1);
+    resp r;
+    CHECK_INT_EQ(get(&d, "/v1/jobs", "/v1/jobs", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "jobs")), 1);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_state(&d, args[0].id, "COMPLETE", 90), "COMPLETE");
+    submit(&d, sc, 200);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+static void phase_cancel(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", NULL};
+    if (daemon_start(&d, "cancel.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char a[256], b[256], path[64];
+    scene(a, sizeof a, "15.125", "5000");
+    scene(b, sizeof b, "15.375", "5000");
+    long long ida = submit(&d, a, 202);
+    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");
+    long long idb = submit(&d, b, 202);
+    resp r;
+    /* Queued: canceled at once. */
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", idb);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
+    resp_fini(&r);
+    /* Running: stops within a second. */
+    sleep_s(0.3);
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", ida);
+    double t0 = now_s();
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 202);
+    CHECK(json_is_true(json_object_get(r.json, "cancel_requested")));
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_state(&d, ida, "CANCELED", 5), "CANCELED");
+    double latency = now_s() - t0;
+    fprintf(stderr, "cancel latency: %.3f s\n", latency);
+    CHECK(latency < 1.0);
+    json_t *job = job_json(&d, ida);
+    CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(job, "error"), "code")), "canceled");
+    json_decref(job);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 409);
+    resp_fini(&r);
+    /* A canceled key runs again when submitted again. */
+    long long ida2 = submit(&d, a, 202);
+    CHECK(ida2 != ida);
+    CHECK_STR_EQ(wait_state(&d, ida2, "RUNNING", 30), "RUNNING");
+    check_healthy(&d);
+    /* Shutdown with a running job is prompt too. */
+    t0 = now_s();
+    CHECK_INT_EQ(daemon_stop(&d, SIGINT), 0);
+    CHECK(now_s() - t0 < 3.0);
+}
+
+static void phase_queue(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", "--queue-max", "2", NULL};
+    if (daemon_start(&d, "queue.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char sc[4][256];
+    const char *S[4] = {"16.125", "16.375", "16.625", "16.875"};
+    for (int i = 0; i < 4; ++i)
+        scene(sc[i], sizeof sc[i], S[i], "5000");
+    long long ids[3];
+    ids[0] = submit(&d, sc[0], 202);
+    CHECK_STR_EQ(wait_state(&d, ids[0], "RUNNING", 30), "RUNNING");
+    ids[1] = submit(&d, sc[1], 202);
+    ids[2] = submit(&d, sc[2], 202);
+    resp r;
+    CHECK_INT_EQ(post_json(&d, "/v1/jobs", "/v1/jobs", sc[3], &r), 503);
+    CHECK_STR_EQ(err_code(&r), "queue_full");
+    CHECK(atoi(r.retry_after) > 0);
+    resp_fini(&r);
+    /* A duplicate of a queued job is still answered. */
+    CHECK_INT_EQ(post_json(&d, "/v1/jobs", "/v1/jobs", sc[1], &r), 202);
+    CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "id")), ids[1]);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/health", "/v1/health", &r), 200);
+    CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "queue_length")), 2);
+    resp_fini(&r);
+    for (int i = 0; i < 3; ++i) {
+        char path[64];
+        snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", ids[i]);
+        CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+        CHECK(r.status == 200 || r.status == 202);
+        resp_fini(&r);
+    }
+    /* Room again. */
+    submit(&d, sc[3], 202);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+static void phase_restart(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", NULL};
+    if (daemon_start(&d, "restart.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char a[256], b[256], c[256];
+    scene(a, sizeof a, "17.125", "2.5");
+    scene(b, sizeof b, "17.375", "0.25");
+    scene(c, sizeof c, "17.625", "0.25");
+    long long ida = submit(&d, a, 202);
+    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");
+    long long idb = submit(&d, b, 202);
+    long long idc = submit(&d, c, 202);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+    CHECK(log_contains(&d, "back to QUEUED (shutdown)"));
+    {
+        store *st = NULL;
+        store_config cfg = {.path = d.db};
+        store_error err;
+        CHECK_INT_EQ(store_open(&cfg, &st, &err), STORE_OK);
+        store_stats stats;
+        CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
+        CHECK_INT_EQ(stats.jobs[STORE_JOB_QUEUED], 3);
+        store_close(st);
+    }
+    if (daemon_start(&d, "restart.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    long long ids[3] = {ida, idb, idc};
+    for (int i = 0; i < 3; ++i)
+        CHECK_STR_EQ(wait_state(&d, ids[i], "COMPLETE", 90), "COMPLETE");
+    json_t *job = job_json(&d, ida);
+    CHECK_INT_EQ(json_integer_value(json_object_get(job, "attempts")), 2);
+    json_decref(job);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+static void phase_kill9(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", NULL};
+    if (daemon_start(&d, "kill9.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char a[256], b[256];
+    scene(a, sizeof a, "13.125", "2.5");
+    scene(b, sizeof b, "13.375", "0.25");
+    long long ida = submit(&d, a, 202);
+    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");
+    long long idb = submit(&d, b, 202);
+    sleep_s(0.4);
+    CHECK_INT_EQ(daemon_stop(&d, SIGKILL), 128 + SIGKILL);
+    if (daemon_start(&d, "kill9.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    CHECK(log_contains(&d, "1 interrupted job(s) back in the queue"));
+    CHECK_STR_EQ(wait_state(&d, ida, "COMPLETE", 90), "COMPLETE");
+    CHECK_STR_EQ(wait_state(&d, idb, "COMPLETE", 90), "COMPLETE");
+    json_t *job = job_json(&d, ida);
+    CHECK_INT_EQ(json_integer_value(json_object_get(job, "attempts")), 2);
+    json_decref(job);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+    store *st = NULL;
+    store_config cfg = {.path = d.db};
+    store_error err;
+    CHECK_INT_EQ(store_open(&cfg, &st, &err), STORE_OK);
+    CHECK_INT_EQ(store_check(st, &err), STORE_OK);
+    store_close(st);
+}
+
+typedef struct {
+    const char *method;
+    const char *tmpl;
+    const char *path;
+    const char *ctype;   /* NULL = none sent */
+    const char *body;    /* NULL = none */
+    long status;
+    const char *field;
+} bad_case;
+
+static void phase_malformed(void)
+{
+    daemon_t d;
+    if (daemon_start(&d, "malformed.db", NULL) != 0) {
+        CHECK(0);
+        return;
+    }
+    const char *J = "application/json";
+    static const char nbsp[] = "{\"params\":{\"S\":\"\xc3\x28\"}}";
+    static const char badkey[] = "{\"params\":{\"\xff\xfe\":1}}";
+    const bad_case cases[] = {
+        /* Bad JSON. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "[1,2", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":}", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{} trailing", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "[]", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "42", 400, "body"},
+        /* Wrong types. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":\"fast\"}}", 400, "params.S"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":true}}", 400, "params.S"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":20.5}}", 400, "numerics.Q"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":\"20\"}}", 400, "numerics.Q"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"effects\":{\"head\":3}}", 400, "effects.head"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"effects\":{\"head\":\"cube\"}}", 400, "effects.head"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":[1,2]}", 400, "params"},
+        /* NaN and infinities. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":NaN}}", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":Infinity}}", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":-Infinity}}", 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":1e999}}", 400, "body"},
+        /* Out of range. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":-2.5}}", 400, "params.S"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":0}}", 400, "numerics.Q"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":30}}", 400, "numerics.Q"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"run\":{\"t_end\":-5}}", 400, "run.t_end"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"rtol\":0}}", 400, "numerics.rtol"},
+        /* Unknown and duplicate keys. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"foo\":1}", 400, "foo"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"SS\":1}}", 400, "params.SS"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":14,\"S\":15}}", 400, "body"},
+        /* Huge discretisation. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":100000}}", 400, "numerics.Q"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"head_nf\":1000}}", 400, "numerics.head_nf"},
+        /* Invalid UTF-8. */
+        {"POST", "/v1/jobs", "/v1/jobs", J, nbsp, 400, "body"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, badkey, 400, "body"},
+        /* Media type, query on submit. */
+        {"POST", "/v1/jobs", "/v1/jobs", "text/plain", "{}", 415, "Content-Type"},
+        {"POST", "/v1/jobs", "/v1/jobs", NULL, "{}", 415, "Content-Type"},
+        {"POST", "/v1/jobs", "/v1/jobs?x=1", J, "{}", 400, "x"},
+        /* Bad ids and keys. */
+        {"GET", "/v1/jobs/{id}", "/v1/jobs/abc", NULL, NULL, 400, "id"},
+        {"GET", "/v1/jobs/{id}", "/v1/jobs/-1", NULL, NULL, 400, "id"},
+        {"GET", "/v1/jobs/{id}", "/v1/jobs/0", NULL, NULL, 400, "id"},
+        {"GET", "/v1/jobs/{id}", "/v1/jobs/99999999999999999999", NULL, NULL, 400, "id"},
+        {"POST", "/v1/jobs/{id}:cancel", "/v1/jobs/1x:cancel", NULL, NULL, 400, "id"},
+        {"GET", "/v1/results/{key}", "/v1/results/xyz", NULL, NULL, 400, "key"},
+        {"GET", "/v1/results/{key}",
+         "/v1/results/0123456789ABCDEF0123456789abcdef0123456789abcdef0123456789abcdef", NULL, NULL,
+         400, "key"},
+        {"GET", "/v1/results/{key}/waveform", "/v1/results/12/waveform", NULL, NULL, 400, "key"},
+        {"GET", "/v1/results/{key}/plots/{name}.svg", "/v1/results/zz/plots/shape.svg", NULL, NULL,
+         400, "key"},
+        /* Bad query parameters. */
+        {"GET", "/v1/jobs", "/v1/jobs?state=DONE", NULL, NULL, 400, "state"},
+        {"GET", "/v1/jobs", "/v1/jobs?limit=0", NULL, NULL, 400, "limit"},
+        {"GET", "/v1/jobs", "/v1/jobs?limit=abc", NULL, NULL, 400, "limit"},
+        {"GET", "/v1/jobs", "/v1/jobs?limit=5000", NULL, NULL, 400, "limit"},
+        {"GET", "/v1/jobs", "/v1/jobs?cursor=x", NULL, NULL, 400, "cursor"},
+        {"GET", "/v1/jobs", "/v1/jobs?bogus=1", NULL, NULL, 400, "bogus"},
+        {"GET", "/v1/jobs", "/v1/jobs?limit=1&limit=2", NULL, NULL, 400, "limit"},
+        {"GET", "/v1/results", "/v1/results?S=abc", NULL, NULL, 400, "S"},
+        {"GET", "/v1/results", "/v1/results?rho=nan", NULL, NULL, 400, "rho"},
+        {"GET", "/v1/results", "/v1/results?M=inf", NULL, NULL, 400, "M"},
+        {"GET", "/v1/results", "/v1/results?kappa_c=", NULL, NULL, 400, "kappa_c"},
+        {"GET", "/v1/results", "/v1/results?cursor=zz", NULL, NULL, 400, "cursor"},
+        /* Unknown paths. */
+        {"GET", NULL, "/v2/jobs", NULL, NULL, 404, "path"},
+        {"GET", NULL, "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/x",
+         NULL, NULL, 404, "path"},
+        {"GET", NULL, "/v1/jobs/1/extra", NULL, NULL, 404, "path"},
+    };
+    size_t n = sizeof cases / sizeof cases[0];
+    CHECK(n >= 30);
+    for (size_t i = 0; i < n; ++i) {
+        const bad_case *c = &cases[i];
+        char ct[96];
+        const char *hdr[2] = {NULL, NULL};
+        if (c->ctype) {
+            snprintf(ct, sizeof ct, "Content-Type: %s", c->ctype);
+            hdr[0] = ct;
+        }
+        resp r;
+        CHECK_INT_EQ(http(&d, c->method, c->tmpl, c->path, hdr, c->body, -1, &r), 0);
+        if (r.status != c->status || !err_field(&r) || strcmp(err_field(&r), c->field) != 0)
+            fprintf(stderr, "case %zu: %s %s %s -> %ld %s\n", i, c->method, c->path,
+                    c->body ? c->body : "", r.status, r.body ? r.body : "");
+        CHECK_INT_EQ(r.status, c->status);
+        CHECK_STR_EQ(err_field(&r), c->field);
+        CHECK(err_code(&r) != NULL);
+        resp_fini(&r);
+    }
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+static void phase_auth(void)
+{
+    char token_file[300];
+    snprintf(token_file, sizeof token_file, "%s/token", tmp_dir);
+    FILE *f = fopen(token_file, "w");
+    CHECK(f != NULL);
+    if (!f)
+        return;
+    fputs("s3cr3t-t0ken-7f2a9c41\n", f);
+    fclose(f);
+    daemon_t d;
+    const char *const flags[] = {"--token-file", token_file, NULL};
+    if (daemon_start(&d, "auth.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    const char *K = "0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef";
+    char pk[128], pw[160], pp[192];
+    snprintf(pk, sizeof pk, "/v1/results/%s", K);
+    snprintf(pw, sizeof pw, "/v1/results/%s/waveform", K);
+    snprintf(pp, sizeof pp, "/v1/results/%s/plots/shape.svg", K);
+    struct {
+        const char *method, *tmpl, *path;
+    } ops[] = {
+        {"GET", "/v1/version", "/v1/version"},
+        {"GET", "/metrics", "/metrics"},
+        {"GET", "/v1/jobs", "/v1/jobs"},
+        {"POST", "/v1/jobs", "/v1/jobs"},
+        {"GET", "/v1/jobs/{id}", "/v1/jobs/1"},
+        {"POST", "/v1/jobs/{id}:cancel", "/v1/jobs/1:cancel"},
+        {"GET", "/v1/results", "/v1/results"},
+        {"GET", "/v1/results/{key}", pk},
+        {"GET", "/v1/results/{key}/waveform", pw},
+        {"GET", "/v1/results/{key}/plots/{name}.svg", pp},
+    };
+    const char *wrong[] = {"Authorization: Bearer not-the-token-at-all", "Content-Type: application/json", NULL};
+    const char *right[] = {"Authorization: Bearer s3cr3t-t0ken-7f2a9c41", NULL};
+    for (size_t i = 0; i < sizeof ops / sizeof ops[0]; ++i) {
+        resp r;
+        CHECK_INT_EQ(http(&d, ops[i].method, ops[i].tmpl, ops[i].path, NULL, NULL, 0, &r), 0);
+        CHECK_INT_EQ(r.status, 401);
+        CHECK_STR_EQ(err_field(&r), "Authorization");
+        resp_fini(&r);
+        CHECK_INT_EQ(http(&d, ops[i].method, ops[i].tmpl, ops[i].path, wrong, "{}", -1, &r), 0);
+        CHECK_INT_EQ(r.status, 401);
+        resp_fini(&r);
+    }
+    resp r;
+    CHECK_INT_EQ(http(&d, "GET", "/v1/jobs", "/v1/jobs", right, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    resp_fini(&r);
+    check_healthy(&d); /* health needs no token */
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+static void phase_methods(void)
+{
+    daemon_t d;
+    if (daemon_start(&d, "methods.db", NULL) != 0) {
+        CHECK(0);
+        return;
+    }
+    const char *K = "0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef";
+    char pk[128], pw[160], pp[192];
+    snprintf(pk, sizeof pk, "/v1/results/%s", K);
+    snprintf(pw, sizeof pw, "/v1/results/%s/waveform", K);
+    snprintf(pp, sizeof pp, "/v1/results/%s/plots/shape.svg", K);
+    struct {
+        const char *method, *path, *allow;
+    } cases[] = {
+        {"DELETE", "/v1/health", "GET, HEAD"},     {"POST", "/v1/version", "GET, HEAD"},
+        {"PUT", "/metrics", "GET, HEAD"},          {"DELETE", "/v1/jobs", "GET, HEAD, POST"},
+        {"DELETE", "/v1/jobs/1", "GET, HEAD"},     {"GET", "/v1/jobs/1:cancel", "POST"},
+        {"POST", "/v1/results", "GET, HEAD"},      {"DELETE", pk, "GET, HEAD"},
+        {"PATCH", pw, "GET, HEAD"},                {"POST", pp, "GET, HEAD"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        resp r;
+        CHECK_INT_EQ(http(&d, cases[i].method, NULL, cases[i].path, NULL, NULL, 0, &r), 0);
+        CHECK_INT_EQ(r.status, 405);
+        CHECK_STR_EQ(r.allow, cases[i].allow);
+        CHECK_STR_EQ(err_code(&r), "method_not_allowed");
+        resp_fini(&r);
+    }
+    resp r;
+    CHECK_INT_EQ(http(&d, "HEAD", NULL, "/v1/health", NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    resp_fini(&r);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Contract: every (method, path, status) in openapi.yaml was answered by the live daemon.
+ * The parser knows the file's layout: paths at indent 2, methods at 4, statuses at 8.
+ * ------------------------------------------------------------------------------------------- */
+static int seen_has(char **lines, size_t n, const char *want)
+{
+    for (size_t i = 0; i < n; ++i)
+        if (strcmp(lines[i], want) == 0)
+            return 1;
+    return 0;
+}
+
+static void phase_contract(const char *yaml_path)
+{
+    static const char *const phases[] = {"basic", "dedupe", "cancel", "queue", "restart",
+                                         "kill9", "malformed", "auth", "methods"};
+    char **seen = NULL;
+    size_t n_seen = 0, cap = 0;
+    for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
+        char path[600];
+        snprintf(path, sizeof path, "%s/%s.seen", out_dir, phases[p]);
+        FILE *f = fopen(path, "r");
+        if (!f) {
+            fprintf(stderr, "contract: %s missing: run the whole integration label\n", path);
+            CHECK(0);
+            continue;
+        }
+        char line[512];
+        while (fgets(line, sizeof line, f)) {
+            line[strcspn(line, "\n")] = '\0';
+            if (n_seen == cap) {
+                cap = cap ? cap * 2 : 256;
+                char **ns = realloc(seen, cap * sizeof *seen);
+                if (!ns)
+                    break;
+                seen = ns;
+            }
+            seen[n_seen++] = strdup(line);
+        }
+        fclose(f);
+    }
+    FILE *y = fopen(yaml_path, "r");
+    CHECK(y != NULL);
+    size_t documented = 0;
+    if (y) {
+        char line[512], cur_path[256] = "", cur_method[16] = "";
+        int in_paths = 0;
+        while (fgets(line, sizeof line, y)) {
+            line[strcspn(line, "\r\n")] = '\0';
+            if (line[0] && line[0] != ' ' && line[0] != '#') {
+                in_paths = strcmp(line, "paths:") == 0;
+                continue;
+            }
+            if (!in_paths)
+                continue;
+            if (strncmp(line, "  /", 3) == 0 && line[strlen(line) - 1] == ':') {
+                snprintf(cur_path, sizeof cur_path, "%.*s", (int)strlen(line) - 3, line + 2);
+                if (cur_path[0] == '\'' || cur_path[0] == '"')
+                    memmove(cur_path, cur_path + 1, strlen(cur_path));
+                size_t l = strlen(cur_path);
+                if (l && (cur_path[l - 1] == '\'' || cur_path[l - 1] == '"'))
+                    cur_path[l - 1] = '\0';
+                cur_method[0] = '\0';
+            } else if (strncmp(line, "    ", 4) == 0 && line[4] != ' ') {
+                const char *m = line + 4;
+                if (strcmp(m, "get:") == 0)
+                    strcpy(cur_method, "GET");
+                else if (strcmp(m, "post:") == 0)
+                    strcpy(cur_method, "POST");
+                else
+                    cur_method[0] = '\0';
+            } else if (strncmp(line, "        '", 9) == 0 && cur_method[0]) {
+                int status = atoi(line + 9);
+                if (status < 100)
+                    continue;
+                char want[320];
+                snprintf(want, sizeof want, "%s %s %d", cur_method, cur_path, status);
+                ++documented;
+                if (!seen_has(seen, n_seen, want)) {
+                    fprintf(stderr, "contract: documented but never exercised: %s\n", want);
+                    CHECK(0);
+                }
+            }
+        }
+        fclose(y);
+    }
+    fprintf(stderr, "contract: %zu documented responses, %zu requests recorded\n", documented,
+            n_seen);
+    CHECK(documented >= 30);
+    /* And the other way: every status the daemon gave on an operation is documented. */
+    for (size_t i = 0; i < n_seen; ++i) {
+        char method[16], tmpl[256];
+        int status;
+        if (sscanf(seen[i], "%15s %255s %d", method, tmpl, &status) != 3)
+            continue;
+        y = fopen(yaml_path, "r");
+        int found = 0;
+        if (y) {
+            char line[512], cur[320] = "";
+            char want_path[300], want_method[16], want_status[16];
+            snprintf(want_path, sizeof want_path, "  %s:", tmpl);
+            snprintf(want_method, sizeof want_method, "    %s:", strcmp(method, "GET") == 0 ? "get" : "post");
+            snprintf(want_status, sizeof want_status, "        '%d':", status);
+            int in_path = 0, in_method = 0;
+            while (!found && fgets(line, sizeof line, y)) {
+                line[strcspn(line, "\r\n")] = '\0';
+                if (strncmp(line, "  /", 3) == 0)
+                    in_path = strcmp(line, want_path) == 0, in_method = 0;
+                else if (in_path && strncmp(line, "    ", 4) == 0 && line[4] != ' ')
+                    in_method = strcmp(line, want_method) == 0;
+                else if (in_path && in_method && strcmp(line, want_status) == 0)
+                    found = 1;
+            }
+            (void)cur;
+            fclose(y);
+        }
+        if (!found) {
+            fprintf(stderr, "contract: answered but not documented: %s\n", seen[i]);
+            CHECK(0);
+        }
+    }
+    for (size_t i = 0; i < n_seen; ++i)
+        free(seen[i]);
+    free(seen);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 4) {
+        fprintf(stderr, "usage: test_service PHASE ARCHSIMD OUT_DIR [OPENAPI]\n");
+        return 2;
+    }
+    const char *phase = argv[1];
+    archsimd_path = argv[2];
+    out_dir = argv[3];
+    mkdir(out_dir, 0755);
+    if (strcmp(phase, "contract") == 0) {
+        if (argc < 5)
+            return 2;
+        phase_contract(argv[4]);
+        return check_exit();
+    }
+    snprintf(tmp_dir, sizeof tmp_dir, "/tmp/archsim_service_%s.XXXXXX", phase);
+    if (!mkdtemp(tmp_dir)) {
+        perror("mkdtemp");
+        return 1;
+    }
+    char seen_path[600];
+    snprintf(seen_path, sizeof seen_path, "%s/%s.seen", out_dir, phase);
+    seen_file = fopen(seen_path, "w");
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    struct {
+        const char *name;
+        void (*fn)(void);
+    } table[] = {
+        {"basic", phase_basic},     {"dedupe", phase_dedupe}, {"cancel", phase_cancel},
+        {"queue", phase_queue},     {"restart", phase_restart}, {"kill9", phase_kill9},
+        {"malformed", phase_malformed}, {"auth", phase_auth}, {"methods", phase_methods},
+    };
+    int found = 0;
+    for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
+        if (strcmp(table[i].name, phase) == 0) {
+            table[i].fn();
+            found = 1;
+        }
+    }
+    curl_global_cleanup();
+    if (seen_file)
+        fclose(seen_file);
+    if (!found) {
+        fprintf(stderr, "unknown phase %s\n", phase);
+        return 2;
+    }
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmp_dir);
+    if (check_failures_ == 0 && system(cmd) != 0)
+        fprintf(stderr, "note: could not remove %s\n", tmp_dir);
+    else if (check_failures_)
+        fprintf(stderr, "daemon logs kept in %s\n", tmp_dir);
+    return check_exit();
+}
