@@ -240,9 +240,14 @@ static int is_json_type(const char *ct)
 /* ---------------------------------------------------------------------------------------------
  * Endpoints.
  * ------------------------------------------------------------------------------------------- */
+static const char *const no_args[] = {NULL};
+
 static void api_health(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
+    query_args q;
+    if (get_args(req, no_args, &q, reply) != 0)
+        return;
     store *st = srv_dbpool_borrow(ctx->db);
     store_stats stats;
     store_error err;
@@ -263,6 +268,9 @@ static void api_health(const srv_request *req, srv_reply *reply)
 
 static void api_version(const srv_request *req, srv_reply *reply)
 {
+    query_args q;
+    if (get_args(req, no_args, &q, reply) != 0)
+        return;
     reply_obj(reply, 200,
               json_pack("{s:s,s:i,s:s,s:i,s:s}", "version", arch_version(), "model_version",
                         arch_model_version(), "build", ARCHSIM_BUILD, "schema_version",
@@ -272,6 +280,9 @@ static void api_version(const srv_request *req, srv_reply *reply)
 static void api_metrics(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
+    query_args q;
+    if (get_args(req, no_args, &q, reply) != 0)
+        return;
     store *st = srv_dbpool_borrow(ctx->db);
     store_stats stats;
     store_error err;
@@ -296,9 +307,8 @@ static void api_metrics(const srv_request *req, srv_reply *reply)
 static void api_submit(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
-    static const char *const none[] = {NULL};
     query_args q;
-    if (get_args(req, none, &q, reply) != 0)
+    if (get_args(req, no_args, &q, reply) != 0)
         return;
     const char *ct = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND,
                                                  MHD_HTTP_HEADER_CONTENT_TYPE);
@@ -376,9 +386,8 @@ static void api_submit(const srv_request *req, srv_reply *reply)
 
 static void api_job_get(const srv_request *req, srv_reply *reply, int64_t id)
 {
-    static const char *const none[] = {NULL};
     query_args q;
-    if (get_args(req, none, &q, reply) != 0)
+    if (get_args(req, no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(req->ctx->db);
     store_job job;
@@ -460,9 +469,8 @@ static void api_job_list(const srv_request *req, srv_reply *reply)
 
 static void api_job_cancel(const srv_request *req, srv_reply *reply, int64_t id)
 {
-    static const char *const none[] = {NULL};
     query_args q;
-    if (get_args(req, none, &q, reply) != 0)
+    if (get_args(req, no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(req->ctx->db);
     store_job job;
@@ -524,9 +532,8 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
 
 static void api_result_get(const srv_request *req, srv_reply *reply, const char *key)
 {
-    static const char *const none[] = {NULL};
     query_args q;
-    if (get_args(req, none, &q, reply) != 0)
+    if (get_args(req, no_args, &q, reply) != 0)
         return;
     store_result r;
     if (fetch_result(req, key, 0, &r, reply) != 0)
@@ -632,9 +639,8 @@ static char *waveform_csv(const unsigned char *blob, size_t len, size_t *out_len
 
 static void api_waveform(const srv_request *req, srv_reply *reply, const char *key)
 {
-    static const char *const none[] = {NULL};
     query_args q;
-    if (get_args(req, none, &q, reply) != 0)
+    if (get_args(req, no_args, &q, reply) != 0)
         return;
     const char *accept = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND,
                                                      MHD_HTTP_HEADER_ACCEPT);
@@ -677,9 +683,8 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
 static void api_plot(const srv_request *req, srv_reply *reply, const char *key, const char *name,
                      size_t name_len)
 {
-    static const char *const none[] = {NULL};
     query_args q;
-    if (get_args(req, none, &q, reply) != 0)
+    if (get_args(req, no_args, &q, reply) != 0)
         return;
     int ok = name_len > 0 && name_len <= 32;
     for (size_t i = 0; ok && i < name_len; ++i) {

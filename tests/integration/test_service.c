@@ -860,6 +860,12 @@ static void phase_malformed(void)
         {"GET", "/v1/results", "/v1/results?M=inf", NULL, NULL, 400, "M"},
         {"GET", "/v1/results", "/v1/results?kappa_c=", NULL, NULL, 400, "kappa_c"},
         {"GET", "/v1/results", "/v1/results?cursor=zz", NULL, NULL, 400, "cursor"},
+        {"GET", "/v1/health", "/v1/health?verbose=1", NULL, NULL, 400, "verbose"},
+        {"GET", "/v1/version", "/v1/version?format=xml", NULL, NULL, 400, "format"},
+        {"GET", "/metrics", "/metrics?name[]=x", NULL, NULL, 400, "name[]"},
+        {"GET", "/v1/results/{key}/waveform",
+         "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/waveform?fmt=csv",
+         NULL, NULL, 400, "fmt"},
         /* Unknown paths. */
         {"GET", NULL, "/v2/jobs", NULL, NULL, 404, "path"},
         {"GET", NULL, "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/x",

@@ -1,0 +1,3 @@
+# Lint rules for openapi.yaml (tests/integration/openapi.cmake): every warning is an error.
+extends:
+  - recommended-strict
