@@ -21,6 +21,17 @@ static void path_in_tmp(char *out, size_t cap, const char *name)
     snprintf(out, cap, "%s/%s", tmpdir, name);
 }
 
+/* Open without CHECK (for worker threads: the check counters are not thread-safe). */
+static store *open_db_quiet(const char *name)
+{
+    char path[512];
+    path_in_tmp(path, sizeof path, name);
+    store_config cfg = {.path = path};
+    store *st = NULL;
+    store_error err;
+    return store_open(&cfg, &st, &err) == STORE_OK ? st : NULL;
+}
+
 static store *open_db(const char *name)
 {
     char path[512];
@@ -503,9 +514,13 @@ typedef struct {
 static void *claimer(void *p)
 {
     thread_arg *a = p;
-    store *st = open_db(a->name);
+    store *st = open_db_quiet(a->name);
     store_error err;
     store_job job;
+    if (!st) {
+        a->rc = STORE_ESQL;
+        return NULL;
+    }
     for (;;) {
         store_status rc = store_job_claim(st, &job, &err);
         if (rc == STORE_ENOTFOUND)
@@ -526,10 +541,14 @@ static void *claimer(void *p)
 static void *submitter(void *p)
 {
     thread_arg *a = p;
-    store *st = open_db(a->name);
+    store *st = open_db_quiet(a->name);
     store_error err;
     store_job job;
     char k[65];
+    if (!st) {
+        a->rc = STORE_ESQL;
+        return NULL;
+    }
     make_key(k, 777);
     a->rc = store_job_submit(st, k, "{\"same\":true}", "parabola", 0, &a->outcome, &job, &err);
     if (a->rc == STORE_OK) {
