@@ -63,8 +63,7 @@ static int write_file(const char *dir, const char *name, const arch_buf *buf)
     return rc;
 }
 
-typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *,
-                              arch_error *);
+typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *, arch_error *);
 
 int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *m)
 {

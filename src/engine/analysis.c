@@ -84,7 +84,8 @@ static int crossing_step(int *armed, double h, double t0, double s0, double t1, 
     return 0;
 }
 
-/* Body-frame shape psi_k = theta_k - theta_1 at time tq by linear interpolation (k = 1..Q-1, 0-based). */
+/* Body-frame shape psi_k = theta_k - theta_1 at time tq by linear interpolation (k = 1..Q-1,
+ * 0-based). */
 static double psi_at(const arch_samples *s, size_t a, double w, size_t k)
 {
     const double *r0 = s->theta + a * s->Q, *r1 = r0 + s->Q;
@@ -94,8 +95,8 @@ static double psi_at(const arch_samples *s, size_t a, double w, size_t k)
 /* max over samples j in [j0, j1) with t_j in [c1, c2) and over k of |psi(t_j) - psi(c0 + f (c1 -
  * c0))|, f = (t_j - c1)/(c2 - c1): beat [c1, c2] against beat [c0, c1] at equal phase. Uses rows
  * 0..n_avail-1. NaN when no sample falls in the later beat (nothing to compare). */
-static double shape_residual(const arch_samples *s, size_t n_avail, double c0, double c1,
-                             double c2, size_t j0, size_t j1)
+static double shape_residual(const arch_samples *s, size_t n_avail, double c0, double c1, double c2,
+                             size_t j0, size_t j1)
 {
     double r = NAN;
     size_t Q = s->Q;
@@ -333,8 +334,8 @@ static void evaluate_window(arch_beat_tracker *tr)
     tr->info.residual = r;
     tr->info.period_change = pc;
     tr->info.amplitude_change = ac;
-    tr->periodic = have == want && r < o->periodicity_tol && pc < o->period_tol &&
-                   ac < o->amplitude_tol;
+    tr->periodic =
+        have == want && r < o->periodicity_tol && pc < o->period_tol && ac < o->amplitude_tol;
 }
 
 /* Handle an upward crossing at tc found between samples i-1 and i. */
@@ -529,8 +530,7 @@ static double cumint(const arch_samples *s, const double *v, const double *C, do
 
 /* Half the peak-to-peak of g over [ta, tb] (samples inside plus interpolated ends), after
  * subtracting the straight line between the end values when detrend is set. */
-static double half_range(const arch_samples *s, const double *g, double ta, double tb,
-                         int detrend)
+static double half_range(const arch_samples *s, const double *g, double ta, double tb, int detrend)
 {
     double ga = interp(s, g, 1, ta), gb = interp(s, g, 1, tb);
     double slope = detrend ? (gb - ga) / (tb - ta) : 0.0;
@@ -572,8 +572,8 @@ static double lateral_amplitude(const arch_samples *s, const double *c, size_t n
 
 /* Path length per beat of P(t) = (1/T) integral_{t-T}^{t} X0, over the part of [ta, tb] where P is
  * defined (t - T >= t_0), divided by that span in periods. */
-static double vap(const arch_samples *s, const double *Cx, const double *Cy, double ta,
-                  double tb, double T)
+static double vap(const arch_samples *s, const double *Cx, const double *Cy, double ta, double tb,
+                  double T)
 {
     double start = ta > s->t[0] + T ? ta : s->t[0] + T;
     if (!(tb - start > 0.0))

@@ -85,9 +85,9 @@ arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *e
         rc = arch_buf_printf(out, "%d,%s,%s,", m->beating ? 1 : 0,
                              arch_beat_class_name((arch_beat_class)m->beat_class),
                              arch_stop_reason_name((arch_stop_reason)m->stop_reason));
-    const double v[] = {m->period,       m->frequency,         m->vsl_per_beat,
-                        m->vap_per_beat, m->yaw,               m->lateral_amplitude,
-                        m->amplitude,    m->wavenumber,        m->periodicity_residual,
+    const double v[] = {m->period,       m->frequency,  m->vsl_per_beat,
+                        m->vap_per_beat, m->yaw,        m->lateral_amplitude,
+                        m->amplitude,    m->wavenumber, m->periodicity_residual,
                         m->period_change};
     for (size_t k = 0; k < sizeof v / sizeof v[0] && rc == ARCH_OK; ++k)
         rc = cell(out, v[k], ',');

@@ -21,7 +21,8 @@ double arch_an_profile(const double *v, size_t Q, double u);
 #if defined(__GNUC__)
 __attribute__((format(printf, 2, 3)))
 #endif
-arch_status arch_buf_printf(arch_buf *b, const char *fmt, ...);
+arch_status
+arch_buf_printf(arch_buf *b, const char *fmt, ...);
 arch_status arch_buf_append(arch_buf *b, const char *text, size_t len);
 
 /* Fill an arch_error (when non-NULL) with code and message; returns code. */

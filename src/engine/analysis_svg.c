@@ -111,7 +111,8 @@ typedef struct {
 #if defined(__GNUC__)
 __attribute__((format(printf, 2, 3)))
 #endif
-static void put(pic *p, const char *fmt, ...)
+static void
+put(pic *p, const char *fmt, ...)
 {
     if (p->rc != ARCH_OK)
         return;
@@ -354,8 +355,10 @@ static void body_shape(const double *th, size_t Q, double *xy)
 
 static void polyline(pic *p, const double *xy, size_t npts, const char *col, double width)
 {
-    put(p, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"%.2f\" "
-           "stroke-linejoin=\"round\" points=\"", col, width);
+    put(p,
+        "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"%.2f\" "
+        "stroke-linejoin=\"round\" points=\"",
+        col, width);
     for (size_t k = 0; k < npts; ++k)
         put(p, "%.2f,%.2f ", px(p, xy[2 * k]), py(p, xy[2 * k + 1]));
     put(p, "\"/>\n");
@@ -412,8 +415,7 @@ arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch
         sequential(nshape > 1 ? (double)q / (double)(nshape - 1) : 0.0, col);
         polyline(&p, xy + q * 2 * np, np, col, 1.6);
     }
-    put(&p, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"black\"/>\n", px(&p, 0.0),
-        py(&p, 0.0));
+    put(&p, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"black\"/>\n", px(&p, 0.0), py(&p, 0.0));
     if (beat)
         colour_bar(&p, 0, 0.0, 1.0, "phase");
     free(xy);

@@ -17,18 +17,36 @@
 #include "check.h"
 
 #define PI 3.14159265358979323846
+static const size_t Q = 40; /* segments of every synthetic trajectory */
 
 typedef enum { SYN_TRAVEL, SYN_DECAY, SYN_RELAX } syn_kind;
 
 /* A synthetic trajectory: theta(s, t) and X0(t), sampled every dt on Q segments. */
 typedef struct {
     syn_kind kind;
-    double A, k;      /* amplitude (rad), wavenumber (rad / L) */
-    double T1, T2;    /* period before and after t_switch (tau_d) */
-    double t_switch;  /* where the period changes (INFINITY: never) */
-    double tau;       /* decay time (DECAY, RELAX) */
-    double v, b;      /* X0 drift speed along x (L / tau_d) and lateral sway amplitude (L) */
+    double A, k;     /* amplitude (rad), wavenumber (rad / L) */
+    double T1, T2;   /* period before and after t_switch (tau_d) */
+    double t_switch; /* where the period changes (INFINITY: never) */
+    double tau;      /* decay time (DECAY, RELAX) */
+    double v, b;     /* X0 drift speed along x (L / tau_d) and lateral sway amplitude (L) */
+    double g;        /* TRAVEL: amplitude growth rate, A (1 + g t) (1 / tau_d) */
+    double ripple;   /* TRAVEL: amplitude of a fast ripple (rad) ... */
+    double ripple_n; /* ... at ripple_n times the beat frequency, same wavenumber */
 } syn;
+
+/* A travelling wave of amplitude A (rad), `waves` waves per L, period T, drift v, sway b. */
+static syn travel(double A, double waves, double T, double v, double b)
+{
+    syn p = {0};
+    p.kind = SYN_TRAVEL;
+    p.A = A;
+    p.k = 2.0 * PI * waves;
+    p.T1 = p.T2 = T;
+    p.t_switch = INFINITY;
+    p.v = v;
+    p.b = b;
+    return p;
+}
 
 static double syn_phase(const syn *p, double t)
 {
@@ -41,11 +59,13 @@ static double syn_theta(const syn *p, double s, double t)
 {
     switch (p->kind) {
     case SYN_TRAVEL:
-        return p->A * sin(p->k * s - syn_phase(p, t));
+        return p->A * (1.0 + p->g * t) * sin(p->k * s - syn_phase(p, t)) +
+               p->ripple * sin(p->k * s - p->ripple_n * syn_phase(p, t));
     case SYN_DECAY:
         return p->A * exp(-t / p->tau) * sin(p->k * s - syn_phase(p, t));
     case SYN_RELAX:
-        return 1.7 * s * s + p->A * exp(-t / p->tau) * s; /* kappa = 3.4 s + decaying, no crossing */
+        return 1.7 * s * s +
+               p->A * exp(-t / p->tau) * s; /* kappa = 3.4 s + decaying, no crossing */
     }
     return 0.0;
 }
@@ -81,7 +101,7 @@ static void samples_free(arch_samples *S)
 
 /* Fill n samples t_i = i dt. theta at segment midpoints, kappa and m at joints 2..Q, positions
  * from X0 and theta, as the engine stores them. */
-static void samples_make(arch_samples *S, const syn *p, size_t Q, size_t n, double dt)
+static void samples_make(arch_samples *S, const syn *p, size_t n, double dt)
 {
     memset(S, 0, sizeof *S);
     S->n = S->cap = n;
@@ -119,6 +139,14 @@ static void samples_make(arch_samples *S, const syn *p, size_t Q, size_t n, doub
     }
 }
 
+/* Samples of p over `periods` periods T1 with `per` samples per period; returns n. */
+static size_t samples_periods(arch_samples *S, const syn *p, double periods, double per)
+{
+    size_t n = (size_t)(periods * per);
+    samples_make(S, p, n, p->T1 / per);
+    return n;
+}
+
 /* Push every sample; return the index of the first push whose state is not CONTINUE (n if none),
  * with that state and info. */
 static size_t track(const arch_samples *S, const arch_beat_opts *o, arch_beat_state *state,
@@ -140,7 +168,7 @@ static size_t track(const arch_samples *S, const arch_beat_opts *o, arch_beat_st
 }
 
 /* Independent tip amplitude: body-frame lateral tip coordinate on a fine grid over one period. */
-static double tip_amplitude(const syn *p, size_t Q)
+static double tip_amplitude(const syn *p)
 {
     double lo = INFINITY, hi = -INFINITY, ds = 1.0 / (double)Q;
     for (int q = 0; q < 20000; ++q) {
@@ -153,15 +181,11 @@ static double tip_amplitude(const syn *p, size_t Q)
     return 0.5 * (hi - lo);
 }
 
-static const size_t Q = 40;
-
 static void test_travelling_wave(void)
 {
-    syn p = {SYN_TRAVEL, 0.6, 2.0 * PI * 1.3, 2.385, 2.385, INFINITY, 0.0, 0.0731, 0.0173};
-    double dt = p.T1 / 200.0;
-    size_t n = (size_t)(12.0 * p.T1 / dt);
+    syn p = travel(0.6, 1.3, 2.385, 0.0731, 0.0173);
     arch_samples S;
-    samples_make(&S, &p, Q, n, dt);
+    size_t n = samples_periods(&S, &p, 12.0, 200.0);
 
     arch_beat_opts o;
     arch_beat_opts_init(&o);
@@ -187,7 +211,7 @@ static void test_travelling_wave(void)
     CHECK_REL(m.vap_per_beat, p.v * p.T1, 1e-3);
     CHECK_REL(m.yaw, p.A, 1e-3);
     CHECK_REL(m.lateral_amplitude, p.b, 1e-3);
-    CHECK_REL(m.amplitude, tip_amplitude(&p, Q), 1e-3);
+    CHECK_REL(m.amplitude, tip_amplitude(&p), 1e-3);
     CHECK(m.periodicity_residual < 1e-3);
     CHECK(m.period_change < 1e-6);
     CHECK_INT_EQ(m.beats_averaged, 3);
@@ -223,16 +247,16 @@ static void test_classes(void)
     arch_samples S;
 
     /* low amplitude, little yaw, progressive: penetrative */
-    syn pen = {SYN_TRAVEL, 0.04, 2.0 * PI * 1.3, 1.93, 1.93, INFINITY, 0.0, 0.031, 0.002};
-    samples_make(&S, &pen, Q, (size_t)(6.0 * 150), pen.T1 / 150.0);
+    syn pen = travel(0.04, 1.3, 1.93, 0.031, 0.002);
+    samples_make(&S, &pen, (size_t)(6.0 * 150), pen.T1 / 150.0);
     CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
     CHECK(m.yaw < 0.05 && m.amplitude < 0.05 && m.vsl_per_beat > 0.05);
     CHECK_INT_EQ(m.beat_class, ARCH_CLASS_PENETRATIVE);
     samples_free(&S);
 
     /* beating but not progressive: hyperactivated */
-    syn hyp = {SYN_TRAVEL, 0.9, 2.0 * PI * 0.7, 3.1, 3.1, INFINITY, 0.0, 0.0005, 0.05};
-    samples_make(&S, &hyp, Q, (size_t)(6.0 * 150), hyp.T1 / 150.0);
+    syn hyp = travel(0.9, 0.7, 3.1, 0.0005, 0.05);
+    samples_make(&S, &hyp, (size_t)(6.0 * 150), hyp.T1 / 150.0);
     CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
     CHECK_REL(m.vsl_per_beat, 0.0005 * 3.1, 1e-3);
     CHECK_INT_EQ(m.beating, 1);
@@ -256,12 +280,15 @@ static void test_decay_is_no_beat(void)
     arch_metrics m;
     arch_metrics_init(&m);
 
-    /* A wave decaying by e^{-1/2} per beat: never periodic, stagnant once its amplitude is ~1e-5. */
-    syn p = {SYN_DECAY, 0.7, 2.0 * PI * 1.1, 1.0, 1.0, INFINITY, 2.0, 0.0, 0.02};
+    /* A wave decaying by e^{-1/2} per beat: never periodic, stagnant once its amplitude is ~1e-5.
+     */
+    syn p = travel(0.7, 1.1, 1.0, 0.0, 0.02);
+    p.kind = SYN_DECAY;
+    p.tau = 2.0;
     double dt = 0.01;
     size_t n = 8000;
     arch_samples S;
-    samples_make(&S, &p, Q, n, dt);
+    samples_make(&S, &p, n, dt);
     size_t at = track(&S, &o, &st, &info);
     CHECK_INT_EQ(st, ARCH_BEAT_NO_BEAT);
     CHECK(at < n);
@@ -277,8 +304,10 @@ static void test_decay_is_no_beat(void)
     samples_free(&S);
 
     /* Relaxation without any oscillation: no crossing at all. */
-    syn r = {SYN_RELAX, 0.5, 0.0, 1.0, 1.0, INFINITY, 1.5, 0.0, 0.0};
-    samples_make(&S, &r, Q, 6000, dt);
+    syn r = travel(0.5, 0.0, 1.0, 0.0, 0.0);
+    r.kind = SYN_RELAX;
+    r.tau = 1.5;
+    samples_make(&S, &r, 6000, dt);
     at = track(&S, &o, &st, &info);
     CHECK_INT_EQ(st, ARCH_BEAT_NO_BEAT);
     CHECK_INT_EQ(info.beats, 0);
@@ -302,11 +331,13 @@ static void test_decay_is_no_beat(void)
 static void test_period_change(void)
 {
     /* 2.6 beats at T1, then T2: only a window of three T2 beats may be declared periodic. */
-    syn p = {SYN_TRAVEL, 0.5, 2.0 * PI * 1.2, 1.7, 2.385, 2.6 * 1.7, 0.0, 0.05, 0.01};
+    syn p = travel(0.5, 1.2, 1.7, 0.05, 0.01);
+    p.T2 = 2.385;
+    p.t_switch = 2.6 * 1.7;
     double dt = 0.01;
     size_t n = (size_t)((p.t_switch + 10.0 * p.T2) / dt);
     arch_samples S;
-    samples_make(&S, &p, Q, n, dt);
+    samples_make(&S, &p, n, dt);
     arch_beat_opts o;
     arch_beat_opts_init(&o);
     o.max_beats = 0;
@@ -339,6 +370,66 @@ static void test_period_change(void)
     at = track(&S, &o, &st, &info);
     CHECK_INT_EQ(st, ARCH_BEAT_MAX_BEATS);
     CHECK_INT_EQ(info.beats, 2);
+    arch_metrics_fini(&m);
+    samples_free(&S);
+}
+
+/* A growing wave: the amplitude test refuses it, and the tracker and the metrics measure the
+ * same residuals over the same final window. */
+static void test_growing_wave(void)
+{
+    syn p = travel(0.4, 0.9, 1.37, 0.02, 0.01);
+    p.g = 0.011;
+    arch_samples S;
+    size_t n = samples_periods(&S, &p, 12.0, 100.0);
+    arch_beat_opts o;
+    arch_beat_opts_init(&o);
+    arch_beat_state st;
+    arch_beat_info info;
+    size_t at = track(&S, &o, &st, &info);
+    CHECK_INT_EQ(st, ARCH_BEAT_CONTINUE);
+    CHECK_INT_EQ(at, n);
+    /* RMS grows by g T / (1 + g t) per beat: 1.3e-2 .. 1.5e-2 here, above amplitude_tol. */
+    CHECK(info.amplitude_change > 1.2e-2 && info.amplitude_change < 1.6e-2);
+    CHECK(info.period_change < 1e-6);
+    CHECK(info.residual > 1e-3 && info.residual < o.periodicity_tol);
+    arch_metrics m;
+    arch_metrics_init(&m);
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_T_END, &m, NULL), ARCH_OK);
+    CHECK_NEAR(m.periodicity_residual, info.residual, 1e-12);
+    CHECK_NEAR(m.period_change, info.period_change, 1e-12);
+    CHECK_NEAR(m.t_end, info.t_crossing, 1e-12);
+    /* A looser amplitude tolerance accepts it. */
+    o.amplitude_tol = 2e-2;
+    track(&S, &o, &st, &info);
+    CHECK_INT_EQ(st, ARCH_BEAT_PERIODIC);
+    arch_metrics_fini(&m);
+    samples_free(&S);
+}
+
+/* A fast ripple makes extra zero crossings; the hysteresis option removes them. */
+static void test_hysteresis(void)
+{
+    syn p = travel(0.6, 1.3, 2.385, 0.05, 0.01);
+    p.ripple = 0.05;
+    p.ripple_n = 40.0;
+    arch_samples S;
+    samples_periods(&S, &p, 8.0, 800.0);
+    arch_beat_opts o;
+    arch_beat_opts_init(&o);
+    arch_metrics m;
+    arch_metrics_init(&m);
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_T_END, &m, NULL), ARCH_OK);
+    CHECK(m.beats_simulated > 14); /* about 7 true beats */
+    o.phase_hysteresis = 1.0;      /* the ripple in kappa(0.5) is about 0.41 */
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_T_END, &m, NULL), ARCH_OK);
+    CHECK(m.beats_simulated >= 6 && m.beats_simulated <= 8);
+    CHECK_REL(m.period, p.T1, 1e-3);
+    arch_beat_state st;
+    arch_beat_info info;
+    track(&S, &o, &st, &info);
+    CHECK_INT_EQ(st, ARCH_BEAT_PERIODIC);
+    CHECK_REL(info.period, p.T1, 1e-4);
     arch_metrics_fini(&m);
     samples_free(&S);
 }
@@ -423,11 +514,11 @@ static int same_columns(const char *s, size_t *cols)
 
 static void test_pictures_and_tables(void)
 {
-    syn p = {SYN_TRAVEL, 0.6, 2.0 * PI * 1.3, 2.385, 2.385, INFINITY, 0.0, 0.0731, 0.0173};
+    syn p = travel(0.6, 1.3, 2.385, 0.0731, 0.0173);
     double dt = p.T1 / 40.0;
     size_t n = 6 * 40;
     arch_samples S;
-    samples_make(&S, &p, Q, n, dt);
+    samples_make(&S, &p, n, dt);
     arch_metrics m;
     arch_metrics_init(&m);
     CHECK_INT_EQ(arch_metrics_compute(&S, NULL, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
@@ -503,31 +594,73 @@ static void test_errors(void)
     arch_beat_opts o;
     arch_error err;
     /* One spoiled field at a time; the error names it. */
-    const char *fields[] = {"phase_signal",  "phase_s",         "phase_hysteresis",
-                            "stable_beats",  "period_tol",      "periodicity_tol",
-                            "amplitude_tol", "still_window",    "still_psi_tol",
-                            "still_m_tol",   "still_x0_tol",    "still_windows",
-                            "sustain_periods", "class_progressive_vsl", "class_penetrative_yaw",
+    const char *fields[] = {"phase_signal",
+                            "phase_s",
+                            "phase_hysteresis",
+                            "stable_beats",
+                            "period_tol",
+                            "periodicity_tol",
+                            "amplitude_tol",
+                            "still_window",
+                            "still_psi_tol",
+                            "still_m_tol",
+                            "still_x0_tol",
+                            "still_windows",
+                            "sustain_periods",
+                            "class_progressive_vsl",
+                            "class_penetrative_yaw",
                             "class_penetrative_amplitude"};
     for (size_t f = 0; f < sizeof fields / sizeof fields[0]; ++f) {
         arch_beat_opts_init(&o);
         switch (f) {
-        case 0: o.phase_signal = 7; break;
-        case 1: o.phase_s = 1.25; break;
-        case 2: o.phase_hysteresis = -0.1; break;
-        case 3: o.stable_beats = ARCH_BEAT_MAX_WINDOW + 1; break;
-        case 4: o.period_tol = 0.0; break;
-        case 5: o.periodicity_tol = NAN; break;
-        case 6: o.amplitude_tol = -1.0; break;
-        case 7: o.still_window = 0.0; break;
-        case 8: o.still_psi_tol = 0.0; break;
-        case 9: o.still_m_tol = INFINITY; break;
-        case 10: o.still_x0_tol = -2.0; break;
-        case 11: o.still_windows = 0; break;
-        case 12: o.sustain_periods = 0.0; break;
-        case 13: o.class_progressive_vsl = -0.01; break;
-        case 14: o.class_penetrative_yaw = 0.0; break;
-        default: o.class_penetrative_amplitude = NAN; break;
+        case 0:
+            o.phase_signal = 7;
+            break;
+        case 1:
+            o.phase_s = 1.25;
+            break;
+        case 2:
+            o.phase_hysteresis = -0.1;
+            break;
+        case 3:
+            o.stable_beats = ARCH_BEAT_MAX_WINDOW + 1;
+            break;
+        case 4:
+            o.period_tol = 0.0;
+            break;
+        case 5:
+            o.periodicity_tol = NAN;
+            break;
+        case 6:
+            o.amplitude_tol = -1.0;
+            break;
+        case 7:
+            o.still_window = 0.0;
+            break;
+        case 8:
+            o.still_psi_tol = 0.0;
+            break;
+        case 9:
+            o.still_m_tol = INFINITY;
+            break;
+        case 10:
+            o.still_x0_tol = -2.0;
+            break;
+        case 11:
+            o.still_windows = 0;
+            break;
+        case 12:
+            o.sustain_periods = 0.0;
+            break;
+        case 13:
+            o.class_progressive_vsl = -0.01;
+            break;
+        case 14:
+            o.class_penetrative_yaw = 0.0;
+            break;
+        default:
+            o.class_penetrative_amplitude = NAN;
+            break;
         }
         CHECK_INT_EQ(arch_beat_opts_validate(&o, &err), ARCH_EINVAL);
         CHECK_STR_EQ(err.field, fields[f]);
@@ -539,14 +672,14 @@ static void test_errors(void)
     CHECK_INT_EQ(arch_beat_opts_validate(NULL, &err), ARCH_EINVAL);
     CHECK_INT_EQ(arch_beat_tracker_init(NULL, &o, &err), ARCH_EINVAL);
 
-    syn p = {SYN_TRAVEL, 0.6, 2.0 * PI * 1.3, 2.385, 2.385, INFINITY, 0.0, 0.0731, 0.0173};
+    syn p = travel(0.6, 1.3, 2.385, 0.0731, 0.0173);
     arch_samples S;
-    samples_make(&S, &p, Q, 50, 0.05);
+    samples_make(&S, &p, 50, 0.05);
     arch_beat_tracker tr;
     CHECK_INT_EQ(arch_beat_tracker_init(&tr, NULL, &err), ARCH_OK);
     CHECK_INT_EQ(arch_beat_tracker_push(&tr, &S, 1, &err), ARCH_EINVAL); /* out of order */
     CHECK_INT_EQ(arch_beat_tracker_push(&tr, &S, 0, &err), ARCH_OK);
-    CHECK_INT_EQ(arch_beat_tracker_push(&tr, &S, 0, &err), ARCH_EINVAL); /* twice */
+    CHECK_INT_EQ(arch_beat_tracker_push(&tr, &S, 0, &err), ARCH_EINVAL);  /* twice */
     CHECK_INT_EQ(arch_beat_tracker_push(&tr, &S, 50, &err), ARCH_EINVAL); /* beyond n */
     CHECK_INT_EQ(arch_beat_tracker_push(NULL, &S, 1, &err), ARCH_EINVAL);
     double keep = S.t[1];
@@ -646,6 +779,8 @@ int main(void)
     test_classes();
     test_decay_is_no_beat();
     test_period_change();
+    test_growing_wave();
+    test_hysteresis();
     test_pictures_and_tables();
     test_errors();
     return check_exit();
