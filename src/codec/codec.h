@@ -80,7 +80,7 @@ arch_status codec_scene_override(json_t *root, const char *assignment, arch_erro
 
 /* Result as JSON:
  *   {"model_version": n, "scene": {...}, "status": slug, "error": {...} or null, "t_final": t,
- *    "cost": {every arch_cost field},
+ *    "cost": {every arch_cost field}, "diagnostics": {every arch_diagnostics field},
  *    "samples": {"Q", "n_m", "s_segments": [Q midpoint arclengths (k-1/2)/Q],
  *                "s_joints": [Q-1 interior joint arclengths (j-1)/Q, j = 2..Q],
  *                "t", "x0", "y0", "phi": [n], "theta": [n][Q], "m", "kappa": [n][Q-1],

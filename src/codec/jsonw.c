@@ -7,7 +7,10 @@
  * must not depend on how a number was spelt in the input, and a result with 10^6 numbers must
  * not need a tree of 10^6 json_t. Shortest form: %.15g reads back exactly iff some %.pg with
  * p <= 15 does (15-digit decimals are coarser than doubles, so at most one lies in a double's
- * rounding interval), which lets full-precision values skip the p = 1..14 tries.
+ * rounding interval), which lets full-precision values skip the p = 1..14 tries. The candidates
+ * are cut from one %.17e conversion instead of one snprintf per precision (the C library's
+ * conversion is the expensive part); where cutting could round differently from printf (the
+ * dropped digits are exactly 5000...), the candidate comes from snprintf itself.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -111,11 +114,11 @@ void codec_buf_putc(codec_buf *b, char c)
 }
 
 /* Rewrite the exponent of a %g result in place: "1e-06" -> "1e-6", "2.5e+20" -> "2.5e20". */
-static size_t tidy_exponent(char *s, size_t n)
+static size_t tidy_exponent(char *s)
 {
     char *e = strchr(s, 'e');
     if (!e)
-        return n;
+        return strlen(s);
     char *src = e + 1, *dst = e + 1;
     if (*src == '+')
         ++src;
@@ -127,9 +130,107 @@ static size_t tidy_exponent(char *s, size_t n)
     return strlen(s);
 }
 
-static int reads_back(const char *s, double v)
+/* A finite non-zero double as decimal digits: value = (-1)^neg 0.d[0]d[1]... x 10^(exp+1),
+ * i.e. d[0] is the digit of 10^exp. */
+typedef struct {
+    char d[18];
+    int n;
+    int exp;
+    int neg;
+} decimal;
+
+/* The 18 significant digits of %.17e (correctly rounded by the C library). */
+static void decimal_of(double v, decimal *x)
 {
-    return strtod(s, NULL) == v;
+    char tmp[40];
+    snprintf(tmp, sizeof tmp, "%.17e", v);
+    const char *p = tmp;
+    x->neg = *p == '-';
+    p += x->neg;
+    x->d[0] = *p++;
+    ++p; /* '.' */
+    for (int i = 1; i < 18; ++i)
+        x->d[i] = *p++;
+    x->n = 18;
+    x->exp = atoi(p + 1);
+}
+
+/* Round x to p < 18 digits. The 18-digit x is itself rounded, so the result equals %.{p}e of
+ * the exact value unless the dropped digits are exactly 5000...: then return 0 (ambiguous). */
+static int decimal_round(const decimal *x, int p, decimal *r)
+{
+    *r = *x;
+    r->n = p;
+    int up = x->d[p] > '5';
+    if (x->d[p] == '5') {
+        for (int i = p + 1; i < x->n && !up; ++i)
+            up = x->d[i] != '0';
+        if (!up)
+            return 0;
+    }
+    if (!up)
+        return 1;
+    int i = p - 1;
+    while (i >= 0 && r->d[i] == '9')
+        r->d[i--] = '0';
+    if (i >= 0) {
+        r->d[i]++;
+    } else { /* 9.99 -> 10.0: one more power of ten */
+        r->d[0] = '1';
+        r->exp++;
+    }
+    return 1;
+}
+
+/* Write r like printf's %.{p}g (trailing zeros dropped) with a tidy exponent. */
+static size_t decimal_format_g(const decimal *r, int p, char *out)
+{
+    int k = r->n, X = r->exp;
+    char *o = out;
+    while (k > 1 && r->d[k - 1] == '0')
+        --k;
+    if (r->neg)
+        *o++ = '-';
+    if (X < -4 || X >= p) {
+        *o++ = r->d[0];
+        if (k > 1) {
+            *o++ = '.';
+            memcpy(o, r->d + 1, (size_t)(k - 1));
+            o += k - 1;
+        }
+        o += snprintf(o, 8, "e%d", X);
+    } else if (X >= 0) {
+        for (int i = 0; i <= X; ++i)
+            *o++ = i < k ? r->d[i] : '0';
+        if (k > X + 1) {
+            *o++ = '.';
+            memcpy(o, r->d + X + 1, (size_t)(k - X - 1));
+            o += k - X - 1;
+        }
+    } else {
+        *o++ = '0';
+        *o++ = '.';
+        for (int i = 0; i < -X - 1; ++i)
+            *o++ = '0';
+        memcpy(o, r->d, (size_t)k);
+        o += k;
+    }
+    *o = '\0';
+    return (size_t)(o - out);
+}
+
+/* %.{p}g of v with a tidy exponent, from the digits in x where possible. 1 if it reads back
+ * (not checked for p = 17, which always does). */
+static int candidate(double v, const decimal *x, int p, char out[CODEC_REAL_MAX])
+{
+    decimal r;
+    if (decimal_round(x, p, &r)) {
+        decimal_format_g(&r, p, out);
+    } else {
+        snprintf(out, CODEC_REAL_MAX, "%.*g", p, v);
+        tidy_exponent(out);
+    }
+    return p >= 17 || strtod(out, NULL) == v;
 }
 
 size_t codec_format_real(double v, char out[CODEC_REAL_MAX])
@@ -144,24 +245,17 @@ size_t codec_format_real(double v, char out[CODEC_REAL_MAX])
     }
     if (fabs(v) < 1e16 && v == floor(v)) /* exact: 900, not 9e2 */
         return (size_t)snprintf(out, CODEC_REAL_MAX, "%.0f", v);
-    int p = 15;
-    snprintf(out, CODEC_REAL_MAX, "%.15g", v);
-    if (reads_back(out, v)) {
-        for (int q = 1; q < 15; ++q) {
-            snprintf(out, CODEC_REAL_MAX, "%.*g", q, v);
-            if (reads_back(out, v)) {
-                p = q;
-                break;
-            }
-        }
-        if (p == 15)
-            snprintf(out, CODEC_REAL_MAX, "%.15g", v);
-    } else {
-        snprintf(out, CODEC_REAL_MAX, "%.16g", v);
-        if (!reads_back(out, v))
-            snprintf(out, CODEC_REAL_MAX, "%.17g", v);
+    decimal x;
+    decimal_of(v, &x);
+    if (candidate(v, &x, 15, out)) {
+        for (int p = 1; p < 15; ++p)
+            if (candidate(v, &x, p, out))
+                return strlen(out);
+        candidate(v, &x, 15, out);
+    } else if (!candidate(v, &x, 16, out)) {
+        candidate(v, &x, 17, out); /* 17 significant digits always read back */
     }
-    return tidy_exponent(out, strlen(out));
+    return strlen(out);
 }
 
 void codec_buf_put_real(codec_buf *b, double v)

@@ -4,8 +4,8 @@
  * DESIGN. One writer (write_result) is the definition of the result's JSON shape; the json_t
  * form is that text parsed back, so the two can never disagree. The writer emits a sample
  * matrix row by row through a codec_buf that flushes every 64 KiB, so a 10^4-sample, Q = 40
- * result (about 2·10^6 numbers) never exists as a tree. Two tables, cost_fields and
- * sample_arrays, list what is written and read, so the writer and the decoder share one list.
+ * result (about 2·10^6 numbers) never exists as a tree. Tables (cost_fields, diag_fields,
+ * sample_arrays) list what is written and read, so the writer and the decoder share one list.
  */
 #include <math.h>
 #include <stddef.h>
@@ -17,13 +17,14 @@
 
 #define PATH_MAX_LEN 128
 
+/* One number of a flat record (arch_cost, arch_diagnostics). */
 typedef struct {
     const char *name;
-    size_t offset; /* in arch_cost */
+    size_t offset; /* in the record */
     int is_long;   /* long counter, else double */
-} cost_field;
+} record_field;
 
-static const cost_field cost_fields[] = {
+static const record_field cost_fields[] = {
     {"wall", offsetof(arch_cost, wall), 0},
     {"wall_setup", offsetof(arch_cost, wall_setup), 0},
     {"wall_assembly", offsetof(arch_cost, wall_assembly), 0},
@@ -40,6 +41,15 @@ static const cost_field cost_fields[] = {
     {"last_step", offsetof(arch_cost, last_step), 0},
 };
 #define N_COST (sizeof cost_fields / sizeof cost_fields[0])
+
+static const record_field diag_fields[] = {
+    {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), 0},
+    {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), 0},
+    {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), 0},
+    {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), 0},
+    {"rcond", offsetof(arch_diagnostics, rcond), 0},
+};
+#define N_DIAG (sizeof diag_fields / sizeof diag_fields[0])
 
 /* Row width of a sample array, relative to Q. */
 typedef enum { W_ONE, W_Q, W_QM1, W_QP1 } row_width;
@@ -113,14 +123,14 @@ static void put_new_json(codec_buf *b, json_t *v)
     json_decref(v);
 }
 
-static void put_cost(codec_buf *b, const arch_cost *c)
+static void put_record(codec_buf *b, const void *rec, const record_field *fields, size_t n)
 {
     char tmp[32];
     codec_buf_putc(b, '{');
-    for (size_t i = 0; i < N_COST; ++i) {
-        const char *p = (const char *)c + cost_fields[i].offset;
-        put_key(b, cost_fields[i].name, i == 0);
-        if (cost_fields[i].is_long) {
+    for (size_t i = 0; i < n; ++i) {
+        const char *p = (const char *)rec + fields[i].offset;
+        put_key(b, fields[i].name, i == 0);
+        if (fields[i].is_long) {
             snprintf(tmp, sizeof tmp, "%ld", *(const long *)p);
             codec_buf_puts(b, tmp);
         } else {
@@ -198,7 +208,9 @@ static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_r
     put_key(b, "t_final", 0);
     codec_buf_put_real(b, res->t_final);
     put_key(b, "cost", 0);
-    put_cost(b, &res->cost);
+    put_record(b, &res->cost, cost_fields, N_COST);
+    put_key(b, "diagnostics", 0);
+    put_record(b, &res->diag, diag_fields, N_DIAG);
     put_key(b, "samples", 0);
     put_samples(b, sc, &res->samples);
     put_key(b, "z_final", 0);
@@ -270,19 +282,20 @@ static arch_status read_row(const json_t *a, const char *path, size_t n, double 
     return codec_get_reals(a, path, 1, v, n, err);
 }
 
-static arch_status read_cost(const json_t *obj, arch_cost *c, arch_error *err)
+static arch_status read_record(const json_t *obj, const char *name, void *rec,
+                               const record_field *fields, size_t n, arch_error *err)
 {
     char path[PATH_MAX_LEN];
     if (!json_is_object(obj))
-        return codec_fail(err, ARCH_EINVAL, "cost", "cost must be an object (got %s)",
+        return codec_fail(err, ARCH_EINVAL, name, "%s must be an object (got %s)", name,
                           codec_json_type_name(obj));
-    for (size_t i = 0; i < N_COST; ++i) {
-        char *p = (char *)c + cost_fields[i].offset;
-        const json_t *v = member(obj, "cost", cost_fields[i].name, err);
+    for (size_t i = 0; i < n; ++i) {
+        char *p = (char *)rec + fields[i].offset;
+        const json_t *v = member(obj, name, fields[i].name, err);
         if (!v)
             return ARCH_EINVAL;
-        codec_path_key(path, sizeof path, "cost", cost_fields[i].name);
-        if (cost_fields[i].is_long) {
+        codec_path_key(path, sizeof path, name, fields[i].name);
+        if (fields[i].is_long) {
             if (!json_is_integer(v))
                 return codec_fail(err, ARCH_EINVAL, path, "%s must be an integer (got %s)", path,
                                   codec_json_type_name(v));
@@ -404,7 +417,10 @@ static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *
     }
     if ((rc = codec_get_real(t_final, "t_final", 1, &res->t_final, err)) != ARCH_OK)
         return rc;
-    if ((rc = read_cost(cost, &res->cost, err)) != ARCH_OK)
+    if ((rc = read_record(cost, "cost", &res->cost, cost_fields, N_COST, err)) != ARCH_OK)
+        return rc;
+    const json_t *diag = json_object_get(root, "diagnostics"); /* absent in older results */
+    if (diag && (rc = read_record(diag, "diagnostics", &res->diag, diag_fields, N_DIAG, err)) != ARCH_OK)
         return rc;
     if ((rc = read_samples(samples, sc, &res->samples, err)) != ARCH_OK)
         return rc;

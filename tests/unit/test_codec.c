@@ -56,34 +56,32 @@ static int scalars_equal(const arch_scene *a, const arch_scene *b)
     return 1;
 }
 
-/* Brute-force shortest round trip, the definition codec_format_real must meet. */
-static int shortest_digits(double v)
+/* The definition codec_format_real must meet, written the slow way: integers as integers, else
+ * the first %.{p}g, p = 1..17, that reads back, with the exponent tidied. */
+static void reference_format(double v, char out[64])
 {
-    char tmp[40];
+    if (!isfinite(v)) {
+        strcpy(out, "null");
+        return;
+    }
+    if (v == 0.0) {
+        strcpy(out, "0");
+        return;
+    }
+    if (fabs(v) < 1e16 && v == floor(v)) {
+        snprintf(out, 64, "%.0f", v);
+        return;
+    }
     for (int p = 1; p <= 17; ++p) {
-        snprintf(tmp, sizeof tmp, "%.*g", p, v);
-        if (strtod(tmp, NULL) == v)
-            return p;
+        snprintf(out, 64, "%.*g", p, v);
+        if (strtod(out, NULL) == v)
+            break;
     }
-    return 17;
-}
-
-static int significant_digits(const char *s)
-{
-    int n = 0, started = 0;
-    const char *end = s + strcspn(s, "eE");
-    /* trailing zeros of an integer form ("900") are not significant */
-    const char *last = end;
-    if (!strchr(s, '.') && !strpbrk(s, "eE"))
-        while (last > s && last[-1] == '0')
-            --last;
-    for (const char *p = s; p < last; ++p) {
-        if (*p >= '1' && *p <= '9')
-            started = 1;
-        if (*p >= '0' && *p <= '9' && started)
-            ++n;
+    char *e = strchr(out, 'e');
+    if (e) {
+        int x = atoi(e + 1);
+        snprintf(e, 16, "e%d", x);
     }
-    return n ? n : 1;
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -108,32 +106,41 @@ static void test_format_real(void)
         CHECK_STR_EQ(b, cases[i].text);
         CHECK_INT_EQ(n, strlen(cases[i].text));
     }
-    /* Random bit patterns: exact round trip and no more digits than the brute-force shortest. */
+    /* Random bit patterns and values of simulation size: exact round trip, and the same text as
+     * the slow definition. */
     uint64_t x = 0x9e3779b97f4a7c15ull;
-    int bad_trip = 0, bad_short = 0;
-    for (int i = 0; i < 20000; ++i) {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
+    int bad_trip = 0, bad_text = 0;
+    char want[64];
+    for (int i = 0; i < 60000; ++i) {
         double v;
-        memcpy(&v, &x, sizeof v);
+        if (i % 3 == 0) {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            memcpy(&v, &x, sizeof v);
+        } else if (i % 3 == 1) {
+            v = sin(0.37 * i) * pow(10.0, (i % 29) - 14);
+        } else {
+            v = (double)(i % 977) / 64.0 + (double)(i % 7) * 1e-3; /* short decimals */
+        }
         if (!isfinite(v))
             continue;
         codec_format_real(v, b);
-        if (strtod(b, NULL) != v && !(v == 0.0))
+        reference_format(v, want);
+        if (v != 0.0 && strtod(b, NULL) != v)
             ++bad_trip;
-        if (fabs(v) >= 1e16 || v != floor(v))
-            bad_short += significant_digits(b) != shortest_digits(v);
+        if (strcmp(b, want) != 0 && bad_text++ < 5)
+            fprintf(stderr, "format %.17g: \"%s\", reference \"%s\"\n", v, b, want);
     }
     CHECK_INT_EQ(bad_trip, 0);
-    CHECK_INT_EQ(bad_short, 0);
-    /* Values of simulation size. */
-    for (int i = 1; i < 2000; ++i) {
-        double v = sin(0.37 * i) * pow(10.0, (i % 13) - 6);
-        codec_format_real(v, b);
-        bad_trip += strtod(b, NULL) != v;
+    CHECK_INT_EQ(bad_text, 0);
+    /* Digits whose cut is exactly half-way fall back to the C library's rounding. */
+    const double halves[] = {0.125, 2.5e-5, 1.0000000000000002, 9.5, 0.95, 1e23, 5e-324, 2.2250738585072014e-308};
+    for (size_t i = 0; i < sizeof halves / sizeof halves[0]; ++i) {
+        codec_format_real(halves[i], b);
+        reference_format(halves[i], want);
+        CHECK_STR_EQ(b, want);
     }
-    CHECK_INT_EQ(bad_trip, 0);
 }
 
 static void test_dumps(void)
@@ -604,6 +611,9 @@ static void fake_result(const arch_scene *sc, size_t n, arch_result *res)
     res->cost.rhs_evals = 411;
     res->cost.nonlin_iters = 219;
     res->cost.last_step = 3.25e-3;
+    res->diag.max_force_imbalance = 4.75e-13;
+    res->diag.rcond = 1.0625e-5;
+    res->diag.min_dist_head = INFINITY; /* "never computed" travels as null */
 }
 
 static int same_double(double a, double b)
@@ -688,6 +698,9 @@ static void test_result_round_trip(void)
     CHECK_INT_EQ(back.cost.rhs_evals, 411);
     CHECK_NEAR(back.cost.wall, 2.385, 0);
     CHECK(isnan(back.cost.wall_solve));
+    CHECK_NEAR(back.diag.max_force_imbalance, 4.75e-13, 0);
+    CHECK_NEAR(back.diag.rcond, 1.0625e-5, 0);
+    CHECK(isnan(back.diag.min_dist_head));
     CHECK_INT_EQ(back.samples.n, n);
     CHECK_INT_EQ(back.samples.Q, Q);
     CHECK_INT_EQ(back.samples.n_m, 19);
@@ -713,7 +726,7 @@ static void test_result_round_trip(void)
     } breaks[] = {
         {"theta_row", "samples.theta[4]"}, {"t_elem", "samples.t[2]"}, {"Q", "samples.Q"},
         {"status", "status"},             {"scene", "scene.params.S"}, {"cost", "cost.steps"},
-        {"missing", "samples"},
+        {"diag", "diagnostics.rcond"},     {"missing", "samples"},
     };
     for (size_t i = 0; i < sizeof breaks / sizeof breaks[0]; ++i) {
         json_t *c = json_deep_copy(parsed);
@@ -732,6 +745,8 @@ static void test_result_round_trip(void)
                                 json_integer(-3));
         else if (strcmp(w, "cost") == 0)
             json_object_set_new(json_object_get(c, "cost"), "steps", json_real(1.5));
+        else if (strcmp(w, "diag") == 0)
+            json_object_set_new(json_object_get(c, "diagnostics"), "rcond", json_string("1"));
         else
             json_object_del(c, "samples");
         arch_error_clear(&err);
