@@ -55,6 +55,8 @@ int cli_cmd_fields(int argc, char **argv);
 int cli_cmd_version(int argc, char **argv);
 int cli_cmd_plot(int argc, char **argv);   /* cmd_plot.c */
 int cli_cmd_export(int argc, char **argv); /* cmd_plot.c */
+int cli_cmd_db(int argc, char **argv);     /* cmd_db.c */
+int cli_cmd_serve(int argc, char **argv);  /* cmd_serve.c */
 
 /* ---------------------------------------------------------------------------------------------
  * Helpers (cli_util.c).

@@ -24,6 +24,8 @@ static const cli_command commands[] = {
     {"fields", cli_cmd_fields, "list the scene fields with defaults, ranges and units"},
     {"plot", cli_cmd_plot, "draw the SVG pictures of a saved result into a directory"},
     {"export", cli_cmd_export, "write the waveform and metrics of a saved result as CSV"},
+    {"db", cli_cmd_db, "merge, export, stats, vacuum, check a result database"},
+    {"serve", cli_cmd_serve, "run the archsimd daemon (same flags as archsimd)"},
     {"version", cli_cmd_version, "print the program, model and library versions"},
     {"help", cmd_help, "this list, or `archsim help CMD` for one subcommand's usage"},
 };
