@@ -187,7 +187,8 @@ size_t arch_scene_j_ell(const arch_scene *sc)
     size_t Q = sc->numerics.Q;
     if (!sc->effects.end_piece)
         return Q; /* m on every interior joint 2..Q */
-    return (size_t)lround(sc->params.ell * (double)Q) + 1;
+    size_t j = (size_t)lround(sc->params.ell * (double)Q) + 1;
+    return j > Q ? Q : j; /* ell = 1: no end piece; joint Q + 1 is the free end and has no m */
 }
 
 size_t arch_scene_n_m(const arch_scene *sc)

@@ -228,6 +228,11 @@ static void test_defaults_round_trip(void)
     arch_scene_fini(&sc);
     arch_scene_fini(&back);
 
+    /* ell = 1 (the closed end of its range) leaves no end piece: m on interior joints 2..Q only. */
+    CHECK_INT_EQ(decode("{\"params\":{\"ell\":1}}", &sc, &err), ARCH_OK);
+    CHECK_INT_EQ(arch_scene_n_m(&sc), 39);
+    arch_scene_fini(&sc);
+
     /* A count given as an integral real. */
     CHECK_INT_EQ(decode("{\"numerics\":{\"Q\":60.0}}", &sc, &err), ARCH_OK);
     CHECK_INT_EQ(sc.numerics.Q, 60);
