@@ -9,12 +9,12 @@ if(TARGET archsimd)
   target_link_libraries(test_service PRIVATE archsim_warnings archsim_store PkgConfig::CURL
                         PkgConfig::JANSSON Threads::Threads)
   set(ARCHSIM_SERVICE_OUT ${CMAKE_BINARY_DIR}/service-contract)
-  foreach(phase basic dedupe cancel queue restart kill9 malformed auth methods)
+  foreach(phase basic dedupe cancel queue restart kill9 malformed auth methods dbcli)
     add_test(NAME service_${phase}
              COMMAND test_service ${phase} $<TARGET_FILE:archsimd> ${ARCHSIM_SERVICE_OUT})
     set_tests_properties(service_${phase} PROPERTIES
       LABELS "integration;tsan" TIMEOUT 180 FIXTURES_SETUP service_phases
-      ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+      ENVIRONMENT "OPENBLAS_NUM_THREADS=1;ARCHSIM_CLI=$<TARGET_FILE:archsim>")
   endforeach()
   add_test(NAME service_contract
            COMMAND test_service contract $<TARGET_FILE:archsimd> ${ARCHSIM_SERVICE_OUT}

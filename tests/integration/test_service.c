@@ -5,7 +5,7 @@
  *   test_service PHASE ARCHSIMD_PATH OUT_DIR [OPENAPI_YAML]
  *
  * Phases (one ctest each, so they run in parallel): basic, dedupe, cancel, queue, restart,
- * kill9, malformed, auth, methods; and contract, which runs after all of them (a ctest fixture)
+ * kill9, malformed, auth, methods, dbcli (archsim db, path in $ARCHSIM_CLI); and contract, which runs after all of them (a ctest fixture)
  * and checks that every path, method and status in openapi.yaml was answered by the live
  * daemon in some phase. Each phase appends "METHOD TEMPLATE STATUS" lines to OUT_DIR/PHASE.seen.
  *
@@ -988,6 +988,101 @@ static void phase_methods(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* archsim db: two databases with one result in common, merged twice, exported, vacuumed. */
+static int run_cli(const char *args)
+{
+    const char *cli = getenv("ARCHSIM_CLI");
+    if (!cli)
+        return -1;
+    char cmd[1400];
+    snprintf(cmd, sizeof cmd, "'%s' %s", cli, args);
+    int st = system(cmd);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static size_t count_results(const char *db)
+{
+    store *st = NULL;
+    store_config cfg = {.path = db, .read_only = 1};
+    store_error err;
+    store_stats stats = {0};
+    if (store_open(&cfg, &st, &err) == STORE_OK)
+        store_get_stats(st, &stats, &err);
+    store_close(st);
+    return stats.results;
+}
+
+static void phase_dbcli(void)
+{
+    if (!getenv("ARCHSIM_CLI")) {
+        fprintf(stderr, "ARCHSIM_CLI not set\n");
+        CHECK(0);
+        return;
+    }
+    daemon_t a, b;
+    char s1[256], s2[256], s3[256];
+    scene(s1, sizeof s1, "14.125", "0.25");
+    scene(s2, sizeof s2, "14.625", "0.25");
+    scene(s3, sizeof s3, "14.875", "0.25");
+    if (daemon_start(&a, "lab.db", NULL) != 0) {
+        CHECK(0);
+        return;
+    }
+    long long i1 = submit(&a, s1, 202), i2 = submit(&a, s2, 202);
+    CHECK_STR_EQ(wait_state(&a, i1, "COMPLETE", 60), "COMPLETE");
+    CHECK_STR_EQ(wait_state(&a, i2, "COMPLETE", 60), "COMPLETE");
+    CHECK_INT_EQ(daemon_stop(&a, SIGTERM), 0);
+    if (daemon_start(&b, "task.db", NULL) != 0) {
+        CHECK(0);
+        return;
+    }
+    long long j1 = submit(&b, s2, 202), j2 = submit(&b, s3, 202);
+    CHECK_STR_EQ(wait_state(&b, j1, "COMPLETE", 60), "COMPLETE");
+    CHECK_STR_EQ(wait_state(&b, j2, "COMPLETE", 60), "COMPLETE");
+    CHECK_INT_EQ(daemon_stop(&b, SIGTERM), 0);
+
+    char args[1200];
+    snprintf(args, sizeof args, "db --db '%s' merge '%s'", a.db, b.db);
+    CHECK_INT_EQ(run_cli(args), 0);
+    CHECK_INT_EQ(count_results(a.db), 3);
+    CHECK_INT_EQ(run_cli(args), 0); /* again: nothing duplicated */
+    CHECK_INT_EQ(count_results(a.db), 3);
+    char out[400];
+    snprintf(out, sizeof out, "%s/export.jsonl", tmp_dir);
+    snprintf(args, sizeof args, "db --db '%s' export --waveform -o '%s'", a.db, out);
+    CHECK_INT_EQ(run_cli(args), 0);
+    FILE *f = fopen(out, "r");
+    size_t lines = 0;
+    char *line = NULL;
+    size_t cap = 0;
+    while (f && getline(&line, &cap, f) > 0) {
+        json_t *o = json_loads(line, 0, NULL);
+        CHECK(json_is_object(json_object_get(o, "samples")));
+        CHECK_INT_EQ(strlen(json_string_value(json_object_get(o, "key")) ? json_string_value(json_object_get(o, "key")) : ""), 64);
+        json_decref(o);
+        ++lines;
+    }
+    free(line);
+    if (f)
+        fclose(f);
+    CHECK_INT_EQ(lines, 3);
+    snprintf(args, sizeof args, "db --db '%s' stats > /dev/null", a.db);
+    CHECK_INT_EQ(run_cli(args), 0);
+    snprintf(args, sizeof args, "db --db '%s' vacuum 2>/dev/null", a.db);
+    CHECK_INT_EQ(run_cli(args), 0);
+    snprintf(args, sizeof args, "db --db '%s' merge '%s/absent.db' 2>/dev/null", a.db, tmp_dir);
+    CHECK(run_cli(args) != 0);
+    snprintf(args, sizeof args, "db --db '%s' frobnicate 2>/dev/null", a.db);
+    CHECK_INT_EQ(run_cli(args), 2);
+    /* The merged database serves the other task's result as a cache hit. */
+    if (daemon_start(&a, "lab.db", NULL) != 0) {
+        CHECK(0);
+        return;
+    }
+    submit(&a, s3, 200);
+    CHECK_INT_EQ(daemon_stop(&a, SIGTERM), 0);
+}
+
 /* ---------------------------------------------------------------------------------------------
  * Contract: every (method, path, status) in openapi.yaml was answered by the live daemon.
  * The parser knows the file's layout: paths at indent 2, methods at 4, statuses at 8.
@@ -1003,7 +1098,7 @@ static int seen_has(char **lines, size_t n, const char *want)
 static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe", "cancel", "queue", "restart",
-                                         "kill9", "malformed", "auth", "methods"};
+                                         "kill9", "malformed", "auth", "methods", "dbcli"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -1146,6 +1241,7 @@ int main(int argc, char **argv)
         {"basic", phase_basic},     {"dedupe", phase_dedupe}, {"cancel", phase_cancel},
         {"queue", phase_queue},     {"restart", phase_restart}, {"kill9", phase_kill9},
         {"malformed", phase_malformed}, {"auth", phase_auth}, {"methods", phase_methods},
+        {"dbcli", phase_dbcli},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
