@@ -94,6 +94,8 @@ int cli_read_file(const char *path, char **text, size_t *len)
         cli_message("%s: %s", path, strerror(errno));
         return CLI_EXIT_IO;
     }
+    if (is_stdin && isatty(STDIN_FILENO))
+        cli_message("reading the scene from the terminal; end it with Ctrl-D");
     for (;;) {
         if (cap - n < 4096) {
             size_t ncap = cap ? 2 * cap : 65536;
