@@ -33,6 +33,11 @@ expect 2 "archsim: unknown command 'frob' (try 'archsim help')" "" -- frob
 expect 0 "" "" -- help
 grep -q "^  run " "$T/out" || fail "help lists no run"
 grep -q "^   13  run ended: step budget" "$T/out" || fail "help lacks the exit code table"
+# docs/cli.md lists every exit code that `archsim help` prints.
+for code in $(sed -n 's/^ *\([0-9][0-9]*\)  .*/\1/p' "$T/out"); do
+    checks=$((checks + 1))
+    grep -q "^| $code |" "$SRC/docs/cli.md" || fail "docs/cli.md lacks exit code $code"
+done
 expect 0 "" "" -- --help
 expect 0 "" "" -- help run
 grep -q "^usage: archsim run" "$T/out" || fail "help run prints no usage"
