@@ -370,8 +370,10 @@ paths:
       tags: [results]
       summary: A plot of the result as SVG
       description: |
-        Plot rendering is not part of this build yet: for a stored result the answer is `404`
-        with field `name`.
+        Drawn on request from the stored samples by the engine's analysis: `waveform`
+        (body-frame shapes over the final beat, paper Fig. 1b), `track` (path of the joint with
+        the final flagellum, Fig. 1d), `limit_cycle` (m against kappa over the final beat,
+        Fig. 1c) and `kymograph` (kappa over s and t). Any other name is `404` (field `name`).
       parameters:
         - $ref: '#/components/parameters/ResultKey'
         - name: name
@@ -381,6 +383,12 @@ paths:
             type: string
             pattern: '^[a-z0-9_-]{1,32}$'
       responses:
+        '200':
+          description: The picture.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -649,8 +657,12 @@ components:
             error:
               type: [object, 'null']
             metrics:
-              type: [object, 'null']
-              description: Beat metrics computed by the engine's analysis (null when absent).
+              oneOf:
+                - $ref: '#/components/schemas/Metrics'
+                - type: 'null'
+            diagnostics:
+              type: object
+              description: Run diagnostics written by the engine (force and moment balance, distances, conditioning).
             cost:
               type: [object, 'null']
               description: Wall times and counters of the run.
@@ -658,6 +670,50 @@ components:
               type: [number, 'null']
             waveform_format:
               type: [string, 'null']
+    Metrics:
+      type: object
+      description: Metrics of the final stable beats (docs/metrics.md); null where the run has no such quantity.
+      properties:
+        beating:
+          type: boolean
+        period:
+          type: [number, 'null']
+        frequency:
+          type: [number, 'null']
+        vsl_per_beat:
+          type: [number, 'null']
+        vap_per_beat:
+          type: [number, 'null']
+        yaw:
+          type: [number, 'null']
+        lateral_amplitude:
+          type: [number, 'null']
+        amplitude:
+          type: [number, 'null']
+        wavenumber:
+          type: [number, 'null']
+        mean_abs_curvature:
+          type: array
+          items:
+            type: [number, 'null']
+        beat_class:
+          type: string
+          enum: [none, penetrative, activated, hyperactivated]
+        periodicity_residual:
+          type: [number, 'null']
+        period_change:
+          type: [number, 'null']
+        beats_simulated:
+          type: integer
+        beats_averaged:
+          type: integer
+        stop_reason:
+          type: string
+          enum: [periodic, no_beat, max_beats, t_end, self_contact, wall_budget, numerical_failure, canceled]
+        t_begin:
+          type: [number, 'null']
+        t_end:
+          type: [number, 'null']
     ResultPage:
       type: object
       required: [results, next_cursor]

@@ -546,6 +546,10 @@ static void api_result_get(const srv_request *req, srv_reply *reply, const char 
         json_object_set_new(o, "cost", stored_json(r.cost));
         json_object_set_new(o, "t_final", json_real(r.t_final));
         json_object_set_new(o, "waveform_format", str_or_null(r.waveform_format));
+        json_t *extra = r.extra ? json_loads(r.extra, 0, NULL) : NULL;
+        if (json_is_object(extra))
+            json_object_update_missing(o, extra);
+        json_decref(extra);
     }
     store_result_fini(&r);
     reply_obj(reply, 200, o);
@@ -696,15 +700,38 @@ static void api_plot(const srv_request *req, srv_reply *reply, const char *key, 
                         "plot name must be 1..32 characters of [a-z0-9_-]");
         return;
     }
-    store_result r;
-    if (fetch_result(req, key, 0, &r, reply) != 0)
-        return;
-    store_result_fini(&r);
-    reply->etag_buf[0] = '\0';
     char nm[40];
-    srv_sanitize(nm, sizeof nm, name, name_len);
-    srv_reply_error(reply, SRV_E_NOT_FOUND, "name",
-                    "plot '%s' is not available: this build renders no plots yet", nm);
+    memcpy(nm, name, name_len);
+    nm[name_len] = '\0';
+    store_result r;
+    if (fetch_result(req, key, 1, &r, reply) != 0)
+        return;
+    char *svg = NULL;
+    size_t svg_len = 0;
+    srv_plot_status ps = srv_plot_render(&r, nm, &svg, &svg_len);
+    store_result_fini(&r);
+    switch (ps) {
+    case SRV_PLOT_OK:
+        reply->status = 200;
+        reply->body = svg;
+        reply->len = svg_len;
+        reply->content_type = "image/svg+xml";
+        return;
+    case SRV_PLOT_UNKNOWN:
+        reply->etag_buf[0] = '\0';
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "name", "no plot '%s'; plots are %s", nm,
+                        srv_plot_names());
+        return;
+    case SRV_PLOT_NO_DATA:
+        reply->etag_buf[0] = '\0';
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "name",
+                        "result %s has no samples plot '%s' can use", key, nm);
+        return;
+    default:
+        reply->etag_buf[0] = '\0';
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "plot '%s' could not be drawn", nm);
+        return;
+    }
 }
 
 static int append_result(void *user, const store_result *r)

@@ -148,8 +148,36 @@ static int build_result(const store_job *job, const arch_scene *sc, const arch_r
         oom = 1;
     row->error = member_text(rj, "error", &oom);
     row->metrics = member_text(rj, "metrics", &oom);
+    if (!row->metrics && res->samples.n >= 2) {
+        /* The codec's result carries no metrics yet: compute them here (analysis.c). */
+        json_t *m = srv_metrics_object(res);
+        if (m) {
+            row->metrics = codec_dumps(m, 0, 0);
+            oom |= row->metrics == NULL;
+            json_decref(m);
+        }
+    }
     row->cost = member_text(rj, "cost", &oom);
     row->final_state = member_text(rj, "z_final", &oom);
+    /* Whatever else the codec writes (diagnostics, future members) is kept as one object. */
+    json_t *extra = json_object();
+    const char *k;
+    json_t *v;
+    json_object_foreach(rj, k, v)
+    {
+        static const char *const stored[] = {"model_version", "scene", "status", "error", "t_final",
+                                             "cost", "samples", "z_final", "metrics", NULL};
+        const char *const *p = stored;
+        while (*p && strcmp(*p, k) != 0)
+            ++p;
+        if (!*p && extra)
+            json_object_set(extra, k, v);
+    }
+    if (extra && json_object_size(extra) > 0) {
+        row->extra = codec_dumps(extra, 0, 0);
+        oom |= row->extra == NULL;
+    }
+    json_decref(extra);
     char *samples = member_text(rj, "samples", &oom);
     row->waveform = (unsigned char *)samples;
     row->waveform_len = samples ? strlen(samples) : 0;

@@ -32,6 +32,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include <jansson.h>
+
+#include "arch.h"
 #include "store.h"
 
 /* ---------------------------------------------------------------------------------------------
@@ -206,6 +209,26 @@ typedef struct srv_http srv_http;
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);
 /* Stop accepting, finish in-flight requests, free. Accepts NULL. */
 void srv_http_stop(srv_http *http);
+
+/* ---------------------------------------------------------------------------------------------
+ * Analysis (analysis.c): the engine's metrics and SVG pictures for stored results. Reentrant.
+ * ------------------------------------------------------------------------------------------- */
+typedef enum {
+    SRV_PLOT_OK = 0,  /* *svg is malloc'ed SVG text (caller frees) */
+    SRV_PLOT_UNKNOWN, /* no plot of that name */
+    SRV_PLOT_NO_DATA, /* the result has no samples this plot can use */
+    SRV_PLOT_FAILED   /* out of memory, or the stored row does not decode */
+} srv_plot_status;
+
+/* The metrics object stored with a result (docs/service.md), or NULL if the samples do not
+ * allow it (fewer than 2) or on ENOMEM. New reference. */
+json_t *srv_metrics_object(const arch_result *res);
+/* Draw plot name ("waveform", "track", "limit_cycle", "kymograph") of a stored row read with
+ * its waveform. */
+srv_plot_status srv_plot_render(const store_result *row, const char *name, char **svg,
+                                size_t *svg_len);
+/* The plot names, comma-separated, for messages. */
+const char *srv_plot_names(void);
 
 /* Copy src into dst (cap bytes) replacing anything outside printable ASCII by '?'. */
 void srv_sanitize(char *dst, size_t cap, const char *src, size_t len);

@@ -110,6 +110,7 @@ void store_result_fini(store_result *res)
     free(res->waveform_format);
     free(res->waveform);
     free(res->final_state);
+    free(res->extra);
     memset(res, 0, sizeof *res);
 }
 
@@ -132,6 +133,7 @@ static const char *const migrations[] = {
     "  waveform BLOB,"
     "  t_final REAL,"
     "  final_state TEXT,"
+    "  extra TEXT,"
     "  created INTEGER NOT NULL);"
     "CREATE INDEX results_params ON results (S, rho, M, kappa_c);"
     "CREATE TABLE jobs ("
@@ -161,7 +163,7 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     "finished, error_code, error_message, error_field"
 #define RES_COLS                                                                                 \
     "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "     \
-    "waveform_format, created, t_final, final_state"
+    "waveform_format, created, t_final, final_state, extra"
 
 /* Statements prepared once per handle. */
 #define STMT_TABLE(X)                                                                            \
@@ -195,7 +197,7 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     X(S_JOB_LIST, "SELECT " JOB_COLS " FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) " \
                   "ORDER BY id LIMIT ?3")                                                        \
     X(S_RES_PUT, "INSERT INTO results (" RES_COLS ", waveform) VALUES "                        \
-                 "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17) "           \
+                 "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18) "           \
                  "ON CONFLICT (key) DO UPDATE SET scene = excluded.scene, "                      \
                  "model_version = excluded.model_version, lineage = excluded.lineage, "          \
                  "status = excluded.status, error = excluded.error, S = excluded.S, "            \
@@ -203,7 +205,8 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
                  "metrics = excluded.metrics, cost = excluded.cost, "                            \
                  "waveform_format = excluded.waveform_format, waveform = excluded.waveform, "    \
                  "created = excluded.created, t_final = excluded.t_final, "                      \
-                 "final_state = excluded.final_state WHERE results.status <> 'ok'")                      \
+                 "final_state = excluded.final_state, extra = excluded.extra "                    \
+                 "WHERE results.status <> 'ok'")                      \
     X(S_RES_GET, "SELECT " RES_COLS ", CASE WHEN ?2 THEN waveform END FROM results WHERE key = ?1") \
     X(S_RES_LIST, "SELECT " RES_COLS ", CASE WHEN ?7 THEN waveform END FROM results "           \
                   "WHERE key > ?1 AND (?2 IS NULL OR S = ?2) AND (?3 IS NULL OR rho = ?3) "      \
@@ -377,7 +380,7 @@ static store_status job_from_row(sqlite3_stmt *s, store_job *job, store_error *e
     return STORE_OK;
 }
 
-/* Fill a result from a row in RES_COLS order plus the waveform column at index 16. */
+/* Fill a result from a row in RES_COLS order plus the waveform column at index 17. */
 static store_status result_from_row(sqlite3_stmt *s, store_result *res, store_error *err)
 {
     int oom = 0;
@@ -398,8 +401,9 @@ static store_status result_from_row(sqlite3_stmt *s, store_result *res, store_er
     res->created = sqlite3_column_int64(s, 13);
     res->t_final = sqlite3_column_double(s, 14);
     res->final_state = col_dup(s, 15, &oom);
-    const void *blob = sqlite3_column_blob(s, 16);
-    size_t n = (size_t)sqlite3_column_bytes(s, 16);
+    res->extra = col_dup(s, 16, &oom);
+    const void *blob = sqlite3_column_blob(s, 17);
+    size_t n = (size_t)sqlite3_column_bytes(s, 17);
     if (blob && n > 0) {
         res->waveform = malloc(n);
         if (res->waveform) {
@@ -859,8 +863,10 @@ static store_status result_put_locked(store *st, const store_result *r, store_er
     if (rc == SQLITE_OK)
         rc = bind_text(s, 16, r->final_state);
     if (rc == SQLITE_OK)
-        rc = r->waveform ? sqlite3_bind_blob64(s, 17, r->waveform, r->waveform_len, SQLITE_STATIC)
-                         : sqlite3_bind_null(s, 17);
+        rc = bind_text(s, 17, r->extra);
+    if (rc == SQLITE_OK)
+        rc = r->waveform ? sqlite3_bind_blob64(s, 18, r->waveform, r->waveform_len, SQLITE_STATIC)
+                         : sqlite3_bind_null(s, 18);
     if (rc == SQLITE_OK)
         rc = step_done(s);
     sqlite3_clear_bindings(s); /* the blob was bound SQLITE_STATIC: drop it now */
@@ -1175,7 +1181,8 @@ store_status store_merge(store *st, const char *other_path, store_merge_stats *m
                       "o.model_version, lineage = o.lineage, status = o.status, error = o.error, "
                       "S = o.S, rho = o.rho, M = o.M, kappa_c = o.kappa_c, metrics = o.metrics, "
                       "cost = o.cost, waveform_format = o.waveform_format, waveform = o.waveform, "
-                      "created = o.created, t_final = o.t_final, final_state = o.final_state "
+                      "created = o.created, t_final = o.t_final, final_state = o.final_state, "
+                      "extra = o.extra "
                       "FROM merge_src.results AS o "
                       "WHERE r.key = o.key AND r.status <> 'ok' AND o.status = 'ok'",
                       &ms->replaced, err);

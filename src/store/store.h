@@ -139,6 +139,7 @@ typedef struct {
     size_t waveform_len;
     double t_final;         /* simulated time reached (tau_d) */
     char *final_state;      /* JSON array of the last state (continuation), or NULL */
+    char *extra;            /* JSON object of the result's other top-level members, or NULL */
     int64_t created;
 } store_result;
 

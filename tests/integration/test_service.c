@@ -427,6 +427,8 @@ static void phase_basic(void)
     CHECK_STR_EQ(jstr(r.json, "status"), "ok");
     CHECK(json_is_object(json_object_get(r.json, "scene")));
     CHECK(json_is_object(json_object_get(r.json, "cost")));
+    CHECK(json_is_object(json_object_get(r.json, "metrics")));
+    CHECK(json_is_string(json_object_get(json_object_get(r.json, "metrics"), "stop_reason")));
     CHECK_NEAR(json_number_value(json_object_get(json_object_get(r.json, "params"), "S")), 14.385, 0);
     resp_fini(&r);
     snprintf(path, sizeof path, "/v1/results/%s/waveform", key);
@@ -450,7 +452,15 @@ static void phase_basic(void)
     CHECK_INT_EQ(r.status, 406);
     CHECK_STR_EQ(err_field(&r), "Accept");
     resp_fini(&r);
-    snprintf(path, sizeof path, "/v1/results/%s/plots/waveform.svg", key);
+    static const char *const plot_names[] = {"waveform", "track", "limit_cycle", "kymograph"};
+    for (size_t i = 0; i < 4; ++i) {
+        snprintf(path, sizeof path, "/v1/results/%s/plots/%s.svg", key, plot_names[i]);
+        CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", path, &r), 200);
+        CHECK_STR_EQ(r.ctype, "image/svg+xml");
+        CHECK(r.body && strncmp(r.body, "<svg", 4) == 0);
+        resp_fini(&r);
+    }
+    snprintf(path, sizeof path, "/v1/results/%s/plots/sunset.svg", key);
     CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", path, &r), 404);
     CHECK_STR_EQ(err_field(&r), "name");
     resp_fini(&r);

@@ -1,0 +1,166 @@
+/*
+ * analysis.c — archsimd's use of the engine's analysis (arch.h, "Analysis"): the metrics object
+ * stored with each result, and the SVG plots served from a stored result.
+ *
+ * DESIGN
+ *   Metrics are computed once, on the worker, when a run ends (srv_metrics_object) and stored
+ *   as JSON in the results row, so GET /v1/results/{key} is a plain read. Plots are drawn on
+ *   request from the stored samples: the stored row is reassembled into the result JSON that
+ *   codec_result_from_json reads, the beat tracker is replayed to find the stop reason (as
+ *   `archsim plot` does), and the SVG is written into memory. Everything here is reentrant and
+ *   runs on whichever thread calls it (a worker, or an HTTP thread for plots).
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "arch.h"
+#include "codec.h"
+#include "srv.h"
+
+typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *, arch_error *);
+
+static const struct {
+    const char *name;
+    svg_fn fn;
+} plots[] = {
+    {"waveform", arch_svg_waveform},
+    {"track", arch_svg_track},
+    {"limit_cycle", arch_svg_limit_cycle},
+    {"kymograph", arch_svg_kymograph},
+};
+#define N_PLOTS (sizeof plots / sizeof plots[0])
+
+const char *srv_plot_names(void)
+{
+    return "waveform, track, limit_cycle, kymograph";
+}
+
+/* Replay the beat tracker over the samples to find why the run stopped, then the metrics. */
+static arch_status analyse(const arch_result *res, arch_metrics *m, arch_error *err)
+{
+    arch_beat_tracker tr;
+    arch_status rc = arch_beat_tracker_init(&tr, NULL, err);
+    if (rc != ARCH_OK)
+        return rc;
+    arch_beat_state state = ARCH_BEAT_CONTINUE;
+    arch_error push_err;
+    for (size_t i = 0; i < res->samples.n && state == ARCH_BEAT_CONTINUE; ++i) {
+        if (arch_beat_tracker_push(&tr, &res->samples, i, &push_err) != ARCH_OK)
+            break; /* a non-finite tail (failed run): analyse what came before */
+        state = arch_beat_tracker_state(&tr, NULL);
+    }
+    arch_beat_tracker_fini(&tr);
+    arch_stop_reason stop = arch_stop_reason_from(res->status, state);
+    return arch_metrics_compute(&res->samples, NULL, stop, m, err);
+}
+
+/* A real or null (jansson refuses non-finite reals). */
+static json_t *real_or_null(double v)
+{
+    return isfinite(v) ? json_real(v) : json_null();
+}
+
+json_t *srv_metrics_object(const arch_result *res)
+{
+    arch_metrics m;
+    arch_metrics_init(&m);
+    arch_error err;
+    arch_error_clear(&err);
+    json_t *o = NULL;
+    if (analyse(res, &m, &err) != ARCH_OK)
+        goto done;
+    json_t *curv = json_array();
+    for (size_t j = 0; curv && j < m.n_curvature; ++j)
+        json_array_append_new(curv, real_or_null(m.mean_abs_curvature[j]));
+    o = json_pack("{s:b,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:s,s:o,s:o,s:I,s:I,s:s,s:o,s:o}",
+                  "beating", m.beating, "period", real_or_null(m.period), "frequency",
+                  real_or_null(m.frequency), "vsl_per_beat", real_or_null(m.vsl_per_beat),
+                  "vap_per_beat", real_or_null(m.vap_per_beat), "yaw", real_or_null(m.yaw),
+                  "lateral_amplitude", real_or_null(m.lateral_amplitude), "amplitude",
+                  real_or_null(m.amplitude), "wavenumber", real_or_null(m.wavenumber),
+                  "mean_abs_curvature", curv ? curv : json_null(), "beat_class",
+                  arch_beat_class_name((arch_beat_class)m.beat_class), "periodicity_residual",
+                  real_or_null(m.periodicity_residual), "period_change",
+                  real_or_null(m.period_change), "beats_simulated", (json_int_t)m.beats_simulated,
+                  "beats_averaged", (json_int_t)m.beats_averaged, "stop_reason",
+                  arch_stop_reason_name((arch_stop_reason)m.stop_reason), "t_begin",
+                  real_or_null(m.t_begin), "t_end", real_or_null(m.t_end));
+done:
+    arch_metrics_fini(&m);
+    return o;
+}
+
+/* Stored text as JSON, or NULL. */
+static json_t *load(const char *text, size_t len)
+{
+    return text ? json_loadb(text, len, JSON_DECODE_ANY, NULL) : NULL;
+}
+
+srv_plot_status srv_plot_render(const store_result *row, const char *name, char **svg,
+                                size_t *svg_len)
+{
+    *svg = NULL;
+    *svg_len = 0;
+    svg_fn fn = NULL;
+    for (size_t i = 0; i < N_PLOTS; ++i)
+        if (strcmp(plots[i].name, name) == 0)
+            fn = plots[i].fn;
+    if (!fn)
+        return SRV_PLOT_UNKNOWN;
+    if (!row->waveform)
+        return SRV_PLOT_NO_DATA;
+
+    srv_plot_status out = SRV_PLOT_FAILED;
+    json_t *root = json_object();
+    json_t *scene = load(row->scene, row->scene ? strlen(row->scene) : 0);
+    json_t *samples = load((const char *)row->waveform, row->waveform_len);
+    if (!root || !scene || !samples) {
+        json_decref(scene);
+        json_decref(samples);
+        json_decref(root);
+        return SRV_PLOT_FAILED;
+    }
+    json_object_set_new(root, "model_version", json_integer(row->model_version));
+    json_object_set_new(root, "scene", scene);
+    json_object_set_new(root, "status", json_string(row->status ? row->status : "ok"));
+    json_object_set_new(root, "t_final", real_or_null(row->t_final));
+    json_object_set_new(root, "samples", samples);
+    json_t *extra = load(row->extra, row->extra ? strlen(row->extra) : 0);
+    if (json_is_object(extra))
+        json_object_update_missing(root, extra);
+    json_decref(extra);
+    json_t *cost = load(row->cost, row->cost ? strlen(row->cost) : 0);
+    json_object_set_new(root, "cost", cost ? cost : json_object());
+    json_t *error = load(row->error, row->error ? strlen(row->error) : 0);
+    json_object_set_new(root, "error", error ? error : json_null());
+    arch_scene sc;
+    arch_result res;
+    arch_error err;
+    arch_error_clear(&err);
+    if (codec_result_from_json(root, &sc, &res, &err) != ARCH_OK) {
+        json_decref(root);
+        return SRV_PLOT_FAILED;
+    }
+    json_decref(root);
+    arch_metrics m;
+    arch_metrics_init(&m);
+    arch_buf buf;
+    arch_buf_init(&buf);
+    if (analyse(&res, &m, &err) != ARCH_OK) {
+        out = SRV_PLOT_NO_DATA;
+    } else if (fn(&res.samples, &m, &buf, &err) == ARCH_OK && buf.data) {
+        *svg = buf.data; /* hand the buffer over */
+        *svg_len = buf.len;
+        arch_buf_init(&buf);
+        out = SRV_PLOT_OK;
+    } else {
+        out = err.code == ARCH_ENOMEM ? SRV_PLOT_FAILED : SRV_PLOT_NO_DATA;
+    }
+    arch_buf_fini(&buf);
+    arch_metrics_fini(&m);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return out;
+}
