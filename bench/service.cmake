@@ -1,0 +1,9 @@
+# bench/load_get: concurrent keep-alive GETs of a cached result against archsimd (issue 4).
+# Not a test. Run e.g.  build/release/bench/load_get build/release/src/server/archsimd --clients 64
+if(TARGET archsimd)
+  pkg_check_modules(CURL REQUIRED IMPORTED_TARGET libcurl)
+  add_executable(load_get ${CMAKE_CURRENT_LIST_DIR}/load_get.c)
+  target_link_libraries(load_get PRIVATE archsim_warnings PkgConfig::CURL PkgConfig::JANSSON
+                        Threads::Threads)
+  add_dependencies(load_get archsimd)
+endif()
