@@ -128,6 +128,8 @@ typedef struct {
     int jacobian;      /* arch_jacobian */
     size_t max_order;  /* BDF maximum order 1..5 */
     int head_symmetry; /* bool: solve for the upper half of the head only (mirror reduction) */
+    size_t max_err_test_fails; /* CVODE error-test failures allowed in one step */
+    size_t max_conv_fails;     /* CVODE nonlinear convergence failures allowed in one step */
 } arch_numerics;
 
 typedef struct {

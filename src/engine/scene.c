@@ -100,6 +100,11 @@ static const arch_field fields[] = {
     BOOL("numerics.head_symmetry", numerics.head_symmetry, 1,
          "Use the head's mirror symmetry about the beat plane to halve its unknowns "
          "(model.md 3.5); changes results only at round-off."),
+    COUNT("numerics.max_err_test_fails", numerics.max_err_test_fails, 50, 1, 1000, "",
+          "CVODE error-test failures tolerated within one step (the ARCH law is discontinuous, "
+          "model.md 7.3 item 7)."),
+    COUNT("numerics.max_conv_fails", numerics.max_conv_fails, 50, 1, 1000, "",
+          "CVODE nonlinear-solver convergence failures tolerated within one step."),
 
     REAL("run.t_end", run.t_end, 60.0, 0.0, 1.0e5, 1, "tau_d", "Simulated time at which the run stops."),
     REAL("run.output_dt", run.output_dt, 0.1, 0.0, 1.0e5, 1, "tau_d", "Spacing of the stored samples."),

@@ -175,8 +175,8 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     flag = flag ? flag : CVodeSetStopTime(cv, sim->scene.run.t_end);
     /* The RHS is discontinuous at every switch of the ARCH law (model.md 4.1, 7.3 item 7):
      * tolerate many error-test and convergence failures before giving up on a step. */
-    flag = flag ? flag : CVodeSetMaxErrTestFails(cv, 50);
-    flag = flag ? flag : CVodeSetMaxConvFails(cv, 50);
+    flag = flag ? flag : CVodeSetMaxErrTestFails(cv, (int)sim->scene.numerics.max_err_test_fails);
+    flag = flag ? flag : CVodeSetMaxConvFails(cv, (int)sim->scene.numerics.max_conv_fails);
     flag = flag ? flag : CVodeSetMaxNumSteps(cv, 1000000);
     if (flag) {
         char msg[160], nb[32];
