@@ -530,31 +530,6 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
     return 0;
 }
 
-static void api_result_get(const srv_request *req, srv_reply *reply, const char *key)
-{
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
-        return;
-    store_result r;
-    if (fetch_result(req, key, 0, &r, reply) != 0)
-        return;
-    json_t *o = result_summary(&r);
-    if (o) {
-        json_object_set_new(o, "scene", stored_json(r.scene));
-        json_object_set_new(o, "error", stored_json(r.error));
-        json_object_set_new(o, "metrics", stored_json(r.metrics));
-        json_object_set_new(o, "cost", stored_json(r.cost));
-        json_object_set_new(o, "t_final", json_real(r.t_final));
-        json_object_set_new(o, "waveform_format", str_or_null(r.waveform_format));
-        json_t *extra = r.extra ? json_loads(r.extra, 0, NULL) : NULL;
-        if (json_is_object(extra))
-            json_object_update_missing(o, extra);
-        json_decref(extra);
-    }
-    store_result_fini(&r);
-    reply_obj(reply, 200, o);
-}
-
 /* Growable text for the CSV body. */
 typedef struct {
     char *buf;
@@ -594,6 +569,59 @@ static void csv_num(csv_buf *b, const json_t *v)
     if (n == 4 && strcmp(num + 1, "null") == 0)
         n = 0;
     csv_put(b, num, n + 1);
+}
+
+/* Append ,"name":text (text is stored JSON written by this program; NULL → null). */
+static void splice_member(csv_buf *b, const char *name, const char *text)
+{
+    csv_put(b, ",\"", 2);
+    csv_put(b, name, strlen(name));
+    csv_put(b, "\":", 2);
+    const char *v = text ? text : "null";
+    csv_put(b, v, strlen(v));
+}
+
+/* The result without its samples. The stored JSON columns (scene, error, metrics, cost, extra)
+ * were written by archsimd itself (or merged from another archsim database), so they are
+ * spliced in as text rather than parsed and re-encoded: this is the hot path of the cache. */
+static void api_result_get(const srv_request *req, srv_reply *reply, const char *key)
+{
+    query_args q;
+    if (get_args(req, no_args, &q, reply) != 0)
+        return;
+    store_result r;
+    if (fetch_result(req, key, 0, &r, reply) != 0)
+        return;
+    json_t *o = result_summary(&r);
+    if (o)
+        json_object_set_new(o, "waveform_format", str_or_null(r.waveform_format));
+    char *head = o ? codec_dumps(o, 0, 0) : NULL;
+    json_decref(o);
+    csv_buf b = {0};
+    if (head) {
+        csv_put(&b, head, strlen(head) - 1); /* without the closing brace */
+        splice_member(&b, "scene", r.scene);
+        splice_member(&b, "error", r.error);
+        splice_member(&b, "metrics", r.metrics);
+        splice_member(&b, "cost", r.cost);
+        char num[CODEC_REAL_MAX];
+        codec_format_real(r.t_final, num);
+        splice_member(&b, "t_final", num);
+        size_t n = r.extra ? strlen(r.extra) : 0;
+        if (n > 2 && r.extra[0] == '{' && r.extra[n - 1] == '}') {
+            csv_put(&b, ",", 1);
+            csv_put(&b, r.extra + 1, n - 2);
+        }
+        csv_put(&b, "}", 1);
+    }
+    free(head);
+    store_result_fini(&r);
+    if (!head || b.oom) {
+        free(b.buf);
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    srv_reply_json(reply, 200, b.buf);
 }
 
 /* Long ("tidy") CSV: one row per sample i and joint j = 0..Q (docs/service.md). */
