@@ -429,7 +429,10 @@ static void test_cache_key(void)
     /* Same scene spelt differently: same key. */
     arch_scene a;
     arch_error err;
-    CHECK_INT_EQ(decode("{\"run\":{\"t_end\":60.0},\"params\":{\"M\":9e2}}", &a, &err), ARCH_OK);
+    char spelt[160];
+    snprintf(spelt, sizeof spelt, "{\"run\":{\"t_end\":%.6e},\"params\":{\"M\":%.3e}}", sc.run.t_end,
+             sc.params.M); /* the defaults, spelt out differently */
+    CHECK_INT_EQ(decode(spelt, &a, &err), ARCH_OK);
     CHECK_INT_EQ(codec_cache_key(&a, NULL, k2), ARCH_OK);
     CHECK_STR_EQ(k1, k2);
     arch_scene_fini(&a);
@@ -860,6 +863,118 @@ static void test_error_json(void)
     json_decref(j);
 }
 
+/* "" or a JSON path as codec.h defines it: ident or ["key"], then .ident, ["key"] or [n]. */
+static int path_syntax_ok(const char *p)
+{
+    int first = 1;
+    while (*p) {
+        if (*p == '[') {
+            ++p;
+            if (*p == '"') {
+                for (++p; *p && *p != '"'; ++p)
+                    if (*p == '\\' && p[1])
+                        ++p;
+                if (*p++ != '"')
+                    return 0;
+            } else {
+                if (*p < '0' || *p > '9')
+                    return 0;
+                while (*p >= '0' && *p <= '9')
+                    ++p;
+            }
+            if (*p++ != ']')
+                return 0;
+        } else {
+            if (!first && *p++ != '.')
+                return 0;
+            if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || *p == '_'))
+                return 0;
+            while ((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+                   *p == '_')
+                ++p;
+        }
+        first = 0;
+    }
+    return 1;
+}
+
+/* Random edits of valid scenes: decoding never fails other than with ARCH_EINVAL and a path
+ * rooted in a section (or ""), and every scene it accepts has a canonical text that decodes to
+ * the same canonical text (run under ASan/UBSan, this is also a memory-safety check). */
+static void test_mutations(void)
+{
+    const char *seeds[] = {
+        "{\"params\":{\"S\":13.125,\"kappa_c\":2.385},\"effects\":{\"head\":\"none\","
+        "\"end_piece\":false},\"numerics\":{\"Q\":25},\"run\":{\"t_end\":7.25,\"m0\":-0.625},"
+        "\"initial\":{\"x0\":[0.375,-1.5],\"m\":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,"
+        "19,20,21,22,23,24]}}",
+        "{\"run\":{\"initial\":\"user\"},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+        "\"initial\":{\"theta\":[0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1,1.1,1.2,1.3,1.4,1.5,1.6,"
+        "1.7,1.8,1.9]}}",
+    };
+    static const char alphabet[] = "{}[]\":,.0123456789eE-+ tfnluaxSQ\\\x80\xff";
+    uint64_t x = 0x2545f4914f6cdd1dull;
+    int bad_rc = 0, bad_field = 0, bad_canon = 0, accepted = 0;
+    char text[1024];
+    for (int it = 0; it < 6000; ++it) {
+        const char *seed = seeds[it % 2];
+        size_t n = strlen(seed);
+        memcpy(text, seed, n + 1);
+        int edits = 1 + (int)(x % 3);
+        for (int e = 0; e < edits && n > 1; ++e) {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            size_t at = (size_t)(x >> 8) % n;
+            char c = alphabet[(x >> 40) % (sizeof alphabet - 1)];
+            switch ((x >> 56) % 4) {
+            case 0: text[at] = c; break;                                 /* replace */
+            case 1: memmove(text + at, text + at + 1, n - at); --n; break; /* delete */
+            case 2:                                                      /* insert */
+                if (n + 2 < sizeof text) {
+                    memmove(text + at + 1, text + at, n - at + 1);
+                    text[at] = c;
+                    ++n;
+                }
+                break;
+            default: text[at] = '\0'; n = at; break; /* truncate */
+            }
+        }
+        arch_scene sc, sc2;
+        arch_error err;
+        arch_error_clear(&err);
+        arch_status rc = codec_scene_from_text(text, n, &sc, &err);
+        if (rc != ARCH_OK && rc != ARCH_EINVAL) {
+            ++bad_rc;
+            continue;
+        }
+        if (rc == ARCH_EINVAL) {
+            if (!path_syntax_ok(err.field) || err.message[0] == '\0') {
+                if (bad_field++ < 3)
+                    fprintf(stderr, "mutation: field \"%s\" message \"%s\"\n", err.field, err.message);
+            }
+            continue;
+        }
+        ++accepted;
+        char *c1 = codec_scene_canonical(&sc);
+        if (decode(c1, &sc2, &err) == ARCH_OK) {
+            char *c2 = codec_scene_canonical(&sc2);
+            bad_canon += strcmp(c1, c2) != 0;
+            free(c2);
+            arch_scene_fini(&sc2);
+        } else {
+            ++bad_canon;
+        }
+        free(c1);
+        arch_scene_fini(&sc);
+    }
+    CHECK_INT_EQ(bad_rc, 0);
+    CHECK_INT_EQ(bad_field, 0);
+    CHECK_INT_EQ(bad_canon, 0);
+    CHECK(accepted > 50); /* the edits do not only produce garbage */
+    fprintf(stderr, "mutations: %d of 6000 accepted\n", accepted);
+}
+
 int main(void)
 {
     codec_global_init();
@@ -872,6 +987,7 @@ int main(void)
     test_override();
     test_result_round_trip();
     test_error_json();
+    test_mutations();
     report_result_speed();
     return check_exit();
 }
