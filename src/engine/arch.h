@@ -140,6 +140,20 @@ typedef struct {
     int initial;        /* arch_initial */
     double parabola_a;  /* y = a x^2 before rescaling to unit arclength [model.md 0 D9] */
     double m0;          /* initial active moment at every node (non-zero) */
+    /* Stop rules (model.md 4.2; docs/metrics.md): the run ends when the beat is periodic, when
+     * the swimmer has come to rest (no beat), after max_beats beats, or at t_end. */
+    int stop_when_periodic;   /* bool */
+    size_t stable_beats;      /* N_b beats that must repeat */
+    double period_tol;        /* relative period change allowed between consecutive beats */
+    double periodicity_tol;   /* body-frame shape residual at equal phase (rad) */
+    double amplitude_tol;     /* relative RMS change of the phase signal between beats */
+    size_t max_beats;         /* 0 = no cap */
+    int phase_signal;         /* arch_phase_signal: kappa or m */
+    double phase_s;           /* arclength where the phase signal is read */
+    double still_window;      /* no-beat window Delta (tau_d) */
+    double still_psi_tol;     /* rad */
+    double still_m_tol;       /* dimensionless */
+    double still_x0_tol;      /* L */
 } arch_run_opts;
 
 /* User-supplied initial shape (run.initial = "user"). Owned by the scene. */
@@ -195,6 +209,9 @@ typedef struct {
     double t_end;
     long steps;         /* CVODE steps so far */
     double wall;        /* wall seconds so far */
+    size_t beats;       /* complete beats so far */
+    size_t max_beats;   /* run.max_beats (0 = no cap) */
+    double residual;    /* current periodicity residual (rad), NaN before two beats */
 } arch_progress;
 
 /* Called after every accepted CVODE step (at most every progress_interval wall seconds) and at
@@ -254,16 +271,7 @@ typedef struct {
     double rcond;                /* LAPACK dgecon reciprocal condition of the reduced system, last RHS */
 } arch_diagnostics;
 
-typedef struct {
-    arch_status status;     /* ARCH_OK or the failure that ended the run */
-    arch_error error;       /* detail when status != ARCH_OK */
-    double t_final;         /* time reached */
-    arch_samples samples;   /* always the samples up to the failure */
-    double *z_final;        /* [n_state] last state (continuation), owned */
-    size_t n_state;
-    arch_cost cost;
-    arch_diagnostics diag;
-} arch_result;
+typedef struct arch_result arch_result; /* defined after the analysis section */
 
 void arch_result_init(arch_result *res);
 void arch_result_fini(arch_result *res);
@@ -518,6 +526,22 @@ arch_status arch_csv_waveform(const arch_samples *s, arch_buf *out, arch_error *
 arch_status arch_csv_curvature(const arch_metrics *m, arch_buf *out, arch_error *err);
 arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *err);
 /* ============================ end of Analysis: beat detection, metrics, pictures ========== */
+
+/* Result of one run (declared above as arch_result). Owned by the caller: arch_result_init,
+ * filled by arch_sim_run / arch_run, released by arch_result_fini. */
+struct arch_result {
+    arch_status status;     /* ARCH_OK or the failure that ended the run */
+    arch_error error;       /* detail when status != ARCH_OK */
+    double t_final;         /* time reached */
+    arch_samples samples;   /* always the samples up to the failure */
+    double *z_final;        /* [n_state] last state (continuation), owned */
+    size_t n_state;
+    arch_cost cost;
+    arch_diagnostics diag;
+    int stop_reason;        /* arch_stop_reason */
+    arch_metrics metrics;   /* of the final stable beats (computed for every run, also partial) */
+};
+
 
 #ifdef __cplusplus
 }

@@ -24,6 +24,7 @@ static const char *const names_stiffness[] = {"tapered", "uniform", NULL};
 static const char *const names_rep_head[] = {"per_point", "area", NULL};
 static const char *const names_initial[] = {"parabola", "parabola_section", "user", NULL};
 static const char *const names_jacobian[] = {"structured", "fd", NULL};
+static const char *const names_phase[] = {"kappa", "m", NULL};
 
 #define OFF(member) offsetof(arch_scene, member)
 #define REAL(path, member, def, lo, hi, open, unit, doc)                                          \
@@ -106,7 +107,8 @@ static const arch_field fields[] = {
     COUNT("numerics.max_conv_fails", numerics.max_conv_fails, 50, 1, 1000, "",
           "CVODE nonlinear-solver convergence failures tolerated within one step."),
 
-    REAL("run.t_end", run.t_end, 60.0, 0.0, 1.0e5, 1, "tau_d", "Simulated time at which the run stops."),
+    REAL("run.t_end", run.t_end, 300.0, 0.0, 1.0e5, 1, "tau_d",
+         "Simulated time at which the run stops at the latest."),
     REAL("run.output_dt", run.output_dt, 0.1, 0.0, 1.0e5, 1, "tau_d", "Spacing of the stored samples."),
     REAL("run.wall_budget", run.wall_budget, 0.0, 0.0, 1.0e7, 0, "s",
          "Wall-clock budget; 0 means none."),
@@ -120,6 +122,32 @@ static const arch_field fields[] = {
          "Coefficient a of the initial parabola y = a x^2."),
     REAL("run.m0", run.m0, 1.0, -10.0, 10.0, 0, "dimensionless",
          "Initial active moment at every node; must be non-zero (m = 0 never moves)."),
+    BOOL("run.stop_when_periodic", run.stop_when_periodic, 1,
+         "End the run as soon as the beat is a limit cycle to the tolerances below (or the "
+         "swimmer is at rest, or max_beats is reached)."),
+    COUNT("run.stable_beats", run.stable_beats, 3, 2, 16, "beats",
+          "Consecutive beats that must repeat; the metrics average over them."),
+    REAL("run.period_tol", run.period_tol, 1e-2, 0.0, 1.0, 1, "dimensionless",
+         "Largest relative change of the period between consecutive stable beats."),
+    REAL("run.periodicity_tol", run.periodicity_tol, 0.05, 0.0, 10.0, 1, "rad",
+         "Largest body-frame shape difference (theta - theta_1) between consecutive beats at "
+         "equal phase."),
+    REAL("run.amplitude_tol", run.amplitude_tol, 1e-2, 0.0, 1.0, 1, "dimensionless",
+         "Largest relative change of the phase signal's RMS between consecutive beats."),
+    COUNT("run.max_beats", run.max_beats, 100, 0, 10000, "beats",
+          "Stop after this many beats without a stable one; 0 means no cap."),
+    ENUM("run.phase_signal", run.phase_signal, names_phase,
+         "Signal whose upward zero crossings mark the beats: curvature or active moment."),
+    REAL("run.phase_s", run.phase_s, 0.5, 0.0, 1.0, 1, "flagellum lengths",
+         "Arclength at which the phase signal is read."),
+    REAL("run.still_window", run.still_window, 5.0, 0.0, 1.0e4, 1, "tau_d",
+         "Window Delta of the no-beat rule (model.md 4.2)."),
+    REAL("run.still_psi_tol", run.still_psi_tol, 1e-4, 0.0, 1.0, 1, "rad",
+         "No beat: body-frame shape change over one window below this."),
+    REAL("run.still_m_tol", run.still_m_tol, 1e-3, 0.0, 1.0, 1, "dimensionless",
+         "No beat: active-moment change over one window below this."),
+    REAL("run.still_x0_tol", run.still_x0_tol, 1e-4, 0.0, 1.0, 1, "flagellum lengths",
+         "No beat: joint displacement over one window below this."),
 };
 
 const arch_field *arch_scene_fields(size_t *count)

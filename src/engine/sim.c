@@ -25,6 +25,8 @@
 
 struct arch_sim {
     arch_scene scene;
+    arch_beat_opts beat_opts;
+    arch_beat_tracker tracker;
     arch_model model;
     arch_cost cost;
     arch_error cb_err;   /* written by callbacks and the SUNDIALS error handler */
@@ -100,6 +102,7 @@ void arch_sim_destroy(arch_sim *sim)
     if (sim->ctx)
         SUNContext_Free(&sim->ctx);
     arch_model_fini(&sim->model);
+    arch_beat_tracker_fini(&sim->tracker);
     arch_scene_fini(&sim->scene);
     free(sim->xbuf);
     free(sim->ybuf);
@@ -142,6 +145,25 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
         return rc;
     }
     sim->cost.wall_setup = arch_wall_clock() - t0;
+    arch_beat_opts *bo = &sim->beat_opts;
+    const arch_run_opts *ro = &sim->scene.run;
+    arch_beat_opts_init(bo);
+    bo->phase_signal = ro->phase_signal;
+    bo->phase_s = ro->phase_s;
+    bo->stable_beats = ro->stable_beats;
+    bo->period_tol = ro->period_tol;
+    bo->periodicity_tol = ro->periodicity_tol;
+    bo->amplitude_tol = ro->amplitude_tol;
+    bo->max_beats = ro->max_beats;
+    bo->still_window = ro->still_window;
+    bo->still_psi_tol = ro->still_psi_tol;
+    bo->still_m_tol = ro->still_m_tol;
+    bo->still_x0_tol = ro->still_x0_tol;
+    rc = arch_beat_tracker_init(&sim->tracker, bo, err);
+    if (rc != ARCH_OK) {
+        arch_sim_destroy(sim);
+        return rc;
+    }
     const size_t nz = sim->model.nz, Q = sim->model.Q;
     sim->xbuf = malloc((Q + 1) * sizeof(double));
     sim->ybuf = malloc((Q + 1) * sizeof(double));
@@ -312,9 +334,13 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         res->status = set_err(e, rc, 0, "cannot allocate the sample buffers");
         return rc;
     }
+    arch_beat_state beat = ARCH_BEAT_CONTINUE;
+    arch_beat_info info;
+    arch_beat_tracker_state(&sim->tracker, &info);
+    rc = arch_beat_tracker_push(&sim->tracker, s, 0, e);
     size_t next = 1;
     double t = 0.0, last_cb = wall0;
-    while (t < ro->t_end) {
+    while (rc == ARCH_OK && t < ro->t_end && beat == ARCH_BEAT_CONTINUE) {
         const int flag = CVode(sim->cvode, ro->t_end, sim->y, &t, CV_ONE_STEP);
         if (flag < 0) {
             rc = cvode_failure(sim, flag, t, e);
@@ -342,8 +368,21 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
                 break;
             }
             ++next;
+            rc = arch_beat_tracker_push(&sim->tracker, s, s->n - 1, e);
+            if (rc != ARCH_OK) {
+                e->t = tout;
+                break;
+            }
+            beat = arch_beat_tracker_state(&sim->tracker, &info);
+            if (ro->stop_when_periodic && beat != ARCH_BEAT_CONTINUE) {
+                /* The run ends at the sample that completed the test, with its state. */
+                t = tout;
+                memcpy(z, zo, nz * sizeof(double));
+                break;
+            }
+            beat = ARCH_BEAT_CONTINUE;
         }
-        if (rc != ARCH_OK)
+        if (rc != ARCH_OK || beat != ARCH_BEAT_CONTINUE)
             break;
         long nst = 0;
         CVodeGetNumSteps(sim->cvode, &nst);
@@ -364,7 +403,8 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         }
         if (cb && cb->progress && (wall - last_cb >= cb->progress_interval || t >= ro->t_end)) {
             last_cb = wall;
-            const arch_progress p = {t, ro->t_end, nst, wall - wall0};
+            const arch_progress p = {t,           ro->t_end, nst, wall - wall0, info.beats,
+                                     ro->max_beats, info.residual};
             if (cb->progress(cb->user, &p) != 0) {
                 rc = set_err(e, ARCH_ECANCELED, 0, "canceled by the caller");
                 e->t = t;
@@ -378,6 +418,19 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
     if (res->z_final)
         memcpy(res->z_final, z, nz * sizeof(double));
     collect_stats(sim, res);
+    /* Metrics of the final beats, for every run (a partial run reports what it has). */
+    const arch_beat_state bs =
+        ro->stop_when_periodic ? arch_beat_tracker_state(&sim->tracker, NULL) : ARCH_BEAT_CONTINUE;
+    res->stop_reason = arch_stop_reason_from(rc, rc == ARCH_OK ? bs : ARCH_BEAT_CONTINUE);
+    arch_error merr;
+    arch_error_clear(&merr);
+    if (s->n >= 2 &&
+        arch_metrics_compute(s, &sim->beat_opts, (arch_stop_reason)res->stop_reason, &res->metrics,
+                             &merr) == ARCH_ENOMEM &&
+        rc == ARCH_OK) {
+        rc = set_err(e, ARCH_ENOMEM, 0, "cannot allocate the metrics");
+    }
+    res->metrics.stop_reason = res->stop_reason;
     res->cost.wall = arch_wall_clock() - wall0 + sim->cost.wall_setup;
     res->status = rc;
     e->code = rc;
@@ -388,6 +441,8 @@ void arch_result_init(arch_result *res)
 {
     memset(res, 0, sizeof *res);
     arch_error_clear(&res->error);
+    arch_metrics_init(&res->metrics);
+    res->stop_reason = ARCH_STOP_T_END;
 }
 
 void arch_result_fini(arch_result *res)
@@ -405,6 +460,7 @@ void arch_result_fini(arch_result *res)
     free(s->x);
     free(s->y);
     free(res->z_final);
+    arch_metrics_fini(&res->metrics);
     memset(res, 0, sizeof *res);
 }
 

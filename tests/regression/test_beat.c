@@ -10,7 +10,9 @@
  *   - the wave travels from base to tip: the phase of the beat-frequency Fourier mode of
  *     kappa(s, t) decreases along s (kappa ~ cos(w t - phi(s)), phi increasing distally) by more
  *     than a quarter wave between s = 0.2 and s = 0.8;
- *   - the cell swims: the joint moves by more than 0.01 flagellum lengths per beat.
+ *   - the cell swims: the joint moves by more than 0.01 flagellum lengths per beat;
+ *   - the run stopped by itself because the beat became periodic, and the engine's period
+ *     agrees with the one measured here to 1 %.
  */
 #include <stdlib.h>
 
@@ -26,8 +28,7 @@ int main(void)
 {
     arch_scene sc;
     arch_scene_init(&sc);
-    sc.run.t_end = 120.0;
-    sc.run.output_dt = 0.05;
+    sc.run.output_dt = 0.05; /* t_end and the stop rules at their defaults */
     arch_result res;
     arch_result_init(&res);
     CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_OK);
@@ -119,6 +120,11 @@ int main(void)
         fprintf(stderr, "joint displacement per beat %.4f L; cost %.1f s, %ld steps, %ld RHS, %ld Jacobians\n",
                 v, res.cost.wall, res.cost.steps, res.cost.rhs_evals, res.cost.jac_evals);
         CHECK(v > 0.01);
+        CHECK_STR_EQ(arch_stop_reason_name((arch_stop_reason)res.stop_reason), "periodic");
+        CHECK_REL(res.metrics.period, (T1 + T2 + T3) / 3.0, 1e-2);
+        fprintf(stderr, "engine metrics: period %.4f, vsl/beat %.4f, class %s, stopped at t = %.2f\n",
+                res.metrics.period, res.metrics.vsl_per_beat,
+                arch_beat_class_name((arch_beat_class)res.metrics.beat_class), res.t_final);
     }
     arch_result_fini(&res);
     arch_scene_fini(&sc);
