@@ -558,11 +558,14 @@ components:
           type: number
           description: Wall seconds so far.
         beats:
-          type: [number, 'null']
-          description: Beats completed (null until the engine reports beats).
+          type: integer
+          description: Complete beats so far.
+        max_beats:
+          type: [integer, 'null']
+          description: The run's beat cap (run.max_beats), null when there is none.
         residual:
           type: [number, 'null']
-          description: Periodicity residual of the last beat (null until reported).
+          description: Current periodicity residual (rad); null before two beats.
     Job:
       type: object
       required: [id, key, state, progress, cancel_requested, attempts, created, started, finished, error, links]

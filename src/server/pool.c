@@ -77,15 +77,21 @@ static int progress_cb(void *user, const arch_progress *p)
         return 0;
     c->last_write = now;
     char t[CODEC_REAL_MAX], t_end[CODEC_REAL_MAX], frac[CODEC_REAL_MAX], wall[CODEC_REAL_MAX];
+    char resid[CODEC_REAL_MAX], max_beats[24];
     codec_format_real(p->t, t);
     codec_format_real(p->t_end, t_end);
     codec_format_real(p->t_end > 0 ? p->t / p->t_end : 0.0, frac);
     codec_format_real(p->wall, wall);
-    char json[320];
+    codec_format_real(p->residual, resid); /* NaN before two beats: null */
+    if (p->max_beats > 0)
+        snprintf(max_beats, sizeof max_beats, "%zu", p->max_beats);
+    else
+        snprintf(max_beats, sizeof max_beats, "null");
+    char json[384];
     snprintf(json, sizeof json,
-             "{\"t\":%s,\"t_end\":%s,\"fraction\":%s,\"steps\":%ld,\"wall\":%s,\"beats\":null,"
-             "\"residual\":null}",
-             t, t_end, frac, p->steps, wall);
+             "{\"t\":%s,\"t_end\":%s,\"fraction\":%s,\"steps\":%ld,\"wall\":%s,\"beats\":%zu,"
+             "\"max_beats\":%s,\"residual\":%s}",
+             t, t_end, frac, p->steps, wall, p->beats, max_beats, resid);
     int flagged = 0;
     store_error err;
     if (store_job_progress(c->w->st, c->job_id, json, &flagged, &err) == STORE_OK && flagged) {

@@ -408,6 +408,8 @@ static void phase_basic(void)
     json_t *job = job_json(&d, id);
     CHECK(json_is_string(json_object_get(job, "finished")));
     CHECK(json_is_object(json_object_get(job, "progress")));
+    CHECK(json_is_integer(json_object_get(json_object_get(job, "progress"), "beats")));
+    CHECK(json_is_number(json_object_get(json_object_get(job, "progress"), "t")));
     json_decref(job);
 
     const char *again[] = {s2, s3};
