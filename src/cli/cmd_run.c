@@ -51,8 +51,11 @@ static int on_progress(void *user, const arch_progress *p)
         memset(bar, '#', (size_t)fill);
         memset(bar + fill, '.', (size_t)(BAR_WIDTH - fill));
         bar[BAR_WIDTH] = '\0';
-        fprintf(stderr, "\r[%s] t = %.3g / %.3g  steps %ld  wall %.1f s ", bar, p->t, p->t_end,
-                p->steps, p->wall);
+        char resid[32] = "";
+        if (isfinite(p->residual))
+            snprintf(resid, sizeof resid, "  residual %.2g", p->residual);
+        fprintf(stderr, "\r[%s] t = %.3g / %.3g  beats %zu  steps %ld  wall %.1f s%s ", bar, p->t,
+                p->t_end, p->beats, p->steps, p->wall, resid);
         fflush(stderr);
         ps->drawn = 1;
     }
@@ -63,8 +66,10 @@ static void report(const arch_result *res, int quiet)
 {
     if (res->status == ARCH_OK) {
         if (!quiet)
-            cli_message("ok: t = %g, %zu samples, %ld steps, %.2f s wall", res->t_final,
-                        res->samples.n, res->cost.steps, res->cost.wall);
+            cli_message("ok (%s): t = %g, %zu beats, %zu samples, %ld steps, %.2f s wall",
+                        arch_stop_reason_name((arch_stop_reason)res->stop_reason), res->t_final,
+                        res->metrics.beats_simulated, res->samples.n, res->cost.steps,
+                        res->cost.wall);
         return;
     }
     const arch_error *e = &res->error;

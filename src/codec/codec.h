@@ -79,14 +79,18 @@ arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[
 arch_status codec_scene_override(json_t *root, const char *assignment, arch_error *err);
 
 /* Result as JSON:
- *   {"model_version": n, "scene": {...}, "status": slug, "error": {...} or null, "t_final": t,
+ *   {"model_version": n, "scene": {...}, "status": slug, "stop_reason": slug,
+ *    "error": {...} or null, "t_final": t,
  *    "cost": {every arch_cost field}, "diagnostics": {every arch_diagnostics field},
+ *    "metrics": {every arch_metrics scalar, "beat_class": slug, "stop_reason": slug,
+ *                "mean_abs_curvature": [Q+1]},
  *    "samples": {"Q", "n_m", "s_segments": [Q midpoint arclengths (k-1/2)/Q],
  *                "s_joints": [Q-1 interior joint arclengths (j-1)/Q, j = 2..Q],
  *                "t", "x0", "y0", "phi": [n], "theta": [n][Q], "m", "kappa": [n][Q-1],
  *                "x", "y": [n][Q+1]},
  *    "z_final": [n_state]}
- * Non-finite numbers are null. The result's samples must have samples.Q == numerics.Q when
+ * Non-finite numbers are null; integral numbers may appear as JSON integers (read every number
+ * with json_number_value). The result's samples must have samples.Q == numerics.Q when
  * samples.n > 0. New reference, or NULL (ENOMEM, or samples inconsistent with the scene). */
 json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res);
 

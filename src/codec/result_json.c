@@ -17,39 +17,63 @@
 
 #define PATH_MAX_LEN 128
 
-/* One number of a flat record (arch_cost, arch_diagnostics). */
+/* One scalar of a flat record (arch_cost, arch_diagnostics, arch_metrics). */
+typedef enum { K_REAL = 0, K_LONG, K_SIZE, K_BOOL } record_kind;
+
 typedef struct {
     const char *name;
-    size_t offset; /* in the record */
-    int is_long;   /* long counter, else double */
+    size_t offset;    /* in the record */
+    record_kind kind; /* double, long, size_t or int used as a bool */
 } record_field;
 
 static const record_field cost_fields[] = {
-    {"wall", offsetof(arch_cost, wall), 0},
-    {"wall_setup", offsetof(arch_cost, wall_setup), 0},
-    {"wall_assembly", offsetof(arch_cost, wall_assembly), 0},
-    {"wall_solve", offsetof(arch_cost, wall_solve), 0},
-    {"wall_jacobian", offsetof(arch_cost, wall_jacobian), 0},
-    {"steps", offsetof(arch_cost, steps), 1},
-    {"rhs_evals", offsetof(arch_cost, rhs_evals), 1},
-    {"jac_evals", offsetof(arch_cost, jac_evals), 1},
-    {"lin_solves", offsetof(arch_cost, lin_solves), 1},
-    {"factorizations", offsetof(arch_cost, factorizations), 1},
-    {"err_test_fails", offsetof(arch_cost, err_test_fails), 1},
-    {"nonlin_conv_fails", offsetof(arch_cost, nonlin_conv_fails), 1},
-    {"nonlin_iters", offsetof(arch_cost, nonlin_iters), 1},
-    {"last_step", offsetof(arch_cost, last_step), 0},
+    {"wall", offsetof(arch_cost, wall), K_REAL},
+    {"wall_setup", offsetof(arch_cost, wall_setup), K_REAL},
+    {"wall_assembly", offsetof(arch_cost, wall_assembly), K_REAL},
+    {"wall_solve", offsetof(arch_cost, wall_solve), K_REAL},
+    {"wall_jacobian", offsetof(arch_cost, wall_jacobian), K_REAL},
+    {"steps", offsetof(arch_cost, steps), K_LONG},
+    {"rhs_evals", offsetof(arch_cost, rhs_evals), K_LONG},
+    {"jac_evals", offsetof(arch_cost, jac_evals), K_LONG},
+    {"lin_solves", offsetof(arch_cost, lin_solves), K_LONG},
+    {"factorizations", offsetof(arch_cost, factorizations), K_LONG},
+    {"err_test_fails", offsetof(arch_cost, err_test_fails), K_LONG},
+    {"nonlin_conv_fails", offsetof(arch_cost, nonlin_conv_fails), K_LONG},
+    {"nonlin_iters", offsetof(arch_cost, nonlin_iters), K_LONG},
+    {"last_step", offsetof(arch_cost, last_step), K_REAL},
 };
 #define N_COST (sizeof cost_fields / sizeof cost_fields[0])
 
 static const record_field diag_fields[] = {
-    {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), 0},
-    {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), 0},
-    {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), 0},
-    {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), 0},
-    {"rcond", offsetof(arch_diagnostics, rcond), 0},
+    {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), K_REAL},
+    {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), K_REAL},
+    {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), K_REAL},
+    {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), K_REAL},
+    {"rcond", offsetof(arch_diagnostics, rcond), K_REAL},
 };
 #define N_DIAG (sizeof diag_fields / sizeof diag_fields[0])
+
+/* The scalars of arch_metrics; beat_class, stop_reason and mean_abs_curvature are written apart. */
+#define METRIC(name, kind) {#name, offsetof(arch_metrics, name), kind}
+static const record_field metric_fields[] = {
+    METRIC(beating, K_BOOL),
+    METRIC(period, K_REAL),
+    METRIC(frequency, K_REAL),
+    METRIC(vsl_per_beat, K_REAL),
+    METRIC(vap_per_beat, K_REAL),
+    METRIC(yaw, K_REAL),
+    METRIC(lateral_amplitude, K_REAL),
+    METRIC(amplitude, K_REAL),
+    METRIC(wavenumber, K_REAL),
+    METRIC(periodicity_residual, K_REAL),
+    METRIC(period_change, K_REAL),
+    METRIC(beats_simulated, K_SIZE),
+    METRIC(beats_averaged, K_SIZE),
+    METRIC(t_begin, K_REAL),
+    METRIC(t_end, K_REAL),
+};
+#undef METRIC
+#define N_METRIC (sizeof metric_fields / sizeof metric_fields[0])
 
 /* Row width of a sample array, relative to Q. */
 typedef enum { W_ONE, W_Q, W_QM1, W_QP1 } row_width;
@@ -123,20 +147,42 @@ static void put_new_json(codec_buf *b, json_t *v)
     json_decref(v);
 }
 
-static void put_record(codec_buf *b, const void *rec, const record_field *fields, size_t n)
+/* The members of a record, without the braces (so that callers can append more). */
+static void put_record_members(codec_buf *b, const void *rec, const record_field *fields, size_t n)
 {
     char tmp[32];
-    codec_buf_putc(b, '{');
     for (size_t i = 0; i < n; ++i) {
         const char *p = (const char *)rec + fields[i].offset;
         put_key(b, fields[i].name, i == 0);
-        if (fields[i].is_long) {
+        switch (fields[i].kind) {
+        case K_REAL: codec_buf_put_real(b, *(const double *)p); break;
+        case K_LONG:
             snprintf(tmp, sizeof tmp, "%ld", *(const long *)p);
             codec_buf_puts(b, tmp);
-        } else {
-            codec_buf_put_real(b, *(const double *)p);
+            break;
+        case K_SIZE: codec_buf_put_size(b, *(const size_t *)p); break;
+        case K_BOOL: codec_buf_puts(b, *(const int *)p ? "true" : "false"); break;
         }
     }
+}
+
+static void put_record(codec_buf *b, const void *rec, const record_field *fields, size_t n)
+{
+    codec_buf_putc(b, '{');
+    put_record_members(b, rec, fields, n);
+    codec_buf_putc(b, '}');
+}
+
+static void put_metrics(codec_buf *b, const arch_metrics *m)
+{
+    codec_buf_putc(b, '{');
+    put_record_members(b, m, metric_fields, N_METRIC);
+    put_key(b, "beat_class", 0);
+    codec_buf_put_string(b, arch_beat_class_name((arch_beat_class)m->beat_class));
+    put_key(b, "stop_reason", 0);
+    codec_buf_put_string(b, arch_stop_reason_name((arch_stop_reason)m->stop_reason));
+    put_key(b, "mean_abs_curvature", 0);
+    codec_buf_put_reals(b, m->mean_abs_curvature, m->mean_abs_curvature ? m->n_curvature : 0);
     codec_buf_putc(b, '}');
 }
 
@@ -197,6 +243,8 @@ static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_r
     put_new_json(b, codec_scene_to_json(sc));
     put_key(b, "status", 0);
     codec_buf_put_string(b, arch_status_name(res->status));
+    put_key(b, "stop_reason", 0);
+    codec_buf_put_string(b, arch_stop_reason_name((arch_stop_reason)res->stop_reason));
     put_key(b, "error", 0);
     if (res->status == ARCH_OK) {
         codec_buf_puts(b, "null");
@@ -211,6 +259,8 @@ static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_r
     put_record(b, &res->cost, cost_fields, N_COST);
     put_key(b, "diagnostics", 0);
     put_record(b, &res->diag, diag_fields, N_DIAG);
+    put_key(b, "metrics", 0);
+    put_metrics(b, &res->metrics);
     put_key(b, "samples", 0);
     put_samples(b, sc, &res->samples);
     put_key(b, "z_final", 0);
@@ -295,18 +345,92 @@ static arch_status read_record(const json_t *obj, const char *name, void *rec,
         if (!v)
             return ARCH_EINVAL;
         codec_path_key(path, sizeof path, name, fields[i].name);
-        if (fields[i].is_long) {
-            if (!json_is_integer(v))
-                return codec_fail(err, ARCH_EINVAL, path, "%s must be an integer (got %s)", path,
-                                  codec_json_type_name(v));
-            *(long *)p = (long)json_integer_value(v);
-        } else {
+        switch (fields[i].kind) {
+        case K_REAL: {
             arch_status rc = codec_get_real(v, path, 1, (double *)p, err);
             if (rc != ARCH_OK)
                 return rc;
+            break;
+        }
+        case K_LONG:
+        case K_SIZE:
+            if (!json_is_integer(v) || (fields[i].kind == K_SIZE && json_integer_value(v) < 0))
+                return codec_fail(err, ARCH_EINVAL, path, "%s must be %s integer (got %s)", path,
+                                  fields[i].kind == K_SIZE ? "a non-negative" : "an",
+                                  codec_json_type_name(v));
+            if (fields[i].kind == K_LONG)
+                *(long *)p = (long)json_integer_value(v);
+            else
+                *(size_t *)p = (size_t)json_integer_value(v);
+            break;
+        case K_BOOL:
+            if (!json_is_boolean(v))
+                return codec_fail(err, ARCH_EINVAL, path, "%s must be true or false (got %s)", path,
+                                  codec_json_type_name(v));
+            *(int *)p = json_is_true(v);
+            break;
         }
     }
     return ARCH_OK;
+}
+
+/* A slug member decoded by from_name (arch_stop_reason_from_name, ...). */
+static arch_status read_slug(const json_t *obj, const char *parent, const char *key,
+                             arch_status (*from_name)(const char *, int *), int *out,
+                             arch_error *err)
+{
+    char path[PATH_MAX_LEN];
+    const json_t *v = member(obj, parent, key, err);
+    if (!v)
+        return ARCH_EINVAL;
+    codec_path_key(path, sizeof path, parent, key);
+    if (!json_is_string(v) || from_name(json_string_value(v), out) != ARCH_OK)
+        return codec_fail(err, ARCH_EINVAL, path, "%s: unknown name (got %s%.64s%s)", path,
+                          json_is_string(v) ? "\"" : codec_json_type_name(v),
+                          json_is_string(v) ? json_string_value(v) : "", json_is_string(v) ? "\"" : "");
+    return ARCH_OK;
+}
+
+static arch_status stop_from_name(const char *name, int *out)
+{
+    arch_stop_reason r = ARCH_STOP_T_END;
+    arch_status rc = arch_stop_reason_from_name(name, &r);
+    *out = (int)r;
+    return rc;
+}
+
+static arch_status class_from_name(const char *name, int *out)
+{
+    arch_beat_class c = ARCH_CLASS_NONE;
+    arch_status rc = arch_beat_class_from_name(name, &c);
+    *out = (int)c;
+    return rc;
+}
+
+static arch_status read_metrics(const json_t *obj, arch_metrics *m, arch_error *err)
+{
+    arch_status rc = read_record(obj, "metrics", m, metric_fields, N_METRIC, err);
+    if (rc == ARCH_OK)
+        rc = read_slug(obj, "metrics", "beat_class", class_from_name, &m->beat_class, err);
+    if (rc == ARCH_OK)
+        rc = read_slug(obj, "metrics", "stop_reason", stop_from_name, &m->stop_reason, err);
+    if (rc != ARCH_OK)
+        return rc;
+    const json_t *c = member(obj, "metrics", "mean_abs_curvature", err);
+    if (!c)
+        return ARCH_EINVAL;
+    size_t n = json_array_size(c);
+    if (!json_is_array(c))
+        return codec_fail(err, ARCH_EINVAL, "metrics.mean_abs_curvature",
+                          "metrics.mean_abs_curvature must be an array (got %s)",
+                          codec_json_type_name(c));
+    if (n == 0)
+        return ARCH_OK;
+    m->mean_abs_curvature = malloc(n * sizeof *m->mean_abs_curvature);
+    if (!m->mean_abs_curvature)
+        return codec_fail(err, ARCH_ENOMEM, "metrics", "metrics: out of memory");
+    m->n_curvature = n;
+    return read_row(c, "metrics.mean_abs_curvature", n, m->mean_abs_curvature, err);
 }
 
 static arch_status read_sample_array(const json_t *samples, const sample_array *a, size_t n,
@@ -419,8 +543,15 @@ static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *
         return rc;
     if ((rc = read_record(cost, "cost", &res->cost, cost_fields, N_COST, err)) != ARCH_OK)
         return rc;
-    const json_t *diag = json_object_get(root, "diagnostics"); /* absent in older results */
+    /* diagnostics, stop_reason and metrics are absent in results of older versions */
+    const json_t *diag = json_object_get(root, "diagnostics");
     if (diag && (rc = read_record(diag, "diagnostics", &res->diag, diag_fields, N_DIAG, err)) != ARCH_OK)
+        return rc;
+    if (json_object_get(root, "stop_reason") &&
+        (rc = read_slug(root, "", "stop_reason", stop_from_name, &res->stop_reason, err)) != ARCH_OK)
+        return rc;
+    const json_t *metrics = json_object_get(root, "metrics");
+    if (metrics && (rc = read_metrics(metrics, &res->metrics, err)) != ARCH_OK)
         return rc;
     if ((rc = read_samples(samples, sc, &res->samples, err)) != ARCH_OK)
         return rc;

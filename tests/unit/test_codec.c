@@ -622,6 +622,15 @@ static void fake_result(const arch_scene *sc, size_t n, arch_result *res)
     res->diag.max_force_imbalance = 4.75e-13;
     res->diag.rcond = 1.0625e-5;
     res->diag.min_dist_head = INFINITY; /* "never computed" travels as null */
+    res->stop_reason = ARCH_STOP_MAX_BEATS;
+    res->metrics.beating = 1;
+    res->metrics.period = 1.875;
+    res->metrics.wavenumber = 0.8125;
+    res->metrics.beats_simulated = 11;
+    res->metrics.beat_class = ARCH_CLASS_HYPERACTIVATED;
+    res->metrics.stop_reason = ARCH_STOP_MAX_BEATS;
+    res->metrics.n_curvature = sc->numerics.Q + 1;
+    res->metrics.mean_abs_curvature = filled(res->metrics.n_curvature, 1.3);
 }
 
 static int same_double(double a, double b)
@@ -709,6 +718,21 @@ static void test_result_round_trip(void)
     CHECK_NEAR(back.diag.max_force_imbalance, 4.75e-13, 0);
     CHECK_NEAR(back.diag.rcond, 1.0625e-5, 0);
     CHECK(isnan(back.diag.min_dist_head));
+    CHECK_INT_EQ(back.stop_reason, ARCH_STOP_MAX_BEATS);
+    CHECK_INT_EQ(back.metrics.beating, 1);
+    CHECK_NEAR(back.metrics.period, 1.875, 0);
+    CHECK_NEAR(back.metrics.wavenumber, 0.8125, 0);
+    CHECK(isnan(back.metrics.yaw)); /* NaN from arch_metrics_init, written as null */
+    CHECK_INT_EQ(back.metrics.beats_simulated, 11);
+    CHECK_INT_EQ(back.metrics.beat_class, ARCH_CLASS_HYPERACTIVATED);
+    CHECK_INT_EQ(back.metrics.stop_reason, ARCH_STOP_MAX_BEATS);
+    CHECK_INT_EQ(back.metrics.n_curvature, Q + 1);
+    CHECK(arrays_same(back.metrics.mean_abs_curvature, res.metrics.mean_abs_curvature, Q + 1,
+                      "mean_abs_curvature"));
+    CHECK_STR_EQ(json_string_value(json_object_get(parsed, "stop_reason")), "max_beats");
+    CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(parsed, "metrics"), "beat_class")),
+                 "hyperactivated");
+    CHECK(json_is_null(json_object_get(json_object_get(parsed, "metrics"), "yaw")));
     CHECK_INT_EQ(back.samples.n, n);
     CHECK_INT_EQ(back.samples.Q, Q);
     CHECK_INT_EQ(back.samples.n_m, 19);
@@ -735,6 +759,8 @@ static void test_result_round_trip(void)
         {"theta_row", "samples.theta[4]"}, {"t_elem", "samples.t[2]"}, {"Q", "samples.Q"},
         {"status", "status"},             {"scene", "scene.params.S"}, {"cost", "cost.steps"},
         {"diag", "diagnostics.rcond"},     {"missing", "samples"},
+        {"class", "metrics.beat_class"},   {"stop", "stop_reason"},
+        {"beats", "metrics.beats_simulated"},
     };
     for (size_t i = 0; i < sizeof breaks / sizeof breaks[0]; ++i) {
         json_t *c = json_deep_copy(parsed);
@@ -753,6 +779,12 @@ static void test_result_round_trip(void)
                                 json_integer(-3));
         else if (strcmp(w, "cost") == 0)
             json_object_set_new(json_object_get(c, "cost"), "steps", json_real(1.5));
+        else if (strcmp(w, "class") == 0)
+            json_object_set_new(json_object_get(c, "metrics"), "beat_class", json_string("wild"));
+        else if (strcmp(w, "stop") == 0)
+            json_object_set_new(c, "stop_reason", json_integer(3));
+        else if (strcmp(w, "beats") == 0)
+            json_object_set_new(json_object_get(c, "metrics"), "beats_simulated", json_integer(-2));
         else if (strcmp(w, "diag") == 0)
             json_object_set_new(json_object_get(c, "diagnostics"), "rcond", json_string("1"));
         else
