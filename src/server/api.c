@@ -249,9 +249,9 @@ static void api_health(const srv_request *req, srv_reply *reply)
     if (get_args(req, no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(ctx->db);
-    store_stats stats;
+    size_t queued = 0;
     store_error err;
-    store_status rc = store_get_stats(st, &stats, &err);
+    store_status rc = store_queue_length(st, &queued, &err);
     srv_dbpool_return(ctx->db, st);
     if (rc != STORE_OK) {
         srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL, "database unavailable: %s", err.message);
@@ -262,7 +262,7 @@ static void api_health(const srv_request *req, srv_reply *reply)
               json_pack("{s:s,s:I,s:I,s:I,s:I}", "status", stopping ? "stopping" : "ok", "workers",
                         (json_int_t)srv_pool_size(ctx->pool), "busy",
                         (json_int_t)srv_pool_busy(ctx->pool), "queue_length",
-                        (json_int_t)stats.jobs[STORE_JOB_QUEUED], "queue_max",
+                        (json_int_t)queued, "queue_max",
                         (json_int_t)ctx->cfg->queue_max));
 }
 

@@ -500,6 +500,8 @@ store_status store_open(const store_config *cfg, store **out, store_error *err)
     if (!cfg || !cfg->path || !cfg->path[0])
         return own_fail(err, STORE_EINVAL, "store_open: no database path");
 
+    if (!sqlite3_threadsafe())
+        return own_fail(err, STORE_EINVAL, "SQLite was built without thread support");
     store_status code = STORE_OK;
     store *st = calloc(1, sizeof *st);
     if (!st)
@@ -1113,6 +1115,19 @@ store_status store_get_stats(store *st, store_stats *stats, store_error *err)
 done:
     (void)sqlite3_exec(st->db, code == STORE_OK ? "COMMIT" : "ROLLBACK", NULL, NULL, NULL);
     return code;
+}
+
+store_status store_queue_length(store *st, size_t *n, store_error *err)
+{
+    err_ok(err);
+    if (!st || !n)
+        return own_fail(err, STORE_EINVAL, "store_queue_length: bad argument");
+    sqlite3_int64 v = 0;
+    int rc = step_int64(stmt_get(st, S_JOB_NQUEUED), 0, &v);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "queue length");
+    *n = (size_t)v;
+    return STORE_OK;
 }
 
 /* Count the rows one merge statement touched. */

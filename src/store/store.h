@@ -249,6 +249,9 @@ typedef struct {
 
 store_status store_get_stats(store *st, store_stats *stats, store_error *err);
 
+/* Number of QUEUED jobs only (cheap: an index range count), for health checks. */
+store_status store_queue_length(store *st, size_t *n, store_error *err);
+
 typedef struct {
     size_t inserted;   /* keys new to this database */
     size_t replaced;   /* keys whose non-"ok" row was replaced by an "ok" one */

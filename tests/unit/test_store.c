@@ -615,6 +615,10 @@ static void test_threads(void)
     CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
     CHECK_INT_EQ(stats.jobs[STORE_JOB_QUEUED], 1);
     CHECK_INT_EQ(stats.jobs[STORE_JOB_SYSTEM_ERROR], N_JOBS);
+    size_t queued = 0;
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 1);
+    CHECK_INT_EQ(store_queue_length(NULL, &queued, &err), STORE_EINVAL);
     store_close(st);
 }
 
