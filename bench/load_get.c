@@ -188,8 +188,9 @@ int main(int argc, char **argv)
         } else if (argv[i][0] != '-') {
             archsimd = argv[i];
         } else {
-            fprintf(stderr, "usage: load_get ARCHSIMD|--url URL --key KEY [--clients N] "
-                            "[--seconds S] [--path result|waveform|csv|health] [--http-threads N]\n");
+            fprintf(stderr,
+                    "usage: load_get ARCHSIMD|--url URL --key KEY [--clients N] "
+                    "[--seconds S] [--path result|waveform|csv|health] [--http-threads N]\n");
             return 2;
         }
     }
@@ -217,9 +218,9 @@ int main(int argc, char **argv)
         char submit[256];
         snprintf(submit, sizeof submit, "%s/v1/jobs", url);
         body b = {0};
-        long st = request(submit,
-                          "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":1}}",
-                          &b);
+        long st = request(
+            submit, "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":1}}",
+            &b);
         json_t *j = b.data ? json_loads(b.data, 0, NULL) : NULL;
         const char *k = json_string_value(json_object_get(j, "key"));
         json_int_t id = json_integer_value(json_object_get(j, "id"));
@@ -263,8 +264,11 @@ int main(int argc, char **argv)
         cap = MAX_SAMPLES_PER_CLIENT;
     double t0 = now_s();
     for (size_t i = 0; cl && th && i < clients; ++i) {
-        cl[i] = (client){.url = target, .accept = accept, .until = t0 + seconds,
-                         .lat = malloc(cap * sizeof(double)), .cap = cap};
+        cl[i] = (client){.url = target,
+                         .accept = accept,
+                         .until = t0 + seconds,
+                         .lat = malloc(cap * sizeof(double)),
+                         .cap = cap};
         if (!cl[i].lat || pthread_create(&th[i], NULL, client_main, &cl[i]) != 0)
             cl[i].cap = 0;
     }

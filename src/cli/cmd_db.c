@@ -53,8 +53,8 @@ static int db_merge(store *st, int argc, char **argv)
             cli_message("db merge: %s: %s", argv[i], err.message);
             return CLI_EXIT_IO;
         }
-        cli_message("merged %s: %zu new, %zu replaced, %zu kept", argv[i], ms.inserted,
-                    ms.replaced, ms.kept);
+        cli_message("merged %s: %zu new, %zu replaced, %zu kept", argv[i], ms.inserted, ms.replaced,
+                    ms.kept);
     }
     return CLI_EXIT_OK;
 }
@@ -76,13 +76,13 @@ static int export_one(void *user, const store_result *r)
 {
     export_ctx *c = user;
     memcpy(c->last_key, r->key, sizeof c->last_key);
-    json_t *o = json_pack("{s:s,s:s,s:i,s:s,s:{s:f,s:f,s:f,s:f},s:I,s:f,s:o,s:o,s:o,s:o}", "key",
-                          r->key, "status", r->status ? r->status : "", "model_version",
-                          r->model_version, "lineage", r->lineage ? r->lineage : "", "params",
-                          "S", r->S, "rho", r->rho, "M", r->M, "kappa_c", r->kappa_c, "created_ms",
-                          (json_int_t)r->created, "t_final", r->t_final, "scene",
-                          parsed_or_null(r->scene), "error", parsed_or_null(r->error), "metrics",
-                          parsed_or_null(r->metrics), "cost", parsed_or_null(r->cost));
+    json_t *o =
+        json_pack("{s:s,s:s,s:i,s:s,s:{s:f,s:f,s:f,s:f},s:I,s:f,s:o,s:o,s:o,s:o}", "key", r->key,
+                  "status", r->status ? r->status : "", "model_version", r->model_version,
+                  "lineage", r->lineage ? r->lineage : "", "params", "S", r->S, "rho", r->rho, "M",
+                  r->M, "kappa_c", r->kappa_c, "created_ms", (json_int_t)r->created, "t_final",
+                  r->t_final, "scene", parsed_or_null(r->scene), "error", parsed_or_null(r->error),
+                  "metrics", parsed_or_null(r->metrics), "cost", parsed_or_null(r->cost));
     char *text = o ? codec_dumps(o, 0, 1) : NULL;
     json_decref(o);
     if (!text) {
@@ -222,8 +222,8 @@ int cli_cmd_db(int argc, char **argv)
     const char *sub = argv[i];
     int sub_argc = argc - i - 1;
     char **sub_argv = argv + i + 1;
-    int read_only = strcmp(sub, "export") == 0 || strcmp(sub, "stats") == 0 ||
-                    strcmp(sub, "check") == 0;
+    int read_only =
+        strcmp(sub, "export") == 0 || strcmp(sub, "stats") == 0 || strcmp(sub, "check") == 0;
     if (!read_only && strcmp(sub, "merge") != 0 && strcmp(sub, "vacuum") != 0) {
         cli_message("db: unknown command '%s' (try 'archsim db --help')", sub);
         return CLI_EXIT_USAGE;

@@ -119,8 +119,8 @@ static json_t *job_to_json(const store_job *j)
         json_object_set_new(links, "result", json_string(result));
     return json_pack("{s:I,s:s,s:s,s:o,s:b,s:i,s:o,s:o,s:o,s:o,s:o}", "id", (json_int_t)j->id,
                      "key", j->key, "state", store_job_state_name(j->state), "progress",
-                     stored_json(j->progress), "cancel_requested", j->cancel_requested,
-                     "attempts", j->attempts, "created", time_json(j->created), "started",
+                     stored_json(j->progress), "cancel_requested", j->cancel_requested, "attempts",
+                     j->attempts, "created", time_json(j->created), "started",
                      time_json(j->started), "finished", time_json(j->finished), "error", err,
                      "links", links);
 }
@@ -261,9 +261,8 @@ static void api_health(const srv_request *req, srv_reply *reply)
     reply_obj(reply, stopping ? 503 : 200,
               json_pack("{s:s,s:I,s:I,s:I,s:I}", "status", stopping ? "stopping" : "ok", "workers",
                         (json_int_t)srv_pool_size(ctx->pool), "busy",
-                        (json_int_t)srv_pool_busy(ctx->pool), "queue_length",
-                        (json_int_t)queued, "queue_max",
-                        (json_int_t)ctx->cfg->queue_max));
+                        (json_int_t)srv_pool_busy(ctx->pool), "queue_length", (json_int_t)queued,
+                        "queue_max", (json_int_t)ctx->cfg->queue_max));
 }
 
 static void api_version(const srv_request *req, srv_reply *reply)
@@ -310,8 +309,8 @@ static void api_submit(const srv_request *req, srv_reply *reply)
     query_args q;
     if (get_args(req, no_args, &q, reply) != 0)
         return;
-    const char *ct = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND,
-                                                 MHD_HTTP_HEADER_CONTENT_TYPE);
+    const char *ct =
+        MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
     if (!is_json_type(ct)) {
         srv_reply_error(reply, SRV_E_MEDIA_TYPE, "Content-Type",
                         "the scene must be sent as application/json");
@@ -350,8 +349,8 @@ static void api_submit(const srv_request *req, srv_reply *reply)
     store_job job;
     memset(&job, 0, sizeof job);
     store_error err;
-    store_status rc = store_job_submit(st, key, canonical, lineage, ctx->cfg->queue_max, &outcome,
-                                       &job, &err);
+    store_status rc =
+        store_job_submit(st, key, canonical, lineage, ctx->cfg->queue_max, &outcome, &job, &err);
     srv_dbpool_return(ctx->db, st);
     free(canonical);
     if (rc == STORE_EFULL) {
@@ -369,8 +368,8 @@ static void api_submit(const srv_request *req, srv_reply *reply)
     snprintf(result, sizeof result, "/v1/results/%s", key);
     if (outcome == STORE_SUBMIT_CACHED) {
         reply_obj(reply, 200,
-                  json_pack("{s:n,s:s,s:s,s:b,s:b,s:{s:s}}", "id", "key", key, "state",
-                            "COMPLETE", "cached", 1, "deduplicated", 0, "links", "result", result));
+                  json_pack("{s:n,s:s,s:s,s:b,s:b,s:{s:s}}", "id", "key", key, "state", "COMPLETE",
+                            "cached", 1, "deduplicated", 0, "links", "result", result));
         return;
     }
     if (outcome == STORE_SUBMIT_CREATED)
@@ -380,7 +379,8 @@ static void api_submit(const srv_request *req, srv_reply *reply)
     reply_obj(reply, 202,
               json_pack("{s:I,s:s,s:s,s:b,s:b,s:{s:s,s:s}}", "id", (json_int_t)job.id, "key", key,
                         "state", store_job_state_name(job.state), "cached", 0, "deduplicated",
-                        outcome == STORE_SUBMIT_DUPLICATE, "links", "self", self, "result", result));
+                        outcome == STORE_SUBMIT_DUPLICATE, "links", "self", self, "result",
+                        result));
     store_job_fini(&job);
 }
 
@@ -674,8 +674,8 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
     query_args q;
     if (get_args(req, no_args, &q, reply) != 0)
         return;
-    const char *accept = MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND,
-                                                     MHD_HTTP_HEADER_ACCEPT);
+    const char *accept =
+        MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
     int csv = accept && strstr(accept, "text/csv") != NULL;
     if (accept && !csv && !strstr(accept, "application/json") && !strstr(accept, "*/*") &&
         !strstr(accept, "application/*")) {
@@ -776,7 +776,8 @@ static void api_result_list(const srv_request *req, srv_reply *reply)
         return;
     store_result_query rq;
     memset(&rq, 0, sizeof rq);
-    if (arg_real(&q, "S", &rq.has_S, &rq.S, reply) || arg_real(&q, "rho", &rq.has_rho, &rq.rho, reply) ||
+    if (arg_real(&q, "S", &rq.has_S, &rq.S, reply) ||
+        arg_real(&q, "rho", &rq.has_rho, &rq.rho, reply) ||
         arg_real(&q, "M", &rq.has_M, &rq.M, reply) ||
         arg_real(&q, "kappa_c", &rq.has_kappa_c, &rq.kappa_c, reply) ||
         arg_limit(&q, &rq.limit, reply))

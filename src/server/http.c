@@ -112,7 +112,8 @@ static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv
         return MHD_NO;
     int ok = 1;
     if (r->content_type)
-        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, r->content_type) == MHD_YES;
+        ok &=
+            MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, r->content_type) == MHD_YES;
     if (r->allow)
         ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_ALLOW, r->allow) == MHD_YES;
     if (r->etag_buf[0])
@@ -144,7 +145,8 @@ static int token_ok(const srv_config *cfg, struct MHD_Connection *conn, const ch
 {
     if (!cfg->token[0] || strcmp(path, "/v1/health") == 0)
         return 1;
-    const char *h = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION);
+    const char *h =
+        MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION);
     if (!h || strncmp(h, "Bearer ", 7) != 0)
         return 0;
     h += 7;
@@ -172,8 +174,8 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
             return send_error(ctx, conn, SRV_E_UNAUTHORIZED, "Authorization",
                               "a valid bearer token is required");
         }
-        const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
-                                                     MHD_HTTP_HEADER_CONTENT_LENGTH);
+        const char *cl =
+            MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
         if (cl) {
             char *end = NULL;
             unsigned long long n = strtoull(cl, &end, 10);
@@ -220,8 +222,12 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
         snprintf(msg, sizeof msg, "request body larger than %zu bytes", cfg->body_max);
         return send_error(ctx, conn, SRV_E_TOO_LARGE, "body", msg);
     }
-    srv_request req = {.ctx = ctx, .conn = conn, .method = method, .path = url,
-                       .body = rs->body ? rs->body : "", .body_len = rs->len};
+    srv_request req = {.ctx = ctx,
+                       .conn = conn,
+                       .method = method,
+                       .path = url,
+                       .body = rs->body ? rs->body : "",
+                       .body_len = rs->len};
     srv_reply reply;
     memset(&reply, 0, sizeof reply);
     srv_api_dispatch(&req, &reply);
@@ -259,13 +265,10 @@ int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *err
     h->ctx = ctx;
     h->daemon = MHD_start_daemon(
         MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG, (uint16_t)cfg->port, NULL, NULL,
-        access_cb, ctx, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sa,
-        MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)cfg->http_threads,
-        MHD_OPTION_NOTIFY_COMPLETED, completed_cb, NULL,
-        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)60,
-        MHD_OPTION_CONNECTION_LIMIT, (unsigned int)4000,
-        MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
-        MHD_OPTION_END);
+        access_cb, ctx, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sa, MHD_OPTION_THREAD_POOL_SIZE,
+        (unsigned int)cfg->http_threads, MHD_OPTION_NOTIFY_COMPLETED, completed_cb, NULL,
+        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)60, MHD_OPTION_CONNECTION_LIMIT,
+        (unsigned int)4000, MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1, MHD_OPTION_END);
     if (!h->daemon) {
         snprintf(errbuf, errcap, "could not listen on %s:%u", cfg->listen_host, cfg->port);
         free(h);

@@ -94,8 +94,10 @@ static int load_token(srv_config *cfg)
     if (line)
         cfg->token[strcspn(cfg->token, "\r\n")] = '\0';
     if (!line || strlen(cfg->token) < 16) {
-        fprintf(stderr, "archsimd: --token-file %s: the first line must hold a token of at "
-                        "least 16 characters\n", cfg->token_file);
+        fprintf(stderr,
+                "archsimd: --token-file %s: the first line must hold a token of at "
+                "least 16 characters\n",
+                cfg->token_file);
         return -1;
     }
     return 0;
@@ -206,8 +208,10 @@ int srv_main(int argc, char **argv)
     if (requeued)
         fprintf(stderr, "archsimd: %zu interrupted job(s) back in the queue\n", requeued);
 
-    srv_pool_config pcfg = {.db_path = cfg.db_path, .workers = cfg.workers,
-                            .progress_write_s = cfg.progress_write_s, .poll_s = cfg.poll_s,
+    srv_pool_config pcfg = {.db_path = cfg.db_path,
+                            .workers = cfg.workers,
+                            .progress_write_s = cfg.progress_write_s,
+                            .poll_s = cfg.poll_s,
                             .metrics = &metrics};
     if (srv_pool_create(&pcfg, &pool, errbuf, sizeof errbuf) != 0) {
         fprintf(stderr, "archsimd: %s\n", errbuf);
@@ -233,8 +237,8 @@ int srv_main(int argc, char **argv)
     status = 0;
 done:
     atomic_store(&ctx.stopping, 1);
-    srv_http_stop(http);     /* no request is in flight after this */
-    srv_pool_destroy(pool);  /* running jobs go back to QUEUED */
+    srv_http_stop(http);    /* no request is in flight after this */
+    srv_pool_destroy(pool); /* running jobs go back to QUEUED */
     if (have_db)
         srv_dbpool_fini(&db);
     if (have_metrics)

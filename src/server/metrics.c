@@ -107,32 +107,44 @@ char *srv_metrics_render(srv_metrics *m, const store_stats *stats, size_t worker
     if (!t.buf)
         return NULL;
     t.buf[0] = '\0';
-    tb_printf(&t, "# HELP archsim_jobs Jobs in the database by state.\n# TYPE archsim_jobs gauge\n");
+    tb_printf(&t,
+              "# HELP archsim_jobs Jobs in the database by state.\n# TYPE archsim_jobs gauge\n");
     for (int s = 0; s < STORE_JOB_STATE_COUNT; ++s)
         tb_printf(&t, "archsim_jobs{state=\"%s\"} %zu\n", store_job_state_name((store_job_state)s),
                   stats->jobs[s]);
-    tb_printf(&t, "# HELP archsim_queue_length Jobs waiting for a worker.\n"
-                  "# TYPE archsim_queue_length gauge\narchsim_queue_length %zu\n",
+    tb_printf(&t,
+              "# HELP archsim_queue_length Jobs waiting for a worker.\n"
+              "# TYPE archsim_queue_length gauge\narchsim_queue_length %zu\n",
               stats->jobs[STORE_JOB_QUEUED]);
-    tb_printf(&t, "# HELP archsim_results_cached Results in the cache (any status).\n"
-                  "# TYPE archsim_results_cached gauge\narchsim_results_cached %zu\n",
+    tb_printf(&t,
+              "# HELP archsim_results_cached Results in the cache (any status).\n"
+              "# TYPE archsim_results_cached gauge\narchsim_results_cached %zu\n",
               stats->results);
-    tb_printf(&t, "# HELP archsim_workers Worker threads.\n# TYPE archsim_workers gauge\n"
-                  "archsim_workers %zu\n", workers);
-    tb_printf(&t, "# HELP archsim_workers_busy Workers running a job.\n"
-                  "# TYPE archsim_workers_busy gauge\narchsim_workers_busy %zu\n", busy);
-    tb_printf(&t, "# HELP archsim_cache_hits_total Submits answered from the cache.\n"
-                  "# TYPE archsim_cache_hits_total counter\narchsim_cache_hits_total %llu\n",
+    tb_printf(&t,
+              "# HELP archsim_workers Worker threads.\n# TYPE archsim_workers gauge\n"
+              "archsim_workers %zu\n",
+              workers);
+    tb_printf(&t,
+              "# HELP archsim_workers_busy Workers running a job.\n"
+              "# TYPE archsim_workers_busy gauge\narchsim_workers_busy %zu\n",
+              busy);
+    tb_printf(&t,
+              "# HELP archsim_cache_hits_total Submits answered from the cache.\n"
+              "# TYPE archsim_cache_hits_total counter\narchsim_cache_hits_total %llu\n",
               (unsigned long long)c.cache_hits);
-    tb_printf(&t, "# HELP archsim_cache_misses_total Submits not in the cache (new or deduplicated).\n"
-                  "# TYPE archsim_cache_misses_total counter\narchsim_cache_misses_total %llu\n",
+    tb_printf(&t,
+              "# HELP archsim_cache_misses_total Submits not in the cache (new or deduplicated).\n"
+              "# TYPE archsim_cache_misses_total counter\narchsim_cache_misses_total %llu\n",
               (unsigned long long)c.cache_misses);
-    tb_printf(&t, "# HELP archsim_jobs_deduplicated_total Submits that joined an active job.\n"
-                  "# TYPE archsim_jobs_deduplicated_total counter\n"
-                  "archsim_jobs_deduplicated_total %llu\n", (unsigned long long)c.deduplicated);
+    tb_printf(&t,
+              "# HELP archsim_jobs_deduplicated_total Submits that joined an active job.\n"
+              "# TYPE archsim_jobs_deduplicated_total counter\n"
+              "archsim_jobs_deduplicated_total %llu\n",
+              (unsigned long long)c.deduplicated);
     uint64_t lookups = c.cache_hits + c.cache_misses;
-    tb_printf(&t, "# HELP archsim_cache_hit_ratio Cache hits over submits since start.\n"
-                  "# TYPE archsim_cache_hit_ratio gauge\narchsim_cache_hit_ratio %.6g\n",
+    tb_printf(&t,
+              "# HELP archsim_cache_hit_ratio Cache hits over submits since start.\n"
+              "# TYPE archsim_cache_hit_ratio gauge\narchsim_cache_hit_ratio %.6g\n",
               lookups ? (double)c.cache_hits / (double)lookups : 0.0);
     tb_printf(&t, "# HELP archsim_jobs_finished_total Jobs this process finished, by state.\n"
                   "# TYPE archsim_jobs_finished_total counter\n");
@@ -151,11 +163,13 @@ char *srv_metrics_render(srv_metrics *m, const store_stats *stats, size_t worker
     tb_printf(&t, "archsim_job_wall_seconds_bucket{le=\"+Inf\"} %llu\n", (unsigned long long)cum);
     tb_printf(&t, "archsim_job_wall_seconds_sum %.6g\narchsim_job_wall_seconds_count %llu\n",
               c.wall_sum, (unsigned long long)c.wall_count);
-    tb_printf(&t, "# HELP archsim_http_requests_total HTTP requests answered.\n"
-                  "# TYPE archsim_http_requests_total counter\narchsim_http_requests_total %llu\n",
+    tb_printf(&t,
+              "# HELP archsim_http_requests_total HTTP requests answered.\n"
+              "# TYPE archsim_http_requests_total counter\narchsim_http_requests_total %llu\n",
               (unsigned long long)c.http_requests);
-    tb_printf(&t, "# HELP archsim_http_errors_total HTTP replies with status >= 400.\n"
-                  "# TYPE archsim_http_errors_total counter\narchsim_http_errors_total %llu\n",
+    tb_printf(&t,
+              "# HELP archsim_http_errors_total HTTP replies with status >= 400.\n"
+              "# TYPE archsim_http_errors_total counter\narchsim_http_errors_total %llu\n",
               (unsigned long long)c.http_errors);
     if (t.oom) {
         free(t.buf);

@@ -35,16 +35,16 @@ typedef struct {
     size_t index;
     pthread_t thread;
     int started;
-    store *st;           /* this worker's own connection */
-    int64_t job_id;      /* job running here, 0 if idle; guarded by pool->mu */
-    atomic_int cancel;   /* CANCEL_*; written under pool->mu, read without it by the callback */
+    store *st;         /* this worker's own connection */
+    int64_t job_id;    /* job running here, 0 if idle; guarded by pool->mu */
+    atomic_int cancel; /* CANCEL_*; written under pool->mu, read without it by the callback */
 } srv_worker;
 
 struct srv_pool {
     srv_pool_config cfg;
-    pthread_mutex_t mu;  /* guards pending, stop, workers[].job_id */
+    pthread_mutex_t mu; /* guards pending, stop, workers[].job_id */
     pthread_cond_t cv;
-    size_t pending;      /* wake-ups not yet consumed */
+    size_t pending; /* wake-ups not yet consumed */
     int stop;
     size_t n;
     srv_worker *workers;
@@ -171,8 +171,9 @@ static int build_result(const store_job *job, const arch_scene *sc, const arch_r
     json_t *v;
     json_object_foreach(rj, k, v)
     {
-        static const char *const stored[] = {"model_version", "scene", "status", "error", "t_final",
-                                             "cost", "samples", "z_final", "metrics", NULL};
+        static const char *const stored[] = {"model_version", "scene", "status",  "error",
+                                             "t_final",       "cost",  "samples", "z_final",
+                                             "metrics",       NULL};
         const char *const *p = stored;
         while (*p && strcmp(*p, k) != 0)
             ++p;
@@ -209,8 +210,8 @@ static void finish(srv_worker *w, const store_job *job, store_job_state state,
                                        field && field[0] ? field : NULL, &err);
     if (rc != STORE_OK && row) {
         /* The result could not be written (disk full, ...): the job must still end. */
-        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n",
-                (long long)job->id, err.message);
+        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n", (long long)job->id,
+                err.message);
         rc = store_job_finish(w->st, job->id, STORE_JOB_SYSTEM_ERROR, NULL, "store",
                               "the result could not be stored", NULL, &err);
     }
@@ -242,10 +243,12 @@ static void run_job(srv_worker *w, const store_job *job)
     pthread_mutex_unlock(&pool->mu);
 
     /* write_every 0 for the first call: picks up a cancel made between claim and here. */
-    progress_ctx pc = {.w = w, .job_id = job->id, .last_write = t0 - pool->cfg.progress_write_s,
+    progress_ctx pc = {.w = w,
+                       .job_id = job->id,
+                       .last_write = t0 - pool->cfg.progress_write_s,
                        .write_every = pool->cfg.progress_write_s};
-    arch_callbacks cb = {.progress = progress_cb, .user = &pc,
-                         .progress_interval = PROGRESS_INTERVAL_S};
+    arch_callbacks cb = {
+        .progress = progress_cb, .user = &pc, .progress_interval = PROGRESS_INTERVAL_S};
     arch_result res;
     arch_result_init(&res);
     arch_status st = ARCH_ECANCELED;

@@ -41,18 +41,18 @@
  * Configuration (flags of archsimd; defaults in srv_config_init).
  * ------------------------------------------------------------------------------------------- */
 typedef struct {
-    char listen_host[64];     /* IPv4 address to bind; "127.0.0.1" */
-    unsigned port;            /* 8080; 0 = ephemeral (printed on stderr, written to port_file) */
-    const char *db_path;      /* "archsim.db" */
-    size_t workers;           /* simulation threads; 2 */
-    size_t queue_max;         /* QUEUED jobs accepted before 503; 64 */
-    size_t http_threads;      /* libmicrohttpd thread pool; 4 */
-    size_t body_max;          /* bytes of request body before 413; 1 MiB */
-    const char *token_file;   /* file holding the bearer token; NULL = no auth */
-    const char *port_file;    /* write the bound port here; NULL = no */
-    double progress_write_s;  /* seconds between progress writes to the db; 1.0 */
-    double poll_s;            /* idle workers look at the queue at least this often; 1.0 */
-    char token[256];          /* loaded from token_file; "" = none */
+    char listen_host[64];    /* IPv4 address to bind; "127.0.0.1" */
+    unsigned port;           /* 8080; 0 = ephemeral (printed on stderr, written to port_file) */
+    const char *db_path;     /* "archsim.db" */
+    size_t workers;          /* simulation threads; 2 */
+    size_t queue_max;        /* QUEUED jobs accepted before 503; 64 */
+    size_t http_threads;     /* libmicrohttpd thread pool; 4 */
+    size_t body_max;         /* bytes of request body before 413; 1 MiB */
+    const char *token_file;  /* file holding the bearer token; NULL = no auth */
+    const char *port_file;   /* write the bound port here; NULL = no */
+    double progress_write_s; /* seconds between progress writes to the db; 1.0 */
+    double poll_s;           /* idle workers look at the queue at least this often; 1.0 */
+    char token[256];         /* loaded from token_file; "" = none */
 } srv_config;
 
 void srv_config_init(srv_config *cfg);
@@ -97,15 +97,15 @@ char *srv_metrics_render(srv_metrics *m, const store_stats *stats, size_t worker
 typedef struct {
     pthread_mutex_t mu;
     pthread_cond_t cv;
-    store **conns;   /* all connections, owned */
-    store **free;    /* stack of free ones */
+    store **conns; /* all connections, owned */
+    store **free;  /* stack of free ones */
     size_t n, n_free;
 } srv_dbpool;
 
 /* Open n connections to path. Returns 0, or -1 with err filled. */
 int srv_dbpool_init(srv_dbpool *p, const char *path, size_t n, store_error *err);
 void srv_dbpool_fini(srv_dbpool *p);
-store *srv_dbpool_borrow(srv_dbpool *p);        /* blocks until one is free */
+store *srv_dbpool_borrow(srv_dbpool *p); /* blocks until one is free */
 void srv_dbpool_return(srv_dbpool *p, store *st);
 
 /* ---------------------------------------------------------------------------------------------
@@ -125,7 +125,7 @@ typedef struct {
     size_t workers;
     double progress_write_s;
     double poll_s;
-    srv_metrics *metrics;     /* borrowed, outlives the pool */
+    srv_metrics *metrics; /* borrowed, outlives the pool */
 } srv_pool_config;
 
 /* Start the workers (each opens its own store connection first). Returns 0, or -1 with a
@@ -144,17 +144,17 @@ size_t srv_pool_size(const srv_pool *pool);
 /* ---------------------------------------------------------------------------------------------
  * HTTP.
  * ------------------------------------------------------------------------------------------- */
-#define SRV_ERROR_TABLE(X)                                                                       \
-    X(SRV_E_BAD_REQUEST, 400, "bad_request")                                                     \
-    X(SRV_E_UNAUTHORIZED, 401, "unauthorized")                                                   \
-    X(SRV_E_NOT_FOUND, 404, "not_found")                                                         \
-    X(SRV_E_METHOD, 405, "method_not_allowed")                                                   \
-    X(SRV_E_NOT_ACCEPTABLE, 406, "not_acceptable")                                               \
-    X(SRV_E_CONFLICT, 409, "conflict")                                                           \
-    X(SRV_E_TOO_LARGE, 413, "payload_too_large")                                                 \
-    X(SRV_E_MEDIA_TYPE, 415, "unsupported_media_type")                                           \
-    X(SRV_E_INTERNAL, 500, "internal")                                                           \
-    X(SRV_E_QUEUE_FULL, 503, "queue_full")                                                       \
+#define SRV_ERROR_TABLE(X)                                                                         \
+    X(SRV_E_BAD_REQUEST, 400, "bad_request")                                                       \
+    X(SRV_E_UNAUTHORIZED, 401, "unauthorized")                                                     \
+    X(SRV_E_NOT_FOUND, 404, "not_found")                                                           \
+    X(SRV_E_METHOD, 405, "method_not_allowed")                                                     \
+    X(SRV_E_NOT_ACCEPTABLE, 406, "not_acceptable")                                                 \
+    X(SRV_E_CONFLICT, 409, "conflict")                                                             \
+    X(SRV_E_TOO_LARGE, 413, "payload_too_large")                                                   \
+    X(SRV_E_MEDIA_TYPE, 415, "unsupported_media_type")                                             \
+    X(SRV_E_INTERNAL, 500, "internal")                                                             \
+    X(SRV_E_QUEUE_FULL, 503, "queue_full")                                                         \
     X(SRV_E_UNAVAILABLE, 503, "unavailable")
 
 typedef enum {
@@ -178,10 +178,10 @@ typedef struct {
     unsigned status;
     char *body;
     size_t len;
-    const char *content_type;  /* static string */
-    const char *allow;         /* 405: static list of methods */
-    char etag_buf[72];         /* ETag header value, "" = none */
-    int retry_after;           /* seconds, 0 = no header */
+    const char *content_type; /* static string */
+    const char *allow;        /* 405: static list of methods */
+    char etag_buf[72];        /* ETag header value, "" = none */
+    int retry_after;          /* seconds, 0 = no header */
 } srv_reply;
 
 /* One request as the handlers see it. */

@@ -158,64 +158,68 @@ static const char *const migrations[] = {
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
 _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema version");
 
-#define JOB_COLS                                                                                 \
-    "id, key, state, scene, lineage, progress, cancel_requested, attempts, created, started, "   \
+#define JOB_COLS                                                                                   \
+    "id, key, state, scene, lineage, progress, cancel_requested, attempts, created, started, "     \
     "finished, error_code, error_message, error_field"
-#define RES_COLS                                                                                 \
-    "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "     \
+#define RES_COLS                                                                                   \
+    "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "       \
     "waveform_format, created, t_final, final_state, extra"
 
 /* Statements prepared once per handle. */
-#define STMT_TABLE(X)                                                                            \
-    X(S_BEGIN, "BEGIN IMMEDIATE")                                                                \
-    X(S_COMMIT, "COMMIT")                                                                        \
-    X(S_ROLLBACK, "ROLLBACK")                                                                    \
-    X(S_RES_HIT, "SELECT 1 FROM results WHERE key = ?1 AND status = 'ok'")                       \
-    X(S_JOB_ACTIVE, "SELECT " JOB_COLS " FROM jobs WHERE key = ?1 AND state IN ('QUEUED','RUNNING')") \
-    X(S_JOB_NQUEUED, "SELECT count(*) FROM jobs WHERE state = 'QUEUED'")                         \
-    X(S_JOB_INSERT, "INSERT INTO jobs (key, scene, lineage, state, created) "                   \
-                    "VALUES (?1, ?2, ?3, 'QUEUED', ?4) RETURNING " JOB_COLS)                     \
-    X(S_JOB_CLAIM, "UPDATE jobs SET state = 'RUNNING', started = ?1, attempts = attempts + 1 "  \
-                   "WHERE id = (SELECT id FROM jobs WHERE state = 'QUEUED' ORDER BY id LIMIT 1) " \
-                   "RETURNING " JOB_COLS)                                                        \
-    X(S_JOB_REQUEUE, "UPDATE jobs SET state = 'QUEUED' "                                         \
-                     "WHERE state = 'RUNNING' AND cancel_requested = 0")                         \
-    X(S_JOB_REQUEUE_CANCELED, "UPDATE jobs SET state = 'CANCELED', finished = ?1, "              \
-                              "error_code = 'canceled', error_message = 'canceled by request' "  \
-                              "WHERE state = 'RUNNING' AND cancel_requested = 1")                \
-    X(S_JOB_GET, "SELECT " JOB_COLS " FROM jobs WHERE id = ?1")                                  \
-    X(S_JOB_CANCEL_QUEUED, "UPDATE jobs SET state = 'CANCELED', finished = ?2, cancel_requested = 1, " \
-                           "error_code = 'canceled', error_message = 'canceled by request' "     \
-                           "WHERE id = ?1 AND state = 'QUEUED'")                                 \
-    X(S_JOB_CANCEL_RUNNING, "UPDATE jobs SET cancel_requested = 1 "                              \
-                            "WHERE id = ?1 AND state = 'RUNNING'")                               \
-    X(S_JOB_PROGRESS, "UPDATE jobs SET progress = ?2 WHERE id = ?1 AND state = 'RUNNING' "      \
-                      "RETURNING cancel_requested")                                              \
-    X(S_JOB_FINISH, "UPDATE jobs SET state = ?2, finished = ?3, error_code = ?4, "              \
-                    "error_message = ?5, error_field = ?6 WHERE id = ?1 AND state = 'RUNNING'")  \
-    X(S_JOB_BACK, "UPDATE jobs SET state = 'QUEUED' WHERE id = ?1 AND state = 'RUNNING'")       \
-    X(S_JOB_LIST, "SELECT " JOB_COLS " FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) " \
-                  "ORDER BY id LIMIT ?3")                                                        \
-    X(S_RES_PUT, "INSERT INTO results (" RES_COLS ", waveform) VALUES "                        \
-                 "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18) "           \
-                 "ON CONFLICT (key) DO UPDATE SET scene = excluded.scene, "                      \
-                 "model_version = excluded.model_version, lineage = excluded.lineage, "          \
-                 "status = excluded.status, error = excluded.error, S = excluded.S, "            \
-                 "rho = excluded.rho, M = excluded.M, kappa_c = excluded.kappa_c, "              \
-                 "metrics = excluded.metrics, cost = excluded.cost, "                            \
-                 "waveform_format = excluded.waveform_format, waveform = excluded.waveform, "    \
-                 "created = excluded.created, t_final = excluded.t_final, "                      \
-                 "final_state = excluded.final_state, extra = excluded.extra "                    \
-                 "WHERE results.status <> 'ok'")                      \
-    X(S_RES_GET, "SELECT " RES_COLS ", CASE WHEN ?2 THEN waveform END FROM results WHERE key = ?1") \
-    X(S_RES_LIST, "SELECT " RES_COLS ", CASE WHEN ?7 THEN waveform END FROM results "           \
-                  "WHERE key > ?1 AND (?2 IS NULL OR S = ?2) AND (?3 IS NULL OR rho = ?3) "      \
-                  "AND (?4 IS NULL OR M = ?4) AND (?5 IS NULL OR kappa_c = ?5) "                 \
-                  "ORDER BY key LIMIT ?6")                                                       \
-    X(S_STATS_JOBS, "SELECT state, count(*) FROM jobs GROUP BY state")                           \
-    X(S_STATS_RES, "SELECT count(*), coalesce(sum(status = 'ok'), 0), "                          \
-                   "coalesce(sum(length(waveform)), 0) FROM results")                            \
-    X(S_PAGE_COUNT, "PRAGMA page_count")                                                         \
+#define STMT_TABLE(X)                                                                              \
+    X(S_BEGIN, "BEGIN IMMEDIATE")                                                                  \
+    X(S_COMMIT, "COMMIT")                                                                          \
+    X(S_ROLLBACK, "ROLLBACK")                                                                      \
+    X(S_RES_HIT, "SELECT 1 FROM results WHERE key = ?1 AND status = 'ok'")                         \
+    X(S_JOB_ACTIVE,                                                                                \
+      "SELECT " JOB_COLS " FROM jobs WHERE key = ?1 AND state IN ('QUEUED','RUNNING')")            \
+    X(S_JOB_NQUEUED, "SELECT count(*) FROM jobs WHERE state = 'QUEUED'")                           \
+    X(S_JOB_INSERT, "INSERT INTO jobs (key, scene, lineage, state, created) "                      \
+                    "VALUES (?1, ?2, ?3, 'QUEUED', ?4) RETURNING " JOB_COLS)                       \
+    X(S_JOB_CLAIM, "UPDATE jobs SET state = 'RUNNING', started = ?1, attempts = attempts + 1 "     \
+                   "WHERE id = (SELECT id FROM jobs WHERE state = 'QUEUED' ORDER BY id LIMIT 1) "  \
+                   "RETURNING " JOB_COLS)                                                          \
+    X(S_JOB_REQUEUE, "UPDATE jobs SET state = 'QUEUED' "                                           \
+                     "WHERE state = 'RUNNING' AND cancel_requested = 0")                           \
+    X(S_JOB_REQUEUE_CANCELED, "UPDATE jobs SET state = 'CANCELED', finished = ?1, "                \
+                              "error_code = 'canceled', error_message = 'canceled by request' "    \
+                              "WHERE state = 'RUNNING' AND cancel_requested = 1")                  \
+    X(S_JOB_GET, "SELECT " JOB_COLS " FROM jobs WHERE id = ?1")                                    \
+    X(S_JOB_CANCEL_QUEUED,                                                                         \
+      "UPDATE jobs SET state = 'CANCELED', finished = ?2, cancel_requested = 1, "                  \
+      "error_code = 'canceled', error_message = 'canceled by request' "                            \
+      "WHERE id = ?1 AND state = 'QUEUED'")                                                        \
+    X(S_JOB_CANCEL_RUNNING, "UPDATE jobs SET cancel_requested = 1 "                                \
+                            "WHERE id = ?1 AND state = 'RUNNING'")                                 \
+    X(S_JOB_PROGRESS, "UPDATE jobs SET progress = ?2 WHERE id = ?1 AND state = 'RUNNING' "         \
+                      "RETURNING cancel_requested")                                                \
+    X(S_JOB_FINISH, "UPDATE jobs SET state = ?2, finished = ?3, error_code = ?4, "                 \
+                    "error_message = ?5, error_field = ?6 WHERE id = ?1 AND state = 'RUNNING'")    \
+    X(S_JOB_BACK, "UPDATE jobs SET state = 'QUEUED' WHERE id = ?1 AND state = 'RUNNING'")          \
+    X(S_JOB_LIST, "SELECT " JOB_COLS " FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) "    \
+                  "ORDER BY id LIMIT ?3")                                                          \
+    X(S_RES_PUT,                                                                                   \
+      "INSERT INTO results (" RES_COLS ", waveform) VALUES "                                       \
+      "(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18) "         \
+      "ON CONFLICT (key) DO UPDATE SET scene = excluded.scene, "                                   \
+      "model_version = excluded.model_version, lineage = excluded.lineage, "                       \
+      "status = excluded.status, error = excluded.error, S = excluded.S, "                         \
+      "rho = excluded.rho, M = excluded.M, kappa_c = excluded.kappa_c, "                           \
+      "metrics = excluded.metrics, cost = excluded.cost, "                                         \
+      "waveform_format = excluded.waveform_format, waveform = excluded.waveform, "                 \
+      "created = excluded.created, t_final = excluded.t_final, "                                   \
+      "final_state = excluded.final_state, extra = excluded.extra "                                \
+      "WHERE results.status <> 'ok'")                                                              \
+    X(S_RES_GET,                                                                                   \
+      "SELECT " RES_COLS ", CASE WHEN ?2 THEN waveform END FROM results WHERE key = ?1")           \
+    X(S_RES_LIST, "SELECT " RES_COLS ", CASE WHEN ?7 THEN waveform END FROM results "              \
+                  "WHERE key > ?1 AND (?2 IS NULL OR S = ?2) AND (?3 IS NULL OR rho = ?3) "        \
+                  "AND (?4 IS NULL OR M = ?4) AND (?5 IS NULL OR kappa_c = ?5) "                   \
+                  "ORDER BY key LIMIT ?6")                                                         \
+    X(S_STATS_JOBS, "SELECT state, count(*) FROM jobs GROUP BY state")                             \
+    X(S_STATS_RES, "SELECT count(*), coalesce(sum(status = 'ok'), 0), "                            \
+                   "coalesce(sum(length(waveform)), 0) FROM results")                              \
+    X(S_PAGE_COUNT, "PRAGMA page_count")                                                           \
     X(S_PAGE_SIZE, "PRAGMA page_size")
 
 enum {
@@ -507,8 +511,9 @@ store_status store_open(const store_config *cfg, store **out, store_error *err)
     if (!st)
         return own_fail(err, STORE_ENOMEM, "store_open: out of memory");
 
-    int flags = SQLITE_OPEN_NOMUTEX | SQLITE_OPEN_PRIVATECACHE |
-                (cfg->read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+    int flags =
+        SQLITE_OPEN_NOMUTEX | SQLITE_OPEN_PRIVATECACHE |
+        (cfg->read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
     int rc = sqlite3_open_v2(cfg->path, &st->db, flags, NULL);
     if (rc != SQLITE_OK) {
         code = sql_fail(st->db, err, rc, "open");
@@ -772,8 +777,8 @@ store_status store_job_cancel(store *st, int64_t id, store_job *job, store_error
         code = own_fail(err, STORE_ECONFLICT, msg);
         goto done;
     }
-    sqlite3_stmt *s = stmt_get(st, cur.state == STORE_JOB_QUEUED ? S_JOB_CANCEL_QUEUED
-                                                                 : S_JOB_CANCEL_RUNNING);
+    sqlite3_stmt *s =
+        stmt_get(st, cur.state == STORE_JOB_QUEUED ? S_JOB_CANCEL_QUEUED : S_JOB_CANCEL_RUNNING);
     int rc = sqlite3_bind_int64(s, 1, id);
     if (rc == SQLITE_OK && cur.state == STORE_JOB_QUEUED)
         rc = sqlite3_bind_int64(s, 2, store_now_ms());
@@ -1141,8 +1146,7 @@ static store_status merge_exec(store *st, const char *sql, size_t *count, store_
     return STORE_OK;
 }
 
-store_status store_merge(store *st, const char *other_path, store_merge_stats *ms,
-                         store_error *err)
+store_status store_merge(store *st, const char *other_path, store_merge_stats *ms, store_error *err)
 {
     err_ok(err);
     if (!st || !other_path || !ms)

@@ -56,15 +56,15 @@ extern "C" {
 /* Format tag of the waveform blob written by this code (docs/store.md). */
 #define STORE_WAVEFORM_JSON "samples-json/1"
 
-#define STORE_STATUS_TABLE(X)                                                                    \
-    X(STORE_OK, "ok", "success")                                                                 \
-    X(STORE_ENOTFOUND, "not_found", "no such row")                                               \
-    X(STORE_ECONFLICT, "conflict", "the row is not in a state that allows this")                 \
-    X(STORE_EFULL, "queue_full", "the job queue is full")                                        \
-    X(STORE_EINVAL, "invalid", "invalid argument")                                               \
-    X(STORE_ENOMEM, "nomem", "out of memory")                                                    \
-    X(STORE_EBUSY, "busy", "database busy or locked past the busy timeout")                      \
-    X(STORE_ESCHEMA, "schema", "database schema is newer than this program or not an archsim db") \
+#define STORE_STATUS_TABLE(X)                                                                      \
+    X(STORE_OK, "ok", "success")                                                                   \
+    X(STORE_ENOTFOUND, "not_found", "no such row")                                                 \
+    X(STORE_ECONFLICT, "conflict", "the row is not in a state that allows this")                   \
+    X(STORE_EFULL, "queue_full", "the job queue is full")                                          \
+    X(STORE_EINVAL, "invalid", "invalid argument")                                                 \
+    X(STORE_ENOMEM, "nomem", "out of memory")                                                      \
+    X(STORE_EBUSY, "busy", "database busy or locked past the busy timeout")                        \
+    X(STORE_ESCHEMA, "schema", "database schema is newer than this program or not an archsim db")  \
     X(STORE_ESQL, "sql", "SQLite error")
 
 typedef enum {
@@ -74,22 +74,22 @@ typedef enum {
         STORE_STATUS_COUNT
 } store_status;
 
-const char *store_strerror(store_status code); /* fixed message, never NULL */
+const char *store_strerror(store_status code);    /* fixed message, never NULL */
 const char *store_status_name(store_status code); /* stable slug, never NULL */
 
 typedef struct {
     store_status code;
-    int sqlite_rc;      /* extended SQLite result code, 0 if none */
-    char message[256];  /* sqlite3_errmsg or our own detail; one line */
+    int sqlite_rc;     /* extended SQLite result code, 0 if none */
+    char message[256]; /* sqlite3_errmsg or our own detail; one line */
 } store_error;
 
 /* Job states after GA4GH TES. The numeric values are not stored (the column holds the name). */
-#define STORE_JOB_STATE_TABLE(X)                                                                 \
-    X(STORE_JOB_QUEUED, "QUEUED")                                                                \
-    X(STORE_JOB_RUNNING, "RUNNING")                                                              \
-    X(STORE_JOB_COMPLETE, "COMPLETE")                                                            \
-    X(STORE_JOB_NUMERICAL_ERROR, "NUMERICAL_ERROR")                                              \
-    X(STORE_JOB_SYSTEM_ERROR, "SYSTEM_ERROR")                                                    \
+#define STORE_JOB_STATE_TABLE(X)                                                                   \
+    X(STORE_JOB_QUEUED, "QUEUED")                                                                  \
+    X(STORE_JOB_RUNNING, "RUNNING")                                                                \
+    X(STORE_JOB_COMPLETE, "COMPLETE")                                                              \
+    X(STORE_JOB_NUMERICAL_ERROR, "NUMERICAL_ERROR")                                                \
+    X(STORE_JOB_SYSTEM_ERROR, "SYSTEM_ERROR")                                                      \
     X(STORE_JOB_CANCELED, "CANCELED")
 
 typedef enum {
@@ -109,13 +109,13 @@ typedef struct {
     int64_t id;
     char key[65];
     store_job_state state;
-    char *scene;          /* canonical scene text to run */
+    char *scene; /* canonical scene text to run */
     char *lineage;
     char *progress;       /* JSON text or NULL */
     int cancel_requested; /* a cancel arrived while RUNNING */
     int attempts;         /* times the job was claimed (restarts count) */
     int64_t created, started, finished;
-    char *error_code;     /* stable slug or NULL */
+    char *error_code; /* stable slug or NULL */
     char *error_message;
     char *error_field;
 } store_job;
@@ -126,20 +126,20 @@ void store_job_fini(store_job *job);
  * waveform_format; on read, waveform is filled only when asked for. */
 typedef struct {
     char key[65];
-    char *scene;            /* canonical scene text */
+    char *scene; /* canonical scene text */
     int model_version;
     char *lineage;
-    char *status;           /* arch_status_name of how the run ended ("ok", "cvode", ...) */
-    char *error;            /* JSON error object text or NULL */
+    char *status;              /* arch_status_name of how the run ended ("ok", "cvode", ...) */
+    char *error;               /* JSON error object text or NULL */
     double S, rho, M, kappa_c; /* copied from the scene for queries (dimensionless) */
-    char *metrics;          /* JSON text or NULL */
-    char *cost;             /* JSON text or NULL */
-    char *waveform_format;  /* STORE_WAVEFORM_JSON */
+    char *metrics;             /* JSON text or NULL */
+    char *cost;                /* JSON text or NULL */
+    char *waveform_format;     /* STORE_WAVEFORM_JSON */
     unsigned char *waveform;
     size_t waveform_len;
-    double t_final;         /* simulated time reached (tau_d) */
-    char *final_state;      /* JSON array of the last state (continuation), or NULL */
-    char *extra;            /* JSON object of the result's other top-level members, or NULL */
+    double t_final;    /* simulated time reached (tau_d) */
+    char *final_state; /* JSON array of the last state (continuation), or NULL */
+    char *extra;       /* JSON object of the result's other top-level members, or NULL */
     int64_t created;
 } store_result;
 
@@ -149,9 +149,9 @@ void store_result_fini(store_result *res);
  * Lifecycle.
  * ------------------------------------------------------------------------------------------- */
 typedef struct {
-    const char *path;        /* database file; created if absent unless read_only */
-    int read_only;           /* open SQLITE_OPEN_READONLY; no migration (ESCHEMA if not current) */
-    int busy_timeout_ms;     /* wait this long for a lock; 0 = 5000 */
+    const char *path;    /* database file; created if absent unless read_only */
+    int read_only;       /* open SQLITE_OPEN_READONLY; no migration (ESCHEMA if not current) */
+    int busy_timeout_ms; /* wait this long for a lock; 0 = 5000 */
 } store_config;
 
 typedef struct store store;
@@ -228,7 +228,7 @@ typedef struct {
     double S, rho, M, kappa_c;
     const char *after_key;
     size_t limit;
-    int with_waveform;      /* for export */
+    int with_waveform; /* for export */
 } store_result_query;
 
 typedef int (*store_result_fn)(void *user, const store_result *res);
@@ -253,9 +253,9 @@ store_status store_get_stats(store *st, store_stats *stats, store_error *err);
 store_status store_queue_length(store *st, size_t *n, store_error *err);
 
 typedef struct {
-    size_t inserted;   /* keys new to this database */
-    size_t replaced;   /* keys whose non-"ok" row was replaced by an "ok" one */
-    size_t kept;       /* keys already here and kept */
+    size_t inserted; /* keys new to this database */
+    size_t replaced; /* keys whose non-"ok" row was replaced by an "ok" one */
+    size_t kept;     /* keys already here and kept */
 } store_merge_stats;
 
 /* Fold the results of another archsim database (path) into this one in one transaction:

@@ -5,9 +5,10 @@
  *   test_service PHASE ARCHSIMD_PATH OUT_DIR [OPENAPI_YAML]
  *
  * Phases (one ctest each, so they run in parallel): basic, dedupe, cancel, queue, restart,
- * kill9, malformed, auth, methods, dbcli (archsim db, path in $ARCHSIM_CLI); and contract, which runs after all of them (a ctest fixture)
- * and checks that every path, method and status in openapi.yaml was answered by the live
- * daemon in some phase. Each phase appends "METHOD TEMPLATE STATUS" lines to OUT_DIR/PHASE.seen.
+ * kill9, malformed, auth, methods, dbcli (archsim db, path in $ARCHSIM_CLI); and contract, which
+ * runs after all of them (a ctest fixture) and checks that every path, method and status in
+ * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
+ * STATUS" lines to OUT_DIR/PHASE.seen.
  *
  * Scenes are tiny (Q = 20, head_nf = 2, head_nq = 4) so that runs take a fraction of a second;
  * a "long" run is the same scene with a large t_end, always canceled or interrupted.
@@ -394,8 +395,9 @@ static void phase_basic(void)
     /* Submit and poll; then the cache answers 1.50 and 15e-1 for 1.5. */
     const char *s1 = "{\"params\":{\"S\":14.385,\"kappa_c\":1.5},\"numerics\":{\"Q\":20,"
                      "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":0.5}}";
-    const char *s2 = "{\"run\":{\"t_end\":0.50},\"numerics\":{\"head_nq\":4,\"Q\":20,\"head_nf\":2},"
-                     "\"params\":{\"kappa_c\":1.50,\"S\":14.3850}}";
+    const char *s2 =
+        "{\"run\":{\"t_end\":0.50},\"numerics\":{\"head_nq\":4,\"Q\":20,\"head_nf\":2},"
+        "\"params\":{\"kappa_c\":1.50,\"S\":14.3850}}";
     const char *s3 = "{\"params\":{\"S\":14385e-3,\"kappa_c\":15e-1},\"numerics\":{\"Q\":20,"
                      "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":5e-1}}";
     CHECK_INT_EQ(post_json(&d, "/v1/jobs", "/v1/jobs", s1, &r), 202);
@@ -431,7 +433,8 @@ static void phase_basic(void)
     CHECK(json_is_object(json_object_get(r.json, "cost")));
     CHECK(json_is_object(json_object_get(r.json, "metrics")));
     CHECK(json_is_string(json_object_get(json_object_get(r.json, "metrics"), "stop_reason")));
-    CHECK_NEAR(json_number_value(json_object_get(json_object_get(r.json, "params"), "S")), 14.385, 0);
+    CHECK_NEAR(json_number_value(json_object_get(json_object_get(r.json, "params"), "S")), 14.385,
+               0);
     resp_fini(&r);
     snprintf(path, sizeof path, "/v1/results/%s/waveform", key);
     CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", path, &r), 200);
@@ -517,7 +520,8 @@ static void phase_basic(void)
     CHECK_INT_EQ(get(&d, "/v1/jobs/{id}", "/v1/jobs/987654", &r), 404);
     CHECK_STR_EQ(err_field(&r), "id");
     resp_fini(&r);
-    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", "/v1/jobs/987654:cancel", NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(
+        http(&d, "POST", "/v1/jobs/{id}:cancel", "/v1/jobs/987654:cancel", NULL, NULL, 0, &r), 0);
     CHECK_INT_EQ(r.status, 404);
     resp_fini(&r);
     snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", id);
@@ -544,7 +548,8 @@ static void phase_basic(void)
         CHECK_INT_EQ(r.status, 413);
         CHECK_STR_EQ(err_field(&r), "body");
         resp_fini(&r);
-        const char *chunked[] = {"Content-Type: application/json", "Transfer-Encoding: chunked", NULL};
+        const char *chunked[] = {"Content-Type: application/json", "Transfer-Encoding: chunked",
+                                 NULL};
         CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", chunked, huge, (long)big, &r), 0);
         CHECK_INT_EQ(r.status, 413);
         resp_fini(&r);
@@ -651,7 +656,8 @@ static void phase_cancel(void)
     fprintf(stderr, "cancel latency: %.3f s\n", latency);
     CHECK(latency < 1.0);
     json_t *job = job_json(&d, ida);
-    CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(job, "error"), "code")), "canceled");
+    CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(job, "error"), "code")),
+                 "canceled");
     json_decref(job);
     CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
     CHECK_INT_EQ(r.status, 409);
@@ -788,8 +794,8 @@ typedef struct {
     const char *method;
     const char *tmpl;
     const char *path;
-    const char *ctype;   /* NULL = none sent */
-    const char *body;    /* NULL = none */
+    const char *ctype; /* NULL = none sent */
+    const char *body;  /* NULL = none */
     long status;
     const char *field;
 } bad_case;
@@ -819,7 +825,8 @@ static void phase_malformed(void)
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":20.5}}", 400, "numerics.Q"},
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":\"20\"}}", 400, "numerics.Q"},
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"effects\":{\"head\":3}}", 400, "effects.head"},
-        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"effects\":{\"head\":\"cube\"}}", 400, "effects.head"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"effects\":{\"head\":\"cube\"}}", 400,
+         "effects.head"},
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":[1,2]}", 400, "params"},
         /* NaN and infinities. */
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":NaN}}", 400, "body"},
@@ -838,7 +845,8 @@ static void phase_malformed(void)
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"params\":{\"S\":14,\"S\":15}}", 400, "body"},
         /* Huge discretisation. */
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":100000}}", 400, "numerics.Q"},
-        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"head_nf\":1000}}", 400, "numerics.head_nf"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"head_nf\":1000}}", 400,
+         "numerics.head_nf"},
         /* Invalid UTF-8. */
         {"POST", "/v1/jobs", "/v1/jobs", J, nbsp, 400, "body"},
         {"POST", "/v1/jobs", "/v1/jobs", J, badkey, 400, "body"},
@@ -876,12 +884,14 @@ static void phase_malformed(void)
         {"GET", "/v1/version", "/v1/version?format=xml", NULL, NULL, 400, "format"},
         {"GET", "/metrics", "/metrics?name[]=x", NULL, NULL, 400, "name[]"},
         {"GET", "/v1/results/{key}/waveform",
-         "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/waveform?fmt=csv",
+         "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/"
+         "waveform?fmt=csv",
          NULL, NULL, 400, "fmt"},
         /* Unknown paths. */
         {"GET", NULL, "/v2/jobs", NULL, NULL, 404, "path"},
-        {"GET", NULL, "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/x",
-         NULL, NULL, 404, "path"},
+        {"GET", NULL,
+         "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/x", NULL,
+         NULL, 404, "path"},
         {"GET", NULL, "/v1/jobs/1/extra", NULL, NULL, 404, "path"},
     };
     size_t n = sizeof cases / sizeof cases[0];
@@ -943,7 +953,8 @@ static void phase_auth(void)
         {"GET", "/v1/results/{key}/waveform", pw},
         {"GET", "/v1/results/{key}/plots/{name}.svg", pp},
     };
-    const char *wrong[] = {"Authorization: Bearer not-the-token-at-all", "Content-Type: application/json", NULL};
+    const char *wrong[] = {"Authorization: Bearer not-the-token-at-all",
+                           "Content-Type: application/json", NULL};
     const char *right[] = {"Authorization: Bearer s3cr3t-t0ken-7f2a9c41", NULL};
     for (size_t i = 0; i < sizeof ops / sizeof ops[0]; ++i) {
         resp r;
@@ -978,11 +989,16 @@ static void phase_methods(void)
     struct {
         const char *method, *path, *allow;
     } cases[] = {
-        {"DELETE", "/v1/health", "GET, HEAD"},     {"POST", "/v1/version", "GET, HEAD"},
-        {"PUT", "/metrics", "GET, HEAD"},          {"DELETE", "/v1/jobs", "GET, HEAD, POST"},
-        {"DELETE", "/v1/jobs/1", "GET, HEAD"},     {"GET", "/v1/jobs/1:cancel", "POST"},
-        {"POST", "/v1/results", "GET, HEAD"},      {"DELETE", pk, "GET, HEAD"},
-        {"PATCH", pw, "GET, HEAD"},                {"POST", pp, "GET, HEAD"},
+        {"DELETE", "/v1/health", "GET, HEAD"},
+        {"POST", "/v1/version", "GET, HEAD"},
+        {"PUT", "/metrics", "GET, HEAD"},
+        {"DELETE", "/v1/jobs", "GET, HEAD, POST"},
+        {"DELETE", "/v1/jobs/1", "GET, HEAD"},
+        {"GET", "/v1/jobs/1:cancel", "POST"},
+        {"POST", "/v1/results", "GET, HEAD"},
+        {"DELETE", pk, "GET, HEAD"},
+        {"PATCH", pw, "GET, HEAD"},
+        {"POST", pp, "GET, HEAD"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         resp r;
@@ -1070,7 +1086,10 @@ static void phase_dbcli(void)
     while (f && getline(&line, &cap, f) > 0) {
         json_t *o = json_loads(line, 0, NULL);
         CHECK(json_is_object(json_object_get(o, "samples")));
-        CHECK_INT_EQ(strlen(json_string_value(json_object_get(o, "key")) ? json_string_value(json_object_get(o, "key")) : ""), 64);
+        CHECK_INT_EQ(strlen(json_string_value(json_object_get(o, "key"))
+                                ? json_string_value(json_object_get(o, "key"))
+                                : ""),
+                     64);
         json_decref(o);
         ++lines;
     }
@@ -1109,8 +1128,8 @@ static int seen_has(char **lines, size_t n, const char *want)
 
 static void phase_contract(const char *yaml_path)
 {
-    static const char *const phases[] = {"basic", "dedupe", "cancel", "queue", "restart",
-                                         "kill9", "malformed", "auth", "methods", "dbcli"};
+    static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
+                                         "kill9", "malformed", "auth",   "methods", "dbcli"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -1196,7 +1215,8 @@ static void phase_contract(const char *yaml_path)
             char line[512], cur[320] = "";
             char want_path[300], want_method[16], want_status[16];
             snprintf(want_path, sizeof want_path, "  %s:", tmpl);
-            snprintf(want_method, sizeof want_method, "    %s:", strcmp(method, "GET") == 0 ? "get" : "post");
+            snprintf(want_method, sizeof want_method,
+                     "    %s:", strcmp(method, "GET") == 0 ? "get" : "post");
             snprintf(want_status, sizeof want_status, "        '%d':", status);
             int in_path = 0, in_method = 0;
             while (!found && fgets(line, sizeof line, y)) {
@@ -1250,9 +1270,9 @@ int main(int argc, char **argv)
         const char *name;
         void (*fn)(void);
     } table[] = {
-        {"basic", phase_basic},     {"dedupe", phase_dedupe}, {"cancel", phase_cancel},
-        {"queue", phase_queue},     {"restart", phase_restart}, {"kill9", phase_kill9},
-        {"malformed", phase_malformed}, {"auth", phase_auth}, {"methods", phase_methods},
+        {"basic", phase_basic},         {"dedupe", phase_dedupe},   {"cancel", phase_cancel},
+        {"queue", phase_queue},         {"restart", phase_restart}, {"kill9", phase_kill9},
+        {"malformed", phase_malformed}, {"auth", phase_auth},       {"methods", phase_methods},
         {"dbcli", phase_dbcli},
     };
     int found = 0;

@@ -194,7 +194,8 @@ static void test_job_lifecycle(void)
     int64_t id2 = job.id;
     store_job_fini(&job);
     /* Queue bound: two QUEUED, a third new key is refused; a duplicate still answered. */
-    CHECK_INT_EQ(store_job_submit(st, k3, "{\"a\":3}", "parabola", 2, &oc, &job, &err), STORE_EFULL);
+    CHECK_INT_EQ(store_job_submit(st, k3, "{\"a\":3}", "parabola", 2, &oc, &job, &err),
+                 STORE_EFULL);
     CHECK_STR_EQ(store_status_name(err.code), "queue_full");
     CHECK_INT_EQ(store_job_submit(st, k2, "{\"a\":2}", "parabola", 2, &oc, &job, &err), STORE_OK);
     CHECK_INT_EQ(oc, STORE_SUBMIT_DUPLICATE);
@@ -220,8 +221,8 @@ static void test_job_lifecycle(void)
     store_job_fini(&job);
     CHECK_INT_EQ(store_job_progress(st, id1, "{\"t\":0.25}", &cancel, &err), STORE_OK);
     CHECK_INT_EQ(cancel, 1);
-    CHECK_INT_EQ(store_job_finish(st, id1, STORE_JOB_CANCELED, NULL, "canceled", "canceled by request",
-                                  NULL, &err),
+    CHECK_INT_EQ(store_job_finish(st, id1, STORE_JOB_CANCELED, NULL, "canceled",
+                                  "canceled by request", NULL, &err),
                  STORE_OK);
     CHECK_INT_EQ(store_job_cancel(st, id1, &job, &err), STORE_ECONFLICT);
     CHECK(strstr(err.message, "CANCELED") != NULL);
@@ -247,8 +248,10 @@ static void test_job_lifecycle(void)
     CHECK_INT_EQ(job.id, id3);
     store_job_fini(&job);
     store_result r = sample_result(k1, "ok", 14.385);
-    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_RUNNING, &r, NULL, NULL, NULL, &err), STORE_EINVAL);
-    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_COMPLETE, &r, NULL, NULL, NULL, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_RUNNING, &r, NULL, NULL, NULL, &err),
+                 STORE_EINVAL);
+    CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_COMPLETE, &r, NULL, NULL, NULL, &err),
+                 STORE_OK);
     CHECK_INT_EQ(store_job_finish(st, id3, STORE_JOB_COMPLETE, &r, NULL, NULL, NULL, &err),
                  STORE_ENOTFOUND);
     CHECK_INT_EQ(store_job_get(st, id3, &job, &err), STORE_OK);
@@ -307,7 +310,8 @@ static void test_job_lifecycle(void)
     CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
     int64_t id5 = job.id;
     store_job_fini(&job);
-    CHECK_INT_EQ(store_job_finish(st, id5, STORE_JOB_QUEUED, NULL, NULL, NULL, NULL, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_finish(st, id5, STORE_JOB_QUEUED, NULL, NULL, NULL, NULL, &err),
+                 STORE_OK);
     CHECK_INT_EQ(store_job_get(st, id5, &job, &err), STORE_OK);
     CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
     store_job_fini(&job);
@@ -403,9 +407,11 @@ static void test_lists(void)
     CHECK_INT_EQ(seen, 4);
     CHECK(l.ids[0] > cursor);
     l.n = 0;
-    CHECK_INT_EQ(store_job_list(st, STORE_JOB_RUNNING, 0, 100, collect_job, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_list(st, STORE_JOB_RUNNING, 0, 100, collect_job, &l, &seen, &err),
+                 STORE_OK);
     CHECK_INT_EQ(seen, 1);
-    CHECK_INT_EQ(store_job_list(st, STORE_JOB_QUEUED, 0, 100, collect_job, &l, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_list(st, STORE_JOB_QUEUED, 0, 100, collect_job, &l, &seen, &err),
+                 STORE_OK);
     CHECK_INT_EQ(seen, 6);
     CHECK_INT_EQ(store_job_list(st, -1, 0, 100, stop_at_once, NULL, &seen, &err), STORE_OK);
     CHECK_INT_EQ(seen, 1);
