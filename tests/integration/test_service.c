@@ -32,6 +32,7 @@
 #include "store.h"
 
 static const char *archsimd_path;
+static int use_cli_serve; /* daemon_start runs `$ARCHSIM_CLI serve` instead of archsimd */
 static const char *out_dir;
 static char tmp_dir[256];
 static FILE *seen_file;
@@ -74,7 +75,14 @@ static int daemon_start(daemon_t *d, const char *db_name, const char *const *ext
     unlink(port_file);
     const char *argv[32];
     int n = 0;
-    argv[n++] = archsimd_path;
+    const char *binary = archsimd_path;
+    if (use_cli_serve) { /* `archsim serve`, the same daemon under the CLI */
+        binary = getenv("ARCHSIM_CLI");
+        argv[n++] = binary;
+        argv[n++] = "serve";
+    } else {
+        argv[n++] = binary;
+    }
     argv[n++] = "--listen";
     argv[n++] = "127.0.0.1:0";
     argv[n++] = "--db";
@@ -91,7 +99,7 @@ static int daemon_start(daemon_t *d, const char *db_name, const char *const *ext
     if (pid == 0) {
         FILE *lf = freopen(d->log, "a", stderr);
         (void)lf;
-        execv(archsimd_path, (char *const *)argv);
+        execv(binary, (char *const *)argv);
         _exit(127);
     }
     d->pid = pid;
@@ -913,6 +921,7 @@ static void phase_malformed(void)
         CHECK_STR_EQ(err_field(&r), c->field);
         CHECK(err_code(&r) != NULL);
         resp_fini(&r);
+        check_healthy(&d);
     }
     check_healthy(&d);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
@@ -1105,8 +1114,12 @@ static void phase_dbcli(void)
     CHECK(run_cli(args) != 0);
     snprintf(args, sizeof args, "db --db '%s' frobnicate 2>/dev/null", a.db);
     CHECK_INT_EQ(run_cli(args), 2);
-    /* The merged database serves the other task's result as a cache hit. */
-    if (daemon_start(&a, "lab.db", NULL) != 0) {
+    /* The merged database serves the other task's result as a cache hit (through the
+     * `archsim serve` alias this time). */
+    use_cli_serve = 1;
+    int started = daemon_start(&a, "lab.db", NULL);
+    use_cli_serve = 0;
+    if (started != 0) {
         CHECK(0);
         return;
     }
