@@ -134,7 +134,8 @@ static int db_export(store *st, int argc, char **argv)
     export_ctx ctx = {.out = &out, .with_waveform = with_waveform};
     /* Page through by key so that memory stays bounded by one page of rows. */
     char cursor[65] = "";
-    store_result_query q = {.limit = 256, .with_waveform = with_waveform};
+    /* A page of rows with samples can be megabytes each: keep those pages short. */
+    store_result_query q = {.limit = with_waveform ? 8 : 256, .with_waveform = with_waveform};
     for (;;) {
         size_t n = 0;
         store_error err;
