@@ -143,6 +143,8 @@ typedef struct {
     /* Stop rules (model.md 4.2; docs/metrics.md): the run ends when the beat is periodic, when
      * the swimmer has come to rest (no beat), after max_beats beats, or at t_end. */
     int stop_when_periodic;   /* bool */
+    int stop_on_contact;      /* bool: end with ARCH_ECONTACT when the flagellum crosses itself or
+                                 enters the head */
     size_t stable_beats;      /* N_b beats that must repeat */
     double period_tol;        /* relative period change allowed between consecutive beats */
     double periodicity_tol;   /* body-frame shape residual at equal phase (rad) */

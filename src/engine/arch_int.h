@@ -98,6 +98,7 @@ typedef struct {
     double rep_w;          /* head repulsion weight per quadrature point */
     double head_reach;     /* max semi-axis, for the head repulsion early-out */
     double head_centre[2]; /* body-frame head centre */
+    double head_a1, head_a2; /* in-plane semi-axes */
     double *E;             /* [Q+1] stiffness at joints 1..Q+1 */
     double *wI;            /* [(Q-1) x P] I_j = sum_p wI[(j-2) + p] m_p (column-major) */
     /* head constants (body frame) */
@@ -140,6 +141,11 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj);
 /* Initial state z0[nz] for the scene (model.md 0 D9). */
 arch_status arch_model_initial_state(const arch_model *mo, const arch_scene *sc, double *z0,
                                      arch_error *err);
+/* Self-contact check on lab-frame joint positions x, y (Q+1, from arch_model_positions) of state
+ * z: two segments at least two apart that cross, or a joint beyond the repulsion window inside
+ * the head's outline in the beat plane. Returns 1 and a description in msg, else 0. */
+int arch_model_contact(const arch_model *mo, const double *z, const double *x, const double *y,
+                       char *msg, size_t len);
 /* Joint positions in the lab frame from a state. x, y have Q+1 entries. */
 void arch_model_positions(const arch_model *mo, const double *z, double *x, double *y);
 /* Reciprocal 1-norm condition estimate (dgecon) of the last factorised reduced system. */

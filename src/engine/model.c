@@ -91,6 +91,8 @@ static arch_status build_head(arch_model *mo, const arch_scene *sc, arch_error *
     mo->head_centre[0] = centre[0];
     mo->head_centre[1] = 0.0;
     mo->head_reach = fmax(axes[0], fmax(axes[1], axes[2]));
+    mo->head_a1 = axes[0];
+    mo->head_a2 = axes[1];
     mo->rep_w = sc->params.rep_head_weight == ARCH_REP_HEAD_AREA ? mo->head.area / (double)mo->head.nq
                                                                  : 1.0;
     int ok = 1;
@@ -615,6 +617,44 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
             const double kap = j <= Q ? (z[2 + j - 1] - z[2 + j - 2]) / ds : 0.0;
             const double sg = sgn(m);
             COL(J, ldj, 2 + Q + p, 2 + Q + p) = (mo->kappa_c - sg * kap) > 0.0 ? -1.0 : 0.0;
+        }
+    }
+    return 0;
+}
+
+/* Orientation of c relative to the directed line a -> b: > 0 left, < 0 right. */
+static double orient(double ax, double ay, double bx, double by, double cx, double cy)
+{
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+}
+
+int arch_model_contact(const arch_model *mo, const double *z, const double *x, const double *y,
+                       char *msg, size_t len)
+{
+    const size_t Q = mo->Q;
+    for (size_t i = 0; i < Q; ++i) {
+        for (size_t j = i + 2; j < Q; ++j) {
+            /* segments i: (x_i, x_{i+1}) and j: (x_j, x_{j+1}) cross properly */
+            const double o1 = orient(x[i], y[i], x[i + 1], y[i + 1], x[j], y[j]);
+            const double o2 = orient(x[i], y[i], x[i + 1], y[i + 1], x[j + 1], y[j + 1]);
+            const double o3 = orient(x[j], y[j], x[j + 1], y[j + 1], x[i], y[i]);
+            const double o4 = orient(x[j], y[j], x[j + 1], y[j + 1], x[i + 1], y[i + 1]);
+            if (o1 * o2 < 0.0 && o3 * o4 < 0.0) {
+                snprintf(msg, len, "flagellum segments %zu and %zu cross (s = %.3f and %.3f)", i + 1,
+                         j + 1, ((double)i + 0.5) / (double)Q, ((double)j + 0.5) / (double)Q);
+                return 1;
+            }
+        }
+    }
+    if (mo->has_head) {
+        const double c = cos(z[2]), s = sin(z[2]);
+        for (size_t j = mo->rep_excl + 1; j <= Q; ++j) {
+            const double dx = x[j] - x[0], dy = y[j] - y[0];
+            const double u = c * dx + s * dy + mo->head_a1, v = -s * dx + c * dy;
+            if ((u * u) / (mo->head_a1 * mo->head_a1) + (v * v) / (mo->head_a2 * mo->head_a2) < 1.0) {
+                snprintf(msg, len, "the flagellum enters the head at s = %.3f", (double)j / (double)Q);
+                return 1;
+            }
         }
     }
     return 0;

@@ -125,6 +125,9 @@ static const arch_field fields[] = {
     BOOL("run.stop_when_periodic", run.stop_when_periodic, 1,
          "End the run as soon as the beat is a limit cycle to the tolerances below (or the "
          "swimmer is at rest, or max_beats is reached)."),
+    BOOL("run.stop_on_contact", run.stop_on_contact, 1,
+         "End the run (status self_contact) when two flagellum segments cross or the flagellum "
+         "enters the head, checked after every step."),
     COUNT("run.stable_beats", run.stable_beats, 3, 2, 16, "beats",
           "Consecutive beats that must repeat; the metrics average over them."),
     REAL("run.period_tol", run.period_tol, 1e-2, 0.0, 1.0, 1, "dimensionless",

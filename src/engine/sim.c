@@ -351,6 +351,15 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             e->t = t;
             break;
         }
+        if (ro->stop_on_contact) {
+            char msg[200];
+            arch_model_positions(&sim->model, z, sim->xbuf, sim->ybuf);
+            if (arch_model_contact(&sim->model, z, sim->xbuf, sim->ybuf, msg, sizeof msg)) {
+                rc = set_err(e, ARCH_ECONTACT, 0, msg);
+                e->t = t;
+                break;
+            }
+        }
         /* Samples passed by this step, from CVODE's interpolant. */
         while (next < nout && (double)next * ro->output_dt <= t * (1.0 + 1e-13)) {
             const double tout = (double)next * ro->output_dt;

@@ -117,6 +117,30 @@ int main(void)
     arch_result_fini(&res);
     arch_scene_fini(&sc);
 
+    /* Self-contact: a user shape that winds 1.2 times round a circle crosses itself; with the
+     * repulsion off the run must end with self_contact after its first step. */
+    quick_scene(&sc);
+    sc.effects.repulsion = ARCH_REPULSION_OFF;
+    sc.effects.active = ARCH_ACTIVE_PASSIVE;
+    sc.run.initial = ARCH_INITIAL_USER;
+    sc.initial.n_theta = 20;
+    sc.initial.theta = malloc(20 * sizeof(double));
+    for (size_t k = 0; k < 20; ++k)
+        sc.initial.theta[k] = 2.0 * ARCH_PI * 1.2 * ((double)k + 0.5) / 20.0;
+    arch_result_init(&res);
+    CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_ECONTACT);
+    check_partial(&res, ARCH_ECONTACT, "self-contact");
+    CHECK(strstr(res.error.message, "cross") != NULL);
+    arch_result_fini(&res);
+    /* The same shape with the contact check off runs on. */
+    sc.run.stop_on_contact = 0;
+    sc.run.t_end = 0.01;
+    sc.run.output_dt = 0.005;
+    arch_result_init(&res);
+    CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_OK);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+
     /* Non-finite state and singular systems at the model level. */
     {
         quick_scene(&sc);
