@@ -2,8 +2,8 @@
  * load_get.c — load check of archsimd's cached-result GETs: many concurrent keep-alive clients
  * on loopback, bounded in count and time; prints requests/s and latency percentiles.
  *
- *   load_get ARCHSIMD [--clients N] [--seconds S] [--path result|waveform|csv|health]
- *            [--http-threads N]
+ *   load_get [ARCHSIMD] [--clients N] [--seconds S] [--path result|waveform|csv|health]
+ *            [--http-threads N]       (ARCHSIMD defaults to ../src/server/archsimd of this build)
  *   load_get --url http://127.0.0.1:8080 --key KEY [...]   against a running daemon
  *
  * Without --url it starts ARCHSIMD on port 0 against a temporary database, submits one tiny
@@ -25,6 +25,7 @@
 #define MAX_CLIENTS 512
 #define MAX_SAMPLES_PER_CLIENT 2000000
 
+/* Defaults: 32 clients for 10 s on GET /v1/results/{key}. */
 static double now_s(void)
 {
     struct timespec ts;
@@ -192,6 +193,22 @@ int main(int argc, char **argv)
                     "usage: load_get ARCHSIMD|--url URL --key KEY [--clients N] "
                     "[--seconds S] [--path result|waveform|csv|health] [--http-threads N]\n");
             return 2;
+        }
+    }
+    char self_daemon[4096];
+    if (!archsimd && !url) {
+        /* Default: the archsimd of the same build tree (bench/../src/server/archsimd). */
+        char exe[4000];
+        ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+        if (n > 0) {
+            exe[n] = '\0';
+            char *slash = strrchr(exe, '/');
+            if (slash) {
+                *slash = '\0';
+                snprintf(self_daemon, sizeof self_daemon, "%s/../src/server/archsimd", exe);
+                if (access(self_daemon, X_OK) == 0)
+                    archsimd = self_daemon;
+            }
         }
     }
     if (clients < 1 || clients > MAX_CLIENTS || !(seconds > 0 && seconds <= 600) ||
