@@ -983,8 +983,65 @@ static void phase_auth(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* Run archsimd with args (NULL-terminated) to completion; returns its exit status. */
+static int run_archsimd(const char *const *args)
+{
+    const char *argv[16];
+    int n = 0;
+    argv[n++] = archsimd_path;
+    for (int i = 0; args[i] && n < 15; ++i)
+        argv[n++] = args[i];
+    argv[n] = NULL;
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        if (!freopen("/dev/null", "w", stderr) || !freopen("/dev/null", "w", stdout))
+            _exit(126);
+        execv(archsimd_path, (char *const *)argv);
+        _exit(127);
+    }
+    int st = 0;
+    if (pid < 0 || waitpid(pid, &st, 0) != pid)
+        return -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+static void check_flags(void)
+{
+    char short_token[300], db[300];
+    snprintf(short_token, sizeof short_token, "%s/short_token", tmp_dir);
+    snprintf(db, sizeof db, "%s/flags.db", tmp_dir);
+    FILE *f = fopen(short_token, "w");
+    if (f) {
+        fputs("abc\n", f);
+        fclose(f);
+    }
+    const char *help[] = {"--help", NULL};
+    CHECK_INT_EQ(run_archsimd(help), 0);
+    const char *bad[][5] = {
+        {"--workers", "0", NULL},
+        {"--workers", "many", NULL},
+        {"--queue-max", "-3", NULL},
+        {"--listen", "127.0.0.1", NULL},
+        {"--listen", "127.0.0.1:70000", NULL},
+        {"--bogus", NULL},
+        {"--db", NULL},
+        {"--token-file", "/nonexistent/token", NULL},
+        {"--token-file", short_token, NULL},
+        {"--listen", "not-an-ip:0", "--db", db, NULL},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        int st = run_archsimd(bad[i]);
+        if (st == 0)
+            fprintf(stderr, "flags case %zu (%s %s) started\n", i, bad[i][0],
+                    bad[i][1] ? bad[i][1] : "");
+        CHECK(st != 0);
+    }
+}
+
 static void phase_methods(void)
 {
+    check_flags();
     daemon_t d;
     if (daemon_start(&d, "methods.db", NULL) != 0) {
         CHECK(0);
