@@ -306,6 +306,7 @@ paths:
       tags: [results]
       summary: One result (scene, metrics, cost)
       parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/ResultKey'
       responses:
         '200':
@@ -317,6 +318,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Result'
+        '304':
+          description: Not modified; the client's copy (its ETag) is current.
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -336,6 +339,7 @@ paths:
         tangent angle of segment `j` (empty at `j = Q`) and `kappa`, `m` at interior joints
         (empty at the ends).
       parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/ResultKey'
       responses:
         '200':
@@ -350,6 +354,8 @@ paths:
             text/csv:
               schema:
                 type: string
+        '304':
+          description: Not modified; the client's copy (its ETag) is current.
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -375,6 +381,7 @@ paths:
         the final flagellum, Fig. 1d), `limit_cycle` (m against kappa over the final beat,
         Fig. 1c) and `kymograph` (kappa over s and t). Any other name is `404` (field `name`).
       parameters:
+        - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/ResultKey'
         - name: name
           in: path
@@ -385,10 +392,15 @@ paths:
       responses:
         '200':
           description: The picture.
+          headers:
+            ETag:
+              $ref: '#/components/headers/ETag'
           content:
             image/svg+xml:
               schema:
                 type: string
+        '304':
+          description: Not modified; the client's copy (its ETag) is current.
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -405,7 +417,7 @@ components:
       description: The first line of the daemon's `--token-file`.
   headers:
     ETag:
-      description: The quoted cache key; a result never changes once stored with status ok.
+      description: For a result with status ok (which never changes), the quoted cache key with a suffix naming the representation; absent otherwise.
       schema:
         type: string
   parameters:
@@ -423,6 +435,12 @@ components:
       required: true
       schema:
         $ref: '#/components/schemas/Key'
+    IfNoneMatch:
+      name: If-None-Match
+      in: header
+      description: An ETag from an earlier answer; a result with status ok never changes.
+      schema:
+        type: string
     Limit:
       name: limit
       in: query

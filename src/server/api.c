@@ -510,9 +510,12 @@ static json_t *result_summary(const store_result *r)
                      "self", self, "waveform", wave);
 }
 
-/* Look a result up; fills reply on failure. Returns 0 if *res was filled. */
+/* Look a result up; fills reply on failure. Returns 0 if *res was filled, -1 if reply holds an
+ * error, 1 if reply is a 304 (the client's copy is current; *res released). A result with
+ * status "ok" never changes (store.h), so it gets a strong ETag: the key plus a suffix naming
+ * the representation (suffix "" for the result itself, "csv", "svg-waveform", ...). */
 static int fetch_result(const srv_request *req, const char *key, int with_waveform,
-                        store_result *res, srv_reply *reply)
+                        const char *suffix, store_result *res, srv_reply *reply)
 {
     store *st = srv_dbpool_borrow(req->ctx->db);
     store_error err;
@@ -526,7 +529,18 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
         reply_store_error(reply, &err);
         return -1;
     }
-    snprintf(reply->etag_buf, sizeof reply->etag_buf, "\"%s\"", key);
+    if (!res->status || strcmp(res->status, "ok") != 0)
+        return 0; /* may still be replaced by a successful run: no ETag */
+    snprintf(reply->etag_buf, sizeof reply->etag_buf, "\"%s%s%s\"", key, suffix[0] ? "-" : "",
+             suffix);
+    const char *inm =
+        MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH);
+    if (inm && (strstr(inm, reply->etag_buf) || strcmp(inm, "*") == 0)) {
+        store_result_fini(res);
+        reply->status = 304;
+        reply->content_type = NULL;
+        return 1;
+    }
     return 0;
 }
 
@@ -590,7 +604,7 @@ static void api_result_get(const srv_request *req, srv_reply *reply, const char 
     if (get_args(req, no_args, &q, reply) != 0)
         return;
     store_result r;
-    if (fetch_result(req, key, 0, &r, reply) != 0)
+    if (fetch_result(req, key, 0, "", &r, reply) != 0)
         return;
     json_t *o = result_summary(&r);
     if (o)
@@ -684,7 +698,7 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
         return;
     }
     store_result r;
-    if (fetch_result(req, key, 1, &r, reply) != 0)
+    if (fetch_result(req, key, 1, csv ? "csv" : "json", &r, reply) != 0)
         return;
     if (!r.waveform) {
         store_result_fini(&r);
@@ -731,8 +745,10 @@ static void api_plot(const srv_request *req, srv_reply *reply, const char *key, 
     char nm[40];
     memcpy(nm, name, name_len);
     nm[name_len] = '\0';
+    char suffix[48];
+    snprintf(suffix, sizeof suffix, "svg-%s", nm);
     store_result r;
-    if (fetch_result(req, key, 1, &r, reply) != 0)
+    if (fetch_result(req, key, 1, suffix, &r, reply) != 0)
         return;
     char *svg = NULL;
     size_t svg_len = 0;
@@ -746,17 +762,14 @@ static void api_plot(const srv_request *req, srv_reply *reply, const char *key, 
         reply->content_type = "image/svg+xml";
         return;
     case SRV_PLOT_UNKNOWN:
-        reply->etag_buf[0] = '\0';
         srv_reply_error(reply, SRV_E_NOT_FOUND, "name", "no plot '%s'; plots are %s", nm,
                         srv_plot_names());
         return;
     case SRV_PLOT_NO_DATA:
-        reply->etag_buf[0] = '\0';
         srv_reply_error(reply, SRV_E_NOT_FOUND, "name",
                         "result %s has no samples plot '%s' can use", key, nm);
         return;
     default:
-        reply->etag_buf[0] = '\0';
         srv_reply_error(reply, SRV_E_INTERNAL, NULL, "plot '%s' could not be drawn", nm);
         return;
     }

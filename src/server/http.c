@@ -90,6 +90,7 @@ void srv_reply_error(srv_reply *r, srv_error_code code, const char *field, const
     r->len = 0;
     r->status = error_status[code];
     r->content_type = "application/json";
+    r->etag_buf[0] = '\0'; /* an error is never a cacheable representation */
     if (text) {
         r->body = text;
         r->len = strlen(text);

@@ -168,6 +168,7 @@ typedef struct {
     char ctype[128];
     char retry_after[16];
     char allow[64];
+    char etag[128];
     json_t *json; /* parsed body if JSON */
     double seconds;
 } resp;
@@ -214,6 +215,7 @@ static size_t on_header(char *p, size_t size, size_t n, void *user)
     header_value(p, len, "Content-Type", r->ctype, sizeof r->ctype);
     header_value(p, len, "Retry-After", r->retry_after, sizeof r->retry_after);
     header_value(p, len, "Allow", r->allow, sizeof r->allow);
+    header_value(p, len, "ETag", r->etag, sizeof r->etag);
     return len;
 }
 
@@ -465,6 +467,32 @@ static void phase_basic(void)
     CHECK_INT_EQ(r.status, 406);
     CHECK_STR_EQ(err_field(&r), "Accept");
     resp_fini(&r);
+    /* Conditional GETs: an ok result never changes, so its ETag answers 304. */
+    {
+        char etag[128] = "", inm[160], rp[256];
+        const char *urls[3][2] = {{"/v1/results/{key}", ""},
+                                  {"/v1/results/{key}/waveform", "/waveform"},
+                                  {"/v1/results/{key}/plots/{name}.svg", "/plots/track.svg"}};
+        for (int u = 0; u < 3; ++u) {
+            snprintf(rp, sizeof rp, "/v1/results/%s%s", key, urls[u][1]);
+            CHECK_INT_EQ(http(&d, "GET", urls[u][0], rp, NULL, NULL, 0, &r), 0);
+            CHECK_INT_EQ(r.status, 200);
+            snprintf(etag, sizeof etag, "%s", r.etag);
+            CHECK(etag[0] == '"' && strstr(etag, key) != NULL);
+            resp_fini(&r);
+            snprintf(inm, sizeof inm, "If-None-Match: %s", etag);
+            const char *h[] = {inm, NULL};
+            CHECK_INT_EQ(http(&d, "GET", urls[u][0], rp, h, NULL, 0, &r), 0);
+            CHECK_INT_EQ(r.status, 304);
+            CHECK_INT_EQ(r.len, 0);
+            resp_fini(&r);
+        }
+        const char *csv_h[] = {"Accept: text/csv", NULL};
+        snprintf(rp, sizeof rp, "/v1/results/%s/waveform", key);
+        CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", rp, csv_h, NULL, 0, &r), 0);
+        CHECK(strstr(r.etag, "-csv") != NULL);
+        resp_fini(&r);
+    }
     static const char *const plot_names[] = {"waveform", "track", "limit_cycle", "kymograph"};
     for (size_t i = 0; i < 4; ++i) {
         snprintf(path, sizeof path, "/v1/results/%s/plots/%s.svg", key, plot_names[i]);
