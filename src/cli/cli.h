@@ -57,6 +57,8 @@ int cli_cmd_plot(int argc, char **argv);   /* cmd_plot.c */
 int cli_cmd_export(int argc, char **argv); /* cmd_plot.c */
 int cli_cmd_db(int argc, char **argv);     /* cmd_db.c */
 int cli_cmd_serve(int argc, char **argv);  /* cmd_serve.c */
+int cli_cmd_sweep(int argc, char **argv);  /* cmd_sweep.c */
+int cli_cmd_phase(int argc, char **argv);  /* cmd_phase.c */
 
 /* ---------------------------------------------------------------------------------------------
  * Helpers (cli_util.c).
@@ -111,6 +113,10 @@ int cli_scene_args_finish(cli_scene_args *a, const char *cmd);
  * on CLI_EXIT_OK (arch_scene_fini). Returns CLI_EXIT_OK, CLI_EXIT_USAGE (bad scene or --set,
  * message printed), CLI_EXIT_IO or CLI_EXIT_INTERNAL. */
 int cli_load_scene(const cli_scene_source *src, arch_scene *sc);
+
+/* Create directory dir (one level) unless it exists. Returns CLI_EXIT_OK or CLI_EXIT_IO (message
+ * printed). */
+int cli_make_dir(const char *dir);
 
 /* An output that appears whole or not at all: a file written as a temporary in the same
  * directory and renamed over path on commit, or stdout (path NULL or "-"). */

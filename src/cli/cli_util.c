@@ -226,6 +226,14 @@ done:
 /* ---------------------------------------------------------------------------------------------
  * Outputs.
  * ------------------------------------------------------------------------------------------- */
+int cli_make_dir(const char *dir)
+{
+    if (mkdir(dir, 0777) == 0 || errno == EEXIST)
+        return CLI_EXIT_OK;
+    cli_message("cannot create %s: %s", dir, strerror(errno));
+    return CLI_EXIT_IO;
+}
+
 int cli_output_open(cli_output *out, const char *path)
 {
     memset(out, 0, sizeof *out);

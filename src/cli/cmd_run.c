@@ -16,14 +16,18 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "plotout.h"
 
 #define BAR_WIDTH 30
 
 static const char usage[] =
-    "usage: archsim run [SCENE.json|-] [--defaults] [--out FILE] [--quiet] [--set path=value ...]\n"
+    "usage: archsim run [SCENE.json|-] [--defaults] [--out FILE] [--plot DIR] [--csv DIR]\n"
+    "                   [--quiet] [--set path=value ...]\n"
     "  Integrate SCENE (a file, or - / nothing for stdin; --defaults: the default scene) and\n"
     "  write the result JSON to stdout or, atomically, to FILE. --set overrides one scene field\n"
     "  (repeatable, applied in order): --set params.kappa_c=2.5 --set effects.head=none.\n"
+    "  --plot DIR / --csv DIR also write the SVG pictures / CSV tables of the run into DIR (as\n"
+    "  `archsim plot` / `archsim export` would from the saved result).\n"
     "  Exit codes: see `archsim help`.\n";
 
 /* Set by the SIGINT handler, read by the progress callback: the only process-wide state. */
@@ -84,7 +88,7 @@ static void report(const arch_result *res, int quiet)
 int cli_cmd_run(int argc, char **argv)
 {
     cli_scene_args args;
-    const char *out_path = NULL, *value;
+    const char *out_path = NULL, *plot_dir = NULL, *csv_dir = NULL, *value;
     int quiet = 0, rc = CLI_EXIT_OK;
     cli_scene_args_init(&args);
     for (int i = 1; i < argc; ++i) {
@@ -98,6 +102,14 @@ int cli_cmd_run(int argc, char **argv)
             if (m < 0)
                 return CLI_EXIT_USAGE;
             out_path = value;
+        } else if ((m = cli_option(argc, argv, &i, "--plot", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            plot_dir = value;
+        } else if ((m = cli_option(argc, argv, &i, "--csv", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            csv_dir = value;
         } else if ((m = cli_scene_arg(&args, "run", argc, argv, &i)) != 0) {
             if (m < 0)
                 return CLI_EXIT_USAGE;
@@ -142,8 +154,17 @@ int cli_cmd_run(int argc, char **argv)
         rc = CLI_EXIT_INTERNAL;
     }
     report(&res, quiet);
+    /* Pictures and tables from the run's own metrics; a failure to write them is an I/O error
+     * only when the run itself succeeded (its own exit code says more otherwise). */
+    int prc = CLI_EXIT_OK;
+    if (plot_dir && res.samples.n > 0)
+        prc = cli_write_plots(plot_dir, &res.samples, &res.metrics);
+    if (csv_dir && res.samples.n > 0 && prc == CLI_EXIT_OK)
+        prc = cli_write_tables(csv_dir, &res.samples, &res.metrics);
     if (rc == CLI_EXIT_OK)
         rc = cli_exit_code(res.status);
+    if (rc == CLI_EXIT_OK)
+        rc = prc;
 done:
     arch_result_fini(&res);
     arch_scene_fini(&sc);

@@ -35,14 +35,6 @@ int cli_analyse(const arch_result *res, const arch_beat_opts *opts, arch_metrics
     return CLI_EXIT_OK;
 }
 
-static int make_dir(const char *dir)
-{
-    if (mkdir(dir, 0777) == 0 || errno == EEXIST)
-        return CLI_EXIT_OK;
-    cli_message("cannot create %s: %s", dir, strerror(errno));
-    return CLI_EXIT_IO;
-}
-
 /* Write buf to dir/name atomically. */
 static int write_file(const char *dir, const char *name, const arch_buf *buf)
 {
@@ -74,7 +66,7 @@ int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *
                 {"track.svg", arch_svg_track},
                 {"limit_cycle.svg", arch_svg_limit_cycle},
                 {"kymograph.svg", arch_svg_kymograph}};
-    int rc = make_dir(dir);
+    int rc = cli_make_dir(dir);
     arch_buf buf;
     arch_buf_init(&buf);
     for (size_t k = 0; k < sizeof pics / sizeof pics[0] && rc == CLI_EXIT_OK; ++k) {
@@ -99,7 +91,7 @@ int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *
 
 int cli_write_tables(const char *dir, const arch_samples *s, const arch_metrics *m)
 {
-    int rc = make_dir(dir);
+    int rc = cli_make_dir(dir);
     arch_buf buf;
     arch_buf_init(&buf);
     for (int k = 0; k < 3 && rc == CLI_EXIT_OK; ++k) {

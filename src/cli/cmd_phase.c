@@ -1,0 +1,415 @@
+/*
+ * cmd_phase.c — `archsim phase TABLE.csv OUT.svg`: a sweep table (cmd_sweep.c) drawn as a phase
+ * map, one cell per (x, y) grid point, coloured by beat class, with vsl_per_beat printed in it.
+ *
+ * Defaults are the paper's Fig. 2b axes: x = params.kappa_c, y = params.M (increasing upwards).
+ * The table is read by header name, so any two grid columns can be drawn (--x COL --y COL); rows
+ * that share (x, y) — a sweep over a third axis — are an error, as one cell cannot show them.
+ * A point whose run did not end cleanly (status other than ok) keeps its class colour but gets a
+ * dashed outline and its status written under the velocity; a point without metrics is white.
+ * A stop other than `periodic` is written small in the cell, because a class read from a
+ * non-periodic record (t_end, wall_budget) is provisional.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+#define PHASE_CELL_W 92
+#define PHASE_CELL_H 58
+#define PHASE_LEFT 96
+#define PHASE_TOP 56
+#define PHASE_BOTTOM 64
+#define PHASE_LEGEND_W 170
+
+static const char usage[] =
+    "usage: archsim phase TABLE.csv OUT.svg [--x COLUMN] [--y COLUMN] [--title TEXT]\n"
+    "  Draw the table.csv of `archsim sweep` as a grid of cells: x = params.kappa_c and\n"
+    "  y = params.M by default, each cell coloured by beat_class with vsl_per_beat_L printed.\n";
+
+/* One parsed CSV: header and rows of malloc'ed cells. */
+typedef struct {
+    char **cells;   /* [n_cells] row-major, row 0 is the header */
+    size_t n_cells; /* n_rows * n_cols once parsed */
+    size_t n_rows, n_cols;
+} phase_csv;
+
+static void csv_fini(phase_csv *c)
+{
+    for (size_t k = 0; k < c->n_cells; ++k)
+        free(c->cells[k]);
+    free(c->cells);
+}
+
+/* Parse one CSV field starting at *p (RFC 4180 quoting); advances *p past its separator and
+ * sets *end_of_row when the field was the last of its line. NULL on ENOMEM. */
+static char *csv_field(const char **p, int *end_of_row)
+{
+    const char *s = *p;
+    size_t cap = 16, n = 0;
+    char *out = malloc(cap);
+    if (!out)
+        return NULL;
+    int quoted = *s == '"';
+    if (quoted)
+        ++s;
+    for (;; ++s) {
+        char ch = *s;
+        if (ch == '\0')
+            break;
+        if (quoted && ch == '"') {
+            if (s[1] != '"') {
+                quoted = 0;
+                continue;
+            }
+            ++s;
+        } else if (!quoted && (ch == ',' || ch == '\n' || ch == '\r')) {
+            break;
+        }
+        if (n + 2 > cap) {
+            char *grown = realloc(out, cap *= 2);
+            if (!grown) {
+                free(out);
+                return NULL;
+            }
+            out = grown;
+        }
+        out[n++] = ch;
+    }
+    out[n] = '\0';
+    if (*s == '\r')
+        ++s;
+    *end_of_row = *s != ',';
+    if (*s)
+        ++s;
+    *p = s;
+    return out;
+}
+
+/* Returns CLI_EXIT_OK, CLI_EXIT_USAGE (ragged or empty table; message printed) or
+ * CLI_EXIT_INTERNAL. c is always csv_fini-able. */
+static int csv_parse(const char *text, const char *name, phase_csv *c)
+{
+    size_t cap = 0, col = 0;
+    memset(c, 0, sizeof *c);
+    for (const char *p = text; *p;) {
+        int eor = 0;
+        char *v = csv_field(&p, &eor);
+        if (!v)
+            return CLI_EXIT_INTERNAL;
+        if (c->n_cells == cap) {
+            size_t ncap = cap ? 2 * cap : 1024;
+            char **grown = realloc(c->cells, ncap * sizeof *grown);
+            if (!grown) {
+                free(v);
+                return CLI_EXIT_INTERNAL;
+            }
+            c->cells = grown;
+            cap = ncap;
+        }
+        c->cells[c->n_cells++] = v;
+        ++col;
+        if (!eor)
+            continue;
+        if (c->n_rows == 0)
+            c->n_cols = col;
+        if (col != c->n_cols) {
+            cli_message("phase: %s: line %zu has %zu cells, the header %zu", name,
+                        c->n_rows + 1, col, c->n_cols);
+            return CLI_EXIT_USAGE;
+        }
+        c->n_rows++;
+        col = 0;
+    }
+    if (col != 0 || c->n_rows < 2) {
+        cli_message("phase: %s: empty or truncated table", name);
+        return CLI_EXIT_USAGE;
+    }
+    return CLI_EXIT_OK;
+}
+
+static const char *cell(const phase_csv *c, size_t row, int col)
+{
+    return col < 0 ? "" : c->cells[row * c->n_cols + (size_t)col];
+}
+
+static int column(const phase_csv *c, const char *name)
+{
+    for (size_t j = 0; j < c->n_cols; ++j)
+        if (strcmp(c->cells[j], name) == 0)
+            return (int)j;
+    return -1;
+}
+
+/* Distinct values of a column, in increasing numeric order (text order if not numbers). */
+typedef struct {
+    const char **v;
+    size_t n;
+} phase_axis;
+
+static int value_cmp(const void *a, const void *b)
+{
+    const char *x = *(const char *const *)a, *y = *(const char *const *)b;
+    char *ex, *ey;
+    double dx = strtod(x, &ex), dy = strtod(y, &ey);
+    if (*ex == '\0' && *ey == '\0' && ex != x && ey != y)
+        return (dx > dy) - (dx < dy);
+    return strcmp(x, y);
+}
+
+static int axis_collect(const phase_csv *c, int col, phase_axis *ax)
+{
+    ax->n = 0;
+    ax->v = malloc((c->n_rows ? c->n_rows : 1) * sizeof *ax->v);
+    if (!ax->v)
+        return -1;
+    for (size_t r = 1; r < c->n_rows; ++r) {
+        const char *s = cell(c, r, col);
+        size_t k = 0;
+        while (k < ax->n && strcmp(ax->v[k], s) != 0)
+            ++k;
+        if (k == ax->n)
+            ax->v[ax->n++] = s;
+    }
+    qsort(ax->v, ax->n, sizeof *ax->v, value_cmp);
+    return 0;
+}
+
+static size_t axis_find(const phase_axis *ax, const char *s)
+{
+    for (size_t k = 0; k < ax->n; ++k)
+        if (strcmp(ax->v[k], s) == 0)
+            return k;
+    return ax->n;
+}
+
+static void svg_escaped(FILE *fp, const char *s)
+{
+    for (; *s; ++s) {
+        if (*s == '<')
+            fputs("&lt;", fp);
+        else if (*s == '>')
+            fputs("&gt;", fp);
+        else if (*s == '&')
+            fputs("&amp;", fp);
+        else if (*s == '"')
+            fputs("&quot;", fp);
+        else
+            fputc(*s, fp);
+    }
+}
+
+static const struct {
+    const char *name, *fill;
+} class_colours[] = {{"none", "#c7c7c7"},
+                     {"penetrative", "#6baed6"},
+                     {"activated", "#74c476"},
+                     {"hyperactivated", "#fd8d3c"}};
+#define N_CLASS_COLOURS (sizeof class_colours / sizeof class_colours[0])
+
+static const char *class_fill(const char *cls)
+{
+    for (size_t k = 0; k < N_CLASS_COLOURS; ++k)
+        if (strcmp(cls, class_colours[k].name) == 0)
+            return class_colours[k].fill;
+    return "#ffffff";
+}
+
+/* The short name of a column for the axis label ("params.kappa_c" -> "kappa_c"). */
+static const char *short_name(const char *col)
+{
+    const char *dot = strrchr(col, '.');
+    return dot ? dot + 1 : col;
+}
+
+static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y,
+                      const int cols[4])
+{
+    const char *cls = cell(c, r, cols[0]), *vsl = cell(c, r, cols[1]);
+    const char *status = cell(c, r, cols[2]), *stop = cell(c, r, cols[3]);
+    int ok = strcmp(status, "ok") == 0;
+    fprintf(fp,
+            "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"%s\" stroke=\"#333\""
+            "%s/>\n",
+            x, y, PHASE_CELL_W, PHASE_CELL_H, class_fill(cls),
+            ok ? "" : " stroke-dasharray=\"4 3\" stroke-width=\"1.5\"");
+    double cx = x + PHASE_CELL_W / 2.0;
+    char num[32] = "";
+    char *end;
+    double v = strtod(vsl, &end);
+    if (vsl[0] && *end == '\0')
+        snprintf(num, sizeof num, "%.3f", v);
+    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"15\" text-anchor=\"middle\">", cx,
+            y + 24.0);
+    svg_escaped(fp, num[0] ? num : "—");
+    fputs("</text>\n", fp);
+    /* Second line: the class, then what makes the cell provisional. */
+    char note[96];
+    snprintf(note, sizeof note, "%s%s%s", cls[0] ? cls : status,
+             !ok && cls[0] ? " · " : (stop[0] && strcmp(stop, "periodic") ? " · " : ""),
+             !ok && cls[0] ? status : (strcmp(stop, "periodic") ? stop : ""));
+    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"10\" text-anchor=\"middle\">", cx,
+            y + 42.0);
+    svg_escaped(fp, note);
+    fputs("</text>\n", fp);
+}
+
+static int phase_svg(FILE *fp, const phase_csv *c, const char *xcol, const char *ycol,
+                     const char *title)
+{
+    int xc = column(c, xcol), yc = column(c, ycol);
+    int cols[4] = {column(c, "beat_class"), column(c, "vsl_per_beat_L"), column(c, "status"),
+                   column(c, "stop_reason")};
+    if (xc < 0 || yc < 0 || cols[0] < 0 || cols[1] < 0) {
+        cli_message("phase: the table needs columns %s, %s, beat_class and vsl_per_beat_L", xcol,
+                    ycol);
+        return CLI_EXIT_USAGE;
+    }
+    phase_axis ax = {0}, ay = {0};
+    size_t *owner = NULL;
+    int rc = CLI_EXIT_OK;
+    if (axis_collect(c, xc, &ax) || axis_collect(c, yc, &ay) ||
+        !(owner = calloc(ax.n * ay.n + 1, sizeof *owner))) {
+        cli_message("out of memory");
+        rc = CLI_EXIT_INTERNAL;
+        goto done;
+    }
+    for (size_t r = 1; r < c->n_rows && rc == CLI_EXIT_OK; ++r) {
+        size_t k = axis_find(&ay, cell(c, r, yc)) * ax.n + axis_find(&ax, cell(c, r, xc));
+        if (owner[k]) {
+            cli_message("phase: rows %zu and %zu share %s = %s, %s = %s (a third grid axis?)",
+                        owner[k], r, xcol, cell(c, r, xc), ycol, cell(c, r, yc));
+            rc = CLI_EXIT_USAGE;
+        }
+        owner[k] = r;
+    }
+    if (rc != CLI_EXIT_OK)
+        goto done;
+
+    int width = PHASE_LEFT + (int)ax.n * PHASE_CELL_W + PHASE_LEGEND_W;
+    int height = PHASE_TOP + (int)ay.n * PHASE_CELL_H + PHASE_BOTTOM;
+    fprintf(fp,
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"%d\" "
+            "height=\"%d\" viewBox=\"0 0 %d %d\" font-family=\"sans-serif\">\n"
+            "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
+            width, height, width, height);
+    fprintf(fp, "<text x=\"%d\" y=\"26\" font-size=\"15\">", PHASE_LEFT);
+    svg_escaped(fp, title);
+    fputs("</text>\n", fp);
+    for (size_t iy = 0; iy < ay.n; ++iy) {
+        double y = PHASE_TOP + (double)(ay.n - 1 - iy) * PHASE_CELL_H; /* y increases upwards */
+        fprintf(fp, "<text x=\"%d\" y=\"%.1f\" font-size=\"13\" text-anchor=\"end\">",
+                PHASE_LEFT - 8, y + PHASE_CELL_H / 2.0 + 4.0);
+        svg_escaped(fp, ay.v[iy]);
+        fputs("</text>\n", fp);
+        for (size_t ix = 0; ix < ax.n; ++ix) {
+            double x = PHASE_LEFT + (double)ix * PHASE_CELL_W;
+            size_t r = owner[iy * ax.n + ix];
+            if (r)
+                draw_cell(fp, c, r, x, y, cols);
+            else
+                fprintf(fp,
+                        "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "
+                        "stroke=\"#bbb\"/>\n",
+                        x, y, PHASE_CELL_W, PHASE_CELL_H);
+        }
+    }
+    double ybase = PHASE_TOP + (double)ay.n * PHASE_CELL_H;
+    for (size_t ix = 0; ix < ax.n; ++ix) {
+        fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"13\" text-anchor=\"middle\">",
+                PHASE_LEFT + (ix + 0.5) * PHASE_CELL_W, ybase + 18.0);
+        svg_escaped(fp, ax.v[ix]);
+        fputs("</text>\n", fp);
+    }
+    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"14\" text-anchor=\"middle\">",
+            PHASE_LEFT + ax.n * PHASE_CELL_W / 2.0, ybase + 44.0);
+    svg_escaped(fp, short_name(xcol));
+    fprintf(fp, "</text>\n<text x=\"18\" y=\"%.1f\" font-size=\"14\" text-anchor=\"middle\" "
+                "transform=\"rotate(-90 18 %.1f)\">",
+            PHASE_TOP + ay.n * PHASE_CELL_H / 2.0, PHASE_TOP + ay.n * PHASE_CELL_H / 2.0);
+    svg_escaped(fp, short_name(ycol));
+    fputs("</text>\n", fp);
+    double lx = PHASE_LEFT + ax.n * PHASE_CELL_W + 20.0;
+    for (size_t k = 0; k < N_CLASS_COLOURS; ++k) {
+        double ly = PHASE_TOP + 6.0 + 24.0 * (double)k;
+        fprintf(fp,
+                "<rect x=\"%.1f\" y=\"%.1f\" width=\"16\" height=\"16\" fill=\"%s\" "
+                "stroke=\"#333\"/>\n<text x=\"%.1f\" y=\"%.1f\" font-size=\"12\">%s</text>\n",
+                lx, ly, class_colours[k].fill, lx + 22.0, ly + 12.5, class_colours[k].name);
+    }
+    double ly = PHASE_TOP + 6.0 + 24.0 * N_CLASS_COLOURS + 10.0;
+    fprintf(fp,
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">number: vsl_per_beat (L)</text>\n"
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">small: class · stop if not</text>\n"
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">periodic; dashed: status</text>\n"
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">not ok</text>\n</svg>\n",
+            lx, ly, lx, ly + 15.0, lx, ly + 30.0, lx, ly + 45.0);
+done:
+    free(owner);
+    free(ax.v);
+    free(ay.v);
+    return rc;
+}
+
+int cli_cmd_phase(int argc, char **argv)
+{
+    const char *pos[2], *xcol = "params.kappa_c", *ycol = "params.M", *value;
+    const char *title = "Beat class and vsl_per_beat";
+    int npos = 0;
+    for (int i = 1; i < argc; ++i) {
+        int m;
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            fputs(usage, stdout);
+            return CLI_EXIT_OK;
+        } else if ((m = cli_option(argc, argv, &i, "--x", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            xcol = value;
+        } else if ((m = cli_option(argc, argv, &i, "--y", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            ycol = value;
+        } else if ((m = cli_option(argc, argv, &i, "--title", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            title = value;
+        } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
+            cli_message("phase: unknown option %s\n%s", argv[i], usage);
+            return CLI_EXIT_USAGE;
+        } else if (npos == 2) {
+            cli_message("phase: too many arguments\n%s", usage);
+            return CLI_EXIT_USAGE;
+        } else {
+            pos[npos++] = argv[i];
+        }
+    }
+    if (npos != 2) {
+        cli_message("phase: needs TABLE.csv and OUT.svg\n%s", usage);
+        return CLI_EXIT_USAGE;
+    }
+    char *text = NULL;
+    size_t len = 0;
+    int rc = cli_read_file(pos[0], &text, &len);
+    if (rc != CLI_EXIT_OK)
+        return rc;
+    phase_csv c;
+    rc = csv_parse(text, pos[0], &c);
+    if (rc == CLI_EXIT_INTERNAL)
+        cli_message("out of memory");
+    cli_output out;
+    if (rc == CLI_EXIT_OK && (rc = cli_output_open(&out, pos[1])) == CLI_EXIT_OK) {
+        rc = phase_svg(out.fp, &c, xcol, ycol, title);
+        if (rc == CLI_EXIT_OK)
+            rc = cli_output_commit(&out);
+        else
+            cli_output_abort(&out);
+    }
+    csv_fini(&c);
+    free(text);
+    return rc;
+}
