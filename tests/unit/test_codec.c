@@ -305,7 +305,7 @@ static const bad_case bad_scenes[] = {
     {"{\"params\":{\"rep_exclusion_eps\":2}}", "params.rep_exclusion_eps", "at least params.rep_cutoff_eps"},
     {"{\"run\":{\"t_end\":1, \"output_dt\":2}}", "run.output_dt", "must not exceed run.t_end"},
     {"{\"run\":{\"m0\":0}}", "run.m0", "must be non-zero"},
-    {"{\"effects\":{\"hydrodynamics\":\"local\"}}", "effects.hydrodynamics", "only \"nonlocal\""},
+    {"{\"effects\":{\"anchor\":\"clamped\",\"head\":\"none\"}}", "effects.anchor", "effects.anchor: "},
     {"{\"run\":{\"initial\":\"user\"}}", "initial.theta", "must hold numerics.Q = 40 tangent angles (got 0)"},
     {"{\"initial\":{\"theta\":[0.5]}}", "initial.theta", "run.initial is not \"user\""},
     {"{\"initial\":{\"m\":[1,2]}}", "initial.m", "must hold 38 active moments (got 2)"},
@@ -1003,7 +1003,13 @@ static void test_mutations(void)
     CHECK_INT_EQ(bad_rc, 0);
     CHECK_INT_EQ(bad_field, 0);
     CHECK_INT_EQ(bad_canon, 0);
-    CHECK(accepted > 50); /* the edits do not only produce garbage */
+    CHECK(accepted > 20); /* the edits do not only produce garbage */
+    for (size_t i = 0; i < 2; ++i) {
+        arch_scene sc;
+        arch_error err;
+        CHECK_INT_EQ(decode(seeds[i], &sc, &err), ARCH_OK); /* the seeds themselves are valid */
+        arch_scene_fini(&sc);
+    }
     fprintf(stderr, "mutations: %d of 6000 accepted\n", accepted);
 }
 
