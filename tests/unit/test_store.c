@@ -11,6 +11,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <sqlite3.h>
+
 #include "check.h"
 #include "store.h"
 
@@ -502,6 +504,47 @@ static void test_merge_and_maintenance(void)
     store_close(a);
 }
 
+/* A writer holding the lock past the busy timeout gives STORE_EBUSY, not a hang or ESQL; a
+ * database of another schema version is refused by merge. */
+static void test_busy_and_schema(void)
+{
+    char path[512];
+    path_in_tmp(path, sizeof path, "busy.db");
+    store_config cfg = {.path = path, .busy_timeout_ms = 50};
+    store *st = NULL;
+    store_error err;
+    CHECK_INT_EQ(store_open(&cfg, &st, &err), STORE_OK);
+    sqlite3 *raw = NULL;
+    CHECK_INT_EQ(sqlite3_open(path, &raw), SQLITE_OK);
+    CHECK_INT_EQ(sqlite3_exec(raw, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
+    char k[65];
+    make_key(k, 5150);
+    store_submit_outcome oc;
+    store_job job;
+    CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_EBUSY);
+    CHECK_STR_EQ(store_status_name(err.code), "busy");
+    CHECK((err.sqlite_rc & 0xff) == SQLITE_BUSY);
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_EBUSY);
+    CHECK_INT_EQ(sqlite3_exec(raw, "COMMIT", NULL, NULL, NULL), SQLITE_OK);
+    CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    store_job_fini(&job);
+
+    /* A file whose user_version is newer: merge refuses it and changes nothing. */
+    char other[512];
+    path_in_tmp(other, sizeof other, "future.db");
+    store *fut = open_db("future.db");
+    store_close(fut);
+    sqlite3 *fr = NULL;
+    CHECK_INT_EQ(sqlite3_open(other, &fr), SQLITE_OK);
+    CHECK_INT_EQ(sqlite3_exec(fr, "PRAGMA user_version = 42", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(fr);
+    store_merge_stats ms;
+    CHECK_INT_EQ(store_merge(st, other, &ms, &err), STORE_ESCHEMA);
+    CHECK_INT_EQ(ms.inserted, 0);
+    sqlite3_close(raw);
+    store_close(st);
+}
+
 /* ---------------------------------------------------------------------------------------------
  * Threads: each with its own connection.
  * ------------------------------------------------------------------------------------------- */
@@ -642,6 +685,7 @@ int main(void)
     test_requeue();
     test_lists();
     test_merge_and_maintenance();
+    test_busy_and_schema();
     test_threads();
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
