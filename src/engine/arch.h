@@ -83,7 +83,8 @@ typedef enum { ARCH_REPULSION_ON = 0, ARCH_REPULSION_OFF, ARCH_REPULSION_AUTO } 
 typedef enum {
     ARCH_ACTIVE_ARCH = 0,   /* the paper's curvature-switched law */
     ARCH_ACTIVE_PASSIVE,    /* no active moment, no m state (relaxation studies) */
-    ARCH_ACTIVE_CONSTANT    /* m frozen at its initial value (static checks, model.md 6.6) */
+    ARCH_ACTIVE_CONSTANT,   /* m frozen at its initial value (static checks, model.md 6.6) */
+    ARCH_ACTIVE_ARCH_ASYMMETRIC /* separate thresholds kappa_c (m > 0) and kappa_c_neg (m < 0) */
 } arch_active;
 typedef enum { ARCH_STIFFNESS_TAPERED = 0, ARCH_STIFFNESS_UNIFORM } arch_stiffness;
 typedef enum { ARCH_REP_HEAD_PER_POINT = 0, ARCH_REP_HEAD_AREA } arch_rep_head_weight;
@@ -95,6 +96,7 @@ typedef struct {
     double rho;       /* proximal/distal stiffness ratio (dimensionless) */
     double M;         /* active moment parameter (dimensionless) */
     double kappa_c;   /* critical curvature (dimensionless, per flagellum length) */
+    double kappa_c_neg; /* critical curvature for m < 0 with effects.active = arch_asymmetric */
     double d;         /* taper length (fraction of flagellum) [model.md 9.4] */
     double ell;       /* start of the inactive end piece (fraction of flagellum) */
     double head_a1;   /* head semi-axis along the flagellum tangent */
@@ -130,6 +132,7 @@ typedef struct {
     int head_symmetry; /* bool: solve for the upper half of the head only (mirror reduction) */
     size_t max_err_test_fails; /* CVODE error-test failures allowed in one step */
     size_t max_conv_fails;     /* CVODE nonlinear convergence failures allowed in one step */
+    double rft_q;      /* length q in the resistive-force coefficients' log ln(2q/eps_flag) */
 } arch_numerics;
 
 typedef struct {
@@ -236,6 +239,13 @@ typedef struct {
     double wall_assembly;   /* kernel and matrix assembly inside RHS evaluations */
     double wall_solve;      /* LU factorisations and solves inside RHS/Jacobian */
     double wall_jacobian;   /* Jacobian evaluations (excluding their solves) */
+    /* What each effect costs (cost.effects): parts of wall_assembly and of the RHS. */
+    double wall_elastic;         /* kinematics, lever arms, force/moment rows (always) */
+    double wall_flagellum_hydro; /* flagellum hydrodynamics: segment integrals, or RFT */
+    double wall_head_hydro;      /* head coupling: NEAREST blocks and Schur complement */
+    double wall_repulsion;       /* repulsion forces and moments */
+    double wall_active;          /* active moment integrals, elastic right-hand side */
+    double wall_integrator;      /* CVODE itself: wall minus RHS, Jacobian and set-up */
     long steps;             /* CVODE steps */
     long rhs_evals;         /* RHS evaluations (ours, including those CVODE asked for) */
     long jac_evals;         /* Jacobian evaluations */
@@ -271,6 +281,7 @@ typedef struct {
     double min_dist_flag;        /* min distance between non-neighbouring flagellum points */
     double min_dist_head;        /* min distance of a flagellum midpoint (s > delta) to the head */
     double rcond;                /* LAPACK dgecon reciprocal condition of the reduced system, last RHS */
+    long repulsion_pairs;        /* pair distances the repulsion evaluated (0 when it never looked) */
 } arch_diagnostics;
 
 typedef struct arch_result arch_result; /* defined after the analysis section */

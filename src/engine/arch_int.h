@@ -54,6 +54,9 @@ arch_status arch_head_geom_mirror(arch_head_geom *g, arch_error *err);
  * at each field point xcol[a]), columns 3 nu_f (strength components of each unknown block). */
 void arch_nearest_operator(const arch_head_geom *g, double eps, const double *xcol, size_t ncol,
                            int rows_per_point, double *A, size_t lda);
+/* Exact resistance of an ellipsoid with semi-axes a (mu = 1) from the ellipsoid integrals
+ * (model.md 6.3): Rt[i] translation along e_i, Rr[i] rotation about e_i. */
+void arch_ellipsoid_resistance(const double a[3], double Rt[3], double Rr[3]);
 /* Rigid-body resistance of the point set alone (centred body, mu = 1): F[i] = drag for unit
  * translation along e_i, Mrot[i] = torque for unit rotation about e_i (through the origin). */
 arch_status arch_nearest_resistance(const arch_head_geom *g, double eps, double F[3],
@@ -83,6 +86,7 @@ typedef struct {
     double last_moment_imbalance;
     double anorm;                /* 1-norm of the reduced system at the last factorisation */
     int contact;                 /* 1 if repulsion acted at the last RHS */
+    long rep_pairs;              /* repulsion pair distances evaluated (cost of the effect) */
     int last_fail;               /* reason of the last recoverable RHS failure (ARCH_ESINGULAR,
                                   * ARCH_ENONFINITE) or ARCH_OK */
 } arch_model_diag;
@@ -90,7 +94,11 @@ typedef struct {
 typedef struct {
     /* sizes and constants */
     size_t Q, P, J_ell, nz, n, nh;
-    double ds, S4, M, kappa_c;
+    double ds, S4, M, kappa_c, kappa_c_neg;
+    int local, clamped;    /* effects: local hydrodynamics, clamped anchor */
+    double xi_par, xi_perp; /* resistive-force coefficients (local) */
+    double head_R[3];      /* exact head resistance: translation e1, e2, rotation e3 (local) */
+    double t_mark;         /* timing scratch */
     double eps_f, eps_h;
     int active, has_head, repulsion;
     double rep_A, rep_B, rep_cut;
@@ -146,6 +154,10 @@ arch_status arch_model_initial_state(const arch_model *mo, const arch_scene *sc,
  * the head's outline in the beat plane. Returns 1 and a description in msg, else 0. */
 int arch_model_contact(const arch_model *mo, const double *z, const double *x, const double *y,
                        char *msg, size_t len);
+/* Fold the minimum distances of the configuration (x, y from arch_model_positions) into diag:
+ * non-neighbouring flagellum points (window delta) and flagellum midpoints beyond delta to the
+ * head's quadrature points. O(Q^2 + Q N_q); called per stored sample, not per RHS. */
+void arch_model_track_distances(arch_model *mo, const double *z, const double *x, const double *y);
 /* Joint positions in the lab frame from a state. x, y have Q+1 entries. */
 void arch_model_positions(const arch_model *mo, const double *z, double *x, double *y);
 /* Reciprocal 1-norm condition estimate (dgecon) of the last factorised reduced system. */

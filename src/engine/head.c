@@ -60,6 +60,38 @@ void arch_head_geom_fini(arch_head_geom *g)
     memset(g, 0, sizeof *g);
 }
 
+/* Exact resistance of an ellipsoid with semi-axes a (mu = 1), from the ellipsoid integrals
+ * chi0 = int dl/Delta, alpha_i = int dl/((a_i^2 + l) Delta) (model.md 6.3), computed by the
+ * substitution l = (u/(1-u))^2, which makes both integrands smooth on [0, 1], and composite
+ * Simpson. */
+void arch_ellipsoid_resistance(const double a[3], double Rt[3], double Rr[3])
+{
+    const size_t n = 20000; /* even; the integrands are smooth after the substitution */
+    double chi0 = 0.0, al[3] = {0, 0, 0};
+    for (size_t k = 0; k <= n; ++k) {
+        const double u = (double)k / (double)n;
+        double w = (k == 0 || k == n) ? 1.0 : (k % 2 ? 4.0 : 2.0);
+        if (k == n) {
+            chi0 += w * 2.0; /* limit of dl/Delta at u = 1; the alpha integrands vanish there */
+            continue;
+        }
+        const double v = u / (1.0 - u), l = v * v, dl = 2.0 * u / ((1.0 - u) * (1.0 - u) * (1.0 - u));
+        const double D = sqrt((a[0] * a[0] + l) * (a[1] * a[1] + l) * (a[2] * a[2] + l));
+        chi0 += w * dl / D;
+        for (int i = 0; i < 3; ++i)
+            al[i] += w * dl / ((a[i] * a[i] + l) * D);
+    }
+    chi0 *= 1.0 / (3.0 * (double)n);
+    for (int i = 0; i < 3; ++i)
+        al[i] *= 1.0 / (3.0 * (double)n);
+    for (int i = 0; i < 3; ++i) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        Rt[i] = 16.0 * ARCH_PI / (chi0 + a[i] * a[i] * al[i]);
+        Rr[i] = 16.0 * ARCH_PI * (a[j] * a[j] + a[k] * a[k]) /
+                (3.0 * (a[j] * a[j] * al[j] + a[k] * a[k] * al[k]));
+    }
+}
+
 /* Surface area of the ellipsoid with semi-axes a, by the midpoint rule in (polar, azimuth) on
  * a grid fine enough for 1e-8 relative accuracy at the aspect ratios of a sperm head. */
 static double ellipsoid_area(const double a[3])

@@ -24,6 +24,11 @@
 
 #define COL(A, ld, r, c) (A)[(size_t)(r) + (size_t)(c) * (ld)]
 
+static double now_seconds(void)
+{
+    return arch_wall_clock();
+}
+
 double arch_stiffness_at(const arch_scene *sc, double s)
 {
     if (sc->effects.stiffness == ARCH_STIFFNESS_UNIFORM)
@@ -149,13 +154,25 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
     mo->eps_f = sc->numerics.eps_flag;
     mo->eps_h = sc->numerics.eps_head;
     mo->active = sc->effects.active;
+    mo->kappa_c_neg = sc->effects.active == ARCH_ACTIVE_ARCH_ASYMMETRIC ? sc->params.kappa_c_neg
+                                                                         : sc->params.kappa_c;
     mo->has_head = sc->effects.head == ARCH_HEAD_ELLIPSOID;
+    mo->local = sc->effects.hydrodynamics == ARCH_HYDRO_LOCAL;
+    mo->clamped = sc->effects.anchor == ARCH_ANCHOR_CLAMPED;
+    {
+        /* Gray-Hancock coefficients with ln(2q/a), a = eps_flag (docs/effects.md). */
+        const double L = log(2.0 * sc->numerics.rft_q / sc->numerics.eps_flag);
+        mo->xi_perp = 4.0 * ARCH_PI / (L + 0.5);
+        mo->xi_par = 2.0 * ARCH_PI / (L - 0.5);
+    }
     mo->repulsion = sc->effects.repulsion;
     mo->rep_A = sc->params.rep_A;
     mo->rep_B = sc->params.rep_B_eps / mo->eps_f;
     mo->rep_cut = sc->params.rep_cutoff_eps * mo->eps_f;
     mo->rep_excl = (size_t)ceil(sc->params.rep_exclusion_eps * mo->eps_f / mo->ds - 1e-9);
     mo->diag.min_dist_flag = mo->diag.min_dist_head = INFINITY;
+    if (mo->clamped) /* the clamp's reaction balances the swimmer: no balance to report */
+        mo->diag.max_force_imbalance = mo->diag.max_moment_imbalance = NAN;
 
     int ok = 1;
     const size_t n = mo->n, P = mo->P;
@@ -192,7 +209,26 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
             COL(mo->wI, Q - 1, j - 2, i - 2) = w;
         }
     }
-    if (mo->has_head) {
+    if (mo->has_head && mo->local) {
+        /* Only the point set (repulsion, contact) and the exact resistance are needed. */
+        const double axes[3] = {sc->params.head_a1, sc->params.head_a2, sc->params.head_a3};
+        const double centre[3] = {-sc->params.head_a1, 0.0, 0.0};
+        if (arch_head_geom_build(&mo->head, sc->numerics.head_nf, sc->numerics.head_nq, axes,
+                                 centre) != ARCH_OK)
+            goto nomem;
+        double Rt[3], Rr[3];
+        arch_ellipsoid_resistance(axes, Rt, Rr);
+        mo->head_R[0] = Rt[0];
+        mo->head_R[1] = Rt[1];
+        mo->head_R[2] = Rr[2];
+        mo->head_centre[0] = centre[0];
+        mo->head_reach = fmax(axes[0], fmax(axes[1], axes[2]));
+        mo->head_a1 = axes[0];
+        mo->head_a2 = axes[1];
+        mo->rep_w = sc->params.rep_head_weight == ARCH_REP_HEAD_AREA
+                        ? mo->head.area / (double)mo->head.nq
+                        : 1.0;
+    } else if (mo->has_head) {
         arch_status rc = build_head(mo, sc, err);
         if (rc != ARCH_OK) {
             arch_model_fini(mo);
@@ -244,17 +280,28 @@ static double rep_magnitude(const arch_model *mo, double d)
 
 /* Repulsion force per length at the midpoints and its moments about joints 2..Q (model.md 5,
  * 0 D4), written to brep[j-2] = sum_{k>=j} ds [(X^m_k - X_j) x F_k]_z, in the units of b/S^4.
- * Returns 1 if any pair was within the cut-off. */
-static int repulsion(arch_model *mo, double *brep, int track)
+ * With repulsion "auto" a pair is examined only if its midpoints are closer than the cut-off
+ * plus half a segment (the closest-point distance cannot then exceed the cut-off), and a
+ * midpoint meets the head only inside the head's reach: the skipped pairs contribute exactly
+ * zero, so "auto" equals "on" bit for bit. Returns 1 if any pair was within the cut-off. */
+static int repulsion(arch_model *mo, double *brep)
 {
     const size_t Q = mo->Q, ex = mo->rep_excl;
     const double ds = mo->ds, cut = mo->rep_cut;
+    const int screen = mo->repulsion == ARCH_REPULSION_AUTO;
+    const double pre2 = (cut + 0.5 * ds) * (cut + 0.5 * ds);
     int any = 0;
     memset(mo->frep, 0, 2 * Q * sizeof(double));
     for (size_t k = 0; k < Q; ++k) {
         for (size_t l = 0; l < Q; ++l) {
             if ((k > l ? k - l : l - k) < ex)
                 continue;
+            if (screen) {
+                const double mx = mo->mx[k] - mo->mx[l], my = mo->my[k] - mo->my[l];
+                if (mx * mx + my * my >= pre2)
+                    continue;
+            }
+            mo->diag.rep_pairs++;
             /* closest point of segment l to midpoint k */
             const double ax = mo->jx[l], ay = mo->jy[l];
             const double tx = mo->jx[l + 1] - ax, ty = mo->jy[l + 1] - ay;
@@ -262,8 +309,6 @@ static int repulsion(arch_model *mo, double *brep, int track)
             p = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
             const double dx = mo->mx[k] - (ax + p * tx), dy = mo->my[k] - (ay + p * ty);
             const double d = sqrt(dx * dx + dy * dy);
-            if (track && d < mo->diag.min_dist_flag)
-                mo->diag.min_dist_flag = d;
             if (d >= cut || d <= 0.0)
                 continue;
             any = 1;
@@ -275,14 +320,13 @@ static int repulsion(arch_model *mo, double *brep, int track)
     if (mo->has_head) {
         for (size_t k = ex; k < Q; ++k) {
             const double cx = mo->mx[k] - mo->head_centre[0], cy = mo->my[k] - mo->head_centre[1];
-            if (sqrt(cx * cx + cy * cy) > mo->head_reach + cut && !track)
+            if (screen && sqrt(cx * cx + cy * cy) > mo->head_reach + cut)
                 continue;
             for (size_t q = 0; q < mo->head.nq; ++q) {
                 const double *Y = mo->head.yq + 3 * q;
                 const double dx = mo->mx[k] - Y[0], dy = mo->my[k] - Y[1], dz = -Y[2];
                 const double d = sqrt(dx * dx + dy * dy + dz * dz);
-                if (track && d < mo->diag.min_dist_head)
-                    mo->diag.min_dist_head = d;
+                mo->diag.rep_pairs++;
                 if (d >= cut)
                     continue;
                 any = 1;
@@ -293,20 +337,64 @@ static int repulsion(arch_model *mo, double *brep, int track)
         }
     }
     for (size_t j = 2; j <= Q; ++j) {
-        double s = 0.0;
+        double sm = 0.0;
         if (any) {
             const double xj = mo->jx[j - 1], yj = mo->jy[j - 1];
             for (size_t k = j - 1; k < Q; ++k)
-                s += ds * ((mo->mx[k] - xj) * mo->frep[2 * k + 1] - (mo->my[k] - yj) * mo->frep[2 * k]);
+                sm += ds * ((mo->mx[k] - xj) * mo->frep[2 * k + 1] - (mo->my[k] - yj) * mo->frep[2 * k]);
         }
-        brep[j - 2] = s;
+        brep[j - 2] = sm;
     }
     return any;
+}
+
+/* Local hydrodynamics (effects.hydrodynamics = local): resistive-force theory for the segments,
+ * (R4) Xdot^m_k = (t t / xi_par + n n / xi_perp) f_k, and the ellipsoid's exact resistance for
+ * the head at its centre c = -a1 e1, entering only the total force and moment (R2, R3):
+ *     F_h = diag(R_t1, R_t2) (U + thetadot_1 e3 x c),  M_h = R_r3 thetadot_1 + (c x F_h)_z. */
+static void assemble_local(arch_model *mo)
+{
+    const size_t Q = mo->Q, n = mo->n;
+    const size_t cU = 0, cT = 2, cF = Q + 2, r2 = Q - 1, r3 = Q + 1, r4 = Q + 2;
+    double *A = mo->A;
+    const double ip = 1.0 / mo->xi_par, in = 1.0 / mo->xi_perp;
+    for (size_t k = 0; k < Q; ++k) {
+        const double c = cos(mo->alpha[k]), s = sin(mo->alpha[k]);
+        const size_t rx = r4 + 2 * k;
+        COL(A, n, rx, cF + 2 * k) -= ip * c * c + in * s * s;
+        COL(A, n, rx, cF + 2 * k + 1) -= (ip - in) * c * s;
+        COL(A, n, rx + 1, cF + 2 * k) -= (ip - in) * c * s;
+        COL(A, n, rx + 1, cF + 2 * k + 1) -= ip * s * s + in * c * c;
+    }
+    if (!mo->has_head)
+        return;
+    const double a1 = mo->head_a1, Rt1 = mo->head_R[0], Rt2 = mo->head_R[1], Rr3 = mo->head_R[2];
+    COL(A, n, r2, cU) += Rt1;
+    COL(A, n, r2 + 1, cU + 1) += Rt2;
+    COL(A, n, r2 + 1, cT) += -a1 * Rt2;
+    COL(A, n, r3, cU + 1) += -a1 * Rt2;
+    COL(A, n, r3, cT) += Rr3 + a1 * a1 * Rt2;
+}
+
+/* effects.anchor = clamped: the head is held, so U = 0 and thetadot_1 = 0 replace the total
+ * force and moment balances (the clamp supplies the reaction). */
+static void apply_anchor(arch_model *mo)
+{
+    if (!mo->clamped)
+        return;
+    const size_t Q = mo->Q, n = mo->n, r2 = Q - 1;
+    for (size_t r = r2; r < r2 + 3; ++r)
+        for (size_t c = 0; c < n; ++c)
+            COL(mo->A, n, r, c) = 0.0;
+    COL(mo->A, n, r2, 0) = 1.0;
+    COL(mo->A, n, r2 + 1, 1) = 1.0;
+    COL(mo->A, n, r2 + 2, 2) = 1.0;
 }
 
 /* Assemble the reduced matrix A at the current geometry (geometry() already called). */
 static void assemble(arch_model *mo)
 {
+    mo->t_mark = now_seconds();
     const size_t Q = mo->Q, n = mo->n, nh = mo->nh;
     const double ds = mo->ds, h = 0.5 * ds;
     double *A = mo->A;
@@ -340,6 +428,16 @@ static void assemble(arch_model *mo)
             COL(A, n, ry, cT + i) = w * cos(mo->alpha[i]);
         }
     }
+    const double t_kin = now_seconds();
+    if (mo->cost)
+        mo->cost->wall_elastic += t_kin - mo->t_mark;
+    if (mo->local) {
+        assemble_local(mo);
+        if (mo->cost)
+            mo->cost->wall_flagellum_hydro += now_seconds() - t_kin;
+        apply_anchor(mo);
+        return;
+    }
     /* (R4) minus the flagellum's own flow: analytic segment integrals at the midpoints. */
     for (size_t l = 0; l < Q; ++l) {
         const double xc[3] = {mo->mx[l], mo->my[l], 0.0};
@@ -353,8 +451,13 @@ static void assemble(arch_model *mo)
             COL(A, n, rx + 1, cF + 2 * l + 1) -= D[4];
         }
     }
-    if (!mo->has_head)
+    const double t_ff = now_seconds();
+    if (mo->cost)
+        mo->cost->wall_flagellum_hydro += t_ff - t_kin;
+    if (!mo->has_head) {
+        apply_anchor(mo);
         return;
+    }
 
     /* Head: D_hf (flagellum segments seen at the head collocation points), W = S_hh^{-1} D_hf. */
     const size_t nu = mo->head.nu_f;
@@ -390,11 +493,9 @@ static void assemble(arch_model *mo)
         for (size_t c = 0; c < 2 * Q; ++c)
             COL(A, n, r, cF + c) -= COL(mo->CW, 3, i, c);
     }
-}
-
-static double now_seconds(void)
-{
-    return arch_wall_clock();
+    if (mo->cost)
+        mo->cost->wall_head_hydro += now_seconds() - t_ff;
+    apply_anchor(mo);
 }
 
 /* Geometry, assembly and LU of A at z; cached on z. Returns 0 or >0 if singular. */
@@ -465,7 +566,15 @@ static void balance_diag(arch_model *mo)
         Fy += ds * f[2 * k + 1];
         Mz += ds * (mo->mx[k] * f[2 * k + 1] - mo->my[k] * f[2 * k]);
     }
-    if (mo->has_head) {
+    if (mo->clamped)
+        return;
+    if (mo->has_head && mo->local) {
+        const double Fhx = mo->head_R[0] * mo->u[0];
+        const double Fhy = mo->head_R[1] * (mo->u[1] - mo->head_a1 * mo->u[2]);
+        Fx += Fhx;
+        Fy += Fhy;
+        Mz += mo->head_R[2] * mo->u[2] - mo->head_a1 * Fhy;
+    } else if (mo->has_head) {
         /* g = GK [U, thetadot_1] - W f */
         const double u3[3] = {mo->u[0], mo->u[1], mo->u[2]};
         arch_gemm(0, 0, nh, 1, 3, 1.0, mo->GK, nh, u3, 3, 0.0, mo->gvec, nh);
@@ -509,10 +618,15 @@ int arch_model_rhs(arch_model *mo, const double *z, double *zdot)
     const double t0 = now_seconds();
     int contact = 0;
     if (mo->repulsion != ARCH_REPULSION_OFF)
-        contact = repulsion(mo, mo->brep, 1);
+        contact = repulsion(mo, mo->brep);
     mo->diag.contact = contact;
+    const double tr = now_seconds();
     fill_b(mo, z, contact ? mo->brep : NULL);
     const double t1 = now_seconds();
+    if (mo->cost) {
+        mo->cost->wall_repulsion += tr - t0;
+        mo->cost->wall_active += t1 - tr;
+    }
     arch_lu_apply(mo->A, mo->n, mo->n, mo->piv, mo->u, 1, mo->n);
     const double t2 = now_seconds();
     if (mo->cost) {
@@ -527,14 +641,16 @@ int arch_model_rhs(arch_model *mo, const double *z, double *zdot)
     zdot[1] = s * mo->u[0] + c * mo->u[1];
     for (size_t k = 0; k < Q; ++k)
         zdot[2 + k] = mo->u[2 + k];
+    const int switching = mo->active == ARCH_ACTIVE_ARCH || mo->active == ARCH_ACTIVE_ARCH_ASYMMETRIC;
     for (size_t p = 0; p < P; ++p) {
         const size_t j = p + 2; /* joint */
-        if (mo->active != ARCH_ACTIVE_ARCH) {
+        if (!switching) {
             zdot[2 + Q + p] = 0.0;
             continue;
         }
+        const double m = z[2 + Q + p];
         const double kap = j <= Q ? (z[2 + j - 1] - z[2 + j - 2]) / mo->ds : 0.0;
-        zdot[2 + Q + p] = arch_law_rate(z[2 + Q + p], kap, mo->kappa_c);
+        zdot[2 + Q + p] = arch_law_rate(m, kap, m < 0.0 ? mo->kappa_c_neg : mo->kappa_c);
     }
     if (!all_finite(zdot, mo->nz)) {
         mo->diag.last_fail = ARCH_ENONFINITE;
@@ -568,14 +684,14 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
     /* Repulsion moments by differences in each theta_i when contact is active (model.md 0 D5). */
     if (mo->repulsion != ARCH_REPULSION_OFF) {
         geometry(mo, z);
-        if (repulsion(mo, mo->brep, 0)) {
+        if (repulsion(mo, mo->brep)) {
             double *zp = mo->work; /* 4n >= nz scratch */
             memcpy(zp, z, nz * sizeof(double));
             for (size_t i = 0; i < Q; ++i) {
                 const double hstep = 1e-7 * fmax(1.0, fabs(z[2 + i]));
                 zp[2 + i] = z[2 + i] + hstep;
                 geometry(mo, zp);
-                repulsion(mo, mo->brep2, 0);
+                repulsion(mo, mo->brep2);
                 for (size_t j = 0; j + 1 < Q; ++j)
                     COL(B, n, j, i) += (mo->brep2[j] - mo->brep[j]) / hstep;
                 zp[2 + i] = z[2 + i];
@@ -593,7 +709,7 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
     }
     /* U_body at z for the rotation term of Xdot0. */
     fill_b(mo, z, NULL);
-    if (mo->repulsion != ARCH_REPULSION_OFF && repulsion(mo, mo->brep, 0))
+    if (mo->repulsion != ARCH_REPULSION_OFF && repulsion(mo, mo->brep))
         fill_b(mo, z, mo->brep);
     arch_lu_apply(mo->A, n, n, mo->piv, mo->u, 1, n);
     const double c = cos(z[2]), s = sin(z[2]);
@@ -610,16 +726,49 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
     /* d(R(theta_1) U)/d theta_1 */
     COL(J, ldj, 0, 2) += -s * mo->u[0] - c * mo->u[1];
     COL(J, ldj, 1, 2) += c * mo->u[0] - s * mo->u[1];
-    if (mo->active == ARCH_ACTIVE_ARCH) {
+    if (mo->active == ARCH_ACTIVE_ARCH || mo->active == ARCH_ACTIVE_ARCH_ASYMMETRIC) {
         for (size_t p = 0; p < P; ++p) {
             const size_t j = p + 2;
             const double m = z[2 + Q + p];
             const double kap = j <= Q ? (z[2 + j - 1] - z[2 + j - 2]) / ds : 0.0;
-            const double sg = sgn(m);
-            COL(J, ldj, 2 + Q + p, 2 + Q + p) = (mo->kappa_c - sg * kap) > 0.0 ? -1.0 : 0.0;
+            const double kc = m < 0.0 ? mo->kappa_c_neg : mo->kappa_c;
+            COL(J, ldj, 2 + Q + p, 2 + Q + p) = (kc - sgn(m) * kap) > 0.0 ? -1.0 : 0.0;
         }
     }
     return 0;
+}
+
+void arch_model_track_distances(arch_model *mo, const double *z, const double *x, const double *y)
+{
+    const size_t Q = mo->Q, ex = mo->rep_excl;
+    const double ds = mo->ds;
+    double dmin = mo->diag.min_dist_flag;
+    for (size_t k = 0; k < Q; ++k) {
+        const double mx = 0.5 * (x[k] + x[k + 1]), my = 0.5 * (y[k] + y[k + 1]);
+        for (size_t l = 0; l < Q; ++l) {
+            if ((k > l ? k - l : l - k) < ex)
+                continue;
+            const double tx = x[l + 1] - x[l], ty = y[l + 1] - y[l];
+            double p = ((mx - x[l]) * tx + (my - y[l]) * ty) / (ds * ds);
+            p = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
+            dmin = fmin(dmin, hypot(mx - (x[l] + p * tx), my - (y[l] + p * ty)));
+        }
+    }
+    mo->diag.min_dist_flag = dmin;
+    if (!mo->has_head)
+        return;
+    const double c = cos(z[2]), s = sin(z[2]);
+    double hmin = mo->diag.min_dist_head;
+    for (size_t k = ex; k < Q; ++k) {
+        const double mx = 0.5 * (x[k] + x[k + 1]) - x[0], my = 0.5 * (y[k] + y[k + 1]) - y[0];
+        const double bx = c * mx + s * my, by = -s * mx + c * my; /* body frame */
+        for (size_t q = 0; q < mo->head.nq; ++q) {
+            const double *Y = mo->head.yq + 3 * q;
+            const double dx = bx - Y[0], dy = by - Y[1];
+            hmin = fmin(hmin, sqrt(dx * dx + dy * dy + Y[2] * Y[2]));
+        }
+    }
+    mo->diag.min_dist_head = hmin;
 }
 
 /* Orientation of c relative to the directed line a -> b: > 0 left, < 0 right. */

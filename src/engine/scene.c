@@ -19,7 +19,7 @@ static const char *const names_hydro[] = {"nonlocal", "local", NULL};
 static const char *const names_head[] = {"ellipsoid", "none", NULL};
 static const char *const names_anchor[] = {"free", "clamped", NULL};
 static const char *const names_repulsion[] = {"on", "off", "auto", NULL};
-static const char *const names_active[] = {"arch", "passive", "constant", NULL};
+static const char *const names_active[] = {"arch", "passive", "constant", "arch_asymmetric", NULL};
 static const char *const names_stiffness[] = {"tapered", "uniform", NULL};
 static const char *const names_rep_head[] = {"per_point", "area", NULL};
 static const char *const names_initial[] = {"parabola", "parabola_section", "user", NULL};
@@ -44,6 +44,9 @@ static const arch_field fields[] = {
          "Active moment parameter L^2 m_c / E_d."),
     REAL("params.kappa_c", params.kappa_c, 1.5, 0.0, 1000.0, 1, "dimensionless (1/L)",
          "Critical curvature at which the active moment switches direction."),
+    REAL("params.kappa_c_neg", params.kappa_c_neg, 1.5, 0.0, 1000.0, 1, "dimensionless (1/L)",
+         "Critical curvature for negative bends (m < 0), used only with effects.active = "
+         "arch_asymmetric (the extension proposed in the paper's Discussion)."),
     REAL("params.d", params.d, 0.78, 0.0, 1.0, 1, "flagellum lengths",
          "Taper length: E(s) falls quadratically from rho at s=0 to 1 at s=d (model.md 9.4)."),
     REAL("params.ell", params.ell, 0.95, 0.0, 1.0, 1, "flagellum lengths",
@@ -67,15 +70,19 @@ static const arch_field fields[] = {
          "Weight of each head point in the head repulsion: 1 per point, or area per point."),
 
     ENUM("effects.hydrodynamics", effects.hydrodynamics, names_hydro,
-         "nonlocal: regularised stokeslets with a NEAREST head (the paper)."),
+         "nonlocal: regularised stokeslets with a NEAREST head (the paper); local: resistive-force "
+         "theory for the flagellum and the ellipsoid's exact resistance for the head."),
     ENUM("effects.head", effects.head, names_head,
          "ellipsoid: rigid head clamped to the flagellum base; none: a free flagellum."),
     ENUM("effects.anchor", effects.anchor, names_anchor,
-         "free: force- and moment-free swimming."),
+         "free: force- and moment-free swimming; clamped: the head is held (tethered cell), "
+         "its position and angle fixed."),
     ENUM("effects.repulsion", effects.repulsion, names_repulsion,
-         "Short-range repulsion that prevents self-intersection (model.md 5)."),
+         "Short-range repulsion that prevents self-intersection (model.md 5); auto: the same "
+         "forces, with pairs screened by a cheap distance check first."),
     ENUM("effects.active", effects.active, names_active,
-         "arch: curvature-switched active moment; passive: none; constant: m frozen at m0."),
+         "arch: curvature-switched active moment; arch_asymmetric: separate thresholds kappa_c "
+         "and kappa_c_neg; passive: no active moment (M = 0); constant: m frozen at m0."),
     ENUM("effects.stiffness", effects.stiffness, names_stiffness,
          "tapered: E(s) with rho and d; uniform: E = 1."),
     BOOL("effects.end_piece", effects.end_piece, 1,
@@ -106,6 +113,10 @@ static const arch_field fields[] = {
           "model.md 7.3 item 7)."),
     COUNT("numerics.max_conv_fails", numerics.max_conv_fails, 50, 1, 1000, "",
           "CVODE nonlinear-solver convergence failures tolerated within one step."),
+    REAL("numerics.rft_q", numerics.rft_q, 0.5, 0.0, 100.0, 1, "flagellum lengths",
+         "Length q of the resistive-force coefficients 4 pi/(ln(2q/a) + 1/2), 2 pi/(ln(2q/a) - "
+         "1/2) with a = eps_flag (effects.hydrodynamics = local); 0.5 matches a straight "
+         "regularised-stokeslet line of unit length at leading order."),
 
     REAL("run.t_end", run.t_end, 300.0, 0.0, 1.0e5, 1, "tau_d",
          "Simulated time at which the run stops at the latest."),
@@ -222,7 +233,7 @@ size_t arch_scene_j_ell(const arch_scene *sc)
 {
     size_t Q = sc->numerics.Q;
     if (!sc->effects.end_piece)
-        return Q; /* m on every interior joint 2..Q */
+        return Q + 1; /* m on joints 2..Q+1: the active moment reaches the free end s = 1 */
     size_t j = (size_t)lround(sc->params.ell * (double)Q) + 1;
     return j > Q ? Q : j; /* ell = 1: no end piece; joint Q + 1 is the free end and has no m */
 }
@@ -306,12 +317,9 @@ arch_status arch_scene_validate(const arch_scene *sc, arch_error *err)
             return rc;
     }
     const size_t Q = sc->numerics.Q;
-    if (sc->effects.hydrodynamics != ARCH_HYDRO_NONLOCAL)
-        return fail_field(err, "effects.hydrodynamics",
-                          "%s: only \"nonlocal\" is implemented in this engine version");
-    if (sc->effects.anchor != ARCH_ANCHOR_FREE)
+    if (sc->effects.anchor == ARCH_ANCHOR_CLAMPED && sc->effects.head == ARCH_HEAD_NONE)
         return fail_field(err, "effects.anchor",
-                          "%s: only \"free\" is implemented in this engine version");
+                          "%s: \"clamped\" holds the head, so it needs effects.head = \"ellipsoid\"");
     if (sc->effects.end_piece) {
         double lq = sc->params.ell * (double)Q;
         if (fabs(lq - round(lq)) > 1e-9)

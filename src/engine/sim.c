@@ -249,6 +249,7 @@ static arch_status store_sample(arch_sim *sim, arch_samples *s, double t, const 
         s->m[i * (Q - 1) + j - 2] = (j - 2 < mo->P) ? z[2 + Q + j - 2] : 0.0;
     }
     arch_model_positions(mo, z, s->x + i * (Q + 1), s->y + i * (Q + 1));
+    arch_model_track_distances(&sim->model, z, s->x + i * (Q + 1), s->y + i * (Q + 1));
     s->n++;
     return ARCH_OK;
 }
@@ -308,6 +309,7 @@ static void collect_stats(arch_sim *sim, arch_result *res)
     res->diag.min_dist_flag = d->min_dist_flag;
     res->diag.min_dist_head = sim->model.has_head ? d->min_dist_head : INFINITY;
     res->diag.rcond = arch_model_rcond(&sim->model);
+    res->diag.repulsion_pairs = d->rep_pairs;
 }
 
 arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *res)
@@ -441,6 +443,8 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
     }
     res->metrics.stop_reason = res->stop_reason;
     res->cost.wall = arch_wall_clock() - wall0 + sim->cost.wall_setup;
+    res->cost.wall_integrator = res->cost.wall - res->cost.wall_setup - res->cost.wall_assembly -
+                                res->cost.wall_solve - res->cost.wall_jacobian;
     res->status = rc;
     e->code = rc;
     return rc;
