@@ -938,8 +938,7 @@ static void test_mutations(void)
     const char *seeds[] = {
         "{\"params\":{\"S\":13.125,\"kappa_c\":2.385},\"effects\":{\"head\":\"none\","
         "\"end_piece\":false},\"numerics\":{\"Q\":25},\"run\":{\"t_end\":7.25,\"m0\":-0.625},"
-        "\"initial\":{\"x0\":[0.375,-1.5],\"m\":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,"
-        "19,20,21,22,23,24]}}",
+        "\"initial\":{\"x0\":[0.375,-1.5]}}",
         "{\"run\":{\"initial\":\"user\"},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
         "\"initial\":{\"theta\":[0,0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9,1,1.1,1.2,1.3,1.4,1.5,1.6,"
         "1.7,1.8,1.9]}}",
@@ -1008,6 +1007,8 @@ static void test_mutations(void)
         arch_scene sc;
         arch_error err;
         CHECK_INT_EQ(decode(seeds[i], &sc, &err), ARCH_OK); /* the seeds themselves are valid */
+        if (err.code != ARCH_OK)
+            fprintf(stderr, "seed %zu: %s: %s\n", i, err.field, err.message);
         arch_scene_fini(&sc);
     }
     fprintf(stderr, "mutations: %d of 6000 accepted\n", accepted);
