@@ -50,8 +50,9 @@ arch_status codec_scene_from_json(const json_t *root, arch_scene *sc, arch_error
  * key at line 1, column 12: ..." naming the parser's complaint; ARCH_ENOMEM). */
 json_t *codec_json_parse(const char *text, size_t len, arch_error *err);
 
-/* Same as codec_scene_from_json, from text (len bytes, need not be NUL-terminated). Malformed JSON, duplicate keys and
- * invalid UTF-8 are ARCH_EINVAL with field "" (or the path reached) and the parser's message. */
+/* Same as codec_scene_from_json, from text (len bytes, need not be NUL-terminated), parsed by
+ * codec_json_parse: malformed JSON, duplicate keys, invalid UTF-8, NaN/Infinity and trailing
+ * text are ARCH_EINVAL with field "" and the parser's message with line and column. */
 arch_status codec_scene_from_text(const char *text, size_t len, arch_scene *sc, arch_error *err);
 
 /* The full scene as used: every field present, defaults filled. New reference or NULL (ENOMEM). */
