@@ -44,12 +44,26 @@ static const record_field cost_fields[] = {
 };
 #define N_COST (sizeof cost_fields / sizeof cost_fields[0])
 
+/* cost.effects: what each physical effect (and the solver) cost, wall seconds (issue 6). */
+static const record_field effect_fields[] = {
+    {"elastic", offsetof(arch_cost, wall_elastic), K_REAL},
+    {"flagellum_hydrodynamics", offsetof(arch_cost, wall_flagellum_hydro), K_REAL},
+    {"head_hydrodynamics", offsetof(arch_cost, wall_head_hydro), K_REAL},
+    {"repulsion", offsetof(arch_cost, wall_repulsion), K_REAL},
+    {"active", offsetof(arch_cost, wall_active), K_REAL},
+    {"linear_solve", offsetof(arch_cost, wall_solve), K_REAL},
+    {"jacobian", offsetof(arch_cost, wall_jacobian), K_REAL},
+    {"integrator", offsetof(arch_cost, wall_integrator), K_REAL},
+};
+#define N_EFFECT (sizeof effect_fields / sizeof effect_fields[0])
+
 static const record_field diag_fields[] = {
     {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), K_REAL},
     {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), K_REAL},
     {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), K_REAL},
     {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), K_REAL},
     {"rcond", offsetof(arch_diagnostics, rcond), K_REAL},
+    {"repulsion_pairs", offsetof(arch_diagnostics, repulsion_pairs), K_LONG},
 };
 #define N_DIAG (sizeof diag_fields / sizeof diag_fields[0])
 
@@ -256,7 +270,11 @@ static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_r
     put_key(b, "t_final", 0);
     codec_buf_put_real(b, res->t_final);
     put_key(b, "cost", 0);
-    put_record(b, &res->cost, cost_fields, N_COST);
+    codec_buf_putc(b, '{');
+    put_record_members(b, &res->cost, cost_fields, N_COST);
+    put_key(b, "effects", 0);
+    put_record(b, &res->cost, effect_fields, N_EFFECT);
+    codec_buf_putc(b, '}');
     put_key(b, "diagnostics", 0);
     put_record(b, &res->diag, diag_fields, N_DIAG);
     put_key(b, "metrics", 0);
@@ -542,6 +560,10 @@ static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *
     if ((rc = codec_get_real(t_final, "t_final", 1, &res->t_final, err)) != ARCH_OK)
         return rc;
     if ((rc = read_record(cost, "cost", &res->cost, cost_fields, N_COST, err)) != ARCH_OK)
+        return rc;
+    const json_t *effects = json_object_get(cost, "effects");
+    if (effects &&
+        (rc = read_record(effects, "cost.effects", &res->cost, effect_fields, N_EFFECT, err)) != ARCH_OK)
         return rc;
     /* diagnostics, stop_reason and metrics are absent in results of older versions */
     const json_t *diag = json_object_get(root, "diagnostics");
