@@ -3,20 +3,8 @@
 # SVGs whole, CSV shapes, and the documented exit codes for bad usage and bad input.
 set -u
 A=$1
-T=$(mktemp -d "${TMPDIR:-/tmp}/archsim-plot.XXXXXX")
-trap 'rm -rf "$T"' EXIT
-fails=0
-fail() {
-    fails=$((fails + 1))
-    echo "FAIL: $*" >&2
-}
-# expect CODE ARGS...: exit code of archsim ARGS.
-expect() {
-    code=$1; shift
-    "$A" "$@" >"$T/out" 2>"$T/err"
-    rc=$?
-    [ "$rc" -eq "$code" ] || fail "archsim $* : exit $rc, expected $code; stderr: $(cat "$T/err")"
-}
+NAME=plot
+. "$(dirname "$0")/cli_testlib.sh"
 
 # A short run: 21 samples of the default scene (no complete beat yet).
 expect 0 run --defaults --quiet --set run.t_end=1 --set run.output_dt=0.05 --out "$T/r.json"

@@ -1,0 +1,131 @@
+/*
+ * test_stops.c — every stop reason of a run (arch_stop_reason, docs/metrics.md §2) provoked on
+ * purpose through arch_run on cheap scenes, with the metrics each one implies.
+ *
+ * The cheap swimmer is the Fig. 1 scene (S, rho, M, kappa_c) = (18, 36.4, 900, 1.5) on a coarse
+ * grid: Q = 20, head 24 force / 216 quadrature points (head_nf = 2, head_nq = 6). At the default
+ * stop rules (3 beats, 1 % period, 0.05 rad shape, 1 % amplitude) it becomes periodic at
+ * t ≈ 113 after 9 beats in ≈ 3 s of CPU, so no tolerance had to be loosened.
+ *
+ *   periodic          the cheap swimmer as it is;
+ *   max_beats         run.max_beats = 2 with run.periodicity_tol = 1e-9 (no two beats repeat to
+ *                     that): the run ends after exactly 2 beats;
+ *   no_beat           effects.active = constant: m frozen at +1 bends the flagellum to its static
+ *                     equilibrium (model.md 6.6), which the windowed stagnation rule finds
+ *                     (≈ t = 53);
+ *   t_end             t_end = 3.7, before any beat;
+ *   wall_budget       run.wall_budget = 0.05 s on a run of t_end = 500;
+ *   numerical_failure numerics.max_err_test_fails = 1 makes CVODE give up (CV_ERR_FAILURE) in the
+ *                     first switching transient;
+ *   canceled          a progress callback that asks to stop at its fourth call;
+ * and the status of every one of them (ARCH_OK for the first four).
+ */
+#include <stdlib.h>
+
+#include "arch.h"
+#include "check.h"
+
+static void cheap_scene(arch_scene *sc)
+{
+    arch_scene_init(sc);
+    sc->numerics.Q = 20;
+    sc->numerics.head_nf = 2;
+    sc->numerics.head_nq = 6;
+    sc->run.t_end = 200.0;
+}
+
+static int cancel_on_fourth(void *user, const arch_progress *p)
+{
+    int *calls = user;
+    (void)p;
+    return ++*calls >= 4;
+}
+
+/* Run sc (taken: fini'd here) and check the status and the stop reason; res is left filled. */
+static void run_expect(arch_scene *sc, const arch_callbacks *cb, arch_result *res,
+                       arch_status status, const char *stop)
+{
+    arch_result_init(res);
+    arch_status rc = arch_run(sc, cb, res);
+    CHECK_INT_EQ(rc, status);
+    CHECK_INT_EQ(res->status, status);
+    CHECK_STR_EQ(arch_stop_reason_name((arch_stop_reason)res->stop_reason), stop);
+    CHECK_INT_EQ(res->metrics.stop_reason, res->stop_reason);
+    CHECK(res->samples.n >= 1);
+    fprintf(stderr, "%-17s status %-11s t = %-8.4g beats %zu class %s residual %.3g wall %.2f s\n",
+            stop, arch_status_name(res->status), res->t_final, res->metrics.beats_simulated,
+            arch_beat_class_name((arch_beat_class)res->metrics.beat_class),
+            res->metrics.periodicity_residual, res->cost.wall);
+    arch_scene_fini(sc);
+}
+
+int main(void)
+{
+    arch_scene sc;
+    arch_result res;
+
+    /* periodic: a limit cycle found by the tracker, with the metrics of a sustained beat. */
+    cheap_scene(&sc);
+    double tol = sc.run.periodicity_tol;
+    run_expect(&sc, NULL, &res, ARCH_OK, "periodic");
+    CHECK_INT_EQ(res.metrics.beating, 1);
+    CHECK(res.metrics.beat_class != ARCH_CLASS_NONE);
+    CHECK(res.metrics.beats_simulated >= 3);
+    CHECK(res.metrics.periodicity_residual < tol);
+    CHECK(res.metrics.period > 5.0 && res.metrics.period < 20.0);
+    CHECK(res.t_final < 200.0);
+    arch_result_fini(&res);
+
+    /* max_beats: two beats, never periodic to 1e-9 rad. */
+    cheap_scene(&sc);
+    sc.run.max_beats = 2;
+    sc.run.periodicity_tol = 1e-9;
+    run_expect(&sc, NULL, &res, ARCH_OK, "max_beats");
+    CHECK_INT_EQ(res.metrics.beats_simulated, 2);
+    CHECK(res.t_final < 200.0);
+    arch_result_fini(&res);
+
+    /* no_beat: the frozen active moment bends the flagellum to rest. */
+    cheap_scene(&sc);
+    sc.effects.active = ARCH_ACTIVE_CONSTANT;
+    run_expect(&sc, NULL, &res, ARCH_OK, "no_beat");
+    CHECK_INT_EQ(res.metrics.beating, 0);
+    CHECK_INT_EQ(res.metrics.beat_class, ARCH_CLASS_NONE);
+    CHECK(res.t_final >= 3.0 * sc.run.still_window);
+    CHECK(res.t_final < 200.0);
+    arch_result_fini(&res);
+
+    /* t_end: before the first beat. */
+    cheap_scene(&sc);
+    sc.run.t_end = 3.7;
+    run_expect(&sc, NULL, &res, ARCH_OK, "t_end");
+    CHECK_NEAR(res.t_final, 3.7, 1e-12);
+    CHECK_INT_EQ(res.metrics.beats_simulated, 0);
+    CHECK_INT_EQ(res.metrics.beating, 0);
+    arch_result_fini(&res);
+
+    /* wall_budget. */
+    cheap_scene(&sc);
+    sc.run.t_end = 500.0;
+    sc.run.wall_budget = 0.05;
+    run_expect(&sc, NULL, &res, ARCH_EWALL, "wall_budget");
+    CHECK(res.t_final < 500.0);
+    arch_result_fini(&res);
+
+    /* numerical_failure: CVODE's error test may fail only once per step. */
+    cheap_scene(&sc);
+    sc.numerics.max_err_test_fails = 1;
+    run_expect(&sc, NULL, &res, ARCH_ECVODE, "numerical_failure");
+    CHECK(strstr(res.error.message, "CV_ERR_FAILURE") != NULL);
+    arch_result_fini(&res);
+
+    /* canceled through the progress callback. */
+    int calls = 0;
+    arch_callbacks cb = {cancel_on_fourth, &calls, 0.0};
+    cheap_scene(&sc);
+    run_expect(&sc, &cb, &res, ARCH_ECANCELED, "canceled");
+    CHECK_INT_EQ(calls, 4);
+    arch_result_fini(&res);
+
+    return check_exit();
+}
