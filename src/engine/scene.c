@@ -113,6 +113,9 @@ static const arch_field fields[] = {
           "model.md 7.3 item 7)."),
     COUNT("numerics.max_conv_fails", numerics.max_conv_fails, 50, 1, 1000, "",
           "CVODE nonlinear-solver convergence failures tolerated within one step."),
+    BOOL("numerics.switch_events", numerics.switch_events, 0,
+         "Locate every switch of the ARCH law (m = 0, kappa = +-kappa_c) with CVODE's root "
+         "finding and restart the BDF history there (docs/engine.md)."),
     REAL("numerics.rft_q", numerics.rft_q, 0.5, 0.0, 100.0, 1, "flagellum lengths",
          "Length q of the resistive-force coefficients 4 pi/(ln(2q/a) + 1/2), 2 pi/(ln(2q/a) - "
          "1/2) with a = eps_flag (effects.hydrodynamics = local); 0.5 matches a straight "
@@ -234,8 +237,8 @@ size_t arch_scene_j_ell(const arch_scene *sc)
     size_t Q = sc->numerics.Q;
     if (!sc->effects.end_piece)
         return Q + 1; /* m on joints 2..Q+1: the active moment reaches the free end s = 1 */
-    size_t j = (size_t)lround(sc->params.ell * (double)Q) + 1;
-    return j > Q ? Q : j; /* ell = 1: no end piece; joint Q + 1 is the free end and has no m */
+    /* ell <= 1, so j <= Q + 1; ell = 1 is the same as no end piece */
+    return (size_t)lround(sc->params.ell * (double)Q) + 1;
 }
 
 size_t arch_scene_n_m(const arch_scene *sc)

@@ -228,9 +228,12 @@ static void test_defaults_round_trip(void)
     arch_scene_fini(&sc);
     arch_scene_fini(&back);
 
-    /* ell = 1 (the closed end of its range) leaves no end piece: m on interior joints 2..Q only. */
+    /* ell = 1 (the closed end of its range) is the same as no end piece. */
     CHECK_INT_EQ(decode("{\"params\":{\"ell\":1}}", &sc, &err), ARCH_OK);
-    CHECK_INT_EQ(arch_scene_n_m(&sc), 39);
+    size_t n_m_ell1 = arch_scene_n_m(&sc);
+    arch_scene_fini(&sc);
+    CHECK_INT_EQ(decode("{\"effects\":{\"end_piece\":false}}", &sc, &err), ARCH_OK);
+    CHECK_INT_EQ(n_m_ell1, arch_scene_n_m(&sc));
     arch_scene_fini(&sc);
 
     /* A count given as an integral real. */
