@@ -18,6 +18,9 @@
  *   numerical_failure numerics.max_err_test_fails = 1 makes CVODE give up (CV_ERR_FAILURE) in the
  *                     first switching transient;
  *   canceled          a progress callback that asks to stop at its fourth call;
+ *   self_contact      (M, kappa_c) = (1900, 5), the paper's example of a flagellum that wraps
+ *                     round the head and self-intersects (model.md 6.1, [ARCH] Supp. Fig. S9):
+ *                     with the repulsion on, two segments cross at t ≈ 15 on this grid;
  * and the status of every one of them (ARCH_OK for the first four).
  */
 #include <stdlib.h>
@@ -125,6 +128,17 @@ int main(void)
     cheap_scene(&sc);
     run_expect(&sc, &cb, &res, ARCH_ECANCELED, "canceled");
     CHECK_INT_EQ(calls, 4);
+    arch_result_fini(&res);
+
+    /* self_contact: the physical case, not a constructed shape. */
+    cheap_scene(&sc);
+    sc.params.M = 1900.0;
+    sc.params.kappa_c = 5.0;
+    sc.run.t_end = 100.0;
+    run_expect(&sc, NULL, &res, ARCH_ECONTACT, "self_contact");
+    CHECK(res.t_final > 1.0 && res.t_final < 100.0);
+    CHECK(res.error.message[0] != '\0');
+    fprintf(stderr, "self_contact: %s\n", res.error.message);
     arch_result_fini(&res);
 
     return check_exit();
