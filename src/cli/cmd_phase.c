@@ -6,9 +6,9 @@
  * The table is read by header name, so any two grid columns can be drawn (--x COL --y COL); rows
  * that share (x, y) — a sweep over a third axis — are an error, as one cell cannot show them.
  * A point whose run did not end cleanly (status other than ok) keeps its class colour but gets a
- * dashed outline and its status written under the velocity; a point without metrics is white.
- * A stop other than `periodic` is written small in the cell, because a class read from a
- * non-periodic record (t_end, wall_budget) is provisional.
+ * dashed outline and its status on the cell's third line; otherwise a stop other than `periodic`
+ * goes there, because a class read from a non-periodic record (t_end, wall_budget) is
+ * provisional. A point without metrics is white; a pending one (no status yet) an empty outline.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -20,7 +20,7 @@
 #include "cli.h"
 
 #define PHASE_CELL_W 92
-#define PHASE_CELL_H 58
+#define PHASE_CELL_H 62
 #define PHASE_LEFT 96
 #define PHASE_TOP 56
 #define PHASE_BOTTOM 64
@@ -226,36 +226,45 @@ static const char *short_name(const char *col)
     return dot ? dot + 1 : col;
 }
 
+/* One cell: the class colour, vsl_per_beat, the class, and on a third line what makes the cell
+ * provisional (a status other than ok, else a stop other than periodic). A row without a status
+ * (a point still pending in a running sweep) is an empty outline. */
 static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y,
                       const int cols[4])
 {
     const char *cls = cell(c, r, cols[0]), *vsl = cell(c, r, cols[1]);
     const char *status = cell(c, r, cols[2]), *stop = cell(c, r, cols[3]);
     int ok = strcmp(status, "ok") == 0;
+    if (status[0] == '\0' && cols[2] >= 0) {
+        fprintf(fp,
+                "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "
+                "stroke=\"#bbb\"/>\n",
+                x, y, PHASE_CELL_W, PHASE_CELL_H);
+        return;
+    }
     fprintf(fp,
             "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"%s\" stroke=\"#333\""
             "%s/>\n",
             x, y, PHASE_CELL_W, PHASE_CELL_H, class_fill(cls),
-            ok ? "" : " stroke-dasharray=\"4 3\" stroke-width=\"1.5\"");
+            ok || cols[2] < 0 ? "" : " stroke-dasharray=\"4 3\" stroke-width=\"1.5\"");
     double cx = x + PHASE_CELL_W / 2.0;
     char num[32] = "";
     char *end;
     double v = strtod(vsl, &end);
     if (vsl[0] && *end == '\0')
         snprintf(num, sizeof num, "%.3f", v);
-    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"15\" text-anchor=\"middle\">", cx,
-            y + 24.0);
-    svg_escaped(fp, num[0] ? num : "—");
-    fputs("</text>\n", fp);
-    /* Second line: the class, then what makes the cell provisional. */
-    char note[96];
-    snprintf(note, sizeof note, "%s%s%s", cls[0] ? cls : status,
-             !ok && cls[0] ? " · " : (stop[0] && strcmp(stop, "periodic") ? " · " : ""),
-             !ok && cls[0] ? status : (strcmp(stop, "periodic") ? stop : ""));
-    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"10\" text-anchor=\"middle\">", cx,
-            y + 42.0);
-    svg_escaped(fp, note);
-    fputs("</text>\n", fp);
+    const char *lines[3] = {num[0] ? num : "—", cls[0] ? cls : status,
+                            !ok && cls[0] ? status : strcmp(stop, "periodic") ? stop : ""};
+    static const int size[3] = {15, 10, 9};
+    static const double dy[3] = {22.0, 38.0, 52.0};
+    for (int k = 0; k < 3; ++k) {
+        if (!lines[k][0])
+            continue;
+        fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"%d\" text-anchor=\"middle\">", cx,
+                y + dy[k], size[k]);
+        svg_escaped(fp, lines[k]);
+        fputs("</text>\n", fp);
+    }
 }
 
 static int phase_svg(FILE *fp, const phase_csv *c, const char *xcol, const char *ycol,
@@ -345,9 +354,9 @@ static int phase_svg(FILE *fp, const phase_csv *c, const char *xcol, const char 
     double ly = PHASE_TOP + 6.0 + 24.0 * N_CLASS_COLOURS + 10.0;
     fprintf(fp,
             "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">number: vsl_per_beat (L)</text>\n"
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">small: class · stop if not</text>\n"
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">periodic; dashed: status</text>\n"
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">not ok</text>\n</svg>\n",
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">then: class; stop if not</text>\n"
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">periodic, or status; dashed:</text>\n"
+            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">status not ok</text>\n</svg>\n",
             lx, ly, lx, ly + 15.0, lx, ly + 30.0, lx, ly + 45.0);
 done:
     free(owner);
