@@ -24,51 +24,53 @@ typedef struct {
     const char *name;
     size_t offset;    /* in the record */
     record_kind kind; /* double, long, size_t or int used as a bool */
+    int optional;     /* added after the first results were written: absent means "not recorded" */
 } record_field;
 
 static const record_field cost_fields[] = {
-    {"wall", offsetof(arch_cost, wall), K_REAL},
-    {"wall_setup", offsetof(arch_cost, wall_setup), K_REAL},
-    {"wall_assembly", offsetof(arch_cost, wall_assembly), K_REAL},
-    {"wall_solve", offsetof(arch_cost, wall_solve), K_REAL},
-    {"wall_jacobian", offsetof(arch_cost, wall_jacobian), K_REAL},
-    {"steps", offsetof(arch_cost, steps), K_LONG},
-    {"rhs_evals", offsetof(arch_cost, rhs_evals), K_LONG},
-    {"jac_evals", offsetof(arch_cost, jac_evals), K_LONG},
-    {"lin_solves", offsetof(arch_cost, lin_solves), K_LONG},
-    {"factorizations", offsetof(arch_cost, factorizations), K_LONG},
-    {"err_test_fails", offsetof(arch_cost, err_test_fails), K_LONG},
-    {"nonlin_conv_fails", offsetof(arch_cost, nonlin_conv_fails), K_LONG},
-    {"nonlin_iters", offsetof(arch_cost, nonlin_iters), K_LONG},
-    {"last_step", offsetof(arch_cost, last_step), K_REAL},
+    {"wall", offsetof(arch_cost, wall), K_REAL, 0},
+    {"wall_setup", offsetof(arch_cost, wall_setup), K_REAL, 0},
+    {"wall_assembly", offsetof(arch_cost, wall_assembly), K_REAL, 0},
+    {"wall_solve", offsetof(arch_cost, wall_solve), K_REAL, 0},
+    {"wall_jacobian", offsetof(arch_cost, wall_jacobian), K_REAL, 0},
+    {"steps", offsetof(arch_cost, steps), K_LONG, 0},
+    {"rhs_evals", offsetof(arch_cost, rhs_evals), K_LONG, 0},
+    {"jac_evals", offsetof(arch_cost, jac_evals), K_LONG, 0},
+    {"lin_solves", offsetof(arch_cost, lin_solves), K_LONG, 0},
+    {"factorizations", offsetof(arch_cost, factorizations), K_LONG, 0},
+    {"err_test_fails", offsetof(arch_cost, err_test_fails), K_LONG, 0},
+    {"nonlin_conv_fails", offsetof(arch_cost, nonlin_conv_fails), K_LONG, 0},
+    {"nonlin_iters", offsetof(arch_cost, nonlin_iters), K_LONG, 0},
+    {"last_step", offsetof(arch_cost, last_step), K_REAL, 0},
+    {"switch_events", offsetof(arch_cost, switch_events), K_LONG, 1},
 };
 #define N_COST (sizeof cost_fields / sizeof cost_fields[0])
 
 /* cost.effects: what each physical effect (and the solver) cost, wall seconds (issue 6). */
 static const record_field effect_fields[] = {
-    {"elastic", offsetof(arch_cost, wall_elastic), K_REAL},
-    {"flagellum_hydrodynamics", offsetof(arch_cost, wall_flagellum_hydro), K_REAL},
-    {"head_hydrodynamics", offsetof(arch_cost, wall_head_hydro), K_REAL},
-    {"repulsion", offsetof(arch_cost, wall_repulsion), K_REAL},
-    {"active", offsetof(arch_cost, wall_active), K_REAL},
-    {"linear_solve", offsetof(arch_cost, wall_solve), K_REAL},
-    {"jacobian", offsetof(arch_cost, wall_jacobian), K_REAL},
-    {"integrator", offsetof(arch_cost, wall_integrator), K_REAL},
+    {"elastic", offsetof(arch_cost, wall_elastic), K_REAL, 0},
+    {"flagellum_hydrodynamics", offsetof(arch_cost, wall_flagellum_hydro), K_REAL, 0},
+    {"head_hydrodynamics", offsetof(arch_cost, wall_head_hydro), K_REAL, 0},
+    {"repulsion", offsetof(arch_cost, wall_repulsion), K_REAL, 0},
+    {"active", offsetof(arch_cost, wall_active), K_REAL, 0},
+    {"linear_solve", offsetof(arch_cost, wall_solve), K_REAL, 0},
+    {"jacobian", offsetof(arch_cost, wall_jacobian), K_REAL, 0},
+    {"integrator", offsetof(arch_cost, wall_integrator), K_REAL, 0},
 };
 #define N_EFFECT (sizeof effect_fields / sizeof effect_fields[0])
 
 static const record_field diag_fields[] = {
-    {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), K_REAL},
-    {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), K_REAL},
-    {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), K_REAL},
-    {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), K_REAL},
-    {"rcond", offsetof(arch_diagnostics, rcond), K_REAL},
-    {"repulsion_pairs", offsetof(arch_diagnostics, repulsion_pairs), K_LONG},
+    {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), K_REAL, 0},
+    {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), K_REAL, 0},
+    {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), K_REAL, 0},
+    {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), K_REAL, 0},
+    {"rcond", offsetof(arch_diagnostics, rcond), K_REAL, 0},
+    {"repulsion_pairs", offsetof(arch_diagnostics, repulsion_pairs), K_LONG, 1},
 };
 #define N_DIAG (sizeof diag_fields / sizeof diag_fields[0])
 
 /* The scalars of arch_metrics; beat_class, stop_reason and mean_abs_curvature are written apart. */
-#define METRIC(name, kind) {#name, offsetof(arch_metrics, name), kind}
+#define METRIC(name, kind) {#name, offsetof(arch_metrics, name), kind, 0}
 static const record_field metric_fields[] = {
     METRIC(beating, K_BOOL),
     METRIC(period, K_REAL),
@@ -359,6 +361,8 @@ static arch_status read_record(const json_t *obj, const char *name, void *rec,
                           codec_json_type_name(obj));
     for (size_t i = 0; i < n; ++i) {
         char *p = (char *)rec + fields[i].offset;
+        if (fields[i].optional && !json_object_get(obj, fields[i].name))
+            continue;
         const json_t *v = member(obj, name, fields[i].name, err);
         if (!v)
             return ARCH_EINVAL;

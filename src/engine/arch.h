@@ -133,6 +133,7 @@ typedef struct {
     size_t max_err_test_fails; /* CVODE error-test failures allowed in one step */
     size_t max_conv_fails;     /* CVODE nonlinear convergence failures allowed in one step */
     double rft_q;      /* length q in the resistive-force coefficients' log ln(2q/eps_flag) */
+    int switch_events; /* bool: locate the ARCH law's switches by root finding, restart there */
 } arch_numerics;
 
 typedef struct {
@@ -255,6 +256,7 @@ typedef struct {
     long nonlin_conv_fails;
     long nonlin_iters;
     double last_step;       /* last step size */
+    long switch_events;     /* switching-surface crossings located (numerics.switch_events) */
 } arch_cost;
 
 /* Sampled trajectory. Arrays are row-major by sample: theta[i*Q + k]. */

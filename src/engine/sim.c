@@ -36,6 +36,8 @@ struct arch_sim {
     SUNMatrix J;
     SUNLinearSolver LS;
     double *xbuf, *ybuf; /* Q+1 positions for samples */
+    int events;          /* switching surfaces located by CVODE's root finding */
+    long base[4];        /* CVODE counters accumulated before the last CVodeReInit */
     int ran;
 };
 
@@ -63,6 +65,27 @@ static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *ud,
     (void)t, (void)fy, (void)t1, (void)t2, (void)t3;
     return arch_model_jac(&sim->model, N_VGetArrayPointer(y), SUNDenseMatrix_Data(J),
                           (size_t)SUNDenseMatrix_Rows(J));
+}
+
+/* Switching surfaces of the ARCH law (numerics.switch_events): for every node p,
+ * g_{2p} = m_p (the sign of m switches the law's branch) and
+ * g_{2p+1} = kappa_c(sgn m_p) - sgn(m_p) kappa_p (the Heaviside's argument). */
+static int cv_roots(sunrealtype t, N_Vector y, sunrealtype *g, void *ud)
+{
+    arch_sim *sim = ud;
+    const arch_model *mo = &sim->model;
+    const double *z = N_VGetArrayPointer(y);
+    const size_t Q = mo->Q;
+    (void)t;
+    for (size_t p = 0; p < mo->P; ++p) {
+        const size_t j = p + 2;
+        const double m = z[2 + Q + p];
+        const double kap = j <= Q ? (z[2 + j - 1] - z[2 + j - 2]) / mo->ds : 0.0;
+        const double sg = (m > 0.0) - (m < 0.0);
+        g[2 * p] = m;
+        g[2 * p + 1] = (m < 0.0 ? mo->kappa_c_neg : mo->kappa_c) - sg * kap;
+    }
+    return 0;
 }
 
 /* Error weights w_i = 1/(rtol min(|y_i|, 1) + atol) (model.md 0 D6). */
@@ -200,6 +223,11 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     flag = flag ? flag : CVodeSetMaxErrTestFails(cv, (int)sim->scene.numerics.max_err_test_fails);
     flag = flag ? flag : CVodeSetMaxConvFails(cv, (int)sim->scene.numerics.max_conv_fails);
     flag = flag ? flag : CVodeSetMaxNumSteps(cv, 1000000);
+    sim->events = sim->scene.numerics.switch_events && sim->model.P > 0 &&
+                  (sim->scene.effects.active == ARCH_ACTIVE_ARCH ||
+                   sim->scene.effects.active == ARCH_ACTIVE_ARCH_ASYMMETRIC);
+    if (!flag && sim->events)
+        flag = CVodeRootInit(cv, (int)(2 * sim->model.P), cv_roots);
     if (flag) {
         char msg[160], nb[32];
         snprintf(msg, sizeof msg, "CVODE set-up failed: %s", flag_name(flag, nb, sizeof nb));
@@ -287,19 +315,27 @@ static arch_status cvode_failure(arch_sim *sim, int flag, double t, arch_error *
     return code;
 }
 
+/* CVODE's counters since the last (re)initialisation: steps, error-test failures, nonlinear
+ * convergence failures, nonlinear iterations. */
+static void cvode_counters(void *cv, long c[4])
+{
+    c[0] = c[1] = c[2] = c[3] = 0;
+    CVodeGetNumSteps(cv, &c[0]);
+    CVodeGetNumErrTestFails(cv, &c[1]);
+    CVodeGetNumNonlinSolvConvFails(cv, &c[2]);
+    CVodeGetNumNonlinSolvIters(cv, &c[3]);
+}
+
 static void collect_stats(arch_sim *sim, arch_result *res)
 {
-    long v = 0;
     sunrealtype h = 0;
     void *cv = sim->cvode;
-    if (CVodeGetNumSteps(cv, &v) == CV_SUCCESS)
-        sim->cost.steps = v;
-    if (CVodeGetNumErrTestFails(cv, &v) == CV_SUCCESS)
-        sim->cost.err_test_fails = v;
-    if (CVodeGetNumNonlinSolvConvFails(cv, &v) == CV_SUCCESS)
-        sim->cost.nonlin_conv_fails = v;
-    if (CVodeGetNumNonlinSolvIters(cv, &v) == CV_SUCCESS)
-        sim->cost.nonlin_iters = v;
+    long c[4];
+    cvode_counters(cv, c);
+    sim->cost.steps = sim->base[0] + c[0];
+    sim->cost.err_test_fails = sim->base[1] + c[1];
+    sim->cost.nonlin_conv_fails = sim->base[2] + c[2];
+    sim->cost.nonlin_iters = sim->base[3] + c[3];
     if (CVodeGetLastStep(cv, &h) == CV_SUCCESS)
         sim->cost.last_step = h;
     res->cost = sim->cost;
@@ -347,6 +383,20 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         if (flag < 0) {
             rc = cvode_failure(sim, flag, t, e);
             break;
+        }
+        if (flag == CV_ROOT_RETURN) {
+            /* A node crossed a switching surface at t: restart the BDF history there, at order
+             * one, instead of letting the next steps straddle the discontinuity. */
+            sim->cost.switch_events++;
+            long c[4];
+            cvode_counters(sim->cvode, c); /* CVodeReInit resets them */
+            for (int k = 0; k < 4; ++k)
+                sim->base[k] += c[k];
+            if (CVodeReInit(sim->cvode, t, sim->y) != CV_SUCCESS) {
+                rc = set_err(e, ARCH_ECVODE, 0, "CVodeReInit failed at a switching event");
+                e->t = t;
+                break;
+            }
         }
         if (!finite_vec(z, nz)) {
             rc = set_err(e, ARCH_ENONFINITE, 0, "non-finite state after an accepted step");
@@ -397,6 +447,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             break;
         long nst = 0;
         CVodeGetNumSteps(sim->cvode, &nst);
+        nst += sim->base[0];
         const double wall = arch_wall_clock();
         if (ro->wall_budget > 0.0 && wall - wall0 > ro->wall_budget) {
             char msg[128];
