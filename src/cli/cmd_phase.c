@@ -27,9 +27,10 @@
 #define PHASE_LEGEND_W 170
 
 static const char usage[] =
-    "usage: archsim phase TABLE.csv OUT.svg [--x COLUMN] [--y COLUMN] [--title TEXT]\n"
+    "usage: archsim phase TABLE.csv OUT.svg [--x COLUMN] [--y COLUMN] [--title TEXT] [--markdown]\n"
     "  Draw the table.csv of `archsim sweep` as a grid of cells: x = params.kappa_c and\n"
-    "  y = params.M by default, each cell coloured by beat_class with vsl_per_beat_L printed.\n";
+    "  y = params.M by default, each cell coloured by beat_class with vsl_per_beat_L printed.\n"
+    "  --markdown also prints the same grid as a Markdown table on stdout.\n";
 
 /* One parsed CSV: header and rows of malloc'ed cells. */
 typedef struct {
@@ -226,14 +227,32 @@ static const char *short_name(const char *col)
     return dot ? dot + 1 : col;
 }
 
+/* The three text lines of a cell: vsl_per_beat to three decimals (num, 32 bytes) or a dash, the
+ * class (or the status when there is none), and a status other than ok, else a stop other than
+ * periodic, else "". */
+static void cell_lines(const phase_csv *c, size_t r, const int cols[4], char *num,
+                       const char *lines[3])
+{
+    const char *cls = cell(c, r, cols[0]), *vsl = cell(c, r, cols[1]);
+    const char *status = cell(c, r, cols[2]), *stop = cell(c, r, cols[3]);
+    int ok = strcmp(status, "ok") == 0 || cols[2] < 0;
+    char *end;
+    double v = strtod(vsl, &end);
+    num[0] = '\0';
+    if (vsl[0] && *end == '\0')
+        snprintf(num, 32, "%.3f", v);
+    lines[0] = num[0] ? num : "—";
+    lines[1] = cls[0] ? cls : status;
+    lines[2] = !ok && cls[0] ? status : stop[0] && strcmp(stop, "periodic") ? stop : "";
+}
+
 /* One cell: the class colour, vsl_per_beat, the class, and on a third line what makes the cell
  * provisional (a status other than ok, else a stop other than periodic). A row without a status
  * (a point still pending in a running sweep) is an empty outline. */
 static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y,
                       const int cols[4])
 {
-    const char *cls = cell(c, r, cols[0]), *vsl = cell(c, r, cols[1]);
-    const char *status = cell(c, r, cols[2]), *stop = cell(c, r, cols[3]);
+    const char *cls = cell(c, r, cols[0]), *status = cell(c, r, cols[2]);
     int ok = strcmp(status, "ok") == 0;
     if (status[0] == '\0' && cols[2] >= 0) {
         fprintf(fp,
@@ -248,13 +267,9 @@ static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y
             x, y, PHASE_CELL_W, PHASE_CELL_H, class_fill(cls),
             ok || cols[2] < 0 ? "" : " stroke-dasharray=\"4 3\" stroke-width=\"1.5\"");
     double cx = x + PHASE_CELL_W / 2.0;
-    char num[32] = "";
-    char *end;
-    double v = strtod(vsl, &end);
-    if (vsl[0] && *end == '\0')
-        snprintf(num, sizeof num, "%.3f", v);
-    const char *lines[3] = {num[0] ? num : "—", cls[0] ? cls : status,
-                            !ok && cls[0] ? status : strcmp(stop, "periodic") ? stop : ""};
+    char num[32];
+    const char *lines[3];
+    cell_lines(c, r, cols, num, lines);
     static const int size[3] = {15, 10, 9};
     static const double dy[3] = {22.0, 38.0, 52.0};
     for (int k = 0; k < 3; ++k) {
@@ -267,8 +282,39 @@ static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y
     }
 }
 
-static int phase_svg(FILE *fp, const phase_csv *c, const char *xcol, const char *ycol,
-                     const char *title)
+/* The map as a Markdown table on md: one row per y value (largest first, as in the SVG), one
+ * column per x value, each cell "class vsl" plus the third line in parentheses. */
+static void phase_markdown(FILE *md, const phase_csv *c, const phase_axis *ax,
+                           const phase_axis *ay, const size_t *owner, const char *xcol,
+                           const char *ycol, const int cols[4])
+{
+    fprintf(md, "| %s \\ %s |", short_name(ycol), short_name(xcol));
+    for (size_t ix = 0; ix < ax->n; ++ix)
+        fprintf(md, " %s |", ax->v[ix]);
+    fputs("\n|---|", md);
+    for (size_t ix = 0; ix < ax->n; ++ix)
+        fputs("---|", md);
+    fputc('\n', md);
+    for (size_t iy = ay->n; iy-- > 0;) {
+        fprintf(md, "| **%s** |", ay->v[iy]);
+        for (size_t ix = 0; ix < ax->n; ++ix) {
+            size_t r = owner[iy * ax->n + ix];
+            char num[32];
+            const char *lines[3];
+            if (!r || !cell(c, r, cols[2])[0]) {
+                fputs(" |", md);
+                continue;
+            }
+            cell_lines(c, r, cols, num, lines);
+            fprintf(md, " %s %s%s%s%s |", lines[1], lines[0], lines[2][0] ? " (" : "", lines[2],
+                    lines[2][0] ? ")" : "");
+        }
+        fputc('\n', md);
+    }
+}
+
+static int phase_svg(FILE *fp, FILE *md, const phase_csv *c, const char *xcol,
+                     const char *ycol, const char *title)
 {
     int xc = column(c, xcol), yc = column(c, ycol);
     int cols[4] = {column(c, "beat_class"), column(c, "vsl_per_beat_L"), column(c, "status"),
@@ -298,6 +344,8 @@ static int phase_svg(FILE *fp, const phase_csv *c, const char *xcol, const char 
     }
     if (rc != CLI_EXIT_OK)
         goto done;
+    if (md)
+        phase_markdown(md, c, &ax, &ay, owner, xcol, ycol, cols);
 
     int width = PHASE_LEFT + (int)ax.n * PHASE_CELL_W + PHASE_LEGEND_W;
     int height = PHASE_TOP + (int)ay.n * PHASE_CELL_H + PHASE_BOTTOM;
@@ -369,12 +417,14 @@ int cli_cmd_phase(int argc, char **argv)
 {
     const char *pos[2], *xcol = "params.kappa_c", *ycol = "params.M", *value;
     const char *title = "Beat class and vsl_per_beat";
-    int npos = 0;
+    int npos = 0, markdown = 0;
     for (int i = 1; i < argc; ++i) {
         int m;
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             fputs(usage, stdout);
             return CLI_EXIT_OK;
+        } else if (strcmp(argv[i], "--markdown") == 0) {
+            markdown = 1;
         } else if ((m = cli_option(argc, argv, &i, "--x", &value)) != 0) {
             if (m < 0)
                 return CLI_EXIT_USAGE;
@@ -412,7 +462,7 @@ int cli_cmd_phase(int argc, char **argv)
         cli_message("out of memory");
     cli_output out;
     if (rc == CLI_EXIT_OK && (rc = cli_output_open(&out, pos[1])) == CLI_EXIT_OK) {
-        rc = phase_svg(out.fp, &c, xcol, ycol, title);
+        rc = phase_svg(out.fp, markdown ? stdout : NULL, &c, xcol, ycol, title);
         if (rc == CLI_EXIT_OK)
             rc = cli_output_commit(&out);
         else

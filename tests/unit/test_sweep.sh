@@ -99,6 +99,12 @@ n=$(grep -c '<rect x=.*stroke="#333"' "$T/map.svg")
 [ "$n" -eq $((6 + 4)) ] || fail "phase: $n outlined rects, expected 6 cells + 4 legend keys"
 tail -n 1 "$T/map.svg" | grep -q '^</svg>$' || fail "phase: SVG not closed"
 grep -q '>1300<' "$T/map.svg" || fail "phase: no M = 1300 label"
+expect 0 phase "$S/table.csv" "$T/map4.svg" --markdown
+head -n 1 "$T/out" | grep -qF '| M \ kappa_c | 1.25 | 2 |' || fail "phase --markdown header: $(head -n 1 "$T/out")"
+[ "$(wc -l <"$T/out")" -eq 5 ] || fail "phase --markdown: $(wc -l <"$T/out") lines, expected 2 + 3 rows"
+sed -n 3p "$T/out" | grep -q '^| \*\*1300\*\* | none — (t_end) | none — (t_end) |$' ||
+    fail "phase --markdown first row (largest M): $(sed -n 3p "$T/out")"
+cmp -s "$T/map.svg" "$T/map4.svg" || fail "phase --markdown changed the SVG"
 expect 0 phase "$F/table.csv" "$T/map2.svg" --x numerics.max_err_test_fails --y params.kappa_c
 expect 2 phase "$S/table.csv" "$T/map3.svg" --x params.S
 expect 2 phase "$S/table.csv"
