@@ -248,6 +248,42 @@ static arch_status decode_initial(const json_t *obj, arch_scene *sc, arch_error 
     return ARCH_OK;
 }
 
+/* numerics.accuracy (docs/accuracy.md): a named preset given in the scene fixes Q, head_nf,
+ * head_nq, rtol and atol; any of them also given with a different value is an error naming that
+ * field. Without an explicit preset, the fields decoded as given and the label follows them
+ * (arch_accuracy_of: "custom" as soon as one differs from the default preset). */
+static arch_status resolve_accuracy(const json_t *root, arch_scene *sc, arch_error *err)
+{
+    const json_t *num = json_object_get(root, "numerics");
+    const json_t *acc = num ? json_object_get(num, "accuracy") : NULL;
+    if (!acc || sc->numerics.accuracy == ARCH_ACCURACY_CUSTOM) {
+        if (!acc)
+            sc->numerics.accuracy = arch_accuracy_of(sc);
+        return ARCH_OK;
+    }
+    arch_scene preset = *sc;
+    arch_accuracy_apply(&preset, sc->numerics.accuracy);
+    const char *key;
+    json_t *v;
+    json_object_foreach((json_t *)num, key, v) {
+        char path[PATH_MAX_LEN];
+        codec_path_key(path, sizeof path, "numerics", key);
+        if (!arch_accuracy_controls(path))
+            continue;
+        const arch_field *f = find_field("numerics", key);
+        const char *a = (const char *)sc + f->offset, *b = (const char *)&preset + f->offset;
+        const int differs = f->type == ARCH_FIELD_REAL ? *(const double *)a != *(const double *)b
+                                                       : *(const size_t *)a != *(const size_t *)b;
+        if (differs)
+            return codec_fail(err, ARCH_EINVAL, path,
+                              "%s conflicts with numerics.accuracy = \"%s\", which fixes it; drop "
+                              "one of them, or use numerics.accuracy = \"custom\"",
+                              path, json_string_value(acc));
+    }
+    arch_accuracy_apply(sc, sc->numerics.accuracy);
+    return ARCH_OK;
+}
+
 arch_status codec_scene_from_json(const json_t *root, arch_scene *sc, arch_error *err)
 {
     char path[PATH_MAX_LEN];
@@ -271,6 +307,8 @@ arch_status codec_scene_from_json(const json_t *root, arch_scene *sc, arch_error
         if (rc != ARCH_OK)
             goto done;
     }
+    if ((rc = resolve_accuracy(root, sc, err)) != ARCH_OK)
+        goto done;
     rc = arch_scene_validate(sc, err);
 done:
     if (rc != ARCH_OK)
@@ -333,6 +371,8 @@ static json_t *reals_array(const double *v, size_t n)
 static json_t *scalar_to_json(const arch_scene *sc, const arch_field *f)
 {
     const char *p = (const char *)sc + f->offset;
+    if (strcmp(f->path, "numerics.accuracy") == 0) /* the effective label, never a stale one */
+        return json_string(f->names[arch_accuracy_of(sc)]);
     switch (f->type) {
     case ARCH_FIELD_REAL:
         return real_or_null(*(const double *)p);

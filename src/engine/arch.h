@@ -90,6 +90,9 @@ typedef enum { ARCH_STIFFNESS_TAPERED = 0, ARCH_STIFFNESS_UNIFORM } arch_stiffne
 typedef enum { ARCH_REP_HEAD_PER_POINT = 0, ARCH_REP_HEAD_AREA } arch_rep_head_weight;
 typedef enum { ARCH_INITIAL_PARABOLA = 0, ARCH_INITIAL_PARABOLA_SECTION, ARCH_INITIAL_USER } arch_initial;
 typedef enum { ARCH_JACOBIAN_STRUCTURED = 0, ARCH_JACOBIAN_FD } arch_jacobian;
+/* numerics.accuracy: a named preset fixes Q, head_nf, head_nq, rtol and atol (docs/accuracy.md);
+ * custom leaves them to the scene. */
+typedef enum { ARCH_ACCURACY_DEFAULT = 0, ARCH_ACCURACY_FAST, ARCH_ACCURACY_ACCURATE, ARCH_ACCURACY_CUSTOM } arch_accuracy;
 
 typedef struct {
     double S;         /* swimming parameter (dimensionless), paper range 12..18 */
@@ -120,6 +123,7 @@ typedef struct {
 } arch_effects;
 
 typedef struct {
+    int accuracy;      /* arch_accuracy */
     size_t Q;          /* flagellum segments; multiple of 20 when the end piece is on */
     size_t head_nf;    /* cube-sphere subdivisions per face, head force points (6 n^2 points) */
     size_t head_nq;    /* cube-sphere subdivisions per face, head quadrature points */
@@ -187,6 +191,16 @@ void arch_scene_fini(arch_scene *sc);
 arch_status arch_scene_copy(arch_scene *dst, const arch_scene *src);
 /* Check every range and every cross-field rule; err->field names the first offending field. */
 arch_status arch_scene_validate(const arch_scene *sc, arch_error *err);
+
+/* Set the fields a named accuracy preset fixes (Q, head_nf, head_nq, rtol, atol) and
+ * numerics.accuracy itself. ARCH_EINVAL for ARCH_ACCURACY_CUSTOM or an unknown value. */
+arch_status arch_accuracy_apply(arch_scene *sc, int preset);
+/* The effective accuracy label: numerics.accuracy if the five fields hold that preset's values,
+ * else the preset whose values they hold, else ARCH_ACCURACY_CUSTOM. One set of values has one
+ * label, so it has one canonical text and one cache key. */
+int arch_accuracy_of(const arch_scene *sc);
+/* 1 if the field at JSON path `path` is fixed by accuracy presets. */
+int arch_accuracy_controls(const char *path);
 
 /* Derived sizes for a (valid) scene. */
 size_t arch_scene_n_m(const arch_scene *sc);     /* P: number of m nodes (0 when passive) */

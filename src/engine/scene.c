@@ -25,6 +25,21 @@ static const char *const names_rep_head[] = {"per_point", "area", NULL};
 static const char *const names_initial[] = {"parabola", "parabola_section", "user", NULL};
 static const char *const names_jacobian[] = {"structured", "fd", NULL};
 static const char *const names_phase[] = {"kappa", "m", NULL};
+static const char *const names_accuracy[] = {"default", "fast", "accurate", "custom", NULL};
+
+/* The accuracy presets (docs/accuracy.md explains how each was chosen from the measured
+ * accuracy study of the Fig. 1 scene). Index = arch_accuracy. */
+typedef struct {
+    size_t Q, head_nf, head_nq;
+    double rtol, atol;
+} accuracy_preset;
+static const accuracy_preset presets[3] = {
+    [ARCH_ACCURACY_DEFAULT] = {40, 4, 10, 1e-4, 1e-6},
+    [ARCH_ACCURACY_FAST] = {20, 2, 6, 1e-3, 1e-5},
+    [ARCH_ACCURACY_ACCURATE] = {80, 6, 16, 1e-6, 1e-8},
+};
+static const char *const preset_paths[] = {"numerics.Q", "numerics.head_nf", "numerics.head_nq",
+                                           "numerics.rtol", "numerics.atol", NULL};
 
 #define OFF(member) offsetof(arch_scene, member)
 #define REAL(path, member, def, lo, hi, open, unit, doc)                                          \
@@ -88,6 +103,10 @@ static const arch_field fields[] = {
     BOOL("effects.end_piece", effects.end_piece, 1,
          "Switch the active moment off on the distal end piece s > ell."),
 
+    ENUM("numerics.accuracy", numerics.accuracy, names_accuracy,
+         "Accuracy preset fixing Q, head_nf, head_nq, rtol and atol, chosen from the measured "
+         "accuracy study (docs/accuracy.md); custom: set them yourself. Giving one of those fields "
+         "with a different value makes the scene custom, or is an error next to a named preset."),
     COUNT("numerics.Q", numerics.Q, 40, 4, 400, "segments",
           "Number of flagellum segments; with the end piece on, ell*Q must be an integer."),
     COUNT("numerics.head_nf", numerics.head_nf, 4, 1, 12, "per cube face",
@@ -166,6 +185,47 @@ static const arch_field fields[] = {
     REAL("run.still_x0_tol", run.still_x0_tol, 1e-4, 0.0, 1.0, 1, "flagellum lengths",
          "No beat: joint displacement over one window below this."),
 };
+
+arch_status arch_accuracy_apply(arch_scene *sc, int preset)
+{
+    if (preset < 0 || preset >= ARCH_ACCURACY_CUSTOM)
+        return ARCH_EINVAL;
+    const accuracy_preset *p = &presets[preset];
+    sc->numerics.accuracy = preset;
+    sc->numerics.Q = p->Q;
+    sc->numerics.head_nf = p->head_nf;
+    sc->numerics.head_nq = p->head_nq;
+    sc->numerics.rtol = p->rtol;
+    sc->numerics.atol = p->atol;
+    return ARCH_OK;
+}
+
+static int preset_matches(const arch_scene *sc, int a)
+{
+    const accuracy_preset *p = &presets[a];
+    return sc->numerics.Q == p->Q && sc->numerics.head_nf == p->head_nf &&
+           sc->numerics.head_nq == p->head_nq && sc->numerics.rtol == p->rtol &&
+           sc->numerics.atol == p->atol;
+}
+
+int arch_accuracy_of(const arch_scene *sc)
+{
+    const int a = sc->numerics.accuracy;
+    if (a >= 0 && a < ARCH_ACCURACY_CUSTOM && preset_matches(sc, a))
+        return a;
+    for (int k = 0; k < ARCH_ACCURACY_CUSTOM; ++k)
+        if (preset_matches(sc, k))
+            return k;
+    return ARCH_ACCURACY_CUSTOM;
+}
+
+int arch_accuracy_controls(const char *path)
+{
+    for (size_t i = 0; preset_paths[i]; ++i)
+        if (strcmp(preset_paths[i], path) == 0)
+            return 1;
+    return 0;
+}
 
 const arch_field *arch_scene_fields(size_t *count)
 {

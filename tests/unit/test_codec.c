@@ -272,7 +272,7 @@ static const bad_case bad_scenes[] = {
     /* unknown keys */
     {"{\"params\":{\"kappa\":1}}", "params.kappa", "allowed: S, rho, M, kappa_c"},
     {"{\"effects\":{\"Head\":\"none\"}}", "effects.Head", "unknown key; allowed: hydrodynamics"},
-    {"{\"numerics\":{\"q\":40}}", "numerics.q", "allowed: Q, head_nf"},
+    {"{\"numerics\":{\"q\":40}}", "numerics.q", "allowed: accuracy, Q, head_nf"},
     {"{\"run\":{\"t_end\":5, \"t.end\":5}}", "run[\"t.end\"]", "unknown key"},
     {"{\"initial\":{\"phi\":[1]}}", "initial.phi", "allowed: theta, m, x0"},
     /* types */
@@ -400,6 +400,10 @@ static void expected_key(const char *lineage, const char *canonical, char out[65
 static void perturb(arch_scene *sc, const arch_field *f)
 {
     char *p = (char *)sc + f->offset;
+    if (strcmp(f->path, "numerics.accuracy") == 0) { /* a label: it changes through its preset */
+        arch_accuracy_apply(sc, ARCH_ACCURACY_ACCURATE);
+        return;
+    }
     switch (f->type) {
     case ARCH_FIELD_REAL: *(double *)p = *(double *)p * 1.0625 + 0.0078125; break;
     case ARCH_FIELD_COUNT: *(size_t *)p += 1; break;
@@ -1017,9 +1021,61 @@ static void test_mutations(void)
     fprintf(stderr, "mutations: %d of 6000 accepted\n", accepted);
 }
 
+/* numerics.accuracy: presets fix five fields; conflicts name the field; one set of values has
+ * one label and one key. */
+static void test_accuracy_presets(void)
+{
+    arch_scene a, b;
+    arch_error err;
+    char ka[65], kb[65];
+    CHECK_INT_EQ(decode("{\"numerics\":{\"accuracy\":\"fast\"}}", &a, &err), ARCH_OK);
+    arch_scene ref;
+    arch_scene_init(&ref);
+    arch_accuracy_apply(&ref, ARCH_ACCURACY_FAST);
+    CHECK_INT_EQ(a.numerics.Q, ref.numerics.Q);
+    CHECK_INT_EQ(a.numerics.head_nq, ref.numerics.head_nq);
+    CHECK_NEAR(a.numerics.rtol, ref.numerics.rtol, 0.0);
+    CHECK_INT_EQ(arch_accuracy_of(&a), ARCH_ACCURACY_FAST);
+    /* the same values spelt out, without the label: same key */
+    char text[256];
+    snprintf(text, sizeof text,
+             "{\"numerics\":{\"Q\":%zu,\"head_nf\":%zu,\"head_nq\":%zu,\"rtol\":%.17g,\"atol\":%.17g}}",
+             ref.numerics.Q, ref.numerics.head_nf, ref.numerics.head_nq, ref.numerics.rtol,
+             ref.numerics.atol);
+    CHECK_INT_EQ(decode(text, &b, &err), ARCH_OK);
+    CHECK_INT_EQ(codec_cache_key(&a, NULL, ka), ARCH_OK);
+    CHECK_INT_EQ(codec_cache_key(&b, NULL, kb), ARCH_OK);
+    CHECK_STR_EQ(ka, kb);
+    arch_scene_fini(&b);
+    /* a conflicting field next to a named preset is refused, naming the field */
+    snprintf(text, sizeof text, "{\"numerics\":{\"accuracy\":\"fast\",\"head_nq\":%zu}}",
+             ref.numerics.head_nq + 2);
+    CHECK_INT_EQ(decode(text, &b, &err), ARCH_EINVAL);
+    CHECK_STR_EQ(err.field, "numerics.head_nq");
+    CHECK(strstr(err.message, "fast") != NULL);
+    /* an equal one is accepted (a scene as used decodes back) */
+    snprintf(text, sizeof text, "{\"numerics\":{\"accuracy\":\"fast\",\"Q\":%zu}}", ref.numerics.Q);
+    CHECK_INT_EQ(decode(text, &b, &err), ARCH_OK);
+    arch_scene_fini(&b);
+    /* changing one field without a label makes the scene custom */
+    CHECK_INT_EQ(decode("{\"numerics\":{\"Q\":140}}", &b, &err), ARCH_OK);
+    CHECK_INT_EQ(arch_accuracy_of(&b), ARCH_ACCURACY_CUSTOM);
+    json_t *j = codec_scene_to_json(&b);
+    CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(j, "numerics"), "accuracy")), "custom");
+    json_decref(j);
+    arch_scene_fini(&b);
+    /* custom keeps explicit values */
+    CHECK_INT_EQ(decode("{\"numerics\":{\"accuracy\":\"custom\",\"Q\":60}}", &b, &err), ARCH_OK);
+    CHECK_INT_EQ(b.numerics.Q, 60);
+    arch_scene_fini(&b);
+    arch_scene_fini(&a);
+    arch_scene_fini(&ref);
+}
+
 int main(void)
 {
     codec_global_init();
+    test_accuracy_presets();
     test_format_real();
     test_dumps();
     test_defaults_round_trip();
