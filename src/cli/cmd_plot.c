@@ -3,7 +3,7 @@
  * RESULT.json DIR` (the CSV tables) from a saved result.
  *
  * The result is decoded with codec_result_from_json; the metrics are recomputed from its samples
- * with the default analysis options (cli_analyse), so a saved result gives the same pictures and
+ * with the scene's own stop rules (cli_analyse, arch_result_analyse), so a saved result gives the same pictures and
  * numbers as the live run. Nothing is written to stdout.
  */
 #include <stdio.h>
@@ -71,12 +71,9 @@ static int with_result(const char *cmd, const char *usage, int argc, char **argv
         cli_print_error(&err);
         return st == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
     }
-    arch_metrics m;
-    arch_metrics_init(&m);
-    rc = cli_analyse(&res, NULL, &m);
+    rc = cli_analyse(&sc, &res);
     if (rc == CLI_EXIT_OK)
-        rc = fn(pos[1], &res.samples, &m);
-    arch_metrics_fini(&m);
+        rc = fn(pos[1], &res.samples, &res.metrics);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
     return rc;

@@ -10,24 +10,11 @@
 #include "cli.h"
 #include "plotout.h"
 
-int cli_analyse(const arch_result *res, const arch_beat_opts *opts, arch_metrics *m)
+int cli_analyse(const arch_scene *sc, arch_result *res)
 {
-    arch_beat_tracker tr;
     arch_error err;
     arch_error_clear(&err);
-    if (arch_beat_tracker_init(&tr, opts, &err) != ARCH_OK) {
-        cli_print_error(&err);
-        return CLI_EXIT_FAILURE;
-    }
-    arch_beat_state state = ARCH_BEAT_CONTINUE;
-    for (size_t i = 0; i < res->samples.n && state == ARCH_BEAT_CONTINUE; ++i) {
-        if (arch_beat_tracker_push(&tr, &res->samples, i, &err) != ARCH_OK)
-            break; /* a non-finite tail (failed run): analyse what came before */
-        state = arch_beat_tracker_state(&tr, NULL);
-    }
-    arch_beat_tracker_fini(&tr);
-    arch_stop_reason stop = arch_stop_reason_from(res->status, state);
-    arch_status rc = arch_metrics_compute(&res->samples, opts, stop, m, &err);
+    arch_status rc = arch_result_analyse(sc, res, &err);
     if (rc != ARCH_OK) {
         cli_print_error(&err);
         return rc == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_FAILURE;

@@ -19,7 +19,7 @@
  * arch_metrics_compute. m must be arch_metrics_init'ed; the caller fini's it. Returns
  * CLI_EXIT_OK, or CLI_EXIT_FAILURE (no samples, bad options) / CLI_EXIT_INTERNAL with a message
  * printed. */
-int cli_analyse(const arch_result *res, const arch_beat_opts *opts, arch_metrics *m);
+int cli_analyse(const arch_scene *sc, arch_result *res);
 
 /* Create dir if needed (one level) and write the four SVGs. Returns CLI_EXIT_OK, CLI_EXIT_IO or
  * CLI_EXIT_INTERNAL (message printed). A picture the samples cannot make (no m samples for

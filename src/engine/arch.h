@@ -320,6 +320,11 @@ void arch_sim_destroy(arch_sim *sim);
  * res->status. Callable once per arch_sim. */
 arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *res);
 
+/* Recompute res->stop_reason and res->metrics from res->samples with the scene's stop rules,
+ * exactly as the run loop decides them (for results stored without metrics, or to analyse a
+ * saved result again). Returns ARCH_OK, ARCH_EINVAL (fewer than 2 samples) or ARCH_ENOMEM. */
+arch_status arch_result_analyse(const arch_scene *sc, arch_result *res, arch_error *err);
+
 /* Convenience: create, run, destroy. */
 arch_status arch_run(const arch_scene *sc, const arch_callbacks *cb, arch_result *res);
 

@@ -142,6 +142,49 @@ static arch_status set_err(arch_error *err, arch_status code, int foreign, const
     return code;
 }
 
+/* The beat tracker's options from the scene's stop rules (run.*); classification thresholds
+ * keep their documented defaults (docs/metrics.md). */
+static void beat_opts_from_scene(const arch_scene *sc, arch_beat_opts *bo)
+{
+    const arch_run_opts *ro = &sc->run;
+    arch_beat_opts_init(bo);
+    bo->phase_signal = ro->phase_signal;
+    bo->phase_s = ro->phase_s;
+    bo->stable_beats = ro->stable_beats;
+    bo->period_tol = ro->period_tol;
+    bo->periodicity_tol = ro->periodicity_tol;
+    bo->amplitude_tol = ro->amplitude_tol;
+    bo->max_beats = ro->max_beats;
+    bo->still_window = ro->still_window;
+    bo->still_psi_tol = ro->still_psi_tol;
+    bo->still_m_tol = ro->still_m_tol;
+    bo->still_x0_tol = ro->still_x0_tol;
+}
+
+arch_status arch_result_analyse(const arch_scene *sc, arch_result *res, arch_error *err)
+{
+    arch_beat_opts bo;
+    beat_opts_from_scene(sc, &bo);
+    arch_beat_tracker tr;
+    arch_status rc = arch_beat_tracker_init(&tr, &bo, err);
+    if (rc != ARCH_OK)
+        return rc;
+    arch_beat_state state = ARCH_BEAT_CONTINUE;
+    arch_error push_err;
+    for (size_t i = 0; i < res->samples.n && state == ARCH_BEAT_CONTINUE; ++i) {
+        if (arch_beat_tracker_push(&tr, &res->samples, i, &push_err) != ARCH_OK)
+            break; /* a non-finite tail (failed run): analyse what came before */
+        state = arch_beat_tracker_state(&tr, NULL);
+    }
+    arch_beat_tracker_fini(&tr);
+    if (!sc->run.stop_when_periodic)
+        state = ARCH_BEAT_CONTINUE;
+    res->stop_reason = arch_stop_reason_from(res->status, res->status == ARCH_OK ? state : ARCH_BEAT_CONTINUE);
+    rc = arch_metrics_compute(&res->samples, &bo, (arch_stop_reason)res->stop_reason, &res->metrics, err);
+    res->metrics.stop_reason = res->stop_reason;
+    return rc;
+}
+
 arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *err)
 {
     *out = NULL;
@@ -168,21 +211,8 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
         return rc;
     }
     sim->cost.wall_setup = arch_wall_clock() - t0;
-    arch_beat_opts *bo = &sim->beat_opts;
-    const arch_run_opts *ro = &sim->scene.run;
-    arch_beat_opts_init(bo);
-    bo->phase_signal = ro->phase_signal;
-    bo->phase_s = ro->phase_s;
-    bo->stable_beats = ro->stable_beats;
-    bo->period_tol = ro->period_tol;
-    bo->periodicity_tol = ro->periodicity_tol;
-    bo->amplitude_tol = ro->amplitude_tol;
-    bo->max_beats = ro->max_beats;
-    bo->still_window = ro->still_window;
-    bo->still_psi_tol = ro->still_psi_tol;
-    bo->still_m_tol = ro->still_m_tol;
-    bo->still_x0_tol = ro->still_x0_tol;
-    rc = arch_beat_tracker_init(&sim->tracker, bo, err);
+    beat_opts_from_scene(&sim->scene, &sim->beat_opts);
+    rc = arch_beat_tracker_init(&sim->tracker, &sim->beat_opts, err);
     if (rc != ARCH_OK) {
         arch_sim_destroy(sim);
         return rc;

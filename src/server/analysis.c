@@ -6,8 +6,8 @@
  *   Metrics are computed once, on the worker, when a run ends (srv_metrics_object) and stored
  *   as JSON in the results row, so GET /v1/results/{key} is a plain read. Plots are drawn on
  *   request from the stored samples: the stored row is reassembled into the result JSON that
- *   codec_result_from_json reads, the beat tracker is replayed to find the stop reason (as
- *   `archsim plot` does), and the SVG is written into memory. Everything here is reentrant and
+ *   codec_result_from_json reads, arch_result_analyse recomputes the metrics with the scene's
+ *   stop rules (as `archsim plot` does), and the SVG is written into memory. Everything here is reentrant and
  *   runs on whichever thread calls it (a worker, or an HTTP thread for plots).
  */
 #define _POSIX_C_SOURCE 200809L
@@ -37,25 +37,6 @@ const char *srv_plot_names(void)
     return "waveform, track, limit_cycle, kymograph";
 }
 
-/* Replay the beat tracker over the samples to find why the run stopped, then the metrics. */
-static arch_status analyse(const arch_result *res, arch_metrics *m, arch_error *err)
-{
-    arch_beat_tracker tr;
-    arch_status rc = arch_beat_tracker_init(&tr, NULL, err);
-    if (rc != ARCH_OK)
-        return rc;
-    arch_beat_state state = ARCH_BEAT_CONTINUE;
-    arch_error push_err;
-    for (size_t i = 0; i < res->samples.n && state == ARCH_BEAT_CONTINUE; ++i) {
-        if (arch_beat_tracker_push(&tr, &res->samples, i, &push_err) != ARCH_OK)
-            break; /* a non-finite tail (failed run): analyse what came before */
-        state = arch_beat_tracker_state(&tr, NULL);
-    }
-    arch_beat_tracker_fini(&tr);
-    arch_stop_reason stop = arch_stop_reason_from(res->status, state);
-    return arch_metrics_compute(&res->samples, NULL, stop, m, err);
-}
-
 /* A real or null (jansson refuses non-finite reals). */
 static json_t *real_or_null(double v)
 {
@@ -64,12 +45,10 @@ static json_t *real_or_null(double v)
 
 json_t *srv_metrics_object(const arch_result *res)
 {
-    arch_metrics m;
-    arch_metrics_init(&m);
-    arch_error err;
-    arch_error_clear(&err);
+    /* The engine computed the metrics of the run with the scene's stop rules. */
+    const arch_metrics m = res->metrics; /* borrowed: owned by res */
     json_t *o = NULL;
-    if (analyse(res, &m, &err) != ARCH_OK)
+    if (!m.mean_abs_curvature)
         goto done;
     json_t *curv = json_array();
     for (size_t j = 0; curv && j < m.n_curvature; ++j)
@@ -88,7 +67,6 @@ json_t *srv_metrics_object(const arch_result *res)
                   arch_stop_reason_name((arch_stop_reason)m.stop_reason), "t_begin",
                   real_or_null(m.t_begin), "t_end", real_or_null(m.t_end));
 done:
-    arch_metrics_fini(&m);
     return o;
 }
 
@@ -144,13 +122,11 @@ srv_plot_status srv_plot_render(const store_result *row, const char *name, char 
         return SRV_PLOT_FAILED;
     }
     json_decref(root);
-    arch_metrics m;
-    arch_metrics_init(&m);
     arch_buf buf;
     arch_buf_init(&buf);
-    if (analyse(&res, &m, &err) != ARCH_OK) {
+    if (arch_result_analyse(&sc, &res, &err) != ARCH_OK) {
         out = SRV_PLOT_NO_DATA;
-    } else if (fn(&res.samples, &m, &buf, &err) == ARCH_OK && buf.data) {
+    } else if (fn(&res.samples, &res.metrics, &buf, &err) == ARCH_OK && buf.data) {
         *svg = buf.data; /* hand the buffer over */
         *svg_len = buf.len;
         arch_buf_init(&buf);
@@ -159,7 +135,6 @@ srv_plot_status srv_plot_render(const store_result *row, const char *name, char 
         out = err.code == ARCH_ENOMEM ? SRV_PLOT_FAILED : SRV_PLOT_NO_DATA;
     }
     arch_buf_fini(&buf);
-    arch_metrics_fini(&m);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
     return out;
