@@ -14,11 +14,9 @@
 
 #include "arch.h"
 
-/* Metrics of a finished run. Replays the beat tracker over res->samples (opts, NULL = defaults)
- * to find the state the run stopped in, maps it with res->status to the stop reason, then calls
- * arch_metrics_compute. m must be arch_metrics_init'ed; the caller fini's it. Returns
- * CLI_EXIT_OK, or CLI_EXIT_FAILURE (no samples, bad options) / CLI_EXIT_INTERNAL with a message
- * printed. */
+/* Recompute res->stop_reason and res->metrics of a saved result with its scene's stop rules
+ * (arch_result_analyse). Returns CLI_EXIT_OK, or CLI_EXIT_FAILURE (no samples) /
+ * CLI_EXIT_INTERNAL with a message printed. */
 int cli_analyse(const arch_scene *sc, arch_result *res);
 
 /* Create dir if needed (one level) and write the four SVGs. Returns CLI_EXIT_OK, CLI_EXIT_IO or
