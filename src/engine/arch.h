@@ -88,6 +88,9 @@ typedef enum {
 } arch_active;
 typedef enum { ARCH_STIFFNESS_TAPERED = 0, ARCH_STIFFNESS_UNIFORM } arch_stiffness;
 typedef enum { ARCH_REP_HEAD_PER_POINT = 0, ARCH_REP_HEAD_AREA } arch_rep_head_weight;
+/* How flagellum-flagellum repulsion measures distance: midpoint to closest point of the other
+ * segment (model.md 0 D4), or closest points of the two segments (no gap near segment ends). */
+typedef enum { ARCH_REP_DIST_MIDPOINT = 0, ARCH_REP_DIST_SEGMENT } arch_rep_distance;
 typedef enum { ARCH_INITIAL_PARABOLA = 0, ARCH_INITIAL_PARABOLA_SECTION, ARCH_INITIAL_USER } arch_initial;
 typedef enum { ARCH_JACOBIAN_STRUCTURED = 0, ARCH_JACOBIAN_FD } arch_jacobian;
 /* numerics.accuracy: a named preset fixes Q, head_nf, head_nq, rtol and atol (docs/accuracy.md);
@@ -110,6 +113,7 @@ typedef struct {
     double rep_cutoff_eps;    /* pairs farther apart than rep_cutoff_eps * eps_flag feel nothing */
     double rep_exclusion_eps; /* arclength window delta = rep_exclusion_eps * eps_flag (whole segments) */
     int rep_head_weight;      /* arch_rep_head_weight */
+    int rep_distance;         /* arch_rep_distance */
 } arch_params;
 
 typedef struct {

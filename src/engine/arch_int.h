@@ -103,6 +103,7 @@ typedef struct {
     int active, has_head, repulsion;
     double rep_A, rep_B, rep_cut;
     size_t rep_excl;       /* exclusion window in whole segments */
+    int rep_segment;       /* params.rep_distance = segment */
     double rep_w;          /* head repulsion weight per quadrature point */
     double head_reach;     /* max semi-axis, for the head repulsion early-out */
     double head_centre[2]; /* body-frame head centre */

@@ -169,6 +169,7 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
     mo->rep_A = sc->params.rep_A;
     mo->rep_B = sc->params.rep_B_eps / mo->eps_f;
     mo->rep_cut = sc->params.rep_cutoff_eps * mo->eps_f;
+    mo->rep_segment = sc->params.rep_distance == ARCH_REP_DIST_SEGMENT;
     mo->rep_excl = (size_t)ceil(sc->params.rep_exclusion_eps * mo->eps_f / mo->ds - 1e-9);
     mo->diag.min_dist_flag = mo->diag.min_dist_head = INFINITY;
     if (mo->clamped) /* the clamp's reaction balances the swimmer: no balance to report */
@@ -278,6 +279,72 @@ static double rep_magnitude(const arch_model *mo, double d)
     return mo->rep_A * e / (1.0 - e);
 }
 
+/* Closest points of segments P0 + s u and Q0 + t v (s, t in [0, 1]): parameters into *s, *t. */
+static void segment_closest(double px, double py, double ux, double uy, double qx, double qy,
+                            double vx, double vy, double *s_out, double *t_out)
+{
+    const double wx = px - qx, wy = py - qy;
+    const double a = ux * ux + uy * uy, b = ux * vx + uy * vy, c = vx * vx + vy * vy;
+    const double d = ux * wx + uy * wy, e = vx * wx + vy * wy;
+    const double den = a * c - b * b;
+    double s = den > 1e-14 * a * c ? (b * e - c * d) / den : 0.0;
+    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    double t = (b * s + e) / c;
+    if (t < 0.0 || t > 1.0) {
+        t = t < 0.0 ? 0.0 : 1.0;
+        s = (b * t - d) / a;
+        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    }
+    *s_out = s;
+    *t_out = t;
+}
+
+/* Segment-distance self-repulsion (params.rep_distance = segment): for each pair of segments
+ * k < l outside the window, the closest points P_k, P_l at distance d < cut get equal and
+ * opposite forces A e^{-Bd}/(1 - e^{-Bd}) ds along P_k - P_l, applied at those points; their
+ * moments about the joints go straight into brep. Returns 1 if any pair acted. */
+static int repulsion_segments(arch_model *mo, double *brep)
+{
+    const size_t Q = mo->Q, ex = mo->rep_excl;
+    const double ds = mo->ds, cut = mo->rep_cut;
+    const int screen = mo->repulsion == ARCH_REPULSION_AUTO;
+    const double pre2 = (cut + ds) * (cut + ds);
+    int any = 0;
+    for (size_t k = 0; k < Q; ++k) {
+        for (size_t l = k + ex; l < Q; ++l) {
+            if (screen) {
+                const double mx = mo->mx[k] - mo->mx[l], my = mo->my[k] - mo->my[l];
+                if (mx * mx + my * my >= pre2)
+                    continue;
+            }
+            mo->diag.rep_pairs++;
+            const double ux = mo->jx[k + 1] - mo->jx[k], uy = mo->jy[k + 1] - mo->jy[k];
+            const double vx = mo->jx[l + 1] - mo->jx[l], vy = mo->jy[l + 1] - mo->jy[l];
+            double s, t;
+            segment_closest(mo->jx[k], mo->jy[k], ux, uy, mo->jx[l], mo->jy[l], vx, vy, &s, &t);
+            const double pkx = mo->jx[k] + s * ux, pky = mo->jy[k] + s * uy;
+            const double plx = mo->jx[l] + t * vx, ply = mo->jy[l] + t * vy;
+            const double dx = pkx - plx, dy = pky - ply, d = sqrt(dx * dx + dy * dy);
+            if (d >= cut || d <= 0.0)
+                continue;
+            any = 1;
+            const double f = rep_magnitude(mo, d) * ds / d, fx = f * dx, fy = f * dy;
+            /* +F at P_k on segment k acts on the pieces distal of joints j <= k+1; -F at P_l
+             * on those distal of joints j <= l+1 (joint j has index j-1; rows j = 2..Q). */
+            for (size_t j = 2; j <= Q; ++j) {
+                const double xj = mo->jx[j - 1], yj = mo->jy[j - 1];
+                double m = 0.0;
+                if (j - 1 <= k)
+                    m += (pkx - xj) * fy - (pky - yj) * fx;
+                if (j - 1 <= l)
+                    m -= (plx - xj) * fy - (ply - yj) * fx;
+                brep[j - 2] += m;
+            }
+        }
+    }
+    return any;
+}
+
 /* Repulsion force per length at the midpoints and its moments about joints 2..Q (model.md 5,
  * 0 D4), written to brep[j-2] = sum_{k>=j} ds [(X^m_k - X_j) x F_k]_z, in the units of b/S^4.
  * With repulsion "auto" a pair is examined only if its midpoints are closer than the cut-off
@@ -292,7 +359,7 @@ static int repulsion(arch_model *mo, double *brep)
     const double pre2 = (cut + 0.5 * ds) * (cut + 0.5 * ds);
     int any = 0;
     memset(mo->frep, 0, 2 * Q * sizeof(double));
-    for (size_t k = 0; k < Q; ++k) {
+    for (size_t k = 0; k < Q && !mo->rep_segment; ++k) {
         for (size_t l = 0; l < Q; ++l) {
             if ((k > l ? k - l : l - k) < ex)
                 continue;
@@ -345,6 +412,8 @@ static int repulsion(arch_model *mo, double *brep)
         }
         brep[j - 2] = sm;
     }
+    if (mo->rep_segment)
+        any |= repulsion_segments(mo, brep);
     return any;
 }
 

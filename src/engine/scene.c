@@ -22,6 +22,7 @@ static const char *const names_repulsion[] = {"on", "off", "auto", NULL};
 static const char *const names_active[] = {"arch", "passive", "constant", "arch_asymmetric", NULL};
 static const char *const names_stiffness[] = {"tapered", "uniform", NULL};
 static const char *const names_rep_head[] = {"per_point", "area", NULL};
+static const char *const names_rep_distance[] = {"midpoint", "segment", NULL};
 static const char *const names_initial[] = {"parabola", "parabola_section", "user", NULL};
 static const char *const names_jacobian[] = {"structured", "fd", NULL};
 static const char *const names_phase[] = {"kappa", "m", NULL};
@@ -84,6 +85,10 @@ static const arch_field fields[] = {
     ENUM("params.rep_head_weight", params.rep_head_weight, names_rep_head,
          "Weight of each head point in the head repulsion: 1 per point, or area per point."),
 
+    ENUM("params.rep_distance", params.rep_distance, names_rep_distance,
+         "Flagellum self-repulsion distance: midpoint to the other segment (model.md 0 D4), or "
+         "between the closest points of the two segments, which also covers crossings near "
+         "segment ends (docs/engine.md)."),
     ENUM("effects.hydrodynamics", effects.hydrodynamics, names_hydro,
          "nonlocal: regularised stokeslets with a NEAREST head (the paper); local: resistive-force "
          "theory for the flagellum and the ellipsoid's exact resistance for the head."),

@@ -4,7 +4,7 @@ add_executable(test_stability stability/test_stability.c)
 target_include_directories(test_stability PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/src/engine)
 target_link_libraries(test_stability PRIVATE archsim_warnings archsim_engine archsim_codec BLAS::BLAS)
 foreach(c corner_low corner_high corner_mixed wrap_towards_head nearly_straight touching_start
-          tight_tolerance fig1_refine)
+          tight_tolerance fig1_refine segment_repulsion_high)
   add_test(NAME stability_${c} COMMAND test_stability ${c})
   set_tests_properties(stability_${c} PROPERTIES LABELS "stability;regression" TIMEOUT 900
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
@@ -14,7 +14,7 @@ foreach(c 0000 0001 0010 0011 0100 0101 0110 0111 1000 1001 1010 1011 1100 1101 
   set_tests_properties(stability_slow_corner_${c} PROPERTIES LABELS "stability;slow" TIMEOUT 1800
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endforeach()
-foreach(c slow_wrap_default slow_fine_q160)
+foreach(c slow_wrap_default slow_fine_q160 slow_segment_repulsion_mixed slow_segment_wrap)
   add_test(NAME stability_${c} COMMAND test_stability ${c})
   set_tests_properties(stability_${c} PROPERTIES LABELS "stability;slow" TIMEOUT 7200
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

@@ -32,39 +32,43 @@ typedef struct {
     double rtol, t_end, wall;
     int shape;  /* 0 parabola, 1 nearly straight, 2 touching hairpin */
     int refine; /* also run at 2Q and compare */
+    int segrep; /* params.rep_distance = segment */
 } stab_case;
 
 #define SMALL 20, 2, 6
 #define DEFAULT 40, 4, 10
 static const stab_case cases[] = {
     /* quick: CI */
-    {"corner_low", 12, 18.2, 100, 1, SMALL, 1e-4, 60, 120, 0, 0},
-    {"corner_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 120, 0, 0},
-    {"corner_mixed", 12, 36.4, 2000, 1, SMALL, 1e-4, 60, 120, 0, 0},
-    {"wrap_towards_head", 18, 36.4, 1900, 5, SMALL, 1e-4, 60, 120, 0, 0},
-    {"nearly_straight", 18, 36.4, 900, 1.5, SMALL, 1e-4, 40, 120, 1, 0},
-    {"touching_start", 18, 36.4, 900, 1.5, DEFAULT, 1e-4, 5, 120, 2, 0},
-    {"tight_tolerance", 18, 36.4, 900, 1.5, SMALL, 1e-9, 5, 240, 0, 0},
-    {"fig1_refine", 18, 36.4, 900, 1.5, SMALL, 1e-5, 150, 300, 0, 1},
+    {"corner_low", 12, 18.2, 100, 1, SMALL, 1e-4, 60, 120, 0, 0, 0},
+    {"corner_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 120, 0, 0, 0},
+    {"corner_mixed", 12, 36.4, 2000, 1, SMALL, 1e-4, 60, 120, 0, 0, 0},
+    {"wrap_towards_head", 18, 36.4, 1900, 5, SMALL, 1e-4, 60, 120, 0, 0, 0},
+    {"nearly_straight", 18, 36.4, 900, 1.5, SMALL, 1e-4, 40, 120, 1, 0, 0},
+    {"touching_start", 18, 36.4, 900, 1.5, DEFAULT, 1e-4, 5, 120, 2, 0, 0},
+    {"tight_tolerance", 18, 36.4, 900, 1.5, SMALL, 1e-9, 5, 240, 0, 0, 0},
+    {"fig1_refine", 18, 36.4, 900, 1.5, SMALL, 1e-5, 150, 300, 0, 1, 0},
+    {"segment_repulsion_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 240, 0, 0, 1},
     /* slow: the 16 corners at the default discretisation, the wrap case, Q = 160 */
-    {"slow_corner_0000", 12, 18.2, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0001", 12, 18.2, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0010", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0011", 12, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0100", 12, 36.4, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0101", 12, 36.4, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0110", 12, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_0111", 12, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1000", 18, 18.2, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1001", 18, 18.2, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1010", 18, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1011", 18, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1100", 18, 36.4, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1101", 18, 36.4, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1110", 18, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_corner_1111", 18, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0},
-    {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 900, 0, 1},
-    {"slow_fine_q160", 18, 36.4, 900, 1.5, 160, 4, 10, 1e-6, 20, 3600, 0, 0},
+    {"slow_corner_0000", 12, 18.2, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0001", 12, 18.2, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0010", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0011", 12, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0100", 12, 36.4, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0101", 12, 36.4, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0110", 12, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_0111", 12, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1000", 18, 18.2, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1001", 18, 18.2, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1010", 18, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1011", 18, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1100", 18, 36.4, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1101", 18, 36.4, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1110", 18, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_corner_1111", 18, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
+    {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 900, 0, 1, 0},
+    {"slow_segment_repulsion_mixed", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 20, 900, 0, 0, 1},
+    {"slow_segment_wrap", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 0, 1},
+    {"slow_fine_q160", 18, 36.4, 900, 1.5, 160, 4, 10, 1e-6, 20, 3600, 0, 0, 0},
 };
 #define N_CASES (sizeof cases / sizeof cases[0])
 
@@ -83,6 +87,8 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
     sc->run.t_end = c->t_end;
     sc->run.output_dt = c->t_end > 20 ? 0.1 : 0.02;
     sc->run.wall_budget = c->wall;
+    if (c->segrep)
+        sc->params.rep_distance = ARCH_REP_DIST_SEGMENT;
     if (c->shape == 1)
         sc->run.parabola_a = 1e-4;
     if (c->shape == 2) {
