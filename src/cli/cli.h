@@ -59,6 +59,7 @@ int cli_cmd_db(int argc, char **argv);     /* cmd_db.c */
 int cli_cmd_serve(int argc, char **argv);  /* cmd_serve.c */
 int cli_cmd_sweep(int argc, char **argv);  /* cmd_sweep.c */
 int cli_cmd_phase(int argc, char **argv);  /* cmd_phase.c */
+int cli_cmd_study(int argc, char **argv);  /* cmd_study.c */
 
 /* ---------------------------------------------------------------------------------------------
  * Helpers (cli_util.c).
