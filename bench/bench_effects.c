@@ -9,10 +9,14 @@
  * run are deterministic, so "RHS per time unit x one RHS" is the robust figure to compare.
  * Figures and ratios to the paper's configuration, never assertions.
  * Usage: bench_effects [T=40]
+ *        bench_effects --rhs CONFIG N   (N RHS evaluations of configuration CONFIG at the initial
+ *        state and nothing else: for bench/effects_instructions.sh, which counts instructions
+ *        with callgrind, a figure the machine's load cannot move)
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "arch_int.h"
 
@@ -65,10 +69,41 @@ static double time_rhs(const arch_scene *sc, const double *z)
     return best;
 }
 
+/* --rhs CONFIG N: the model of configuration CONFIG, N RHS evaluations at its initial state. */
+static int rhs_only(const config *cfg, size_t nc, int which, int n)
+{
+    if (which < 0 || (size_t)which >= nc)
+        return 2;
+    arch_scene sc;
+    arch_scene_init(&sc);
+    cfg[which].apply(&sc);
+    arch_cost cost = {0};
+    arch_error err;
+    arch_error_clear(&err);
+    arch_model mo;
+    if (arch_model_init(&mo, &sc, &cost, &err) != ARCH_OK)
+        return 1;
+    double *z = malloc(mo.nz * sizeof(double)), *zz = malloc(mo.nz * sizeof(double));
+    double *f = malloc(mo.nz * sizeof(double));
+    arch_model_initial_state(&mo, &sc, z, &err);
+    for (int i = 0; i < n; ++i) {
+        for (size_t k = 0; k < mo.nz; ++k)
+            zz[k] = z[k] + 1e-10 * (double)(i + 1);
+        arch_model_rhs(&mo, zz, f);
+    }
+    printf("%s: %d RHS\n", cfg[which].name, n);
+    free(z);
+    free(zz);
+    free(f);
+    arch_model_fini(&mo);
+    arch_scene_fini(&sc);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     openblas_set_num_threads(1);
-    const double T = argc > 1 ? atof(argv[1]) : 40.0;
+    const double T = argc > 1 && strcmp(argv[1], "--rhs") != 0 ? atof(argv[1]) : 40.0;
     const config cfg[] = {
         {"paper (nonlocal, head, repulsion on)", c_paper},
         {"repulsion off", c_rep_off},
@@ -83,6 +118,8 @@ int main(int argc, char **argv)
         {"active passive", c_passive},
     };
     const size_t nc = sizeof cfg / sizeof cfg[0];
+    if (argc > 3 && strcmp(argv[1], "--rhs") == 0)
+        return rhs_only(cfg, nc, atoi(argv[2]), atoi(argv[3]));
     double base_period = 0.0;
     printf("Fig. 1 scene, Q = 40, head 96/600, t in [0, %.0f]; wall seconds (cost.effects split)\n", T);
     printf("| configuration | one RHS (ms) | RHS per time unit | est. s per beat | est. ratio | "
