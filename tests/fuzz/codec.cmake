@@ -1,7 +1,6 @@
-# Codec fuzz target (issue 2). With clang, -DARCHSIM_FUZZ=ON and the libraries instrumented,
-#   CC=clang cmake -B build/fuzz -DARCHSIM_FUZZ=ON -DARCHSIM_BUILD_SERVER=OFF \
-#     -DCMAKE_C_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer"
-#   cmake --build build/fuzz --target fuzz_codec
+# Codec fuzz target (issue 2). With clang, -DARCHSIM_FUZZ=ON and the libraries instrumented
+# (the `fuzz` preset does exactly this):
+#   cmake --preset fuzz && cmake --build --preset fuzz
 #   cp -r tests/fuzz/corpus/codec /tmp/corpus && build/fuzz/tests/fuzz_codec /tmp/corpus -max_total_time=180
 # (3.7e6 inputs in 180 s, coverage 875 edges, no finding, at the commit that added this).
 # Always: the replay driver over the seed corpus, as ctest fuzz_codec_corpus (labels unit, fuzz).
