@@ -20,7 +20,10 @@
  *   canceled          a progress callback that asks to stop at its fourth call;
  *   self_contact      (M, kappa_c) = (1900, 5), the paper's example of a flagellum that wraps
  *                     round the head and self-intersects (model.md 6.1, [ARCH] Supp. Fig. S9):
- *                     with the repulsion on, two segments cross at t ≈ 15 on this grid;
+ *                     with the repulsion on, two segments cross at t ≈ 15 on this grid. This is
+ *                     a coarse-grid contact (ds = 5 eps, where the repulsion is under-resolved;
+ *                     docs/engine.md): at Q = 80 the same point beats without contact
+ *                     (docs/phase-diagram.md). It is used here only to provoke the stop;
  * and the status of every one of them (ARCH_OK for the first four).
  */
 #include <stdlib.h>
