@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include <cvode/cvode.h>
+#include <cvode/cvode_ls.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
@@ -38,6 +39,7 @@ struct arch_sim {
     double *xbuf, *ybuf; /* Q+1 positions for samples */
     int events;          /* switching surfaces located by CVODE's root finding */
     long base[4];        /* CVODE counters accumulated before the last CVodeReInit */
+    long base_jac;       /* the same for CVODE's Jacobian evaluations */
     int ran;
 };
 
@@ -366,6 +368,12 @@ static void collect_stats(arch_sim *sim, arch_result *res)
     sim->cost.err_test_fails = sim->base[1] + c[1];
     sim->cost.nonlin_conv_fails = sim->base[2] + c[2];
     sim->cost.nonlin_iters = sim->base[3] + c[3];
+    if (sim->scene.numerics.jacobian == ARCH_JACOBIAN_FD) {
+        /* CVODE's own difference-quotient Jacobians; their RHS calls are in rhs_evals already */
+        long nje = 0;
+        if (CVodeGetNumJacEvals(cv, &nje) == CV_SUCCESS)
+            sim->cost.jac_evals = sim->base_jac + nje;
+    }
     if (CVodeGetLastStep(cv, &h) == CV_SUCCESS)
         sim->cost.last_step = h;
     res->cost = sim->cost;
@@ -422,6 +430,9 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             cvode_counters(sim->cvode, c); /* CVodeReInit resets them */
             for (int k = 0; k < 4; ++k)
                 sim->base[k] += c[k];
+            long nje = 0;
+            if (CVodeGetNumJacEvals(sim->cvode, &nje) == CV_SUCCESS)
+                sim->base_jac += nje;
             if (CVodeReInit(sim->cvode, t, sim->y) != CV_SUCCESS) {
                 rc = set_err(e, ARCH_ECVODE, 0, "CVodeReInit failed at a switching event");
                 e->t = t;
