@@ -65,7 +65,8 @@ static const char usage[] =
     "usage: archsim study accuracy [SCENE.json|-] [--defaults] [--set path=value ...]\n"
     "                              [--out DIR] [--jobs N] [--quick] [--wall-budget S] [--t-end T]\n"
     "                              [--q LIST] [--head LIST] [--eps LIST] [--rtol LIST]\n"
-    "                              [--ref-q Q] [--ref-head NF:NQ] [--ref-rtol R] [--quiet]\n"
+    "                              [--ref-q Q] [--ref-head NF:NQ] [--ref-rtol R] [--plan] "
+    "[--quiet]\n"
     "  Run the scene (default: the built-in defaults) over ladders of one knob at a time and\n"
     "  compare each rung with one reference run that has the finest Q, head and rtol together:\n"
     "    --q 20,40,60,80,120 --ref-q 160            flagellum segments (multiples of 20)\n"
@@ -79,7 +80,8 @@ static const char usage[] =
     "  phases, rad) and costs go to stdout and DIR/accuracy.csv (DIR defaults to accuracy),\n"
     "  orders of convergence to DIR/orders.csv, the work-precision diagram to\n"
     "  DIR/work_precision.svg; runs are cached in DIR/runs/<key>.json, so a study resumes.\n"
-    "  Runs go to N worker processes (--jobs, default 1).\n";
+    "  Runs go to N worker processes (--jobs, default 1). --plan lists the runs, their cache\n"
+    "  keys and which are stored, and runs nothing.\n";
 
 typedef enum { KNOB_Q = 0, KNOB_HEAD, KNOB_EPS, KNOB_RTOL, KNOB_COUNT } study_knob;
 static const char *const knob_name[KNOB_COUNT] = {"Q", "head", "eps", "rtol"};
@@ -997,7 +999,7 @@ static int study_accuracy(int argc, char **argv)
 {
     static study st; /* large (the runs' arrays); one study per process */
     cli_scene_args sa;
-    int rc = CLI_EXIT_OK, quick = 0;
+    int rc = CLI_EXIT_OK, quick = 0, plan = 0;
     const char *opt_q = NULL, *opt_head = NULL, *opt_eps = NULL, *opt_rtol = NULL;
     const char *opt_ref_q = NULL, *opt_ref_head = NULL, *opt_ref_rtol = NULL, *opt_jobs = NULL;
     const char *opt_wall = NULL, *opt_tend = NULL;
@@ -1018,6 +1020,8 @@ static int study_accuracy(int argc, char **argv)
             quick = 1;
         } else if (strcmp(argv[i], "--quiet") == 0) {
             st.quiet = 1;
+        } else if (strcmp(argv[i], "--plan") == 0) {
+            plan = 1;
         } else if ((r = match_option(options, argc, argv, &i)) != 0) {
             if (r < 0)
                 return CLI_EXIT_USAGE;
@@ -1113,6 +1117,18 @@ static int study_accuracy(int argc, char **argv)
     if ((rc = cli_make_dir(st.dir)) != CLI_EXIT_OK ||
         (rc = cli_make_dir(st.runs_dir)) != CLI_EXIT_OK)
         goto done;
+    if (plan) { /* the runs, their keys and what is stored; nothing runs */
+        for (size_t i = 0; i < st.n_runs; ++i) {
+            study_run *r = &st.runs[i];
+            int l = run_load(&st, r);
+            printf("%-12s %s %s\n", r->label, r->key,
+                   l == 1   ? r->stop
+                   : l == 0 ? "to run"
+                            : "unreadable");
+        }
+        rc = fflush(stdout) == 0 ? CLI_EXIT_OK : CLI_EXIT_IO;
+        goto done;
+    }
     if ((rc = study_execute(&st)) != CLI_EXIT_OK)
         goto done;
     study_analyse(&st);
