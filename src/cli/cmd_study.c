@@ -995,18 +995,17 @@ static void set_ladder(study *st, int k, const double *v, size_t n)
     st->n_lad[k] = n;
 }
 
-static int study_accuracy(int argc, char **argv)
+/* The study in *st (zeroed by the caller, finalised here once the scene is loaded). */
+static int study_accuracy_run(study *st, int argc, char **argv)
 {
-    static study st; /* large (the runs' arrays); one study per process */
     cli_scene_args sa;
     int rc = CLI_EXIT_OK, quick = 0, plan = 0;
     const char *opt_q = NULL, *opt_head = NULL, *opt_eps = NULL, *opt_rtol = NULL;
     const char *opt_ref_q = NULL, *opt_ref_head = NULL, *opt_ref_rtol = NULL, *opt_jobs = NULL;
     const char *opt_wall = NULL, *opt_tend = NULL;
-    memset(&st, 0, sizeof st);
-    st.dir = "accuracy";
+    st->dir = "accuracy";
     const study_option options[] = {
-        {"--out", &st.dir},           {"--jobs", &opt_jobs},         {"--q", &opt_q},
+        {"--out", &st->dir},          {"--jobs", &opt_jobs},         {"--q", &opt_q},
         {"--head", &opt_head},        {"--eps", &opt_eps},           {"--rtol", &opt_rtol},
         {"--ref-q", &opt_ref_q},      {"--ref-head", &opt_ref_head}, {"--ref-rtol", &opt_ref_rtol},
         {"--wall-budget", &opt_wall}, {"--t-end", &opt_tend},        {NULL, NULL}};
@@ -1019,7 +1018,7 @@ static int study_accuracy(int argc, char **argv)
         } else if (strcmp(argv[i], "--quick") == 0) {
             quick = 1;
         } else if (strcmp(argv[i], "--quiet") == 0) {
-            st.quiet = 1;
+            st->quiet = 1;
         } else if (strcmp(argv[i], "--plan") == 0) {
             plan = 1;
         } else if ((r = match_option(options, argc, argv, &i)) != 0) {
@@ -1041,86 +1040,86 @@ static int study_accuracy(int argc, char **argv)
     /* Ladders: the defaults or the quick ones, then the options. */
     const study_ladders *lad = quick ? &ladders_quick : &ladders_full;
     for (int k = 0; k < KNOB_COUNT; ++k)
-        set_ladder(&st, k, lad->v[k], lad->n[k]);
-    memcpy(st.lad_nq, lad->head_nq, sizeof st.lad_nq);
-    st.ref_q = lad->ref_q;
-    st.ref_nf = lad->ref_nf;
-    st.ref_nq = lad->ref_nq;
-    st.ref_rtol = lad->ref_rtol;
-    st.t_end = lad->t_end;
+        set_ladder(st, k, lad->v[k], lad->n[k]);
+    memcpy(st->lad_nq, lad->head_nq, sizeof st->lad_nq);
+    st->ref_q = lad->ref_q;
+    st->ref_nf = lad->ref_nf;
+    st->ref_nq = lad->ref_nq;
+    st->ref_rtol = lad->ref_rtol;
+    st->t_end = lad->t_end;
     int n;
     const char *bad = NULL;
     size_t jobs = 1;
     double tmp;
-    if (opt_q && (n = parse_list(opt_q, st.lad[KNOB_Q], NULL, STUDY_MAX_RUNGS)) > 0)
-        st.n_lad[KNOB_Q] = (size_t)n;
+    if (opt_q && (n = parse_list(opt_q, st->lad[KNOB_Q], NULL, STUDY_MAX_RUNGS)) > 0)
+        st->n_lad[KNOB_Q] = (size_t)n;
     else if (opt_q)
         bad = "--q";
-    if (opt_head && (n = parse_list(opt_head, st.lad[KNOB_HEAD], st.lad_nq, STUDY_MAX_RUNGS)) > 0)
-        st.n_lad[KNOB_HEAD] = (size_t)n;
+    if (opt_head && (n = parse_list(opt_head, st->lad[KNOB_HEAD], st->lad_nq, STUDY_MAX_RUNGS)) > 0)
+        st->n_lad[KNOB_HEAD] = (size_t)n;
     else if (opt_head)
         bad = "--head";
-    if (opt_eps && (n = parse_list(opt_eps, st.lad[KNOB_EPS], NULL, STUDY_MAX_RUNGS)) > 0)
-        st.n_lad[KNOB_EPS] = (size_t)n;
+    if (opt_eps && (n = parse_list(opt_eps, st->lad[KNOB_EPS], NULL, STUDY_MAX_RUNGS)) > 0)
+        st->n_lad[KNOB_EPS] = (size_t)n;
     else if (opt_eps)
         bad = "--eps";
-    if (opt_rtol && (n = parse_list(opt_rtol, st.lad[KNOB_RTOL], NULL, STUDY_MAX_RUNGS)) > 0)
-        st.n_lad[KNOB_RTOL] = (size_t)n;
+    if (opt_rtol && (n = parse_list(opt_rtol, st->lad[KNOB_RTOL], NULL, STUDY_MAX_RUNGS)) > 0)
+        st->n_lad[KNOB_RTOL] = (size_t)n;
     else if (opt_rtol)
         bad = "--rtol";
-    if (opt_ref_q && parse_count(opt_ref_q, &st.ref_q))
+    if (opt_ref_q && parse_count(opt_ref_q, &st->ref_q))
         bad = "--ref-q";
     if (opt_ref_head) {
         double nf;
         size_t nq;
         if (parse_list(opt_ref_head, &nf, &nq, 1) != 1)
             bad = "--ref-head";
-        st.ref_nf = (size_t)nf;
-        st.ref_nq = nq;
+        st->ref_nf = (size_t)nf;
+        st->ref_nq = nq;
     }
-    if (opt_ref_rtol && (parse_real(opt_ref_rtol, &st.ref_rtol) || !(st.ref_rtol > 0.0)))
+    if (opt_ref_rtol && (parse_real(opt_ref_rtol, &st->ref_rtol) || !(st->ref_rtol > 0.0)))
         bad = "--ref-rtol";
     if (opt_jobs && (parse_count(opt_jobs, &jobs) || jobs > 64))
         bad = "--jobs";
-    if (opt_wall && (parse_real(opt_wall, &st.wall_budget) || st.wall_budget < 0.0))
+    if (opt_wall && (parse_real(opt_wall, &st->wall_budget) || st->wall_budget < 0.0))
         bad = "--wall-budget";
     if (opt_tend && (parse_real(opt_tend, &tmp) || !(tmp > 0.0)))
         bad = "--t-end";
     else if (opt_tend)
-        st.t_end = tmp;
+        st->t_end = tmp;
     if (bad) {
         cli_message("study accuracy: bad value for %s\n%s", bad, usage);
         return CLI_EXIT_USAGE;
     }
-    st.jobs = jobs;
+    st->jobs = jobs;
 
-    if ((rc = cli_load_scene(&sa.src, &st.base)) != CLI_EXIT_OK)
+    if ((rc = cli_load_scene(&sa.src, &st->base)) != CLI_EXIT_OK)
         return rc;
     if (quick) {
-        st.base.numerics.Q = 20;
-        st.base.numerics.head_nf = 2;
-        st.base.numerics.head_nq = 6;
+        st->base.numerics.Q = 20;
+        st->base.numerics.head_nf = 2;
+        st->base.numerics.head_nq = 6;
     }
-    st.base.run.t_end = st.t_end;
-    st.base.run.wall_budget = st.wall_budget;
+    st->base.run.t_end = st->t_end;
+    st->base.run.wall_budget = st->wall_budget;
     {
-        size_t nrun = strlen(st.dir) + sizeof "/runs";
-        if (!(st.runs_dir = malloc(nrun))) {
+        size_t nrun = strlen(st->dir) + sizeof "/runs";
+        if (!(st->runs_dir = malloc(nrun))) {
             cli_message("out of memory");
             rc = CLI_EXIT_INTERNAL;
             goto done;
         }
-        snprintf(st.runs_dir, nrun, "%s/runs", st.dir);
+        snprintf(st->runs_dir, nrun, "%s/runs", st->dir);
     }
-    if ((rc = study_build(&st)) != CLI_EXIT_OK)
+    if ((rc = study_build(st)) != CLI_EXIT_OK)
         goto done;
-    if ((rc = cli_make_dir(st.dir)) != CLI_EXIT_OK ||
-        (rc = cli_make_dir(st.runs_dir)) != CLI_EXIT_OK)
+    if ((rc = cli_make_dir(st->dir)) != CLI_EXIT_OK ||
+        (rc = cli_make_dir(st->runs_dir)) != CLI_EXIT_OK)
         goto done;
     if (plan) { /* the runs, their keys and what is stored; nothing runs */
-        for (size_t i = 0; i < st.n_runs; ++i) {
-            study_run *r = &st.runs[i];
-            int l = run_load(&st, r);
+        for (size_t i = 0; i < st->n_runs; ++i) {
+            study_run *r = &st->runs[i];
+            int l = run_load(st, r);
             printf("%-12s %s %s\n", r->label, r->key,
                    l == 1   ? r->stop
                    : l == 0 ? "to run"
@@ -1129,18 +1128,30 @@ static int study_accuracy(int argc, char **argv)
         rc = fflush(stdout) == 0 ? CLI_EXIT_OK : CLI_EXIT_IO;
         goto done;
     }
-    if ((rc = study_execute(&st)) != CLI_EXIT_OK)
+    if ((rc = study_execute(st)) != CLI_EXIT_OK)
         goto done;
-    study_analyse(&st);
-    print_table(&st, stdout);
-    if ((rc = write_csv(&st)) != CLI_EXIT_OK || (rc = write_svg(&st)) != CLI_EXIT_OK)
+    study_analyse(st);
+    print_table(st, stdout);
+    if ((rc = write_csv(st)) != CLI_EXIT_OK || (rc = write_svg(st)) != CLI_EXIT_OK)
         goto done;
     if (fflush(stdout) != 0)
         rc = CLI_EXIT_IO;
-    else if (!st.runs[st.ref_run].loaded)
+    else if (!st->runs[st->ref_run].loaded)
         rc = CLI_EXIT_FAILURE; /* no reference: every error is undefined */
 done:
-    study_fini(&st);
+    study_fini(st);
+    return rc;
+}
+
+static int study_accuracy(int argc, char **argv)
+{
+    study *st = calloc(1, sizeof *st); /* large: the runs and their results */
+    if (!st) {
+        cli_message("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    int rc = study_accuracy_run(st, argc, argv);
+    free(st);
     return rc;
 }
 
