@@ -28,16 +28,21 @@ static const char *const names_jacobian[] = {"structured", "fd", NULL};
 static const char *const names_phase[] = {"kappa", "m", NULL};
 static const char *const names_accuracy[] = {"default", "fast", "accurate", "custom", NULL};
 
-/* The accuracy presets (docs/accuracy.md explains how each was chosen from the measured
- * accuracy study of the Fig. 1 scene). Index = arch_accuracy. */
+/* The accuracy presets, chosen from the measured accuracy study of the Fig. 1 scene
+ * (docs/accuracy.md): the cheapest measured combination whose frequency and vsl_per_beat errors
+ * against the study's reference meet the target. Index = arch_accuracy.
+ *   fast     (<= 5 %):   measured 1.1 %, 0.94 %
+ *   default  (<= 1 %):   measured 0.45 %, 0.12 %
+ *   accurate (<= 0.1 %): no measured rung reached it; this is the study's reference itself, whose
+ *                        error the fitted order in Q puts at ~0.06 % / 0.07 % (unverified). */
 typedef struct {
     size_t Q, head_nf, head_nq;
     double rtol, atol;
 } accuracy_preset;
 static const accuracy_preset presets[3] = {
-    [ARCH_ACCURACY_DEFAULT] = {40, 4, 10, 1e-4, 1e-6},
-    [ARCH_ACCURACY_FAST] = {20, 2, 6, 1e-3, 1e-5},
-    [ARCH_ACCURACY_ACCURATE] = {80, 6, 16, 1e-6, 1e-8},
+    [ARCH_ACCURACY_DEFAULT] = {60, 2, 6, 1e-3, 1e-5},
+    [ARCH_ACCURACY_FAST] = {40, 2, 6, 1e-3, 1e-5},
+    [ARCH_ACCURACY_ACCURATE] = {120, 6, 16, 1e-6, 1e-8},
 };
 static const char *const preset_paths[] = {"numerics.Q", "numerics.head_nf", "numerics.head_nq",
                                            "numerics.rtol", "numerics.atol", NULL};
@@ -112,19 +117,19 @@ static const arch_field fields[] = {
          "Accuracy preset fixing Q, head_nf, head_nq, rtol and atol, chosen from the measured "
          "accuracy study (docs/accuracy.md); custom: set them yourself. Giving one of those fields "
          "with a different value makes the scene custom, or is an error next to a named preset."),
-    COUNT("numerics.Q", numerics.Q, 40, 4, 400, "segments",
+    COUNT("numerics.Q", numerics.Q, 60, 4, 400, "segments",
           "Number of flagellum segments; with the end piece on, ell*Q must be an integer."),
-    COUNT("numerics.head_nf", numerics.head_nf, 4, 1, 12, "per cube face",
+    COUNT("numerics.head_nf", numerics.head_nf, 2, 1, 12, "per cube face",
           "Head force points: 6 n^2 cube-sphere points; use an even n."),
-    COUNT("numerics.head_nq", numerics.head_nq, 10, 1, 48, "per cube face",
+    COUNT("numerics.head_nq", numerics.head_nq, 6, 1, 48, "per cube face",
           "Head quadrature points: 6 n^2 cube-sphere points; use an even n."),
     REAL("numerics.eps_flag", numerics.eps_flag, 0.01, 0.0, 0.1, 1, "flagellum lengths",
          "Regularisation length of the flagellum segments and of the repulsion."),
     REAL("numerics.eps_head", numerics.eps_head, 0.01, 0.0, 0.1, 1, "flagellum lengths",
          "Regularisation length of the head stokeslets."),
-    REAL("numerics.rtol", numerics.rtol, 1.0e-4, 1.0e-12, 0.1, 0, "dimensionless",
+    REAL("numerics.rtol", numerics.rtol, 1.0e-3, 1.0e-12, 0.1, 0, "dimensionless",
          "CVODE relative tolerance."),
-    REAL("numerics.atol", numerics.atol, 1.0e-6, 1.0e-14, 0.1, 0, "state units",
+    REAL("numerics.atol", numerics.atol, 1.0e-5, 1.0e-14, 0.1, 0, "state units",
          "CVODE absolute tolerance on X0, theta and m."),
     ENUM("numerics.jacobian", numerics.jacobian, names_jacobian,
          "structured: frozen-geometry Jacobian (model.md 7.3); fd: finite differences of the RHS."),

@@ -759,7 +759,7 @@ static void phase_restart(void)
         return;
     }
     char a[256], b[256], c[256];
-    scene(a, sizeof a, "17.125", "30"); /* long enough to be running at the stop */
+    scene(a, sizeof a, "17.125", "300"); /* seconds of work: running at the stop */
     scene(b, sizeof b, "17.375", "0.25");
     scene(c, sizeof c, "17.625", "0.25");
     long long ida = submit(&d, a, 202);
@@ -800,7 +800,7 @@ static void phase_kill9(void)
         return;
     }
     char a[256], b[256];
-    scene(a, sizeof a, "13.125", "30"); /* long enough to be running at the kill */
+    scene(a, sizeof a, "13.125", "300"); /* seconds of work: running at the kill */
     scene(b, sizeof b, "13.375", "0.25");
     long long ida = submit(&d, a, 202);
     CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");

@@ -145,6 +145,9 @@ static void mirror_rhs(void)
 {
     arch_scene sc;
     arch_scene_init(&sc);
+    sc.numerics.Q = 40; /* fixed discretisation: the bound is round-off through its conditioning */
+    sc.numerics.head_nf = 4;
+    sc.numerics.head_nq = 10;
     arch_cost cost = {0};
     arch_error err;
     arch_error_clear(&err);
@@ -189,6 +192,9 @@ static void symmetry_reduction(void)
     arch_error err;
     arch_error_clear(&err);
     arch_model full, half;
+    sc.numerics.Q = 40; /* the discretisation of the paper's prototype (model.md 3.4) */
+    sc.numerics.head_nf = 4;
+    sc.numerics.head_nq = 10;
     sc.numerics.head_symmetry = 0;
     CHECK_INT_EQ(arch_model_init(&full, &sc, &c1, &err), ARCH_OK);
     sc.numerics.head_symmetry = 1;

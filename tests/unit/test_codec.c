@@ -177,7 +177,7 @@ static void test_defaults_round_trip(void)
                  "ellipsoid");
     CHECK(json_is_true(json_object_get(json_object_get(j, "effects"), "end_piece")));
     CHECK(json_is_integer(json_object_get(json_object_get(j, "numerics"), "Q")));
-    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "numerics"), "Q")), 40);
+    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "numerics"), "Q")), 60);
     CHECK_NEAR(json_real_value(json_object_get(json_object_get(j, "params"), "rho")), 36.4, 0);
     size_t nf;
     arch_scene_fields(&nf);
@@ -309,9 +309,9 @@ static const bad_case bad_scenes[] = {
     {"{\"run\":{\"t_end\":1, \"output_dt\":2}}", "run.output_dt", "must not exceed run.t_end"},
     {"{\"run\":{\"m0\":0}}", "run.m0", "must be non-zero"},
     {"{\"effects\":{\"anchor\":\"clamped\",\"head\":\"none\"}}", "effects.anchor", "effects.anchor: "},
-    {"{\"run\":{\"initial\":\"user\"}}", "initial.theta", "must hold numerics.Q = 40 tangent angles (got 0)"},
+    {"{\"run\":{\"initial\":\"user\"}}", "initial.theta", "must hold numerics.Q = 60 tangent angles (got 0)"},
     {"{\"initial\":{\"theta\":[0.5]}}", "initial.theta", "run.initial is not \"user\""},
-    {"{\"initial\":{\"m\":[1,2]}}", "initial.m", "must hold 38 active moments (got 2)"},
+    {"{\"initial\":{\"m\":[1,2]}}", "initial.m", "must hold 57 active moments (got 2)"},
 };
 
 static void test_bad_scenes(void)
@@ -368,7 +368,7 @@ static void test_canonical(void)
     CHECK(ref && strncmp(ref, "{\"effects\":{\"active\":\"arch\",", 28) == 0);
     CHECK(ref && strstr(ref, "\"kappa_c\":1.5,") != NULL);
     CHECK(ref && strstr(ref, "\"output_dt\":0.1,") != NULL);
-    CHECK(ref && strstr(ref, "\"Q\":40,") != NULL);
+    CHECK(ref && strstr(ref, "\"Q\":60,") != NULL);
     CHECK(ref && strchr(ref, ' ') == NULL && strchr(ref, '\n') == NULL);
     char *other = canonical_of("{\"params\":{\"kappa_c\":1.5000000000000002}}");
     CHECK(other && ref && strcmp(other, ref) != 0);
@@ -1026,6 +1026,9 @@ static void test_mutations(void)
 static void test_accuracy_presets(void)
 {
     arch_scene a, b;
+    arch_scene_init(&a); /* the scene's defaults are the default preset */
+    CHECK_INT_EQ(arch_accuracy_of(&a), ARCH_ACCURACY_DEFAULT);
+    arch_scene_fini(&a);
     arch_error err;
     char ka[65], kb[65];
     CHECK_INT_EQ(decode("{\"numerics\":{\"accuracy\":\"fast\"}}", &a, &err), ARCH_OK);

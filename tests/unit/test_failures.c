@@ -55,7 +55,11 @@ static void m_Q(arch_scene *s) { s->numerics.Q = 30; }
 static void m_S(arch_scene *s) { s->params.S = -2.5; }
 static void m_nan(arch_scene *s) { s->params.kappa_c = NAN; }
 static void m_nf(arch_scene *s) { s->numerics.head_nf = 3; }
-static void m_nq(arch_scene *s) { s->numerics.head_nq = 2; }
+static void m_nq(arch_scene *s)
+{
+    s->numerics.head_nf = 4;
+    s->numerics.head_nq = 2;
+}
 static void m_m0(arch_scene *s) { s->run.m0 = 0.0; }
 static void m_dt(arch_scene *s) { s->run.output_dt = 2.0 * s->run.t_end; }
 static void m_excl(arch_scene *s) { s->params.rep_exclusion_eps = 3.0; }

@@ -6,8 +6,8 @@ A=$1
 NAME=plot
 . "$(dirname "$0")/cli_testlib.sh"
 
-# A short run: 21 samples of the default scene (no complete beat yet).
-expect 0 run --defaults --quiet --set run.t_end=1 --set run.output_dt=0.05 --out "$T/r.json"
+# A short run: 21 samples of the default scene at the fast preset, Q = 40 (no complete beat yet).
+expect 0 run --defaults --quiet --set numerics.accuracy=fast --set run.t_end=1 --set run.output_dt=0.05 --out "$T/r.json"
 expect 0 plot "$T/r.json" "$T/pics"
 for f in waveform track limit_cycle kymograph; do
     s="$T/pics/$f.svg"
