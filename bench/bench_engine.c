@@ -94,7 +94,6 @@ int main(int argc, char **argv)
         }
         arch_scene_fini(&full);
     }
-    arch_cost before = cost;
     const double t1 = arch_wall_clock();
     for (int r = 0; r < reps; ++r)
         arch_model_jac(&mo, z, J, mo.nz); /* factorisation cached: Jacobian work only */
@@ -102,7 +101,6 @@ int main(int argc, char **argv)
     printf("one structured Jacobian at a factorised state: %.3f ms = %.2f RHS (%zu back-substitutions);"
            " a finite-difference Jacobian costs %zu RHS\n",
            1e3 * t_jac, t_jac / t_rhs, mo.Q + mo.P, mo.nz);
-    (void)before;
 
     double pu_s = 0.0, pu_fd = 0.0;
     sc.run.t_end = T;

@@ -118,6 +118,8 @@ int cli_load_scene(const cli_scene_source *src, arch_scene *sc);
 /* Create directory dir (one level) unless it exists. Returns CLI_EXIT_OK or CLI_EXIT_IO (message
  * printed). */
 int cli_make_dir(const char *dir);
+/* "DIR/KEY.json", malloc'ed (NULL when out of memory): where sweep and study keep one result. */
+char *cli_key_path(const char *dir, const char *key);
 
 /* An output that appears whole or not at all: a file written as a temporary in the same
  * directory and renamed over path on commit, or stdout (path NULL or "-"). */

@@ -331,3 +331,12 @@ void cli_output_abort(cli_output *out)
     out->fp = NULL;
     out->tmp = out->path = NULL;
 }
+
+char *cli_key_path(const char *dir, const char *key)
+{
+    size_t n = strlen(dir) + strlen(key) + sizeof "/.json";
+    char *path = malloc(n);
+    if (path)
+        snprintf(path, n, "%s/%s.json", dir, key);
+    return path;
+}

@@ -372,11 +372,7 @@ nomem:
  * ------------------------------------------------------------------------------------------- */
 static char *run_path(const study *st, const study_run *r)
 {
-    size_t n = strlen(st->runs_dir) + sizeof "/.json" + 64;
-    char *path = malloc(n);
-    if (path)
-        snprintf(path, n, "%s/%s.json", st->runs_dir, r->key);
-    return path;
+    return cli_key_path(st->runs_dir, r->key);
 }
 
 /* Read the stored result of r. Returns 1 when loaded, 0 when there is none (or it must run

@@ -249,11 +249,7 @@ static arch_status point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_e
 
 static char *point_path(const sweep *sw, const sweep_point *pt)
 {
-    size_t n = strlen(sw->points_dir) + sizeof "/.json" + 64;
-    char *path = malloc(n);
-    if (path)
-        snprintf(path, n, "%s/%s.json", sw->points_dir, pt->key);
-    return path;
+    return cli_key_path(sw->points_dir, pt->key);
 }
 
 static void copy_text(char *dst, size_t cap, const char *src)

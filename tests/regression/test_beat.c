@@ -92,7 +92,6 @@ int main(void)
             }
             prev = ph;
         }
-        phase[0] = atan2(0, 1); /* reference */
         phase[1] = unwrapped;
         double re0 = 0.0, im0 = 0.0;
         for (size_t i = 1; i < s->n; ++i) {

@@ -40,7 +40,6 @@ int main(void)
         {40, 0.871302, 0.990343, 0.999372, 0.37074, -0.495139, 0.126417},
         {80, 0.871253, 0.989789, 0.999300, 0.38208, -0.494873, 0.127948},
     };
-    double err_prev = 0.0;
     for (int r = 0; r < 3; ++r) {
         arch_scene sc;
         relax_scene(&sc, ref[r].Q);
@@ -69,7 +68,6 @@ int main(void)
             /* Force- and moment-free to round-off at every RHS (no head: filament only). */
             CHECK(res.diag.max_force_imbalance < 1e-10);
             CHECK(res.diag.max_moment_imbalance < 1e-10);
-            (void)err_prev;
         }
         arch_result_fini(&res);
         arch_scene_fini(&sc);

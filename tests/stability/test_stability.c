@@ -136,8 +136,6 @@ static void check_result(const stab_case *c, const arch_scene *sc, const arch_re
     CHECK(finite_all(s->theta, s->n * Q) && finite_all(s->m, s->n * (Q - 1)));
     CHECK(finite_all(s->x, s->n * (Q + 1)) && finite_all(s->y, s->n * (Q + 1)));
     CHECK(r->z_final && finite_all(r->z_final, r->n_state));
-    arch_buf buf;
-    arch_buf_init(&buf);
     char *text = NULL;
     json_t *j = codec_result_to_json(sc, r);
     CHECK(j != NULL);
@@ -147,7 +145,6 @@ static void check_result(const stab_case *c, const arch_scene *sc, const arch_re
         json_decref(j);
     }
     free(text);
-    arch_buf_fini(&buf);
     /* force- and moment-free at every RHS */
     CHECK(r->diag.max_force_imbalance < 1e-9);
     CHECK(r->diag.max_moment_imbalance < 1e-9);

@@ -64,7 +64,6 @@ int main(void)
             {0.005, {0.57100, 0.59568, 0.64809}, {7.1133e-4, 8.9665e-4, 9.9068e-4}},
             {0.002, {0.55075, 0.57535, 0.62814}, {6.4840e-4, 8.2031e-4, 9.1247e-4}},
         };
-        double prevF = INFINITY;
         for (int r = 0; r < 4; ++r) {
             double F[3], M[3];
             resistance(4, 10, ax, rows[r].eps, F, M);
@@ -76,7 +75,6 @@ int main(void)
                             " M = (%.4e %.4e %.4e) err %+.2f%%\n",
                     rows[r].eps, F[0], F[1], F[2], 100 * (F[0] / Rt[0] - 1), M[0], M[1], M[2],
                     100 * (M[0] / Rr[0] - 1));
-            (void)prevF;
         }
         /* Convergence in eps at fixed points: error decreases monotonically 0.01 -> 0.005 -> 0.002. */
         double e1[3];
