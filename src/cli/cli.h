@@ -29,7 +29,7 @@
     X(CLI_EXIT_NONFINITE, 12, "run ended: non-finite value in the state (nonfinite)")             \
     X(CLI_EXIT_STEPS, 13, "run ended: step budget run.max_steps exhausted (step_budget)")         \
     X(CLI_EXIT_WALL, 14, "run ended: wall-clock budget run.wall_budget exhausted (wall_budget)")  \
-    X(CLI_EXIT_CANCELED, 15, "run ended: interrupted by SIGINT (canceled)")                       \
+    X(CLI_EXIT_CANCELED, 15, "run ended: interrupted by SIGINT or SIGTERM (canceled)")            \
     X(CLI_EXIT_CONTACT, 16, "run ended: self-contact (self_contact)")                             \
     X(CLI_EXIT_INTERNAL, 17, "internal error or out of memory (internal, nomem)")
 

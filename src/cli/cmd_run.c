@@ -3,7 +3,8 @@
  *
  * The result is written whatever the run's outcome (a failed run keeps its samples up to the
  * failure), atomically when it goes to a file. SIGINT cancels through the engine's progress
- * callback, so a Ctrl-C still leaves a partial result; a second SIGINT kills as usual. The
+ * callback, so a Ctrl-C still leaves a partial result; a second SIGINT kills as usual. SIGTERM
+ * (kill, a batch system's time limit or scancel) is treated the same way. The
  * progress bar is drawn on stderr only when stderr is a terminal.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -30,7 +31,7 @@ static const char usage[] =
     "  `archsim plot` / `archsim export` would from the saved result).\n"
     "  Exit codes: see `archsim help`.\n";
 
-/* Set by the SIGINT handler, read by the progress callback: the only process-wide state. */
+/* Set by the SIGINT/SIGTERM handler, read by the progress callback: the only process-wide state. */
 static volatile sig_atomic_t interrupted = 0;
 
 static void on_sigint(int sig)
@@ -133,15 +134,17 @@ int cli_cmd_run(int argc, char **argv)
 
     progress_state ps = {.draw = !quiet && isatty(STDERR_FILENO), .drawn = 0};
     arch_callbacks cb = {.progress = on_progress, .user = &ps, .progress_interval = 0.2};
-    struct sigaction sa, old;
+    struct sigaction sa, old_int, old_term;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sigint;
-    sa.sa_flags = SA_RESETHAND; /* the second Ctrl-C is not caught */
+    sa.sa_flags = SA_RESETHAND; /* the second signal is not caught */
     sigemptyset(&sa.sa_mask);
     interrupted = 0;
-    sigaction(SIGINT, &sa, &old);
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
     arch_run(&sc, &cb, &res);
-    sigaction(SIGINT, &old, NULL);
+    sigaction(SIGINT, &old_int, NULL);
+    sigaction(SIGTERM, &old_term, NULL);
     if (ps.drawn)
         fputc('\n', stderr);
 

@@ -145,5 +145,19 @@ if [ "$st" != internal ]; then
     [ "$rc" -eq 15 ] && [ "$st" = canceled ] || fail "SIGINT: exit $rc, status '$st': $(cat "$T/err")"
 fi
 
+# SIGTERM (kill, scancel, a batch time limit) does the same.
+checks=$((checks + 1))
+"$A" run "$SRC/examples/progressive.json" --out "$T/t.json" --quiet 2>"$T/err" &
+pid=$!
+sleep 2
+kill -TERM "$pid" 2>/dev/null
+wait "$pid"
+rc=$?
+st=$(status_of "$T/t.json")
+if [ "$st" != internal ]; then
+    [ "$rc" -eq 15 ] && [ "$st" = canceled ] || fail "SIGTERM: exit $rc, status '$st': $(cat "$T/err")"
+fi
+ls "$T"/t.json.tmp.* >/dev/null 2>&1 && fail "SIGTERM left a temporary file"
+
 echo "$checks checks, $fails failed" >&2
 [ "$fails" -eq 0 ]
