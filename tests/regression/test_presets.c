@@ -1,57 +1,48 @@
 /*
- * test_presets.c (label slow) — the accuracy presets still meet their error targets
- * (docs/accuracy.md): on the Fig. 1 scene, run to its periodic stop at the `fast` and `default`
- * presets and at a finer check discretisation (Q = 80, head 6:16, rtol 1e-5 — within ~0.15 % of
- * the study's reference in frequency and vsl), and require the relative errors of frequency and
- * vsl_per_beat against the check run to be <= 5 % (fast) and <= 1 % (default). The error bound,
- * never the time. `accurate` (<= 0.1 %) needs a reference finer than itself and is not checked.
+ * test_presets.c (label regression) — the accuracy presets `fast` and `default` still meet their
+ * error targets (docs/accuracy.md "Presets"). The scene is the Fig. 1 scene (the engine's default
+ * scene, examples/progressive.json), run at each preset to its periodic stop; its frequency and
+ * vsl_per_beat are compared with a stored reference run (below), and the relative errors must be
+ * at most the preset's target less the reference's own error bound. The error bound, never the
+ * time. `accurate` is checked by test_presets_accurate (label slow).
+ *
+ * A preset is cheap (fast ~2 s, default ~10 s on one core); the reference is not (an hour), so it
+ * is stored, not re-run: the numbers come from the result files named in docs/accuracy.md and were
+ * obtained with the same scene at the numerics stated there.
  */
 #include "arch_int.h"
 #include "check.h"
+#include "preset_reference.h"
 
 void openblas_set_num_threads(int);
-
-static void run_preset(int preset, arch_result *r)
-{
-    arch_scene sc;
-    arch_scene_init(&sc);
-    if (preset >= 0) {
-        arch_accuracy_apply(&sc, preset);
-    } else {
-        sc.numerics.accuracy = ARCH_ACCURACY_CUSTOM;
-        sc.numerics.Q = 80;
-        sc.numerics.head_nf = 6;
-        sc.numerics.head_nq = 16;
-        sc.numerics.rtol = 1e-5;
-        sc.numerics.atol = 1e-7;
-    }
-    arch_result_init(r);
-    CHECK_INT_EQ(arch_run(&sc, NULL, r), ARCH_OK);
-    CHECK_STR_EQ(arch_stop_reason_name((arch_stop_reason)r->stop_reason), "periodic");
-    arch_scene_fini(&sc);
-}
 
 int main(void)
 {
     openblas_set_num_threads(1);
-    arch_result ref, fast, def;
-    run_preset(-1, &ref);
-    run_preset(ARCH_ACCURACY_FAST, &fast);
-    run_preset(ARCH_ACCURACY_DEFAULT, &def);
-    const struct { const char *name; const arch_result *r; double target; } rows[2] = {
-        {"fast", &fast, 0.05}, {"default", &def, 0.01}};
+    const struct { const char *name; int preset; double target; } rows[2] = {
+        {"fast", ARCH_ACCURACY_FAST, PRESET_TARGET_FAST},
+        {"default", ARCH_ACCURACY_DEFAULT, PRESET_TARGET_DEFAULT}};
     for (int i = 0; i < 2; ++i) {
-        const double ef = fabs(rows[i].r->metrics.frequency / ref.metrics.frequency - 1.0);
-        const double ev = fabs(rows[i].r->metrics.vsl_per_beat / ref.metrics.vsl_per_beat - 1.0);
-        fprintf(stderr, "%s: frequency error %.3f %%, vsl error %.3f %% (target %.0f %%); %ld RHS\n",
-                rows[i].name, 100 * ef, 100 * ev, 100 * rows[i].target, rows[i].r->cost.rhs_evals);
-        CHECK(ef <= rows[i].target);
-        CHECK(ev <= rows[i].target);
+        arch_scene sc;
+        arch_result r;
+        arch_scene_init(&sc);
+        arch_accuracy_apply(&sc, rows[i].preset);
+        arch_result_init(&r);
+        CHECK_INT_EQ(arch_run(&sc, NULL, &r), ARCH_OK);
+        CHECK_STR_EQ(arch_stop_reason_name((arch_stop_reason)r.stop_reason), "periodic");
+        const double ef = fabs(r.metrics.frequency / PRESET_REF_FREQUENCY - 1.0);
+        const double ev = fabs(r.metrics.vsl_per_beat / PRESET_REF_VSL - 1.0);
+        const double allowed = rows[i].target - PRESET_REF_ERROR;
+        fprintf(stderr,
+                "%s: frequency %.7g (error %.3f %%), vsl %.7g (error %.3f %%); allowed %.2f %% "
+                "(target %.2f %% less the reference's %.2f %%); %ld steps, %ld RHS\n",
+                rows[i].name, r.metrics.frequency, 100 * ef,
+                r.metrics.vsl_per_beat, 100 * ev, 100 * allowed, 100 * rows[i].target,
+                100 * PRESET_REF_ERROR, r.cost.steps, r.cost.rhs_evals);
+        CHECK(ef <= allowed);
+        CHECK(ev <= allowed);
+        arch_result_fini(&r);
+        arch_scene_fini(&sc);
     }
-    fprintf(stderr, "check run: period %.5f, vsl %.5f, %ld RHS, %.1f s\n", ref.metrics.period,
-            ref.metrics.vsl_per_beat, ref.cost.rhs_evals, ref.cost.wall);
-    arch_result_fini(&ref);
-    arch_result_fini(&fast);
-    arch_result_fini(&def);
     return check_exit();
 }
