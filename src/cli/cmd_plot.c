@@ -21,11 +21,13 @@ static const char plot_usage[] =
 static const char export_usage[] =
     "usage: archsim export RESULT.json DIR\n"
     "  Write waveform.csv (one row per sample per joint), curvature.csv (time-averaged |kappa|\n"
-    "  along the flagellum) and metrics.csv (one row) of a saved result into DIR.\n";
+    "  along the flagellum), metrics.csv (one row) and beats.csv (the metrics of the window\n"
+    "  ending at each beat: how they approach the limit cycle) of a saved result into DIR.\n";
 
 /* Shared body: parse "RESULT DIR", load the result, analyse it, then write with fn. */
 static int with_result(const char *cmd, const char *usage, int argc, char **argv,
-                       int (*fn)(const char *, const arch_samples *, const arch_metrics *))
+                       int (*fn)(const char *, const arch_scene *, const arch_samples *,
+                                 const arch_metrics *))
 {
     const char *pos[2];
     int npos = 0;
@@ -73,7 +75,7 @@ static int with_result(const char *cmd, const char *usage, int argc, char **argv
     }
     rc = cli_analyse(&sc, &res);
     if (rc == CLI_EXIT_OK)
-        rc = fn(pos[1], &res.samples, &res.metrics);
+        rc = fn(pos[1], &sc, &res.samples, &res.metrics);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
     return rc;

@@ -161,9 +161,9 @@ int cli_cmd_run(int argc, char **argv)
      * only when the run itself succeeded (its own exit code says more otherwise). */
     int prc = CLI_EXIT_OK;
     if (plot_dir && res.samples.n > 0)
-        prc = cli_write_plots(plot_dir, &res.samples, &res.metrics);
+        prc = cli_write_plots(plot_dir, &sc, &res.samples, &res.metrics);
     if (csv_dir && res.samples.n > 0 && prc == CLI_EXIT_OK)
-        prc = cli_write_tables(csv_dir, &res.samples, &res.metrics);
+        prc = cli_write_tables(csv_dir, &sc, &res.samples, &res.metrics);
     if (rc == CLI_EXIT_OK)
         rc = cli_exit_code(res.status);
     if (rc == CLI_EXIT_OK)

@@ -44,8 +44,10 @@ static int write_file(const char *dir, const char *name, const arch_buf *buf)
 
 typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *, arch_error *);
 
-int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *m)
+int cli_write_plots(const char *dir, const arch_scene *sc, const arch_samples *s,
+                    const arch_metrics *m)
 {
+    (void)sc; /* the pictures need only the samples and metrics */
     static const struct {
         const char *name;
         svg_fn fn;
@@ -76,19 +78,24 @@ int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *
     return rc;
 }
 
-int cli_write_tables(const char *dir, const arch_samples *s, const arch_metrics *m)
+int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *s,
+                     const arch_metrics *m)
 {
     int rc = cli_make_dir(dir);
     arch_buf buf;
     arch_buf_init(&buf);
-    for (int k = 0; k < 3 && rc == CLI_EXIT_OK; ++k) {
-        static const char *const names[3] = {"waveform.csv", "curvature.csv", "metrics.csv"};
+    arch_beat_opts bo;
+    arch_scene_beat_opts(sc, &bo);
+    for (int k = 0; k < 4 && rc == CLI_EXIT_OK; ++k) {
+        static const char *const names[4] = {"waveform.csv", "curvature.csv", "metrics.csv",
+                                             "beats.csv"};
         arch_error err;
         arch_error_clear(&err);
         arch_buf_reset(&buf);
         arch_status st = k == 0   ? arch_csv_waveform(s, &buf, &err)
                          : k == 1 ? arch_csv_curvature(m, &buf, &err)
-                                  : arch_csv_metrics(m, &buf, &err);
+                         : k == 2 ? arch_csv_metrics(m, &buf, &err)
+                                  : arch_csv_beats(s, &bo, &buf, &err);
         if (st != ARCH_OK) {
             cli_print_error(&err);
             rc = st == ARCH_EINVAL ? CLI_EXIT_FAILURE : CLI_EXIT_INTERNAL;

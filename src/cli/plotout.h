@@ -7,7 +7,8 @@
  * Single-threaded, like the rest of the CLI.
  *
  * Files: waveform.svg, track.svg, limit_cycle.svg, kymograph.svg (cli_write_plots) and
- * waveform.csv, curvature.csv, metrics.csv (cli_write_tables).
+ * waveform.csv, curvature.csv, metrics.csv, beats.csv (cli_write_tables; beats.csv with the
+ * scene's stop rules).
  */
 #ifndef ARCHSIM_PLOTOUT_H
 #define ARCHSIM_PLOTOUT_H
@@ -22,9 +23,11 @@ int cli_analyse(const arch_scene *sc, arch_result *res);
 /* Create dir if needed (one level) and write the four SVGs. Returns CLI_EXIT_OK, CLI_EXIT_IO or
  * CLI_EXIT_INTERNAL (message printed). A picture the samples cannot make (no m samples for
  * limit_cycle.svg) is skipped with a message, not an error. */
-int cli_write_plots(const char *dir, const arch_samples *s, const arch_metrics *m);
+int cli_write_plots(const char *dir, const arch_scene *sc, const arch_samples *s,
+                    const arch_metrics *m);
 
 /* Create dir if needed and write the three CSVs. Same returns. */
-int cli_write_tables(const char *dir, const arch_samples *s, const arch_metrics *m);
+int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *s,
+                     const arch_metrics *m);
 
 #endif

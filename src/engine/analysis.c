@@ -790,3 +790,42 @@ cleanup:
     free(sig);
     return rc;
 }
+
+arch_status arch_metrics_at_beat(const arch_samples *s, const arch_beat_opts *opts, size_t beats,
+                                 arch_stop_reason stop, arch_metrics *out, arch_error *err)
+{
+    if (!out)
+        return arch_an_fail(err, ARCH_EINVAL, "", "metrics output is NULL");
+    if (!s || s->n < 2 || s->Q < 2 || !s->t || !s->kappa)
+        return arch_an_fail(err, ARCH_EINVAL, "", "metrics need at least 2 samples with Q >= 2");
+    if (beats == 0)
+        return arch_an_fail(err, ARCH_EINVAL, "beats", "the window must end after beat 1 or later");
+    arch_beat_opts o;
+    if (opts)
+        o = *opts;
+    else
+        arch_beat_opts_init(&o);
+    arch_status rc = arch_beat_opts_validate(&o, err);
+    if (rc != ARCH_OK)
+        return rc;
+    if (o.phase_signal == ARCH_PHASE_M && !s->m)
+        return arch_an_fail(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
+    /* Beat b is complete at crossing b + 1, detected at the first sample after it: the record
+     * up to that sample is a valid sample set whose last complete beat is b. */
+    size_t nc = 0;
+    double prev = phase_signal(s, 0, &o);
+    int armed = prev < -o.phase_hysteresis;
+    for (size_t i = 1; i < s->n; ++i) {
+        double cur = phase_signal(s, i, &o), tc;
+        if (crossing_step(&armed, o.phase_hysteresis, s->t[i - 1], prev, s->t[i], cur, &tc) &&
+            ++nc == beats + 1) {
+            arch_samples view = *s;
+            view.n = i + 1;
+            return arch_metrics_compute(&view, &o, stop, out, err);
+        }
+        prev = cur;
+    }
+    arch_metrics_fini(out);
+    out->stop_reason = (int)stop;
+    return arch_an_fail(err, ARCH_EINVAL, "beats", "the record has fewer complete beats");
+}

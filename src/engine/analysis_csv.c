@@ -101,3 +101,46 @@ arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *e
         return arch_an_fail(err, rc, "", "could not write the metrics CSV");
     return ARCH_OK;
 }
+
+arch_status arch_csv_beats(const arch_samples *s, const arch_beat_opts *opts, arch_buf *out,
+                           arch_error *err)
+{
+    if (!s || !out || s->n < 2 || s->Q < 2)
+        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to export");
+    arch_metrics all, w;
+    arch_metrics_init(&all);
+    arch_metrics_init(&w);
+    const size_t len0 = out->len;
+    arch_status rc = arch_metrics_compute(s, opts, ARCH_STOP_T_END, &all, err);
+    if (rc == ARCH_OK)
+        rc = arch_buf_printf(out, "beat,t_end_tau_d,beat_period_tau_d,window_beats,period_tau_d,"
+                                  "frequency_per_tau_d,vsl_per_beat_L,amplitude_L,"
+                                  "periodicity_residual_rad,period_change\n");
+    double t_prev = NAN;
+    for (size_t b = 1; b <= all.beats_simulated && rc == ARCH_OK; ++b) {
+        rc = arch_metrics_at_beat(s, opts, b, ARCH_STOP_T_END, &w, err);
+        if (rc != ARCH_OK)
+            break;
+        const double beat_period = b == 1 ? w.t_end - w.t_begin : w.t_end - t_prev;
+        t_prev = w.t_end;
+        rc = arch_buf_printf(out, "%zu,", b);
+        const double v[] = {w.t_end, beat_period};
+        for (size_t k = 0; k < 2 && rc == ARCH_OK; ++k)
+            rc = cell(out, v[k], ',');
+        if (rc == ARCH_OK)
+            rc = arch_buf_printf(out, "%zu,", w.beats_averaged);
+        const double u[] = {w.period,    w.frequency,          w.vsl_per_beat,
+                            w.amplitude, w.periodicity_residual, w.period_change};
+        for (size_t k = 0; k < 6 && rc == ARCH_OK; ++k)
+            rc = cell(out, u[k], k == 5 ? '\n' : ',');
+    }
+    arch_metrics_fini(&w);
+    arch_metrics_fini(&all);
+    if (rc != ARCH_OK) {
+        out->len = len0; /* no partial table */
+        if (out->data)
+            out->data[len0] = '\0';
+        return arch_an_fail(err, rc, "", "could not write the beats CSV");
+    }
+    return ARCH_OK;
+}

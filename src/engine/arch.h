@@ -388,6 +388,9 @@ typedef struct {
 
 /* Fill every field with its documented default. */
 void arch_beat_opts_init(arch_beat_opts *opts);
+/* The options a run of sc uses: its stop rules (run.*), classification thresholds at their
+ * documented defaults (docs/metrics.md). */
+void arch_scene_beat_opts(const arch_scene *sc, arch_beat_opts *opts);
 /* ARCH_OK or ARCH_EINVAL with err->field naming the offending member ("periodicity_tol"). */
 arch_status arch_beat_opts_validate(const arch_beat_opts *opts, arch_error *err);
 
@@ -527,6 +530,16 @@ void arch_metrics_fini(arch_metrics *m); /* accepts NULL */
 arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *opts,
                                  arch_stop_reason stop, arch_metrics *out, arch_error *err);
 
+/* The same metrics over the beats that end with complete beat `beats` (1-based, counted from
+ * the start of the record) instead of the record's final beats: the window is beats
+ * beats - N + 1 .. beats, N = min(stable_beats, beats). Two runs of one scene from one initial
+ * shape pass through the same transient, so comparing them over the same beats removes the part
+ * of their difference that comes from stopping at different beats (docs/accuracy.md).
+ * ARCH_EINVAL (field "beats") if the record has fewer complete beats or beats = 0; otherwise as
+ * arch_metrics_compute. */
+arch_status arch_metrics_at_beat(const arch_samples *s, const arch_beat_opts *opts, size_t beats,
+                                 arch_stop_reason stop, arch_metrics *out, arch_error *err);
+
 /* Growable byte buffer, caller-owned. data is NUL-terminated whenever non-NULL; len excludes the
  * NUL. Writers append; arch_buf_reset empties it keeping the memory. */
 typedef struct {
@@ -559,10 +572,17 @@ arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arc
  *              joint j = 0..Q (n (Q + 1) rows)
  *   curvature: s_L,mean_abs_kappa_per_L; n_curvature rows
  *   metrics:   one row, one column per scalar metric (names in docs/metrics.md)
+ *   beats:     beat,t_end_tau_d,beat_period_tau_d,window_beats,period_tau_d,
+ *              frequency_per_tau_d,vsl_per_beat_L,amplitude_L,periodicity_residual_rad,
+ *              period_change; one row per complete beat b, the metrics of the window ending
+ *              with beat b (arch_metrics_at_beat with opts, NULL = defaults): how the
+ *              metrics approach the limit cycle
  * Return ARCH_OK, ARCH_EINVAL (no samples / no profile) or ARCH_ENOMEM. */
 arch_status arch_csv_waveform(const arch_samples *s, arch_buf *out, arch_error *err);
 arch_status arch_csv_curvature(const arch_metrics *m, arch_buf *out, arch_error *err);
 arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *err);
+arch_status arch_csv_beats(const arch_samples *s, const arch_beat_opts *opts, arch_buf *out,
+                           arch_error *err);
 /* ============================ end of Analysis: beat detection, metrics, pictures ========== */
 
 /* Result of one run (declared above as arch_result). Owned by the caller: arch_result_init,

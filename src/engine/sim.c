@@ -144,9 +144,7 @@ static arch_status set_err(arch_error *err, arch_status code, int foreign, const
     return code;
 }
 
-/* The beat tracker's options from the scene's stop rules (run.*); classification thresholds
- * keep their documented defaults (docs/metrics.md). */
-static void beat_opts_from_scene(const arch_scene *sc, arch_beat_opts *bo)
+void arch_scene_beat_opts(const arch_scene *sc, arch_beat_opts *bo)
 {
     const arch_run_opts *ro = &sc->run;
     arch_beat_opts_init(bo);
@@ -166,7 +164,7 @@ static void beat_opts_from_scene(const arch_scene *sc, arch_beat_opts *bo)
 arch_status arch_result_analyse(const arch_scene *sc, arch_result *res, arch_error *err)
 {
     arch_beat_opts bo;
-    beat_opts_from_scene(sc, &bo);
+    arch_scene_beat_opts(sc, &bo);
     arch_beat_tracker tr;
     arch_status rc = arch_beat_tracker_init(&tr, &bo, err);
     if (rc != ARCH_OK)
@@ -213,7 +211,7 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
         return rc;
     }
     sim->cost.wall_setup = arch_wall_clock() - t0;
-    beat_opts_from_scene(&sim->scene, &sim->beat_opts);
+    arch_scene_beat_opts(&sim->scene, &sim->beat_opts);
     rc = arch_beat_tracker_init(&sim->tracker, &sim->beat_opts, err);
     if (rc != ARCH_OK) {
         arch_sim_destroy(sim);

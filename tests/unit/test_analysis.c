@@ -772,6 +772,90 @@ static void test_profile(void)
     CHECK_INT_EQ(arch_an_interval(t, 5, 9.0), 3);
 }
 
+/* Metrics over the beats that end at a given beat: at the record's last beat they are the
+ * record's own metrics; earlier, the window moves back beat by beat and sees the old period. */
+static void test_metrics_at_beat(void)
+{
+    syn p = travel(0.5, 1.2, 1.7, 0.05, 0.01);
+    p.T2 = 2.385;
+    p.t_switch = 6.2 * 1.7;
+    double dt = 0.01;
+    size_t n = (size_t)((p.t_switch + 6.3 * p.T2) / dt);
+    arch_samples S;
+    samples_make(&S, &p, n, dt);
+    arch_beat_opts o;
+    arch_beat_opts_init(&o);
+    arch_metrics all, at;
+    arch_metrics_init(&all);
+    arch_metrics_init(&at);
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_T_END, &all, NULL), ARCH_OK);
+    const size_t found = all.beats_simulated;
+    CHECK(found >= 10);
+    CHECK_INT_EQ(arch_metrics_at_beat(&S, &o, found, ARCH_STOP_T_END, &at, NULL), ARCH_OK);
+    CHECK_INT_EQ(at.beats_simulated, found);
+    CHECK(at.period == all.period && at.vsl_per_beat == all.vsl_per_beat);
+    CHECK(at.t_begin == all.t_begin && at.t_end == all.t_end);
+    CHECK(at.wavenumber == all.wavenumber && at.amplitude == all.amplitude);
+    int same = at.n_curvature == all.n_curvature;
+    for (size_t j = 0; same && j < at.n_curvature; ++j)
+        same = at.mean_abs_curvature[j] == all.mean_abs_curvature[j];
+    CHECK(same);
+    CHECK_REL(at.period, p.T2, 1e-3);
+
+    /* Windows ending one beat apart are one period apart; an early one is all at T1. */
+    arch_metrics prev;
+    arch_metrics_init(&prev);
+    CHECK_INT_EQ(arch_metrics_at_beat(&S, &o, found - 1, ARCH_STOP_T_END, &prev, NULL), ARCH_OK);
+    CHECK_INT_EQ(prev.beats_simulated, found - 1);
+    CHECK_REL(at.t_end - prev.t_end, p.T2, 1e-3);
+    CHECK_REL(at.t_begin - prev.t_begin, p.T2, 1e-3);
+    CHECK_INT_EQ(arch_metrics_at_beat(&S, &o, 4, ARCH_STOP_T_END, &prev, NULL), ARCH_OK);
+    CHECK_INT_EQ(prev.beats_simulated, 4);
+    CHECK_INT_EQ(prev.beats_averaged, 3);
+    CHECK(prev.t_end < p.t_switch);
+    CHECK_REL(prev.period, p.T1, 1e-3);
+    CHECK_INT_EQ(arch_metrics_at_beat(&S, &o, 2, ARCH_STOP_T_END, &prev, NULL), ARCH_OK);
+    CHECK_INT_EQ(prev.beats_averaged, 2);
+
+    /* beats.csv: a row per complete beat, the last one the record's own metrics. */
+    arch_buf b;
+    arch_buf_init(&b);
+    CHECK_INT_EQ(arch_csv_beats(&S, &o, &b, NULL), ARCH_OK);
+    size_t lines = 0;
+    const char *last = NULL;
+    for (const char *c = b.data; c && *c; ++c)
+        if (*c == '\n') {
+            ++lines;
+            if (c[1])
+                last = c + 1;
+        }
+    CHECK_INT_EQ(lines, found + 1);
+    unsigned long beat_no = 0;
+    double t_end_b = 0, bp = 0, per = 0;
+    unsigned long nb = 0;
+    CHECK(last && sscanf(last, "%lu,%lf,%lf,%lu,%lf", &beat_no, &t_end_b, &bp, &nb, &per) == 5);
+    CHECK_INT_EQ(beat_no, found);
+    CHECK_INT_EQ(nb, 3);
+    CHECK_REL(per, all.period, 1e-9);
+    CHECK_REL(t_end_b, all.t_end, 1e-9);
+    CHECK_REL(bp, p.T2, 1e-3);
+    arch_buf_fini(&b);
+
+    /* Beats the record does not have, and beat 0, name the field. */
+    arch_error e;
+    arch_error_clear(&e);
+    CHECK_INT_EQ(arch_metrics_at_beat(&S, &o, found + 1, ARCH_STOP_T_END, &prev, &e), ARCH_EINVAL);
+    CHECK_STR_EQ(e.field, "beats");
+    CHECK(isnan(prev.period));
+    arch_error_clear(&e);
+    CHECK_INT_EQ(arch_metrics_at_beat(&S, &o, 0, ARCH_STOP_T_END, &prev, &e), ARCH_EINVAL);
+    CHECK_STR_EQ(e.field, "beats");
+    arch_metrics_fini(&prev);
+    arch_metrics_fini(&at);
+    arch_metrics_fini(&all);
+    samples_free(&S);
+}
+
 int main(void)
 {
     test_profile();
@@ -779,6 +863,7 @@ int main(void)
     test_classes();
     test_decay_is_no_beat();
     test_period_change();
+    test_metrics_at_beat();
     test_growing_wave();
     test_hysteresis();
     test_pictures_and_tables();

@@ -27,6 +27,11 @@ n=$(wc -l <"$T/csv/curvature.csv")
 n=$(wc -l <"$T/csv/metrics.csv")
 [ "$n" -eq 2 ] || fail "metrics.csv has $n lines, expected 2"
 grep -q '^0,none,t_end,' "$T/csv/metrics.csv" || fail "metrics.csv row: $(tail -n 1 "$T/csv/metrics.csv")"
+# No complete beat yet: beats.csv is its header alone (rows are checked in test_analysis).
+n=$(wc -l <"$T/csv/beats.csv")
+[ "$n" -eq 1 ] || fail "beats.csv has $n lines, expected 1"
+head -n 1 "$T/csv/beats.csv" | grep -qx 'beat,t_end_tau_d,beat_period_tau_d,window_beats,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,amplitude_L,periodicity_residual_rad,period_change' ||
+    fail "beats.csv header: $(head -n 1 "$T/csv/beats.csv")"
 
 # The result can come from stdin.
 "$A" export - "$T/csv2" <"$T/r.json" 2>"$T/err" || fail "export from stdin: $(cat "$T/err")"
