@@ -12,8 +12,13 @@
 #define PRESET_TARGET_DEFAULT 0.01
 #define PRESET_TARGET_ACCURATE 0.001
 
-/* Reference: the Fig. 1 scene (engine defaults) at Q = 120, head 6:16, rtol 1e-6, atol 1e-8, run
- * to its periodic stop (t = 123.2, 9 beats, 68 288 steps). */
+/* Reference: the Fig. 1 scene (engine defaults) at Q = 120, head 6:16, rtol 1e-6, atol 1e-8,
+ * from its parabola to its periodic stop after beat 9 (t = 123.24, 68 288 steps): frequency and
+ * vsl_per_beat over the window of beats 7-9 (its reported metrics; beats.csv row 9). The preset
+ * runs are compared over the same beats, so they run to PRESET_REF_T_END (beat 9 of the presets
+ * ends by t = 123; their periods are within 1 % of the reference's). */
+#define PRESET_REF_BEAT 9
+#define PRESET_REF_T_END 130.0
 #define PRESET_REF_FREQUENCY 0.08275661792300368
 #define PRESET_REF_VSL 0.029328782980772596
 
