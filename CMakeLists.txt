@@ -44,6 +44,7 @@ endif()
 
 add_subdirectory(src/engine)
 add_subdirectory(src/codec)
+add_subdirectory(src/study)
 if(ARCHSIM_BUILD_SERVER)
   add_subdirectory(src/store)
   add_subdirectory(src/server)

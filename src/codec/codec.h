@@ -71,6 +71,10 @@ char *codec_scene_canonical(const arch_scene *sc);
  * lineage is not one of those forms (the hex parts must be 64 lower-case hex digits). */
 arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[65]);
 
+/* Lower-case hex SHA-256 (64 chars + NUL into out[65]) of the bytes of a followed by those of b
+ * (b may be NULL). Both NUL-terminated. The hash behind codec_cache_key and the study key. */
+void codec_sha256_hex(const char *a, const char *b, char out[65]);
+
 /* Apply one "path=value" override to a scene JSON object before decoding (CLI --set, sweeps).
  * path is a scalar field path from arch_scene_fields() or initial.theta / initial.m /
  * initial.x0; value is JSON text (2.5, true, [0.1, 0.2]), except that an enum field also takes a

@@ -34,14 +34,14 @@ static void to_hex(const uint8_t *digest, char out[65])
     out[64] = '\0';
 }
 
-/* Hex SHA-256 of the concatenation a || b. */
-static void sha256_hex(const char *a, const char *b, char out[65])
+void codec_sha256_hex(const char *a, const char *b, char out[65])
 {
     struct sha256_ctx ctx;
     uint8_t digest[SHA256_DIGEST_SIZE];
     sha256_init(&ctx);
     sha256_update(&ctx, strlen(a), (const uint8_t *)a);
-    sha256_update(&ctx, strlen(b), (const uint8_t *)b);
+    if (b)
+        sha256_update(&ctx, strlen(b), (const uint8_t *)b);
     sha256_digest(&ctx, SHA256_DIGEST_SIZE, digest);
     to_hex(digest, out);
 }
@@ -79,7 +79,7 @@ static arch_status derive_lineage(const arch_scene *sc, char out[72])
     if (!text)
         return ARCH_ENOMEM;
     char hex[65];
-    sha256_hex(text, "", hex);
+    codec_sha256_hex(text, NULL, hex);
     free(text);
     snprintf(out, 72, "user:%s", hex);
     return ARCH_OK;
@@ -104,7 +104,7 @@ arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[
         return ARCH_ENOMEM;
     char head[128];
     snprintf(head, sizeof head, KEY_PREFIX "%d\n%s\n", arch_model_version(), lineage);
-    sha256_hex(head, canonical, out);
+    codec_sha256_hex(head, canonical, out);
     free(canonical);
     return ARCH_OK;
 }

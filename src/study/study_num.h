@@ -1,5 +1,5 @@
 /*
- * study_num.h — the numerical helpers of `archsim study accuracy` (cmd_study.c): linear
+ * study_num.h — the numerical helpers of the accuracy study (src/study/study.c): linear
  * interpolation onto a reference grid, the relative L2 difference of two profiles, the body-frame
  * shape of a sampled run at a given time, and the least-squares order of convergence.
  *
