@@ -154,13 +154,40 @@ static const char *const migrations[] = {
     "  error_field TEXT);"
     "CREATE INDEX jobs_state ON jobs (state, id);"
     "CREATE UNIQUE INDEX jobs_active_key ON jobs (key) WHERE state IN ('QUEUED','RUNNING');",
+    /* 1 → 2: studies (POST /v1/studies) */
+    "CREATE TABLE studies ("
+    "  id INTEGER PRIMARY KEY AUTOINCREMENT,"
+    "  key TEXT NOT NULL UNIQUE CHECK (length(key) = 64),"
+    "  spec TEXT NOT NULL,"
+    "  cancel_requested INTEGER NOT NULL DEFAULT 0,"
+    "  final_state TEXT CHECK (final_state IS NULL OR final_state IN ('COMPLETE',"
+    "                          'NUMERICAL_ERROR','SYSTEM_ERROR','CANCELED')),"
+    "  created INTEGER NOT NULL,"
+    "  finished INTEGER,"
+    "  report TEXT,"
+    "  accuracy_csv TEXT,"
+    "  orders_csv TEXT,"
+    "  work_precision_svg TEXT);"
+    "CREATE TABLE study_runs ("
+    "  study_id INTEGER NOT NULL REFERENCES studies (id),"
+    "  idx INTEGER NOT NULL,"
+    "  key TEXT NOT NULL CHECK (length(key) = 64),"
+    "  label TEXT NOT NULL,"
+    "  job_id INTEGER REFERENCES jobs (id),"
+    "  PRIMARY KEY (study_id, idx));"
+    "CREATE INDEX study_runs_job ON study_runs (job_id);",
 };
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
+#define LIST_PAGE_MAX 1000 /* the largest page store_study_list reads */
 _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema version");
 
 #define JOB_COLS                                                                                   \
     "id, key, state, scene, lineage, progress, cancel_requested, attempts, created, started, "     \
     "finished, error_code, error_message, error_field"
+#define STUDY_COLS "id, key, spec, cancel_requested, final_state, created, finished"
+#define STUDY_OUTPUTS                                                                              \
+    "CASE WHEN ?2 THEN report END, CASE WHEN ?2 THEN accuracy_csv END, "                          \
+    "CASE WHEN ?2 THEN orders_csv END, CASE WHEN ?2 THEN work_precision_svg END"
 #define RES_COLS                                                                                   \
     "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "       \
     "waveform_format, created, t_final, final_state, extra"
@@ -220,7 +247,29 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     X(S_STATS_RES, "SELECT count(*), coalesce(sum(status = 'ok'), 0), "                            \
                    "coalesce(sum(length(waveform)), 0) FROM results")                              \
     X(S_PAGE_COUNT, "PRAGMA page_count")                                                           \
-    X(S_PAGE_SIZE, "PRAGMA page_size")
+    X(S_PAGE_SIZE, "PRAGMA page_size")                                                             \
+    X(S_STUDY_GET, "SELECT " STUDY_COLS ", " STUDY_OUTPUTS " FROM studies WHERE id = ?1")          \
+    X(S_STUDY_BY_KEY, "SELECT id FROM studies WHERE key = ?1")                                     \
+    X(S_STUDY_INSERT, "INSERT INTO studies (key, spec, created) VALUES (?1, ?2, ?3) RETURNING id") \
+    X(S_STUDY_RUNS,                                                                                \
+      "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
+      "j.finished FROM study_runs AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                   \
+      "LEFT JOIN results AS res ON res.key = r.key WHERE r.study_id = ?1 ORDER BY r.idx")         \
+    X(S_STUDY_RUN_INSERT, "INSERT INTO study_runs (study_id, idx, key, label, job_id) "           \
+                          "VALUES (?1, ?2, ?3, ?4, ?5)")                                           \
+    X(S_STUDY_RUN_SET_JOB, "UPDATE study_runs SET job_id = ?3 WHERE study_id = ?1 AND idx = ?2")  \
+    X(S_STUDY_REOPEN, "UPDATE studies SET cancel_requested = 0, final_state = NULL, "             \
+                      "finished = NULL, report = NULL, accuracy_csv = NULL, orders_csv = NULL, "  \
+                      "work_precision_svg = NULL WHERE id = ?1")                                   \
+    X(S_STUDY_CANCEL, "UPDATE studies SET cancel_requested = 1 WHERE id = ?1")                     \
+    X(S_STUDY_JOB_SHARED,                                                                          \
+      "SELECT count(*) FROM study_runs AS o JOIN studies AS s ON s.id = o.study_id "              \
+      "WHERE o.job_id = ?1 AND o.study_id <> ?2 AND s.final_state IS NULL "                       \
+      "AND s.cancel_requested = 0")                                                               \
+    X(S_STUDY_FINALISE, "UPDATE studies SET final_state = ?2, finished = ?3, report = ?4, "       \
+                        "accuracy_csv = ?5, orders_csv = ?6, work_precision_svg = ?7 "            \
+                        "WHERE id = ?1 AND final_state IS NULL")                                   \
+    X(S_STUDY_LIST, "SELECT id FROM studies WHERE id > ?1 ORDER BY id LIMIT ?2")
 
 enum {
 #define STMT_X_ENUM(name, sql) name,
@@ -610,17 +659,13 @@ static store_status step_job(store *st, sqlite3_stmt *s, store_job *job, const c
     return code;
 }
 
-store_status store_job_submit(store *st, const char *key, const char *scene, const char *lineage,
-                              size_t queue_max, store_submit_outcome *outcome, store_job *job,
-                              store_error *err)
+/* The body of store_job_submit inside the caller's transaction. On STORE_OK *outcome says
+ * which; *job is filled except for a cache hit. */
+static store_status job_submit_locked(store *st, const char *key, const char *scene,
+                                      const char *lineage, size_t queue_max,
+                                      store_submit_outcome *outcome, store_job *job,
+                                      store_error *err)
 {
-    err_ok(err);
-    if (!st || !key_ok(key) || !scene || !lineage || !outcome || !job)
-        return own_fail(err, STORE_EINVAL, "store_job_submit: bad argument");
-    store_status code = tx_begin(st, err);
-    if (code != STORE_OK)
-        return code;
-
     sqlite3_stmt *s = stmt_get(st, S_RES_HIT);
     int rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
     if (rc == SQLITE_OK)
@@ -628,26 +673,22 @@ store_status store_job_submit(store *st, const char *key, const char *scene, con
     sqlite3_reset(s);
     if (rc == SQLITE_ROW) {
         *outcome = STORE_SUBMIT_CACHED;
-        goto commit;
+        return STORE_OK;
     }
-    if (rc != SQLITE_DONE) {
-        code = sql_fail(st->db, err, rc, "cache lookup");
-        goto done;
-    }
+    if (rc != SQLITE_DONE)
+        return sql_fail(st->db, err, rc, "cache lookup");
 
     s = stmt_get(st, S_JOB_ACTIVE);
     rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
-    if (rc != SQLITE_OK) {
-        code = sql_fail(st->db, err, rc, "bind");
-        goto done;
-    }
-    code = step_job(st, s, job, "active job lookup", err);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "bind");
+    store_status code = step_job(st, s, job, "active job lookup", err);
     if (code == STORE_OK) {
         *outcome = STORE_SUBMIT_DUPLICATE;
-        goto commit;
+        return STORE_OK;
     }
     if (code != STORE_ENOTFOUND)
-        goto done;
+        return code;
     err_ok(err);
 
     if (queue_max > 0) {
@@ -655,14 +696,10 @@ store_status store_job_submit(store *st, const char *key, const char *scene, con
         rc = sqlite3_step(s);
         sqlite3_int64 n = rc == SQLITE_ROW ? sqlite3_column_int64(s, 0) : 0;
         sqlite3_reset(s);
-        if (rc != SQLITE_ROW) {
-            code = sql_fail(st->db, err, rc, "queue length");
-            goto done;
-        }
-        if ((size_t)n >= queue_max) {
-            code = own_fail(err, STORE_EFULL, "the job queue is full");
-            goto done;
-        }
+        if (rc != SQLITE_ROW)
+            return sql_fail(st->db, err, rc, "queue length");
+        if ((size_t)n >= queue_max)
+            return own_fail(err, STORE_EFULL, "the job queue is full");
     }
 
     s = stmt_get(st, S_JOB_INSERT);
@@ -673,19 +710,30 @@ store_status store_job_submit(store *st, const char *key, const char *scene, con
         rc = sqlite3_bind_text(s, 3, lineage, -1, SQLITE_TRANSIENT);
     if (rc == SQLITE_OK)
         rc = sqlite3_bind_int64(s, 4, store_now_ms());
-    if (rc != SQLITE_OK) {
-        code = sql_fail(st->db, err, rc, "bind");
-        goto done;
-    }
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "bind");
     code = step_job(st, s, job, "insert job", err);
+    if (code == STORE_OK)
+        *outcome = STORE_SUBMIT_CREATED;
+    return code;
+}
+
+store_status store_job_submit(store *st, const char *key, const char *scene, const char *lineage,
+                              size_t queue_max, store_submit_outcome *outcome, store_job *job,
+                              store_error *err)
+{
+    err_ok(err);
+    if (!st || !key_ok(key) || !scene || !lineage || !outcome || !job)
+        return own_fail(err, STORE_EINVAL, "store_job_submit: bad argument");
+    store_status code = tx_begin(st, err);
     if (code != STORE_OK)
-        goto done;
-    *outcome = STORE_SUBMIT_CREATED;
-commit:
-    code = tx_commit(st, err);
-    if (code != STORE_OK && *outcome != STORE_SUBMIT_CACHED)
-        store_job_fini(job);
-done:
+        return code;
+    code = job_submit_locked(st, key, scene, lineage, queue_max, outcome, job, err);
+    if (code == STORE_OK) {
+        code = tx_commit(st, err);
+        if (code != STORE_OK && *outcome != STORE_SUBMIT_CACHED)
+            store_job_fini(job);
+    }
     if (code != STORE_OK)
         tx_rollback(st);
     return code;
@@ -1054,6 +1102,499 @@ store_status store_result_list(store *st, const store_result_query *q, store_res
     sqlite3_reset(s);
     if (n_seen)
         *n_seen = n;
+    return code;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Studies.
+ * ------------------------------------------------------------------------------------------- */
+static int step_int64(sqlite3_stmt *s, int col, sqlite3_int64 *out);
+
+void store_study_fini(store_study *s)
+{
+    if (!s)
+        return;
+    for (size_t i = 0; s->runs && i < s->n_runs; ++i) {
+        free(s->runs[i].label);
+        free(s->runs[i].error_code);
+        free(s->runs[i].result_status);
+    }
+    free(s->runs);
+    free(s->spec);
+    free(s->report);
+    free(s->accuracy_csv);
+    free(s->orders_csv);
+    free(s->work_precision_svg);
+    memset(s, 0, sizeof *s);
+}
+
+/* The run's state by the rule in store.h. */
+static store_job_state run_state(const store_study_run *r, int has_job_state,
+                                 store_job_state job_state)
+{
+    if (r->result_status && strcmp(r->result_status, "ok") == 0)
+        return STORE_JOB_COMPLETE;
+    return r->job_id && has_job_state ? job_state : STORE_JOB_SYSTEM_ERROR;
+}
+
+/* The study's state from its runs (rule in store.h), and finished, n_done. */
+static void study_derive(store_study *sd)
+{
+    size_t active = 0, running = 0, sys = 0, num = 0;
+    int64_t last = 0;
+    sd->n_done = 0;
+    for (size_t i = 0; i < sd->n_runs; ++i) {
+        const store_study_run *r = &sd->runs[i];
+        if (r->finished > last)
+            last = r->finished;
+        switch (r->state) {
+        case STORE_JOB_QUEUED:
+            ++active;
+            break;
+        case STORE_JOB_RUNNING:
+            ++active;
+            ++running;
+            break;
+        case STORE_JOB_SYSTEM_ERROR:
+        case STORE_JOB_CANCELED:
+            ++sys;
+            break;
+        case STORE_JOB_NUMERICAL_ERROR:
+            ++num;
+            break;
+        default:
+            break;
+        }
+    }
+    sd->n_done = sd->n_runs - active;
+    if (sd->finalised)
+        return;
+    sd->finished = 0;
+    if (active) {
+        sd->state = running || sd->n_done ? STORE_JOB_RUNNING : STORE_JOB_QUEUED;
+        return;
+    }
+    sd->finished = last ? last : sd->created;
+    sd->state = sd->cancel_requested ? STORE_JOB_CANCELED
+                : sys                ? STORE_JOB_SYSTEM_ERROR
+                : num                ? STORE_JOB_NUMERICAL_ERROR
+                                     : STORE_JOB_COMPLETE;
+}
+
+/* Read the runs of study sd->id into sd. */
+static store_status study_runs_locked(store *st, store_study *sd, store_error *err)
+{
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_RUNS);
+    int rc = sqlite3_bind_int64(s, 1, sd->id);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "bind");
+    store_status code = STORE_OK;
+    size_t cap = 0;
+    int oom = 0;
+    while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+        if (sd->n_runs == cap) {
+            size_t nc = cap ? 2 * cap : 16;
+            store_study_run *nr = realloc(sd->runs, nc * sizeof *nr);
+            if (!nr) {
+                oom = 1;
+                break;
+            }
+            sd->runs = nr;
+            cap = nc;
+        }
+        store_study_run *r = &sd->runs[sd->n_runs++];
+        memset(r, 0, sizeof *r);
+        copy_key(r->key, sqlite3_column_text(s, 0));
+        r->label = col_dup(s, 1, &oom);
+        r->job_id = sqlite3_column_int64(s, 2);
+        store_job_state js = STORE_JOB_SYSTEM_ERROR;
+        int has_js = store_job_state_parse((const char *)sqlite3_column_text(s, 3), &js) == 0;
+        r->cancel_requested = sqlite3_column_int(s, 4);
+        r->error_code = col_dup(s, 5, &oom);
+        r->result_status = col_dup(s, 6, &oom);
+        r->finished = sqlite3_column_int64(s, 7);
+        r->state = run_state(r, has_js, js);
+        if (oom)
+            break;
+    }
+    if (oom)
+        code = own_fail(err, STORE_ENOMEM, "out of memory reading a study");
+    else if (rc != SQLITE_DONE)
+        code = sql_fail(st->db, err, rc, "study runs");
+    sqlite3_reset(s);
+    return code;
+}
+
+/* Read study id (its runs, its state; outputs when asked) inside the caller's transaction or
+ * read. On failure *sd is fini'd. */
+static store_status study_get_locked(store *st, int64_t id, int with_outputs, store_study *sd,
+                                     store_error *err)
+{
+    memset(sd, 0, sizeof *sd);
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_GET);
+    int rc = sqlite3_bind_int64(s, 1, id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int(s, 2, with_outputs ? 1 : 0);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "bind");
+    store_status code = STORE_OK;
+    int oom = 0;
+    rc = sqlite3_step(s);
+    if (rc == SQLITE_ROW) {
+        sd->id = sqlite3_column_int64(s, 0);
+        copy_key(sd->key, sqlite3_column_text(s, 1));
+        sd->spec = col_dup(s, 2, &oom);
+        sd->cancel_requested = sqlite3_column_int(s, 3);
+        store_job_state fs;
+        if (store_job_state_parse((const char *)sqlite3_column_text(s, 4), &fs) == 0) {
+            sd->finalised = 1;
+            sd->state = fs;
+        }
+        sd->created = sqlite3_column_int64(s, 5);
+        sd->finished = sqlite3_column_int64(s, 6);
+        sd->report = col_dup(s, 7, &oom);
+        sd->accuracy_csv = col_dup(s, 8, &oom);
+        sd->orders_csv = col_dup(s, 9, &oom);
+        sd->work_precision_svg = col_dup(s, 10, &oom);
+        if (oom)
+            code = own_fail(err, STORE_ENOMEM, "out of memory reading a study");
+    } else if (rc == SQLITE_DONE) {
+        code = own_fail(err, STORE_ENOTFOUND, "no such study");
+    } else {
+        code = sql_fail(st->db, err, rc, "get study");
+    }
+    sqlite3_reset(s);
+    if (code == STORE_OK)
+        code = study_runs_locked(st, sd, err);
+    if (code == STORE_OK)
+        study_derive(sd);
+    else
+        store_study_fini(sd);
+    return code;
+}
+
+/* Submit run i of a study (as store_job_submit) and record its job in study_runs: inserted
+ * when insert, else updated. *n_new counts new jobs. */
+static store_status study_run_submit(store *st, int64_t study_id, size_t i,
+                                     const store_study_run_in *run, int insert, size_t queue_max,
+                                     size_t *n_new, store_error *err)
+{
+    if (!key_ok(run->key) || !run->scene || !run->lineage || !run->label)
+        return own_fail(err, STORE_EINVAL, "store_study_submit: bad run");
+    store_submit_outcome oc;
+    store_job job;
+    memset(&job, 0, sizeof job);
+    store_status code = job_submit_locked(st, run->key, run->scene, run->lineage, queue_max, &oc,
+                                          &job, err);
+    if (code != STORE_OK)
+        return code;
+    int64_t job_id = oc == STORE_SUBMIT_CACHED ? 0 : job.id;
+    if (oc == STORE_SUBMIT_CREATED)
+        ++*n_new;
+    store_job_fini(&job);
+    sqlite3_stmt *s = stmt_get(st, insert ? S_STUDY_RUN_INSERT : S_STUDY_RUN_SET_JOB);
+    int rc = sqlite3_bind_int64(s, 1, study_id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)i);
+    if (rc == SQLITE_OK && insert) {
+        rc = sqlite3_bind_text(s, 3, run->key, -1, SQLITE_TRANSIENT);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_text(s, 4, run->label, -1, SQLITE_TRANSIENT);
+        if (rc == SQLITE_OK)
+            rc = job_id ? sqlite3_bind_int64(s, 5, job_id) : sqlite3_bind_null(s, 5);
+    } else if (rc == SQLITE_OK) {
+        rc = job_id ? sqlite3_bind_int64(s, 3, job_id) : sqlite3_bind_null(s, 3);
+    }
+    if (rc == SQLITE_OK)
+        rc = step_done(s);
+    return rc == SQLITE_OK ? STORE_OK : sql_fail(st->db, err, rc, "study run");
+}
+
+/* The id of the study with key into *id (0 when there is none). */
+static store_status study_find_locked(store *st, const char *key, int64_t *id, store_error *err)
+{
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_BY_KEY);
+    int rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_step(s);
+    *id = rc == SQLITE_ROW ? sqlite3_column_int64(s, 0) : 0;
+    sqlite3_reset(s);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? STORE_OK
+                                                 : sql_fail(st->db, err, rc, "find study");
+}
+
+static store_status study_insert_locked(store *st, const char *key, const char *spec,
+                                        int64_t *id, store_error *err)
+{
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_INSERT);
+    int rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(s, 2, spec, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 3, store_now_ms());
+    if (rc == SQLITE_OK)
+        rc = sqlite3_step(s);
+    if (rc == SQLITE_ROW) {
+        *id = sqlite3_column_int64(s, 0);
+        rc = sqlite3_step(s) == SQLITE_DONE ? SQLITE_OK : sqlite3_errcode(st->db);
+    }
+    sqlite3_reset(s);
+    return rc == SQLITE_OK ? STORE_OK : sql_fail(st->db, err, rc, "insert study");
+}
+
+store_status store_study_submit(store *st, const char *key, const char *spec,
+                                const store_study_run_in *runs, size_t n, size_t queue_max,
+                                store_study_outcome *outcome, store_study *study, size_t *n_new,
+                                store_error *err)
+{
+    err_ok(err);
+    size_t created = 0;
+    if (n_new)
+        *n_new = 0;
+    if (!st || !key_ok(key) || !spec || (n && !runs) || !outcome || !study)
+        return own_fail(err, STORE_EINVAL, "store_study_submit: bad argument");
+    memset(study, 0, sizeof *study);
+    store_study cur;
+    memset(&cur, 0, sizeof cur);
+    int64_t id = 0;
+    store_status code = tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    if ((code = study_find_locked(st, key, &id, err)) != STORE_OK)
+        goto done;
+    if (id == 0) {
+        if ((code = study_insert_locked(st, key, spec, &id, err)) != STORE_OK)
+            goto done;
+        for (size_t i = 0; i < n && code == STORE_OK; ++i)
+            code = study_run_submit(st, id, i, &runs[i], 1, queue_max, &created, err);
+        if (code != STORE_OK)
+            goto done;
+        *outcome = STORE_STUDY_CREATED;
+    } else {
+        if ((code = study_get_locked(st, id, 0, &cur, err)) != STORE_OK)
+            goto done;
+        int open = !store_job_state_is_terminal(cur.state);
+        if (open || cur.state == STORE_JOB_COMPLETE) {
+            *outcome = STORE_STUDY_EXISTING;
+        } else {
+            if (cur.n_runs != n) {
+                code = own_fail(err, STORE_EINVAL, "store_study_submit: the runs differ from "
+                                                   "the stored study's");
+                goto done;
+            }
+            for (size_t i = 0; i < n && code == STORE_OK; ++i)
+                if (cur.runs[i].state != STORE_JOB_COMPLETE)
+                    code = study_run_submit(st, id, i, &runs[i], 0, queue_max, &created, err);
+            if (code != STORE_OK)
+                goto done;
+            sqlite3_stmt *s = stmt_get(st, S_STUDY_REOPEN);
+            int rc = sqlite3_bind_int64(s, 1, id);
+            if (rc == SQLITE_OK)
+                rc = step_done(s);
+            if (rc != SQLITE_OK) {
+                code = sql_fail(st->db, err, rc, "reopen study");
+                goto done;
+            }
+            *outcome = STORE_STUDY_REOPENED;
+        }
+    }
+    if ((code = study_get_locked(st, id, 0, study, err)) != STORE_OK)
+        goto done;
+    code = tx_commit(st, err);
+    if (code != STORE_OK)
+        store_study_fini(study);
+done:
+    store_study_fini(&cur);
+    if (code != STORE_OK)
+        tx_rollback(st);
+    else if (n_new)
+        *n_new = created;
+    return code;
+}
+
+store_status store_study_get(store *st, int64_t id, int with_outputs, store_study *study,
+                             store_error *err)
+{
+    err_ok(err);
+    if (!st || !study)
+        return own_fail(err, STORE_EINVAL, "store_study_get: bad argument");
+    /* One read snapshot: the study row and its runs' jobs and results agree. */
+    int rc = sqlite3_exec(st->db, "BEGIN", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "begin");
+    store_status code = study_get_locked(st, id, with_outputs, study, err);
+    (void)sqlite3_exec(st->db, code == STORE_OK ? "COMMIT" : "ROLLBACK", NULL, NULL, NULL);
+    return code;
+}
+
+store_status store_study_list(store *st, int64_t after_id, size_t limit, store_study_fn fn,
+                              void *user, size_t *n_seen, store_error *err)
+{
+    err_ok(err);
+    if (n_seen)
+        *n_seen = 0;
+    if (!st || !fn || limit == 0 || limit > LIST_PAGE_MAX)
+        return own_fail(err, STORE_EINVAL, "store_study_list: bad argument");
+    int rc = sqlite3_exec(st->db, "BEGIN", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "begin");
+    /* The page's ids first, then each study: S_STUDY_GET and S_STUDY_RUNS are reset per study. */
+    int64_t ids[LIST_PAGE_MAX];
+    size_t n_ids = 0, n = 0;
+    store_status code = STORE_OK;
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_LIST);
+    size_t want = limit;
+    rc = sqlite3_bind_int64(s, 1, after_id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)want);
+    while (rc == SQLITE_OK && (rc = sqlite3_step(s)) == SQLITE_ROW && n_ids < want) {
+        ids[n_ids++] = sqlite3_column_int64(s, 0);
+        rc = SQLITE_OK;
+    }
+    sqlite3_reset(s);
+    if (rc != SQLITE_OK && rc != SQLITE_DONE && rc != SQLITE_ROW)
+        code = sql_fail(st->db, err, rc, "list studies");
+    for (size_t i = 0; code == STORE_OK && i < n_ids; ++i) {
+        store_study sd;
+        code = study_get_locked(st, ids[i], 0, &sd, err);
+        if (code != STORE_OK)
+            break;
+        ++n;
+        int stop = fn(user, &sd);
+        store_study_fini(&sd);
+        if (stop)
+            break;
+    }
+    (void)sqlite3_exec(st->db, code == STORE_OK ? "COMMIT" : "ROLLBACK", NULL, NULL, NULL);
+    if (n_seen)
+        *n_seen = n;
+    return code;
+}
+
+/* Whether another open study shares job_id. */
+static store_status job_shared_locked(store *st, int64_t job_id, int64_t study_id, int *shared,
+                                      store_error *err)
+{
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_JOB_SHARED);
+    int rc = sqlite3_bind_int64(s, 1, job_id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 2, study_id);
+    sqlite3_int64 v = 0;
+    if (rc == SQLITE_OK)
+        rc = step_int64(s, 0, &v);
+    *shared = v > 0;
+    return rc == SQLITE_OK ? STORE_OK : sql_fail(st->db, err, rc, "shared job");
+}
+
+store_status store_study_cancel(store *st, int64_t id, store_study *study, store_error *err)
+{
+    err_ok(err);
+    if (!st)
+        return own_fail(err, STORE_EINVAL, "store_study_cancel: bad argument");
+    store_study cur;
+    memset(&cur, 0, sizeof cur);
+    store_status code = tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    if ((code = study_get_locked(st, id, 0, &cur, err)) != STORE_OK)
+        goto done;
+    if (store_job_state_is_terminal(cur.state)) {
+        char msg[96];
+        snprintf(msg, sizeof msg, "study %lld is already %s", (long long)id,
+                 store_job_state_name(cur.state));
+        code = own_fail(err, STORE_ECONFLICT, msg);
+        goto done;
+    }
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_CANCEL);
+    int rc = sqlite3_bind_int64(s, 1, id);
+    if (rc == SQLITE_OK)
+        rc = step_done(s);
+    if (rc != SQLITE_OK) {
+        code = sql_fail(st->db, err, rc, "cancel study");
+        goto done;
+    }
+    for (size_t i = 0; i < cur.n_runs; ++i) {
+        const store_study_run *r = &cur.runs[i];
+        int queued = r->state == STORE_JOB_QUEUED;
+        if (!r->job_id || (!queued && r->state != STORE_JOB_RUNNING))
+            continue;
+        int shared = 0;
+        if ((code = job_shared_locked(st, r->job_id, id, &shared, err)) != STORE_OK)
+            goto done;
+        if (shared)
+            continue;
+        s = stmt_get(st, queued ? S_JOB_CANCEL_QUEUED : S_JOB_CANCEL_RUNNING);
+        rc = sqlite3_bind_int64(s, 1, r->job_id);
+        if (rc == SQLITE_OK && queued)
+            rc = sqlite3_bind_int64(s, 2, store_now_ms());
+        if (rc == SQLITE_OK)
+            rc = step_done(s);
+        if (rc != SQLITE_OK) {
+            code = sql_fail(st->db, err, rc, "cancel run");
+            goto done;
+        }
+    }
+    store_study_fini(&cur);
+    if ((code = study_get_locked(st, id, 0, &cur, err)) != STORE_OK)
+        goto done;
+    code = tx_commit(st, err);
+done:
+    if (code != STORE_OK)
+        tx_rollback(st);
+    if (code == STORE_OK && study)
+        *study = cur;
+    else
+        store_study_fini(&cur);
+    return code;
+}
+
+store_status store_study_finalise(store *st, int64_t id, store_job_state state, const char *report,
+                                  const char *accuracy_csv, const char *orders_csv,
+                                  const char *work_precision_svg, store_error *err)
+{
+    err_ok(err);
+    if (!st || !store_job_state_is_terminal(state))
+        return own_fail(err, STORE_EINVAL, "store_study_finalise: bad argument");
+    store_study cur;
+    memset(&cur, 0, sizeof cur);
+    store_status code = tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    if ((code = study_get_locked(st, id, 0, &cur, err)) != STORE_OK)
+        goto done;
+    if (cur.finalised || cur.state != state) {
+        char msg[128];
+        snprintf(msg, sizeof msg, "study %lld is %s%s, not %s", (long long)id,
+                 cur.finalised ? "already " : "", store_job_state_name(cur.state),
+                 store_job_state_name(state));
+        code = own_fail(err, STORE_ECONFLICT, msg);
+        goto done;
+    }
+    sqlite3_stmt *s = stmt_get(st, S_STUDY_FINALISE);
+    int rc = sqlite3_bind_int64(s, 1, id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(s, 2, store_job_state_name(state), -1, SQLITE_STATIC);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 3, cur.finished);
+    if (rc == SQLITE_OK)
+        rc = bind_text(s, 4, report);
+    if (rc == SQLITE_OK)
+        rc = bind_text(s, 5, accuracy_csv);
+    if (rc == SQLITE_OK)
+        rc = bind_text(s, 6, orders_csv);
+    if (rc == SQLITE_OK)
+        rc = bind_text(s, 7, work_precision_svg);
+    if (rc == SQLITE_OK)
+        rc = step_done(s);
+    if (rc != SQLITE_OK) {
+        code = sql_fail(st->db, err, rc, "finalise study");
+        goto done;
+    }
+    code = tx_commit(st, err);
+done:
+    store_study_fini(&cur);
+    if (code != STORE_OK)
+        tx_rollback(st);
     return code;
 }
 

@@ -2,7 +2,7 @@
  * store.h — the result cache and the job queue of archsim, in one SQLite database.
  *
  * What it does
- *   The store is the only module that speaks SQL. It keeps two tables (docs/store.md has the
+ *   The store is the only module that speaks SQL. It keeps these tables (docs/store.md has the
  *   schema and the blob formats):
  *     results  one row per cache key (64 hex chars, made by codec_cache_key): the canonical scene
  *              text, model version, initial-condition lineage, how the run ended, metrics and
@@ -10,7 +10,11 @@
  *              creation time;
  *     jobs     the persistent queue: id, key, the scene to run, state (QUEUED RUNNING COMPLETE
  *              NUMERICAL_ERROR SYSTEM_ERROR CANCELED), progress (JSON text), created / started /
- *              finished times and an error code, message and field.
+ *              finished times and an error code, message and field;
+ *     studies      one row per study key (an accuracy study, src/study): the canonical study
+ *     study_runs   text, a cancel flag, and once every run has ended its final state and its
+ *                  outputs (report JSON, accuracy.csv, orders.csv, the work-precision SVG); one
+ *                  study_runs row per run: its cache key, label and the job that computes it.
  *   The schema is versioned with PRAGMA user_version and migrated forward inside store_open; a
  *   database newer than this code is refused (STORE_ESCHEMA), never rewritten.
  *
@@ -34,8 +38,9 @@
  *
  * Ownership
  *   Strings passed in are borrowed for the duration of the call. Records handed out
- *   (store_job, store_result) own their strings; release them with store_job_fini /
- *   store_result_fini (both accept zeroed records and may be called twice).
+ *   (store_job, store_result, store_study) own their strings; release them with store_job_fini
+ *   / store_result_fini / store_study_fini (each accepts zeroed records and may be called
+ *   twice).
  *
  * Time
  *   Timestamps are milliseconds since the Unix epoch (UTC), 0 meaning "not yet".
@@ -51,7 +56,7 @@ extern "C" {
 #endif
 
 /* Schema version this code writes (PRAGMA user_version after store_open). */
-#define STORE_SCHEMA_VERSION 1
+#define STORE_SCHEMA_VERSION 2
 
 /* Format tag of the waveform blob written by this code (docs/store.md). */
 #define STORE_WAVEFORM_JSON "samples-json/1"
@@ -236,6 +241,94 @@ store_status store_result_list(store *st, const store_result_query *q, store_res
                                void *user, size_t *n_seen, store_error *err);
 
 /* ---------------------------------------------------------------------------------------------
+ * Studies: a set of runs submitted, followed and canceled together.
+ *
+ * A run's state: COMPLETE when results holds an "ok" row with its key; otherwise the state of
+ * its job; SYSTEM_ERROR when it has neither. A study's state, until it is finalised: QUEUED
+ * while every run is QUEUED; RUNNING while some run is QUEUED or RUNNING and some run has
+ * started or ended; then CANCELED if its cancel was requested, else SYSTEM_ERROR if a run is
+ * SYSTEM_ERROR or CANCELED, else NUMERICAL_ERROR if a run is, else COMPLETE. Finalising stores
+ * that terminal state with the study's outputs; it then no longer changes (until a reopen).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    const char *key;     /* the run's cache key */
+    const char *scene;   /* canonical scene text to run */
+    const char *lineage; /* as for store_job_submit */
+    const char *label;   /* "reference", "Q=60", ... */
+} store_study_run_in;
+
+typedef struct {
+    char key[65];
+    char *label;
+    int64_t job_id;        /* 0: no job (the result was cached when the run was submitted) */
+    store_job_state state; /* the run's state (rule above) */
+    int cancel_requested;  /* its job's cancel flag */
+    char *error_code;      /* its job's error code, NULL if none */
+    char *result_status;   /* status of the results row with this key, NULL if there is none */
+    int64_t finished;      /* its job's finished time, 0 if none */
+} store_study_run;
+
+typedef struct {
+    int64_t id;
+    char key[65];
+    char *spec;            /* canonical study text */
+    store_job_state state; /* derived, or final once finalised */
+    int finalised;
+    int cancel_requested;
+    int64_t created, finished; /* finished: the last run's end, 0 while the study is open */
+    size_t n_runs, n_done;     /* runs, and runs in a terminal state */
+    store_study_run *runs;     /* n_runs, in submission order */
+    /* Outputs, filled only when asked for and finalised (else NULL): */
+    char *report;              /* JSON text */
+    char *accuracy_csv, *orders_csv, *work_precision_svg;
+} store_study;
+
+void store_study_fini(store_study *s); /* accepts zeroed records, may be called twice */
+
+typedef enum {
+    STORE_STUDY_CREATED = 0, /* a new study; its runs were submitted */
+    STORE_STUDY_EXISTING,    /* the study exists and is open or COMPLETE; nothing changed */
+    STORE_STUDY_REOPENED     /* it had ended otherwise than COMPLETE: its cancel flag and outputs
+                                were cleared and every run not COMPLETE submitted again */
+} store_study_outcome;
+
+/* In one transaction: find the study with key, or create it (spec, and runs[0..n) each
+ * submitted as by store_job_submit: a cache hit needs no job, an active job with the run's key
+ * is shared, else a new QUEUED job); reopen it as above when it ended otherwise than COMPLETE.
+ * queue_max > 0 bounds the QUEUED jobs after the submit: a study whose new jobs would pass it
+ * is STORE_EFULL and nothing is written. A reopen needs the same n runs in the same order
+ * (the same key plans the same runs), else STORE_EINVAL. *n_new (may be NULL) counts the jobs
+ * created. *study is filled (caller finis it), without outputs. */
+store_status store_study_submit(store *st, const char *key, const char *spec,
+                                const store_study_run_in *runs, size_t n, size_t queue_max,
+                                store_study_outcome *outcome, store_study *study, size_t *n_new,
+                                store_error *err);
+
+/* The study with this id (outputs too when with_outputs). STORE_ENOTFOUND if absent. */
+store_status store_study_get(store *st, int64_t id, int with_outputs, store_study *study,
+                             store_error *err);
+
+/* Studies with id > after_id, ascending, at most limit (1..1000, else STORE_EINVAL), without
+ * outputs, in one read snapshot. fn as for store_job_list (borrowed record; non-zero stops the walk). */
+typedef int (*store_study_fn)(void *user, const store_study *study);
+store_status store_study_list(store *st, int64_t after_id, size_t limit, store_study_fn fn,
+                              void *user, size_t *n_seen, store_error *err);
+
+/* Cancel an open study in one transaction: its cancel flag is set, and each of its runs' jobs
+ * that no other open study shares is canceled as by store_job_cancel (QUEUED → CANCELED,
+ * RUNNING → cancel_requested; the caller tells the worker). A study already in a terminal state
+ * is STORE_ECONFLICT. *study (may be NULL) receives it after the change. */
+store_status store_study_cancel(store *st, int64_t id, store_study *study, store_error *err);
+
+/* Store the outputs of a study whose every run has ended, with its final state, in one
+ * transaction. state must be the study's derived state at that moment and terminal, and the
+ * study not yet finalised: otherwise STORE_ECONFLICT (it changed meanwhile; read it again).
+ * Text arguments are borrowed; any may be NULL. */
+store_status store_study_finalise(store *st, int64_t id, store_job_state state, const char *report,
+                                  const char *accuracy_csv, const char *orders_csv,
+                                  const char *work_precision_svg, store_error *err);
+
+/* ---------------------------------------------------------------------------------------------
  * Maintenance (archsim db ...).
  * ------------------------------------------------------------------------------------------- */
 typedef struct {
@@ -260,8 +353,8 @@ typedef struct {
 
 /* Fold the results of another archsim database (path) into this one in one transaction:
  * a key is never duplicated; on conflict the row here is kept unless it is not "ok" and the
- * other one is. Jobs are not merged (the queue is local to each database). The other file is
- * opened read-only; it must have this schema version (else STORE_ESCHEMA). */
+ * other one is. Jobs and studies are not merged (the queue is local to each database). The
+ * other file is opened read-only; it must have this schema version (else STORE_ESCHEMA). */
 store_status store_merge(store *st, const char *other_path, store_merge_stats *ms,
                          store_error *err);
 

@@ -1,7 +1,9 @@
 /*
- * test_store.c — unit tests of src/store: schema and migrations, the job life cycle, the
- * transactional finish, cache rules, merge, maintenance, and many threads each with its own
- * connection (claims never doubled, concurrent identical submits never duplicated).
+ * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
+ * version 2 keeps its jobs and gains the study tables), the job life cycle, the transactional
+ * finish, cache rules, merge, maintenance, studies (submit with cached, shared and new runs,
+ * derived states, finalise, reopen, cancel, list, a full queue), and many threads each with its
+ * own connection (claims never doubled, concurrent identical submits never duplicated).
  * Every documented error return is provoked on purpose.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -671,6 +673,209 @@ static void test_threads(void)
     store_close(st);
 }
 
+
+/* A version 1 database (the study tables dropped, user_version 1) is migrated to the current
+ * version on open and keeps its jobs. */
+static void test_migration_v1(void)
+{
+    char key[65], path[512];
+    make_key(key, 41);
+    store *st = open_db("v1.db");
+    store_job job;
+    store_submit_outcome oc;
+    store_error err;
+    CHECK_INT_EQ(store_job_submit(st, key, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    int64_t id = job.id;
+    store_job_fini(&job);
+    store_close(st);
+    path_in_tmp(path, sizeof path, "v1.db");
+    sqlite3 *db = NULL;
+    CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
+    CHECK_INT_EQ(sqlite3_exec(db, "DROP TABLE study_runs; DROP TABLE studies; "
+                                  "PRAGMA user_version = 1", NULL, NULL, NULL),
+                 SQLITE_OK);
+    sqlite3_close(db);
+    st = open_db("v1.db");
+    CHECK_INT_EQ(store_job_get(st, id, &job, &err), STORE_OK);
+    CHECK_STR_EQ(job.key, key);
+    store_job_fini(&job);
+    store_study sd;
+    CHECK_INT_EQ(store_study_get(st, 1, 0, &sd, &err), STORE_ENOTFOUND);
+    store_close(st);
+    CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
+    sqlite3_stmt *q = NULL;
+    CHECK_INT_EQ(sqlite3_prepare_v2(db, "PRAGMA user_version", -1, &q, NULL), SQLITE_OK);
+    CHECK_INT_EQ(sqlite3_step(q), SQLITE_ROW);
+    CHECK_INT_EQ(sqlite3_column_int(q, 0), STORE_SCHEMA_VERSION);
+    sqlite3_finalize(q);
+    sqlite3_close(db);
+}
+
+static int count_study(void *user, const store_study *sd)
+{
+    int64_t *last = user;
+    *last = sd->id;
+    return 0;
+}
+
+/* Claim the job with id want (the queue holds only it, or it is the oldest). */
+static void claim_expect(store *st, int64_t want)
+{
+    store_job job;
+    store_error err;
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.id, want);
+    store_job_fini(&job);
+}
+
+static void test_studies(void)
+{
+    store *st = open_db("studies.db");
+    store_error err;
+    char k[4][65], skey[65], skey2[65];
+    for (unsigned i = 0; i < 4; ++i)
+        make_key(k[i], 300 + i);
+    make_key(skey, 777);
+    make_key(skey2, 778);
+    /* k0 is cached; k1 has an active job of its own; k2 is new. */
+    store_result ok0 = sample_result(k[0], "ok", 14.385);
+    CHECK_INT_EQ(store_result_put(st, &ok0, &err), STORE_OK);
+    store_job job;
+    store_submit_outcome oc;
+    CHECK_INT_EQ(store_job_submit(st, k[1], "{\"s\":1}", "parabola", 0, &oc, &job, &err),
+                 STORE_OK);
+    int64_t j1 = job.id;
+    store_job_fini(&job);
+    const store_study_run_in runs[3] = {{k[0], "{\"s\":0}", "parabola", "reference"},
+                                        {k[1], "{\"s\":1}", "parabola", "Q=20"},
+                                        {k[2], "{\"s\":2}", "parabola", "Q=40"}};
+    store_study sd;
+    store_study_outcome so;
+    size_t n_new = 99;
+    /* A full queue: nothing is written. */
+    CHECK_INT_EQ(store_study_submit(st, skey, "{\"spec\":1}", runs, 3, 1, &so, &sd, &n_new, &err),
+                 STORE_EFULL);
+    int64_t last = -1;
+    size_t seen = 9;
+    CHECK_INT_EQ(store_study_list(st, 0, 10, count_study, &last, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 0);
+    CHECK_INT_EQ(store_study_submit(st, skey, "{\"spec\":1}", runs, 3, 0, &so, &sd, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(so, STORE_STUDY_CREATED);
+    CHECK_INT_EQ(n_new, 1);
+    CHECK_INT_EQ(sd.n_runs, 3);
+    CHECK_INT_EQ(sd.n_done, 1);
+    CHECK_INT_EQ(sd.state, STORE_JOB_RUNNING); /* one run already done */
+    CHECK_INT_EQ(sd.runs[0].job_id, 0);
+    CHECK_INT_EQ(sd.runs[0].state, STORE_JOB_COMPLETE);
+    CHECK_INT_EQ(sd.runs[1].job_id, j1);
+    CHECK_STR_EQ(sd.runs[2].label, "Q=40");
+    CHECK_INT_EQ(sd.runs[2].state, STORE_JOB_QUEUED);
+    int64_t sid = sd.id, j2 = sd.runs[2].job_id;
+    store_study_fini(&sd);
+    /* The same key again: the same study, nothing submitted. */
+    CHECK_INT_EQ(store_study_submit(st, skey, "{\"spec\":1}", runs, 3, 0, &so, &sd, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(so, STORE_STUDY_EXISTING);
+    CHECK_INT_EQ(sd.id, sid);
+    CHECK_INT_EQ(n_new, 0);
+    store_study_fini(&sd);
+    /* Not yet done: finalising is refused. */
+    CHECK_INT_EQ(store_study_finalise(st, sid, STORE_JOB_COMPLETE, "{}", NULL, NULL, NULL, &err),
+                 STORE_ECONFLICT);
+    /* k1 completes, k2 fails numerically: the study is NUMERICAL_ERROR. */
+    claim_expect(st, j1);
+    store_result ok1 = sample_result(k[1], "ok", 14.385);
+    CHECK_INT_EQ(store_job_finish(st, j1, STORE_JOB_COMPLETE, &ok1, NULL, NULL, NULL, &err),
+                 STORE_OK);
+    claim_expect(st, j2);
+    CHECK_INT_EQ(store_study_get(st, sid, 0, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.state, STORE_JOB_RUNNING);
+    store_study_fini(&sd);
+    store_result bad2 = sample_result(k[2], "cvode", 14.385);
+    CHECK_INT_EQ(store_job_finish(st, j2, STORE_JOB_NUMERICAL_ERROR, &bad2, "cvode", "failed", NULL,
+                                  &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_study_get(st, sid, 1, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.state, STORE_JOB_NUMERICAL_ERROR);
+    CHECK_INT_EQ(sd.finalised, 0);
+    CHECK_INT_EQ(sd.n_done, 3);
+    CHECK(sd.finished > 0);
+    CHECK_STR_EQ(sd.runs[2].result_status, "cvode");
+    CHECK(sd.report == NULL);
+    store_study_fini(&sd);
+    CHECK_INT_EQ(store_study_cancel(st, sid, NULL, &err), STORE_ECONFLICT);
+    CHECK_INT_EQ(store_study_finalise(st, sid, STORE_JOB_COMPLETE, "{}", NULL, NULL, NULL, &err),
+                 STORE_ECONFLICT);
+    CHECK_INT_EQ(store_study_finalise(st, sid, STORE_JOB_RUNNING, "{}", NULL, NULL, NULL, &err),
+                 STORE_EINVAL);
+    CHECK_INT_EQ(store_study_finalise(st, sid, STORE_JOB_NUMERICAL_ERROR, "{\"rows\":[]}",
+                                      "knob\n", "order\n", "<svg/>", &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_study_finalise(st, sid, STORE_JOB_NUMERICAL_ERROR, "{}", NULL, NULL, NULL,
+                                      &err),
+                 STORE_ECONFLICT);
+    CHECK_INT_EQ(store_study_get(st, sid, 1, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.finalised, 1);
+    CHECK_STR_EQ(sd.report, "{\"rows\":[]}");
+    CHECK_STR_EQ(sd.work_precision_svg, "<svg/>");
+    store_study_fini(&sd);
+    CHECK_INT_EQ(store_study_get(st, sid, 0, &sd, &err), STORE_OK);
+    CHECK(sd.accuracy_csv == NULL);
+    store_study_fini(&sd);
+    /* Submitted again, it reopens: only the failed run goes back to the queue. */
+    CHECK_INT_EQ(store_study_submit(st, skey, "{\"spec\":1}", runs, 2, 0, &so, &sd, &n_new, &err),
+                 STORE_EINVAL);
+    CHECK_INT_EQ(store_study_submit(st, skey, "{\"spec\":1}", runs, 3, 0, &so, &sd, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(so, STORE_STUDY_REOPENED);
+    CHECK_INT_EQ(n_new, 1);
+    CHECK_INT_EQ(sd.finalised, 0);
+    CHECK_INT_EQ(sd.state, STORE_JOB_RUNNING);
+    CHECK(sd.runs[2].job_id != j2);
+    CHECK_INT_EQ(sd.runs[1].job_id, j1);
+    int64_t j3 = sd.runs[2].job_id;
+    store_study_fini(&sd);
+    /* A second study shares the queued job; canceling the first leaves it alone. */
+    const store_study_run_in runs2[2] = {{k[2], "{\"s\":2}", "parabola", "reference"},
+                                         {k[3], "{\"s\":3}", "parabola", "rtol=0.001"}};
+    CHECK_INT_EQ(store_study_submit(st, skey2, "{\"spec\":2}", runs2, 2, 0, &so, &sd, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(sd.runs[0].job_id, j3);
+    CHECK_INT_EQ(sd.state, STORE_JOB_QUEUED);
+    int64_t sid2 = sd.id;
+    store_study_fini(&sd);
+    CHECK_INT_EQ(store_study_cancel(st, sid, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.cancel_requested, 1);
+    CHECK_INT_EQ(sd.state, STORE_JOB_RUNNING); /* its shared run is still queued */
+    store_study_fini(&sd);
+    CHECK_INT_EQ(store_job_get(st, j3, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
+    store_job_fini(&job);
+    /* Canceling the second cancels both its jobs; then the first is CANCELED too. */
+    CHECK_INT_EQ(store_study_cancel(st, sid2, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.state, STORE_JOB_CANCELED);
+    store_study_fini(&sd);
+    CHECK_INT_EQ(store_study_get(st, sid, 0, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.state, STORE_JOB_CANCELED);
+    store_study_fini(&sd);
+    CHECK_INT_EQ(store_study_cancel(st, sid2, NULL, &err), STORE_ECONFLICT);
+    CHECK_INT_EQ(store_study_cancel(st, 424242, NULL, &err), STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_study_get(st, 424242, 0, &sd, &err), STORE_ENOTFOUND);
+    /* Lists and paging. */
+    CHECK_INT_EQ(store_study_list(st, 0, 1, count_study, &last, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 1);
+    CHECK_INT_EQ(last, sid);
+    CHECK_INT_EQ(store_study_list(st, sid, 10, count_study, &last, &seen, &err), STORE_OK);
+    CHECK_INT_EQ(seen, 1);
+    CHECK_INT_EQ(last, sid2);
+    CHECK_INT_EQ(store_study_list(st, 0, 0, count_study, &last, &seen, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_study_list(st, 0, 1001, count_study, &last, &seen, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_study_submit(st, "nothex", "{}", runs, 3, 0, &so, &sd, &n_new, &err),
+                 STORE_EINVAL);
+    store_close(st);
+}
+
 int main(void)
 {
     snprintf(tmpdir, sizeof tmpdir, "/tmp/archsim_test_store.XXXXXX");
@@ -686,6 +891,8 @@ int main(void)
     test_lists();
     test_merge_and_maintenance();
     test_busy_and_schema();
+    test_migration_v1();
+    test_studies();
     test_threads();
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
