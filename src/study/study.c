@@ -167,8 +167,8 @@ static void fault_set(study_fault *f, study_fault_kind kind, const char *label, 
 
 /* Where an invalid run's field came from: the study option behind run.t_end or
  * run.wall_budget, the reference's member for its knobs, else the rung's own spec path. */
-static void scene_fault_path(const char *field, const char *rung_path, int is_reference,
-                             char *out, size_t cap)
+static void scene_fault_path(const char *field, const char *rung_path, int is_reference, char *out,
+                             size_t cap)
 {
     if (strcmp(field, "run.t_end") == 0) {
         snprintf(out, cap, "t_end");
@@ -419,11 +419,12 @@ static double rel_err(double v, double ref)
     return isfinite(v) && isfinite(ref) && ref != 0.0 ? fabs(v - ref) / fabs(ref) : NAN;
 }
 
-/* Shape error of run a against run b at each phase; err[0..3] and the max in *worst. */
-static void shape_errors(const study_run *a, const study_run *b, double *err, double *worst)
+/* Shape error of run a against run b at each phase of their windows ma, mb; err[0..3] and the
+ * max in *worst. */
+static void shape_errors(const study_run *a, const arch_metrics *ma, const study_run *b,
+                         const arch_metrics *mb, double *err, double *worst)
 {
     const arch_samples *sa = &a->res.samples, *sb = &b->res.samples;
-    const arch_metrics *ma = &a->res.metrics, *mb = &b->res.metrics;
     double *pa = sa->Q ? malloc(sa->Q * sizeof *pa) : NULL;
     double *pb = sb->Q ? malloc(sb->Q * sizeof *pb) : NULL;
     *worst = NAN;
@@ -443,9 +444,8 @@ static void shape_errors(const study_run *a, const study_run *b, double *err, do
     free(pb);
 }
 
-static double curvature_error(const study_run *a, const study_run *b)
+static double curvature_error(const arch_metrics *ma, const arch_metrics *mb)
 {
-    const arch_metrics *ma = &a->res.metrics, *mb = &b->res.metrics;
     size_t na = ma->n_curvature, nb = mb->n_curvature;
     if (na < 2 || nb < 2 || !ma->mean_abs_curvature || !mb->mean_abs_curvature)
         return NAN;
@@ -473,12 +473,38 @@ static void rung_errors(const study *st, study_rung *g)
     }
     for (int e = 0; e < STUDY_ERR_COUNT; ++e)
         g->err[e] = NAN;
+    g->window = 0;
+    g->win_value[0] = g->win_value[1] = g->win_ref_value[0] = g->win_ref_value[1] = NAN;
     if (!a->loaded || !b->loaded)
         return;
-    g->err[STUDY_ERR_FREQ] = rel_err(a->res.metrics.frequency, b->res.metrics.frequency);
-    g->err[STUDY_ERR_VSL] = rel_err(a->res.metrics.vsl_per_beat, b->res.metrics.vsl_per_beat);
-    g->err[STUDY_ERR_CURV] = curvature_error(a, b);
-    shape_errors(a, b, &g->err[STUDY_ERR_WAVE0], &g->err[STUDY_ERR_WAVE]);
+    /* Both runs start from the same shape and pass through the same transient: compare them
+     * over the same beats, the last both have. */
+    size_t na = a->res.metrics.beats_simulated, nb = b->res.metrics.beats_simulated;
+    size_t w = na < nb ? na : nb;
+    if (w == 0)
+        return;
+    arch_metrics ma, mb;
+    arch_metrics_init(&ma);
+    arch_metrics_init(&mb);
+    arch_beat_opts oa, ob;
+    arch_scene_beat_opts(&a->sc, &oa);
+    arch_scene_beat_opts(&b->sc, &ob);
+    if (arch_metrics_at_beat(&a->res.samples, &oa, w, (arch_stop_reason)a->res.stop_reason, &ma,
+                             NULL) == ARCH_OK &&
+        arch_metrics_at_beat(&b->res.samples, &ob, w, (arch_stop_reason)b->res.stop_reason, &mb,
+                             NULL) == ARCH_OK) {
+        g->window = w;
+        g->win_value[0] = ma.frequency;
+        g->win_value[1] = ma.vsl_per_beat;
+        g->win_ref_value[0] = mb.frequency;
+        g->win_ref_value[1] = mb.vsl_per_beat;
+        g->err[STUDY_ERR_FREQ] = rel_err(ma.frequency, mb.frequency);
+        g->err[STUDY_ERR_VSL] = rel_err(ma.vsl_per_beat, mb.vsl_per_beat);
+        g->err[STUDY_ERR_CURV] = curvature_error(&ma, &mb);
+        shape_errors(a, &ma, b, &mb, &g->err[STUDY_ERR_WAVE0], &g->err[STUDY_ERR_WAVE]);
+    }
+    arch_metrics_fini(&ma);
+    arch_metrics_fini(&mb);
 }
 
 /* Fit knob k's metric e over rungs whose error exceeds floor (NaN floor: all rungs). */

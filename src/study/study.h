@@ -45,7 +45,13 @@ extern "C" {
 #define STUDY_MAX_RUNS 80
 #define STUDY_N_PHASES 4 /* waveform phases 0, 1/4, 1/2, 3/4 */
 
-typedef enum { STUDY_KNOB_Q = 0, STUDY_KNOB_HEAD, STUDY_KNOB_EPS, STUDY_KNOB_RTOL, STUDY_KNOB_COUNT } study_knob;
+typedef enum {
+    STUDY_KNOB_Q = 0,
+    STUDY_KNOB_HEAD,
+    STUDY_KNOB_EPS,
+    STUDY_KNOB_RTOL,
+    STUDY_KNOB_COUNT
+} study_knob;
 
 /* Errors of a rung. STUDY_ERR_WAVE is the largest of the four phases. The first
  * STUDY_ERR_MAIN are tabled, fitted and drawn. */
@@ -76,8 +82,8 @@ typedef struct {
     size_t ref_q, ref_nf, ref_nq;                     /* the reference's Q and head */
     double ref_rtol;                                  /* dimensionless; atol = rtol / 100 */
     double t_end;                                     /* run.t_end of every run (tau_d) */
-    double wall_budget;                               /* run.wall_budget of every run (s), 0 = none */
-    int quick; /* the base scene at Q = 20, head 2:6 (the quick set) */
+    double wall_budget; /* run.wall_budget of every run (s), 0 = none */
+    int quick;          /* the base scene at Q = 20, head 2:6 (the quick set) */
 } study_spec;
 
 /* The default ladders (quick == 0: Q 20..120 ref 160, head 2:6..6:16 ref 8:24, eps 0.02..0.005,
@@ -146,6 +152,12 @@ typedef struct {
     int is_ref;      /* the eps ladder's reference rung */
     int fitted;      /* bit e: entered the order fit of metric e */
     double err[STUDY_ERR_COUNT];
+    /* The beats compared: both runs over the window that ends with complete beat `window`, the
+     * last beat both have (arch_metrics_at_beat), so that stopping after different beats does not
+     * enter the error (docs/accuracy.md); 0 when either run has no complete beat. */
+    size_t window;
+    double win_value[2], win_ref_value[2]; /* frequency, vsl_per_beat of the run and of its
+                                              reference over that window; NaN without one */
 } study_rung;
 
 typedef struct {
@@ -157,13 +169,13 @@ typedef struct {
 } study_order;
 
 typedef struct {
-    study_spec spec;  /* a copy; owned */
-    arch_scene base;  /* study_spec_base; owned */
+    study_spec spec; /* a copy; owned */
+    arch_scene base; /* study_spec_base; owned */
     study_run runs[STUDY_MAX_RUNS];
     size_t n_runs;
-    size_t ref_run;   /* the main reference */
+    size_t ref_run; /* the main reference */
     study_rung rungs[STUDY_KNOB_COUNT * STUDY_MAX_RUNGS];
-    size_t n_rungs;   /* ladder order: Q, head, eps, rtol */
+    size_t n_rungs; /* ladder order: Q, head, eps, rtol */
     study_order orders[STUDY_KNOB_COUNT][STUDY_ERR_MAIN];
     double ref_est[STUDY_ERR_MAIN]; /* the main reference's estimated error */
 } study;

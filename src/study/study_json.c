@@ -77,8 +77,7 @@ static arch_status check_keys(const json_t *obj, const char *parent, const char 
                 size_t n = strlen(list);
                 snprintf(list + n, sizeof list - n, "%s%s", a == allowed ? "" : ", ", *a);
             }
-            snprintf(err->field, sizeof err->field, "%s%s%.64s", parent, parent[0] ? "." : "",
-                     k);
+            snprintf(err->field, sizeof err->field, "%s%s%.64s", parent, parent[0] ? "." : "", k);
             snprintf(err->message, sizeof err->message, "%s: unknown key; allowed keys are %s",
                      err->field, list);
         }
@@ -354,27 +353,26 @@ static json_t *rung_json(const study *st, const study_rung *g)
     for (int e = 0; errors && e < STUDY_ERR_COUNT; ++e)
         json_object_set_new(errors, study_err_name((study_err)e), real_or_null(g->err[e]));
     for (int e = 0; fitted && e < STUDY_ERR_MAIN; ++e)
-        json_object_set_new(fitted, study_err_name((study_err)e),
-                            json_boolean(g->fitted >> e & 1));
-    const arch_metrics *m = &r->res.metrics, *mr = &ref->res.metrics;
+        json_object_set_new(fitted, study_err_name((study_err)e), json_boolean(g->fitted >> e & 1));
+    const arch_metrics *m = &r->res.metrics;
     const arch_cost *c = &r->res.cost;
-    int l = r->loaded, lr = ref->loaded;
-    json_t *cost =
-        json_pack("{s:o,s:o,s:o,s:o,s:o,s:o}", "wall_per_beat_s", real_or_null(r->wall_per_beat),
-                  "wall_s", l ? real_or_null(c->wall) : json_null(), "steps",
-                  l ? json_integer(c->steps) : json_null(), "rhs_evals",
-                  l ? json_integer(c->rhs_evals) : json_null(), "jac_evals",
-                  l ? json_integer(c->jac_evals) : json_null(), "beats_simulated",
-                  l ? json_integer((json_int_t)m->beats_simulated) : json_null());
+    int l = r->loaded;
+    json_t *cost = json_pack(
+        "{s:o,s:o,s:o,s:o,s:o,s:o}", "wall_per_beat_s", real_or_null(r->wall_per_beat), "wall_s",
+        l ? real_or_null(c->wall) : json_null(), "steps", l ? json_integer(c->steps) : json_null(),
+        "rhs_evals", l ? json_integer(c->rhs_evals) : json_null(), "jac_evals",
+        l ? json_integer(c->jac_evals) : json_null(), "beats_simulated",
+        l ? json_integer((json_int_t)m->beats_simulated) : json_null());
     return json_pack(
-        "{s:s,s:s,s:o,s:s,s:s,s:s,s:b,s:s,s:o,s:o,s:o,s:{s:o,s:o},s:{s:o,s:o},s:o}", "knob",
+        "{s:s,s:s,s:o,s:s,s:s,s:s,s:b,s:s,s:o,s:o,s:o,s:{s:o,s:o},s:{s:o,s:o},s:o,s:o}", "knob",
         study_knob_name(g->knob), "rung", g->label, "h", real_or_null(g->h), "run", r->label, "key",
         r->key, "reference", g->is_ref ? "self" : ref->label, "eps_reference", g->is_ref, "status",
         r->status, "stop_reason", str_or_null(l, r->stop), "errors", errors, "fitted", fitted,
-        "value", "frequency", l ? real_or_null(m->frequency) : json_null(), "vsl_per_beat",
-        l ? real_or_null(m->vsl_per_beat) : json_null(), "reference_value", "frequency",
-        lr ? real_or_null(mr->frequency) : json_null(), "vsl_per_beat",
-        lr ? real_or_null(mr->vsl_per_beat) : json_null(), "cost", cost);
+        "value", "frequency", real_or_null(g->win_value[0]), "vsl_per_beat",
+        real_or_null(g->win_value[1]), "reference_value", "frequency",
+        real_or_null(g->win_ref_value[0]), "vsl_per_beat", real_or_null(g->win_ref_value[1]),
+        "window_end_beat", g->window ? json_integer((json_int_t)g->window) : json_null(), "cost",
+        cost);
 }
 
 static json_t *order_json(const study_order *o, int k, int e)
@@ -412,10 +410,9 @@ json_t *study_report_json(const study *st)
             }
     json_t *reference = json_pack(
         "{s:s,s:s,s:s,s:o,s:I,s:I,s:I,s:f,s:f,s:f,s:o,s:o,s:o}", "run", ref->label, "key", ref->key,
-        "status", ref->status, "stop_reason", str_or_null(l, ref->stop), "Q",
-        (json_int_t)sp->ref_q, "head_nf", (json_int_t)sp->ref_nf, "head_nq", (json_int_t)sp->ref_nq,
-        "rtol", sp->ref_rtol, "atol", study_atol_of(sp->ref_rtol), "eps",
-        st->base.numerics.eps_flag, "frequency",
+        "status", ref->status, "stop_reason", str_or_null(l, ref->stop), "Q", (json_int_t)sp->ref_q,
+        "head_nf", (json_int_t)sp->ref_nf, "head_nq", (json_int_t)sp->ref_nq, "rtol", sp->ref_rtol,
+        "atol", study_atol_of(sp->ref_rtol), "eps", st->base.numerics.eps_flag, "frequency",
         l ? real_or_null(ref->res.metrics.frequency) : json_null(), "vsl_per_beat",
         l ? real_or_null(ref->res.metrics.vsl_per_beat) : json_null(), "wall_per_beat_s",
         real_or_null(ref->wall_per_beat));

@@ -173,23 +173,16 @@ char *study_accuracy_csv(const study *st)
     study_text_init(&t);
     study_text_puts(&t, "knob,rung,h,metric,unit,error,value,reference_value,reference,fitted,"
                         "wall_per_beat_s,wall_s,steps,rhs_evals,jac_evals,beats_simulated,"
-                        "stop_reason,status,key\n");
+                        "window_end_beat,stop_reason,status,key\n");
     for (size_t i = 0; i < st->n_rungs; ++i) {
         const study_rung *g = &st->rungs[i];
         const study_run *r = &st->runs[g->run], *ref = &st->runs[g->ref];
         for (int e = 0; e < STUDY_ERR_COUNT; ++e) {
             double v = NAN, vr = NAN;
-            if (e == STUDY_ERR_FREQ) {
-                v = r->res.metrics.frequency;
-                vr = ref->res.metrics.frequency;
-            } else if (e == STUDY_ERR_VSL) {
-                v = r->res.metrics.vsl_per_beat;
-                vr = ref->res.metrics.vsl_per_beat;
+            if (e == STUDY_ERR_FREQ || e == STUDY_ERR_VSL) {
+                v = g->win_value[e == STUDY_ERR_VSL];
+                vr = g->win_ref_value[e == STUDY_ERR_VSL];
             }
-            if (!r->loaded)
-                v = NAN;
-            if (!ref->loaded)
-                vr = NAN;
             study_text_printf(&t, "%s,%s,", study_knob_name(g->knob), g->label);
             study_text_real(&t, g->h);
             study_text_printf(&t, ",%s,%s,", study_err_name((study_err)e),
@@ -205,11 +198,13 @@ char *study_accuracy_csv(const study *st)
             study_text_puts(&t, ",");
             if (r->loaded) {
                 study_text_real(&t, r->res.cost.wall);
-                study_text_printf(&t, ",%ld,%ld,%ld,%zu,%s,", r->res.cost.steps,
-                                  r->res.cost.rhs_evals, r->res.cost.jac_evals,
-                                  r->res.metrics.beats_simulated, r->stop);
+                study_text_printf(&t, ",%ld,%ld,%ld,%zu,", r->res.cost.steps, r->res.cost.rhs_evals,
+                                  r->res.cost.jac_evals, r->res.metrics.beats_simulated);
+                if (g->window)
+                    study_text_printf(&t, "%zu", g->window);
+                study_text_printf(&t, ",%s,", r->stop);
             } else {
-                study_text_puts(&t, ",,,,,,");
+                study_text_puts(&t, ",,,,,,,");
             }
             study_text_printf(&t, "%s,%s\n", r->status, r->key);
         }
@@ -303,8 +298,7 @@ static void svg_panel_lines(study_text *t, const study *st, int e, const svg_axe
 {
     double x, y;
     for (int k = 0; k < STUDY_KNOB_COUNT; ++k) {
-        study_text_printf(t,
-                          "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"",
+        study_text_printf(t, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\" points=\"",
                           knob_colour[k]);
         for (size_t i = 0; i < st->n_rungs; ++i) {
             const study_rung *g = &st->rungs[i];
@@ -330,12 +324,13 @@ char *study_svg(const study *st)
     study_text t;
     study_text_init(&t);
     double W = 2 * SVG_PW, H = 2 * SVG_PH + 30.0;
-    study_text_printf(&t,
-                      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-                      "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"%.0f\" "
-                      "height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" font-family=\"sans-serif\" "
-                      "font-size=\"11\">\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
-                      W, H, W, H);
+    study_text_printf(
+        &t,
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"%.0f\" "
+        "height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" font-family=\"sans-serif\" "
+        "font-size=\"11\">\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
+        W, H, W, H);
     for (int k = 0; k < STUDY_KNOB_COUNT; ++k) /* the legend */
         study_text_printf(&t,
                           "<line x1=\"%.0f\" y1=\"%.0f\" x2=\"%.0f\" y2=\"%.0f\" stroke=\"%s\" "
