@@ -463,26 +463,22 @@ static double curvature_error(const arch_metrics *ma, const arch_metrics *mb)
     return e;
 }
 
-static void rung_errors(const study *st, study_rung *g)
+/* Errors of run a against run b over the same beats — both start from the same shape and pass
+ * through the same transient, so they are compared over the window ending with the last beat
+ * both have. err[STUDY_ERR_COUNT] (NaN where undefined); the window's end beat (0: none) and
+ * the frequency and vsl of both over it in val[2], ref_val[2]. */
+static size_t pair_errors(const study_run *a, const study_run *b, double *err, double *val,
+                          double *ref_val)
 {
-    const study_run *a = &st->runs[g->run], *b = &st->runs[g->ref];
-    if (g->is_ref) {
-        for (int e = 0; e < STUDY_ERR_COUNT; ++e)
-            g->err[e] = 0.0;
-        return;
-    }
     for (int e = 0; e < STUDY_ERR_COUNT; ++e)
-        g->err[e] = NAN;
-    g->window = 0;
-    g->win_value[0] = g->win_value[1] = g->win_ref_value[0] = g->win_ref_value[1] = NAN;
+        err[e] = NAN;
+    val[0] = val[1] = ref_val[0] = ref_val[1] = NAN;
     if (!a->loaded || !b->loaded)
-        return;
-    /* Both runs start from the same shape and pass through the same transient: compare them
-     * over the same beats, the last both have. */
+        return 0;
     size_t na = a->res.metrics.beats_simulated, nb = b->res.metrics.beats_simulated;
     size_t w = na < nb ? na : nb;
     if (w == 0)
-        return;
+        return 0;
     arch_metrics ma, mb;
     arch_metrics_init(&ma);
     arch_metrics_init(&mb);
@@ -493,21 +489,66 @@ static void rung_errors(const study *st, study_rung *g)
                              NULL) == ARCH_OK &&
         arch_metrics_at_beat(&b->res.samples, &ob, w, (arch_stop_reason)b->res.stop_reason, &mb,
                              NULL) == ARCH_OK) {
-        g->window = w;
-        g->win_value[0] = ma.frequency;
-        g->win_value[1] = ma.vsl_per_beat;
-        g->win_ref_value[0] = mb.frequency;
-        g->win_ref_value[1] = mb.vsl_per_beat;
-        g->err[STUDY_ERR_FREQ] = rel_err(ma.frequency, mb.frequency);
-        g->err[STUDY_ERR_VSL] = rel_err(ma.vsl_per_beat, mb.vsl_per_beat);
-        g->err[STUDY_ERR_CURV] = curvature_error(&ma, &mb);
-        shape_errors(a, &ma, b, &mb, &g->err[STUDY_ERR_WAVE0], &g->err[STUDY_ERR_WAVE]);
+        val[0] = ma.frequency;
+        val[1] = ma.vsl_per_beat;
+        ref_val[0] = mb.frequency;
+        ref_val[1] = mb.vsl_per_beat;
+        err[STUDY_ERR_FREQ] = rel_err(ma.frequency, mb.frequency);
+        err[STUDY_ERR_VSL] = rel_err(ma.vsl_per_beat, mb.vsl_per_beat);
+        err[STUDY_ERR_CURV] = curvature_error(&ma, &mb);
+        shape_errors(a, &ma, b, &mb, &err[STUDY_ERR_WAVE0], &err[STUDY_ERR_WAVE]);
+    } else {
+        w = 0;
     }
     arch_metrics_fini(&ma);
     arch_metrics_fini(&mb);
+    return w;
 }
 
-/* Fit knob k's metric e over rungs whose error exceeds floor (NaN floor: all rungs). */
+/* The rung of knob k's ladder with the smallest h, or SIZE_MAX; *count its rungs. */
+static size_t finest_rung(const study *st, int k, size_t *count)
+{
+    size_t best = SIZE_MAX;
+    *count = 0;
+    for (size_t i = 0; i < st->n_rungs; ++i) {
+        const study_rung *g = &st->rungs[i];
+        if ((int)g->knob != k)
+            continue;
+        ++*count;
+        if (best == SIZE_MAX || g->h < st->rungs[best].h)
+            best = i;
+    }
+    return best;
+}
+
+static void rung_errors(const study *st, study_rung *g)
+{
+    const study_run *a = &st->runs[g->run];
+    if (g->is_ref) {
+        double val[2], ref_val[2];
+        for (int e = 0; e < STUDY_ERR_COUNT; ++e)
+            g->err[e] = 0.0;
+        g->window =
+            pair_errors(a, a, g->own_err, val, ref_val) ? a->res.metrics.beats_simulated : 0;
+        g->win_value[0] = g->win_ref_value[0] = val[0];
+        g->win_value[1] = g->win_ref_value[1] = val[1];
+    } else {
+        g->window = pair_errors(a, &st->runs[g->ref], g->err, g->win_value, g->win_ref_value);
+    }
+    size_t count;
+    size_t f = finest_rung(st, (int)g->knob, &count);
+    double err[STUDY_ERR_COUNT], val[2], ref_val[2];
+    for (int e = 0; e < STUDY_ERR_MAIN; ++e)
+        g->own_err[e] = NAN;
+    if (f != SIZE_MAX && st->rungs[f].run != g->run) {
+        pair_errors(a, &st->runs[st->rungs[f].run], err, val, ref_val);
+        for (int e = 0; e < STUDY_ERR_MAIN; ++e)
+            g->own_err[e] = err[e];
+    }
+}
+
+/* Fit knob k's metric e over rungs whose error exceeds floor (NaN floor: all rungs): the
+ * errors against the ladder's finest rung when o->own, else against the reference. */
 static void fit_knob(study *st, int k, int e, double floor)
 {
     double h[STUDY_MAX_RUNGS], y[STUDY_MAX_RUNGS];
@@ -520,10 +561,11 @@ static void fit_knob(study *st, int k, int e, double floor)
         if ((int)g->knob != k || g->is_ref)
             continue;
         g->fitted &= ~(1 << e);
-        if (!(g->err[e] > 0.0) || (isfinite(floor) && !(g->err[e] > STUDY_REF_FACTOR * floor)))
+        const double err = o->own ? g->own_err[e] : g->err[e];
+        if (!(err > 0.0) || (isfinite(floor) && !(err > STUDY_REF_FACTOR * floor)))
             continue;
         h[n] = g->h;
-        y[n] = g->err[e];
+        y[n] = err;
         ++n;
         g->fitted |= 1 << e;
         size_t len = strlen(o->rungs);
@@ -554,17 +596,25 @@ void study_analyse(study *st)
          * the rungs clear of that estimate. */
         st->ref_est[e] = 0.0;
         for (int k = 0; k < STUDY_KNOB_COUNT; ++k) {
-            st->orders[k][e].limited = 0;
+            /* A ladder of 3 rungs or more is fitted against its own finest rung, so that the
+             * compared runs differ in this knob only and the other knobs' errors cancel; the
+             * eps ladder always is (its finest rung is its reference). */
+            size_t count;
+            size_t f = finest_rung(st, k, &count);
+            study_order *o = &st->orders[k][e];
+            o->own = k == STUDY_KNOB_EPS || (count >= 3 && f != SIZE_MAX);
+            o->limited = 0;
             fit_knob(st, k, e, NAN);
-            double est = fit_at(&st->orders[k][e], h_ref[k]);
+            double est = fit_at(o, h_ref[k]);
             if (k != STUDY_KNOB_EPS)
                 st->ref_est[e] += est;
-            fit_knob(st, k, e, est);
+            double floor = o->own && k != STUDY_KNOB_EPS ? fit_at(o, st->rungs[f].h) : est;
+            fit_knob(st, k, e, floor);
             if (st->orders[k][e].used < 2) { /* the reference is not fine enough: say so */
                 fit_knob(st, k, e, NAN);
                 st->orders[k][e].limited = st->orders[k][e].used >= 2;
             }
-            st->orders[k][e].ref_est = est;
+            o->ref_est = o->own && k != STUDY_KNOB_EPS ? floor : est;
         }
     }
 }

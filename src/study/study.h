@@ -156,6 +156,10 @@ typedef struct {
      * last beat both have (arch_metrics_at_beat), so that stopping after different beats does not
      * enter the error (docs/accuracy.md); 0 when either run has no complete beat. */
     size_t window;
+    /* Errors against the finest rung of the same ladder (the two runs differ in this knob
+     * only; NaN for that rung itself): what the order fit uses when the ladder has 3 rungs or
+     * more (study_order.own). */
+    double own_err[STUDY_ERR_MAIN];
     double win_value[2], win_ref_value[2]; /* frequency, vsl_per_beat of the run and of its
                                               reference over that window; NaN without one */
 } study_rung;
@@ -165,6 +169,8 @@ typedef struct {
     double ref_est;  /* the reference's estimated error in this metric */
     int used;        /* rungs used (>= 2 for a fit) */
     int limited;     /* fewer than 2 rungs clear of 10x ref_est: the fit is over all rungs */
+    int own;         /* the errors fitted are against the ladder's finest rung (3 rungs or
+                        more), not against the reference; ref_est is then that rung's */
     char rungs[160]; /* their labels, space-separated */
 } study_order;
 

@@ -384,11 +384,12 @@ static json_t *order_json(const study_order *o, int k, int e)
         p += n;
         p += *p == ' ';
     }
-    return json_pack("{s:s,s:s,s:s,s:o,s:i,s:b,s:o,s:o}", "knob", study_knob_name((study_knob)k),
-                     "h", study_knob_h((study_knob)k), "metric", study_err_name((study_err)e),
-                     "order", o->used >= 2 ? real_or_null(o->p) : json_null(), "rungs_used",
-                     o->used > 0 ? o->used : 0, "reference_limited", o->limited,
-                     "reference_error_estimate", real_or_null(o->ref_est), "rungs", rungs);
+    return json_pack(
+        "{s:s,s:s,s:s,s:o,s:i,s:b,s:o,s:s,s:o}", "knob", study_knob_name((study_knob)k), "h",
+        study_knob_h((study_knob)k), "metric", study_err_name((study_err)e), "order",
+        o->used >= 2 ? real_or_null(o->p) : json_null(), "rungs_used", o->used > 0 ? o->used : 0,
+        "reference_limited", o->limited, "reference_error_estimate", real_or_null(o->ref_est),
+        "compared_with", o->own ? "finest_rung" : "reference", "rungs", rungs);
 }
 
 json_t *study_report_json(const study *st)

@@ -143,8 +143,8 @@ char *study_table_text(const study *st)
                           r->loaded ? r->res.cost.steps : 0L,
                           r->loaded ? r->res.cost.jac_evals : 0L, r->loaded ? r->stop : r->status);
     }
-    study_text_puts(&t, "\nobserved order (slope of log error vs log h; rungs used; reference's "
-                        "estimated error)\n");
+    study_text_puts(&t, "\nobserved order (slope of log error vs log h; rungs used; errors against "
+                        "the ladder's finest rung or the reference, and its estimated error)\n");
     for (int k = 0; k < STUDY_KNOB_COUNT; ++k)
         for (int e = 0; e < STUDY_ERR_MAIN; ++e) {
             const study_order *o = &st->orders[k][e];
@@ -156,7 +156,8 @@ char *study_table_text(const study *st)
             else
                 study_text_printf(&t, "order      -  (fewer than 2 rungs: %s)",
                                   o->rungs[0] ? o->rungs : "none");
-            study_text_printf(&t, "  est %.2g\n", o->ref_est);
+            study_text_printf(&t, "  vs %s, est %.2g\n", o->own ? "finest rung" : "reference",
+                              o->ref_est);
         }
     if (sp->n_ladder[STUDY_KNOB_EPS])
         study_text_puts(&t, "eps rungs are compared with the smallest eps (the regularised "
@@ -216,8 +217,8 @@ char *study_orders_csv(const study *st)
 {
     study_text t;
     study_text_init(&t);
-    study_text_puts(
-        &t, "knob,h,metric,order,rungs_used,reference_limited,reference_error_estimate,rungs\n");
+    study_text_puts(&t, "knob,h,metric,order,rungs_used,reference_limited,reference_error_estimate,"
+                        "compared_with,rungs\n");
     for (int k = 0; k < STUDY_KNOB_COUNT; ++k)
         for (int e = 0; e < STUDY_ERR_MAIN; ++e) {
             const study_order *o = &st->orders[k][e];
@@ -226,7 +227,7 @@ char *study_orders_csv(const study *st)
             study_text_real(&t, o->used >= 2 ? o->p : NAN);
             study_text_printf(&t, ",%d,%d,", o->used > 0 ? o->used : 0, o->limited);
             study_text_real(&t, o->ref_est);
-            study_text_printf(&t, ",%s\n", o->rungs);
+            study_text_printf(&t, ",%s,%s\n", o->own ? "finest_rung" : "reference", o->rungs);
         }
     return study_text_take(&t);
 }
