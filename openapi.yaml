@@ -36,6 +36,8 @@ tags:
     description: Submit, follow and cancel simulations.
   - name: results
     description: The shared result cache.
+  - name: studies
+    description: Accuracy studies (docs/accuracy.md) run as sets of ordinary jobs.
   - name: service
     description: Health, version and metrics.
 paths:
@@ -409,6 +411,253 @@ paths:
           $ref: '#/components/responses/NotFound'
         default:
           $ref: '#/components/responses/Unexpected'
+  /v1/studies:
+    post:
+      operationId: submitStudy
+      tags: [studies]
+      summary: Submit an accuracy study
+      description: |
+        The body is a study spec: a scene, ladders of Q, head_nf:head_nq, eps and rtol, a
+        reference, `t_end`, a wall budget and `quick`, every member optional with the defaults
+        of `archsim study accuracy` (docs/accuracy.md). The study is planned as the CLI plans
+        it; each run is an ordinary job keyed by the cache key of its scene with
+        `run.wall_budget` taken out, so a run whose result is cached needs no job and a run
+        that is QUEUED or RUNNING for anyone is shared. Bad input is `400` naming the JSON path
+        (`ladders.Q[1]`, `scene.params.S`, `reference.head_nq`), also for a rung whose scene is
+        invalid. The study key (the hash of the canonical study text and the model version)
+        names one study: submitting it again returns it, `200` when it is COMPLETE
+        (`cached: true`), `202` while it runs (`deduplicated: true`); a study that ended
+        otherwise is reopened (its runs without a result submitted again, `202`). A new study is
+        `202`. When the queue has no room for all of the study's new jobs the answer is `503`
+        and nothing is submitted.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/StudySpec'
+            example:
+              scene:
+                numerics:
+                  Q: 20
+                  head_nf: 2
+                  head_nq: 4
+              t_end: 0.2
+              ladders:
+                Q: [20, 40]
+                head:
+                  - head_nf: 2
+                    head_nq: 4
+                eps: []
+                rtol: []
+              reference:
+                Q: 40
+                head_nf: 2
+                head_nq: 4
+                rtol: 0.0001
+      responses:
+        '200':
+          description: The same study exists and is COMPLETE.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StudySubmitReply'
+        '202':
+          description: Accepted; a new study, the same study still running, or a reopened one.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StudySubmitReply'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '415':
+          description: The body is not sent as `application/json`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        '503':
+          description: The queue has no room for the study's new jobs (code `queue_full`), or the daemon is stopping (code `unavailable`).
+          headers:
+            Retry-After:
+              description: Seconds to wait before trying again.
+              schema:
+                type: integer
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
+    get:
+      operationId: listStudies
+      tags: [studies]
+      summary: List studies
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - name: cursor
+          in: query
+          description: The `next_cursor` of the previous page.
+          schema:
+            type: string
+            pattern: '^[1-9][0-9]{0,17}$'
+      responses:
+        '200':
+          description: Studies in ascending id order (summaries, without runs and table).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/StudyPage'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/studies/{id}:
+    get:
+      operationId: getStudy
+      tags: [studies]
+      summary: One study
+      description: |
+        State, progress (runs done of total, each run's job and state), the spec as resolved,
+        and once every run has ended the table: the reference, one row per rung (its errors,
+        null where undefined — no result, no beat — its status and costs) and the observed
+        orders. The table is made by the first request that finds every run ended and stored
+        with the study.
+      parameters:
+        - $ref: '#/components/parameters/StudyId'
+      responses:
+        '200':
+          description: The study.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Study'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/studies/{id}:cancel:
+    post:
+      operationId: cancelStudy
+      tags: [studies]
+      summary: Cancel a study
+      description: |
+        Cancels every QUEUED or RUNNING job of the study's runs that no other open study shares
+        (as `POST /v1/jobs/{id}:cancel` does). `200` when none was running (the study is
+        CANCELED), `202` when running jobs were asked to stop (CANCELED within about a second),
+        `409` when the study has already ended.
+      parameters:
+        - $ref: '#/components/parameters/StudyId'
+      responses:
+        '200':
+          description: Canceled.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Study'
+        '202':
+          description: Its running jobs will stop shortly.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Study'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The study has already ended.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/studies/{id}/accuracy.csv:
+    get:
+      operationId: getStudyAccuracyCsv
+      tags: [studies]
+      summary: The study's accuracy.csv
+      description: One row per rung and metric, as `archsim study accuracy` writes it (docs/accuracy.md).
+      parameters:
+        - $ref: '#/components/parameters/StudyId'
+      responses:
+        '200':
+          description: The CSV.
+          content:
+            text/csv:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/StudyNotDone'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/studies/{id}/orders.csv:
+    get:
+      operationId: getStudyOrdersCsv
+      tags: [studies]
+      summary: The study's orders.csv
+      description: One row per knob and metric, the observed order of convergence.
+      parameters:
+        - $ref: '#/components/parameters/StudyId'
+      responses:
+        '200':
+          description: The CSV.
+          content:
+            text/csv:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/StudyNotDone'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/studies/{id}/work_precision.svg:
+    get:
+      operationId: getStudyWorkPrecision
+      tags: [studies]
+      summary: The study's work-precision diagram
+      description: Error against wall seconds per beat, one log-log panel per metric, a line per knob.
+      parameters:
+        - $ref: '#/components/parameters/StudyId'
+      responses:
+        '200':
+          description: The picture.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          $ref: '#/components/responses/StudyNotDone'
+        default:
+          $ref: '#/components/responses/Unexpected'
 components:
   securitySchemes:
     bearer:
@@ -426,6 +675,14 @@ components:
       in: path
       required: true
       description: A positive integer job id.
+      schema:
+        type: integer
+        minimum: 1
+    StudyId:
+      name: id
+      in: path
+      required: true
+      description: A positive integer study id.
       schema:
         type: integer
         minimum: 1
@@ -468,8 +725,14 @@ components:
         application/json:
           schema:
             $ref: '#/components/schemas/Error'
+    StudyNotDone:
+      description: The study is QUEUED or RUNNING; its files are made when every run has ended.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Error'
     NotFound:
-      description: No such job, result or plot.
+      description: No such job, result, plot or study.
       content:
         application/json:
           schema:
@@ -807,6 +1070,208 @@ components:
             type: array
             items:
               type: [number, 'null']
+    StudySpec:
+      type: object
+      description: |
+        Every member is optional; missing ones take the defaults of `archsim study accuracy`
+        (the quick set's when `quick` is true). An empty ladder leaves that knob alone.
+      additionalProperties: false
+      properties:
+        scene:
+          $ref: '#/components/schemas/Scene'
+        quick:
+          type: boolean
+          description: The quick set (ladders Q 20, 40; head 2:6; eps 0.02, 0.01; rtol 1e-3, 1e-4; reference Q 60, head 4:10, rtol 1e-5; t_end 40; the scene at Q 20, head 2:6).
+          default: false
+        t_end:
+          type: number
+          exclusiveMinimum: 0
+          description: run.t_end of every run (tau_d); 300, or 40 with quick.
+        wall_budget:
+          type: number
+          minimum: 0
+          description: run.wall_budget of every run (s); 0 = none. Not in the runs' cache keys.
+          default: 0
+        ladders:
+          type: object
+          additionalProperties: false
+          properties:
+            Q:
+              type: array
+              maxItems: 16
+              items:
+                type: integer
+                minimum: 1
+              description: numerics.Q rungs (multiples of 20 with the end piece); default 20, 40, 60, 80, 120.
+            head:
+              type: array
+              maxItems: 16
+              items:
+                $ref: '#/components/schemas/HeadResolution'
+              description: head_nf:head_nq rungs; default 2:6, 4:10, 6:16.
+            eps:
+              type: array
+              maxItems: 16
+              items:
+                type: number
+                exclusiveMinimum: 0
+              description: eps_flag = eps_head rungs, compared with the smallest; default 0.02, 0.01, 0.005.
+            rtol:
+              type: array
+              maxItems: 16
+              items:
+                type: number
+                exclusiveMinimum: 0
+              description: CVODE rtol rungs (atol = rtol/100); default 1e-3, 1e-4, 1e-5, 1e-6.
+        reference:
+          type: object
+          additionalProperties: false
+          description: The reference run's Q, head and rtol (default 160, 8:24, 1e-8); its eps is the scene's.
+          properties:
+            Q:
+              type: integer
+              minimum: 1
+            head_nf:
+              type: integer
+              minimum: 1
+            head_nq:
+              type: integer
+              minimum: 1
+            rtol:
+              type: number
+              exclusiveMinimum: 0
+    HeadResolution:
+      type: object
+      required: [head_nf, head_nq]
+      additionalProperties: false
+      properties:
+        head_nf:
+          type: integer
+          minimum: 1
+        head_nq:
+          type: integer
+          minimum: 1
+    StudyState:
+      type: string
+      description: QUEUED (no run started), RUNNING, then COMPLETE (every run ok), NUMERICAL_ERROR (some run failed numerically), SYSTEM_ERROR (some run has no result), CANCELED.
+      enum: [QUEUED, RUNNING, COMPLETE, NUMERICAL_ERROR, SYSTEM_ERROR, CANCELED]
+    StudySummary:
+      type: object
+      required: [id, key, state, cancel_requested, created, finished, progress, links]
+      properties:
+        id:
+          type: integer
+        key:
+          $ref: '#/components/schemas/Key'
+        state:
+          $ref: '#/components/schemas/StudyState'
+        cancel_requested:
+          type: boolean
+        created:
+          $ref: '#/components/schemas/Timestamp'
+        finished:
+          $ref: '#/components/schemas/Timestamp'
+        progress:
+          type: object
+          required: [runs_total, runs_done]
+          properties:
+            runs_total:
+              type: integer
+            runs_done:
+              type: integer
+              description: Runs in a terminal state.
+            runs:
+              type: array
+              items:
+                $ref: '#/components/schemas/StudyRun'
+        links:
+          type: object
+          properties:
+            self:
+              type: string
+            cancel:
+              type: string
+            accuracy_csv:
+              type: string
+            orders_csv:
+              type: string
+            work_precision_svg:
+              type: string
+    StudyRun:
+      type: object
+      required: [label, key, job_id, state, result_status, result]
+      properties:
+        label:
+          type: string
+          description: reference, eps=0.005, Q=60, ...
+        key:
+          $ref: '#/components/schemas/Key'
+        job_id:
+          type: [integer, 'null']
+          description: The job computing it; null when the result was cached at submit.
+        state:
+          $ref: '#/components/schemas/JobState'
+        result_status:
+          type: [string, 'null']
+        result:
+          type: [string, 'null']
+    StudySubmitReply:
+      allOf:
+        - $ref: '#/components/schemas/StudySummary'
+        - type: object
+          required: [cached, deduplicated]
+          properties:
+            cached:
+              type: boolean
+              description: The study existed and is COMPLETE.
+            deduplicated:
+              type: boolean
+              description: The study existed and is still running.
+    Study:
+      allOf:
+        - $ref: '#/components/schemas/StudySummary'
+        - type: object
+          properties:
+            spec:
+              type: object
+              description: The resolved spec (ladders, reference, the base scene with every default, t_end, wall_budget).
+            table:
+              oneOf:
+                - $ref: '#/components/schemas/StudyTable'
+                - type: 'null'
+    StudyTable:
+      type: object
+      required: [reference, rows, orders]
+      properties:
+        reference:
+          type: object
+          description: run, key, status, stop_reason, Q, head_nf, head_nq, rtol, atol, eps, frequency, vsl_per_beat, wall_per_beat_s.
+        rows:
+          type: array
+          items:
+            type: object
+            description: |
+              One rung: knob, rung, h, run, key, reference (its reference run, "self" for the
+              eps reference), eps_reference, status (the run's status, or why it has no result:
+              canceled, ...), stop_reason, errors {frequency, vsl_per_beat, mean_abs_curvature,
+              waveform, waveform_phase_0 ... 0.75: number or null}, fitted, value,
+              reference_value, cost {wall_per_beat_s, wall_s, steps, rhs_evals, jac_evals,
+              beats_simulated}.
+        orders:
+          type: array
+          items:
+            type: object
+            description: knob, h, metric, order (null with fewer than 2 rungs), rungs_used, reference_limited, reference_error_estimate, rungs.
+    StudyPage:
+      type: object
+      required: [studies, next_cursor]
+      properties:
+        studies:
+          type: array
+          items:
+            $ref: '#/components/schemas/StudySummary'
+        next_cursor:
+          type: [string, 'null']
     Health:
       type: object
       required: [status, workers, busy, queue_length, queue_max]

@@ -6,7 +6,7 @@
  *   Metrics are computed once, on the worker, when a run ends (srv_metrics_object) and stored
  *   as JSON in the results row, so GET /v1/results/{key} is a plain read. Plots are drawn on
  *   request from the stored samples: the stored row is reassembled into the result JSON that
- *   codec_result_from_json reads, arch_result_analyse recomputes the metrics with the scene's
+ *   codec_result_from_json reads (srv_result_decode, which the studies' analysis uses too), arch_result_analyse recomputes the metrics with the scene's
  *   stop rules (as `archsim plot` does), and the SVG is written into memory. Everything here is reentrant and
  *   runs on whichever thread calls it (a worker, or an HTTP thread for plots).
  */
@@ -76,6 +76,44 @@ static json_t *load(const char *text, size_t len)
     return text ? json_loadb(text, len, JSON_DECODE_ANY, NULL) : NULL;
 }
 
+arch_status srv_result_decode(const store_result *row, arch_scene *sc, arch_result *res)
+{
+    if (!row->waveform)
+        return ARCH_EINVAL;
+    json_t *root = json_object();
+    json_t *scene = load(row->scene, row->scene ? strlen(row->scene) : 0);
+    json_t *samples = load((const char *)row->waveform, row->waveform_len);
+    if (!root || !scene || !samples) {
+        int oom = !root;
+        json_decref(scene);
+        json_decref(samples);
+        json_decref(root);
+        return oom ? ARCH_ENOMEM : ARCH_EINVAL;
+    }
+    json_object_set_new(root, "model_version", json_integer(row->model_version));
+    json_object_set_new(root, "scene", scene);
+    json_object_set_new(root, "status", json_string(row->status ? row->status : "ok"));
+    json_object_set_new(root, "t_final", real_or_null(row->t_final));
+    json_object_set_new(root, "samples", samples);
+    json_t *extra = load(row->extra, row->extra ? strlen(row->extra) : 0);
+    if (json_is_object(extra))
+        json_object_update_missing(root, extra);
+    json_decref(extra);
+    json_t *cost = load(row->cost, row->cost ? strlen(row->cost) : 0);
+    json_object_set_new(root, "cost", cost ? cost : json_object());
+    json_t *error = load(row->error, row->error ? strlen(row->error) : 0);
+    json_object_set_new(root, "error", error ? error : json_null());
+    json_t *metrics = load(row->metrics, row->metrics ? strlen(row->metrics) : 0);
+    if (json_is_object(metrics))
+        json_object_set(root, "metrics", metrics);
+    json_decref(metrics);
+    arch_error err;
+    arch_error_clear(&err);
+    arch_status rc = codec_result_from_json(root, sc, res, &err);
+    json_decref(root);
+    return rc;
+}
+
 srv_plot_status srv_plot_render(const store_result *row, const char *name, char **svg,
                                 size_t *svg_len)
 {
@@ -91,37 +129,12 @@ srv_plot_status srv_plot_render(const store_result *row, const char *name, char 
         return SRV_PLOT_NO_DATA;
 
     srv_plot_status out = SRV_PLOT_FAILED;
-    json_t *root = json_object();
-    json_t *scene = load(row->scene, row->scene ? strlen(row->scene) : 0);
-    json_t *samples = load((const char *)row->waveform, row->waveform_len);
-    if (!root || !scene || !samples) {
-        json_decref(scene);
-        json_decref(samples);
-        json_decref(root);
-        return SRV_PLOT_FAILED;
-    }
-    json_object_set_new(root, "model_version", json_integer(row->model_version));
-    json_object_set_new(root, "scene", scene);
-    json_object_set_new(root, "status", json_string(row->status ? row->status : "ok"));
-    json_object_set_new(root, "t_final", real_or_null(row->t_final));
-    json_object_set_new(root, "samples", samples);
-    json_t *extra = load(row->extra, row->extra ? strlen(row->extra) : 0);
-    if (json_is_object(extra))
-        json_object_update_missing(root, extra);
-    json_decref(extra);
-    json_t *cost = load(row->cost, row->cost ? strlen(row->cost) : 0);
-    json_object_set_new(root, "cost", cost ? cost : json_object());
-    json_t *error = load(row->error, row->error ? strlen(row->error) : 0);
-    json_object_set_new(root, "error", error ? error : json_null());
     arch_scene sc;
     arch_result res;
     arch_error err;
     arch_error_clear(&err);
-    if (codec_result_from_json(root, &sc, &res, &err) != ARCH_OK) {
-        json_decref(root);
+    if (srv_result_decode(row, &sc, &res) != ARCH_OK)
         return SRV_PLOT_FAILED;
-    }
-    json_decref(root);
     arch_buf buf;
     arch_buf_init(&buf);
     if (arch_result_analyse(&sc, &res, &err) != ARCH_OK) {

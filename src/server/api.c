@@ -22,14 +22,11 @@
 #define ARCHSIM_BUILD "unknown"
 #endif
 
-#define LIST_LIMIT_DEFAULT 100
-#define LIST_LIMIT_MAX 1000
-#define MAX_QUERY_ARGS 16
 
 /* ---------------------------------------------------------------------------------------------
  * Small helpers.
  * ------------------------------------------------------------------------------------------- */
-static void reply_obj(srv_reply *r, unsigned status, json_t *obj)
+void srv_reply_obj(srv_reply *r, unsigned status, json_t *obj)
 {
     char *text = obj ? codec_dumps(obj, 0, 0) : NULL;
     json_decref(obj);
@@ -37,7 +34,7 @@ static void reply_obj(srv_reply *r, unsigned status, json_t *obj)
 }
 
 /* Map a store failure to a reply: busy → 503, anything else → 500. */
-static void reply_store_error(srv_reply *r, const store_error *err)
+void srv_reply_store_error(srv_reply *r, const store_error *err)
 {
     if (err->code == STORE_EBUSY) {
         srv_reply_error(r, SRV_E_UNAVAILABLE, NULL, "database busy: %s", err->message);
@@ -48,7 +45,7 @@ static void reply_store_error(srv_reply *r, const store_error *err)
 }
 
 /* RFC 3339 UTC with milliseconds, or JSON null for 0. */
-static json_t *time_json(int64_t ms)
+json_t *srv_time_json(int64_t ms)
 {
     if (ms <= 0)
         return json_null();
@@ -62,7 +59,7 @@ static json_t *time_json(int64_t ms)
 }
 
 /* Parse stored JSON text (NULL → null). Stored text is ours, so a parse failure is a null. */
-static json_t *stored_json(const char *text)
+json_t *srv_stored_json(const char *text)
 {
     if (!text)
         return json_null();
@@ -88,7 +85,7 @@ static int key_valid(const char *s, size_t len)
 }
 
 /* A positive decimal integer of at most 18 digits. */
-static int parse_id(const char *s, size_t len, int64_t *out)
+int srv_parse_id(const char *s, size_t len, int64_t *out)
 {
     if (len == 0 || len > 18)
         return 0;
@@ -119,25 +116,17 @@ static json_t *job_to_json(const store_job *j)
         json_object_set_new(links, "result", json_string(result));
     return json_pack("{s:I,s:s,s:s,s:o,s:b,s:i,s:o,s:o,s:o,s:o,s:o}", "id", (json_int_t)j->id,
                      "key", j->key, "state", store_job_state_name(j->state), "progress",
-                     stored_json(j->progress), "cancel_requested", j->cancel_requested, "attempts",
-                     j->attempts, "created", time_json(j->created), "started",
-                     time_json(j->started), "finished", time_json(j->finished), "error", err,
+                     srv_stored_json(j->progress), "cancel_requested", j->cancel_requested, "attempts",
+                     j->attempts, "created", srv_time_json(j->created), "started",
+                     srv_time_json(j->started), "finished", srv_time_json(j->finished), "error", err,
                      "links", links);
 }
-
-/* Query arguments, collected once, checked against the endpoint's allowed names. */
-typedef struct {
-    const char *name[MAX_QUERY_ARGS];
-    const char *value[MAX_QUERY_ARGS];
-    size_t n;
-    int overflow;
-} query_args;
 
 static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const char *key,
                                    const char *value)
 {
-    query_args *q = cls;
-    if (q->n == MAX_QUERY_ARGS) {
+    srv_query *q = cls;
+    if (q->n == SRV_MAX_QUERY_ARGS) {
         q->overflow = 1;
         return MHD_NO;
     }
@@ -149,14 +138,14 @@ static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const cha
 
 /* Collect and check: every name must be in allowed (NULL-terminated), none twice, each with a
  * value. Returns 0, or -1 after filling reply. */
-static int get_args(const srv_request *req, const char *const *allowed, query_args *q,
+int srv_query_parse(const srv_request *req, const char *const *allowed, srv_query *q,
                     srv_reply *reply)
 {
     memset(q, 0, sizeof *q);
     MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, collect_arg, q);
     if (q->overflow) {
         srv_reply_error(reply, SRV_E_BAD_REQUEST, "query", "more than %d query parameters",
-                        MAX_QUERY_ARGS);
+                        SRV_MAX_QUERY_ARGS);
         return -1;
     }
     for (size_t i = 0; i < q->n; ++i) {
@@ -185,7 +174,7 @@ static int get_args(const srv_request *req, const char *const *allowed, query_ar
     return 0;
 }
 
-static const char *arg(const query_args *q, const char *name)
+const char *srv_query_get(const srv_query *q, const char *name)
 {
     for (size_t i = 0; i < q->n; ++i)
         if (strcmp(q->name[i], name) == 0)
@@ -193,14 +182,14 @@ static const char *arg(const query_args *q, const char *name)
     return NULL;
 }
 
-/* limit: 1..LIST_LIMIT_MAX, default LIST_LIMIT_DEFAULT. Returns 0 or -1 (reply filled). */
-static int arg_limit(const query_args *q, size_t *limit, srv_reply *reply)
+/* limit: 1..SRV_LIST_LIMIT_MAX, default SRV_LIST_LIMIT_DEFAULT. Returns 0 or -1 (reply filled). */
+int srv_query_limit(const srv_query *q, size_t *limit, srv_reply *reply)
 {
-    const char *v = arg(q, "limit");
-    int64_t n = LIST_LIMIT_DEFAULT;
-    if (v && (!parse_id(v, strlen(v), &n) || n > LIST_LIMIT_MAX)) {
+    const char *v = srv_query_get(q, "limit");
+    int64_t n = SRV_LIST_LIMIT_DEFAULT;
+    if (v && (!srv_parse_id(v, strlen(v), &n) || n > SRV_LIST_LIMIT_MAX)) {
         srv_reply_error(reply, SRV_E_BAD_REQUEST, "limit", "limit must be an integer in 1..%d",
-                        LIST_LIMIT_MAX);
+                        SRV_LIST_LIMIT_MAX);
         return -1;
     }
     *limit = (size_t)n;
@@ -208,9 +197,9 @@ static int arg_limit(const query_args *q, size_t *limit, srv_reply *reply)
 }
 
 /* A finite decimal number, the whole string. */
-static int arg_real(const query_args *q, const char *name, int *has, double *out, srv_reply *reply)
+static int arg_real(const srv_query *q, const char *name, int *has, double *out, srv_reply *reply)
 {
-    const char *v = arg(q, name);
+    const char *v = srv_query_get(q, name);
     *has = 0;
     if (!v)
         return 0;
@@ -226,7 +215,46 @@ static int arg_real(const query_args *q, const char *name, int *has, double *out
 }
 
 /* Content type application/json, parameters allowed (charset). */
-static int is_json_type(const char *ct)
+int srv_query_id_page(const srv_query *q, size_t *limit, int64_t *cursor, srv_reply *reply)
+{
+    if (srv_query_limit(q, limit, reply) != 0)
+        return -1;
+    *cursor = 0;
+    const char *cv = srv_query_get(q, "cursor");
+    if (cv && !srv_parse_id(cv, strlen(cv), cursor)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, "cursor",
+                        "cursor must be a next_cursor value from a previous page");
+        return -1;
+    }
+    return 0;
+}
+
+void srv_reply_id_page(srv_reply *r, const char *name, json_t *arr, size_t n, size_t limit)
+{
+    json_t *next = json_null();
+    if (n == limit && n > 0) {
+        json_t *last = json_array_get(arr, n - 1);
+        char buf[32];
+        snprintf(buf, sizeof buf, "%lld",
+                 (long long)json_integer_value(json_object_get(last, "id")));
+        json_decref(next);
+        next = json_string(buf);
+    }
+    srv_reply_obj(r, 200, json_pack("{s:o,s:o}", name, arr, "next_cursor", next));
+}
+
+void srv_reply_lookup_error(srv_reply *r, store_status rc, const store_error *err, const char *what,
+                            int64_t id)
+{
+    if (rc == STORE_ENOTFOUND)
+        srv_reply_error(r, SRV_E_NOT_FOUND, "id", "no %s %lld", what, (long long)id);
+    else if (rc == STORE_ECONFLICT)
+        srv_reply_error(r, SRV_E_CONFLICT, "id", "%s", err->message);
+    else
+        srv_reply_store_error(r, err);
+}
+
+int srv_is_json_type(const char *ct)
 {
     if (!ct)
         return 0;
@@ -240,13 +268,13 @@ static int is_json_type(const char *ct)
 /* ---------------------------------------------------------------------------------------------
  * Endpoints.
  * ------------------------------------------------------------------------------------------- */
-static const char *const no_args[] = {NULL};
+const char *const srv_no_args[] = {NULL};
 
 static void api_health(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(ctx->db);
     size_t queued = 0;
@@ -258,7 +286,7 @@ static void api_health(const srv_request *req, srv_reply *reply)
         return;
     }
     int stopping = atomic_load(&ctx->stopping);
-    reply_obj(reply, stopping ? 503 : 200,
+    srv_reply_obj(reply, stopping ? 503 : 200,
               json_pack("{s:s,s:I,s:I,s:I,s:I}", "status", stopping ? "stopping" : "ok", "workers",
                         (json_int_t)srv_pool_size(ctx->pool), "busy",
                         (json_int_t)srv_pool_busy(ctx->pool), "queue_length", (json_int_t)queued,
@@ -267,10 +295,10 @@ static void api_health(const srv_request *req, srv_reply *reply)
 
 static void api_version(const srv_request *req, srv_reply *reply)
 {
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
-    reply_obj(reply, 200,
+    srv_reply_obj(reply, 200,
               json_pack("{s:s,s:i,s:s,s:i,s:s}", "version", arch_version(), "model_version",
                         arch_model_version(), "build", ARCHSIM_BUILD, "schema_version",
                         STORE_SCHEMA_VERSION, "api", "v1"));
@@ -279,8 +307,8 @@ static void api_version(const srv_request *req, srv_reply *reply)
 static void api_metrics(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(ctx->db);
     store_stats stats;
@@ -288,7 +316,7 @@ static void api_metrics(const srv_request *req, srv_reply *reply)
     store_status rc = store_get_stats(st, &stats, &err);
     srv_dbpool_return(ctx->db, st);
     if (rc != STORE_OK) {
-        reply_store_error(reply, &err);
+        srv_reply_store_error(reply, &err);
         return;
     }
     char *text = srv_metrics_render(ctx->metrics, &stats, srv_pool_size(ctx->pool),
@@ -303,24 +331,31 @@ static void api_metrics(const srv_request *req, srv_reply *reply)
     reply->content_type = "text/plain; version=0.0.4; charset=utf-8";
 }
 
+int srv_submit_check(const srv_request *req, const char *what, srv_reply *reply)
+{
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
+        return -1;
+    const char *ct =
+        MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
+    if (!srv_is_json_type(ct)) {
+        srv_reply_error(reply, SRV_E_MEDIA_TYPE, "Content-Type",
+                        "the %s must be sent as application/json", what);
+        return -1;
+    }
+    if (atomic_load(&req->ctx->stopping)) {
+        srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL, "the daemon is shutting down");
+        reply->retry_after = 5;
+        return -1;
+    }
+    return 0;
+}
+
 static void api_submit(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    if (srv_submit_check(req, "scene", reply) != 0)
         return;
-    const char *ct =
-        MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
-    if (!is_json_type(ct)) {
-        srv_reply_error(reply, SRV_E_MEDIA_TYPE, "Content-Type",
-                        "the scene must be sent as application/json");
-        return;
-    }
-    if (atomic_load(&ctx->stopping)) {
-        srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL, "the daemon is shutting down");
-        reply->retry_after = 5;
-        return;
-    }
     arch_scene sc;
     arch_error aerr;
     arch_error_clear(&aerr);
@@ -360,14 +395,14 @@ static void api_submit(const srv_request *req, srv_reply *reply)
         return;
     }
     if (rc != STORE_OK) {
-        reply_store_error(reply, &err);
+        srv_reply_store_error(reply, &err);
         return;
     }
     srv_metrics_submit(ctx->metrics, outcome);
     char result[96];
     snprintf(result, sizeof result, "/v1/results/%s", key);
     if (outcome == STORE_SUBMIT_CACHED) {
-        reply_obj(reply, 200,
+        srv_reply_obj(reply, 200,
                   json_pack("{s:n,s:s,s:s,s:b,s:b,s:{s:s}}", "id", "key", key, "state", "COMPLETE",
                             "cached", 1, "deduplicated", 0, "links", "result", result));
         return;
@@ -376,7 +411,7 @@ static void api_submit(const srv_request *req, srv_reply *reply)
         srv_pool_notify(ctx->pool);
     char self[64];
     snprintf(self, sizeof self, "/v1/jobs/%lld", (long long)job.id);
-    reply_obj(reply, 202,
+    srv_reply_obj(reply, 202,
               json_pack("{s:I,s:s,s:s,s:b,s:b,s:{s:s,s:s}}", "id", (json_int_t)job.id, "key", key,
                         "state", store_job_state_name(job.state), "cached", 0, "deduplicated",
                         outcome == STORE_SUBMIT_DUPLICATE, "links", "self", self, "result",
@@ -386,23 +421,19 @@ static void api_submit(const srv_request *req, srv_reply *reply)
 
 static void api_job_get(const srv_request *req, srv_reply *reply, int64_t id)
 {
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(req->ctx->db);
     store_job job;
     store_error err;
     store_status rc = store_job_get(st, id, &job, &err);
     srv_dbpool_return(req->ctx->db, st);
-    if (rc == STORE_ENOTFOUND) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "id", "no job %lld", (long long)id);
-        return;
-    }
     if (rc != STORE_OK) {
-        reply_store_error(reply, &err);
+        srv_reply_lookup_error(reply, rc, &err, "job", id);
         return;
     }
-    reply_obj(reply, 200, job_to_json(&job));
+    srv_reply_obj(reply, 200, job_to_json(&job));
     store_job_fini(&job);
 }
 
@@ -415,11 +446,11 @@ static int append_job(void *user, const store_job *job)
 static void api_job_list(const srv_request *req, srv_reply *reply)
 {
     static const char *const allowed[] = {"state", "limit", "cursor", NULL};
-    query_args q;
-    if (get_args(req, allowed, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, allowed, &q, reply) != 0)
         return;
     int state = -1;
-    const char *sv = arg(&q, "state");
+    const char *sv = srv_query_get(&q, "state");
     if (sv) {
         store_job_state s;
         if (store_job_state_parse(sv, &s) != 0) {
@@ -431,15 +462,9 @@ static void api_job_list(const srv_request *req, srv_reply *reply)
         state = (int)s;
     }
     size_t limit;
-    if (arg_limit(&q, &limit, reply) != 0)
+    int64_t cursor;
+    if (srv_query_id_page(&q, &limit, &cursor, reply) != 0)
         return;
-    int64_t cursor = 0;
-    const char *cv = arg(&q, "cursor");
-    if (cv && !parse_id(cv, strlen(cv), &cursor)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "cursor",
-                        "cursor must be a next_cursor value from a previous page");
-        return;
-    }
     json_t *arr = json_array();
     if (!arr) {
         srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
@@ -452,41 +477,24 @@ static void api_job_list(const srv_request *req, srv_reply *reply)
     srv_dbpool_return(req->ctx->db, st);
     if (rc != STORE_OK) {
         json_decref(arr);
-        reply_store_error(reply, &err);
+        srv_reply_store_error(reply, &err);
         return;
     }
-    json_t *next = json_null();
-    if (n == limit && n > 0) {
-        json_t *last = json_array_get(arr, n - 1);
-        char buf[32];
-        snprintf(buf, sizeof buf, "%lld",
-                 (long long)json_integer_value(json_object_get(last, "id")));
-        json_decref(next);
-        next = json_string(buf);
-    }
-    reply_obj(reply, 200, json_pack("{s:o,s:o}", "jobs", arr, "next_cursor", next));
+    srv_reply_id_page(reply, "jobs", arr, n, limit);
 }
 
 static void api_job_cancel(const srv_request *req, srv_reply *reply, int64_t id)
 {
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     store *st = srv_dbpool_borrow(req->ctx->db);
     store_job job;
     store_error err;
     store_status rc = store_job_cancel(st, id, &job, &err);
     srv_dbpool_return(req->ctx->db, st);
-    if (rc == STORE_ENOTFOUND) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "id", "no job %lld", (long long)id);
-        return;
-    }
-    if (rc == STORE_ECONFLICT) {
-        srv_reply_error(reply, SRV_E_CONFLICT, "id", "%s", err.message);
-        return;
-    }
     if (rc != STORE_OK) {
-        reply_store_error(reply, &err);
+        srv_reply_lookup_error(reply, rc, &err, "job", id);
         return;
     }
     unsigned status = 200;
@@ -494,7 +502,7 @@ static void api_job_cancel(const srv_request *req, srv_reply *reply, int64_t id)
         srv_pool_cancel(req->ctx->pool, id);
         status = 202; /* the worker stops it within a second */
     }
-    reply_obj(reply, status, job_to_json(&job));
+    srv_reply_obj(reply, status, job_to_json(&job));
     store_job_fini(&job);
 }
 
@@ -506,7 +514,7 @@ static json_t *result_summary(const store_result *r)
     return json_pack("{s:s,s:s,s:i,s:s,s:{s:f,s:f,s:f,s:f},s:o,s:{s:s,s:s}}", "key", r->key,
                      "status", r->status ? r->status : "unknown", "model_version", r->model_version,
                      "lineage", r->lineage ? r->lineage : "", "params", "S", r->S, "rho", r->rho,
-                     "M", r->M, "kappa_c", r->kappa_c, "created", time_json(r->created), "links",
+                     "M", r->M, "kappa_c", r->kappa_c, "created", srv_time_json(r->created), "links",
                      "self", self, "waveform", wave);
 }
 
@@ -526,7 +534,7 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
         return -1;
     }
     if (rc != STORE_OK) {
-        reply_store_error(reply, &err);
+        srv_reply_store_error(reply, &err);
         return -1;
     }
     if (!res->status || strcmp(res->status, "ok") != 0)
@@ -600,8 +608,8 @@ static void splice_member(csv_buf *b, const char *name, const char *text)
  * spliced in as text rather than parsed and re-encoded: this is the hot path of the cache. */
 static void api_result_get(const srv_request *req, srv_reply *reply, const char *key)
 {
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     store_result r;
     if (fetch_result(req, key, 0, "", &r, reply) != 0)
@@ -685,8 +693,8 @@ static char *waveform_csv(const unsigned char *blob, size_t len, size_t *out_len
 
 static void api_waveform(const srv_request *req, srv_reply *reply, const char *key)
 {
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     const char *accept =
         MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
@@ -729,8 +737,8 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
 static void api_plot(const srv_request *req, srv_reply *reply, const char *key, const char *name,
                      size_t name_len)
 {
-    query_args q;
-    if (get_args(req, no_args, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
     int ok = name_len > 0 && name_len <= 32;
     for (size_t i = 0; ok && i < name_len; ++i) {
@@ -784,8 +792,8 @@ static int append_result(void *user, const store_result *r)
 static void api_result_list(const srv_request *req, srv_reply *reply)
 {
     static const char *const allowed[] = {"S", "rho", "M", "kappa_c", "limit", "cursor", NULL};
-    query_args q;
-    if (get_args(req, allowed, &q, reply) != 0)
+    srv_query q;
+    if (srv_query_parse(req, allowed, &q, reply) != 0)
         return;
     store_result_query rq;
     memset(&rq, 0, sizeof rq);
@@ -793,9 +801,9 @@ static void api_result_list(const srv_request *req, srv_reply *reply)
         arg_real(&q, "rho", &rq.has_rho, &rq.rho, reply) ||
         arg_real(&q, "M", &rq.has_M, &rq.M, reply) ||
         arg_real(&q, "kappa_c", &rq.has_kappa_c, &rq.kappa_c, reply) ||
-        arg_limit(&q, &rq.limit, reply))
+        srv_query_limit(&q, &rq.limit, reply))
         return;
-    const char *cv = arg(&q, "cursor");
+    const char *cv = srv_query_get(&q, "cursor");
     if (cv && !key_valid(cv, strlen(cv))) {
         srv_reply_error(reply, SRV_E_BAD_REQUEST, "cursor",
                         "cursor must be a next_cursor value from a previous page");
@@ -814,7 +822,7 @@ static void api_result_list(const srv_request *req, srv_reply *reply)
     srv_dbpool_return(req->ctx->db, st);
     if (rc != STORE_OK) {
         json_decref(arr);
-        reply_store_error(reply, &err);
+        srv_reply_store_error(reply, &err);
         return;
     }
     json_t *next = json_null();
@@ -822,30 +830,27 @@ static void api_result_list(const srv_request *req, srv_reply *reply)
         json_decref(next);
         next = json_string(json_string_value(json_object_get(json_array_get(arr, n - 1), "key")));
     }
-    reply_obj(reply, 200, json_pack("{s:o,s:o}", "results", arr, "next_cursor", next));
+    srv_reply_obj(reply, 200, json_pack("{s:o,s:o}", "results", arr, "next_cursor", next));
 }
 
 /* ---------------------------------------------------------------------------------------------
  * Routing.
  * ------------------------------------------------------------------------------------------- */
-typedef enum { M_GET = 1, M_POST = 2 } method_bit;
-
-/* 405 unless the method is allowed (HEAD counts as GET). Returns 1 if allowed. */
-static int method_ok(const srv_request *req, unsigned allowed, srv_reply *reply)
+int srv_method_ok(const srv_request *req, unsigned allowed, srv_reply *reply)
 {
     unsigned m = 0;
     if (strcmp(req->method, "GET") == 0 || strcmp(req->method, "HEAD") == 0)
-        m = M_GET;
+        m = SRV_M_GET;
     else if (strcmp(req->method, "POST") == 0)
-        m = M_POST;
+        m = SRV_M_POST;
     if (m & allowed)
         return 1;
     char meth[16];
     srv_sanitize(meth, sizeof meth, req->method, strlen(req->method));
     srv_reply_error(reply, SRV_E_METHOD, "method", "method %s is not allowed here", meth);
-    reply->allow = allowed == (M_GET | M_POST) ? "GET, HEAD, POST"
-                   : allowed == M_GET          ? "GET, HEAD"
-                                               : "POST";
+    reply->allow = allowed == (SRV_M_GET | SRV_M_POST) ? "GET, HEAD, POST"
+                   : allowed == SRV_M_GET               ? "GET, HEAD"
+                                                        : "POST";
     return 0;
 }
 
@@ -868,14 +873,14 @@ static void route_job(const srv_request *req, srv_reply *reply, const char *rest
         return;
     }
     int64_t id;
-    if (!parse_id(rest, id_len, &id)) {
+    if (!srv_parse_id(rest, id_len, &id)) {
         srv_reply_error(reply, SRV_E_BAD_REQUEST, "id", "job id must be a positive integer");
         return;
     }
     if (is_cancel) {
-        if (method_ok(req, M_POST, reply))
+        if (srv_method_ok(req, SRV_M_POST, reply))
             api_job_cancel(req, reply, id);
-    } else if (method_ok(req, M_GET, reply)) {
+    } else if (srv_method_ok(req, SRV_M_GET, reply)) {
         api_job_get(req, reply, id);
     }
 }
@@ -897,7 +902,7 @@ static void route_result(const srv_request *req, srv_reply *reply, const char *r
                         "result key must be 64 lower-case hexadecimal digits");
         return;
     }
-    if (!method_ok(req, M_GET, reply))
+    if (!srv_method_ok(req, SRV_M_GET, reply))
         return;
     char key[65];
     memcpy(key, rest, 64);
@@ -921,16 +926,16 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
     const char *p = req->path;
     const char *rest;
     if (strcmp(p, "/v1/health") == 0) {
-        if (method_ok(req, M_GET, reply))
+        if (srv_method_ok(req, SRV_M_GET, reply))
             api_health(req, reply);
     } else if (strcmp(p, "/v1/version") == 0) {
-        if (method_ok(req, M_GET, reply))
+        if (srv_method_ok(req, SRV_M_GET, reply))
             api_version(req, reply);
     } else if (strcmp(p, "/metrics") == 0) {
-        if (method_ok(req, M_GET, reply))
+        if (srv_method_ok(req, SRV_M_GET, reply))
             api_metrics(req, reply);
     } else if (strcmp(p, "/v1/jobs") == 0) {
-        if (!method_ok(req, M_GET | M_POST, reply))
+        if (!srv_method_ok(req, SRV_M_GET | SRV_M_POST, reply))
             return;
         if (req->method[0] == 'P')
             api_submit(req, reply);
@@ -939,10 +944,14 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
     } else if (has_prefix(p, "/v1/jobs/", &rest)) {
         route_job(req, reply, rest);
     } else if (strcmp(p, "/v1/results") == 0) {
-        if (method_ok(req, M_GET, reply))
+        if (srv_method_ok(req, SRV_M_GET, reply))
             api_result_list(req, reply);
     } else if (has_prefix(p, "/v1/results/", &rest)) {
         route_result(req, reply, rest);
+    } else if (strcmp(p, "/v1/studies") == 0) {
+        srv_api_studies(req, reply);
+    } else if (has_prefix(p, "/v1/studies/", &rest)) {
+        srv_api_study(req, reply, rest);
     } else {
         char path[80];
         srv_sanitize(path, sizeof path, p, strlen(p));

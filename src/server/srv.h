@@ -204,6 +204,63 @@ void srv_reply_json(srv_reply *r, unsigned status, char *text);
 /* Route and answer one complete request (api.c). Never fails: errors are replies. */
 void srv_api_dispatch(const srv_request *req, srv_reply *reply);
 
+/* Helpers of the endpoint handlers (api.c), shared with studies.c. Each "returns 0, or -1
+ * after filling reply" where it can fail. */
+#define SRV_LIST_LIMIT_DEFAULT 100
+#define SRV_LIST_LIMIT_MAX 1000
+#define SRV_MAX_QUERY_ARGS 16
+
+/* Query arguments, collected once, checked against the endpoint's allowed names. Borrowed from
+ * the connection for the length of the request. */
+typedef struct {
+    const char *name[SRV_MAX_QUERY_ARGS];
+    const char *value[SRV_MAX_QUERY_ARGS];
+    size_t n;
+    int overflow;
+} srv_query;
+
+extern const char *const srv_no_args[]; /* an endpoint that takes no query parameters */
+/* Collect and check: every name in allowed (NULL-terminated), none twice, each with a value. */
+int srv_query_parse(const srv_request *req, const char *const *allowed, srv_query *q,
+                    srv_reply *reply);
+const char *srv_query_get(const srv_query *q, const char *name); /* NULL if absent */
+/* limit: 1..SRV_LIST_LIMIT_MAX, default SRV_LIST_LIMIT_DEFAULT. */
+int srv_query_limit(const srv_query *q, size_t *limit, srv_reply *reply);
+/* 405 with Allow unless the method is one of allowed (SRV_M_* bits; HEAD counts as GET).
+ * Returns 1 if allowed. */
+enum { SRV_M_GET = 1, SRV_M_POST = 2 };
+int srv_method_ok(const srv_request *req, unsigned allowed, srv_reply *reply);
+/* limit and cursor (a next_cursor of an earlier page of an id-ordered list; 0 = the start). */
+int srv_query_id_page(const srv_query *q, size_t *limit, int64_t *cursor, srv_reply *reply);
+/* 200 {name: arr, next_cursor}: arr (taken) holds n objects with an "id"; next_cursor is the
+ * last id when the page is full (n == limit), else null. */
+void srv_reply_id_page(srv_reply *r, const char *name, json_t *arr, size_t n, size_t limit);
+/* A failed lookup of WHAT id: STORE_ENOTFOUND → 404 "no WHAT ID" (field id), STORE_ECONFLICT →
+ * 409 with the store's message, anything else as srv_reply_store_error. */
+void srv_reply_lookup_error(srv_reply *r, store_status rc, const store_error *err, const char *what,
+                            int64_t id);
+/* A positive decimal integer of at most 18 digits: 1 and *out, else 0. */
+int srv_parse_id(const char *s, size_t len, int64_t *out);
+/* What every POST of a body checks first: no query parameters, Content-Type application/json
+ * (415 naming what, "scene" or "study"), the daemon not stopping (503). */
+int srv_submit_check(const srv_request *req, const char *what, srv_reply *reply);
+/* Content type application/json, parameters allowed (charset). */
+int srv_is_json_type(const char *ct);
+/* The object as the body (taken; NULL → 500 out of memory). */
+void srv_reply_obj(srv_reply *r, unsigned status, json_t *obj);
+/* A store failure: busy → 503 with Retry-After, anything else → 500. */
+void srv_reply_store_error(srv_reply *r, const store_error *err);
+/* Stored JSON text parsed (NULL or unparsable → null). New reference. */
+json_t *srv_stored_json(const char *text);
+/* RFC 3339 UTC with milliseconds, or JSON null for 0. New reference. */
+json_t *srv_time_json(int64_t ms);
+
+/* The study endpoints (studies.c): POST and GET /v1/studies (path "/v1/studies"), and
+ * /v1/studies/{id}, /v1/studies/{id}:cancel, /v1/studies/{id}/{accuracy.csv, orders.csv,
+ * work_precision.svg} (rest = what follows "/v1/studies/"). */
+void srv_api_studies(const srv_request *req, srv_reply *reply);
+void srv_api_study(const srv_request *req, srv_reply *reply, const char *rest);
+
 typedef struct srv_http srv_http;
 /* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);
@@ -227,6 +284,10 @@ json_t *srv_metrics_object(const arch_result *res);
  * its waveform. */
 srv_plot_status srv_plot_render(const store_result *row, const char *name, char **svg,
                                 size_t *svg_len);
+/* Reassemble a stored row read with its waveform into the scene and result it was made from
+ * (the metrics as stored). sc and res are initialised here and owned by the caller on ARCH_OK;
+ * ARCH_EINVAL when the row does not decode (no samples, broken JSON), ARCH_ENOMEM. */
+arch_status srv_result_decode(const store_result *row, arch_scene *sc, arch_result *res);
 /* The plot names, comma-separated, for messages. */
 const char *srv_plot_names(void);
 

@@ -5,7 +5,9 @@
  *   test_service PHASE ARCHSIMD_PATH OUT_DIR [OPENAPI_YAML]
  *
  * Phases (one ctest each, so they run in parallel): basic, dedupe, cancel, queue, restart,
- * kill9, malformed, auth, methods, dbcli (archsim db, path in $ARCHSIM_CLI); and contract, which
+ * kill9, malformed, auth, methods, dbcli (archsim db, path in $ARCHSIM_CLI), study (POST
+ * /v1/studies: a tiny accuracy study run through the job queue, deduplicated, cached, shared with
+ * /v1/jobs, canceled, failed rungs, a restart); and contract, which
  * runs after all of them (a ctest fixture) and checks that every path, method and status in
  * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
  * STATUS" lines to OUT_DIR/PHASE.seen.
@@ -923,6 +925,44 @@ static void phase_malformed(void)
          "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/"
          "waveform?fmt=csv",
          NULL, NULL, 400, "fmt"},
+        /* Studies: the spec's JSON paths, the plan's runs, ids and queries. */
+        {"POST", "/v1/studies", "/v1/studies", J, "{", 400, "body"},
+        {"POST", "/v1/studies", "/v1/studies", J, "[]", 400, "body"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"bogus\":1}", 400, "bogus"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"quick\":1}", 400, "quick"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"t_end\":-4.5}", 400, "t_end"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"wall_budget\":\"x\"}", 400, "wall_budget"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"scene\":{\"params\":{\"S\":\"fast\"}}}", 400,
+         "scene.params.S"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"scene\":[]}", 400, "scene"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"ladders\":{\"Q\":[20.5]}}", 400,
+         "ladders.Q[0]"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"ladders\":{\"Q\":[20,30]}}", 400,
+         "ladders.Q[1]"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"ladders\":{\"head\":[{\"head_nf\":2}]}}", 400,
+         "ladders.head[0].head_nq"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"ladders\":{\"eps\":[0.01,-0.02]}}", 400,
+         "ladders.eps[1]"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"ladders\":{\"rtol\":[1,1,1,1,1,1,1,1,1,1,"
+         "1,1,1,1,1,1,1]}}", 400, "ladders.rtol"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"ladders\":{\"dt\":[1]}}", 400, "ladders.dt"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"reference\":{\"rtol\":0}}", 400,
+         "reference.rtol"},
+        {"POST", "/v1/studies", "/v1/studies", J, "{\"reference\":{\"head_nq\":7}}", 400,
+         "reference.head_nq"},
+        {"POST", "/v1/studies", "/v1/studies", "text/plain", "{}", 415, "Content-Type"},
+        {"POST", "/v1/studies", "/v1/studies?x=1", J, "{}", 400, "x"},
+        {"GET", "/v1/studies", "/v1/studies?limit=0", NULL, NULL, 400, "limit"},
+        {"GET", "/v1/studies", "/v1/studies?cursor=x", NULL, NULL, 400, "cursor"},
+        {"GET", "/v1/studies/{id}", "/v1/studies/abc", NULL, NULL, 400, "id"},
+        {"GET", "/v1/studies/{id}", "/v1/studies/0", NULL, NULL, 400, "id"},
+        {"GET", "/v1/studies/{id}/accuracy.csv", "/v1/studies/x1/accuracy.csv", NULL, NULL, 400,
+         "id"},
+        {"GET", "/v1/studies/{id}/orders.csv", "/v1/studies/-2/orders.csv", NULL, NULL, 400, "id"},
+        {"GET", "/v1/studies/{id}/work_precision.svg", "/v1/studies/1.5/work_precision.svg", NULL,
+         NULL, 400, "id"},
+        {"POST", "/v1/studies/{id}:cancel", "/v1/studies/1x:cancel", NULL, NULL, 400, "id"},
+        {"GET", NULL, "/v1/studies/1/table.txt", NULL, NULL, 404, "path"},
         /* Unknown paths. */
         {"GET", NULL, "/v2/jobs", NULL, NULL, 404, "path"},
         {"GET", NULL,
@@ -989,6 +1029,13 @@ static void phase_auth(void)
         {"GET", "/v1/results/{key}", pk},
         {"GET", "/v1/results/{key}/waveform", pw},
         {"GET", "/v1/results/{key}/plots/{name}.svg", pp},
+        {"GET", "/v1/studies", "/v1/studies"},
+        {"POST", "/v1/studies", "/v1/studies"},
+        {"GET", "/v1/studies/{id}", "/v1/studies/1"},
+        {"POST", "/v1/studies/{id}:cancel", "/v1/studies/1:cancel"},
+        {"GET", "/v1/studies/{id}/accuracy.csv", "/v1/studies/1/accuracy.csv"},
+        {"GET", "/v1/studies/{id}/orders.csv", "/v1/studies/1/orders.csv"},
+        {"GET", "/v1/studies/{id}/work_precision.svg", "/v1/studies/1/work_precision.svg"},
     };
     const char *wrong[] = {"Authorization: Bearer not-the-token-at-all",
                            "Content-Type: application/json", NULL};
@@ -1093,6 +1140,10 @@ static void phase_methods(void)
         {"DELETE", pk, "GET, HEAD"},
         {"PATCH", pw, "GET, HEAD"},
         {"POST", pp, "GET, HEAD"},
+        {"DELETE", "/v1/studies", "GET, HEAD, POST"},
+        {"DELETE", "/v1/studies/1", "GET, HEAD"},
+        {"GET", "/v1/studies/1:cancel", "POST"},
+        {"PUT", "/v1/studies/1/accuracy.csv", "GET, HEAD"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         resp r;
@@ -1212,6 +1263,302 @@ static void phase_dbcli(void)
     CHECK_INT_EQ(daemon_stop(&a, SIGTERM), 0);
 }
 
+
+/* ---------------------------------------------------------------------------------------------
+ * Studies. The studies are tiny: the scene at Q = 20, head 2:4, t_end 0.2 (no complete beat, so
+ * every frequency error is null: "n/a"), Q ladder 20, 40, head 2:4, reference Q = 40 rtol 1e-4:
+ * three runs of a fraction of a second each.
+ * ------------------------------------------------------------------------------------------- */
+#define STUDY_SCENE "{\"params\":{\"S\":14.375},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4}}"
+static const char study_tiny[] =
+    "{\"scene\":" STUDY_SCENE ",\"t_end\":0.2,\"ladders\":{\"Q\":[20,40],\"head\":[{\"head_nf\":2,"
+    "\"head_nq\":4}],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,\"head_nf\":2,\"head_nq\":4,"
+    "\"rtol\":1e-4}}";
+/* The same study spelt otherwise: keys reordered, 1e-4 as 0.0001, 0.2 as 2e-1, defaults given. */
+static const char study_tiny_again[] =
+    "{\"reference\":{\"rtol\":0.0001,\"head_nq\":4,\"head_nf\":2,\"Q\":40},\"quick\":false,"
+    "\"wall_budget\":0,\"ladders\":{\"rtol\":[],\"eps\":[],\"head\":[{\"head_nq\":4,\"head_nf\":2}],"
+    "\"Q\":[20,40]},\"t_end\":2e-1,\"scene\":{\"numerics\":{\"head_nq\":4,\"Q\":20,\"head_nf\":2},"
+    "\"params\":{\"S\":14.3750}}}";
+
+static json_t *study_get_json(const daemon_t *d, long long id)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/studies/%lld", id);
+    resp r;
+    get(d, "/v1/studies/{id}", path, &r);
+    json_t *j = json_incref(r.json);
+    resp_fini(&r);
+    return j;
+}
+
+/* Poll until the study leaves QUEUED and RUNNING (or timeout); its final state (static). */
+static const char *wait_study(const daemon_t *d, long long id, double timeout)
+{
+    static char last[32];
+    double t0 = now_s();
+    last[0] = '\0';
+    while (now_s() - t0 < timeout) {
+        json_t *j = study_get_json(d, id);
+        const char *s = jstr(j, "state");
+        snprintf(last, sizeof last, "%s", s ? s : "");
+        json_decref(j);
+        if (last[0] && strcmp(last, "QUEUED") != 0 && strcmp(last, "RUNNING") != 0)
+            return last;
+        sleep_s(0.05);
+    }
+    return last;
+}
+
+static size_t count_lines(const resp *r)
+{
+    size_t n = 0;
+    for (size_t i = 0; r->body && i < r->len; ++i)
+        n += r->body[i] == '\n';
+    return n;
+}
+
+/* The study's row for (knob, rung) in its table, borrowed from j. */
+static const json_t *study_row(const json_t *j, const char *knob, const char *rung)
+{
+    const json_t *rows = json_object_get(json_object_get(j, "table"), "rows");
+    size_t i;
+    const json_t *row;
+    json_array_foreach(rows, i, row)
+    {
+        if (strcmp(jstr(row, "knob") ? jstr(row, "knob") : "", knob) == 0 &&
+            strcmp(jstr(row, "rung") ? jstr(row, "rung") : "", rung) == 0)
+            return row;
+    }
+    return NULL;
+}
+
+static void phase_study(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", "--queue-max", "6", NULL};
+    if (daemon_start(&d, "study.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    resp r;
+    /* A study; the same study spelt otherwise is the same study. */
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", study_tiny, &r), 202);
+    long long id = (long long)json_integer_value(json_object_get(r.json, "id"));
+    char key[65];
+    snprintf(key, sizeof key, "%s", jstr(r.json, "key") ? jstr(r.json, "key") : "");
+    CHECK_INT_EQ(strlen(key), 64);
+    CHECK(json_is_false(json_object_get(r.json, "deduplicated")));
+    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(r.json, "progress"),
+                                                    "runs_total")),
+                 3);
+    resp_fini(&r);
+    long st = post_json(&d, "/v1/studies", "/v1/studies", study_tiny_again, &r);
+    CHECK(st == 202 || st == 200); /* 200 if it has finished already */
+    CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "id")), id);
+    CHECK_STR_EQ(jstr(r.json, "key"), key);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_study(&d, id, 120), "COMPLETE");
+    json_t *j = study_get_json(&d, id);
+    const json_t *prog = json_object_get(j, "progress");
+    CHECK_INT_EQ(json_integer_value(json_object_get(prog, "runs_done")), 3);
+    CHECK_INT_EQ(json_array_size(json_object_get(prog, "runs")), 3);
+    const json_t *run0 = json_array_get(json_object_get(prog, "runs"), 0);
+    CHECK_STR_EQ(jstr(run0, "label"), "reference");
+    CHECK_STR_EQ(jstr(run0, "state"), "COMPLETE");
+    CHECK(json_is_integer(json_object_get(run0, "job_id")));
+    CHECK(json_is_string(json_object_get(j, "finished")));
+    CHECK_INT_EQ(json_integer_value(json_object_get(
+                     json_object_get(json_object_get(j, "spec"), "reference"), "Q")),
+                 40);
+    /* The table: one row per rung, errors null without a beat ("n/a"), 16 orders. */
+    const json_t *table = json_object_get(j, "table");
+    CHECK_INT_EQ(json_array_size(json_object_get(table, "rows")), 3);
+    CHECK_INT_EQ(json_array_size(json_object_get(table, "orders")), 16);
+    const json_t *q20 = study_row(j, "Q", "20");
+    CHECK(q20 != NULL);
+    CHECK_STR_EQ(jstr(q20, "status"), "ok");
+    CHECK(json_is_null(json_object_get(json_object_get(q20, "errors"), "frequency")));
+    CHECK(json_is_integer(json_object_get(json_object_get(q20, "cost"), "steps")));
+    CHECK(study_row(j, "head", "2:4") != NULL);
+    json_decref(j);
+    /* The CLI's files. */
+    char path[128];
+    snprintf(path, sizeof path, "/v1/studies/%lld/accuracy.csv", id);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/accuracy.csv", path, &r), 200);
+    CHECK(strncmp(r.ctype, "text/csv", 8) == 0);
+    CHECK(r.body && strncmp(r.body, "knob,rung,h,metric,", 19) == 0);
+    CHECK_INT_EQ(count_lines(&r), 1 + 3 * 8);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld/orders.csv", id);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/orders.csv", path, &r), 200);
+    CHECK_INT_EQ(count_lines(&r), 1 + 16);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld/work_precision.svg", id);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/work_precision.svg", path, &r), 200);
+    CHECK_STR_EQ(r.ctype, "image/svg+xml");
+    CHECK(r.body && strstr(r.body, "<svg") != NULL && strstr(r.body, "</svg>\n") != NULL);
+    resp_fini(&r);
+    /* Done: the same study again is answered from the store; its runs are cache hits for
+     * /v1/jobs too (the Q = 20 rung is the scene itself). */
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", study_tiny, &r), 200);
+    CHECK(json_is_true(json_object_get(r.json, "cached")));
+    CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "id")), id);
+    resp_fini(&r);
+    CHECK_INT_EQ(post_json(&d, "/v1/jobs", "/v1/jobs",
+                           "{\"params\":{\"S\":14.375},\"numerics\":{\"Q\":20,\"head_nf\":2,"
+                           "\"head_nq\":4},\"run\":{\"t_end\":0.2}}",
+                           &r),
+                 200);
+    CHECK(json_is_true(json_object_get(r.json, "cached")));
+    resp_fini(&r);
+    /* A study that shares two runs with the first: nothing is recomputed for them. */
+    const char *shared = "{\"scene\":" STUDY_SCENE ",\"t_end\":0.2,\"ladders\":{\"Q\":[20],"
+                         "\"head\":[],\"eps\":[],\"rtol\":[1e-4]},\"reference\":{\"Q\":40,"
+                         "\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", shared, &r), 202);
+    long long id_shared = (long long)json_integer_value(json_object_get(r.json, "id"));
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_study(&d, id_shared, 120), "COMPLETE");
+    j = study_get_json(&d, id_shared);
+    size_t no_job = 0;
+    size_t i;
+    const json_t *run;
+    json_array_foreach(json_object_get(json_object_get(j, "progress"), "runs"), i, run)
+        no_job += json_is_null(json_object_get(run, "job_id"));
+    CHECK_INT_EQ(no_job, 2); /* the reference and Q = 20 came from the cache */
+    json_decref(j);
+
+    /* Failed rungs: a wall budget no run can meet (another S: the runs above are cached, and a
+     * budget does not change a finished result). Each run ends wall_budget (NUMERICAL_ERROR);
+     * the table is there, every row saying so. */
+    const char *walled = "{\"scene\":{\"params\":{\"S\":14.125},\"numerics\":{\"Q\":20,"
+                         "\"head_nf\":2,\"head_nq\":4}},\"t_end\":0.2,\"wall_budget\":1e-6,"
+                         "\"ladders\":{\"Q\":[20],\"head\":[],\"eps\":[],\"rtol\":[]},"
+                         "\"reference\":{\"Q\":40,\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", walled, &r), 202);
+    long long id_wall = (long long)json_integer_value(json_object_get(r.json, "id"));
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_study(&d, id_wall, 120), "NUMERICAL_ERROR");
+    j = study_get_json(&d, id_wall);
+    const json_t *wrow = study_row(j, "Q", "20");
+    CHECK(wrow != NULL);
+    CHECK_STR_EQ(jstr(wrow, "status"), "wall_budget");
+    CHECK_STR_EQ(jstr(json_object_get(json_object_get(j, "table"), "reference"), "status"),
+                 "wall_budget");
+    json_decref(j);
+
+    /* A long study: its files are not made yet (409); one run canceled through /v1/jobs, then
+     * the study canceled; its rows say canceled. */
+    const char *longer = "{\"scene\":" STUDY_SCENE ",\"t_end\":5000,\"ladders\":{\"Q\":[20],"
+                         "\"head\":[],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,"
+                         "\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", longer, &r), 202);
+    long long id_long = (long long)json_integer_value(json_object_get(r.json, "id"));
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld/accuracy.csv", id_long);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/accuracy.csv", path, &r), 409);
+    CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld/orders.csv", id_long);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/orders.csv", path, &r), 409);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld/work_precision.svg", id_long);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/work_precision.svg", path, &r), 409);
+    resp_fini(&r);
+    j = study_get_json(&d, id_long);
+    json_t *runs = json_object_get(json_object_get(j, "progress"), "runs");
+    long long ref_job = (long long)json_integer_value(json_object_get(json_array_get(runs, 0), "job_id"));
+    long long q20_job = (long long)json_integer_value(json_object_get(json_array_get(runs, 1), "job_id"));
+    CHECK(json_is_null(json_object_get(j, "table")));
+    json_decref(j);
+    CHECK_STR_EQ(wait_state(&d, ref_job, "RUNNING", 30), "RUNNING");
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", q20_job); /* still queued */
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld:cancel", id_long);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/studies/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 202); /* the reference is running */
+    CHECK(json_is_true(json_object_get(r.json, "cancel_requested")));
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_study(&d, id_long, 10), "CANCELED");
+    CHECK_INT_EQ(http(&d, "POST", "/v1/studies/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 409);
+    CHECK_STR_EQ(err_code(&r), "conflict");
+    resp_fini(&r);
+    j = study_get_json(&d, id_long);
+    CHECK_STR_EQ(jstr(study_row(j, "Q", "20"), "status"), "canceled");
+    json_decref(j);
+    /* A queued study canceled at once: the queue is busy with a long single job. */
+    char busy[256];
+    scene(busy, sizeof busy, "14.625", "5000");
+    long long busy_id = submit(&d, busy, 202);
+    CHECK_STR_EQ(wait_state(&d, busy_id, "RUNNING", 30), "RUNNING");
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", longer, &r), 202); /* reopened */
+    CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "id")), id_long);
+    CHECK_STR_EQ(jstr(r.json, "state"), "QUEUED");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/studies/%lld:cancel", id_long);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/studies/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", busy_id);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    resp_fini(&r);
+
+    /* The default study plans more new runs than --queue-max 6 leaves room for: 503, nothing
+     * written. */
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", "{}", &r), 503);
+    CHECK_STR_EQ(err_code(&r), "queue_full");
+    CHECK(atoi(r.retry_after) > 0);
+    resp_fini(&r);
+    /* Not found. */
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}", "/v1/studies/987654", &r), 404);
+    CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/accuracy.csv", "/v1/studies/987654/accuracy.csv", &r),
+                 404);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/studies/{id}/orders.csv", "/v1/studies/987654/orders.csv", &r), 404);
+    resp_fini(&r);
+    CHECK_INT_EQ(
+        get(&d, "/v1/studies/{id}/work_precision.svg", "/v1/studies/987654/work_precision.svg", &r),
+        404);
+    resp_fini(&r);
+    CHECK_INT_EQ(http(&d, "POST", "/v1/studies/{id}:cancel", "/v1/studies/987654:cancel", NULL,
+                      NULL, 0, &r),
+                 0);
+    CHECK_INT_EQ(r.status, 404);
+    resp_fini(&r);
+
+    /* A restart loses nothing: the same studies, states and tables. */
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+    if (daemon_start(&d, "study.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    j = study_get_json(&d, id);
+    CHECK_STR_EQ(jstr(j, "state"), "COMPLETE");
+    CHECK_INT_EQ(json_array_size(json_object_get(json_object_get(j, "table"), "rows")), 3);
+    json_decref(j);
+    CHECK_INT_EQ(get(&d, "/v1/studies", "/v1/studies", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "studies")), 4);
+    CHECK(json_is_null(json_object_get(r.json, "next_cursor")));
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/studies", "/v1/studies?limit=3", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "studies")), 3);
+    const char *cursor = jstr(r.json, "next_cursor");
+    snprintf(path, sizeof path, "/v1/studies?limit=3&cursor=%s", cursor ? cursor : "1");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/studies", path, &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "studies")), 1);
+    CHECK_STR_EQ(jstr(json_array_get(json_object_get(r.json, "studies"), 0), "state"), "CANCELED");
+    resp_fini(&r);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 /* ---------------------------------------------------------------------------------------------
  * Contract: every (method, path, status) in openapi.yaml was answered by the live daemon.
  * The parser knows the file's layout: paths at indent 2, methods at 4, statuses at 8.
@@ -1227,7 +1574,8 @@ static int seen_has(char **lines, size_t n, const char *want)
 static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
-                                         "kill9", "malformed", "auth",   "methods", "dbcli"};
+                                         "kill9", "malformed", "auth",   "methods", "dbcli",
+                                         "study"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -1371,7 +1719,7 @@ int main(int argc, char **argv)
         {"basic", phase_basic},         {"dedupe", phase_dedupe},   {"cancel", phase_cancel},
         {"queue", phase_queue},         {"restart", phase_restart}, {"kill9", phase_kill9},
         {"malformed", phase_malformed}, {"auth", phase_auth},       {"methods", phase_methods},
-        {"dbcli", phase_dbcli},
+        {"dbcli", phase_dbcli},         {"study", phase_study},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
