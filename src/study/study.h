@@ -122,8 +122,15 @@ json_t *study_spec_to_json(const study_spec *sp);
  * (so quick: true and the same values spelt out are one text). malloc'ed, or NULL on ENOMEM. */
 char *study_spec_canonical(const study_spec *sp);
 
-/* Study key: lower-case hex SHA-256 of "archsim-study/1\n" model_version "\n" canonical text,
- * into out[65]. ARCH_OK or ARCH_ENOMEM. */
+/* The version of the analysis and of its outputs (errors, orders, table, CSV, SVG, JSON
+ * report). archsimd stores a study's outputs under its key, so bump this by hand whenever a
+ * change to the analysis or to an output's format would change any stored output: every study
+ * key changes (like ARCH_MODEL_VERSION for results), and submitting a study again analyses it
+ * anew from the cached runs. */
+#define STUDY_ANALYSIS_VERSION 1
+
+/* Study key: lower-case hex SHA-256 of "archsim-study/1\n" model_version "\n"
+ * STUDY_ANALYSIS_VERSION "\n" canonical text, into out[65]. ARCH_OK or ARCH_ENOMEM. */
 arch_status study_spec_key(const study_spec *sp, char out[65]);
 
 /* ---------------------------------------------------------------------------------------------

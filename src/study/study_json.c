@@ -326,7 +326,8 @@ arch_status study_spec_key(const study_spec *sp, char out[65])
     if (!canonical)
         return ARCH_ENOMEM;
     char head[64];
-    snprintf(head, sizeof head, STUDY_KEY_PREFIX "%d\n", arch_model_version());
+    snprintf(head, sizeof head, STUDY_KEY_PREFIX "%d\n%d\n", arch_model_version(),
+             STUDY_ANALYSIS_VERSION);
     size_t n = strlen(head) + strlen(canonical) + 1;
     char *text = malloc(n);
     if (text) {
