@@ -1254,14 +1254,16 @@ components:
               One rung: knob, rung, h, run, key, reference (its reference run, "self" for the
               eps reference), eps_reference, status (the run's status, or why it has no result:
               canceled, ...), stop_reason, errors {frequency, vsl_per_beat, mean_abs_curvature,
-              waveform, waveform_phase_0 ... 0.75: number or null}, fitted, value,
-              reference_value, cost {wall_per_beat_s, wall_s, steps, rhs_evals, jac_evals,
-              beats_simulated}.
+              waveform, waveform_phase_0 ... 0.75: number or null}, fitted, value and
+              reference_value ({frequency, vsl_per_beat} of the run and of its reference over
+              the compared window), window_end_beat (both are compared over the beats ending
+              with this one, the last both have; null without a complete beat), cost
+              {wall_per_beat_s, wall_s, steps, rhs_evals, jac_evals, beats_simulated}.
         orders:
           type: array
           items:
             type: object
-            description: knob, h, metric, order (null with fewer than 2 rungs), rungs_used, reference_limited, reference_error_estimate, rungs.
+            description: knob, h, metric, order (null with fewer than 2 rungs), rungs_used, reference_limited, reference_error_estimate, compared_with (finest_rung — the ladder's own finest rung, for ladders of 3 rungs or more and for eps — or reference), rungs.
     StudyPage:
       type: object
       required: [studies, next_cursor]
