@@ -264,7 +264,14 @@ static int http(const daemon_t *d, const char *method, const char *tmpl, const c
         curl_easy_setopt(c, CURLOPT_POSTFIELDS, "");
         curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)0);
     }
-    struct curl_slist *hl = curl_slist_append(NULL, "Expect:");
+    /* Small bodies go at once (no "Expect: 100-continue" round trip). A body over 1 MiB keeps
+     * curl's Expect, as curl does by default: the daemon answers an oversized body with 413
+     * before reading it and closes, and a client that had started the upload would see the
+     * connection closed under it instead of the 413 (docs/service.md, --body-max). Wait for
+     * that answer however slow the daemon is (TSan, a loaded machine), not curl's 1 s. */
+    const long body_bytes = body ? (body_len < 0 ? (long)strlen(body) : body_len) : 0;
+    curl_easy_setopt(c, CURLOPT_EXPECT_100_TIMEOUT_MS, 60000L);
+    struct curl_slist *hl = body_bytes > (1L << 20) ? NULL : curl_slist_append(NULL, "Expect:");
     for (int i = 0; headers && headers[i]; ++i)
         hl = curl_slist_append(hl, headers[i]);
     curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
