@@ -30,11 +30,11 @@ static const char *const names_accuracy[] = {"default", "fast", "accurate", "cus
 
 /* The accuracy presets, chosen from the measured accuracy study of the Fig. 1 scene
  * (docs/accuracy.md): the cheapest measured combination whose frequency and vsl_per_beat errors
- * against the study's reference meet the target. Index = arch_accuracy.
- *   fast     (<= 5 %):   measured 1.1 %, 0.94 %
- *   default  (<= 1 %):   measured 0.45 %, 0.12 %
- *   accurate (<= 0.1 %): no measured rung reached it; this is the study's reference itself, whose
- *                        error the fitted order in Q puts at ~0.06 % / 0.07 % (unverified). */
+ * against the converged values (Richardson in Q, compared over the same beats) meet the target.
+ * Index = arch_accuracy.
+ *   fast     (<= 5 %):   measured 1.02 %, 0.68 %
+ *   default  (<= 1 %):   measured 0.52 %, 0.05 %
+ *   accurate (<= 0.1 %): measured 0.054 %, 0.002 % */
 typedef struct {
     size_t Q, head_nf, head_nq;
     double rtol, atol;
@@ -42,7 +42,7 @@ typedef struct {
 static const accuracy_preset presets[3] = {
     [ARCH_ACCURACY_DEFAULT] = {60, 2, 6, 1e-3, 1e-5},
     [ARCH_ACCURACY_FAST] = {40, 2, 6, 1e-3, 1e-5},
-    [ARCH_ACCURACY_ACCURATE] = {120, 6, 16, 1e-6, 1e-8},
+    [ARCH_ACCURACY_ACCURATE] = {160, 4, 10, 1e-5, 1e-7},
 };
 static const char *const preset_paths[] = {"numerics.Q", "numerics.head_nf", "numerics.head_nq",
                                            "numerics.rtol", "numerics.atol", NULL};

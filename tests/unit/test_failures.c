@@ -169,6 +169,30 @@ int main(void)
         CHECK(err.foreign > 0);
     }
 
+    /* A run does not depend on its t_end: a longer run repeats a shorter one step for step up
+     * to the shorter one's end (only the last step, cut at the stop time, differs). */
+    {
+        arch_result shorter, longer;
+        quick_scene(&sc);
+        sc.run.t_end = 1.0;
+        arch_result_init(&shorter);
+        CHECK_INT_EQ(arch_run(&sc, NULL, &shorter), ARCH_OK);
+        sc.run.t_end = 2.0;
+        arch_result_init(&longer);
+        CHECK_INT_EQ(arch_run(&sc, NULL, &longer), ARCH_OK);
+        const size_t n = shorter.samples.n, Q = shorter.samples.Q;
+        CHECK(n >= 3 && longer.samples.n > n);
+        int same = n >= 3;
+        for (size_t i = 0; same && i + 1 < n; ++i)
+            same = memcmp(shorter.samples.theta + i * Q, longer.samples.theta + i * Q,
+                          Q * sizeof(double)) == 0 &&
+                   shorter.samples.x0[i] == longer.samples.x0[i];
+        CHECK(same);
+        arch_result_fini(&shorter);
+        arch_result_fini(&longer);
+        arch_scene_fini(&sc);
+    }
+
     /* Validation names the field. */
     validate_with(m_Q, "numerics.Q");
     validate_with(m_S, "params.S");
