@@ -113,15 +113,22 @@ static int finite_all(const double *v, size_t n)
     return 1;
 }
 
+/* Bitwise equal records. A wall-clock budget ends a run at a point that depends on how fast the
+ * machine was, so when either run ended on it only the samples both have must agree (and do: the
+ * budget is read after each step and changes nothing before the end). */
 static int same_record(const arch_result *a, const arch_result *b)
 {
     const arch_samples *x = &a->samples, *y = &b->samples;
-    if (x->n != y->n || a->status != b->status || a->t_final != b->t_final)
+    const int wall = a->status == ARCH_EWALL || b->status == ARCH_EWALL;
+    if (!wall && (x->n != y->n || a->status != b->status || a->t_final != b->t_final))
         return 0;
-    return memcmp(x->theta, y->theta, x->n * x->Q * sizeof(double)) == 0 &&
-           memcmp(x->m, y->m, x->n * (x->Q - 1) * sizeof(double)) == 0 &&
-           memcmp(x->x0, y->x0, x->n * sizeof(double)) == 0 &&
-           memcmp(x->y0, y->y0, x->n * sizeof(double)) == 0;
+    const size_t n = x->n < y->n ? x->n : y->n;
+    if (n == 0 || x->Q != y->Q)
+        return 0;
+    return memcmp(x->theta, y->theta, n * x->Q * sizeof(double)) == 0 &&
+           memcmp(x->m, y->m, n * (x->Q - 1) * sizeof(double)) == 0 &&
+           memcmp(x->x0, y->x0, n * sizeof(double)) == 0 &&
+           memcmp(x->y0, y->y0, n * sizeof(double)) == 0;
 }
 
 static void check_result(const stab_case *c, const arch_scene *sc, const arch_result *r)
