@@ -6,7 +6,9 @@
  * <= 2e-7, so the tolerance tracks the integration error, not round-off).
  *
  * If a deliberate change of the model moves these numbers, bump ARCH_MODEL_VERSION (cached
- * results become stale, docs/cache.md) and regenerate the table with the scene below.
+ * results become stale, docs/cache.md) and regenerate the table with the scene below. Version 2
+ * (CVODE's first step scaled by output_dt, not t_end) changes results only within the integration
+ * tolerance: this run still agrees with the table to the 2e-7 below, so the table stands.
  */
 #include "arch_int.h"
 #include "check.h"
@@ -25,7 +27,7 @@ static const double ref_m[19] = {
 
 int main(void)
 {
-    CHECK_INT_EQ(ARCH_MODEL_VERSION, 1);
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, 2);
     arch_scene sc;
     arch_scene_init(&sc);
     sc.numerics.Q = 20;
