@@ -120,6 +120,11 @@ int cli_load_scene(const cli_scene_source *src, arch_scene *sc);
 int cli_make_dir(const char *dir);
 /* "DIR/KEY.json", malloc'ed (NULL when out of memory): where sweep and study keep one result. */
 char *cli_key_path(const char *dir, const char *key);
+/* Write the result JSON of sc and res atomically to "DIR/KEY.json" (cli_key_path). Returns
+ * CLI_EXIT_OK, CLI_EXIT_IO (message printed) or CLI_EXIT_INTERNAL (out of memory, or the result
+ * cannot be encoded). */
+int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
+                    const arch_result *res);
 
 /* An output that appears whole or not at all: a file written as a temporary in the same
  * directory and renamed over path on commit, or stdout (path NULL or "-"). */

@@ -340,3 +340,22 @@ char *cli_key_path(const char *dir, const char *key)
         snprintf(path, n, "%s/%s.json", dir, key);
     return path;
 }
+
+int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
+                    const arch_result *res)
+{
+    cli_output out;
+    char *path = cli_key_path(dir, key);
+    int rc = path ? cli_output_open(&out, path) : CLI_EXIT_INTERNAL;
+    if (rc == CLI_EXIT_OK) {
+        arch_status wrc = codec_result_write(sc, res, cli_output_write, &out);
+        if (wrc == ARCH_OK || wrc == ARCH_EINTERNAL) { /* EINTERNAL: the sink failed, says commit */
+            rc = cli_output_commit(&out);
+        } else {
+            cli_output_abort(&out);
+            rc = CLI_EXIT_INTERNAL;
+        }
+    }
+    free(path);
+    return rc;
+}

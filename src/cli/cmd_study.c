@@ -193,22 +193,9 @@ static int run_load(const cli_study *cs, study_run *r)
 static void worker_run(const cli_study *cs, const study_run *r)
 {
     arch_result res;
-    cli_output out;
-    int rc;
     arch_result_init(&res);
     arch_run(&r->sc, NULL, &res);
-    char *path = run_path(cs, r);
-    rc = path ? cli_output_open(&out, path) : CLI_EXIT_INTERNAL;
-    if (rc == CLI_EXIT_OK) {
-        arch_status wrc = codec_result_write(&r->sc, &res, cli_output_write, &out);
-        if (wrc == ARCH_OK || wrc == ARCH_EINTERNAL) {
-            rc = cli_output_commit(&out);
-        } else {
-            cli_output_abort(&out);
-            rc = CLI_EXIT_INTERNAL;
-        }
-    }
-    free(path);
+    int rc = cli_save_result(cs->runs_dir, r->key, &r->sc, &res);
     arch_result_fini(&res);
     fflush(stderr);
     _exit(rc);

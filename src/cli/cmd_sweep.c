@@ -321,7 +321,6 @@ static void worker_run(const sweep *sw, size_t p)
     arch_scene sc;
     arch_result res;
     arch_error err;
-    cli_output out;
     int rc;
     arch_error_clear(&err);
     arch_result_init(&res);
@@ -332,18 +331,7 @@ static void worker_run(const sweep *sw, size_t p)
     if (res.status == ARCH_ECANCELED) {
         rc = CLI_EXIT_CANCELED; /* nothing stored: the point runs again on resume */
     } else {
-        char *path = point_path(sw, &sw->points[p]);
-        rc = path ? cli_output_open(&out, path) : CLI_EXIT_INTERNAL;
-        if (rc == CLI_EXIT_OK) {
-            arch_status wrc = codec_result_write(&sc, &res, cli_output_write, &out);
-            if (wrc == ARCH_OK || wrc == ARCH_EINTERNAL) {
-                rc = cli_output_commit(&out);
-            } else {
-                cli_output_abort(&out);
-                rc = CLI_EXIT_INTERNAL;
-            }
-        }
-        free(path);
+        rc = cli_save_result(sw->points_dir, sw->points[p].key, &sc, &res);
         if (rc == CLI_EXIT_OK)
             rc = cli_exit_code(res.status);
     }
