@@ -2,7 +2,7 @@
 #include "cli.h"
 
 #ifdef ARCHSIM_HAVE_SERVER
-#include "srv.h"
+#include "archsimd.h"
 
 int cli_cmd_serve(int argc, char **argv)
 {

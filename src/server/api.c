@@ -22,51 +22,9 @@
 #define ARCHSIM_BUILD "unknown"
 #endif
 
-
 /* ---------------------------------------------------------------------------------------------
  * Small helpers.
  * ------------------------------------------------------------------------------------------- */
-void srv_reply_obj(srv_reply *r, unsigned status, json_t *obj)
-{
-    char *text = obj ? codec_dumps(obj, 0, 0) : NULL;
-    json_decref(obj);
-    srv_reply_json(r, status, text);
-}
-
-/* Map a store failure to a reply: busy → 503, anything else → 500. */
-void srv_reply_store_error(srv_reply *r, const store_error *err)
-{
-    if (err->code == STORE_EBUSY) {
-        srv_reply_error(r, SRV_E_UNAVAILABLE, NULL, "database busy: %s", err->message);
-        r->retry_after = 1;
-        return;
-    }
-    srv_reply_error(r, SRV_E_INTERNAL, NULL, "database error: %s", err->message);
-}
-
-/* RFC 3339 UTC with milliseconds, or JSON null for 0. */
-json_t *srv_time_json(int64_t ms)
-{
-    if (ms <= 0)
-        return json_null();
-    time_t s = (time_t)(ms / 1000);
-    struct tm tm;
-    gmtime_r(&s, &tm);
-    char buf[96];
-    snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
-             tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, (int)(ms % 1000));
-    return json_string(buf);
-}
-
-/* Parse stored JSON text (NULL → null). Stored text is ours, so a parse failure is a null. */
-json_t *srv_stored_json(const char *text)
-{
-    if (!text)
-        return json_null();
-    json_t *v = json_loads(text, JSON_DECODE_ANY | JSON_ALLOW_NUL, NULL);
-    return v ? v : json_null();
-}
-
 static json_t *str_or_null(const char *s)
 {
     return s ? json_string(s) : json_null();
@@ -81,23 +39,6 @@ static int key_valid(const char *s, size_t len)
         if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f')))
             return 0;
     }
-    return 1;
-}
-
-/* A positive decimal integer of at most 18 digits. */
-int srv_parse_id(const char *s, size_t len, int64_t *out)
-{
-    if (len == 0 || len > 18)
-        return 0;
-    int64_t v = 0;
-    for (size_t i = 0; i < len; ++i) {
-        if (s[i] < '0' || s[i] > '9')
-            return 0;
-        v = v * 10 + (s[i] - '0');
-    }
-    if (v <= 0)
-        return 0;
-    *out = v;
     return 1;
 }
 
@@ -122,153 +63,9 @@ static json_t *job_to_json(const store_job *j)
                      "links", links);
 }
 
-static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const char *key,
-                                   const char *value)
-{
-    srv_query *q = cls;
-    if (q->n == SRV_MAX_QUERY_ARGS) {
-        q->overflow = 1;
-        return MHD_NO;
-    }
-    q->name[q->n] = key;
-    q->value[q->n] = value;
-    q->n++;
-    return MHD_YES;
-}
-
-/* Collect and check: every name must be in allowed (NULL-terminated), none twice, each with a
- * value. Returns 0, or -1 after filling reply. */
-int srv_query_parse(const srv_request *req, const char *const *allowed, srv_query *q,
-                    srv_reply *reply)
-{
-    memset(q, 0, sizeof *q);
-    MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, collect_arg, q);
-    if (q->overflow) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "query", "more than %d query parameters",
-                        SRV_MAX_QUERY_ARGS);
-        return -1;
-    }
-    for (size_t i = 0; i < q->n; ++i) {
-        const char *const *a = allowed;
-        while (*a && strcmp(*a, q->name[i]) != 0)
-            ++a;
-        if (!*a) {
-            char name[64];
-            srv_sanitize(name, sizeof name, q->name[i], strlen(q->name[i]));
-            srv_reply_error(reply, SRV_E_BAD_REQUEST, name, "unknown query parameter '%s'", name);
-            return -1;
-        }
-        if (!q->value[i] || !q->value[i][0]) {
-            srv_reply_error(reply, SRV_E_BAD_REQUEST, q->name[i], "query parameter '%s' is empty",
-                            q->name[i]);
-            return -1;
-        }
-        for (size_t j = 0; j < i; ++j) {
-            if (strcmp(q->name[j], q->name[i]) == 0) {
-                srv_reply_error(reply, SRV_E_BAD_REQUEST, q->name[i],
-                                "query parameter '%s' given twice", q->name[i]);
-                return -1;
-            }
-        }
-    }
-    return 0;
-}
-
-const char *srv_query_get(const srv_query *q, const char *name)
-{
-    for (size_t i = 0; i < q->n; ++i)
-        if (strcmp(q->name[i], name) == 0)
-            return q->value[i];
-    return NULL;
-}
-
-/* limit: 1..SRV_LIST_LIMIT_MAX, default SRV_LIST_LIMIT_DEFAULT. Returns 0 or -1 (reply filled). */
-int srv_query_limit(const srv_query *q, size_t *limit, srv_reply *reply)
-{
-    const char *v = srv_query_get(q, "limit");
-    int64_t n = SRV_LIST_LIMIT_DEFAULT;
-    if (v && (!srv_parse_id(v, strlen(v), &n) || n > SRV_LIST_LIMIT_MAX)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "limit", "limit must be an integer in 1..%d",
-                        SRV_LIST_LIMIT_MAX);
-        return -1;
-    }
-    *limit = (size_t)n;
-    return 0;
-}
-
-/* A finite decimal number, the whole string. */
-static int arg_real(const srv_query *q, const char *name, int *has, double *out, srv_reply *reply)
-{
-    const char *v = srv_query_get(q, name);
-    *has = 0;
-    if (!v)
-        return 0;
-    char *end = NULL;
-    double d = strtod(v, &end);
-    if (end == v || *end != '\0' || !isfinite(d)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, name, "%s must be a finite number", name);
-        return -1;
-    }
-    *has = 1;
-    *out = d;
-    return 0;
-}
-
-/* Content type application/json, parameters allowed (charset). */
-int srv_query_id_page(const srv_query *q, size_t *limit, int64_t *cursor, srv_reply *reply)
-{
-    if (srv_query_limit(q, limit, reply) != 0)
-        return -1;
-    *cursor = 0;
-    const char *cv = srv_query_get(q, "cursor");
-    if (cv && !srv_parse_id(cv, strlen(cv), cursor)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "cursor",
-                        "cursor must be a next_cursor value from a previous page");
-        return -1;
-    }
-    return 0;
-}
-
-void srv_reply_id_page(srv_reply *r, const char *name, json_t *arr, size_t n, size_t limit)
-{
-    json_t *next = json_null();
-    if (n == limit && n > 0) {
-        json_t *last = json_array_get(arr, n - 1);
-        char buf[32];
-        snprintf(buf, sizeof buf, "%lld",
-                 (long long)json_integer_value(json_object_get(last, "id")));
-        json_decref(next);
-        next = json_string(buf);
-    }
-    srv_reply_obj(r, 200, json_pack("{s:o,s:o}", name, arr, "next_cursor", next));
-}
-
-void srv_reply_lookup_error(srv_reply *r, store_status rc, const store_error *err, const char *what,
-                            int64_t id)
-{
-    if (rc == STORE_ENOTFOUND)
-        srv_reply_error(r, SRV_E_NOT_FOUND, "id", "no %s %lld", what, (long long)id);
-    else if (rc == STORE_ECONFLICT)
-        srv_reply_error(r, SRV_E_CONFLICT, "id", "%s", err->message);
-    else
-        srv_reply_store_error(r, err);
-}
-
-int srv_is_json_type(const char *ct)
-{
-    if (!ct)
-        return 0;
-    while (*ct == ' ')
-        ++ct;
-    size_t n = strlen("application/json");
-    return strncasecmp(ct, "application/json", n) == 0 &&
-           (ct[n] == '\0' || ct[n] == ';' || ct[n] == ' ');
-}
-
 /* ---------------------------------------------------------------------------------------------
  * Endpoints.
  * ------------------------------------------------------------------------------------------- */
-const char *const srv_no_args[] = {NULL};
 
 static void api_health(const srv_request *req, srv_reply *reply)
 {
@@ -329,26 +126,6 @@ static void api_metrics(const srv_request *req, srv_reply *reply)
     reply->body = text;
     reply->len = strlen(text);
     reply->content_type = "text/plain; version=0.0.4; charset=utf-8";
-}
-
-int srv_submit_check(const srv_request *req, const char *what, srv_reply *reply)
-{
-    srv_query q;
-    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
-        return -1;
-    const char *ct =
-        MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_TYPE);
-    if (!srv_is_json_type(ct)) {
-        srv_reply_error(reply, SRV_E_MEDIA_TYPE, "Content-Type",
-                        "the %s must be sent as application/json", what);
-        return -1;
-    }
-    if (atomic_load(&req->ctx->stopping)) {
-        srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL, "the daemon is shutting down");
-        reply->retry_after = 5;
-        return -1;
-    }
-    return 0;
 }
 
 static void api_submit(const srv_request *req, srv_reply *reply)
@@ -797,10 +574,10 @@ static void api_result_list(const srv_request *req, srv_reply *reply)
         return;
     store_result_query rq;
     memset(&rq, 0, sizeof rq);
-    if (arg_real(&q, "S", &rq.has_S, &rq.S, reply) ||
-        arg_real(&q, "rho", &rq.has_rho, &rq.rho, reply) ||
-        arg_real(&q, "M", &rq.has_M, &rq.M, reply) ||
-        arg_real(&q, "kappa_c", &rq.has_kappa_c, &rq.kappa_c, reply) ||
+    if (srv_query_real(&q, "S", &rq.has_S, &rq.S, reply) ||
+        srv_query_real(&q, "rho", &rq.has_rho, &rq.rho, reply) ||
+        srv_query_real(&q, "M", &rq.has_M, &rq.M, reply) ||
+        srv_query_real(&q, "kappa_c", &rq.has_kappa_c, &rq.kappa_c, reply) ||
         srv_query_limit(&q, &rq.limit, reply))
         return;
     const char *cv = srv_query_get(&q, "cursor");
@@ -836,24 +613,6 @@ static void api_result_list(const srv_request *req, srv_reply *reply)
 /* ---------------------------------------------------------------------------------------------
  * Routing.
  * ------------------------------------------------------------------------------------------- */
-int srv_method_ok(const srv_request *req, unsigned allowed, srv_reply *reply)
-{
-    unsigned m = 0;
-    if (strcmp(req->method, "GET") == 0 || strcmp(req->method, "HEAD") == 0)
-        m = SRV_M_GET;
-    else if (strcmp(req->method, "POST") == 0)
-        m = SRV_M_POST;
-    if (m & allowed)
-        return 1;
-    char meth[16];
-    srv_sanitize(meth, sizeof meth, req->method, strlen(req->method));
-    srv_reply_error(reply, SRV_E_METHOD, "method", "method %s is not allowed here", meth);
-    reply->allow = allowed == (SRV_M_GET | SRV_M_POST) ? "GET, HEAD, POST"
-                   : allowed == SRV_M_GET               ? "GET, HEAD"
-                                                        : "POST";
-    return 0;
-}
-
 static int has_prefix(const char *s, const char *p, const char **rest)
 {
     size_t n = strlen(p);

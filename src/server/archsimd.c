@@ -1,5 +1,5 @@
 /* archsimd.c — the daemon's entry point; everything else is in srv_main (main.c). */
-#include "srv.h"
+#include "archsimd.h"
 
 int main(int argc, char **argv)
 {

@@ -25,17 +25,6 @@
 #include "codec.h"
 #include "srv.h"
 
-static const unsigned error_status[] = {
-#define SRV_X_STATUS(name, status, slug) status,
-    SRV_ERROR_TABLE(SRV_X_STATUS)
-#undef SRV_X_STATUS
-};
-static const char *const error_slug[] = {
-#define SRV_X_SLUG(name, status, slug) slug,
-    SRV_ERROR_TABLE(SRV_X_SLUG)
-#undef SRV_X_SLUG
-};
-
 struct srv_http {
     struct MHD_Daemon *daemon;
     srv_ctx *ctx;
@@ -46,56 +35,6 @@ typedef struct {
     size_t len, cap;
     int too_large;
 } req_state;
-
-void srv_sanitize(char *dst, size_t cap, const char *src, size_t len)
-{
-    size_t o = 0;
-    for (size_t i = 0; src && i < len && src[i] && o + 1 < cap; ++i) {
-        unsigned char c = (unsigned char)src[i];
-        dst[o++] = (c >= 0x20 && c < 0x7f) ? (char)c : '?';
-    }
-    if (cap)
-        dst[o] = '\0';
-}
-
-void srv_reply_json(srv_reply *r, unsigned status, char *text)
-{
-    if (!text) {
-        srv_reply_error(r, SRV_E_INTERNAL, NULL, "out of memory");
-        return;
-    }
-    free(r->body);
-    r->status = status;
-    r->body = text;
-    r->len = strlen(text);
-    r->content_type = "application/json";
-}
-
-void srv_reply_error(srv_reply *r, srv_error_code code, const char *field, const char *fmt, ...)
-{
-    char raw[512], msg[512], fld[160];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(raw, sizeof raw, fmt, ap);
-    va_end(ap);
-    srv_sanitize(msg, sizeof msg, raw, sizeof raw);
-    if (field)
-        srv_sanitize(fld, sizeof fld, field, strlen(field));
-    json_t *e = json_pack("{s:{s:s,s:s,s:o}}", "error", "code", error_slug[code], "message", msg,
-                          "field", field ? json_string(fld) : json_null());
-    char *text = e ? codec_dumps(e, 0, 0) : NULL;
-    json_decref(e);
-    free(r->body);
-    r->body = NULL;
-    r->len = 0;
-    r->status = error_status[code];
-    r->content_type = "application/json";
-    r->etag_buf[0] = '\0'; /* an error is never a cacheable representation */
-    if (text) {
-        r->body = text;
-        r->len = strlen(text);
-    }
-}
 
 /* Send a reply; frees its body (MHD takes it). */
 static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv_reply *r)

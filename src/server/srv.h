@@ -8,8 +8,11 @@
  *                queue in the database and run them through arch_run (pool.c).
  *   srv_dbpool   a fixed set of store connections lent to the HTTP threads (dbpool.c).
  *   srv_metrics  counters for GET /metrics (metrics.c).
- *   srv_http     libmicrohttpd glue: per-request state, body cap, auth, routing, replies
- *                (http.c); the endpoint handlers are in api.c.
+ *   srv_http     libmicrohttpd glue: per-request state, body cap, auth, sending replies
+ *                (http.c); routing and the endpoint handlers are in api.c and studies.c.
+ *   srv_reply    the reply type, the error table and reply helpers (reply.c, srv_reply.h) and
+ *                the request-reading helpers (query.c, below): leaves that the endpoint files
+ *                and http.c call, never the other way round.
  *
  * Threads and locks (the lock order — no lock is ever held while taking another):
  *   - srv_pool.mu   guards the pool's slots and its stop flag; leaf lock. Never held while
@@ -21,8 +24,7 @@
  *   one borrowed from srv_dbpool for the length of one request).
  *   Simulations run only on worker threads, never on libmicrohttpd's threads.
  *
- * Errors: HTTP failures are one table (SRV_ERROR_TABLE) mapping a stable code to a status; the
- * reply body is always {"error": {"code", "message", "field"}} and matches openapi.yaml.
+ * Errors: see srv_reply.h.
  */
 #ifndef SRV_H
 #define SRV_H
@@ -35,6 +37,8 @@
 #include <jansson.h>
 
 #include "arch.h"
+#include "archsimd.h"
+#include "srv_reply.h"
 #include "store.h"
 
 /* ---------------------------------------------------------------------------------------------
@@ -60,9 +64,6 @@ void srv_config_init(srv_config *cfg);
 /* Parse flags (argv[0] is the program name). Returns 0 and fills cfg, 1 after printing help,
  * or -1 after writing a message to stderr. cfg points into argv (borrowed). */
 int srv_config_parse(srv_config *cfg, int argc, char **argv);
-
-/* The whole daemon: returns the process exit status (0 after a clean signal shutdown). */
-int srv_main(int argc, char **argv);
 
 /* ---------------------------------------------------------------------------------------------
  * Metrics. Thread-safe (mu).
@@ -144,26 +145,6 @@ size_t srv_pool_size(const srv_pool *pool);
 /* ---------------------------------------------------------------------------------------------
  * HTTP.
  * ------------------------------------------------------------------------------------------- */
-#define SRV_ERROR_TABLE(X)                                                                         \
-    X(SRV_E_BAD_REQUEST, 400, "bad_request")                                                       \
-    X(SRV_E_UNAUTHORIZED, 401, "unauthorized")                                                     \
-    X(SRV_E_NOT_FOUND, 404, "not_found")                                                           \
-    X(SRV_E_METHOD, 405, "method_not_allowed")                                                     \
-    X(SRV_E_NOT_ACCEPTABLE, 406, "not_acceptable")                                                 \
-    X(SRV_E_CONFLICT, 409, "conflict")                                                             \
-    X(SRV_E_TOO_LARGE, 413, "payload_too_large")                                                   \
-    X(SRV_E_MEDIA_TYPE, 415, "unsupported_media_type")                                             \
-    X(SRV_E_INTERNAL, 500, "internal")                                                             \
-    X(SRV_E_QUEUE_FULL, 503, "queue_full")                                                         \
-    X(SRV_E_UNAVAILABLE, 503, "unavailable")
-
-typedef enum {
-#define SRV_X_ENUM(name, status, slug) name,
-    SRV_ERROR_TABLE(SRV_X_ENUM)
-#undef SRV_X_ENUM
-        SRV_E_COUNT
-} srv_error_code;
-
 /* Shared state of a running daemon, read-only after start except through the locked members. */
 typedef struct {
     const srv_config *cfg;
@@ -172,17 +153,6 @@ typedef struct {
     srv_metrics *metrics;
     atomic_int stopping;
 } srv_ctx;
-
-/* What a handler answers. body is malloc'ed (or NULL) and owned by the reply. */
-typedef struct {
-    unsigned status;
-    char *body;
-    size_t len;
-    const char *content_type; /* static string */
-    const char *allow;        /* 405: static list of methods */
-    char etag_buf[72];        /* ETag header value, "" = none */
-    int retry_after;          /* seconds, 0 = no header */
-} srv_reply;
 
 /* One request as the handlers see it. */
 typedef struct {
@@ -193,13 +163,6 @@ typedef struct {
     const char *body;
     size_t body_len;
 } srv_request;
-
-/* Fill reply with the error shape. field may be NULL (null in JSON); fmt is printf-like. Any
- * text copied from the request is made printable ASCII first. */
-void srv_reply_error(srv_reply *r, srv_error_code code, const char *field, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-/* Take a malloc'ed JSON text as the body (NULL → 500 out of memory). */
-void srv_reply_json(srv_reply *r, unsigned status, char *text);
 
 /* Route and answer one complete request (api.c). Never fails: errors are replies. */
 void srv_api_dispatch(const srv_request *req, srv_reply *reply);
@@ -224,6 +187,9 @@ extern const char *const srv_no_args[]; /* an endpoint that takes no query param
 int srv_query_parse(const srv_request *req, const char *const *allowed, srv_query *q,
                     srv_reply *reply);
 const char *srv_query_get(const srv_query *q, const char *name); /* NULL if absent */
+/* Parameter name as a finite decimal number: 0 with *has = 0 when absent, 0 with *has = 1 and
+ * *out, or -1 after filling reply. */
+int srv_query_real(const srv_query *q, const char *name, int *has, double *out, srv_reply *reply);
 /* limit: 1..SRV_LIST_LIMIT_MAX, default SRV_LIST_LIMIT_DEFAULT. */
 int srv_query_limit(const srv_query *q, size_t *limit, srv_reply *reply);
 /* 405 with Allow unless the method is one of allowed (SRV_M_* bits; HEAD counts as GET).
@@ -232,13 +198,6 @@ enum { SRV_M_GET = 1, SRV_M_POST = 2 };
 int srv_method_ok(const srv_request *req, unsigned allowed, srv_reply *reply);
 /* limit and cursor (a next_cursor of an earlier page of an id-ordered list; 0 = the start). */
 int srv_query_id_page(const srv_query *q, size_t *limit, int64_t *cursor, srv_reply *reply);
-/* 200 {name: arr, next_cursor}: arr (taken) holds n objects with an "id"; next_cursor is the
- * last id when the page is full (n == limit), else null. */
-void srv_reply_id_page(srv_reply *r, const char *name, json_t *arr, size_t n, size_t limit);
-/* A failed lookup of WHAT id: STORE_ENOTFOUND → 404 "no WHAT ID" (field id), STORE_ECONFLICT →
- * 409 with the store's message, anything else as srv_reply_store_error. */
-void srv_reply_lookup_error(srv_reply *r, store_status rc, const store_error *err, const char *what,
-                            int64_t id);
 /* A positive decimal integer of at most 18 digits: 1 and *out, else 0. */
 int srv_parse_id(const char *s, size_t len, int64_t *out);
 /* What every POST of a body checks first: no query parameters, Content-Type application/json
@@ -246,14 +205,6 @@ int srv_parse_id(const char *s, size_t len, int64_t *out);
 int srv_submit_check(const srv_request *req, const char *what, srv_reply *reply);
 /* Content type application/json, parameters allowed (charset). */
 int srv_is_json_type(const char *ct);
-/* The object as the body (taken; NULL → 500 out of memory). */
-void srv_reply_obj(srv_reply *r, unsigned status, json_t *obj);
-/* A store failure: busy → 503 with Retry-After, anything else → 500. */
-void srv_reply_store_error(srv_reply *r, const store_error *err);
-/* Stored JSON text parsed (NULL or unparsable → null). New reference. */
-json_t *srv_stored_json(const char *text);
-/* RFC 3339 UTC with milliseconds, or JSON null for 0. New reference. */
-json_t *srv_time_json(int64_t ms);
 
 /* The study endpoints (studies.c): POST and GET /v1/studies (path "/v1/studies"), and
  * /v1/studies/{id}, /v1/studies/{id}:cancel, /v1/studies/{id}/{accuracy.csv, orders.csv,
@@ -290,8 +241,5 @@ srv_plot_status srv_plot_render(const store_result *row, const char *name, char 
 arch_status srv_result_decode(const store_result *row, arch_scene *sc, arch_result *res);
 /* The plot names, comma-separated, for messages. */
 const char *srv_plot_names(void);
-
-/* Copy src into dst (cap bytes) replacing anything outside printable ASCII by '?'. */
-void srv_sanitize(char *dst, size_t cap, const char *src, size_t len);
 
 #endif /* SRV_H */
