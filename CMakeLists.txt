@@ -50,6 +50,7 @@ if(ARCHSIM_BUILD_SERVER)
   add_subdirectory(src/server)
 endif()
 add_subdirectory(src/cli)
+include(cmake/install.cmake)
 
 if(ARCHSIM_BUILD_TESTS)
   enable_testing()
