@@ -33,13 +33,18 @@ target_compile_options(archsim_warnings INTERFACE
   -Wno-unused-parameter
   $<$<BOOL:${ARCHSIM_WERROR}>:-Werror>)
 
-set(ARCHSIM_GIT_DESCRIBE "unknown")
-find_package(Git QUIET)
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty
-                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                  OUTPUT_VARIABLE ARCHSIM_GIT_DESCRIBE
-                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+# -DARCHSIM_GIT_DESCRIBE=NAME names the build where the sources have no .git (docker/Dockerfile).
+if(NOT ARCHSIM_GIT_DESCRIBE)
+  find_package(Git QUIET)
+  if(GIT_FOUND)
+    execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty
+                    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                    OUTPUT_VARIABLE ARCHSIM_GIT_DESCRIBE
+                    OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  endif()
+  if(NOT ARCHSIM_GIT_DESCRIBE)
+    set(ARCHSIM_GIT_DESCRIBE "unknown")
+  endif()
 endif()
 
 add_subdirectory(src/engine)
