@@ -12,6 +12,7 @@
 #include <stdlib.h>
 
 #include "arch_int.h"
+#include "bench_model.h"
 
 void openblas_set_num_threads(int);
 
@@ -55,13 +56,11 @@ int main(int argc, char **argv)
         return 1;
     }
     arch_cost cost = {0};
+    arch_model mo;
+    if (bench_model_init(&mo, &sc, &cost))
+        return 1;
     arch_error err;
     arch_error_clear(&err);
-    arch_model mo;
-    if (arch_model_init(&mo, &sc, &cost, &err) != ARCH_OK) {
-        fprintf(stderr, "model: %s\n", err.message);
-        return 1;
-    }
     double *z = malloc(mo.nz * sizeof(double)), *f = malloc(mo.nz * sizeof(double));
     double *J = malloc(mo.nz * mo.nz * sizeof(double));
     const double t0 = arch_wall_clock();

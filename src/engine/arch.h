@@ -32,7 +32,7 @@ extern "C" {
 /* Bumped by hand whenever a change to the engine would change any result (cache invalidation).
  * 2: CVODE's first step scaled by run.output_dt instead of run.t_end (results move within the
  *    integration tolerance; docs/engine.md). */
-#define ARCH_MODEL_VERSION 2
+#define ARCH_MODEL_VERSION 3
 
 /* ---------------------------------------------------------------------------------------------
  * Errors: one table generates the enum and arch_strerror().

@@ -20,6 +20,17 @@ void arch_stokeslet(const double r[3], double eps, double S[9]);
  * half-length h, at field point x; velocity = D f for a uniform force per length f. Row-major. */
 void arch_segment_integral(const double xc[3], double theta, double h, double eps,
                            const double x[3], double D[9]);
+/* The same for the segment (centre (xc, yc, 0), tangent (c, s) = (cos, sin) theta, half-length
+ * h) at n field points in the beat plane (x[k], y[k], 0), in-plane block only, SUBTRACTED from
+ * two interleaved columns: colx[2k] -= D_00, colx[2k+1] -= D_10, coly[2k] -= D_01,
+ * coly[2k+1] -= D_11. Equal to arch_segment_integral up to rounding. */
+void arch_segment_plane_sub(double xc, double yc, double c, double s, double h, double eps,
+                            const double *x, const double *y, size_t n, double *colx,
+                            double *coly);
+/* The same at n field points xyz (interleaved x, y, z), the force in the plane: colx[3k + i] =
+ * D_i0, coly[3k + i] = D_i1 (i = 0, 1, 2), written. */
+void arch_segment_cols(double xc, double yc, double c, double s, double h, double eps,
+                       const double *xyz, size_t n, double *colx, double *coly);
 
 /* ---- head.c: cube-sphere points and NEAREST (model.md 2.2, 3.3) --------------------------- */
 typedef struct {
@@ -38,6 +49,10 @@ typedef struct {
     size_t *col;     /* [nf] unknown block of force point n */
     double *zsign;   /* [nf] +1, or -1 for an image point */
     double *xu;      /* [3 nu_f] the force points carrying unknowns (collocation points) */
+    /* The quadrature points ordered by unknown block (stable), for arch_nearest_plane; set by
+     * arch_head_geom_plane after any mirror reduction. */
+    double *px, *py, *pz, *psz; /* [nq] Y_x, Y_y, -Y_z and zsign of the point's force point */
+    size_t *pofs;               /* [nu_f + 1] block b holds sorted points pofs[b] .. pofs[b+1]-1 */
 } arch_head_geom;
 
 /* 6 n^2 unit-sphere points, interleaved, in the NEAREST reference order. */
@@ -54,6 +69,12 @@ arch_status arch_head_geom_mirror(arch_head_geom *g, arch_error *err);
  * at each field point xcol[a]), columns 3 nu_f (strength components of each unknown block). */
 void arch_nearest_operator(const arch_head_geom *g, double eps, const double *xcol, size_t ncol,
                            int rows_per_point, double *A, size_t lda);
+/* Order the quadrature points by unknown block (call after arch_head_geom_mirror, if any). */
+arch_status arch_head_geom_plane(arch_head_geom *g);
+/* arch_nearest_operator with rows_per_point = 2 at n field points in the beat plane
+ * (x[a], y[a], 0), bit for bit, loops ordered for the vectoriser; acc: 5 n scratch. */
+void arch_nearest_plane(const arch_head_geom *g, double eps, const double *x, const double *y,
+                        size_t n, double *A, size_t lda, double *acc);
 /* Exact resistance of an ellipsoid with semi-axes a (mu = 1) from the ellipsoid integrals
  * (model.md 6.3): Rt[i] translation along e_i, Rr[i] rotation about e_i. */
 void arch_ellipsoid_resistance(const double a[3], double Rt[3], double Rr[3]);
@@ -84,7 +105,7 @@ typedef struct {
     double min_dist_head;        /* min distance from a flagellum midpoint (s > delta) to the head */
     double last_force_imbalance; /* the same at the last RHS */
     double last_moment_imbalance;
-    double anorm;                /* 1-norm of the reduced system at the last factorisation */
+    double anorm;                /* 1-norm of the reduced system (set by arch_model_rcond) */
     int contact;                 /* 1 if repulsion acted at the last RHS */
     long rep_pairs;              /* repulsion pair distances evaluated (cost of the effect) */
     int last_fail;               /* reason of the last recoverable RHS failure (ARCH_ESINGULAR,
@@ -112,18 +133,20 @@ typedef struct {
     double *wI;            /* [(Q-1) x P] I_j = sum_p wI[(j-2) + p] m_p (column-major) */
     /* head constants (body frame) */
     arch_head_geom head;
-    double *H;             /* [nh x nh] LU of S_hh */
+    double *H;             /* [nh x nh] S_hh^{-1} (the LU while build_head runs) */
     int *Hpiv;
     double *GK;            /* [nh x 3] S_hh^{-1} K_h */
     double *crow;          /* [3 x nh] rows C_x, C_y, L_h (force and moment of the strengths) */
     double CG[9];          /* [3 x 3] crow GK, column-major */
     /* workspaces, allocated once */
     double *jx, *jy, *mx, *my, *alpha;
+    double *ca, *sa;       /* [Q] cos, sin alpha_k */
+    double *hacc;          /* [5 Q] arch_nearest_plane scratch */
     double *xmid3;         /* [3 Q] midpoints as 3-vectors */
-    double *Dhf;           /* [nh x 2Q], becomes W = S_hh^{-1} D_hf */
+    double *Dhf;           /* [nh x 2Q] D_hf */
     double *Sfh;           /* [2Q x nh] */
     double *SG;            /* [2Q x 3] Sfh GK */
-    double *CW;            /* [3 x 2Q] crow W */
+    double *SH;            /* [(3 + 2Q) x nh] rows -crow S_hh^{-1} (constant), S_fh S_hh^{-1} */
     double *A;             /* [n x n] reduced system, then its LU */
     int *piv;
     double *u;             /* [n] solution / right-hand side */

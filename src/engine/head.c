@@ -57,6 +57,11 @@ void arch_head_geom_fini(arch_head_geom *g)
     free(g->col);
     free(g->zsign);
     free(g->xu);
+    free(g->px);
+    free(g->py);
+    free(g->pz);
+    free(g->psz);
+    free(g->pofs);
     memset(g, 0, sizeof *g);
 }
 
@@ -263,6 +268,73 @@ void arch_nearest_operator(const arch_head_geom *g, double eps, const double *xc
                 Ai[lda] += S[3 * i + 1];
                 Ai[2 * lda] += sz * S[3 * i + 2];
             }
+        }
+    }
+}
+
+arch_status arch_head_geom_plane(arch_head_geom *g)
+{
+    const size_t nq = g->nq, nb = g->nu_f;
+    free(g->px), free(g->py), free(g->pz), free(g->psz), free(g->pofs);
+    g->px = malloc(nq * sizeof(double));
+    g->py = malloc(nq * sizeof(double));
+    g->pz = malloc(nq * sizeof(double));
+    g->psz = malloc(nq * sizeof(double));
+    g->pofs = calloc(nb + 1, sizeof(size_t));
+    if (!g->px || !g->py || !g->pz || !g->psz || !g->pofs)
+        return ARCH_ENOMEM;
+    for (size_t q = 0; q < nq; ++q)
+        g->pofs[g->col[g->nu[q]] + 1]++;
+    for (size_t b = 0; b < nb; ++b)
+        g->pofs[b + 1] += g->pofs[b];
+    for (size_t b = 0, k = 0; b < nb; ++b) {
+        for (size_t q = 0; q < nq; ++q) {
+            if (g->col[g->nu[q]] != b)
+                continue;
+            g->px[k] = g->yq[3 * q];
+            g->py[k] = g->yq[3 * q + 1];
+            g->pz[k] = 0.0 - g->yq[3 * q + 2];
+            g->psz[k] = g->zsign[g->nu[q]];
+            ++k;
+        }
+    }
+    return ARCH_OK;
+}
+
+/* The sums run over each block's points in increasing q, as in arch_nearest_operator, with the
+ * same operations (r_z = 0 - Y_z, S_i2 = r_i r_z inv, then times zsign), so the entries are
+ * identical; the inner loop runs over the field points, which the vectoriser can take. */
+void arch_nearest_plane(const arch_head_geom *g, double eps, const double *restrict x,
+                        const double *restrict y, size_t n, double *A, size_t lda, double *acc)
+{
+    const double e2 = eps * eps, k8 = 0.039788735772973833942; /* 1/(8 pi) */
+    double *restrict a00 = acc, *restrict a01 = acc + n, *restrict a02 = acc + 2 * n;
+    double *restrict a11 = acc + 3 * n, *restrict a12 = acc + 4 * n;
+    for (size_t b = 0; b < g->nu_f; ++b) {
+        memset(acc, 0, 5 * n * sizeof(double));
+        for (size_t k = g->pofs[b]; k < g->pofs[b + 1]; ++k) {
+            const double Yx = g->px[k], Yy = g->py[k], rz = g->pz[k], sz = g->psz[k];
+            const double rzz = rz * rz;
+            for (size_t a = 0; a < n; ++a) {
+                const double dx = x[a] - Yx, dy = y[a] - Yy;
+                const double r2 = dx * dx + dy * dy + rzz, d = r2 + e2;
+                const double inv = k8 / (d * sqrt(d));
+                const double diag = (r2 + 2.0 * e2) * inv;
+                a00[a] += dx * dx * inv + diag;
+                a01[a] += dx * dy * inv;
+                a02[a] += sz * (dx * rz * inv);
+                a11[a] += dy * dy * inv + diag;
+                a12[a] += sz * (dy * rz * inv);
+            }
+        }
+        double *c0 = A + 3 * b * lda, *c1 = c0 + lda, *c2 = c1 + lda;
+        for (size_t a = 0; a < n; ++a) {
+            c0[2 * a] = a00[a];
+            c0[2 * a + 1] = a01[a];
+            c1[2 * a] = a01[a];
+            c1[2 * a + 1] = a11[a];
+            c2[2 * a] = a02[a];
+            c2[2 * a + 1] = a12[a];
         }
     }
 }

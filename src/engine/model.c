@@ -7,6 +7,9 @@
  * counts and the levers are constant: S_hh is built and LU-factorised once in arch_model_init.
  * At every RHS the head strengths are eliminated by a Schur complement (model.md 7.3 item 3),
  *     g = GK [U, thetadot_1] - W f,   GK = S_hh^{-1} K_h (constant),  W = S_hh^{-1} D_hf,
+ * with S_hh^{-1} formed once, so that the coupling is two matrix products per RHS:
+ * [-C; S_fh] S_hh^{-1} (C = the force and moment rows, constant) and that times D_hf, whose rows
+ * are the reduced system's rows R2, R3, R4 in order,
  * leaving a dense (3Q + 2)-square system in u = [U_x, U_y, thetadot_1..Q, f_1x, f_1y, ...]:
  *     rows 0..Q-2   (R1) moment balance about joints 2..Q, divided by S^4,
  *     rows Q-1, Q   (R2) total force,  row Q+1 (R3) total z-moment about X0,
@@ -59,8 +62,8 @@ void arch_model_fini(arch_model *mo)
     arch_head_geom_fini(&mo->head);
     double *bufs[] = {mo->E,   mo->wI,  mo->H,    mo->GK,   mo->crow, mo->jx,    mo->jy,
                       mo->mx,  mo->my,  mo->alpha, mo->xmid3, mo->Dhf, mo->Sfh,  mo->SG,
-                      mo->CW,  mo->A,   mo->u,    mo->frep, mo->brep, mo->brep2, mo->Bj,
-                      mo->gvec, mo->zfact, mo->work};
+                      mo->SH,  mo->A,   mo->u,    mo->frep, mo->brep, mo->brep2, mo->Bj,
+                      mo->gvec, mo->zfact, mo->work, mo->ca, mo->sa, mo->hacc};
     for (size_t i = 0; i < sizeof bufs / sizeof bufs[0]; ++i)
         free(bufs[i]);
     free(mo->Hpiv);
@@ -125,6 +128,9 @@ static arch_status build_head(arch_model *mo, const arch_scene *sc, arch_error *
         COL(mo->crow, 3, 2, 3 * b + 0) -= mo->head.lever[2 * p + 1];
         COL(mo->crow, 3, 2, 3 * b + 1) += mo->head.lever[2 * p];
     }
+    rc = arch_head_geom_plane(&mo->head);
+    if (rc != ARCH_OK)
+        return rc;
     rc = arch_lu_factor(mo->H, nh, nh, mo->Hpiv, err);
     if (rc != ARCH_OK) {
         if (err)
@@ -133,6 +139,21 @@ static arch_status build_head(arch_model *mo, const arch_scene *sc, arch_error *
     }
     arch_lu_apply(mo->H, nh, nh, mo->Hpiv, mo->GK, 3, nh);
     arch_gemm(0, 0, 3, 3, nh, 1.0, mo->crow, 3, mo->GK, nh, 0.0, mo->CG, 3);
+    /* S_hh^{-1} explicitly (its LU applied to the identity), in place of the LU. */
+    double *Hinv = zalloc(nh * nh, &ok);
+    const size_t ls = 3 + 2 * mo->Q;
+    mo->SH = zalloc(ls * nh, &ok);
+    if (!ok) {
+        free(Hinv);
+        return ARCH_ENOMEM;
+    }
+    for (size_t i = 0; i < nh; ++i)
+        COL(Hinv, nh, i, i) = 1.0;
+    arch_lu_apply(mo->H, nh, nh, mo->Hpiv, Hinv, nh, nh);
+    free(mo->H);
+    mo->H = Hinv;
+    /* the constant rows of SH: -C S_hh^{-1} */
+    arch_gemm(0, 0, 3, nh, nh, -1.0, mo->crow, 3, mo->H, nh, 0.0, mo->SH, ls);
     return ARCH_OK;
 }
 
@@ -184,6 +205,8 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
     mo->mx = zalloc(Q, &ok);
     mo->my = zalloc(Q, &ok);
     mo->alpha = zalloc(Q, &ok);
+    mo->ca = zalloc(Q, &ok);
+    mo->sa = zalloc(Q, &ok);
     mo->xmid3 = zalloc(3 * Q, &ok);
     mo->A = zalloc(n * n, &ok);
     mo->u = zalloc(n, &ok);
@@ -239,8 +262,8 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
         mo->Dhf = zalloc(nh * 2 * Q, &ok);
         mo->Sfh = zalloc(2 * Q * nh, &ok);
         mo->SG = zalloc(2 * Q * 3, &ok);
-        mo->CW = zalloc(3 * 2 * Q, &ok);
         mo->gvec = zalloc(nh, &ok);
+        mo->hacc = zalloc(5 * Q, &ok);
         if (!ok)
             goto nomem;
     }
@@ -263,6 +286,8 @@ static void geometry(arch_model *mo, const double *z)
     for (size_t k = 0; k < Q; ++k) {
         const double a = z[2 + k] - th1, c = cos(a), s = sin(a);
         mo->alpha[k] = a;
+        mo->ca[k] = c;
+        mo->sa[k] = s;
         mo->mx[k] = mo->jx[k] + 0.5 * ds * c;
         mo->my[k] = mo->jy[k] + 0.5 * ds * s;
         mo->jx[k + 1] = mo->jx[k] + ds * c;
@@ -493,8 +518,8 @@ static void assemble(arch_model *mo)
         COL(A, n, ry, cU + 1) = 1.0;
         for (size_t i = 0; i <= k; ++i) {
             const double w = i < k ? ds : h;
-            COL(A, n, rx, cT + i) = -w * sin(mo->alpha[i]);
-            COL(A, n, ry, cT + i) = w * cos(mo->alpha[i]);
+            COL(A, n, rx, cT + i) = -w * mo->sa[i];
+            COL(A, n, ry, cT + i) = w * mo->ca[i];
         }
     }
     const double t_kin = now_seconds();
@@ -508,18 +533,9 @@ static void assemble(arch_model *mo)
         return;
     }
     /* (R4) minus the flagellum's own flow: analytic segment integrals at the midpoints. */
-    for (size_t l = 0; l < Q; ++l) {
-        const double xc[3] = {mo->mx[l], mo->my[l], 0.0};
-        for (size_t k = 0; k < Q; ++k) {
-            double D[9];
-            arch_segment_integral(xc, mo->alpha[l], h, mo->eps_f, mo->xmid3 + 3 * k, D);
-            const size_t rx = r4 + 2 * k;
-            COL(A, n, rx, cF + 2 * l) -= D[0];
-            COL(A, n, rx, cF + 2 * l + 1) -= D[1];
-            COL(A, n, rx + 1, cF + 2 * l) -= D[3];
-            COL(A, n, rx + 1, cF + 2 * l + 1) -= D[4];
-        }
-    }
+    for (size_t l = 0; l < Q; ++l)
+        arch_segment_plane_sub(mo->mx[l], mo->my[l], mo->ca[l], mo->sa[l], h, mo->eps_f, mo->mx,
+                               mo->my, Q, &COL(A, n, r4, cF + 2 * l), &COL(A, n, r4, cF + 2 * l + 1));
     const double t_ff = now_seconds();
     if (mo->cost)
         mo->cost->wall_flagellum_hydro += t_ff - t_kin;
@@ -528,39 +544,30 @@ static void assemble(arch_model *mo)
         return;
     }
 
-    /* Head: D_hf (flagellum segments seen at the head collocation points), W = S_hh^{-1} D_hf. */
+    /* Head: D_hf (flagellum segments seen at the head collocation points). */
     const size_t nu = mo->head.nu_f;
-    for (size_t l = 0; l < Q; ++l) {
-        const double xc[3] = {mo->mx[l], mo->my[l], 0.0};
-        for (size_t a = 0; a < nu; ++a) {
-            double D[9];
-            arch_segment_integral(xc, mo->alpha[l], h, mo->eps_f, mo->head.xu + 3 * a, D);
-            for (int i = 0; i < 3; ++i) {
-                COL(mo->Dhf, nh, 3 * a + (size_t)i, 2 * l) = D[3 * i];
-                COL(mo->Dhf, nh, 3 * a + (size_t)i, 2 * l + 1) = D[3 * i + 1];
-            }
-        }
-    }
-    arch_lu_apply(mo->H, nh, nh, mo->Hpiv, mo->Dhf, 2 * Q, nh); /* Dhf := W */
-    /* S_fh: head strengths seen at the midpoints (in-plane rows). */
-    arch_nearest_operator(&mo->head, mo->eps_h, mo->xmid3, Q, 2, mo->Sfh, 2 * Q);
+    for (size_t l = 0; l < Q; ++l)
+        arch_segment_cols(mo->mx[l], mo->my[l], mo->ca[l], mo->sa[l], h, mo->eps_f, mo->head.xu, nu,
+                          &COL(mo->Dhf, nh, 0, 2 * l), &COL(mo->Dhf, nh, 0, 2 * l + 1));
+    /* S_fh: head strengths seen at the midpoints (in-plane rows); SH = [-C; S_fh] S_hh^{-1}. */
+    arch_nearest_plane(&mo->head, mo->eps_h, mo->mx, mo->my, Q, mo->Sfh, 2 * Q, mo->hacc);
     arch_gemm(0, 0, 2 * Q, 3, nh, 1.0, mo->Sfh, 2 * Q, mo->GK, nh, 0.0, mo->SG, 2 * Q);
-    arch_gemm(0, 0, 3, 2 * Q, nh, 1.0, mo->crow, 3, mo->Dhf, nh, 0.0, mo->CW, 3);
-    /* (R4): - S_fh g = - SG [U, thetadot_1] + (S_fh W) f. */
-    arch_gemm(0, 0, 2 * Q, 2 * Q, nh, 1.0, mo->Sfh, 2 * Q, mo->Dhf, nh, 1.0, &COL(A, n, r4, cF), n);
+    const size_t ls = 3 + 2 * Q;
+    arch_gemm(0, 0, 2 * Q, nh, nh, 1.0, mo->Sfh, 2 * Q, mo->H, nh, 0.0, mo->SH + 3, ls);
+    /* (R2), (R3): + C g = ... - (C W) f; (R4): - S_fh g = ... + (S_fh W) f: rows r2.. of A. */
+    arch_gemm(0, 0, ls, 2 * Q, nh, 1.0, mo->SH, ls, mo->Dhf, nh, 1.0, &COL(A, n, r2, cF), n);
+    /* (R4): - SG [U, thetadot_1]. */
     for (size_t r = 0; r < 2 * Q; ++r) {
         COL(A, n, r4 + r, cU) -= COL(mo->SG, 2 * Q, r, 0);
         COL(A, n, r4 + r, cU + 1) -= COL(mo->SG, 2 * Q, r, 1);
         COL(A, n, r4 + r, cT) -= COL(mo->SG, 2 * Q, r, 2);
     }
-    /* (R2), (R3): + crow g = + CG [U, thetadot_1] - (crow W) f. */
+    /* (R2), (R3): + crow g = + CG [U, thetadot_1] - ... */
     for (size_t i = 0; i < 3; ++i) {
         const size_t r = i < 2 ? r2 + i : r3;
         COL(A, n, r, cU) += COL(mo->CG, 3, i, 0);
         COL(A, n, r, cU + 1) += COL(mo->CG, 3, i, 1);
         COL(A, n, r, cT) += COL(mo->CG, 3, i, 2);
-        for (size_t c = 0; c < 2 * Q; ++c)
-            COL(A, n, r, cF + c) -= COL(mo->CW, 3, i, c);
     }
     if (mo->cost)
         mo->cost->wall_head_hydro += now_seconds() - t_ff;
@@ -575,7 +582,6 @@ static int factor_at(arch_model *mo, const double *z)
     const double t0 = now_seconds();
     geometry(mo, z);
     assemble(mo);
-    const double anorm = arch_norm1(mo->A, mo->n, mo->n, mo->n);
     const double t1 = now_seconds();
     arch_error tmp;
     arch_error_clear(&tmp);
@@ -593,17 +599,27 @@ static int factor_at(arch_model *mo, const double *z)
         }
         return 1;
     }
-    mo->diag.anorm = anorm;
     memcpy(mo->zfact, z, mo->nz * sizeof(double));
     mo->fact_valid = 1;
     return 0;
 }
 
+/* The 1-norm of A is needed only here, so it is not computed at every factorisation: the
+ * system at the factorised state is assembled again, measured and factorised again (the same
+ * operations on the same state, so the same LU). */
 double arch_model_rcond(arch_model *mo)
 {
     if (!mo->fact_valid)
         return NAN;
-    return arch_lu_rcond(mo->A, mo->n, mo->n, mo->diag.anorm, mo->work, mo->iwork);
+    geometry(mo, mo->zfact);
+    assemble(mo);
+    const double anorm = arch_norm1(mo->A, mo->n, mo->n, mo->n);
+    mo->diag.anorm = anorm;
+    if (arch_lu_factor(mo->A, mo->n, mo->n, mo->piv, NULL) != ARCH_OK) {
+        mo->fact_valid = 0;
+        return 0.0;
+    }
+    return arch_lu_rcond(mo->A, mo->n, mo->n, anorm, mo->work, mo->iwork);
 }
 
 /* b (rows R1) into u: (-E_j kappa_j + M I_j)/S^4 + repulsion moments. */
@@ -644,12 +660,12 @@ static void balance_diag(arch_model *mo)
         Fy += Fhy;
         Mz += mo->head_R[2] * mo->u[2] - mo->head_a1 * Fhy;
     } else if (mo->has_head) {
-        /* g = GK [U, thetadot_1] - W f */
+        /* C g = CG [U, thetadot_1] - C S_hh^{-1} D_hf f, the last through SH's first rows. */
         const double u3[3] = {mo->u[0], mo->u[1], mo->u[2]};
-        arch_gemm(0, 0, nh, 1, 3, 1.0, mo->GK, nh, u3, 3, 0.0, mo->gvec, nh);
-        arch_gemm(0, 0, nh, 1, 2 * Q, -1.0, mo->Dhf, nh, f, 2 * Q, 1.0, mo->gvec, nh);
+        arch_gemm(0, 0, nh, 1, 2 * Q, 1.0, mo->Dhf, nh, f, 2 * Q, 0.0, mo->gvec, nh);
         double hc[3];
-        arch_gemm(0, 0, 3, 1, nh, 1.0, mo->crow, 3, mo->gvec, nh, 0.0, hc, 3);
+        arch_gemm(0, 0, 3, 1, 3, 1.0, mo->CG, 3, u3, 3, 0.0, hc, 3);
+        arch_gemm(0, 0, 3, 1, nh, 1.0, mo->SH, 3 + 2 * Q, mo->gvec, nh, 1.0, hc, 3);
         Fx += hc[0];
         Fy += hc[1];
         Mz += hc[2];

@@ -23,6 +23,7 @@
 
 #include "arch.h"
 #include "arch_int.h"
+#include "lsolver.h"
 
 struct arch_sim {
     arch_scene scene;
@@ -232,7 +233,7 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
         arch_sim_destroy(sim);
         return set_err(err, ARCH_ENOMEM, 0, "cannot allocate the CVODE workspaces");
     }
-    sim->LS = SUNLinSol_Dense(sim->y, sim->J, sim->ctx);
+    sim->LS = arch_lsolver_create(sim->ctx, nz, 2 + Q);
     rc = arch_model_initial_state(&sim->model, &sim->scene, N_VGetArrayPointer(sim->y), err);
     if (rc != ARCH_OK || !sim->LS) {
         arch_sim_destroy(sim);

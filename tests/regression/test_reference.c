@@ -27,7 +27,7 @@ static const double ref_m[19] = {
 
 int main(void)
 {
-    CHECK_INT_EQ(ARCH_MODEL_VERSION, 2);
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, 3);
     arch_scene sc;
     arch_scene_init(&sc);
     sc.numerics.Q = 20;

@@ -1,7 +1,9 @@
 /*
  * test_kernels.c — regularised stokeslet and analytic segment integrals against the reference
  * matrices of model.md 3.1/3.2, the closed form at a segment's own midpoint, and composite
- * Gauss-Legendre quadrature of the point kernel.
+ * Gauss-Legendre quadrature of the point kernel; the assembly's column forms
+ * (arch_segment_plane_sub, arch_segment_cols) against arch_segment_integral to 1e-13 of the
+ * largest entry at field points near, on and far from the segment, on both sides of it.
  */
 #include "arch_int.h"
 #include "check.h"
@@ -129,6 +131,45 @@ int main(void)
         arch_segment_integral(origin, 0.0, h, 1e-3, xr, D);
         segment_by_quadrature(origin, 0.0, h, 1e-3, xr, 200, Dq);
         CHECK_REL(D[0], Dq[0], 1e-12);
+    }
+    /* The assembly's column forms equal the full tensor (to rounding) at many field points. */
+    {
+        const double xc[3] = {0.31, -0.12, 0.0}, hh = 0.0083, ee = 0.01;
+        double worst = 0.0;
+        for (int a = 0; a < 7; ++a) {
+            const double th = -3.0 + 0.97 * a, c = cos(th), s = sin(th);
+            double px[24], py[24], pxyz[72], colx[48] = {0}, coly[48] = {0}, cx3[72], cy3[72];
+            for (int k = 0; k < 24; ++k) {
+                const double r = k < 4 ? 0.0 : 0.002 * k * k, phi = 0.7 * k;
+                px[k] = xc[0] + r * cos(phi) + (k == 1 ? 2.0 * hh * c : 0.0) - (k == 2 ? 3.0 * hh * c : 0.0);
+                py[k] = xc[1] + r * sin(phi) + (k == 1 ? 2.0 * hh * s : 0.0) - (k == 2 ? 3.0 * hh * s : 0.0);
+                pxyz[3 * k] = px[k];
+                pxyz[3 * k + 1] = py[k];
+                pxyz[3 * k + 2] = k % 3 == 0 ? 0.0 : 0.01 * (k - 12);
+            }
+            arch_segment_plane_sub(xc[0], xc[1], c, s, hh, ee, px, py, 24, colx, coly);
+            arch_segment_cols(xc[0], xc[1], c, s, hh, ee, pxyz, 24, cx3, cy3);
+            for (int k = 0; k < 24; ++k) {
+                double D[9], D3[9];
+                const double x[3] = {px[k], py[k], 0.0};
+                arch_segment_integral(xc, th, hh, ee, x, D);
+                arch_segment_integral(xc, th, hh, ee, pxyz + 3 * k, D3);
+                const double scale = fabs(D[0]) + fabs(D[4]), scale3 = fabs(D3[0]) + fabs(D3[4]);
+                const double got[4] = {-colx[2 * k], -colx[2 * k + 1], -coly[2 * k], -coly[2 * k + 1]};
+                const double want[4] = {D[0], D[3], D[1], D[4]};
+                for (int i = 0; i < 4; ++i) {
+                    CHECK_NEAR(got[i], want[i], 1e-13 * scale);
+                    worst = fmax(worst, fabs(got[i] - want[i]) / scale);
+                }
+                for (int i = 0; i < 3; ++i) {
+                    CHECK_NEAR(cx3[3 * k + i], D3[3 * i], 1e-13 * scale3);
+                    CHECK_NEAR(cy3[3 * k + i], D3[3 * i + 1], 1e-13 * scale3);
+                    worst = fmax(worst, fabs(cx3[3 * k + i] - D3[3 * i]) / scale3);
+                    worst = fmax(worst, fabs(cy3[3 * k + i] - D3[3 * i + 1]) / scale3);
+                }
+            }
+        }
+        fprintf(stderr, "column forms vs arch_segment_integral: max diff %.2e of the entries\n", worst);
     }
     return check_exit();
 }

@@ -2,7 +2,8 @@
  * test_nearest.c — NEAREST resistance problems against exact Stokes results: the unit sphere
  * (model.md 6.2 table, exact 6 pi and 8 pi) and the ARCH ellipsoid head (model.md 6.3, exact
  * ellipsoid integrals and the NEAREST 96/600 rows), with the error printed and its convergence
- * under refinement checked.
+ * under refinement checked; the assembly's in-plane form arch_nearest_plane equal bit for bit
+ * to arch_nearest_operator with two rows at beat-plane points, with and without the mirror.
  */
 #include <stdlib.h>
 
@@ -20,8 +21,40 @@ static void resistance(size_t nf, size_t nq, const double ax[3], double eps, dou
     arch_head_geom_fini(&g);
 }
 
+static void plane_equals_operator(int mirror)
+{
+    arch_head_geom g;
+    const double ax[3] = {0.04, 0.032, 0.02}, c[3] = {-0.04, 0.0, 0.0};
+    CHECK_INT_EQ(arch_head_geom_build(&g, 2, 6, ax, c), ARCH_OK);
+    if (mirror)
+        CHECK_INT_EQ(arch_head_geom_mirror(&g, NULL), ARCH_OK);
+    CHECK_INT_EQ(arch_head_geom_plane(&g), ARCH_OK);
+    enum { N = 17 };
+    double x[N], y[N], xyz[3 * N], acc[5 * N];
+    for (size_t a = 0; a < N; ++a) {
+        x[a] = xyz[3 * a] = 0.013 * (double)a - 0.02;
+        y[a] = xyz[3 * a + 1] = 0.05 * sin(0.9 * (double)a);
+        xyz[3 * a + 2] = 0.0;
+    }
+    const size_t cols = 3 * g.nu_f;
+    double *A = malloc(2 * N * cols * sizeof(double)), *B = malloc(2 * N * cols * sizeof(double));
+    arch_nearest_operator(&g, 0.01, xyz, N, 2, A, 2 * N);
+    arch_nearest_plane(&g, 0.01, x, y, N, B, 2 * N, acc);
+    size_t differ = 0;
+    for (size_t i = 0; i < 2 * N * cols; ++i)
+        differ += A[i] != B[i];
+    CHECK_INT_EQ((long)differ, 0);
+    fprintf(stderr, "arch_nearest_plane (mirror %d): %zu of %zu entries differ from the operator\n",
+            mirror, differ, 2 * N * cols);
+    free(A);
+    free(B);
+    arch_head_geom_fini(&g);
+}
+
 int main(void)
 {
+    plane_equals_operator(0);
+    plane_equals_operator(1);
     /* Unit sphere, eps = 0.01: model.md 6.2 (first two rows; the larger ones are slow). */
     {
         const double one[3] = {1, 1, 1};

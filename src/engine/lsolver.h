@@ -1,0 +1,17 @@
+/*
+ * lsolver.h — CVODE's linear solver over LAPACK (lsolver.c). Engine-internal.
+ */
+#ifndef ARCH_LSOLVER_H
+#define ARCH_LSOLVER_H
+
+#include <stddef.h>
+
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+
+/* A direct solver for CVODE's dense Newton matrix (nz-square): LU by LAPACK; when the rows from
+ * nt on are diagonal (the structured Jacobian's m rows) only the leading nt block is factorised.
+ * NULL when out of memory. */
+SUNLinearSolver arch_lsolver_create(SUNContext ctx, size_t nz, size_t nt);
+
+#endif
