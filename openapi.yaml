@@ -797,6 +797,9 @@ components:
         run:
           type: object
           description: Stop rules, output sampling and initial condition.
+        units:
+          type: object
+          description: Dimensional scales of the CASA kinematics (flagellum length in um, tau_d in s, frame rate in Hz); the dynamics do not read them.
         initial:
           type: object
           description: A user initial shape (run.initial = user) with theta, m and x0 arrays.
@@ -998,6 +1001,68 @@ components:
           type: [number, 'null']
         t_end:
           type: [number, 'null']
+        casa:
+          type: object
+          description: |
+            CASA kinematics of the head-centroid track over the averaged beats moved back by half a
+            period (docs/metrics.md section 3.1): per beat and per flagellum length L, and in um and
+            seconds with the scene's units (units.length_um, units.tau_d, units.frame_rate).
+          properties:
+            t_begin:
+              type: [number, 'null']
+              description: Start of the track window (tau_d).
+            t_end:
+              type: [number, 'null']
+              description: End of the track window (tau_d).
+            points:
+              type: integer
+              description: Track points used (frames at units.frame_rate, or every stored sample).
+            vcl:
+              type: [number, 'null']
+              description: Curvilinear path length per beat (L).
+            vap:
+              type: [number, 'null']
+              description: Path length of the one-period running mean per beat (L).
+            vsl:
+              type: [number, 'null']
+              description: First-to-last distance per beat (L).
+            lin:
+              type: [number, 'null']
+              description: vsl / vcl.
+            str:
+              type: [number, 'null']
+              description: vsl / vap.
+            wob:
+              type: [number, 'null']
+              description: vap / vcl.
+            alh:
+              type: [number, 'null']
+              description: Twice the largest riser (track to average path) of each beat, mean over beats (L).
+            bcf:
+              type: [number, 'null']
+              description: Crossings of the average path per beat.
+            beat_frequency_hz:
+              type: [number, 'null']
+              description: 1 / (period tau_d) (Hz).
+            vcl_um_s:
+              type: [number, 'null']
+              description: VCL (um/s).
+            vap_um_s:
+              type: [number, 'null']
+              description: VAP (um/s).
+            vsl_um_s:
+              type: [number, 'null']
+              description: VSL (um/s).
+            alh_um:
+              type: [number, 'null']
+              description: ALH (um).
+            bcf_hz:
+              type: [number, 'null']
+              description: BCF (crossings per second).
+            motility:
+              type: string
+              enum: [undetermined, immotile, non_progressive, slow_progressive, rapid_progressive]
+              description: WHO laboratory manual (6th ed., 2021) category from vap_um_s (docs/metrics.md section 4).
     ResultPage:
       type: object
       required: [results, next_cursor]

@@ -88,6 +88,7 @@ arch_status codec_scene_override(json_t *root, const char *assignment, arch_erro
  *    "error": {...} or null, "t_final": t,
  *    "cost": {every arch_cost field}, "diagnostics": {every arch_diagnostics field},
  *    "metrics": {every arch_metrics scalar, "beat_class": slug, "stop_reason": slug,
+ *                "casa": {every arch_casa scalar, "motility": slug},
  *                "mean_abs_curvature": [Q+1]},
  *    "samples": {"Q", "n_m", "s_segments": [Q midpoint arclengths (k-1/2)/Q],
  *                "s_joints": [Q-1 interior joint arclengths (j-1)/Q, j = 2..Q],
@@ -98,6 +99,10 @@ arch_status codec_scene_override(json_t *root, const char *assignment, arch_erro
  * with json_number_value). The result's samples must have samples.Q == numerics.Q when
  * samples.n > 0. New reference, or NULL (ENOMEM, or samples inconsistent with the scene). */
 json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res);
+
+/* The result's "metrics" member alone (the same writer: docs/metrics.md, metrics.casa included).
+ * New reference, or NULL on ENOMEM. */
+json_t *codec_metrics_to_json(const arch_metrics *m);
 
 /* Sink for streamed text: return 0 on success, non-zero to stop the writer. */
 typedef int (*codec_write_fn)(void *user, const char *data, size_t len);

@@ -91,6 +91,20 @@ static const record_field metric_fields[] = {
 #undef METRIC
 #define N_METRIC (sizeof metric_fields / sizeof metric_fields[0])
 
+/* metrics.casa (docs/metrics.md section 3.1); motility is written apart. Absent in results written
+ * before it existed: then every value stays NaN. */
+#define CASA(name, kind) {#name, offsetof(arch_casa, name), kind, 0}
+static const record_field casa_fields[] = {
+    CASA(t_begin, K_REAL),  CASA(t_end, K_REAL),    CASA(points, K_SIZE),
+    CASA(vcl, K_REAL),      CASA(vap, K_REAL),      CASA(vsl, K_REAL),
+    CASA(lin, K_REAL),      CASA(str, K_REAL),      CASA(wob, K_REAL),
+    CASA(alh, K_REAL),      CASA(bcf, K_REAL),      CASA(beat_frequency_hz, K_REAL),
+    CASA(vcl_um_s, K_REAL), CASA(vap_um_s, K_REAL), CASA(vsl_um_s, K_REAL),
+    CASA(alh_um, K_REAL),   CASA(bcf_hz, K_REAL),
+};
+#undef CASA
+#define N_CASA (sizeof casa_fields / sizeof casa_fields[0])
+
 /* Row width of a sample array, relative to Q. */
 typedef enum { W_ONE, W_Q, W_QM1, W_QP1 } row_width;
 
@@ -197,6 +211,12 @@ static void put_metrics(codec_buf *b, const arch_metrics *m)
     codec_buf_put_string(b, arch_beat_class_name((arch_beat_class)m->beat_class));
     put_key(b, "stop_reason", 0);
     codec_buf_put_string(b, arch_stop_reason_name((arch_stop_reason)m->stop_reason));
+    put_key(b, "casa", 0);
+    codec_buf_putc(b, '{');
+    put_record_members(b, &m->casa, casa_fields, N_CASA);
+    put_key(b, "motility", 0);
+    codec_buf_put_string(b, arch_motility_name((arch_motility)m->casa.motility));
+    codec_buf_putc(b, '}');
     put_key(b, "mean_abs_curvature", 0);
     codec_buf_put_reals(b, m->mean_abs_curvature, m->mean_abs_curvature ? m->n_curvature : 0);
     codec_buf_putc(b, '}');
@@ -308,6 +328,18 @@ json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res)
         root = json_loadb(b.data, b.len, 0, NULL);
     codec_buf_fini(&b);
     return root;
+}
+
+json_t *codec_metrics_to_json(const arch_metrics *m)
+{
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    json_t *o = NULL;
+    put_metrics(&b, m);
+    if (b.status == ARCH_OK)
+        o = json_loadb(b.data, b.len, 0, NULL);
+    codec_buf_fini(&b);
+    return o;
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -429,6 +461,14 @@ static arch_status class_from_name(const char *name, int *out)
     return rc;
 }
 
+static arch_status motility_from_name(const char *name, int *out)
+{
+    arch_motility c = ARCH_MOTILITY_UNDETERMINED;
+    arch_status rc = arch_motility_from_name(name, &c);
+    *out = (int)c;
+    return rc;
+}
+
 static arch_status read_metrics(const json_t *obj, arch_metrics *m, arch_error *err)
 {
     arch_status rc = read_record(obj, "metrics", m, metric_fields, N_METRIC, err);
@@ -436,6 +476,12 @@ static arch_status read_metrics(const json_t *obj, arch_metrics *m, arch_error *
         rc = read_slug(obj, "metrics", "beat_class", class_from_name, &m->beat_class, err);
     if (rc == ARCH_OK)
         rc = read_slug(obj, "metrics", "stop_reason", stop_from_name, &m->stop_reason, err);
+    const json_t *casa = json_object_get(obj, "casa");
+    if (rc == ARCH_OK && casa)
+        rc = read_record(casa, "metrics.casa", &m->casa, casa_fields, N_CASA, err);
+    if (rc == ARCH_OK && casa)
+        rc = read_slug(casa, "metrics.casa", "motility", motility_from_name, &m->casa.motility,
+                       err);
     if (rc != ARCH_OK)
         return rc;
     const json_t *c = member(obj, "metrics", "mean_abs_curvature", err);

@@ -16,7 +16,8 @@
 
 #define PATH_MAX_LEN 128
 
-static const char *const scalar_sections[] = {"params", "effects", "numerics", "run", NULL};
+static const char *const scalar_sections[] = {"params", "effects", "numerics", "run", "units",
+                                                NULL};
 static const char *const initial_keys[] = {"theta", "m", "x0", NULL};
 
 void codec_global_init(void)

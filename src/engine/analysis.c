@@ -141,9 +141,24 @@ void arch_beat_opts_init(arch_beat_opts *o)
     o->still_x0_tol = 1e-4;
     o->still_windows = 3;
     o->sustain_periods = 2.0;
-    o->class_progressive_vsl = 0.01;
-    o->class_penetrative_yaw = 0.1;
-    o->class_penetrative_amplitude = 0.1;
+    o->head_offset = 0.04;
+    o->length_um = 50.0;
+    o->tau_d = 0.01;
+    o->frame_rate = 60.0;
+    o->casa_cross_tol = 1e-6;
+    o->class_hyper_vcl = 150.0;
+    o->class_hyper_lin = 0.5;
+    o->class_hyper_alh = 7.0;
+    o->class_rapid_vap = 25.0;
+    o->class_progressive_vap = 5.0;
+    o->branch = ARCH_BRANCH_UNKNOWN;
+    o->class_penetrative_wavenumber = 1.5;
+    o->class_penetrative_yaw = 0.45;
+}
+
+static int nonneg(double v)
+{
+    return isfinite(v) && v >= 0.0;
 }
 
 static int positive(double v)
@@ -181,15 +196,38 @@ arch_status arch_beat_opts_validate(const arch_beat_opts *o, arch_error *err)
         return arch_an_fail(err, ARCH_EINVAL, "still_windows", "still_windows must be >= 1");
     if (!positive(o->sustain_periods))
         return arch_an_fail(err, ARCH_EINVAL, "sustain_periods", "sustain_periods must be > 0");
-    if (!(isfinite(o->class_progressive_vsl) && o->class_progressive_vsl >= 0.0))
-        return arch_an_fail(err, ARCH_EINVAL, "class_progressive_vsl",
-                            "class_progressive_vsl must be >= 0");
-    if (!positive(o->class_penetrative_yaw))
-        return arch_an_fail(err, ARCH_EINVAL, "class_penetrative_yaw",
-                            "class_penetrative_yaw must be > 0");
-    if (!positive(o->class_penetrative_amplitude))
-        return arch_an_fail(err, ARCH_EINVAL, "class_penetrative_amplitude",
-                            "class_penetrative_amplitude must be > 0");
+    if (!nonneg(o->head_offset))
+        return arch_an_fail(err, ARCH_EINVAL, "head_offset", "head_offset must be >= 0");
+    if (!positive(o->length_um))
+        return arch_an_fail(err, ARCH_EINVAL, "length_um", "length_um must be > 0");
+    if (!positive(o->tau_d))
+        return arch_an_fail(err, ARCH_EINVAL, "tau_d", "tau_d must be > 0");
+    if (!nonneg(o->frame_rate))
+        return arch_an_fail(err, ARCH_EINVAL, "frame_rate", "frame_rate must be >= 0");
+    if (!nonneg(o->casa_cross_tol))
+        return arch_an_fail(err, ARCH_EINVAL, "casa_cross_tol", "casa_cross_tol must be >= 0");
+    const struct {
+        const char *name;
+        double v;
+    } thresholds[] = {{"class_hyper_vcl", o->class_hyper_vcl},
+                      {"class_hyper_lin", o->class_hyper_lin},
+                      {"class_hyper_alh", o->class_hyper_alh},
+                      {"class_rapid_vap", o->class_rapid_vap},
+                      {"class_progressive_vap", o->class_progressive_vap},
+                      {"class_penetrative_wavenumber", o->class_penetrative_wavenumber},
+                      {"class_penetrative_yaw", o->class_penetrative_yaw}};
+    for (size_t k = 0; k < sizeof thresholds / sizeof thresholds[0]; ++k)
+        if (!positive(thresholds[k].v)) {
+            char msg[96];
+            snprintf(msg, sizeof msg, "%s must be > 0", thresholds[k].name);
+            return arch_an_fail(err, ARCH_EINVAL, thresholds[k].name, msg);
+        }
+    if (o->class_progressive_vap > o->class_rapid_vap)
+        return arch_an_fail(err, ARCH_EINVAL, "class_progressive_vap",
+                            "class_progressive_vap must not exceed class_rapid_vap");
+    if (o->branch != ARCH_BRANCH_UNKNOWN && o->branch != ARCH_BRANCH_LOWER &&
+        o->branch != ARCH_BRANCH_UPPER)
+        return arch_an_fail(err, ARCH_EINVAL, "branch", "branch must be unknown, lower or upper");
     return ARCH_OK;
 }
 
@@ -263,6 +301,26 @@ arch_status arch_beat_class_from_name(const char *name, arch_beat_class *out)
     if (k < 0 || !out)
         return ARCH_EINVAL;
     *out = (arch_beat_class)k;
+    return ARCH_OK;
+}
+
+static const char *const motility_names[] = {
+#define ARCH_X_NAME(name, slug) slug,
+    ARCH_MOTILITY_TABLE(ARCH_X_NAME)
+#undef ARCH_X_NAME
+};
+
+const char *arch_motility_name(arch_motility c)
+{
+    return ((int)c < 0 || c >= ARCH_MOTILITY_COUNT) ? "unknown" : motility_names[c];
+}
+
+arch_status arch_motility_from_name(const char *name, arch_motility *out)
+{
+    int k = name_index(motility_names, ARCH_MOTILITY_COUNT, name);
+    if (k < 0 || !out)
+        return ARCH_EINVAL;
+    *out = (arch_motility)k;
     return ARCH_OK;
 }
 
@@ -479,6 +537,7 @@ void arch_metrics_init(arch_metrics *m)
     m->t_begin = m->t_end = NAN;
     m->beat_class = ARCH_CLASS_NONE;
     m->stop_reason = ARCH_STOP_T_END;
+    arch_an_casa_init(&m->casa);
 }
 
 void arch_metrics_fini(arch_metrics *m)
@@ -636,15 +695,38 @@ static double wavenumber(const arch_samples *s, const double *w, double ta, doub
     return (sw * ssp - ss * sp) / den / TWO_PI;
 }
 
+/* docs/metrics.md section 4: the CASA hyperactivation criteria first, then the cusp branch when
+ * a continuation has established it, else the provisional rule from the measured step. */
 static int classify(const arch_metrics *m, const arch_beat_opts *o)
 {
     if (!m->beating)
         return ARCH_CLASS_NONE;
-    if (!(m->vsl_per_beat >= o->class_progressive_vsl))
+    const arch_casa *c = &m->casa;
+    if (c->vcl_um_s >= o->class_hyper_vcl && c->lin <= o->class_hyper_lin &&
+        c->alh_um >= o->class_hyper_alh)
         return ARCH_CLASS_HYPERACTIVATED;
-    if (m->yaw < o->class_penetrative_yaw && m->amplitude < o->class_penetrative_amplitude)
+    if (o->branch == ARCH_BRANCH_LOWER)
+        return ARCH_CLASS_PENETRATIVE;
+    if (o->branch == ARCH_BRANCH_UPPER)
+        return ARCH_CLASS_ACTIVATED;
+    if (m->wavenumber >= o->class_penetrative_wavenumber && m->yaw < o->class_penetrative_yaw)
         return ARCH_CLASS_PENETRATIVE;
     return ARCH_CLASS_ACTIVATED;
+}
+
+/* WHO motility category from the CASA vap (docs/metrics.md section 4). */
+static int motility(const arch_metrics *m, const arch_beat_opts *o)
+{
+    if (m->stop_reason == ARCH_STOP_NO_BEAT || m->beats_simulated == 0)
+        return ARCH_MOTILITY_IMMOTILE;
+    double v = m->casa.vap_um_s;
+    if (!m->beating || isnan(v))
+        return ARCH_MOTILITY_UNDETERMINED;
+    if (v >= o->class_rapid_vap)
+        return ARCH_MOTILITY_RAPID_PROGRESSIVE;
+    if (v >= o->class_progressive_vap)
+        return ARCH_MOTILITY_SLOW_PROGRESSIVE;
+    return ARCH_MOTILITY_NON_PROGRESSIVE;
 }
 
 arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *opts,
@@ -709,6 +791,7 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
             out->mean_abs_curvature[j] = fabs(arch_an_profile(kr, Q, (double)j));
         out->beating = 0;
         out->beat_class = ARCH_CLASS_NONE;
+        out->casa.motility = motility(out, &o);
         goto cleanup;
     }
 
@@ -776,10 +859,14 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
     out->yaw = yaw / (double)N;
     out->amplitude = amp / (double)N;
     out->lateral_amplitude = lateral_amplitude(s, c, N, work);
+    rc = arch_an_casa(s, &o, c, N, &out->casa, err);
+    if (rc != ARCH_OK)
+        goto cleanup;
 
     int sustained = s->t[n - 1] - tb <= o.sustain_periods * T;
     out->beating = stop != ARCH_STOP_NO_BEAT && found >= o.stable_beats && sustained;
     out->beat_class = classify(out, &o);
+    out->casa.motility = motility(out, &o);
 
 cleanup:
     free(Cy);

@@ -80,7 +80,10 @@ arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *e
         out, "beating,beat_class,stop_reason,period_tau_d,frequency_per_tau_d,"
              "vsl_per_beat_L,vap_per_beat_L,yaw_rad,lateral_amplitude_L,amplitude_L,"
              "wavenumber_per_L,periodicity_residual_rad,period_change,beats_simulated,"
-             "beats_averaged,t_begin_tau_d,t_end_tau_d\n");
+             "beats_averaged,t_begin_tau_d,t_end_tau_d,casa_vcl_per_beat_L,casa_vap_per_beat_L,"
+             "casa_vsl_per_beat_L,casa_lin,casa_str,casa_wob,casa_alh_L,casa_bcf_per_beat,"
+             "beat_frequency_hz,casa_vcl_um_per_s,casa_vap_um_per_s,casa_vsl_um_per_s,casa_alh_um,"
+             "casa_bcf_hz,motility\n");
     if (rc == ARCH_OK)
         rc = arch_buf_printf(out, "%d,%s,%s,", m->beating ? 1 : 0,
                              arch_beat_class_name((arch_beat_class)m->beat_class),
@@ -96,7 +99,15 @@ arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *e
     if (rc == ARCH_OK)
         rc = cell(out, m->t_begin, ',');
     if (rc == ARCH_OK)
-        rc = cell(out, m->t_end, '\n');
+        rc = cell(out, m->t_end, ',');
+    const arch_casa *c = &m->casa;
+    const double casa[] = {c->vcl,      c->vap,      c->vsl,      c->lin,    c->str,
+                           c->wob,      c->alh,      c->bcf,      c->beat_frequency_hz,
+                           c->vcl_um_s, c->vap_um_s, c->vsl_um_s, c->alh_um, c->bcf_hz};
+    for (size_t k = 0; k < sizeof casa / sizeof casa[0] && rc == ARCH_OK; ++k)
+        rc = cell(out, casa[k], ',');
+    if (rc == ARCH_OK)
+        rc = arch_buf_printf(out, "%s\n", arch_motility_name((arch_motility)c->motility));
     if (rc != ARCH_OK)
         return arch_an_fail(err, rc, "", "could not write the metrics CSV");
     return ARCH_OK;

@@ -31,8 +31,11 @@ extern "C" {
 
 /* Bumped by hand whenever a change to the engine would change any result (cache invalidation).
  * 2: CVODE's first step scaled by run.output_dt instead of run.t_end (results move within the
- *    integration tolerance; docs/engine.md). */
-#define ARCH_MODEL_VERSION 3
+ *    integration tolerance; docs/engine.md).
+ * 3: the engine-speed changes of issue 11 (docs/performance.md).
+ * 4: metrics.casa (CASA kinematics of the head track) in every result; the beat class from the
+ *    published hyperactivation criteria and the measured step (docs/metrics.md section 4). */
+#define ARCH_MODEL_VERSION 4
 
 /* ---------------------------------------------------------------------------------------------
  * Errors: one table generates the enum and arch_strerror().
@@ -181,11 +184,21 @@ typedef struct {
     double x0[2];    /* joint position */
 } arch_initial_shape;
 
+/* Dimensional scales of the reported kinematics (docs/metrics.md section 3.1): they turn the
+ * engine's L and tau_d into micrometres and seconds for the CASA kinematics and the published
+ * criteria the beat class uses. The dynamics never read them. */
+typedef struct {
+    double length_um;  /* flagellum length l: micrometres per L */
+    double tau_d;      /* switching time tau_d: seconds per time unit */
+    double frame_rate; /* frame rate of the CASA track (Hz); 0 = every stored sample */
+} arch_units;
+
 typedef struct {
     arch_params params;
     arch_effects effects;
     arch_numerics numerics;
     arch_run_opts run;
+    arch_units units;
     arch_initial_shape initial;
 } arch_scene;
 
@@ -383,10 +396,29 @@ typedef struct {
     size_t still_windows;      /* consecutive still windows that make a no_beat; default 3 */
     double sustain_periods;    /* a beat is sustained only if the last crossing is at most this
                                   many periods before the last sample; default 2 */
-    double class_progressive_vsl;       /* progressive iff vsl_per_beat >= this (L/beat); 0.01 */
-    double class_penetrative_yaw;       /* penetrative needs yaw below this (rad); 0.1 */
-    double class_penetrative_amplitude; /* penetrative needs amplitude below this (L); 0.1 */
+    /* CASA kinematics (docs/metrics.md section 3.1) */
+    double head_offset;        /* tracked point X0 - head_offset (cos phi, sin phi): the head
+                                  centroid for an ellipsoid head (head_a1), X0 without a head (0)
+                                  (L); default 0.04 */
+    double length_um;          /* micrometres per L; default 50 */
+    double tau_d;              /* seconds per tau_d; default 0.01 */
+    double frame_rate;         /* Hz; 0 = every stored sample; default 60 */
+    double casa_cross_tol;     /* BCF: a riser sign counts once |riser| exceeds this (L); 1e-6 */
+    /* Beat class (docs/metrics.md section 4) */
+    double class_hyper_vcl;    /* hyperactivated needs vcl >= this (um/s); 150 */
+    double class_hyper_lin;    /* ... and lin <= this; 0.5 */
+    double class_hyper_alh;    /* ... and alh >= this (um); 7 */
+    double class_rapid_vap;    /* WHO rapidly progressive: vap >= this (um/s); 25 */
+    double class_progressive_vap; /* WHO slowly progressive: vap >= this (um/s); 5 */
+    int branch;                /* arch_branch: the cusp branch when known (continuation) */
+    double class_penetrative_wavenumber; /* provisional, branch unknown: penetrative needs
+                                            wavenumber >= this (waves/L); 1.5 */
+    double class_penetrative_yaw;        /* ... and yaw < this (rad); 0.45 */
 } arch_beat_opts;
+
+/* Which branch of the cusp surface (paper Fig. 3) a run belongs to, when a continuation path
+ * has established it: the lower (penetrative) or the upper (activated) sheet. */
+typedef enum { ARCH_BRANCH_UNKNOWN = 0, ARCH_BRANCH_LOWER, ARCH_BRANCH_UPPER } arch_branch;
 
 /* Fill every field with its documented default. */
 void arch_beat_opts_init(arch_beat_opts *opts);
@@ -497,6 +529,41 @@ typedef enum {
 const char *arch_beat_class_name(arch_beat_class c);
 arch_status arch_beat_class_from_name(const char *name, arch_beat_class *out);
 
+/* WHO laboratory manual (6th ed., 2021) motility categories, from the CASA vap. */
+#define ARCH_MOTILITY_TABLE(X)                                                                    \
+    X(ARCH_MOTILITY_UNDETERMINED, "undetermined")                                                 \
+    X(ARCH_MOTILITY_IMMOTILE, "immotile")                                                         \
+    X(ARCH_MOTILITY_NON_PROGRESSIVE, "non_progressive")                                           \
+    X(ARCH_MOTILITY_SLOW_PROGRESSIVE, "slow_progressive")                                         \
+    X(ARCH_MOTILITY_RAPID_PROGRESSIVE, "rapid_progressive")
+
+typedef enum {
+#define ARCH_X_ENUM(name, slug) name,
+    ARCH_MOTILITY_TABLE(ARCH_X_ENUM)
+#undef ARCH_X_ENUM
+        ARCH_MOTILITY_COUNT
+} arch_motility;
+
+const char *arch_motility_name(arch_motility c);
+arch_status arch_motility_from_name(const char *name, arch_motility *out);
+
+/* CASA kinematics of the head track over the final beats (docs/metrics.md section 3.1): the
+ * quantities clinics and labs measure on real sperm, per beat and per L and, with the scene's
+ * units, in micrometres and seconds. NaN when there is no beat window. */
+typedef struct {
+    double t_begin, t_end;   /* the track window (tau_d): the averaged beats, half a period back */
+    size_t points;           /* track points used (frames, or stored samples) */
+    double vcl, vap, vsl;    /* curvilinear, average-path, straight-line path length (L/beat) */
+    double lin, str, wob;    /* vsl/vcl, vsl/vap, vap/vcl */
+    double alh;              /* lateral head displacement: 2 x max riser per beat, mean (L) */
+    double bcf;              /* crossings of the average path per beat */
+    double beat_frequency_hz;
+    double vcl_um_s, vap_um_s, vsl_um_s; /* um/s */
+    double alh_um;           /* um */
+    double bcf_hz;           /* crossings per second */
+    int motility;            /* arch_motility */
+} arch_casa;
+
 /* Metrics of the final stable beats (docs/metrics.md). Caller-owned: arch_metrics_init, then
  * arch_metrics_compute (any number of times), then arch_metrics_fini. Quantities that do not
  * exist for the run (no complete beat) are NaN. */
@@ -521,6 +588,7 @@ typedef struct {
     size_t beats_averaged;    /* N: beats the metrics average over (<= stable_beats) */
     int stop_reason;          /* arch_stop_reason, as passed in */
     double t_begin, t_end;    /* the averaged window [first, last crossing] (tau_d); NaN if none */
+    arch_casa casa;           /* CASA kinematics of the head track */
 } arch_metrics;
 
 void arch_metrics_init(arch_metrics *m);

@@ -194,6 +194,16 @@ static const arch_field fields[] = {
          "No beat: active-moment change over one window below this."),
     REAL("run.still_x0_tol", run.still_x0_tol, 1e-4, 0.0, 1.0, 1, "flagellum lengths",
          "No beat: joint displacement over one window below this."),
+    REAL("units.length_um", units.length_um, 50.0, 30.0, 60.0, 0, "um",
+         "Flagellum length l that turns L into micrometres for the CASA kinematics and the class "
+         "criteria (the paper's fitted range; model.md 2.2 takes 50); the dynamics do not read it."),
+    REAL("units.tau_d", units.tau_d, 0.01, 1e-4, 10.0, 0, "s",
+         "Switching time tau_d in seconds for the CASA kinematics (not measurable directly: to "
+         "match a measured beat frequency f set it to metrics.frequency / f); the dynamics do not "
+         "read it."),
+    REAL("units.frame_rate", units.frame_rate, 60.0, 0.0, 1.0e5, 0, "Hz",
+         "Frame rate at which the CASA kinematics read the head track, as a camera would (the "
+         "hyperactivation criteria are for 60 Hz); 0 reads every stored sample."),
 };
 
 arch_status arch_accuracy_apply(arch_scene *sc, int preset)

@@ -160,6 +160,11 @@ void arch_scene_beat_opts(const arch_scene *sc, arch_beat_opts *bo)
     bo->still_psi_tol = ro->still_psi_tol;
     bo->still_m_tol = ro->still_m_tol;
     bo->still_x0_tol = ro->still_x0_tol;
+    /* The CASA track follows the head centroid, a1 behind the joint (model.md 2.2). */
+    bo->head_offset = sc->effects.head == ARCH_HEAD_ELLIPSOID ? sc->params.head_a1 : 0.0;
+    bo->length_um = sc->units.length_um;
+    bo->tau_d = sc->units.tau_d;
+    bo->frame_rate = sc->units.frame_rate;
 }
 
 arch_status arch_result_analyse(const arch_scene *sc, arch_result *res, arch_error *err)

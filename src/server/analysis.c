@@ -45,29 +45,11 @@ static json_t *real_or_null(double v)
 
 json_t *srv_metrics_object(const arch_result *res)
 {
-    /* The engine computed the metrics of the run with the scene's stop rules. */
-    const arch_metrics m = res->metrics; /* borrowed: owned by res */
-    json_t *o = NULL;
-    if (!m.mean_abs_curvature)
-        goto done;
-    json_t *curv = json_array();
-    for (size_t j = 0; curv && j < m.n_curvature; ++j)
-        json_array_append_new(curv, real_or_null(m.mean_abs_curvature[j]));
-    o = json_pack("{s:b,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:o,s:s,s:o,s:o,s:I,s:I,s:s,s:o,s:o}",
-                  "beating", m.beating, "period", real_or_null(m.period), "frequency",
-                  real_or_null(m.frequency), "vsl_per_beat", real_or_null(m.vsl_per_beat),
-                  "vap_per_beat", real_or_null(m.vap_per_beat), "yaw", real_or_null(m.yaw),
-                  "lateral_amplitude", real_or_null(m.lateral_amplitude), "amplitude",
-                  real_or_null(m.amplitude), "wavenumber", real_or_null(m.wavenumber),
-                  "mean_abs_curvature", curv ? curv : json_null(), "beat_class",
-                  arch_beat_class_name((arch_beat_class)m.beat_class), "periodicity_residual",
-                  real_or_null(m.periodicity_residual), "period_change",
-                  real_or_null(m.period_change), "beats_simulated", (json_int_t)m.beats_simulated,
-                  "beats_averaged", (json_int_t)m.beats_averaged, "stop_reason",
-                  arch_stop_reason_name((arch_stop_reason)m.stop_reason), "t_begin",
-                  real_or_null(m.t_begin), "t_end", real_or_null(m.t_end));
-done:
-    return o;
+    /* The engine computed the metrics of the run with the scene's stop rules; the codec writes
+     * them exactly as in the result JSON. */
+    if (!res->metrics.mean_abs_curvature)
+        return NULL;
+    return codec_metrics_to_json(&res->metrics);
 }
 
 /* Stored text as JSON, or NULL. */

@@ -237,7 +237,8 @@ static void test_travelling_wave(void)
     samples_free(&S);
 }
 
-/* Classification on waves whose features sit clearly on one side of each threshold. */
+/* Classification on waves whose features sit clearly on one side of each threshold
+ * (docs/metrics.md section 4). */
 static void test_classes(void)
 {
     arch_beat_opts o;
@@ -246,27 +247,64 @@ static void test_classes(void)
     arch_metrics_init(&m);
     arch_samples S;
 
-    /* low amplitude, little yaw, progressive: penetrative */
-    syn pen = travel(0.04, 1.3, 1.93, 0.031, 0.002);
+    /* little yaw, 2.2 waves per L (the low branch's range): penetrative */
+    syn pen = travel(0.04, 2.2, 1.93, 0.031, 0.002);
     samples_make(&S, &pen, (size_t)(6.0 * 150), pen.T1 / 150.0);
     CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
-    CHECK(m.yaw < 0.05 && m.amplitude < 0.05 && m.vsl_per_beat > 0.05);
+    CHECK(m.yaw < 0.05 && m.wavenumber > 2.1 && m.vsl_per_beat > 0.05);
     CHECK_INT_EQ(m.beat_class, ARCH_CLASS_PENETRATIVE);
+    /* A continuation that places the run on the upper branch overrides the provisional rule. */
+    o.branch = ARCH_BRANCH_UPPER;
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
+    CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED);
+    o.branch = ARCH_BRANCH_UNKNOWN;
     samples_free(&S);
 
-    /* beating but not progressive: hyperactivated */
+    /* the same low yaw with one wave per L (the upper branch's): activated; the lower branch
+     * given by a continuation overrides it */
+    syn one = travel(0.04, 1.0, 1.93, 0.031, 0.002);
+    samples_make(&S, &one, (size_t)(6.0 * 150), one.T1 / 150.0);
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
+    CHECK_REL(m.wavenumber, 1.0, 1e-3);
+    CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED);
+    o.branch = ARCH_BRANCH_LOWER;
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
+    CHECK_INT_EQ(m.beat_class, ARCH_CLASS_PENETRATIVE);
+    o.branch = ARCH_BRANCH_UNKNOWN;
+    samples_free(&S);
+
+    /* large sway, hardly any progress: meets the three hyperactivation criteria (read at every
+     * sample: this wave beats at 1 / (3.1 tau_d) = 32 Hz, faster than half of 60 frames/s) */
+    o.frame_rate = 0.0;
     syn hyp = travel(0.9, 0.7, 3.1, 0.0005, 0.05);
     samples_make(&S, &hyp, (size_t)(6.0 * 150), hyp.T1 / 150.0);
     CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
     CHECK_REL(m.vsl_per_beat, 0.0005 * 3.1, 1e-3);
     CHECK_INT_EQ(m.beating, 1);
+    CHECK(m.casa.vcl_um_s >= 150.0 && m.casa.lin <= 0.5 && m.casa.alh_um >= 7.0);
     CHECK_INT_EQ(m.beat_class, ARCH_CLASS_HYPERACTIVATED);
     CHECK_REL(m.wavenumber, 0.7, 1e-3);
+    /* every criterion is needed: an ALH threshold above the measured one leaves it activated */
+    o.class_hyper_alh = m.casa.alh_um * 1.01;
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
+    CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED);
+    arch_beat_opts_init(&o);
+    o.frame_rate = 0.0;
+    o.class_hyper_vcl = m.casa.vcl_um_s * 1.01;
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
+    CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED);
+    arch_beat_opts_init(&o);
+    o.frame_rate = 0.0;
+    o.class_hyper_lin = m.casa.lin * 0.99;
+    CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
+    CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED);
+    arch_beat_opts_init(&o);
 
-    /* The same record reported as no_beat is never beating. */
+    /* The same record reported as no_beat is never beating, and immotile. */
     CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_NO_BEAT, &m, NULL), ARCH_OK);
     CHECK_INT_EQ(m.beating, 0);
     CHECK_INT_EQ(m.beat_class, ARCH_CLASS_NONE);
+    CHECK_INT_EQ(m.casa.motility, ARCH_MOTILITY_IMMOTILE);
     samples_free(&S);
     arch_metrics_fini(&m);
 }
@@ -565,8 +603,10 @@ static void test_pictures_and_tables(void)
     CHECK_INT_EQ(arch_csv_metrics(&m, &b, NULL), ARCH_OK);
     CHECK_INT_EQ(count_lines(b.data), 2);
     CHECK(same_columns(b.data, &cols));
-    CHECK_INT_EQ(cols, 17);
+    CHECK_INT_EQ(cols, 32); /* 17 beat metrics, 14 CASA numbers, the motility category */
     CHECK(strstr(b.data, "\n1,activated,periodic,") != NULL);
+    CHECK(strstr(b.data, ",casa_vcl_per_beat_L,") != NULL);
+    CHECK(strstr(b.data, ",rapid_progressive\n") != NULL); /* vap 0.0731 L/tau_d: 365 um/s */
 
     /* Appending keeps what was there. */
     size_t before = b.len;
@@ -579,6 +619,7 @@ static void test_pictures_and_tables(void)
     arch_buf_reset(&b);
     CHECK_INT_EQ(arch_csv_metrics(&none, &b, NULL), ARCH_OK);
     CHECK(strstr(b.data, "\n0,none,t_end,,,") != NULL);
+    CHECK(strstr(b.data, ",,undetermined\n") != NULL);
     arch_metrics_fini(&none);
 
     arch_buf_fini(&b);
@@ -607,9 +648,20 @@ static void test_errors(void)
                             "still_x0_tol",
                             "still_windows",
                             "sustain_periods",
-                            "class_progressive_vsl",
-                            "class_penetrative_yaw",
-                            "class_penetrative_amplitude"};
+                            "head_offset",
+                            "length_um",
+                            "tau_d",
+                            "frame_rate",
+                            "casa_cross_tol",
+                            "class_hyper_vcl",
+                            "class_hyper_lin",
+                            "class_hyper_alh",
+                            "class_rapid_vap",
+                            "class_progressive_vap",
+                            "class_progressive_vap",
+                            "branch",
+                            "class_penetrative_wavenumber",
+                            "class_penetrative_yaw"};
     for (size_t f = 0; f < sizeof fields / sizeof fields[0]; ++f) {
         arch_beat_opts_init(&o);
         switch (f) {
@@ -653,13 +705,46 @@ static void test_errors(void)
             o.sustain_periods = 0.0;
             break;
         case 13:
-            o.class_progressive_vsl = -0.01;
+            o.head_offset = -0.01;
             break;
         case 14:
-            o.class_penetrative_yaw = 0.0;
+            o.length_um = 0.0;
+            break;
+        case 15:
+            o.tau_d = NAN;
+            break;
+        case 16:
+            o.frame_rate = -60.0;
+            break;
+        case 17:
+            o.casa_cross_tol = INFINITY;
+            break;
+        case 18:
+            o.class_hyper_vcl = 0.0;
+            break;
+        case 19:
+            o.class_hyper_lin = NAN;
+            break;
+        case 20:
+            o.class_hyper_alh = -7.0;
+            break;
+        case 21:
+            o.class_rapid_vap = 0.0;
+            break;
+        case 22:
+            o.class_progressive_vap = -5.0;
+            break;
+        case 23:
+            o.class_progressive_vap = 30.0; /* above class_rapid_vap = 25 */
+            break;
+        case 24:
+            o.branch = 3;
+            break;
+        case 25:
+            o.class_penetrative_wavenumber = 0.0;
             break;
         default:
-            o.class_penetrative_amplitude = NAN;
+            o.class_penetrative_yaw = NAN;
             break;
         }
         CHECK_INT_EQ(arch_beat_opts_validate(&o, &err), ARCH_EINVAL);

@@ -55,7 +55,7 @@ expect 2 "archsim: $T/bad.json: invalid JSON at line 1" "" -- run "$T/bad.json"
 # Bad scenes on stdin: exact message lines.
 expect 2 "archsim: params.S: must be a finite number in (0, 100]" '{"params":{"S":0}}' -- run
 expect 2 "archsim: params.kappa: unknown key; allowed: S, rho, M, kappa_c" '{"params":{"kappa":1}}' -- run -
-expect 2 "archsim: parms: unknown section; allowed: params, effects, numerics, run, initial" '{"parms":{}}' -- scene
+expect 2 "archsim: parms: unknown section; allowed: params, effects, numerics, run, units, initial" '{"parms":{}}' -- scene
 expect 2 "archsim: stdin: duplicate key at line 1" '{"run":{"t_end":1,"t_end":2}}' -- run
 expect 2 "archsim: numerics.Q: ell*Q must be an integer" '{"numerics":{"Q":30}}' -- run
 expect 2 "archsim: effects.head: must be one of \"ellipsoid\", \"none\" (got \"ball\")" '{"effects":{"head":"ball"}}' -- run

@@ -267,7 +267,7 @@ static const bad_case bad_scenes[] = {
     {"{\"params\":[]}", "params", "params must be an object (got array)"},
     {"{\"run\":3}", "run", "run must be an object (got integer)"},
     {"{\"initial\":\"x\"}", "initial", "initial must be an object (got string)"},
-    {"{\"parms\":{}}", "parms", "unknown section; allowed: params, effects, numerics, run, initial"},
+    {"{\"parms\":{}}", "parms", "unknown section; allowed: params, effects, numerics, run, units, initial"},
     {"{\"a b\":{}}", "[\"a b\"]", "unknown section"},
     /* unknown keys */
     {"{\"params\":{\"kappa\":1}}", "params.kappa", "allowed: S, rho, M, kappa_c"},
@@ -638,6 +638,10 @@ static void fake_result(const arch_scene *sc, size_t n, arch_result *res)
     res->metrics.stop_reason = ARCH_STOP_MAX_BEATS;
     res->metrics.n_curvature = sc->numerics.Q + 1;
     res->metrics.mean_abs_curvature = filled(res->metrics.n_curvature, 1.3);
+    res->metrics.casa.vcl = 0.34375;
+    res->metrics.casa.alh_um = 7.25;
+    res->metrics.casa.points = 181;
+    res->metrics.casa.motility = ARCH_MOTILITY_SLOW_PROGRESSIVE;
 }
 
 static int same_double(double a, double b)
@@ -740,6 +744,14 @@ static void test_result_round_trip(void)
     CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(parsed, "metrics"), "beat_class")),
                  "hyperactivated");
     CHECK(json_is_null(json_object_get(json_object_get(parsed, "metrics"), "yaw")));
+    CHECK_NEAR(back.metrics.casa.vcl, 0.34375, 0);
+    CHECK_NEAR(back.metrics.casa.alh_um, 7.25, 0);
+    CHECK_INT_EQ(back.metrics.casa.points, 181);
+    CHECK(isnan(back.metrics.casa.bcf_hz));
+    CHECK_INT_EQ(back.metrics.casa.motility, ARCH_MOTILITY_SLOW_PROGRESSIVE);
+    CHECK_STR_EQ(json_string_value(json_object_get(
+                     json_object_get(json_object_get(parsed, "metrics"), "casa"), "motility")),
+                 "slow_progressive");
     CHECK_INT_EQ(back.samples.n, n);
     CHECK_INT_EQ(back.samples.Q, Q);
     CHECK_INT_EQ(back.samples.n_m, 19);
@@ -767,7 +779,8 @@ static void test_result_round_trip(void)
         {"status", "status"},             {"scene", "scene.params.S"}, {"cost", "cost.steps"},
         {"diag", "diagnostics.rcond"},     {"missing", "samples"},
         {"class", "metrics.beat_class"},   {"stop", "stop_reason"},
-        {"beats", "metrics.beats_simulated"},
+        {"beats", "metrics.beats_simulated"}, {"casa", "metrics.casa.alh"},
+        {"motility", "metrics.casa.motility"},
     };
     for (size_t i = 0; i < sizeof breaks / sizeof breaks[0]; ++i) {
         json_t *c = json_deep_copy(parsed);
@@ -792,6 +805,12 @@ static void test_result_round_trip(void)
             json_object_set_new(c, "stop_reason", json_integer(3));
         else if (strcmp(w, "beats") == 0)
             json_object_set_new(json_object_get(c, "metrics"), "beats_simulated", json_integer(-2));
+        else if (strcmp(w, "casa") == 0)
+            json_object_set_new(json_object_get(json_object_get(c, "metrics"), "casa"), "alh",
+                                json_string("wide"));
+        else if (strcmp(w, "motility") == 0)
+            json_object_set_new(json_object_get(json_object_get(c, "metrics"), "casa"), "motility",
+                                json_string("fast"));
         else if (strcmp(w, "diag") == 0)
             json_object_set_new(json_object_get(c, "diagnostics"), "rcond", json_string("1"));
         else
