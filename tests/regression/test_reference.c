@@ -9,6 +9,8 @@
  * results become stale, docs/cache.md) and regenerate the table with the scene below. Version 2
  * (CVODE's first step scaled by output_dt, not t_end) changes results only within the integration
  * tolerance: this run still agrees with the table to the 2e-7 below, so the table stands.
+ * Version 3 (CASA kinematics and the new beat class in the metrics) changes no state: the table
+ * stands.
  */
 #include "arch_int.h"
 #include "check.h"
