@@ -9,7 +9,7 @@
  * results become stale, docs/cache.md) and regenerate the table with the scene below. Version 2
  * (CVODE's first step scaled by output_dt, not t_end) changes results only within the integration
  * tolerance: this run still agrees with the table to the 2e-7 below, so the table stands.
- * Version 3 (CASA kinematics and the new beat class in the metrics) changes no state: the table
+ * Version 4 (CASA kinematics and the new beat class in the metrics) changes no state: the table
  * stands.
  */
 #include "arch_int.h"
@@ -29,7 +29,7 @@ static const double ref_m[19] = {
 
 int main(void)
 {
-    CHECK_INT_EQ(ARCH_MODEL_VERSION, 3);
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, 4);
     arch_scene sc;
     arch_scene_init(&sc);
     sc.numerics.Q = 20;
