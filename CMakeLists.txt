@@ -49,6 +49,7 @@ endif()
 
 add_subdirectory(src/engine)
 add_subdirectory(src/codec)
+add_subdirectory(src/render)
 add_subdirectory(src/study)
 if(ARCHSIM_BUILD_SERVER)
   add_subdirectory(src/store)

@@ -336,10 +336,10 @@ paths:
       tags: [results]
       summary: The sampled waveform
       description: |
-        JSON by default (the samples object of the result); `Accept: text/csv` gives one row
-        per sample `i` and joint `j = 0..Q`: `i,t,j,s,x,y,theta,kappa,m` with `theta` the
-        tangent angle of segment `j` (empty at `j = Q`) and `kappa`, `m` at interior joints
-        (empty at the ends).
+        JSON by default (the samples object of the result); `Accept: text/csv` gives the
+        waveform table of `archsim export` (waveform.csv): one row per sample and joint
+        `j = 0..Q`, header `t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless`. The
+        columns are defined once, in docs/metrics.md ("Pictures and tables").
       parameters:
         - $ref: '#/components/parameters/IfNoneMatch'
         - $ref: '#/components/parameters/ResultKey'

@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "render_svg.h"
 
 #define PHASE_CELL_W 92
 #define PHASE_CELL_H 62
@@ -188,22 +189,6 @@ static size_t axis_find(const phase_axis *ax, const char *s)
     return ax->n;
 }
 
-static void svg_escaped(FILE *fp, const char *s)
-{
-    for (; *s; ++s) {
-        if (*s == '<')
-            fputs("&lt;", fp);
-        else if (*s == '>')
-            fputs("&gt;", fp);
-        else if (*s == '&')
-            fputs("&amp;", fp);
-        else if (*s == '"')
-            fputs("&quot;", fp);
-        else
-            fputc(*s, fp);
-    }
-}
-
 static const struct {
     const char *name, *fill;
 } class_colours[] = {{"none", "#c7c7c7"},
@@ -249,23 +234,22 @@ static void cell_lines(const phase_csv *c, size_t r, const int cols[4], char *nu
 /* One cell: the class colour, vsl_per_beat, the class, and on a third line what makes the cell
  * provisional (a status other than ok, else a stop other than periodic). A row without a status
  * (a point still pending in a running sweep) is an empty outline. */
-static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y,
+static void draw_cell(codec_buf *b, const phase_csv *c, size_t r, double x, double y,
                       const int cols[4])
 {
     const char *cls = cell(c, r, cols[0]), *status = cell(c, r, cols[2]);
     int ok = strcmp(status, "ok") == 0;
     if (status[0] == '\0' && cols[2] >= 0) {
-        fprintf(fp,
-                "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "
-                "stroke=\"#bbb\"/>\n",
-                x, y, PHASE_CELL_W, PHASE_CELL_H);
+        render_svg_el(b, "rect", NULL,
+                      "x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "
+                      "stroke=\"#bbb\"",
+                      x, y, PHASE_CELL_W, PHASE_CELL_H);
         return;
     }
-    fprintf(fp,
-            "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"%s\" stroke=\"#333\""
-            "%s/>\n",
-            x, y, PHASE_CELL_W, PHASE_CELL_H, class_fill(cls),
-            ok || cols[2] < 0 ? "" : " stroke-dasharray=\"4 3\" stroke-width=\"1.5\"");
+    render_svg_el(b, "rect", NULL,
+                  "x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"%s\" stroke=\"#333\"%s",
+                  x, y, PHASE_CELL_W, PHASE_CELL_H, class_fill(cls),
+                  ok || cols[2] < 0 ? "" : " stroke-dasharray=\"4 3\" stroke-width=\"1.5\"");
     double cx = x + PHASE_CELL_W / 2.0;
     char num[32];
     const char *lines[3];
@@ -275,10 +259,9 @@ static void draw_cell(FILE *fp, const phase_csv *c, size_t r, double x, double y
     for (int k = 0; k < 3; ++k) {
         if (!lines[k][0])
             continue;
-        fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"%d\" text-anchor=\"middle\">", cx,
-                y + dy[k], size[k]);
-        svg_escaped(fp, lines[k]);
-        fputs("</text>\n", fp);
+        render_svg_el_text(b, "text", lines[k],
+                           "x=\"%.1f\" y=\"%.1f\" font-size=\"%d\" text-anchor=\"middle\"", cx,
+                           y + dy[k], size[k]);
     }
 }
 
@@ -313,7 +296,7 @@ static void phase_markdown(FILE *md, const phase_csv *c, const phase_axis *ax,
     }
 }
 
-static int phase_svg(FILE *fp, FILE *md, const phase_csv *c, const char *xcol,
+static int phase_svg(codec_buf *b, FILE *md, const phase_csv *c, const char *xcol,
                      const char *ycol, const char *title)
 {
     int xc = column(c, xcol), yc = column(c, ycol);
@@ -349,63 +332,57 @@ static int phase_svg(FILE *fp, FILE *md, const phase_csv *c, const char *xcol,
 
     int width = PHASE_LEFT + (int)ax.n * PHASE_CELL_W + PHASE_LEGEND_W;
     int height = PHASE_TOP + (int)ay.n * PHASE_CELL_H + PHASE_BOTTOM;
-    fprintf(fp,
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"%d\" "
-            "height=\"%d\" viewBox=\"0 0 %d %d\" font-family=\"sans-serif\">\n"
-            "<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
-            width, height, width, height);
-    fprintf(fp, "<text x=\"%d\" y=\"26\" font-size=\"15\">", PHASE_LEFT);
-    svg_escaped(fp, title);
-    fputs("</text>\n", fp);
+    render_svg_begin(b, width, height, 12.0);
+    render_svg_el_text(b, "text", title, "x=\"%d\" y=\"26\" font-size=\"15\"", PHASE_LEFT);
     for (size_t iy = 0; iy < ay.n; ++iy) {
         double y = PHASE_TOP + (double)(ay.n - 1 - iy) * PHASE_CELL_H; /* y increases upwards */
-        fprintf(fp, "<text x=\"%d\" y=\"%.1f\" font-size=\"13\" text-anchor=\"end\">",
-                PHASE_LEFT - 8, y + PHASE_CELL_H / 2.0 + 4.0);
-        svg_escaped(fp, ay.v[iy]);
-        fputs("</text>\n", fp);
+        render_svg_el_text(b, "text", ay.v[iy],
+                           "x=\"%d\" y=\"%.1f\" font-size=\"13\" text-anchor=\"end\"",
+                           PHASE_LEFT - 8, y + PHASE_CELL_H / 2.0 + 4.0);
         for (size_t ix = 0; ix < ax.n; ++ix) {
             double x = PHASE_LEFT + (double)ix * PHASE_CELL_W;
             size_t r = owner[iy * ax.n + ix];
             if (r)
-                draw_cell(fp, c, r, x, y, cols);
+                draw_cell(b, c, r, x, y, cols);
             else
-                fprintf(fp,
-                        "<rect x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "
-                        "stroke=\"#bbb\"/>\n",
-                        x, y, PHASE_CELL_W, PHASE_CELL_H);
+                render_svg_el(b, "rect", NULL,
+                              "x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "
+                              "stroke=\"#bbb\"",
+                              x, y, PHASE_CELL_W, PHASE_CELL_H);
         }
     }
     double ybase = PHASE_TOP + (double)ay.n * PHASE_CELL_H;
-    for (size_t ix = 0; ix < ax.n; ++ix) {
-        fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"13\" text-anchor=\"middle\">",
-                PHASE_LEFT + (ix + 0.5) * PHASE_CELL_W, ybase + 18.0);
-        svg_escaped(fp, ax.v[ix]);
-        fputs("</text>\n", fp);
-    }
-    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"14\" text-anchor=\"middle\">",
-            PHASE_LEFT + ax.n * PHASE_CELL_W / 2.0, ybase + 44.0);
-    svg_escaped(fp, short_name(xcol));
-    fprintf(fp, "</text>\n<text x=\"18\" y=\"%.1f\" font-size=\"14\" text-anchor=\"middle\" "
-                "transform=\"rotate(-90 18 %.1f)\">",
-            PHASE_TOP + ay.n * PHASE_CELL_H / 2.0, PHASE_TOP + ay.n * PHASE_CELL_H / 2.0);
-    svg_escaped(fp, short_name(ycol));
-    fputs("</text>\n", fp);
+    for (size_t ix = 0; ix < ax.n; ++ix)
+        render_svg_el_text(b, "text", ax.v[ix],
+                           "x=\"%.1f\" y=\"%.1f\" font-size=\"13\" text-anchor=\"middle\"",
+                           PHASE_LEFT + (ix + 0.5) * PHASE_CELL_W, ybase + 18.0);
+    render_svg_el_text(b, "text", short_name(xcol),
+                       "x=\"%.1f\" y=\"%.1f\" font-size=\"14\" text-anchor=\"middle\"",
+                       PHASE_LEFT + ax.n * PHASE_CELL_W / 2.0, ybase + 44.0);
+    render_svg_el_text(b, "text", short_name(ycol),
+                       "x=\"18\" y=\"%.1f\" font-size=\"14\" text-anchor=\"middle\" "
+                       "transform=\"rotate(-90 18 %.1f)\"",
+                       PHASE_TOP + ay.n * PHASE_CELL_H / 2.0, PHASE_TOP + ay.n * PHASE_CELL_H / 2.0);
     double lx = PHASE_LEFT + ax.n * PHASE_CELL_W + 20.0;
     for (size_t k = 0; k < N_CLASS_COLOURS; ++k) {
         double ly = PHASE_TOP + 6.0 + 24.0 * (double)k;
-        fprintf(fp,
-                "<rect x=\"%.1f\" y=\"%.1f\" width=\"16\" height=\"16\" fill=\"%s\" "
-                "stroke=\"#333\"/>\n<text x=\"%.1f\" y=\"%.1f\" font-size=\"12\">%s</text>\n",
-                lx, ly, class_colours[k].fill, lx + 22.0, ly + 12.5, class_colours[k].name);
+        render_svg_el(b, "rect", NULL,
+                      "x=\"%.1f\" y=\"%.1f\" width=\"16\" height=\"16\" fill=\"%s\" stroke=\"#333\"",
+                      lx, ly, class_colours[k].fill);
+        render_svg_el_text(b, "text", class_colours[k].name,
+                           "x=\"%.1f\" y=\"%.1f\" font-size=\"12\"", lx + 22.0, ly + 12.5);
     }
+    static const char *const legend[4] = {"number: vsl_per_beat (L)", "then: class; stop if not",
+                                          "periodic, or status; dashed:", "status not ok"};
     double ly = PHASE_TOP + 6.0 + 24.0 * N_CLASS_COLOURS + 10.0;
-    fprintf(fp,
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">number: vsl_per_beat (L)</text>\n"
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">then: class; stop if not</text>\n"
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">periodic, or status; dashed:</text>\n"
-            "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\">status not ok</text>\n</svg>\n",
-            lx, ly, lx, ly + 15.0, lx, ly + 30.0, lx, ly + 45.0);
+    for (int k = 0; k < 4; ++k)
+        render_svg_el_text(b, "text", legend[k], "x=\"%.1f\" y=\"%.1f\" font-size=\"11\"", lx,
+                           ly + 15.0 * k);
+    render_svg_end(b);
+    if (codec_buf_status(b) != ARCH_OK) {
+        cli_message("out of memory");
+        rc = CLI_EXIT_INTERNAL;
+    }
 done:
     free(owner);
     free(ax.v);
@@ -461,13 +438,15 @@ int cli_cmd_phase(int argc, char **argv)
     if (rc == CLI_EXIT_INTERNAL)
         cli_message("out of memory");
     cli_output out;
+    codec_buf svg;
+    codec_buf_init(&svg, NULL, NULL);
+    if (rc == CLI_EXIT_OK)
+        rc = phase_svg(&svg, markdown ? stdout : NULL, &c, xcol, ycol, title);
     if (rc == CLI_EXIT_OK && (rc = cli_output_open(&out, pos[1])) == CLI_EXIT_OK) {
-        rc = phase_svg(out.fp, markdown ? stdout : NULL, &c, xcol, ycol, title);
-        if (rc == CLI_EXIT_OK)
-            rc = cli_output_commit(&out);
-        else
-            cli_output_abort(&out);
+        cli_output_write(&out, svg.data ? svg.data : "", svg.len);
+        rc = cli_output_commit(&out);
     }
+    codec_buf_fini(&svg);
     csv_fini(&c);
     free(text);
     return rc;

@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "plotout.h"
+#include "render.h"
 
 int cli_analyse(const arch_scene *sc, arch_result *res)
 {
@@ -23,7 +24,7 @@ int cli_analyse(const arch_scene *sc, arch_result *res)
 }
 
 /* Write buf to dir/name atomically. */
-static int write_file(const char *dir, const char *name, const arch_buf *buf)
+static int write_file(const char *dir, const char *name, const codec_buf *buf)
 {
     size_t n = strlen(dir) + strlen(name) + 2;
     char *path = malloc(n);
@@ -42,29 +43,23 @@ static int write_file(const char *dir, const char *name, const arch_buf *buf)
     return rc;
 }
 
-typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *, arch_error *);
-
 int cli_write_plots(const char *dir, const arch_scene *sc, const arch_samples *s,
                     const arch_metrics *m)
 {
     (void)sc; /* the pictures need only the samples and metrics */
-    static const struct {
-        const char *name;
-        svg_fn fn;
-    } pics[] = {{"waveform.svg", arch_svg_waveform},
-                {"track.svg", arch_svg_track},
-                {"limit_cycle.svg", arch_svg_limit_cycle},
-                {"kymograph.svg", arch_svg_kymograph}};
     int rc = cli_make_dir(dir);
-    arch_buf buf;
-    arch_buf_init(&buf);
-    for (size_t k = 0; k < sizeof pics / sizeof pics[0] && rc == CLI_EXIT_OK; ++k) {
+    codec_buf buf;
+    codec_buf_init(&buf, NULL, NULL);
+    for (size_t k = 0; k < RENDER_PLOT_COUNT && rc == CLI_EXIT_OK; ++k) {
+        const render_plot *pl = &render_plots[k];
+        char name[48];
+        snprintf(name, sizeof name, "%s.svg", pl->name);
         arch_error err;
         arch_error_clear(&err);
-        arch_buf_reset(&buf);
-        arch_status st = pics[k].fn(s, m, &buf, &err);
+        codec_buf_reset(&buf);
+        arch_status st = pl->draw(s, m, &buf, &err);
         if (st == ARCH_EINVAL) {
-            cli_message("%s skipped: %s", pics[k].name, err.message);
+            cli_message("%s skipped: %s", name, err.message);
             continue;
         }
         if (st != ARCH_OK) {
@@ -72,9 +67,9 @@ int cli_write_plots(const char *dir, const arch_scene *sc, const arch_samples *s
             rc = CLI_EXIT_INTERNAL;
             break;
         }
-        rc = write_file(dir, pics[k].name, &buf);
+        rc = write_file(dir, name, &buf);
     }
-    arch_buf_fini(&buf);
+    codec_buf_fini(&buf);
     return rc;
 }
 
@@ -82,8 +77,8 @@ int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *
                      const arch_metrics *m)
 {
     int rc = cli_make_dir(dir);
-    arch_buf buf;
-    arch_buf_init(&buf);
+    codec_buf buf;
+    codec_buf_init(&buf, NULL, NULL);
     arch_beat_opts bo;
     arch_scene_beat_opts(sc, &bo);
     for (int k = 0; k < 4 && rc == CLI_EXIT_OK; ++k) {
@@ -91,11 +86,11 @@ int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *
                                              "beats.csv"};
         arch_error err;
         arch_error_clear(&err);
-        arch_buf_reset(&buf);
-        arch_status st = k == 0   ? arch_csv_waveform(s, &buf, &err)
-                         : k == 1 ? arch_csv_curvature(m, &buf, &err)
-                         : k == 2 ? arch_csv_metrics(m, &buf, &err)
-                                  : arch_csv_beats(s, &bo, &buf, &err);
+        codec_buf_reset(&buf);
+        arch_status st = k == 0   ? render_csv_waveform(s, &buf, &err)
+                         : k == 1 ? render_csv_curvature(m, &buf, &err)
+                         : k == 2 ? render_csv_metrics(m, &buf, &err)
+                                  : render_csv_beats(s, &bo, &buf, &err);
         if (st != ARCH_OK) {
             cli_print_error(&err);
             rc = st == ARCH_EINVAL ? CLI_EXIT_FAILURE : CLI_EXIT_INTERNAL;
@@ -103,6 +98,6 @@ int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *
         }
         rc = write_file(dir, names[k], &buf);
     }
-    arch_buf_fini(&buf);
+    codec_buf_fini(&buf);
     return rc;
 }

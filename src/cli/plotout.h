@@ -2,8 +2,8 @@
  * plotout.h — pictures and tables of a run on disk, for `archsim plot`, `archsim export` and
  * `archsim run --plot DIR --csv DIR`.
  *
- * The engine writes SVG and CSV into memory (arch.h, "Analysis"); these helpers analyse a result
- * and put the files into a directory, each one atomically (cli_output). Messages go to stderr.
+ * src/render writes SVG and CSV into memory (render.h); these helpers analyse a result and put
+ * the files into a directory, each one atomically (cli_output). Messages go to stderr.
  * Single-threaded, like the rest of the CLI.
  *
  * Files: waveform.svg, track.svg, limit_cycle.svg, kymograph.svg (cli_write_plots) and

@@ -24,6 +24,7 @@
 #define CODEC_H
 
 #include <jansson.h>
+#include <stdarg.h>
 #include <stddef.h>
 
 #include "arch.h"
@@ -135,6 +136,47 @@ arch_status codec_error_from_json(const json_t *obj, arch_error *err);
  * Text helpers shared by the CLI and the service.
  * ------------------------------------------------------------------------------------------- */
 #define CODEC_REAL_MAX 32
+
+/* The text buffer behind every writer of the project (JSON here, CSV and SVG in src/render,
+ * the study's tables). A codec_buf either accumulates everything (sink NULL: canonical text,
+ * codec_dumps, a picture in memory) or hands its text to the sink whenever it holds
+ * CODEC_BUF_FLUSH bytes (result streaming, files, HTTP bodies). Failures are sticky: after the
+ * first ENOMEM or sink error every put is a no-op and codec_buf_status() reports it, so writers
+ * check once at the end instead of after every put. Caller-owned; one thread at a time. */
+#define CODEC_BUF_FLUSH 65536
+
+typedef struct {
+    char *data;          /* owned; NUL-terminated while status is ARCH_OK and data != NULL */
+    size_t len, cap;
+    codec_write_fn sink; /* NULL: keep everything in data */
+    void *user;          /* borrowed, passed to sink */
+    arch_status status;  /* ARCH_OK, ARCH_ENOMEM, or ARCH_EINTERNAL after a sink failure */
+} codec_buf;
+
+void codec_buf_init(codec_buf *b, codec_write_fn sink, void *user);
+void codec_buf_fini(codec_buf *b); /* accepts NULL */
+/* Empty the text, keep the memory and the sink, clear a sticky failure. */
+void codec_buf_reset(codec_buf *b);
+/* Hand data out (malloc'ed, NUL-terminated; "" when empty) and reset b; NULL if b failed. */
+char *codec_buf_take(codec_buf *b);
+/* Flush what is buffered to the sink (no-op without one); returns the sticky status. */
+arch_status codec_buf_flush(codec_buf *b);
+arch_status codec_buf_status(const codec_buf *b);
+
+void codec_buf_put(codec_buf *b, const char *s, size_t n);
+void codec_buf_puts(codec_buf *b, const char *s);
+void codec_buf_putc(codec_buf *b, char c);
+void codec_buf_printf(codec_buf *b, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+void codec_buf_vprintf(codec_buf *b, const char *fmt, va_list ap);
+void codec_buf_put_real(codec_buf *b, double v);        /* shortest form, non-finite: null */
+void codec_buf_put_size(codec_buf *b, size_t v);
+void codec_buf_put_string(codec_buf *b, const char *s); /* quoted, JSON-escaped */
+/* [v0,v1,...] of n reals. */
+void codec_buf_put_reals(codec_buf *b, const double *v, size_t n);
 
 /* Shortest round-trip decimal form of v into out (NUL-terminated): tries %.1g ... %.17g until
  * strtod reads the text back to v; integral |v| < 1e16 is printed as an integer ("900"); -0 is

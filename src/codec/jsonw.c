@@ -38,6 +38,14 @@ void codec_buf_fini(codec_buf *b)
     b->len = b->cap = 0;
 }
 
+void codec_buf_reset(codec_buf *b)
+{
+    b->len = 0;
+    if (b->data)
+        b->data[0] = '\0';
+    b->status = ARCH_OK;
+}
+
 char *codec_buf_take(codec_buf *b)
 {
     char *out = NULL;
@@ -111,6 +119,39 @@ void codec_buf_puts(codec_buf *b, const char *s)
 void codec_buf_putc(codec_buf *b, char c)
 {
     codec_buf_put(b, &c, 1);
+}
+
+void codec_buf_vprintf(codec_buf *b, const char *fmt, va_list ap)
+{
+    if (b->status != ARCH_OK)
+        return;
+    char small[512];
+    va_list aq;
+    va_copy(aq, ap);
+    int k = vsnprintf(small, sizeof small, fmt, aq);
+    va_end(aq);
+    if (k < 0) {
+        b->status = ARCH_EINTERNAL;
+        return;
+    }
+    if ((size_t)k < sizeof small) {
+        codec_buf_put(b, small, (size_t)k);
+        return;
+    }
+    if (buf_reserve(b, (size_t)k) != 0)
+        return;
+    vsnprintf(b->data + b->len, (size_t)k + 1, fmt, ap);
+    b->len += (size_t)k;
+    if (b->sink && b->len >= CODEC_BUF_FLUSH)
+        codec_buf_flush(b);
+}
+
+void codec_buf_printf(codec_buf *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    codec_buf_vprintf(b, fmt, ap);
+    va_end(ap);
 }
 
 /* Rewrite the exponent of a %g result in place: "1e-06" -> "1e-6", "2.5e+20" -> "2.5e20". */

@@ -352,7 +352,7 @@ const char *arch_version(void);
 int arch_model_version(void);
 
 /* =============================================================================================
- * Analysis: beat detection, metrics, pictures
+ * Analysis: beat detection, metrics
  *
  * What the paper measures, computed from an arch_samples trajectory (docs/metrics.md has every
  * definition with its formula). Three parts:
@@ -362,9 +362,9 @@ int arch_model_version(void);
  *   - arch_metrics_compute: period, velocities, amplitudes, wavenumber, the time-averaged |kappa|
  *     profile and the beat class of the final stable beats, from the samples alone (so a saved
  *     result can be analysed again).
- *   - SVG pictures and CSV tables written into a caller-owned growable buffer (arch_buf).
- * Contract: pure functions of their arguments; no I/O, no globals; reentrant. The tracker and
- * arch_buf are caller-owned and must not be shared between threads while in use. Units are the
+ * Pictures and tables of these are drawn above the engine, in src/render (render.h).
+ * Contract: pure functions of their arguments; no I/O, no globals; reentrant. The tracker is
+ * caller-owned and must not be shared between threads while in use. Units are the
  * engine's (flagellum lengths L, switching times tau_d, radians).
  * =========================================================================================== */
 
@@ -610,50 +610,14 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
 arch_status arch_metrics_at_beat(const arch_samples *s, const arch_beat_opts *opts, size_t beats,
                                  arch_stop_reason stop, arch_metrics *out, arch_error *err);
 
-/* Growable byte buffer, caller-owned. data is NUL-terminated whenever non-NULL; len excludes the
- * NUL. Writers append; arch_buf_reset empties it keeping the memory. */
-typedef struct {
-    char *data;
-    size_t len, cap;
-} arch_buf;
-
-void arch_buf_init(arch_buf *b);
-void arch_buf_fini(arch_buf *b); /* accepts NULL */
-void arch_buf_reset(arch_buf *b);
-
-/* Standalone SVG 1.1 pictures appended to out. s and m are borrowed; m must come from
- * arch_metrics_compute on the same s. Each returns ARCH_OK, ARCH_EINVAL (no samples) or
- * ARCH_ENOMEM (out keeps what was written before the call).
- *   waveform:    body-frame shapes over the final beat (paper Fig. 1b)
- *   track:       path of X0 with the final flagellum (Fig. 1d)
- *   limit_cycle: m against kappa over the final beat at s = 0.1 ... 0.9 (Fig. 1c)
- *   kymograph:   kappa(s, t), diverging colours, over the final beats or the whole record */
-arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch_buf *out,
-                              arch_error *err);
-arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_buf *out,
-                           arch_error *err);
-arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, arch_buf *out,
-                                 arch_error *err);
-arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arch_buf *out,
-                               arch_error *err);
-
-/* CSV tables (header row, comma-separated, '\n' line ends, empty cell = not defined), appended:
- *   waveform:  t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless; one row per sample per
- *              joint j = 0..Q (n (Q + 1) rows)
- *   curvature: s_L,mean_abs_kappa_per_L; n_curvature rows
- *   metrics:   one row, one column per scalar metric (names in docs/metrics.md)
- *   beats:     beat,t_end_tau_d,beat_period_tau_d,window_beats,period_tau_d,
- *              frequency_per_tau_d,vsl_per_beat_L,amplitude_L,periodicity_residual_rad,
- *              period_change; one row per complete beat b, the metrics of the window ending
- *              with beat b (arch_metrics_at_beat with opts, NULL = defaults): how the
- *              metrics approach the limit cycle
- * Return ARCH_OK, ARCH_EINVAL (no samples / no profile) or ARCH_ENOMEM. */
-arch_status arch_csv_waveform(const arch_samples *s, arch_buf *out, arch_error *err);
-arch_status arch_csv_curvature(const arch_metrics *m, arch_buf *out, arch_error *err);
-arch_status arch_csv_metrics(const arch_metrics *m, arch_buf *out, arch_error *err);
-arch_status arch_csv_beats(const arch_samples *s, const arch_beat_opts *opts, arch_buf *out,
-                           arch_error *err);
-/* ============================ end of Analysis: beat detection, metrics, pictures ========== */
+/* Two reading helpers of a sampled trajectory, for the renderers (src/render) and the tests:
+ * the index i with t[i] <= tq < t[i+1], clamped to [0, n-2] (n >= 2; t strictly increasing),
+ * and the value at joint position u = s Q in [0, Q] of an interior-joint row v[0..Q-2] (v[j-2]
+ * at joint j, s_j = (j-1)/Q) with the model.md 0 D10 ends v(0) := v_2, v(Q) := 0, linear in
+ * between. */
+size_t arch_an_interval(const double *t, size_t n, double tq);
+double arch_an_profile(const double *v, size_t Q, double u);
+/* ============================ end of Analysis: beat detection, metrics ======================= */
 
 /* Result of one run (declared above as arch_result). Owned by the caller: arch_result_init,
  * filled by arch_sim_run / arch_run, released by arch_result_fini. */

@@ -6,7 +6,7 @@ add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c 
 target_include_directories(archsim_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(archsim_server PRIVATE ARCHSIM_BUILD="${ARCHSIM_GIT_DESCRIBE}")
 target_link_libraries(archsim_server
-  PUBLIC archsim_store archsim_codec archsim_study Threads::Threads
+  PUBLIC archsim_store archsim_codec archsim_render archsim_study Threads::Threads
   PRIVATE archsim_warnings PkgConfig::MHD BLAS::BLAS m)
 
 add_executable(archsimd archsimd.c)

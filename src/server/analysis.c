@@ -6,8 +6,9 @@
  *   Metrics are computed once, on the worker, when a run ends (srv_metrics_object) and stored
  *   as JSON in the results row, so GET /v1/results/{key} is a plain read. Plots are drawn on
  *   request from the stored samples: the stored row is reassembled into the result JSON that
- *   codec_result_from_json reads (srv_result_decode, which the studies' analysis uses too), arch_result_analyse recomputes the metrics with the scene's
- *   stop rules (as `archsim plot` does), and the SVG is written into memory. Everything here is reentrant and
+ *   codec_result_from_json reads (srv_result_decode, which the studies' analysis uses too),
+ *   arch_result_analyse recomputes the metrics with the scene's stop rules (as `archsim plot`
+ *   does), and src/render draws the SVG into memory. Everything here is reentrant and
  *   runs on whichever thread calls it (a worker, or an HTTP thread for plots).
  */
 #define _POSIX_C_SOURCE 200809L
@@ -17,24 +18,12 @@
 
 #include "arch.h"
 #include "codec.h"
+#include "render.h"
 #include "srv.h"
-
-typedef arch_status (*svg_fn)(const arch_samples *, const arch_metrics *, arch_buf *, arch_error *);
-
-static const struct {
-    const char *name;
-    svg_fn fn;
-} plots[] = {
-    {"waveform", arch_svg_waveform},
-    {"track", arch_svg_track},
-    {"limit_cycle", arch_svg_limit_cycle},
-    {"kymograph", arch_svg_kymograph},
-};
-#define N_PLOTS (sizeof plots / sizeof plots[0])
 
 const char *srv_plot_names(void)
 {
-    return "waveform, track, limit_cycle, kymograph";
+    return render_plot_names();
 }
 
 /* A real or null (jansson refuses non-finite reals). */
@@ -101,11 +90,8 @@ srv_plot_status srv_plot_render(const store_result *row, const char *name, char 
 {
     *svg = NULL;
     *svg_len = 0;
-    svg_fn fn = NULL;
-    for (size_t i = 0; i < N_PLOTS; ++i)
-        if (strcmp(plots[i].name, name) == 0)
-            fn = plots[i].fn;
-    if (!fn)
+    const render_plot *plot = render_plot_find(name);
+    if (!plot)
         return SRV_PLOT_UNKNOWN;
     if (!row->waveform)
         return SRV_PLOT_NO_DATA;
@@ -117,19 +103,18 @@ srv_plot_status srv_plot_render(const store_result *row, const char *name, char 
     arch_error_clear(&err);
     if (srv_result_decode(row, &sc, &res) != ARCH_OK)
         return SRV_PLOT_FAILED;
-    arch_buf buf;
-    arch_buf_init(&buf);
+    codec_buf buf;
+    codec_buf_init(&buf, NULL, NULL);
     if (arch_result_analyse(&sc, &res, &err) != ARCH_OK) {
         out = SRV_PLOT_NO_DATA;
-    } else if (fn(&res.samples, &res.metrics, &buf, &err) == ARCH_OK && buf.data) {
-        *svg = buf.data; /* hand the buffer over */
+    } else if (plot->draw(&res.samples, &res.metrics, &buf, &err) == ARCH_OK) {
         *svg_len = buf.len;
-        arch_buf_init(&buf);
-        out = SRV_PLOT_OK;
+        *svg = codec_buf_take(&buf); /* hand the text over */
+        out = *svg ? SRV_PLOT_OK : SRV_PLOT_FAILED;
     } else {
-        out = err.code == ARCH_ENOMEM ? SRV_PLOT_FAILED : SRV_PLOT_NO_DATA;
+        out = err.code == ARCH_EINVAL ? SRV_PLOT_NO_DATA : SRV_PLOT_FAILED;
     }
-    arch_buf_fini(&buf);
+    codec_buf_fini(&buf);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
     return out;

@@ -16,6 +16,7 @@
 
 #include "arch.h"
 #include "codec.h"
+#include "render.h"
 #include "srv.h"
 
 #ifndef ARCHSIM_BUILD
@@ -357,19 +358,6 @@ static void csv_put(csv_buf *b, const char *s, size_t n)
     b->buf[b->len] = '\0';
 }
 
-/* Append "," then the number (empty for null or absent). */
-static void csv_num(csv_buf *b, const json_t *v)
-{
-    char num[CODEC_REAL_MAX + 1];
-    num[0] = ',';
-    size_t n = 0;
-    if (json_is_number(v))
-        n = codec_format_real(json_number_value(v), num + 1);
-    if (n == 4 && strcmp(num + 1, "null") == 0)
-        n = 0;
-    csv_put(b, num, n + 1);
-}
-
 /* Append ,"name":text (text is stored JSON written by this program; NULL → null). */
 static void splice_member(csv_buf *b, const char *name, const char *text)
 {
@@ -423,49 +411,25 @@ static void api_result_get(const srv_request *req, srv_reply *reply, const char 
     srv_reply_json(reply, 200, b.buf);
 }
 
-/* Long ("tidy") CSV: one row per sample i and joint j = 0..Q (docs/service.md). */
-static char *waveform_csv(const unsigned char *blob, size_t len, size_t *out_len)
+/* The waveform table of render.h (docs/metrics.md, "Pictures and tables"), from the stored row
+ * decoded by the codec. NULL if the row cannot be decoded or on ENOMEM. */
+static char *waveform_csv(const store_result *row, size_t *out_len)
 {
-    json_t *s = json_loadb((const char *)blob, len, 0, NULL);
-    if (!s)
+    arch_scene sc;
+    arch_result res;
+    if (srv_result_decode(row, &sc, &res) != ARCH_OK)
         return NULL;
-    csv_buf b = {0};
-    const char *head = "i,t,j,s,x,y,theta,kappa,m\n";
-    csv_put(&b, head, strlen(head));
-    size_t Q = (size_t)json_integer_value(json_object_get(s, "Q"));
-    const json_t *t = json_object_get(s, "t"), *x = json_object_get(s, "x"),
-                 *y = json_object_get(s, "y"), *th = json_object_get(s, "theta"),
-                 *ka = json_object_get(s, "kappa"), *m = json_object_get(s, "m");
-    size_t n = json_array_size(t);
-    for (size_t i = 0; i < n && !b.oom; ++i) {
-        const json_t *xi = json_array_get(x, i), *yi = json_array_get(y, i),
-                     *ti = json_array_get(th, i), *ki = json_array_get(ka, i),
-                     *mi = json_array_get(m, i);
-        for (size_t j = 0; j <= Q; ++j) {
-            char lead[48];
-            int k = snprintf(lead, sizeof lead, "%zu", i);
-            csv_put(&b, lead, (size_t)k);
-            csv_num(&b, json_array_get(t, i));
-            k = snprintf(lead, sizeof lead, ",%zu", j);
-            csv_put(&b, lead, (size_t)k);
-            json_t *sj = json_real(Q ? (double)j / (double)Q : 0.0);
-            csv_num(&b, sj);
-            json_decref(sj);
-            csv_num(&b, json_array_get(xi, j));
-            csv_num(&b, json_array_get(yi, j));
-            csv_num(&b, j < Q ? json_array_get(ti, j) : NULL);
-            csv_num(&b, j >= 1 && j < Q ? json_array_get(ki, j - 1) : NULL);
-            csv_num(&b, j >= 1 && j < Q ? json_array_get(mi, j - 1) : NULL);
-            csv_put(&b, "\n", 1);
-        }
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    char *text = NULL;
+    if (render_csv_waveform(&res.samples, &b, NULL) == ARCH_OK) {
+        *out_len = b.len;
+        text = codec_buf_take(&b);
     }
-    json_decref(s);
-    if (b.oom) {
-        free(b.buf);
-        return NULL;
-    }
-    *out_len = b.len;
-    return b.buf;
+    codec_buf_fini(&b);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return text;
 }
 
 static void api_waveform(const srv_request *req, srv_reply *reply, const char *key)
@@ -493,7 +457,7 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
     reply->status = 200;
     if (csv) {
         size_t n = 0;
-        char *text = waveform_csv(r.waveform, r.waveform_len, &n);
+        char *text = waveform_csv(&r, &n);
         if (!text) {
             store_result_fini(&r);
             srv_reply_error(reply, SRV_E_INTERNAL, NULL, "the stored waveform could not be read");

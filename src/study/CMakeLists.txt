@@ -2,4 +2,4 @@
 # `archsim study accuracy` and archsimd's POST /v1/studies. Contract in study.h.
 add_library(archsim_study STATIC study.c study_json.c study_text.c study_num.c)
 target_include_directories(archsim_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(archsim_study PUBLIC archsim_codec PRIVATE archsim_warnings m)
+target_link_libraries(archsim_study PUBLIC archsim_codec PRIVATE archsim_render archsim_warnings m)

@@ -465,7 +465,9 @@ static void phase_basic(void)
     CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", path, csv_hdr, NULL, 0, &r), 0);
     CHECK_INT_EQ(r.status, 200);
     CHECK(strncmp(r.ctype, "text/csv", 8) == 0);
-    CHECK(r.body && strncmp(r.body, "i,t,j,s,x,y,theta,kappa,m\n", 26) == 0);
+    /* The one waveform table of src/render, the same as `archsim export`'s waveform.csv. */
+    static const char wave_head[] = "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n";
+    CHECK(r.body && strncmp(r.body, wave_head, sizeof wave_head - 1) == 0);
     size_t lines = 0;
     for (size_t i = 0; r.body && i < r.len; ++i)
         lines += r.body[i] == '\n';

@@ -6,7 +6,8 @@
  *   - a decaying wave and a non-oscillating relaxation that must end as NO_BEAT;
  *   - a wave whose period changes part-way: no PERIODIC until the new period has repeated, and
  *     the metrics report the new period;
- *   - every documented error return, the SVG structure and the CSV shapes.
+ *   - every documented error return, the SVG structure and the CSV shapes of src/render (render.h),
+ *     and that the waveform table written a chunk at a time by its cursor is the whole table.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -15,6 +16,7 @@
 #include "analysis_int.h"
 #include "arch.h"
 #include "check.h"
+#include "render.h"
 
 #define PI 3.14159265358979323846
 static const size_t Q = 40; /* segments of every synthetic trajectory */
@@ -509,7 +511,7 @@ static long xml_elements(const char *x, const char *name_counted, long *named)
     return (depth == 0 && roots == 1) ? count : -1;
 }
 
-static void check_svg(const arch_buf *b, const char *counted, long want)
+static void check_svg(const codec_buf *b, const char *counted, long want)
 {
     long named = 0;
     CHECK(b->data && strncmp(b->data, "<svg ", 5) == 0);
@@ -560,47 +562,65 @@ static void test_pictures_and_tables(void)
     arch_metrics m;
     arch_metrics_init(&m);
     CHECK_INT_EQ(arch_metrics_compute(&S, NULL, ARCH_STOP_PERIODIC, &m, NULL), ARCH_OK);
-    arch_buf b;
-    arch_buf_init(&b);
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
 
-    CHECK_INT_EQ(arch_svg_waveform(&S, &m, &b, NULL), ARCH_OK);
+    CHECK_INT_EQ(render_svg_waveform(&S, &m, &b, NULL), ARCH_OK);
     check_svg(&b, "polyline", 12);
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_svg_track(&S, &m, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_svg_track(&S, &m, &b, NULL), ARCH_OK);
     check_svg(&b, "polyline", 2);
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_svg_limit_cycle(&S, &m, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_svg_limit_cycle(&S, &m, &b, NULL), ARCH_OK);
     check_svg(&b, "polyline", 9);
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_svg_kymograph(&S, &m, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_svg_kymograph(&S, &m, &b, NULL), ARCH_OK);
     check_svg(&b, "rect", -1);
     CHECK(strstr(b.data, "#2166ac") != NULL && strstr(b.data, "#b2182b") != NULL); /* both signs */
 
     /* Without metrics (or without a beat) the pictures still draw the last shape. */
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_svg_waveform(&S, NULL, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_svg_waveform(&S, NULL, &b, NULL), ARCH_OK);
     check_svg(&b, "polyline", 1);
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_svg_kymograph(&S, NULL, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_svg_kymograph(&S, NULL, &b, NULL), ARCH_OK);
     check_svg(&b, "rect", -1);
 
     size_t cols = 0;
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_csv_waveform(&S, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_csv_waveform(&S, &b, NULL), ARCH_OK);
     const char *head = "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n";
     CHECK(strncmp(b.data, head, strlen(head)) == 0);
     CHECK_INT_EQ(count_lines(b.data), 1 + n * (Q + 1));
     CHECK(same_columns(b.data, &cols));
     CHECK_INT_EQ(cols, 7);
 
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_csv_curvature(&m, &b, NULL), ARCH_OK);
+    /* The cursor gives the same table a chunk at a time (chunks of about 1 KiB, whole rows). */
+    {
+        codec_buf whole = b, part;
+        codec_buf_init(&part, NULL, NULL);
+        render_csv_cursor cur;
+        CHECK_INT_EQ(render_csv_waveform_begin(&cur, &S, NULL), ARCH_OK);
+        int more, calls = 0;
+        while ((more = render_csv_waveform_next(&cur, &part, 1024)) > 0) {
+            ++calls;
+            CHECK(part.len > 0 && part.data[part.len - 1] == '\n');
+        }
+        CHECK_INT_EQ(more, 0);
+        CHECK(calls > 10);
+        CHECK_INT_EQ(part.len, whole.len);
+        CHECK(part.data && memcmp(part.data, whole.data, whole.len) == 0);
+        codec_buf_fini(&part);
+    }
+
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_csv_curvature(&m, &b, NULL), ARCH_OK);
     CHECK_INT_EQ(count_lines(b.data), Q + 2);
     CHECK(same_columns(b.data, &cols));
     CHECK_INT_EQ(cols, 2);
 
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_csv_metrics(&m, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_csv_metrics(&m, &b, NULL), ARCH_OK);
     CHECK_INT_EQ(count_lines(b.data), 2);
     CHECK(same_columns(b.data, &cols));
     CHECK_INT_EQ(cols, 32); /* 17 beat metrics, 14 CASA numbers, the motility category */
@@ -610,20 +630,20 @@ static void test_pictures_and_tables(void)
 
     /* Appending keeps what was there. */
     size_t before = b.len;
-    CHECK_INT_EQ(arch_csv_metrics(&m, &b, NULL), ARCH_OK);
+    CHECK_INT_EQ(render_csv_metrics(&m, &b, NULL), ARCH_OK);
     CHECK_INT_EQ(b.len, 2 * before);
 
     /* Undefined values are empty cells. */
     arch_metrics none;
     arch_metrics_init(&none);
-    arch_buf_reset(&b);
-    CHECK_INT_EQ(arch_csv_metrics(&none, &b, NULL), ARCH_OK);
+    codec_buf_reset(&b);
+    CHECK_INT_EQ(render_csv_metrics(&none, &b, NULL), ARCH_OK);
     CHECK(strstr(b.data, "\n0,none,t_end,,,") != NULL);
     CHECK(strstr(b.data, ",,undetermined\n") != NULL);
     arch_metrics_fini(&none);
 
-    arch_buf_fini(&b);
-    arch_buf_fini(NULL);
+    codec_buf_fini(&b);
+    codec_buf_fini(NULL);
     arch_metrics_fini(&m);
     samples_free(&S);
 }
@@ -791,19 +811,19 @@ static void test_errors(void)
     o.period_tol = -1.0;
     CHECK_INT_EQ(arch_metrics_compute(&S, &o, ARCH_STOP_T_END, &m, &err), ARCH_EINVAL);
     CHECK_STR_EQ(err.field, "period_tol");
-    arch_buf b;
-    arch_buf_init(&b);
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
     arch_samples empty;
     memset(&empty, 0, sizeof empty);
-    CHECK_INT_EQ(arch_svg_waveform(&empty, &m, &b, &err), ARCH_EINVAL);
-    CHECK_INT_EQ(arch_svg_track(NULL, &m, &b, &err), ARCH_EINVAL);
-    CHECK_INT_EQ(arch_svg_limit_cycle(&empty, &m, &b, &err), ARCH_EINVAL);
-    CHECK_INT_EQ(arch_svg_kymograph(&S, &m, NULL, &err), ARCH_EINVAL);
-    CHECK_INT_EQ(arch_csv_waveform(&empty, &b, &err), ARCH_EINVAL);
-    CHECK_INT_EQ(arch_csv_curvature(&m, &b, &err), ARCH_EINVAL); /* no profile yet */
-    CHECK_INT_EQ(arch_csv_metrics(NULL, &b, &err), ARCH_EINVAL);
+    CHECK_INT_EQ(render_svg_waveform(&empty, &m, &b, &err), ARCH_EINVAL);
+    CHECK_INT_EQ(render_svg_track(NULL, &m, &b, &err), ARCH_EINVAL);
+    CHECK_INT_EQ(render_svg_limit_cycle(&empty, &m, &b, &err), ARCH_EINVAL);
+    CHECK_INT_EQ(render_svg_kymograph(&S, &m, NULL, &err), ARCH_EINVAL);
+    CHECK_INT_EQ(render_csv_waveform(&empty, &b, &err), ARCH_EINVAL);
+    CHECK_INT_EQ(render_csv_curvature(&m, &b, &err), ARCH_EINVAL); /* no profile yet */
+    CHECK_INT_EQ(render_csv_metrics(NULL, &b, &err), ARCH_EINVAL);
     CHECK_INT_EQ(b.len, 0);
-    arch_buf_fini(&b);
+    codec_buf_fini(&b);
     arch_metrics_fini(&m);
     samples_free(&S);
 
@@ -903,9 +923,9 @@ static void test_metrics_at_beat(void)
     CHECK_INT_EQ(prev.beats_averaged, 2);
 
     /* beats.csv: a row per complete beat, the last one the record's own metrics. */
-    arch_buf b;
-    arch_buf_init(&b);
-    CHECK_INT_EQ(arch_csv_beats(&S, &o, &b, NULL), ARCH_OK);
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    CHECK_INT_EQ(render_csv_beats(&S, &o, &b, NULL), ARCH_OK);
     size_t lines = 0;
     const char *last = NULL;
     for (const char *c = b.data; c && *c; ++c)
@@ -924,7 +944,7 @@ static void test_metrics_at_beat(void)
     CHECK_REL(per, all.period, 1e-9);
     CHECK_REL(t_end_b, all.t_end, 1e-9);
     CHECK_REL(bp, p.T2, 1e-3);
-    arch_buf_fini(&b);
+    codec_buf_fini(&b);
 
     /* Beats the record does not have, and beat 0, name the field. */
     arch_error e;

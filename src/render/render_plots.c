@@ -1,20 +1,20 @@
 /*
- * analysis_svg.c — the four pictures of a run as standalone SVG 1.1 text (arch.h, "Analysis"),
- * and the arch_buf they are written into.
+ * render_plots.c — the four pictures of a run as standalone SVG 1.1 text (render.h), written
+ * with the SVG writer (render_svg.h).
  *
  * DESIGN. Each picture is a fixed-size canvas with one plot area: a frame maps data to pixels
- * (y up), axes get "nice" ticks (1, 2, 5 x 10^k) with %g labels, shapes use equal aspect. Only
- * basic elements are used (svg, g, rect, line, polyline, circle, text) so that any viewer and a
- * simple XML checker accept the output. Colours: a viridis-like sequential map for phase and
- * arclength, a blue-white-red diverging map for the sign of curvature. Pixel sizes, margins and
- * point caps below are layout choices, not model constants.
+ * (y up), axes get "nice" ticks (1, 2, 5 x 10^k) with %g labels, shapes use equal aspect.
+ * Colours: the sequential map for phase and arclength, the diverging map for the sign of
+ * curvature. Pixel sizes, margins and point caps below are layout choices, not model constants.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "analysis_int.h"
+#include "render.h"
+#include "render_int.h"
+#include "render_svg.h"
 
 #define CANVAS_W 640.0
 #define CANVAS_H 480.0
@@ -28,105 +28,14 @@
 #define N_WAVEFORM_SHAPES 12  /* shapes drawn over one beat */
 #define N_CYCLE_CURVES 9      /* m-kappa loops at s = 0.1 ... 0.9 */
 
-/* ---- arch_buf ----------------------------------------------------------------------------- */
-
-void arch_buf_init(arch_buf *b)
-{
-    if (b)
-        memset(b, 0, sizeof *b);
-}
-
-void arch_buf_fini(arch_buf *b)
-{
-    if (!b)
-        return;
-    free(b->data);
-    memset(b, 0, sizeof *b);
-}
-
-void arch_buf_reset(arch_buf *b)
-{
-    if (!b)
-        return;
-    b->len = 0;
-    if (b->data)
-        b->data[0] = '\0';
-}
-
-static arch_status buf_reserve(arch_buf *b, size_t extra)
-{
-    if (b->len + extra + 1 <= b->cap)
-        return ARCH_OK;
-    size_t cap = b->cap ? b->cap : 4096;
-    while (cap < b->len + extra + 1)
-        cap *= 2;
-    char *p = realloc(b->data, cap);
-    if (!p)
-        return ARCH_ENOMEM;
-    b->data = p;
-    b->cap = cap;
-    return ARCH_OK;
-}
-
-arch_status arch_buf_append(arch_buf *b, const char *text, size_t len)
-{
-    if (buf_reserve(b, len) != ARCH_OK)
-        return ARCH_ENOMEM;
-    memcpy(b->data + b->len, text, len);
-    b->len += len;
-    b->data[b->len] = '\0';
-    return ARCH_OK;
-}
-
-arch_status arch_buf_printf(arch_buf *b, const char *fmt, ...)
-{
-    char small[256];
-    va_list ap;
-    va_start(ap, fmt);
-    int k = vsnprintf(small, sizeof small, fmt, ap);
-    va_end(ap);
-    if (k < 0)
-        return ARCH_EINTERNAL;
-    if ((size_t)k < sizeof small)
-        return arch_buf_append(b, small, (size_t)k);
-    if (buf_reserve(b, (size_t)k) != ARCH_OK)
-        return ARCH_ENOMEM;
-    va_start(ap, fmt);
-    vsnprintf(b->data + b->len, (size_t)k + 1, fmt, ap);
-    va_end(ap);
-    b->len += (size_t)k;
-    return ARCH_OK;
-}
-
 /* ---- drawing context ---------------------------------------------------------------------- */
 
-/* A picture being written: the buffer, the first error, the frame of the plot area. */
+/* A picture being written: the buffer (its failure is sticky), the frame of the plot area. */
 typedef struct {
-    arch_buf *b;
-    arch_status rc;
+    codec_buf *b;
     double x0, x1, y0, y1; /* data range */
     double L, T, W, H;     /* plot area in pixels */
 } pic;
-
-#if defined(__GNUC__)
-__attribute__((format(printf, 2, 3)))
-#endif
-static void
-put(pic *p, const char *fmt, ...)
-{
-    if (p->rc != ARCH_OK)
-        return;
-    char small[512];
-    va_list ap;
-    va_start(ap, fmt);
-    int k = vsnprintf(small, sizeof small, fmt, ap);
-    va_end(ap);
-    if (k < 0 || (size_t)k >= sizeof small) {
-        p->rc = ARCH_EINTERNAL; /* every fragment written here is short */
-        return;
-    }
-    p->rc = arch_buf_append(p->b, small, (size_t)k);
-}
 
 static double px(const pic *p, double x)
 {
@@ -157,7 +66,7 @@ static void pad_range(double *lo, double *hi)
     *hi += 0.05 * d;
 }
 
-static void pic_begin(pic *p, arch_buf *b, double margin_r, const char *title)
+static void pic_begin(pic *p, codec_buf *b, double margin_r, const char *title)
 {
     memset(p, 0, sizeof *p);
     p->b = b;
@@ -165,14 +74,9 @@ static void pic_begin(pic *p, arch_buf *b, double margin_r, const char *title)
     p->T = MARGIN_T;
     p->W = CANVAS_W - MARGIN_L - margin_r;
     p->H = CANVAS_H - MARGIN_T - MARGIN_B;
-    put(p,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"%.0f\" height=\"%.0f\" "
-        "viewBox=\"0 0 %.0f %.0f\" font-family=\"sans-serif\" font-size=\"12\">\n",
-        CANVAS_W, CANVAS_H, CANVAS_W, CANVAS_H);
-    put(p, "<rect x=\"0\" y=\"0\" width=\"%.0f\" height=\"%.0f\" fill=\"white\"/>\n", CANVAS_W,
-        CANVAS_H);
-    put(p, "<text x=\"%.1f\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">%s</text>\n",
-        CANVAS_W / 2.0, title);
+    render_svg_begin(b, CANVAS_W, CANVAS_H, 12.0);
+    render_svg_el(b, "text", title, "x=\"%.1f\" y=\"24\" text-anchor=\"middle\" font-size=\"15\"",
+                  CANVAS_W / 2.0);
 }
 
 /* Set the data range (padded); with equal set, widen one axis so one unit is as long in x as y. */
@@ -206,106 +110,92 @@ static double nice_step(double range)
     return (f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0) * e;
 }
 
+/* A tick label: %g of v, 0 for a value within rounding of it. */
+static void tick_label(double v, double step, char out[32])
+{
+    snprintf(out, 32, "%g", fabs(v) < 1e-9 * step ? 0.0 : v);
+}
+
 /* Frame, ticks with labels, axis titles. */
 static void pic_axes(pic *p, const char *xlabel, const char *ylabel)
 {
-    put(p,
-        "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"none\" "
-        "stroke=\"black\" stroke-width=\"1\"/>\n",
-        p->L, p->T, p->W, p->H);
-    put(p, "<g stroke=\"black\" stroke-width=\"1\">\n");
+    codec_buf *b = p->b;
+    char lbl[32];
+    render_svg_el(b, "rect", NULL,
+                  "x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"none\" "
+                  "stroke=\"black\" stroke-width=\"1\"",
+                  p->L, p->T, p->W, p->H);
+    render_svg_open(b, "g", "stroke=\"black\" stroke-width=\"1\"");
     double st = nice_step(p->x1 - p->x0);
     for (double v = ceil(p->x0 / st) * st; v <= p->x1 + 1e-9 * st; v += st) {
         double x = px(p, v);
-        put(p, "<line x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\"/>\n", x, p->T + p->H, x,
-            p->T + p->H + 5.0);
+        render_svg_el(b, "line", NULL, "x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\"", x,
+                      p->T + p->H, x, p->T + p->H + 5.0);
     }
     double sy = nice_step(p->y1 - p->y0);
     for (double v = ceil(p->y0 / sy) * sy; v <= p->y1 + 1e-9 * sy; v += sy) {
         double y = py(p, v);
-        put(p, "<line x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\"/>\n", p->L - 5.0, y, p->L, y);
+        render_svg_el(b, "line", NULL, "x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\"",
+                      p->L - 5.0, y, p->L, y);
     }
-    put(p, "</g>\n<g text-anchor=\"middle\">\n");
-    for (double v = ceil(p->x0 / st) * st; v <= p->x1 + 1e-9 * st; v += st)
-        put(p, "<text x=\"%.2f\" y=\"%.2f\">%g</text>\n", px(p, v), p->T + p->H + 19.0,
-            fabs(v) < 1e-9 * st ? 0.0 : v);
-    put(p, "</g>\n<g text-anchor=\"end\">\n");
-    for (double v = ceil(p->y0 / sy) * sy; v <= p->y1 + 1e-9 * sy; v += sy)
-        put(p, "<text x=\"%.2f\" y=\"%.2f\">%g</text>\n", p->L - 8.0, py(p, v) + 4.0,
-            fabs(v) < 1e-9 * sy ? 0.0 : v);
-    put(p, "</g>\n");
-    put(p, "<text x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\">%s</text>\n", p->L + p->W / 2.0,
-        CANVAS_H - 14.0, xlabel);
-    put(p,
-        "<text x=\"18\" y=\"%.2f\" text-anchor=\"middle\" transform=\"rotate(-90 18 %.2f)\">%s"
-        "</text>\n",
-        p->T + p->H / 2.0, p->T + p->H / 2.0, ylabel);
+    render_svg_close(b, "g");
+    render_svg_open(b, "g", "text-anchor=\"middle\"");
+    for (double v = ceil(p->x0 / st) * st; v <= p->x1 + 1e-9 * st; v += st) {
+        tick_label(v, st, lbl);
+        render_svg_el(b, "text", lbl, "x=\"%.2f\" y=\"%.2f\"", px(p, v), p->T + p->H + 19.0);
+    }
+    render_svg_close(b, "g");
+    render_svg_open(b, "g", "text-anchor=\"end\"");
+    for (double v = ceil(p->y0 / sy) * sy; v <= p->y1 + 1e-9 * sy; v += sy) {
+        tick_label(v, sy, lbl);
+        render_svg_el(b, "text", lbl, "x=\"%.2f\" y=\"%.2f\"", p->L - 8.0, py(p, v) + 4.0);
+    }
+    render_svg_close(b, "g");
+    render_svg_el(b, "text", xlabel, "x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\"",
+                  p->L + p->W / 2.0, CANVAS_H - 14.0);
+    render_svg_el(b, "text", ylabel,
+                  "x=\"18\" y=\"%.2f\" text-anchor=\"middle\" transform=\"rotate(-90 18 %.2f)\"",
+                  p->T + p->H / 2.0, p->T + p->H / 2.0);
 }
 
 static arch_status pic_end(pic *p, arch_error *err)
 {
-    put(p, "</svg>\n");
-    if (p->rc != ARCH_OK)
-        return arch_an_fail(err, p->rc, "", "could not write the SVG");
+    render_svg_end(p->b);
+    arch_status rc = codec_buf_status(p->b);
+    if (rc != ARCH_OK)
+        return render_fail(err, rc, "could not write the SVG");
     return ARCH_OK;
-}
-
-/* Colour maps: control points interpolated linearly in RGB. */
-static void colour(const double (*cp)[3], size_t n, double v, char out[8])
-{
-    v = v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v;
-    double u = v * (double)(n - 1);
-    size_t k = (size_t)u;
-    if (k >= n - 1)
-        k = n - 2;
-    double w = u - (double)k;
-    int rgb[3];
-    for (int c = 0; c < 3; ++c)
-        rgb[c] = (int)lround((1.0 - w) * cp[k][c] + w * cp[k + 1][c]);
-    snprintf(out, 8, "#%02x%02x%02x", rgb[0], rgb[1], rgb[2]);
-}
-
-static void sequential(double v, char out[8])
-{
-    static const double cp[5][3] = {
-        {68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
-    colour(cp, 5, v, out);
-}
-
-/* v in [-1, 1]: blue (negative), white (0), red (positive). */
-static void diverging(double v, char out[8])
-{
-    static const double cp[5][3] = {
-        {33, 102, 172}, {146, 197, 222}, {247, 247, 247}, {244, 165, 130}, {178, 24, 43}};
-    colour(cp, 5, 0.5 * (v + 1.0), out);
 }
 
 /* Vertical colour bar at the right of the plot area with labels at the ends and the middle. */
 static void colour_bar(pic *p, int div, double lo, double hi, const char *label)
 {
+    codec_buf *b = p->b;
     double x = p->L + p->W + 16.0, w = 14.0;
     const int steps = 64;
     for (int k = 0; k < steps; ++k) {
         char col[8];
         double v = (k + 0.5) / steps;
         if (div)
-            diverging(2.0 * v - 1.0, col);
+            render_svg_diverging(2.0 * v - 1.0, col);
         else
-            sequential(v, col);
+            render_svg_sequential(v, col);
         double y = p->T + p->H * (1.0 - (double)(k + 1) / steps);
-        put(p, "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"/>\n", x, y,
-            w, p->H / steps + 0.5, col);
+        render_svg_el(b, "rect", NULL, "x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"",
+                      x, y, w, p->H / steps + 0.5, col);
     }
-    put(p,
-        "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"none\" "
-        "stroke=\"black\"/>\n",
-        x, p->T, w, p->H);
-    put(p, "<text x=\"%.2f\" y=\"%.2f\">%.3g</text>\n", x + w + 4.0, p->T + 4.0, hi);
-    put(p, "<text x=\"%.2f\" y=\"%.2f\">%.3g</text>\n", x + w + 4.0, p->T + p->H / 2.0 + 4.0,
-        0.5 * (lo + hi));
-    put(p, "<text x=\"%.2f\" y=\"%.2f\">%.3g</text>\n", x + w + 4.0, p->T + p->H + 4.0, lo);
-    put(p, "<text x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\">%s</text>\n", x + w / 2.0,
-        p->T - 8.0, label);
+    render_svg_el(b, "rect", NULL,
+                  "x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"none\" stroke=\"black\"", x,
+                  p->T, w, p->H);
+    const double at[3] = {p->T + 4.0, p->T + p->H / 2.0 + 4.0, p->T + p->H + 4.0};
+    const double val[3] = {hi, 0.5 * (lo + hi), lo};
+    for (int k = 0; k < 3; ++k) {
+        char lbl[32];
+        snprintf(lbl, sizeof lbl, "%.3g", val[k]);
+        render_svg_el(b, "text", lbl, "x=\"%.2f\" y=\"%.2f\"", x + w + 4.0, at[k]);
+    }
+    render_svg_el(b, "text", label, "x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\"", x + w / 2.0,
+                  p->T - 8.0);
 }
 
 /* ---- data helpers ------------------------------------------------------------------------- */
@@ -355,13 +245,13 @@ static void body_shape(const double *th, size_t Q, double *xy)
 
 static void polyline(pic *p, const double *xy, size_t npts, const char *col, double width)
 {
-    put(p,
-        "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"%.2f\" "
-        "stroke-linejoin=\"round\" points=\"",
-        col, width);
+    render_svg_polyline_begin(p->b,
+                              "fill=\"none\" stroke=\"%s\" stroke-width=\"%.2f\" "
+                              "stroke-linejoin=\"round\"",
+                              col, width);
     for (size_t k = 0; k < npts; ++k)
-        put(p, "%.2f,%.2f ", px(p, xy[2 * k]), py(p, xy[2 * k + 1]));
-    put(p, "\"/>\n");
+        render_svg_point(p->b, px(p, xy[2 * k]), py(p, xy[2 * k + 1]));
+    render_svg_polyline_end(p->b);
 }
 
 static void extend(double v, double *lo, double *hi)
@@ -374,11 +264,11 @@ static void extend(double v, double *lo, double *hi)
 
 /* ---- (a) waveform overlay ----------------------------------------------------------------- */
 
-arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+arch_status render_svg_waveform(const arch_samples *s, const arch_metrics *m, codec_buf *out,
                               arch_error *err)
 {
     if (!samples_ok(s) || !out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to draw");
+        return render_fail(err, ARCH_EINVAL, "no samples to draw");
     size_t Q = s->Q, np = Q + 1;
     double ta = 0.0, tb = 0.0;
     int beat = final_beat(s, m, &ta, &tb);
@@ -388,7 +278,7 @@ arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch
     if (!th || !xy) {
         free(th);
         free(xy);
-        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory drawing the waveform");
+        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the waveform");
     }
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     for (size_t q = 0; q < nshape; ++q) {
@@ -412,10 +302,11 @@ arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch
     pic_axes(&p, "body-frame x / L", "body-frame y / L");
     for (size_t q = 0; q < nshape; ++q) {
         char col[8];
-        sequential(nshape > 1 ? (double)q / (double)(nshape - 1) : 0.0, col);
+        render_svg_sequential(nshape > 1 ? (double)q / (double)(nshape - 1) : 0.0, col);
         polyline(&p, xy + q * 2 * np, np, col, 1.6);
     }
-    put(&p, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"black\"/>\n", px(&p, 0.0), py(&p, 0.0));
+    render_svg_el(out, "circle", NULL, "cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"black\"", px(&p, 0.0),
+                  py(&p, 0.0));
     if (beat)
         colour_bar(&p, 0, 0.0, 1.0, "phase");
     free(xy);
@@ -425,11 +316,11 @@ arch_status arch_svg_waveform(const arch_samples *s, const arch_metrics *m, arch
 
 /* ---- (b) swimming track ------------------------------------------------------------------- */
 
-arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+arch_status render_svg_track(const arch_samples *s, const arch_metrics *m, codec_buf *out,
                            arch_error *err)
 {
     if (!samples_ok(s) || !out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to draw");
+        return render_fail(err, ARCH_EINVAL, "no samples to draw");
     size_t Q = s->Q, n = s->n, np = Q + 1;
     size_t stride = (n + MAX_TRACK_POINTS - 1) / MAX_TRACK_POINTS;
     size_t nt = (n - 1) / stride + 2; /* thinned points plus the last */
@@ -437,7 +328,7 @@ arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_bu
     if (!tr || !fl) {
         free(tr);
         free(fl);
-        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory drawing the track");
+        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the track");
     }
     size_t k = 0;
     for (size_t i = 0; i < n; i += stride, ++k) {
@@ -480,8 +371,8 @@ arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_bu
     pic_axes(&p, "x / L", "y / L");
     polyline(&p, tr, k, "#3b528b", 1.0);
     polyline(&p, fl, np, "black", 2.0);
-    put(&p, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"#b2182b\"/>\n", px(&p, fl[0]),
-        py(&p, fl[1]));
+    render_svg_el(out, "circle", NULL, "cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"#b2182b\"",
+                  px(&p, fl[0]), py(&p, fl[1]));
     free(fl);
     free(tr);
     return pic_end(&p, err);
@@ -489,11 +380,11 @@ arch_status arch_svg_track(const arch_samples *s, const arch_metrics *m, arch_bu
 
 /* ---- (c) m against kappa ------------------------------------------------------------------ */
 
-arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+arch_status render_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, codec_buf *out,
                                  arch_error *err)
 {
     if (!samples_ok(s) || !s->m || !out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "no samples (with m) to draw");
+        return render_fail(err, ARCH_EINVAL, "no samples (with m) to draw");
     size_t Q = s->Q, n = s->n;
     double ta = s->t[0], tb = s->t[n - 1];
     int beat = final_beat(s, m, &ta, &tb);
@@ -511,7 +402,7 @@ arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, a
     }
     double *xy = malloc(2 * (i1 - i0) * sizeof *xy);
     if (!xy)
-        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory drawing the limit cycles");
+        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the limit cycles");
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     for (size_t c = 0; c < N_CYCLE_CURVES; ++c)
         for (size_t i = i0; i < i1; ++i) {
@@ -530,7 +421,7 @@ arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, a
             xy[2 * (i - i0) + 1] = s->m[i * (Q - 1) + cols[c]];
         }
         char col[8];
-        sequential((double)(cols[c] + 1) / (double)Q, col);
+        render_svg_sequential((double)(cols[c] + 1) / (double)Q, col);
         polyline(&p, xy, i1 - i0, col, 1.4);
     }
     colour_bar(&p, 0, 0.0, 1.0, "s / L");
@@ -540,11 +431,11 @@ arch_status arch_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, a
 
 /* ---- (d) curvature kymograph -------------------------------------------------------------- */
 
-arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arch_buf *out,
+arch_status render_svg_kymograph(const arch_samples *s, const arch_metrics *m, codec_buf *out,
                                arch_error *err)
 {
     if (!samples_ok(s) || !out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "no samples to draw");
+        return render_fail(err, ARCH_EINVAL, "no samples to draw");
     size_t Q = s->Q, n = s->n;
     size_t i0 = 0;
     if (m && isfinite(m->period) && m->period > 0.0) /* the last six periods at most */
@@ -568,7 +459,7 @@ arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arc
     p.x1 = t1;
     p.y0 = 0.0;
     p.y1 = 1.0;
-    put(&p, "<g shape-rendering=\"crispEdges\">\n");
+    render_svg_open(out, "g", "shape-rendering=\"crispEdges\"");
     for (size_t i = i0; i < n; i += stride) {
         size_t inext = i + stride < n ? i + stride : n - 1;
         double xa = px(&p, s->t[i]);
@@ -576,14 +467,37 @@ arch_status arch_svg_kymograph(const arch_samples *s, const arch_metrics *m, arc
         for (size_t j = 0; j + 1 < Q; ++j) {
             double sj = (double)(j + 1) / (double)Q, h = 0.5 / (double)Q;
             char col[8];
-            diverging(s->kappa[i * (Q - 1) + j] / kmax, col);
+            render_svg_diverging(s->kappa[i * (Q - 1) + j] / kmax, col);
             double ya = py(&p, sj + h), yb = py(&p, sj - h);
-            put(&p, "<rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"/>\n",
-                xa, ya, xb - xa + 0.3, yb - ya + 0.3, col);
+            render_svg_el(out, "rect", NULL,
+                          "x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"", xa, ya,
+                          xb - xa + 0.3, yb - ya + 0.3, col);
         }
     }
-    put(&p, "</g>\n");
+    render_svg_close(out, "g");
     pic_axes(&p, "t / &#964;d", "s / L");
     colour_bar(&p, 1, -kmax, kmax, "&#954; (1/L)");
     return pic_end(&p, err);
+}
+
+/* ---- the table of pictures ---------------------------------------------------------------- */
+
+const render_plot render_plots[RENDER_PLOT_COUNT] = {
+    {"waveform", render_svg_waveform},
+    {"track", render_svg_track},
+    {"limit_cycle", render_svg_limit_cycle},
+    {"kymograph", render_svg_kymograph},
+};
+
+const render_plot *render_plot_find(const char *name)
+{
+    for (size_t k = 0; name && k < RENDER_PLOT_COUNT; ++k)
+        if (strcmp(render_plots[k].name, name) == 0)
+            return &render_plots[k];
+    return NULL;
+}
+
+const char *render_plot_names(void)
+{
+    return "waveform, track, limit_cycle, kymograph";
 }

@@ -1,0 +1,110 @@
+/*
+ * render.h — every picture and table of a run, once (architecture.md, "render"): the four SVG
+ * pictures, the CSV tables and the one waveform CSV format, used by `archsim plot` / `export`
+ * / `run --plot --csv`, by archsimd's plot and waveform endpoints and by the campaigns.
+ *
+ * Output goes into a caller-owned codec_buf (codec.h): kept in memory (sink NULL) or handed to a
+ * sink every CODEC_BUF_FLUSH bytes, so that a table of 10^6 rows never needs to exist in memory
+ * at once. The waveform CSV can also be produced a chunk at a time by a cursor
+ * (render_csv_waveform_next), for a reader that pulls (an HTTP body written by a callback).
+ * The SVG element writer shared by these pictures, the study's work-precision plot and the
+ * sweep's phase map is render_svg.h.
+ *
+ * Contract: pure functions of their arguments; reentrant; no I/O of their own (a sink may write).
+ * Inputs are borrowed. Each writer returns ARCH_OK, ARCH_EINVAL (nothing to draw or tabulate,
+ * with a message in err) or the buffer's failure (ARCH_ENOMEM, or ARCH_EINTERNAL when the sink
+ * refused); after a failure the text in the buffer is incomplete and must be discarded. Units
+ * are the engine's (flagellum lengths L, switching times tau_d, radians).
+ *
+ * Tables (each column with its unit in docs/metrics.md, "Pictures and tables"): a header row of
+ * plain identifiers whose suffix names the unit, commas, '\n' line ends, numbers in %.10g, an
+ * empty cell where a value is not defined (pandas and MATLAB read it as NaN), text values as
+ * bare lower-case words.
+ */
+#ifndef ARCHSIM_RENDER_H
+#define ARCHSIM_RENDER_H
+
+#include <stddef.h>
+
+#include "arch.h"
+#include "codec.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---------------------------------------------------------------------------------------------
+ * Pictures: standalone SVG 1.1. m must come from arch_metrics_compute on the same s (NULL: no
+ * beat known, the last shape is drawn).
+ *   waveform:    body-frame shapes over the final beat (paper Fig. 1b)
+ *   track:       path of X0 with the final flagellum (Fig. 1d)
+ *   limit_cycle: m against kappa over the final beat at s = 0.1 ... 0.9 (Fig. 1c); needs m
+ *   kymograph:   kappa(s, t), diverging colours, over the final six periods or the whole record
+ * ------------------------------------------------------------------------------------------- */
+typedef arch_status (*render_plot_fn)(const arch_samples *s, const arch_metrics *m, codec_buf *out,
+                                      arch_error *err);
+
+arch_status render_svg_waveform(const arch_samples *s, const arch_metrics *m, codec_buf *out,
+                                arch_error *err);
+arch_status render_svg_track(const arch_samples *s, const arch_metrics *m, codec_buf *out,
+                             arch_error *err);
+arch_status render_svg_limit_cycle(const arch_samples *s, const arch_metrics *m, codec_buf *out,
+                                   arch_error *err);
+arch_status render_svg_kymograph(const arch_samples *s, const arch_metrics *m, codec_buf *out,
+                                 arch_error *err);
+
+/* The pictures by name, in this order: waveform, track, limit_cycle, kymograph. */
+typedef struct {
+    const char *name; /* "waveform"; the CLI writes name.svg, the server serves plots/name.svg */
+    render_plot_fn draw;
+} render_plot;
+
+#define RENDER_PLOT_COUNT 4
+extern const render_plot render_plots[RENDER_PLOT_COUNT];
+/* The picture called name, or NULL. */
+const render_plot *render_plot_find(const char *name);
+/* "waveform, track, limit_cycle, kymograph" (for messages). */
+const char *render_plot_names(void);
+
+/* ---------------------------------------------------------------------------------------------
+ * Tables.
+ *   waveform:  RENDER_WAVEFORM_CSV_HEADER; one row per sample i per joint j = 0..Q
+ *              (n (Q + 1) rows, sample-major): t, s = j/Q, the joint's x and y, theta at the
+ *              joint (the mean of its two segments' angles, one segment at the ends), kappa and m
+ *              at the joint (model.md 0 D10 ends: the value of joint 2 at s = 0, 0 at s = 1;
+ *              m empty when the samples have none)
+ *   curvature: s_L,mean_abs_kappa_per_L; n_curvature rows
+ *   metrics:   one row, one column per scalar metric (names in docs/metrics.md)
+ *   beats:     beat,t_end_tau_d,beat_period_tau_d,window_beats,period_tau_d,
+ *              frequency_per_tau_d,vsl_per_beat_L,amplitude_L,periodicity_residual_rad,
+ *              period_change; one row per complete beat b, the metrics of the window ending
+ *              with beat b (arch_metrics_at_beat with opts, NULL = defaults): how the
+ *              metrics approach the limit cycle
+ * ------------------------------------------------------------------------------------------- */
+#define RENDER_WAVEFORM_CSV_HEADER                                                                \
+    "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n"
+
+arch_status render_csv_waveform(const arch_samples *s, codec_buf *out, arch_error *err);
+arch_status render_csv_curvature(const arch_metrics *m, codec_buf *out, arch_error *err);
+arch_status render_csv_metrics(const arch_metrics *m, codec_buf *out, arch_error *err);
+arch_status render_csv_beats(const arch_samples *s, const arch_beat_opts *opts, codec_buf *out,
+                             arch_error *err);
+
+/* The waveform table a chunk at a time. begin checks s (ARCH_EINVAL as render_csv_waveform);
+ * each next appends the header (first call) and whole rows until at least `bytes` bytes were
+ * appended or the table is complete, and returns 1 while rows remain, 0 once the table is
+ * complete, -1 when out failed (codec_buf_status). s is borrowed until the last call. */
+typedef struct {
+    const arch_samples *s;
+    size_t i, j;  /* next sample and joint */
+    int started;  /* header written */
+} render_csv_cursor;
+
+arch_status render_csv_waveform_begin(render_csv_cursor *c, const arch_samples *s,
+                                      arch_error *err);
+int render_csv_waveform_next(render_csv_cursor *c, codec_buf *out, size_t bytes);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* ARCHSIM_RENDER_H */
