@@ -328,6 +328,14 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '500':
+          description: >-
+            The stored result does not decode (code `internal`, field naming the stored member,
+            e.g. `extra.status` or `samples.Q`); nothing stored is sent undecoded.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
         default:
           $ref: '#/components/responses/Unexpected'
   /v1/results/{key}/waveform:
@@ -366,6 +374,27 @@ paths:
           $ref: '#/components/responses/NotFound'
         '406':
           description: The Accept header allows neither JSON nor CSV.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        '500':
+          description: >-
+            The stored result does not decode (code `internal`, field naming the stored member,
+            e.g. `extra.status` or `samples.Q`); nothing stored is sent undecoded.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        '503':
+          description: >-
+            Busy: as many replies from large stored waveforms (1 MiB or more) as half the HTTP
+            threads are already in progress (code `unavailable`); try again after Retry-After.
+          headers:
+            Retry-After:
+              description: Seconds to wait before trying again.
+              schema:
+                type: integer
           content:
             application/json:
               schema:
@@ -409,6 +438,19 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        '503':
+          description: >-
+            Busy: as many replies from large stored waveforms (1 MiB or more) as half the HTTP
+            threads are already in progress (code `unavailable`); try again after Retry-After.
+          headers:
+            Retry-After:
+              description: Seconds to wait before trying again.
+              schema:
+                type: integer
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
         default:
           $ref: '#/components/responses/Unexpected'
   /v1/studies:

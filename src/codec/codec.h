@@ -108,35 +108,6 @@ json_t *codec_metrics_to_json(const arch_metrics *m);
 /* Sink for streamed text: return 0 on success, non-zero to stop the writer. */
 typedef int (*codec_write_fn)(void *user, const char *data, size_t len);
 
-/* Stream the same JSON as codec_result_to_json (compact, one trailing newline) to write(user,
- * ...), in chunks of about 64 KiB, without building a json_t tree: the fast path for large
- * results (files, HTTP bodies). Returns ARCH_OK, ARCH_ENOMEM, ARCH_EINVAL (samples inconsistent
- * with the scene) or ARCH_EINTERNAL when write returned non-zero (the sink keeps its own errno). */
-arch_status codec_result_write(const arch_scene *sc, const arch_result *res, codec_write_fn write,
-                               void *user);
-
-/* Decode a result written by codec_result_to_json / codec_result_write (for `archsim plot`, the
- * store and the service). sc and res are initialised here; on ARCH_OK the caller owns both
- * (arch_scene_fini, arch_result_fini); on failure both are left finalised. Unknown top-level keys
- * are ignored (forward compatibility); the scene is decoded strictly; null numbers become NaN.
- * Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL with err->field the JSON path ("samples.theta[4]"). */
-arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_result *res,
-                                   arch_error *err);
-
-/* Error object {"code": slug, "message": ..., "field": path or null, "t": time or null,
- * "foreign": int} for APIs and the CLI. New reference or NULL (ENOMEM). NULL err gives the
- * object of ARCH_EINTERNAL. */
-json_t *codec_error_to_json(const arch_error *err);
-
-/* Parse an error object written by codec_error_to_json into *err. Returns ARCH_OK, or ARCH_EINVAL
- * with *err describing what was malformed. */
-arch_status codec_error_from_json(const json_t *obj, arch_error *err);
-
-/* ---------------------------------------------------------------------------------------------
- * Text helpers shared by the CLI and the service.
- * ------------------------------------------------------------------------------------------- */
-#define CODEC_REAL_MAX 32
-
 /* The text buffer behind every writer of the project (JSON here, CSV and SVG in src/render,
  * the study's tables). A codec_buf either accumulates everything (sink NULL: canonical text,
  * codec_dumps, a picture in memory) or hands its text to the sink whenever it holds
@@ -177,6 +148,81 @@ void codec_buf_put_size(codec_buf *b, size_t v);
 void codec_buf_put_string(codec_buf *b, const char *s); /* quoted, JSON-escaped */
 /* [v0,v1,...] of n reals. */
 void codec_buf_put_reals(codec_buf *b, const double *v, size_t n);
+
+
+/* Stream the same JSON as codec_result_to_json (compact, one trailing newline) to write(user,
+ * ...), in chunks of about 64 KiB, without building a json_t tree: the fast path for large
+ * results (files, HTTP bodies). Returns ARCH_OK, ARCH_ENOMEM, ARCH_EINVAL (samples inconsistent
+ * with the scene) or ARCH_EINTERNAL when write returned non-zero (the sink keeps its own errno). */
+arch_status codec_result_write(const arch_scene *sc, const arch_result *res, codec_write_fn write,
+                               void *user);
+
+/* The "samples" object of the result JSON a chunk at a time, for a reader that pulls (an HTTP
+ * body). begin returns ARCH_EINVAL when the samples are inconsistent with the scene; each next
+ * appends at least `bytes` bytes (whole rows) or the rest, and returns 1 while text remains, 0
+ * once the object is complete, -1 when b failed (codec_buf_status). sc and s are borrowed until
+ * the last call. The text is the same as the "samples" member of codec_result_write. */
+typedef struct {
+    const arch_scene *sc;
+    const arch_samples *s;
+    size_t array, row; /* next array and row */
+    int stage;         /* 0 before the head, 1 in the arrays, 2 done */
+    int open;          /* the current array's '[' is written */
+} codec_samples_cursor;
+
+arch_status codec_samples_begin(codec_samples_cursor *c, const arch_scene *sc,
+                                const arch_samples *s);
+int codec_samples_next(codec_samples_cursor *c, codec_buf *b, size_t bytes);
+
+/* Decode a result written by codec_result_to_json / codec_result_write (for `archsim plot`, the
+ * store and the service). sc and res are initialised here; on ARCH_OK the caller owns both
+ * (arch_scene_fini, arch_result_fini); on failure both are left finalised. Unknown top-level keys
+ * are ignored (forward compatibility); the scene is decoded strictly; null numbers become NaN.
+ * Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL with err->field the JSON path ("samples.theta[4]"). */
+arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_result *res,
+                                   arch_error *err);
+
+/* A result as the store keeps it (docs/store.md): the members of the result JSON in separate
+ * texts. Every pointer is borrowed; NULL means the column is empty (SQL NULL). */
+typedef struct {
+    const char *scene;       /* canonical scene text */
+    const char *status;      /* arch_status slug */
+    const char *error;       /* JSON error object, or NULL */
+    const char *metrics;     /* JSON metrics object, or NULL */
+    const char *cost;        /* JSON cost object */
+    const char *extra;       /* JSON object of the other members (stop_reason, diagnostics), or NULL */
+    const char *final_state; /* JSON array of the last state, or NULL */
+    const char *samples;     /* JSON samples object (samples_len bytes), or NULL: read without it */
+    size_t samples_len;
+    double t_final;
+} codec_result_row;
+
+/* Decode a stored row as strictly as a result file (codec_result_from_json): every column is
+ * parsed by codec_json_parse, the scene strictly, the samples checked against the scene (Q,
+ * n_m, array sizes), extra must not repeat a member that has its own column. Without samples
+ * the result has none (n = 0) and no final state. sc and res as in codec_result_from_json.
+ * ARCH_EINVAL names the column and the path inside it in err->field ("extra.status",
+ * "samples.theta[3]", "metrics.period"). */
+arch_status codec_result_from_row(const codec_result_row *row, arch_scene *sc, arch_result *res,
+                                  arch_error *err);
+
+/* The result without its samples and final state, as JSON: codec_result_to_json minus
+ * "samples" and "z_final". New reference or NULL (ENOMEM). */
+json_t *codec_result_summary_json(const arch_scene *sc, const arch_result *res);
+
+/* Error object {"code": slug, "message": ..., "field": path or null, "t": time or null,
+ * "foreign": int} for APIs and the CLI. New reference or NULL (ENOMEM). NULL err gives the
+ * object of ARCH_EINTERNAL. */
+json_t *codec_error_to_json(const arch_error *err);
+
+/* Parse an error object written by codec_error_to_json into *err. Returns ARCH_OK, or ARCH_EINVAL
+ * with *err describing what was malformed. */
+arch_status codec_error_from_json(const json_t *obj, arch_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * Text helpers shared by the CLI and the service.
+ * ------------------------------------------------------------------------------------------- */
+#define CODEC_REAL_MAX 32
 
 /* Shortest round-trip decimal form of v into out (NUL-terminated): tries %.1g ... %.17g until
  * strtod reads the text back to v; integral |v| < 1e16 is printed as an integer ("900"); -0 is

@@ -234,39 +234,87 @@ static void put_grid(codec_buf *b, size_t first, size_t count, double off, size_
     codec_buf_putc(b, ']');
 }
 
-static void put_samples(codec_buf *b, const arch_scene *sc, const arch_samples *s)
+arch_status codec_samples_begin(codec_samples_cursor *c, const arch_scene *sc,
+                                const arch_samples *s)
 {
-    const size_t Q = sc->numerics.Q;
-    codec_buf_putc(b, '{');
-    put_key(b, "Q", 1);
-    codec_buf_put_size(b, Q);
-    put_key(b, "n_m", 0);
-    codec_buf_put_size(b, arch_scene_n_m(sc));
-    put_key(b, "s_segments", 0);
-    put_grid(b, 0, Q, 0.5, Q);
-    put_key(b, "s_joints", 0);
-    put_grid(b, 1, Q - 1, 0.0, Q);
-    for (size_t i = 0; i < N_ARRAYS; ++i) {
-        const sample_array *a = &sample_arrays[i];
-        const double *v = array_of(s, a);
-        put_key(b, a->name, 0);
-        if (a->width == W_ONE) {
-            codec_buf_put_reals(b, v, s->n);
-            continue;
-        }
-        size_t w = width_of(a->width, Q);
-        codec_buf_putc(b, '[');
-        for (size_t r = 0; r < s->n; ++r) {
-            if (r)
-                codec_buf_putc(b, ',');
-            codec_buf_put_reals(b, v + r * w, w);
-        }
-        codec_buf_putc(b, ']');
-    }
-    codec_buf_putc(b, '}');
+    memset(c, 0, sizeof *c);
+    if (!sc || !s || !samples_consistent(sc, s))
+        return ARCH_EINVAL;
+    c->sc = sc;
+    c->s = s;
+    return ARCH_OK;
 }
 
-static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_result *res)
+int codec_samples_next(codec_samples_cursor *c, codec_buf *b, size_t bytes)
+{
+    const arch_samples *s = c->s;
+    const size_t Q = c->sc->numerics.Q;
+    size_t written = 0;
+    if (c->stage == 0) {
+        codec_buf_putc(b, '{');
+        put_key(b, "Q", 1);
+        codec_buf_put_size(b, Q);
+        put_key(b, "n_m", 0);
+        codec_buf_put_size(b, arch_scene_n_m(c->sc));
+        put_key(b, "s_segments", 0);
+        put_grid(b, 0, Q, 0.5, Q);
+        put_key(b, "s_joints", 0);
+        put_grid(b, 1, Q - 1, 0.0, Q);
+        c->stage = 1;
+    }
+    while (c->stage == 1 && written < bytes && codec_buf_status(b) == ARCH_OK) {
+        size_t len0 = b->len;
+        if (c->array == N_ARRAYS) {
+            codec_buf_putc(b, '}');
+            c->stage = 2;
+            break;
+        }
+        const sample_array *a = &sample_arrays[c->array];
+        if (!c->open) {
+            put_key(b, a->name, 0);
+            codec_buf_putc(b, '[');
+            c->open = 1;
+            c->row = 0;
+        } else if (c->row < s->n) {
+            const double *v = array_of(s, a);
+            if (c->row)
+                codec_buf_putc(b, ',');
+            if (a->width == W_ONE) {
+                codec_buf_put_real(b, v[c->row]);
+            } else {
+                size_t w = width_of(a->width, Q);
+                codec_buf_put_reals(b, v + c->row * w, w);
+            }
+            ++c->row;
+        } else {
+            codec_buf_putc(b, ']');
+            c->open = 0;
+            ++c->array;
+        }
+        /* With a sink the buffer may have been flushed: count at least one byte per step. */
+        written += b->len > len0 ? b->len - len0 : 1;
+    }
+    if (codec_buf_status(b) != ARCH_OK)
+        return -1;
+    return c->stage == 2 ? 0 : 1;
+}
+
+/* The samples object in one go (the cursor above, run to its end). */
+static void put_samples(codec_buf *b, const arch_scene *sc, const arch_samples *s)
+{
+    codec_samples_cursor c;
+    if (codec_samples_begin(&c, sc, s) != ARCH_OK) {
+        codec_buf_putc(b, '{'); /* not reached: write_result checked consistency */
+        codec_buf_putc(b, '}');
+        return;
+    }
+    while (codec_samples_next(&c, b, CODEC_BUF_FLUSH) > 0)
+        ;
+}
+
+/* The result JSON; without with_samples, no "samples" and no "z_final". */
+static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_result *res,
+                                int with_samples)
 {
     if (!sc || !res || !samples_consistent(sc, &res->samples))
         return ARCH_EINVAL;
@@ -301,10 +349,12 @@ static arch_status write_result(codec_buf *b, const arch_scene *sc, const arch_r
     put_record(b, &res->diag, diag_fields, N_DIAG);
     put_key(b, "metrics", 0);
     put_metrics(b, &res->metrics);
-    put_key(b, "samples", 0);
-    put_samples(b, sc, &res->samples);
-    put_key(b, "z_final", 0);
-    codec_buf_put_reals(b, res->z_final, res->z_final ? res->n_state : 0);
+    if (with_samples) {
+        put_key(b, "samples", 0);
+        put_samples(b, sc, &res->samples);
+        put_key(b, "z_final", 0);
+        codec_buf_put_reals(b, res->z_final, res->z_final ? res->n_state : 0);
+    }
     codec_buf_puts(b, "}\n");
     return codec_buf_flush(b);
 }
@@ -314,17 +364,17 @@ arch_status codec_result_write(const arch_scene *sc, const arch_result *res, cod
 {
     codec_buf b;
     codec_buf_init(&b, write, user);
-    arch_status rc = write_result(&b, sc, res);
+    arch_status rc = write_result(&b, sc, res, 1);
     codec_buf_fini(&b);
     return rc;
 }
 
-json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res)
+static json_t *result_json(const arch_scene *sc, const arch_result *res, int with_samples)
 {
     codec_buf b;
     codec_buf_init(&b, NULL, NULL);
     json_t *root = NULL;
-    if (write_result(&b, sc, res) == ARCH_OK)
+    if (write_result(&b, sc, res, with_samples) == ARCH_OK)
         root = json_loadb(b.data, b.len, 0, NULL);
     codec_buf_fini(&b);
     return root;
@@ -340,6 +390,16 @@ json_t *codec_metrics_to_json(const arch_metrics *m)
         o = json_loadb(b.data, b.len, 0, NULL);
     codec_buf_fini(&b);
     return o;
+}
+
+json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res)
+{
+    return result_json(sc, res, 1);
+}
+
+json_t *codec_result_summary_json(const arch_scene *sc, const arch_result *res)
+{
+    return result_json(sc, res, 0);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -578,7 +638,9 @@ static arch_status read_status(const json_t *v, arch_status *out, arch_error *er
                       "\"cvode\" (got %s)", slug ? slug : codec_json_type_name(v));
 }
 
-static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *res, arch_error *err)
+/* need_samples: "samples" must be present (a result file); otherwise it is read when present. */
+static arch_status read_result(const json_t *root, int need_samples, arch_scene *sc,
+                               arch_result *res, arch_error *err)
 {
     if (!json_is_object(root))
         return codec_fail(err, ARCH_EINVAL, "", "a result must be a JSON object (got %s)",
@@ -594,8 +656,9 @@ static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *
     }
     const json_t *status = member(root, "", "status", err), *error = member(root, "", "error", err);
     const json_t *t_final = member(root, "", "t_final", err), *cost = member(root, "", "cost", err);
-    const json_t *samples = member(root, "", "samples", err);
-    if (!status || !error || !t_final || !cost || !samples)
+    const json_t *samples =
+        need_samples ? member(root, "", "samples", err) : json_object_get(root, "samples");
+    if (!status || !error || !t_final || !cost || (need_samples && !samples))
         return ARCH_EINVAL;
     if ((rc = read_status(status, &res->status, err)) != ARCH_OK)
         return rc;
@@ -625,7 +688,7 @@ static arch_status read_result(const json_t *root, arch_scene *sc, arch_result *
     const json_t *metrics = json_object_get(root, "metrics");
     if (metrics && (rc = read_metrics(metrics, &res->metrics, err)) != ARCH_OK)
         return rc;
-    if ((rc = read_samples(samples, sc, &res->samples, err)) != ARCH_OK)
+    if (samples && (rc = read_samples(samples, sc, &res->samples, err)) != ARCH_OK)
         return rc;
     const json_t *z = json_object_get(root, "z_final");
     if (z && json_array_size(z) > 0) {
@@ -646,7 +709,116 @@ arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_resu
 {
     arch_result_init(res);
     arch_scene_init(sc);
-    arch_status rc = read_result(root, sc, res, err);
+    arch_status rc = read_result(root, 1, sc, res, err);
+    if (rc != ARCH_OK) {
+        arch_result_fini(res);
+        arch_result_init(res);
+        arch_scene_fini(sc);
+    }
+    return rc;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Stored rows.
+ * ------------------------------------------------------------------------------------------- */
+
+/* The members of the result JSON that the store keeps in their own columns: extra must not
+ * carry them (a row whose extra says "status" would otherwise contradict its status column). */
+static const char *const row_columns[] = {"model_version", "scene",   "status",  "error",
+                                          "t_final",       "cost",    "samples", "z_final",
+                                          "metrics",       NULL};
+
+/* Parse column text (len bytes) into *out; errors are prefixed with the column's name. */
+static arch_status parse_column(const char *name, const char *text, size_t len, json_t **out,
+                                arch_error *err)
+{
+    *out = codec_json_parse(text, len, err);
+    if (*out)
+        return ARCH_OK;
+    arch_status rc = err ? err->code : ARCH_EINVAL;
+    prefix_error(err, name);
+    return rc == ARCH_ENOMEM ? ARCH_ENOMEM : ARCH_EINVAL;
+}
+
+static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_error *err)
+{
+    if (!row->scene)
+        return codec_fail(err, ARCH_EINVAL, "scene", "scene is missing");
+    if (!row->status)
+        return codec_fail(err, ARCH_EINVAL, "status", "status is missing");
+    if (!row->cost)
+        return codec_fail(err, ARCH_EINVAL, "cost", "cost is missing");
+    struct {
+        const char *member, *text;
+        size_t len;
+    } cols[] = {
+        {"scene", row->scene, strlen(row->scene)},
+        {"error", row->error, row->error ? strlen(row->error) : 0},
+        {"cost", row->cost, strlen(row->cost)},
+        {"metrics", row->metrics, row->metrics ? strlen(row->metrics) : 0},
+        {"z_final", row->final_state, row->final_state ? strlen(row->final_state) : 0},
+        {"samples", row->samples, row->samples_len},
+    };
+    for (size_t k = 0; k < sizeof cols / sizeof cols[0]; ++k) {
+        json_t *v = NULL;
+        if (!cols[k].text)
+            continue;
+        arch_status rc = parse_column(cols[k].member, cols[k].text, cols[k].len, &v, err);
+        if (rc != ARCH_OK)
+            return rc;
+        if (json_object_set_new(root, cols[k].member, v) != 0)
+            return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    }
+    if (!row->error && json_object_set_new(root, "error", json_null()) != 0)
+        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    json_t *status = json_string(row->status), *t_final = json_real(row->t_final);
+    if (json_object_set_new(root, "status", status) != 0 ||
+        json_object_set_new(root, "t_final", t_final ? t_final : json_null()) != 0)
+        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    if (!status)
+        return codec_fail(err, ARCH_EINVAL, "status", "status must be a UTF-8 status name");
+    if (!row->extra)
+        return ARCH_OK;
+    json_t *extra = NULL;
+    arch_status rc = parse_column("extra", row->extra, strlen(row->extra), &extra, err);
+    if (rc != ARCH_OK)
+        return rc;
+    if (!json_is_object(extra)) {
+        json_decref(extra);
+        return codec_fail(err, ARCH_EINVAL, "extra", "extra must be an object");
+    }
+    const char *k;
+    json_t *v;
+    json_object_foreach(extra, k, v)
+    {
+        for (const char *const *c = row_columns; *c && rc == ARCH_OK; ++c)
+            if (strcmp(*c, k) == 0) {
+                char path[PATH_MAX_LEN];
+                codec_path_key(path, sizeof path, "extra", k);
+                rc = codec_fail(err, ARCH_EINVAL, path,
+                                "%s: \"%s\" is a column of its own, not an extra member", path, k);
+            }
+        if (rc == ARCH_OK && json_object_set(root, k, v) != 0)
+            rc = codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+        if (rc != ARCH_OK)
+            break;
+    }
+    json_decref(extra);
+    return rc;
+}
+
+arch_status codec_result_from_row(const codec_result_row *row, arch_scene *sc, arch_result *res,
+                                  arch_error *err)
+{
+    arch_result_init(res);
+    arch_scene_init(sc);
+    json_t *root = json_object();
+    arch_status rc = !row ? codec_fail(err, ARCH_EINVAL, "", "no row")
+                     : root ? row_to_json(row, root, err)
+                            : codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    if (rc == ARCH_OK)
+        rc = read_result(root, 0, sc, res, err);
+    json_decref(root);
     if (rc != ARCH_OK) {
         arch_result_fini(res);
         arch_result_init(res);

@@ -1,6 +1,6 @@
 # src/server: archsimd (issue 4). libarchsim_server holds everything but main(), so that
 # `archsim serve` (src/cli) runs the same daemon.
-add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c analysis.c
+add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c analysis.c stream.c
             reply.c query.c
             studies.c)
 target_include_directories(archsim_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

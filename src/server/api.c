@@ -16,8 +16,8 @@
 
 #include "arch.h"
 #include "codec.h"
-#include "render.h"
 #include "srv.h"
+#include "store_codec.h"
 
 #ifndef ARCHSIM_BUILD
 #define ARCHSIM_BUILD "unknown"
@@ -330,47 +330,9 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
     return 0;
 }
 
-/* Growable text for the CSV body. */
-typedef struct {
-    char *buf;
-    size_t len, cap;
-    int oom;
-} csv_buf;
-
-static void csv_put(csv_buf *b, const char *s, size_t n)
-{
-    if (b->oom)
-        return;
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 65536;
-        while (cap < b->len + n + 1)
-            cap *= 2;
-        char *nb = realloc(b->buf, cap);
-        if (!nb) {
-            b->oom = 1;
-            return;
-        }
-        b->buf = nb;
-        b->cap = cap;
-    }
-    memcpy(b->buf + b->len, s, n);
-    b->len += n;
-    b->buf[b->len] = '\0';
-}
-
-/* Append ,"name":text (text is stored JSON written by this program; NULL → null). */
-static void splice_member(csv_buf *b, const char *name, const char *text)
-{
-    csv_put(b, ",\"", 2);
-    csv_put(b, name, strlen(name));
-    csv_put(b, "\":", 2);
-    const char *v = text ? text : "null";
-    csv_put(b, v, strlen(v));
-}
-
-/* The result without its samples. The stored JSON columns (scene, error, metrics, cost, extra)
- * were written by archsimd itself (or merged from another archsim database), so they are
- * spliced in as text rather than parsed and re-encoded: this is the hot path of the cache. */
+/* The result without its samples: the stored row decoded through the codec and encoded again
+ * (codec_result_summary_json) with the summary's members (key, lineage, links, ...); nothing
+ * stored is copied into the reply as text. */
 static void api_result_get(const srv_request *req, srv_reply *reply, const char *key)
 {
     srv_query q;
@@ -379,57 +341,28 @@ static void api_result_get(const srv_request *req, srv_reply *reply, const char 
     store_result r;
     if (fetch_result(req, key, 0, "", &r, reply) != 0)
         return;
-    json_t *o = result_summary(&r);
-    if (o)
-        json_object_set_new(o, "waveform_format", str_or_null(r.waveform_format));
-    char *head = o ? codec_dumps(o, 0, 0) : NULL;
-    json_decref(o);
-    csv_buf b = {0};
-    if (head) {
-        csv_put(&b, head, strlen(head) - 1); /* without the closing brace */
-        splice_member(&b, "scene", r.scene);
-        splice_member(&b, "error", r.error);
-        splice_member(&b, "metrics", r.metrics);
-        splice_member(&b, "cost", r.cost);
-        char num[CODEC_REAL_MAX];
-        codec_format_real(r.t_final, num);
-        splice_member(&b, "t_final", num);
-        size_t n = r.extra ? strlen(r.extra) : 0;
-        if (n > 2 && r.extra[0] == '{' && r.extra[n - 1] == '}') {
-            csv_put(&b, ",", 1);
-            csv_put(&b, r.extra + 1, n - 2);
-        }
-        csv_put(&b, "}", 1);
-    }
-    free(head);
-    store_result_fini(&r);
-    if (!head || b.oom) {
-        free(b.buf);
-        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
-        return;
-    }
-    srv_reply_json(reply, 200, b.buf);
-}
-
-/* The waveform table of render.h (docs/metrics.md, "Pictures and tables"), from the stored row
- * decoded by the codec. NULL if the row cannot be decoded or on ENOMEM. */
-static char *waveform_csv(const store_result *row, size_t *out_len)
-{
     arch_scene sc;
     arch_result res;
-    if (srv_result_decode(row, &sc, &res) != ARCH_OK)
-        return NULL;
-    codec_buf b;
-    codec_buf_init(&b, NULL, NULL);
-    char *text = NULL;
-    if (render_csv_waveform(&res.samples, &b, NULL) == ARCH_OK) {
-        *out_len = b.len;
-        text = codec_buf_take(&b);
+    arch_error err;
+    arch_error_clear(&err);
+    if (store_result_decode(&r, &sc, &res, &err) != ARCH_OK) {
+        srv_reply_stored_error(reply, key, &err);
+        store_result_fini(&r);
+        return;
     }
-    codec_buf_fini(&b);
+    json_t *o = codec_result_summary_json(&sc, &res);
+    json_t *summary = result_summary(&r);
+    if (o && summary && json_object_update(o, summary) == 0)
+        json_object_set_new(o, "waveform_format", str_or_null(r.waveform_format));
+    else {
+        json_decref(o);
+        o = NULL;
+    }
+    json_decref(summary);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
-    return text;
+    store_result_fini(&r);
+    srv_reply_obj(reply, 200, o);
 }
 
 static void api_waveform(const srv_request *req, srv_reply *reply, const char *key)
@@ -454,25 +387,11 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
         srv_reply_error(reply, SRV_E_NOT_FOUND, "key", "result %s has no samples", key);
         return;
     }
-    reply->status = 200;
-    if (csv) {
-        size_t n = 0;
-        char *text = waveform_csv(&r, &n);
-        if (!text) {
-            store_result_fini(&r);
-            srv_reply_error(reply, SRV_E_INTERNAL, NULL, "the stored waveform could not be read");
-            return;
-        }
-        reply->body = text;
-        reply->len = n;
-        reply->content_type = "text/csv; charset=utf-8";
-    } else {
-        reply->body = (char *)r.waveform; /* the blob is the JSON samples object */
-        reply->len = r.waveform_len;
-        r.waveform = NULL;
-        reply->content_type = "application/json";
+    if (srv_large_acquire(req->ctx, &r, reply) != 0) {
+        store_result_fini(&r);
+        return;
     }
-    store_result_fini(&r);
+    srv_reply_waveform(req->ctx, &r, csv, reply); /* takes r and the token */
 }
 
 static void api_plot(const srv_request *req, srv_reply *reply, const char *key, const char *name,
@@ -499,9 +418,14 @@ static void api_plot(const srv_request *req, srv_reply *reply, const char *key, 
     store_result r;
     if (fetch_result(req, key, 1, suffix, &r, reply) != 0)
         return;
+    if (srv_large_acquire(req->ctx, &r, reply) != 0) {
+        store_result_fini(&r);
+        return;
+    }
     char *svg = NULL;
     size_t svg_len = 0;
     srv_plot_status ps = srv_plot_render(&r, nm, &svg, &svg_len);
+    srv_large_release(req->ctx, &r);
     store_result_fini(&r);
     switch (ps) {
     case SRV_PLOT_OK:

@@ -40,7 +40,15 @@ typedef struct {
 static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv_reply *r)
 {
     struct MHD_Response *resp;
-    if (r->body) {
+    if (r->stream.read) {
+        /* A body made while it is sent (stream.c); MHD calls done whatever happens. */
+        resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, SRV_STREAM_CHUNK,
+                                                 r->stream.read, r->stream.cls, r->stream.done);
+        if (!resp)
+            r->stream.done(r->stream.cls);
+        free(r->body);
+        memset(&r->stream, 0, sizeof r->stream);
+    } else if (r->body) {
         resp = MHD_create_response_from_buffer_with_free_callback(r->len, r->body, free);
         if (!resp)
             free(r->body);

@@ -24,6 +24,7 @@
 #include "arch.h"
 #include "codec.h"
 #include "srv.h"
+#include "store_codec.h"
 
 /* Wall seconds between calls of the engine's progress callback (cancel latency). */
 #define PROGRESS_INTERVAL_S 0.05
@@ -121,86 +122,6 @@ static store_job_state state_of(arch_status st)
     }
 }
 
-/* Serialise one member of the result JSON (NULL if absent or null). */
-static char *member_text(const json_t *obj, const char *name, int *oom)
-{
-    const json_t *v = json_object_get(obj, name);
-    if (!v || json_is_null(v))
-        return NULL;
-    char *text = codec_dumps(v, 0, 0);
-    if (!text)
-        *oom = 1;
-    return text;
-}
-
-/* Turn a finished run into the row of the results table. Returns 0, or -1 on ENOMEM (row
- * fini'd). The scene, lineage and key strings are borrowed from job (not freed by fini: the
- * caller clears them). */
-static int build_result(const store_job *job, const arch_scene *sc, const arch_result *res,
-                        store_result *row)
-{
-    memset(row, 0, sizeof *row);
-    json_t *rj = codec_result_to_json(sc, res);
-    if (!rj)
-        return -1;
-    int oom = 0;
-    snprintf(row->key, sizeof row->key, "%s", job->key);
-    row->model_version = arch_model_version();
-    row->status = strdup(arch_status_name(res->status));
-    row->waveform_format = strdup(STORE_WAVEFORM_JSON);
-    row->scene = strdup(job->scene);
-    row->lineage = strdup(job->lineage);
-    if (!row->status || !row->waveform_format || !row->scene || !row->lineage)
-        oom = 1;
-    row->error = member_text(rj, "error", &oom);
-    row->metrics = member_text(rj, "metrics", &oom);
-    if (!row->metrics && res->samples.n >= 2) {
-        /* The codec's result carries no metrics yet: compute them here (analysis.c). */
-        json_t *m = srv_metrics_object(res);
-        if (m) {
-            row->metrics = codec_dumps(m, 0, 0);
-            oom |= row->metrics == NULL;
-            json_decref(m);
-        }
-    }
-    row->cost = member_text(rj, "cost", &oom);
-    row->final_state = member_text(rj, "z_final", &oom);
-    /* Whatever else the codec writes (diagnostics, future members) is kept as one object. */
-    json_t *extra = json_object();
-    const char *k;
-    json_t *v;
-    json_object_foreach(rj, k, v)
-    {
-        static const char *const stored[] = {"model_version", "scene", "status",  "error",
-                                             "t_final",       "cost",  "samples", "z_final",
-                                             "metrics",       NULL};
-        const char *const *p = stored;
-        while (*p && strcmp(*p, k) != 0)
-            ++p;
-        if (!*p && extra)
-            json_object_set(extra, k, v);
-    }
-    if (extra && json_object_size(extra) > 0) {
-        row->extra = codec_dumps(extra, 0, 0);
-        oom |= row->extra == NULL;
-    }
-    json_decref(extra);
-    char *samples = member_text(rj, "samples", &oom);
-    row->waveform = (unsigned char *)samples;
-    row->waveform_len = samples ? strlen(samples) : 0;
-    row->S = sc->params.S;
-    row->rho = sc->params.rho;
-    row->M = sc->params.M;
-    row->kappa_c = sc->params.kappa_c;
-    row->t_final = isfinite(res->t_final) ? res->t_final : 0.0;
-    json_decref(rj);
-    if (oom) {
-        store_result_fini(row);
-        return -1;
-    }
-    return 0;
-}
-
 static void finish(srv_worker *w, const store_job *job, store_job_state state,
                    const store_result *row, const char *code, const char *message,
                    const char *field)
@@ -276,7 +197,7 @@ static void run_job(srv_worker *w, const store_job *job)
     store_result row;
     int have_row = 0;
     if (state == STORE_JOB_COMPLETE || state == STORE_JOB_NUMERICAL_ERROR) {
-        if (build_result(job, &sc, &res, &row) == 0) {
+        if (store_result_build(job->key, job->scene, job->lineage, &sc, &res, &row) == ARCH_OK) {
             have_row = 1;
         } else {
             state = STORE_JOB_SYSTEM_ERROR;

@@ -152,6 +152,7 @@ typedef struct {
     srv_dbpool *db;
     srv_metrics *metrics;
     atomic_int stopping;
+    atomic_size_t large_replies; /* waveform and plot replies in progress (stream.c) */
 } srv_ctx;
 
 /* One request as the handlers see it. */
@@ -228,17 +229,30 @@ typedef enum {
     SRV_PLOT_FAILED   /* out of memory, or the stored row does not decode */
 } srv_plot_status;
 
-/* The metrics object stored with a result (docs/service.md), or NULL if the samples do not
- * allow it (fewer than 2) or on ENOMEM. New reference. */
-json_t *srv_metrics_object(const arch_result *res);
+/* ---------------------------------------------------------------------------------------------
+ * Large replies (stream.c): waveform bodies streamed in chunks, and the budget of large replies
+ * in progress (half the HTTP threads, at least one).
+ * ------------------------------------------------------------------------------------------- */
+#define SRV_STREAM_CHUNK (64 * 1024)
+#define SRV_LARGE_BYTES (1024 * 1024) /* a stored waveform this big makes a large reply */
+
+size_t srv_large_budget(const srv_config *cfg);
+/* For a row (read with its waveform) of SRV_LARGE_BYTES or more, take a token of the budget:
+ * 0 (also for a small row, which needs none), or -1 with reply set to 503 (Retry-After 1).
+ * release gives back what acquire took for the same row. */
+int srv_large_acquire(srv_ctx *ctx, const store_result *row, srv_reply *reply);
+void srv_large_release(srv_ctx *ctx, const store_result *row);
+/* Answer with the waveform of row (read with it; taken and released here) as the JSON samples
+ * object or (csv) the waveform CSV table, streamed; the caller's token (srv_large_acquire on
+ * row) is released when the stream ends, or here on failure (reply then holds the error). */
+void srv_reply_waveform(srv_ctx *ctx, store_result *row, int csv, srv_reply *reply);
+/* A stored row that does not decode: 500 naming the result and the field. */
+void srv_reply_stored_error(srv_reply *reply, const char *key, const arch_error *err);
+
 /* Draw plot name ("waveform", "track", "limit_cycle", "kymograph") of a stored row read with
  * its waveform. */
 srv_plot_status srv_plot_render(const store_result *row, const char *name, char **svg,
                                 size_t *svg_len);
-/* Reassemble a stored row read with its waveform into the scene and result it was made from
- * (the metrics as stored). sc and res are initialised here and owned by the caller on ARCH_OK;
- * ARCH_EINVAL when the row does not decode (no samples, broken JSON), ARCH_ENOMEM. */
-arch_status srv_result_decode(const store_result *row, arch_scene *sc, arch_result *res);
 /* The plot names, comma-separated, for messages. */
 const char *srv_plot_names(void);
 

@@ -10,6 +10,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <sys/types.h>
 
 #include <jansson.h>
 
@@ -35,11 +36,22 @@ typedef enum {
         SRV_E_COUNT
 } srv_error_code;
 
-/* What a handler answers. body is malloc'ed (or NULL) and owned by the reply. */
+/* A body produced while it is sent (stream.c): read has libmicrohttpd's content-reader
+ * contract (bytes copied into buf, at most max; MHD_CONTENT_READER_END_OF_STREAM at the end),
+ * done releases cls once the response is finished or abandoned. */
+typedef struct {
+    ssize_t (*read)(void *cls, uint64_t pos, char *buf, size_t max);
+    void (*done)(void *cls);
+    void *cls;
+} srv_stream;
+
+/* What a handler answers. body is malloc'ed (or NULL) and owned by the reply; a reply with
+ * stream.read set sends that instead (and owns stream.cls). */
 typedef struct {
     unsigned status;
     char *body;
     size_t len;
+    srv_stream stream;
     const char *content_type; /* static string */
     const char *allow;        /* 405: static list of methods */
     char etag_buf[72];        /* ETag header value, "" = none */

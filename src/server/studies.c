@@ -28,6 +28,7 @@
 
 #include "codec.h"
 #include "srv.h"
+#include "store_codec.h"
 #include "study.h"
 
 /* ---------------------------------------------------------------------------------------------
@@ -229,7 +230,7 @@ static void load_outcome(store *st, study_run *r, const store_study_run *sr)
     }
     arch_scene sc;
     arch_result res;
-    if (srv_result_decode(&row, &sc, &res) == ARCH_OK) {
+    if (store_result_decode(&row, &sc, &res, NULL) == ARCH_OK) {
         study_run_take_result(r, &res);
         arch_result_fini(&res);
         arch_scene_fini(&sc);

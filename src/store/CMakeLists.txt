@@ -1,4 +1,5 @@
-# src/store: SQLite result cache and job queue (issue 4). Contract in store.h.
-add_library(archsim_store STATIC store.c)
+# src/store: SQLite result cache and job queue (issue 4). Contract in store.h; rows to and from
+# the codec's result in store_codec.h.
+add_library(archsim_store STATIC store.c store_codec.c)
 target_include_directories(archsim_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(archsim_store PUBLIC SQLite::SQLite3 PRIVATE archsim_warnings)
+target_link_libraries(archsim_store PUBLIC SQLite::SQLite3 archsim_codec PRIVATE archsim_warnings)

@@ -13,6 +13,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "store.h"
+#include "store_codec.h"
 
 #include <sqlite3.h>
 #include <stdio.h>
@@ -1687,6 +1688,74 @@ static store_status merge_exec(store *st, const char *sql, size_t *count, store_
     return STORE_OK;
 }
 
+/* "file:" URI of a path opened read-only: every byte outside [A-Za-z0-9/._~-] percent-encoded,
+ * so that '?', '#' and '%' in a file name are part of the name (sqlite3_free the result). */
+static char *readonly_uri(const char *path)
+{
+    static const char hex[] = "0123456789ABCDEF";
+    size_t n = strlen(path);
+    char *uri = sqlite3_malloc64(5 + 3 * (sqlite3_uint64)n + 9 + 1);
+    if (!uri)
+        return NULL;
+    char *p = uri;
+    memcpy(p, "file:", 5);
+    p += 5;
+    for (const unsigned char *c = (const unsigned char *)path; *c; ++c) {
+        if ((*c >= 'A' && *c <= 'Z') || (*c >= 'a' && *c <= 'z') || (*c >= '0' && *c <= '9') ||
+            *c == '/' || *c == '.' || *c == '_' || *c == '~' || *c == '-') {
+            *p++ = (char)*c;
+        } else {
+            *p++ = '%';
+            *p++ = hex[*c >> 4];
+            *p++ = hex[*c & 15];
+        }
+    }
+    memcpy(p, "?mode=ro", 9);
+    return uri;
+}
+
+/* Decode every row of merge_src.results through the codec (store_result_check). STORE_OK, or
+ * STORE_EINVAL naming the first bad row's key and the count of bad rows. */
+static store_status merge_check_rows(store *st, store_error *err)
+{
+    sqlite3_stmt *sel = NULL;
+    int rc = sqlite3_prepare_v2(st->db,
+                                "SELECT " RES_COLS ", waveform FROM merge_src.results ORDER BY key",
+                                -1, &sel, NULL);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "merge check");
+    store_status code = STORE_OK;
+    size_t bad = 0, rows = 0;
+    char first[sizeof err->message] = "";
+    while (code == STORE_OK && (rc = sqlite3_step(sel)) == SQLITE_ROW) {
+        store_result row;
+        code = result_from_row(sel, &row, err);
+        if (code != STORE_OK)
+            break;
+        ++rows;
+        arch_error aerr;
+        arch_error_clear(&aerr);
+        arch_status ar = store_result_check(&row, &aerr);
+        if (ar == ARCH_ENOMEM) {
+            code = own_fail(err, STORE_ENOMEM, "out of memory checking a merged row");
+        } else if (ar != ARCH_OK && bad++ == 0) {
+            snprintf(first, sizeof first, "row %s: %.60s%s%.120s", row.key, aerr.field,
+                     aerr.field[0] ? ": " : "", aerr.message);
+        }
+        store_result_fini(&row);
+    }
+    if (code == STORE_OK && rc != SQLITE_DONE)
+        code = sql_fail(st->db, err, rc, "merge check");
+    sqlite3_finalize(sel);
+    if (code == STORE_OK && bad > 0) {
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "%zu of %zu rows do not decode, nothing merged; %.180s", bad,
+                 rows, first);
+        code = own_fail(err, STORE_EINVAL, msg);
+    }
+    return code;
+}
+
 store_status store_merge(store *st, const char *other_path, store_merge_stats *ms, store_error *err)
 {
     err_ok(err);
@@ -1702,7 +1771,7 @@ store_status store_merge(store *st, const char *other_path, store_merge_stats *m
     if (code != STORE_OK)
         return code;
 
-    char *uri = sqlite3_mprintf("file:%s?mode=ro", other_path);
+    char *uri = readonly_uri(other_path);
     if (!uri)
         return own_fail(err, STORE_ENOMEM, "store_merge: out of memory");
     sqlite3_stmt *att = NULL;
@@ -1736,6 +1805,9 @@ store_status store_merge(store *st, const char *other_path, store_merge_stats *m
         }
         ours_before = (size_t)v;
     }
+    code = merge_check_rows(st, err);
+    if (code != STORE_OK)
+        goto rollback;
     code = merge_exec(st,
                       "UPDATE main.results AS r SET scene = o.scene, model_version = "
                       "o.model_version, lineage = o.lineage, status = o.status, error = o.error, "

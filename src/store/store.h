@@ -354,7 +354,11 @@ typedef struct {
 /* Fold the results of another archsim database (path) into this one in one transaction:
  * a key is never duplicated; on conflict the row here is kept unless it is not "ok" and the
  * other one is. Jobs and studies are not merged (the queue is local to each database). The
- * other file is opened read-only; it must have this schema version (else STORE_ESCHEMA). */
+ * other file (path taken as a file name: '?', '#', '%' are part of it) is opened read-only; it
+ * must have this schema version (else STORE_ESCHEMA). Every row of the other file is decoded
+ * through the codec first (store_result_check, store_codec.h): if any fails, nothing is merged
+ * and the result is STORE_EINVAL with a message naming the first bad row's key and field and
+ * the number of bad rows. */
 store_status store_merge(store *st, const char *other_path, store_merge_stats *ms,
                          store_error *err);
 

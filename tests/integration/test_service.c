@@ -7,7 +7,9 @@
  * Phases (one ctest each, so they run in parallel): basic, dedupe, cancel, queue, restart,
  * kill9, malformed, auth, methods, dbcli (archsim db, path in $ARCHSIM_CLI), study (POST
  * /v1/studies: a tiny accuracy study run through the job queue, deduplicated, cached, shared with
- * /v1/jobs, canceled, failed rungs, a restart); and contract, which
+ * /v1/jobs, canceled, failed rungs, a restart), large (a stored result of 10^4 samples whose
+ * waveform is streamed while /v1/health answers within a second, the budget of large replies,
+ * crafted rows that must not reach a reply undecoded); and contract, which
  * runs after all of them (a ctest fixture) and checks that every path, method and status in
  * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
  * STATUS" lines to OUT_DIR/PHASE.seen.
@@ -30,8 +32,15 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <arpa/inet.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include "check.h"
+#include "codec.h"
 #include "store.h"
+#include "store_codec.h"
 
 static const char *archsimd_path;
 static int use_cli_serve; /* daemon_start runs `$ARCHSIM_CLI serve` instead of archsimd */
@@ -1572,6 +1581,224 @@ static void phase_study(void)
  * Contract: every (method, path, status) in openapi.yaml was answered by the live daemon.
  * The parser knows the file's layout: paths at indent 2, methods at 4, statuses at 8.
  * ------------------------------------------------------------------------------------------- */
+/* ---------------------------------------------------------------------------------------------
+ * large: big bodies are streamed and do not block the daemon; stored rows are decoded.
+ * ------------------------------------------------------------------------------------------- */
+#define LARGE_N 10000 /* samples of the big row: its CSV is about 15 MB, its blob about 17 MB */
+static const char large_scene[] =
+    "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100}}";
+
+/* Put into db a valid row of LARGE_N samples of large_scene (smooth made-up numbers: the daemon
+ * only decodes and re-encodes them) and return its key in key. */
+static void put_large_row(const char *db, char key[65])
+{
+    arch_scene sc;
+    arch_result res;
+    arch_error err;
+    CHECK_INT_EQ(codec_scene_from_text(large_scene, strlen(large_scene), &sc, &err), ARCH_OK);
+    arch_result_init(&res);
+    const size_t n = LARGE_N, Q = sc.numerics.Q;
+    arch_samples *S = &res.samples;
+    S->n = S->cap = n;
+    S->Q = Q;
+    S->n_m = arch_scene_n_m(&sc);
+    double **one[] = {&S->t, &S->x0, &S->y0, &S->phi};
+    for (size_t k = 0; k < 4; ++k)
+        *one[k] = calloc(n, sizeof(double));
+    S->theta = calloc(n * Q, sizeof(double));
+    S->m = calloc(n * (Q - 1), sizeof(double));
+    S->kappa = calloc(n * (Q - 1), sizeof(double));
+    S->x = calloc(n * (Q + 1), sizeof(double));
+    S->y = calloc(n * (Q + 1), sizeof(double));
+    CHECK(S->t && S->x0 && S->y0 && S->phi && S->theta && S->m && S->kappa && S->x && S->y);
+    for (size_t i = 0; S->y && i < n; ++i) {
+        S->t[i] = 0.01 * (double)i;
+        S->x0[i] = -1e-3 * (double)i;
+        for (size_t k = 0; k < Q; ++k)
+            S->theta[i * Q + k] = 0.3 * sin(0.7 * (double)k - 0.05 * (double)i);
+        for (size_t j = 0; j + 1 < Q; ++j) {
+            S->kappa[i * (Q - 1) + j] = cos(0.7 * (double)j - 0.05 * (double)i);
+            S->m[i * (Q - 1) + j] = sin(0.3 * (double)j + 0.05 * (double)i);
+        }
+        for (size_t j = 0; j <= Q; ++j) {
+            S->x[i * (Q + 1) + j] = S->x0[i] + (double)j / (double)Q;
+            S->y[i * (Q + 1) + j] = 0.01 * sin(0.7 * (double)j - 0.05 * (double)i);
+        }
+    }
+    res.t_final = S->t[n - 1];
+    char *canonical = codec_scene_canonical(&sc);
+    CHECK_INT_EQ(codec_cache_key(&sc, NULL, key), ARCH_OK);
+    store_result row;
+    CHECK_INT_EQ(store_result_build(key, canonical, "parabola", &sc, &res, &row), ARCH_OK);
+    store_config cfg = {.path = db};
+    store *st = NULL;
+    store_error serr;
+    CHECK_INT_EQ(store_open(&cfg, &st, &serr), STORE_OK);
+    CHECK_INT_EQ(store_result_put(st, &row, &serr), STORE_OK);
+    /* Crafted rows, as a merge used to let in: each must be refused when served. */
+    static const struct {
+        unsigned tag;
+        const char *extra, *waveform;
+    } crafted[] = {
+        {1, "{\"status\":\"pwned\",\"stop_reason\":\"t_end\"}", NULL},
+        {2, NULL, "{\"Q\":5000000,\"n_m\":41,\"t\":[0,1],\"x0\":[0,0.5]}"},
+        {3, NULL, "not JSON at all"},
+    };
+    for (size_t c = 0; c < sizeof crafted / sizeof crafted[0]; ++c) {
+        store_result x = row;
+        snprintf(x.key, sizeof x.key, "%063x%u", 0, crafted[c].tag);
+        if (crafted[c].extra)
+            x.extra = (char *)crafted[c].extra;
+        if (crafted[c].waveform) {
+            x.waveform = (unsigned char *)crafted[c].waveform;
+            x.waveform_len = strlen(crafted[c].waveform);
+        }
+        CHECK_INT_EQ(store_result_put(st, &x, &serr), STORE_OK);
+    }
+    store_close(st);
+    store_result_fini(&row);
+    free(canonical);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+}
+
+/* Open a connection, send a GET of path with extra header lines, read the status line and leave
+ * the body unread (the daemon's send buffer fills, the reply stays in progress). Returns the
+ * socket (fd) and the status in *status, or -1. */
+static int raw_get_hold(const daemon_t *d, const char *path, const char *headers, long *status)
+{
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0)
+        return -1;
+    int small = 4096; /* a small receive buffer: the reply cannot end by filling ours */
+    setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+    struct sockaddr_in sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_port = htons((uint16_t)d->port);
+    sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (connect(fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
+        close(fd);
+        return -1;
+    }
+    char req[512];
+    int n = snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: 127.0.0.1\r\n%sConnection: close\r\n\r\n",
+                     path, headers);
+    if (write(fd, req, (size_t)n) != n) {
+        close(fd);
+        return -1;
+    }
+    char buf[16];
+    size_t got = 0;
+    while (got < 12) {
+        ssize_t k = read(fd, buf + got, 12 - got);
+        if (k <= 0)
+            break;
+        got += (size_t)k;
+    }
+    buf[got] = '\0';
+    *status = got == 12 ? strtol(buf + 9, NULL, 10) : -1;
+    return fd;
+}
+
+static void phase_large(void)
+{
+    daemon_t d;
+    char key[65], db[400];
+    snprintf(db, sizeof db, "%s/large.db", tmp_dir);
+    put_large_row(db, key);
+    static const char *const flags[] = {"--http-threads", "4", "--workers", "1", NULL};
+    if (daemon_start(&d, "large.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char wpath[128], ppath[160];
+    snprintf(wpath, sizeof wpath, "/v1/results/%s/waveform", key);
+    snprintf(ppath, sizeof ppath, "/v1/results/%s/plots/track.svg", key);
+
+    /* Three big CSV GETs read no further than their status line: two stream (the budget is
+     * half of the 4 HTTP threads), the third is 503 at once with Retry-After. */
+    int fds[3];
+    long st[3];
+    int n200 = 0, n503 = 0;
+    for (int k = 0; k < 3; ++k) {
+        fds[k] = raw_get_hold(&d, wpath, "Accept: text/csv\r\n", &st[k]);
+        CHECK(fds[k] >= 0);
+        n200 += st[k] == 200;
+        n503 += st[k] == 503;
+        record("GET", "/v1/results/{key}/waveform", st[k]);
+    }
+    CHECK_INT_EQ(n200, 2);
+    CHECK_INT_EQ(n503, 1);
+    resp r;
+    /* While they are held: a plot of the big row is over budget too, and health and a small
+     * request answer within a second each. */
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", ppath, &r), 503);
+    CHECK_STR_EQ(err_code(&r), "unavailable");
+    CHECK(strstr(r.retry_after, "1") != NULL);
+    resp_fini(&r);
+    for (int k = 0; k < 5; ++k) {
+        CHECK_INT_EQ(get(&d, "/v1/health", "/v1/health", &r), 200);
+        if (r.seconds >= 1.0)
+            fprintf(stderr, "health took %.3f s\n", r.seconds);
+        CHECK(r.seconds < 1.0);
+        resp_fini(&r);
+    }
+    char rpath[128];
+    snprintf(rpath, sizeof rpath, "/v1/results/%s", key);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}", rpath, &r), 200);
+    CHECK(r.seconds < 1.0);
+    CHECK(r.json && json_is_object(json_object_get(r.json, "metrics")));
+    resp_fini(&r);
+    for (int k = 0; k < 3; ++k)
+        if (fds[k] >= 0)
+            close(fds[k]);
+
+    /* The whole table streamed: the header, (Q + 1) rows per sample, whole lines. The tokens of
+     * the closed connections come back (the MHD free callback), so this one is not 503. */
+    const char *csv_h[] = {"Accept: text/csv", NULL};
+    long status = 503;
+    for (int tries = 0; tries < 100 && status == 503; ++tries) {
+        CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", wpath, csv_h, NULL, 0, &r), 0);
+        status = r.status;
+        if (status == 503)
+            resp_fini(&r), sleep_s(0.1);
+    }
+    CHECK_INT_EQ(status, 200);
+    static const char wave_head[] = "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n";
+    CHECK(r.body && strncmp(r.body, wave_head, sizeof wave_head - 1) == 0);
+    CHECK_INT_EQ(count_lines(&r), 1 + (size_t)LARGE_N * 21);
+    CHECK(r.len > 10u << 20 && r.body[r.len - 1] == '\n');
+    resp_fini(&r);
+    /* And the JSON samples, decoded and written again: every sample there. */
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", wpath, &r), 200);
+    CHECK(r.json && json_array_size(json_object_get(r.json, "t")) == LARGE_N);
+    CHECK(r.json && json_integer_value(json_object_get(r.json, "Q")) == 20);
+    resp_fini(&r);
+
+    /* Crafted rows: an error naming the stored field, valid JSON, nothing injected. */
+    static const struct {
+        unsigned tag;
+        const char *suffix, *field;
+    } bad[] = {{1, "", "extra.status"}, {2, "/waveform", "samples.Q"}, {3, "/waveform", "samples"}};
+    for (size_t c = 0; c < sizeof bad / sizeof bad[0]; ++c) {
+        char k2[65], path[160];
+        snprintf(k2, sizeof k2, "%063x%u", 0, bad[c].tag);
+        snprintf(path, sizeof path, "/v1/results/%s%s", k2, bad[c].suffix);
+        const char *tmpl = bad[c].suffix[0] ? "/v1/results/{key}/waveform" : "/v1/results/{key}";
+        CHECK_INT_EQ(http(&d, "GET", tmpl, path, csv_h, NULL, 0, &r), 0);
+        CHECK_INT_EQ(r.status, 500);
+        CHECK(r.json != NULL);
+        CHECK_STR_EQ(err_code(&r), "internal");
+        CHECK_STR_EQ(err_field(&r), bad[c].field);
+        CHECK(r.body && !strstr(r.body, "pwned"));
+        CHECK(r.len < 4096);
+        resp_fini(&r);
+    }
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 static int seen_has(char **lines, size_t n, const char *want)
 {
     for (size_t i = 0; i < n; ++i)
@@ -1584,7 +1811,7 @@ static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
                                          "kill9", "malformed", "auth",   "methods", "dbcli",
-                                         "study"};
+                                         "study", "large"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -1728,7 +1955,7 @@ int main(int argc, char **argv)
         {"basic", phase_basic},         {"dedupe", phase_dedupe},   {"cancel", phase_cancel},
         {"queue", phase_queue},         {"restart", phase_restart}, {"kill9", phase_kill9},
         {"malformed", phase_malformed}, {"auth", phase_auth},       {"methods", phase_methods},
-        {"dbcli", phase_dbcli},         {"study", phase_study},
+        {"dbcli", phase_dbcli},         {"study", phase_study},     {"large", phase_large},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {

@@ -1,12 +1,14 @@
 /*
  * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
  * version 2 keeps its jobs and gains the study tables), the job life cycle, the transactional
- * finish, cache rules, merge, maintenance, studies (submit with cached, shared and new runs,
+ * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
+ * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
  * derived states, finalise, reopen, cancel, list, a full queue), and many threads each with its
  * own connection (claims never doubled, concurrent identical submits never duplicated).
  * Every documented error return is provoked on purpose.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,7 +18,9 @@
 #include <sqlite3.h>
 
 #include "check.h"
+#include "codec.h"
 #include "store.h"
+#include "store_codec.h"
 
 static char tmpdir[256];
 
@@ -77,6 +81,39 @@ static store_result sample_result(const char *key, const char *status, double S)
     r.waveform_format = (char *)STORE_WAVEFORM_JSON;
     r.waveform = blob;
     r.waveform_len = sizeof blob - 1;
+    return r;
+}
+
+/* A row the codec decodes: a real tiny run (Q = 20, head 2:4, 0.2 tau_d), built once by
+ * store_result_build; copies share its strings (key and status set per copy; model version 3,
+ * not the current one, so that merge does not compare the fixed key with the scene's). */
+static store_result valid_tmpl;
+
+static store_result valid_result(const char *key, const char *status)
+{
+    if (!valid_tmpl.scene) {
+        static const char scene_text[] =
+            "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+            "\"run\":{\"t_end\":0.2,\"output_dt\":0.1}}";
+        arch_scene sc;
+        arch_result res;
+        arch_error err;
+        CHECK_INT_EQ(codec_scene_from_text(scene_text, strlen(scene_text), &sc, &err), ARCH_OK);
+        arch_result_init(&res);
+        CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_OK);
+        char *canonical = codec_scene_canonical(&sc);
+        char k[65];
+        CHECK_INT_EQ(codec_cache_key(&sc, NULL, k), ARCH_OK);
+        CHECK_INT_EQ(store_result_build(k, canonical, "parabola", &sc, &res, &valid_tmpl),
+                     ARCH_OK);
+        free(canonical);
+        arch_result_fini(&res);
+        arch_scene_fini(&sc);
+    }
+    store_result r = valid_tmpl;
+    snprintf(r.key, sizeof r.key, "%s", key);
+    r.status = (char *)status;
+    r.model_version = 3;
     return r;
 }
 
@@ -456,15 +493,15 @@ static void test_merge_and_maintenance(void)
         make_key(k[i], 400 + i);
     /* a: k0 ok, k1 failed.  b: k1 ok, k2 ok, k0 failed (must not replace a's ok). */
     store_result r;
-    r = sample_result(k[0], "ok", 12.5);
+    r = valid_result(k[0], "ok");
     CHECK_INT_EQ(store_result_put(a, &r, &err), STORE_OK);
-    r = sample_result(k[1], "cvode", 13.5);
+    r = valid_result(k[1], "cvode");
     CHECK_INT_EQ(store_result_put(a, &r, &err), STORE_OK);
-    r = sample_result(k[1], "ok", 13.5);
+    r = valid_result(k[1], "ok");
     CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
-    r = sample_result(k[2], "ok", 14.5);
+    r = valid_result(k[2], "ok");
     CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
-    r = sample_result(k[0], "nonfinite", 12.5);
+    r = valid_result(k[0], "nonfinite");
     CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
     store_close(b);
 
@@ -508,6 +545,98 @@ static void test_merge_and_maintenance(void)
 
 /* A writer holding the lock past the busy timeout gives STORE_EBUSY, not a hang or ESQL; a
  * database of another schema version is refused by merge. */
+/* Put row into a fresh database called name (closed again). */
+static void db_with_row(const char *name, const store_result *row)
+{
+    store *b = open_db(name);
+    store_error err;
+    CHECK_INT_EQ(store_result_put(b, row, &err), STORE_OK);
+    store_close(b);
+}
+
+static size_t result_count(store *st)
+{
+    store_stats stats;
+    store_error err;
+    CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
+    return stats.results;
+}
+
+/* Crafted rows (issue 14 item 7) are refused by merge with their key named, and nothing of the
+ * file is merged: extra claiming "status" (which a reply would have carried twice), a 45-byte
+ * waveform claiming Q = 5,000,000, a waveform that is not JSON, and a row whose query column
+ * S is not its scene's. A good row in the same file as a bad one is not merged either. Paths
+ * with '?', '%' and '#' are file names: the file is merged and no other file appears. */
+static void test_merge_rejects_crafted_rows(void)
+{
+    store *a = open_db("crafted_a.db");
+    store_error err;
+    char good[65], bad[65];
+    make_key(good, 700);
+    make_key(bad, 701);
+    store_result r = valid_result(good, "ok");
+    struct {
+        const char *name, *extra, *waveform, *field;
+        double S;
+    } cases[] = {
+        {"crafted_status.db", "{\"status\":\"pwned\"}", NULL, "extra.status", NAN},
+        {"crafted_q.db", NULL, "{\"Q\":5000000,\"n_m\":41,\"t\":[0,1],\"x0\":[0,0.5]}",
+         "samples.Q", NAN},
+        {"crafted_text.db", NULL, "this is not JSON", "samples", NAN},
+        {"crafted_s.db", NULL, NULL, "params.S", 99.0},
+    };
+    CHECK_INT_EQ(strlen(cases[1].waveform), 45);
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        store *b = open_db(cases[c].name);
+        CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK); /* a good row beside the bad */
+        store_result x = valid_result(bad, "ok");
+        if (cases[c].extra)
+            x.extra = (char *)cases[c].extra;
+        if (cases[c].waveform) {
+            x.waveform = (unsigned char *)cases[c].waveform;
+            x.waveform_len = strlen(cases[c].waveform);
+        }
+        if (!isnan(cases[c].S))
+            x.S = cases[c].S;
+        CHECK_INT_EQ(store_result_put(b, &x, &err), STORE_OK); /* the store itself trusts it */
+        store_close(b);
+        char pb[512];
+        path_in_tmp(pb, sizeof pb, cases[c].name);
+        store_merge_stats ms;
+        CHECK_INT_EQ(store_merge(a, pb, &ms, &err), STORE_EINVAL);
+        CHECK(strstr(err.message, bad) != NULL);
+        CHECK(strstr(err.message, cases[c].field) != NULL);
+        CHECK(strstr(err.message, "1 of 2 rows") != NULL);
+        if (!strstr(err.message, cases[c].field))
+            fprintf(stderr, "merge message: %s\n", err.message);
+        CHECK_INT_EQ(ms.inserted, 0);
+        CHECK_INT_EQ(result_count(a), 0); /* not even the good row */
+    }
+
+    /* Odd file names: '?', '%' and '#' belong to the name. */
+    static const char *const odd[] = {"odd?mode=rw.db", "odd%41.db", "hash#1.db"};
+    for (size_t k = 0; k < sizeof odd / sizeof odd[0]; ++k) {
+        char key[65];
+        make_key(key, 710 + (unsigned)k);
+        store_result g = valid_result(key, "ok");
+        db_with_row(odd[k], &g);
+        char pb[512];
+        path_in_tmp(pb, sizeof pb, odd[k]);
+        store_merge_stats ms;
+        CHECK_INT_EQ(store_merge(a, pb, &ms, &err), STORE_OK);
+        CHECK_INT_EQ(ms.inserted, 1);
+    }
+    CHECK_INT_EQ(result_count(a), 3);
+    /* No stray file from a name cut at '?' or '#' ("odd", "hash", "odd%41.db" decoded as oddA). */
+    static const char *const stray[] = {"odd", "hash", "oddA.db"};
+    for (size_t k = 0; k < sizeof stray / sizeof stray[0]; ++k) {
+        char p[512];
+        path_in_tmp(p, sizeof p, stray[k]);
+        CHECK(access(p, F_OK) != 0);
+    }
+    store_close(a);
+}
+
 static void test_busy_and_schema(void)
 {
     char path[512];
@@ -890,10 +1019,12 @@ int main(void)
     test_requeue();
     test_lists();
     test_merge_and_maintenance();
+    test_merge_rejects_crafted_rows();
     test_busy_and_schema();
     test_migration_v1();
     test_studies();
     test_threads();
+    store_result_fini(&valid_tmpl);
     char cmd[300];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
     if (check_failures_ == 0 && system(cmd) != 0)

@@ -1,0 +1,165 @@
+/*
+ * store_codec.c — results rows to and from the codec's result (contract in store_codec.h).
+ *
+ * DESIGN. The row is the result JSON of codec_result_to_json cut into columns: scene (the job's
+ * canonical text), status, error, metrics, cost, t_final, z_final as final_state, samples as the
+ * waveform blob, and whatever else the codec writes (stop_reason, diagnostics, future members)
+ * as one "extra" object. Reading goes back through codec_result_from_row, which parses every
+ * column strictly, so that no stored text reaches a reply without having been decoded.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "codec.h"
+#include "store_codec.h"
+
+/* Serialise one member of the result JSON (NULL if absent or null). */
+static char *member_text(const json_t *obj, const char *name, int *oom)
+{
+    const json_t *v = json_object_get(obj, name);
+    if (!v || json_is_null(v))
+        return NULL;
+    char *text = codec_dumps(v, 0, 0);
+    if (!text)
+        *oom = 1;
+    return text;
+}
+
+/* Members with a column of their own; everything else goes into extra. */
+static int has_column(const char *k)
+{
+    static const char *const stored[] = {"model_version", "scene",   "status",  "error",
+                                         "t_final",       "cost",    "samples", "z_final",
+                                         "metrics",       NULL};
+    for (const char *const *p = stored; *p; ++p)
+        if (strcmp(*p, k) == 0)
+            return 1;
+    return 0;
+}
+
+arch_status store_result_build(const char *key, const char *scene, const char *lineage,
+                               const arch_scene *sc, const arch_result *res, store_result *row)
+{
+    memset(row, 0, sizeof *row);
+    json_t *rj = codec_result_to_json(sc, res);
+    if (!rj)
+        return ARCH_ENOMEM;
+    int oom = 0;
+    snprintf(row->key, sizeof row->key, "%s", key);
+    row->model_version = arch_model_version();
+    row->status = strdup(arch_status_name(res->status));
+    row->waveform_format = strdup(STORE_WAVEFORM_JSON);
+    row->scene = strdup(scene);
+    row->lineage = strdup(lineage);
+    if (!row->status || !row->waveform_format || !row->scene || !row->lineage)
+        oom = 1;
+    row->error = member_text(rj, "error", &oom);
+    row->metrics = member_text(rj, "metrics", &oom);
+    row->cost = member_text(rj, "cost", &oom);
+    row->final_state = member_text(rj, "z_final", &oom);
+    json_t *extra = json_object();
+    const char *k;
+    json_t *v;
+    json_object_foreach(rj, k, v)
+    {
+        if (!has_column(k) && extra)
+            json_object_set(extra, k, v);
+    }
+    if (extra && json_object_size(extra) > 0) {
+        row->extra = codec_dumps(extra, 0, 0);
+        oom |= row->extra == NULL;
+    }
+    oom |= extra == NULL;
+    json_decref(extra);
+    char *samples = member_text(rj, "samples", &oom);
+    row->waveform = (unsigned char *)samples;
+    row->waveform_len = samples ? strlen(samples) : 0;
+    row->S = sc->params.S;
+    row->rho = sc->params.rho;
+    row->M = sc->params.M;
+    row->kappa_c = sc->params.kappa_c;
+    row->t_final = isfinite(res->t_final) ? res->t_final : 0.0;
+    json_decref(rj);
+    if (oom) {
+        store_result_fini(row);
+        return ARCH_ENOMEM;
+    }
+    return ARCH_OK;
+}
+
+static arch_status fail(arch_error *err, const char *field, const char *msg)
+{
+    if (err) {
+        arch_error_clear(err);
+        err->code = ARCH_EINVAL;
+        snprintf(err->field, sizeof err->field, "%s", field);
+        snprintf(err->message, sizeof err->message, "%s", msg);
+    }
+    return ARCH_EINVAL;
+}
+
+arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_result *res,
+                                arch_error *err)
+{
+    if (row->waveform &&
+        (!row->waveform_format || strcmp(row->waveform_format, STORE_WAVEFORM_JSON) != 0)) {
+        arch_result_init(res);
+        arch_scene_init(sc);
+        arch_scene_fini(sc);
+        return fail(err, "waveform_format", "waveform_format must be \"" STORE_WAVEFORM_JSON "\"");
+    }
+    codec_result_row cr = {.scene = row->scene,
+                           .status = row->status,
+                           .error = row->error,
+                           .metrics = row->metrics,
+                           .cost = row->cost,
+                           .extra = row->extra,
+                           .final_state = row->final_state,
+                           .samples = (const char *)row->waveform,
+                           .samples_len = row->waveform_len,
+                           .t_final = row->t_final};
+    return codec_result_from_row(&cr, sc, res, err);
+}
+
+/* a == b for the query columns: the same double (both NaN counts as equal). */
+static int same(double a, double b)
+{
+    return a == b || (isnan(a) && isnan(b));
+}
+
+arch_status store_result_check(const store_result *row, arch_error *err)
+{
+    arch_scene sc;
+    arch_result res;
+    if (!row->waveform)
+        return fail(err, "waveform", "waveform is missing");
+    arch_status rc = store_result_decode(row, &sc, &res, err);
+    if (rc != ARCH_OK)
+        return rc;
+    const struct {
+        const char *name;
+        double column, scene;
+    } q[] = {{"params.S", row->S, sc.params.S},
+             {"params.rho", row->rho, sc.params.rho},
+             {"params.M", row->M, sc.params.M},
+             {"params.kappa_c", row->kappa_c, sc.params.kappa_c}};
+    for (size_t k = 0; k < sizeof q / sizeof q[0] && rc == ARCH_OK; ++k)
+        if (!same(q[k].column, q[k].scene))
+            rc = fail(err, q[k].name, "the query column differs from the scene's value");
+    if (rc == ARCH_OK && row->model_version == arch_model_version()) {
+        char key[65];
+        arch_status kr = codec_cache_key(&sc, row->lineage, key);
+        if (kr == ARCH_ENOMEM)
+            rc = kr;
+        else if (kr != ARCH_OK)
+            rc = fail(err, "lineage", "lineage is not parabola, user:<sha256> or result:<key>");
+        else if (strcmp(key, row->key) != 0)
+            rc = fail(err, "key", "the key is not the cache key of the row's scene and lineage");
+    }
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return rc;
+}

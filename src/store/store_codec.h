@@ -1,0 +1,36 @@
+/*
+ * store_codec.h — a results row and the result it holds, in both directions, through the codec
+ * (codec.h owns the result's JSON shape; the store only keeps it in columns, docs/store.md).
+ *
+ *   store_result_build   a finished run -> a row to insert (the worker pool)
+ *   store_result_decode  a row read back -> scene and result, decoded strictly (everyone who
+ *                        serves or analyses a stored result: plots, waveforms, replies, studies)
+ *   store_result_check   decode plus what the row claims about itself: its key is the cache key
+ *                        of its scene and lineage (for the current model version), its query
+ *                        columns S, rho, M, kappa_c are the scene's (store_merge runs it on every
+ *                        row it folds in)
+ *
+ * Reentrant; no SQL and no I/O here. Errors: arch_error with the column and JSON path in field.
+ */
+#ifndef STORE_CODEC_H
+#define STORE_CODEC_H
+
+#include "arch.h"
+#include "store.h"
+
+/* Fill row (zeroed here; store_result_fini releases it) from a run of sc that ended in res:
+ * key, scene (the canonical scene text) and lineage are copied. Returns ARCH_OK, ARCH_ENOMEM,
+ * or ARCH_EINVAL (samples inconsistent with the scene); row is fini'd on failure. */
+arch_status store_result_build(const char *key, const char *scene, const char *lineage,
+                               const arch_scene *sc, const arch_result *res, store_result *row);
+
+/* Decode row (with or without its waveform) as codec_result_from_row does; the waveform must be
+ * in STORE_WAVEFORM_JSON format. sc and res as in codec_result_from_json. */
+arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_result *res,
+                                arch_error *err);
+
+/* store_result_decode of the whole row and its claims (above). ARCH_OK or ARCH_EINVAL /
+ * ARCH_ENOMEM with err naming the field ("key", "params.S", "extra.status", "samples.Q"). */
+arch_status store_result_check(const store_result *row, arch_error *err);
+
+#endif
