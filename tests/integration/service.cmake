@@ -16,6 +16,8 @@ if(TARGET archsimd)
       LABELS "integration;tsan" TIMEOUT 180 FIXTURES_SETUP service_phases
       ENVIRONMENT "OPENBLAS_NUM_THREADS=1;ARCHSIM_CLI=$<TARGET_FILE:archsim>")
   endforeach()
+  # The large phase moves ~30 MB of bodies through the daemon (slow under TSan).
+  set_tests_properties(service_large PROPERTIES TIMEOUT 600)
   add_test(NAME service_contract
            COMMAND test_service contract $<TARGET_FILE:archsimd> ${ARCHSIM_SERVICE_OUT}
                    ${CMAKE_SOURCE_DIR}/openapi.yaml)

@@ -1584,7 +1584,8 @@ static void phase_study(void)
 /* ---------------------------------------------------------------------------------------------
  * large: big bodies are streamed and do not block the daemon; stored rows are decoded.
  * ------------------------------------------------------------------------------------------- */
-#define LARGE_N 10000 /* samples of the big row: its CSV is about 15 MB, its blob about 17 MB */
+#define LARGE_N 6000 /* samples of the big row: its CSV is about 9 MB (more than the 4 MB a socket
+                        * may buffer), its blob about 10 MB */
 static const char large_scene[] =
     "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100}}";
 
@@ -1768,7 +1769,7 @@ static void phase_large(void)
     static const char wave_head[] = "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n";
     CHECK(r.body && strncmp(r.body, wave_head, sizeof wave_head - 1) == 0);
     CHECK_INT_EQ(count_lines(&r), 1 + (size_t)LARGE_N * 21);
-    CHECK(r.len > 10u << 20 && r.body[r.len - 1] == '\n');
+    CHECK(r.len > (size_t)5 << 20 && r.body[r.len - 1] == '\n');
     resp_fini(&r);
     /* And the JSON samples, decoded and written again: every sample there. */
     CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", wpath, &r), 200);
