@@ -18,40 +18,13 @@
 #include <string.h>
 
 #include "codec.h"
-#include "study_int.h"
+#include "study_vocab.h"
 #include "study_num.h"
 
 #define STUDY_REF_FACTOR 10.0 /* fit only rungs with error above this times the ref's estimate */
 
-static const char *const knob_names[STUDY_KNOB_COUNT] = {"Q", "head", "eps", "rtol"};
-static const char *const knob_hs[STUDY_KNOB_COUNT] = {"1/Q", "1/head_nf", "eps", "rtol"};
-static const char *const err_names[STUDY_ERR_COUNT] = {
-    "frequency",        "vsl_per_beat",        "mean_abs_curvature", "waveform",
-    "waveform_phase_0", "waveform_phase_0.25", "waveform_phase_0.5", "waveform_phase_0.75"};
-static const char *const err_units[STUDY_ERR_COUNT] = {
-    "relative", "relative", "relative_L2", "rad", "rad", "rad", "rad", "rad"};
 /* The spec member of each knob's ladder, for fault paths. */
 static const char *const knob_members[STUDY_KNOB_COUNT] = {"Q", "head", "eps", "rtol"};
-
-const char *study_knob_name(study_knob k)
-{
-    return (int)k >= 0 && k < STUDY_KNOB_COUNT ? knob_names[k] : "?";
-}
-
-const char *study_knob_h(study_knob k)
-{
-    return (int)k >= 0 && k < STUDY_KNOB_COUNT ? knob_hs[k] : "?";
-}
-
-const char *study_err_name(study_err e)
-{
-    return (int)e >= 0 && e < STUDY_ERR_COUNT ? err_names[e] : "?";
-}
-
-const char *study_err_unit(study_err e)
-{
-    return (int)e >= 0 && e < STUDY_ERR_COUNT ? err_units[e] : "?";
-}
 
 /* ---------------------------------------------------------------------------------------------
  * The specification.
@@ -142,15 +115,6 @@ static arch_status spec_copy(study_spec *dst, const study_spec *src)
 {
     *dst = *src;
     return arch_scene_copy(&dst->scene, &src->scene);
-}
-
-/* rtol / 100 rounded to 12 significant digits, so that 1e-5 gives atol 1e-07, the same double
- * the scene text "1e-07" decodes to. */
-double study_atol_of(double rtol)
-{
-    char tmp[40];
-    snprintf(tmp, sizeof tmp, "%.12g", rtol / 100.0);
-    return strtod(tmp, NULL);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -310,7 +274,7 @@ static arch_status study_build(study *st, study_fault *fault)
             g->h = k == STUDY_KNOB_Q || k == STUDY_KNOB_HEAD ? 1.0 / g->value : g->value;
             g->is_ref = is_eps_ref;
             char label[48];
-            snprintf(label, sizeof label, "%s=%s", knob_names[k], g->label);
+            snprintf(label, sizeof label, "%s=%s", study_knob_name((study_knob)k), g->label);
             snprintf(path, sizeof path, "ladders.%s[%zu]", knob_members[k], i);
             if (rung_scene(st, g->knob, g->value, g->nq, &sc))
                 goto nomem;

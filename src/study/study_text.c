@@ -26,12 +26,6 @@ void study_text_real(codec_buf *t, double v)
     }
 }
 
-void study_format_value(char *buf, size_t cap, double v)
-{
-    char tmp[CODEC_REAL_MAX];
-    codec_format_real(v, tmp);
-    snprintf(buf, cap, "%s", tmp);
-}
 
 /* ---------------------------------------------------------------------------------------------
  * The table.
