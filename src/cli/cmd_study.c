@@ -39,8 +39,10 @@
  *
  * DESIGN. The plan, the analysis and every output's text come from src/study (study.h), which
  * archsimd's POST /v1/studies shares; this file is the CLI's way of running the plan. As in
- * `archsim sweep`, runs go to forked worker processes (at most --jobs at a time): a crashing run
- * cannot take the study with it, and the CLI stays single-threaded. The parent reads every
+ * `archsim sweep`, runs go to the process pool (src/exec, at most --jobs at a time): a crashing
+ * run cannot take the study with it, and the CLI stays single-threaded. SIGINT/SIGTERM cancel
+ * the running runs (nothing kept of them: a canceled result runs again on resume), keep the
+ * finished ones and exit 15, as the sweep does. The parent reads every
  * result back from its file, the same path for a fresh and a cached run. A failed run still
  * gives its rung a row (errors NaN when metrics are missing).
  */
@@ -56,6 +58,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "exec.h"
 #include "study.h"
 
 static const char usage[] =
@@ -190,11 +193,20 @@ static int run_load(const cli_study *cs, study_run *r)
     return 1;
 }
 
+/* A worker's run stops (canceled) once the pool passed on SIGINT/SIGTERM (exec.h). */
+static int worker_progress(void *user, const arch_progress *p)
+{
+    (void)user;
+    (void)p;
+    return exec_stop_requested() ? 1 : 0;
+}
+
 static void worker_run(const cli_study *cs, const study_run *r)
 {
     arch_result res;
     arch_result_init(&res);
-    arch_run(&r->sc, NULL, &res);
+    arch_callbacks cb = {.progress = worker_progress, .user = NULL, .progress_interval = 0.5};
+    arch_run(&r->sc, &cb, &res);
     int rc = cli_save_result(cs->runs_dir, r->key, &r->sc, &res);
     arch_result_fini(&res);
     fflush(stderr);
@@ -214,66 +226,81 @@ static void report_run(const cli_study *cs, size_t i, size_t done, size_t total)
         cli_message("study: %zu/%zu %s: %s", done, total, r->label, r->status);
 }
 
+/* The pool's callbacks (exec.h). */
+typedef struct {
+    cli_study *cs;
+    size_t done;
+} study_run_ctx;
+
+static void pool_run(void *user, size_t i)
+{
+    const cli_study *cs = ((study_run_ctx *)user)->cs;
+    worker_run(cs, &cs->plan->runs[i]);
+}
+
+static void pool_started(void *user, size_t i, pid_t pid)
+{
+    cli_run *c = &((study_run_ctx *)user)->cs->runs[i];
+    c->pid = pid;
+    c->state = RUN_RUNNING;
+}
+
+static void pool_done(void *user, const exec_outcome *o)
+{
+    study_run_ctx *ctx = user;
+    cli_study *cs = ctx->cs;
+    cli_run *c = &cs->runs[o->task];
+    study_run *r = &cs->plan->runs[o->task];
+    c->state = RUN_DONE;
+    int ws = o->wait_status;
+    if (o->fork_errno) {
+        char why[64];
+        snprintf(why, sizeof why, "fork: %s", strerror(o->fork_errno));
+        study_run_set_missing(r, why);
+    } else if (o->canceled && run_load(cs, r) != 1) {
+        study_run_set_missing(r, "canceled");
+    } else if (WIFSIGNALED(ws)) {
+        study_run_set_missing(r, o->hung ? "killed" : "crashed");
+    } else if (run_load(cs, r) != 1) {
+        char why[32];
+        snprintf(why, sizeof why, "no result (exit %d)", WIFEXITED(ws) ? WEXITSTATUS(ws) : -1);
+        study_run_set_missing(r, why);
+    }
+    report_run(cs, o->task, ++ctx->done, cs->plan->n_runs);
+}
+
 static int study_execute(cli_study *cs)
 {
     study *st = cs->plan;
-    size_t todo = 0, done = 0, running = 0, next = 0;
+    study_run_ctx ctx = {.cs = cs, .done = 0};
+    size_t todo = 0;
+    size_t *tasks = malloc((st->n_runs ? st->n_runs : 1) * sizeof *tasks);
+    if (!tasks) {
+        cli_message("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
     for (size_t i = 0; i < st->n_runs; ++i) {
         if (run_load(cs, &st->runs[i]) == 1) {
             cs->runs[i].cached = 1;
             cs->runs[i].state = RUN_DONE;
-            report_run(cs, i, ++done, st->n_runs);
+            report_run(cs, i, ++ctx.done, st->n_runs);
         } else {
-            ++todo;
+            tasks[todo++] = i;
         }
     }
     if (todo && !cs->quiet)
         cli_message("study: %zu of %zu runs to do, %zu at a time, results in %s", todo, st->n_runs,
                     cs->jobs, cs->runs_dir);
-    fflush(stderr);
-    while (done < st->n_runs) {
-        while (running < cs->jobs && next < st->n_runs) {
-            cli_run *c = &cs->runs[next];
-            const study_run *r = &st->runs[next++];
-            if (c->state != RUN_PENDING)
-                continue;
-            fflush(NULL);
-            pid_t pid = fork();
-            if (pid < 0) {
-                cli_message("study: fork: %s", strerror(errno));
-                return CLI_EXIT_INTERNAL;
-            }
-            if (pid == 0)
-                worker_run(cs, r);
-            c->pid = pid;
-            c->state = RUN_RUNNING;
-            ++running;
-        }
-        int ws;
-        pid_t pid = waitpid(-1, &ws, 0);
-        if (pid < 0) {
-            if (errno == EINTR)
-                continue;
-            cli_message("study: wait: %s", strerror(errno));
-            return CLI_EXIT_INTERNAL;
-        }
-        for (size_t i = 0; i < st->n_runs; ++i) {
-            cli_run *c = &cs->runs[i];
-            study_run *r = &st->runs[i];
-            if (c->state != RUN_RUNNING || c->pid != pid)
-                continue;
-            c->state = RUN_DONE;
-            --running;
-            if (WIFSIGNALED(ws)) {
-                study_run_set_missing(r, "crashed");
-            } else if (run_load(cs, r) != 1) {
-                char why[32];
-                snprintf(why, sizeof why, "no result (exit %d)",
-                         WIFEXITED(ws) ? WEXITSTATUS(ws) : -1);
-                study_run_set_missing(r, why);
-            }
-            report_run(cs, i, ++done, st->n_runs);
-        }
+    exec_pool_config pc = {.jobs = cs->jobs,
+                           .run = pool_run,
+                           .started = pool_started,
+                           .done = pool_done,
+                           .user = &ctx};
+    exec_status es = exec_pool_run(&pc, tasks, todo);
+    free(tasks);
+    if (es == EXEC_CANCELED) {
+        cli_message("study: interrupted; finished runs are kept in %s", cs->runs_dir);
+        return CLI_EXIT_CANCELED;
     }
     return CLI_EXIT_OK;
 }

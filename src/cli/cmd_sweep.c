@@ -12,7 +12,8 @@
  * same or an overlapping grid skips every point that already has a result. DIR/table.csv has one
  * row per grid point (rewritten after every finished point, so it can be watched).
  *
- * DESIGN. Points run in forked worker processes, at most --jobs at a time, rather than threads:
+ * DESIGN. Points run in forked worker processes (the process pool, src/exec), at most --jobs at
+ * a time, rather than threads:
  * a point that crashes or hangs cannot take the sweep with it (a hung one is killed at twice its
  * wall budget plus a minute), each worker's single OpenBLAS thread and memory go away with it,
  * and the CLI stays single-threaded (cli.h). The parent never simulates; it decodes each
@@ -38,10 +39,10 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "exec.h"
 
 #define SWEEP_MAX_AXES 8
 #define SWEEP_MAX_POINTS 100000
-#define SWEEP_POLL_NS 100000000L  /* parent's polling interval: 0.1 s */
 #define SWEEP_HANG_GRACE 60.0     /* seconds beyond twice the wall budget before a kill */
 
 static const char usage[] =
@@ -95,15 +96,6 @@ typedef struct {
     size_t jobs;
     int quiet, tty;
 } sweep;
-
-/* SIGINT/SIGTERM: in the parent, stop launching; in a worker, cancel the run. */
-static volatile sig_atomic_t stop_requested = 0;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    stop_requested = 1;
-}
 
 static double now_seconds(void)
 {
@@ -313,7 +305,7 @@ static int worker_progress(void *user, const arch_progress *p)
 {
     (void)user;
     (void)p;
-    return stop_requested ? 1 : 0;
+    return exec_stop_requested() ? 1 : 0; /* SIGTERM from the pool (exec.h) */
 }
 
 static void worker_run(const sweep *sw, size_t p)
@@ -473,8 +465,8 @@ static void progress_line(const sweep *sw, size_t last, double t0)
  * The scheduler.
  * ------------------------------------------------------------------------------------------- */
 
-/* A worker ended with wait status ws: fill its row. */
-static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now)
+/* A worker ended with wait status ws (canceled: a stop was requested meanwhile): fill its row. */
+static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now, int canceled)
 {
     pt->state = POINT_DONE;
     pt->pid = 0;
@@ -486,7 +478,7 @@ static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now)
         return;
     }
     int code = WIFEXITED(ws) ? WEXITSTATUS(ws) : CLI_EXIT_INTERNAL;
-    if (code == CLI_EXIT_CANCELED && stop_requested) {
+    if (code == CLI_EXIT_CANCELED && canceled) {
         copy_text(pt->status, sizeof pt->status, "canceled");
         copy_text(pt->error, sizeof pt->error, "sweep interrupted");
         return;
@@ -495,13 +487,61 @@ static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now)
         snprintf(pt->error, sizeof pt->error, "worker exit code %d, no result stored", code);
 }
 
+/* The pool's callbacks (exec.h): ctx is the sweep being run. */
+typedef struct {
+    sweep *sw;
+    double t0;
+    int rc; /* first failure to write the table */
+} sweep_run_ctx;
+
+static void pool_run(void *user, size_t p)
+{
+    worker_run(((sweep_run_ctx *)user)->sw, p);
+}
+
+static void pool_started(void *user, size_t p, pid_t pid)
+{
+    sweep_point *pt = &((sweep_run_ctx *)user)->sw->points[p];
+    pt->state = POINT_RUNNING;
+    pt->pid = pid;
+    pt->started = now_seconds();
+}
+
+static void pool_done(void *user, const exec_outcome *o)
+{
+    sweep *sw = ((sweep_run_ctx *)user)->sw;
+    sweep_point *pt = &sw->points[o->task];
+    if (o->fork_errno) {
+        copy_text(pt->status, sizeof pt->status, "internal");
+        snprintf(pt->error, sizeof pt->error, "fork: %s", strerror(o->fork_errno));
+        pt->state = POINT_DONE;
+        return;
+    }
+    point_finish(sw, pt, o->wait_status, now_seconds(), o->canceled);
+}
+
+static void pool_tick(void *user, size_t last, size_t running)
+{
+    (void)running;
+    sweep_run_ctx *ctx = user;
+    int trc = table_write(ctx->sw);
+    if (trc != CLI_EXIT_OK)
+        ctx->rc = trc;
+    progress_line(ctx->sw, last, ctx->t0);
+}
+
 static int sweep_execute(sweep *sw)
 {
-    double t0 = now_seconds();
-    size_t next = 0, running = 0, todo = 0, invalid = 0;
-    int rc = CLI_EXIT_OK;
+    sweep_run_ctx ctx = {.sw = sw, .t0 = now_seconds(), .rc = CLI_EXIT_OK};
+    size_t todo = 0, invalid = 0;
+    size_t *tasks = malloc((sw->n_points ? sw->n_points : 1) * sizeof *tasks);
+    if (!tasks) {
+        cli_message("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
     for (size_t p = 0; p < sw->n_points; ++p) {
-        todo += sw->points[p].state == POINT_PENDING;
+        if (sw->points[p].state == POINT_PENDING)
+            tasks[todo++] = p;
         invalid += sw->points[p].state == POINT_DONE && !sw->points[p].skipped;
     }
     if (!sw->quiet)
@@ -509,74 +549,24 @@ static int sweep_execute(sweep *sw)
                     "worker%s into %s",
                     sw->n_points, sw->n_points - todo - invalid, invalid, todo, sw->jobs,
                     sw->jobs == 1 ? "" : "s", sw->dir);
-    for (;;) {
-        while (!stop_requested && running < sw->jobs && next < sw->n_points) {
-            sweep_point *pt = &sw->points[next];
-            if (pt->state != POINT_PENDING) {
-                ++next;
-                continue;
-            }
-            fflush(stdout);
-            fflush(stderr);
-            pid_t pid = fork();
-            if (pid == 0)
-                worker_run(sw, next);
-            if (pid < 0) {
-                copy_text(pt->status, sizeof pt->status, "internal");
-                snprintf(pt->error, sizeof pt->error, "fork: %s", strerror(errno));
-                pt->state = POINT_DONE;
-            } else {
-                pt->state = POINT_RUNNING;
-                pt->pid = pid;
-                pt->started = now_seconds();
-                ++running;
-            }
-            ++next;
-        }
-        if (running == 0 && (stop_requested || next >= sw->n_points))
-            break;
-
-        int changed = 0;
-        size_t last = sw->n_points;
-        int ws;
-        pid_t pid;
-        while (running > 0 && (pid = waitpid(-1, &ws, WNOHANG)) > 0) {
-            for (size_t p = 0; p < sw->n_points; ++p) {
-                if (sw->points[p].state == POINT_RUNNING && sw->points[p].pid == pid) {
-                    point_finish(sw, &sw->points[p], ws, now_seconds());
-                    --running;
-                    changed = 1;
-                    last = p;
-                    break;
-                }
-            }
-        }
-        double now = now_seconds();
-        for (size_t p = 0; p < sw->n_points; ++p) {
-            sweep_point *pt = &sw->points[p];
-            if (pt->state != POINT_RUNNING)
-                continue;
-            if (stop_requested)
-                kill(pt->pid, SIGTERM); /* the worker cancels through its progress callback */
-            else if (sw->wall_budget > 0 &&
-                     now - pt->started > 2.0 * sw->wall_budget + SWEEP_HANG_GRACE)
-                kill(pt->pid, SIGKILL);
-        }
-        if (changed) {
-            int trc = table_write(sw);
-            if (trc != CLI_EXIT_OK)
-                rc = trc;
-            progress_line(sw, last, t0);
-        }
-        struct timespec nap = {0, SWEEP_POLL_NS};
-        nanosleep(&nap, NULL);
-    }
+    exec_pool_config pc = {.jobs = sw->jobs,
+                           .kill_after = sw->wall_budget > 0
+                                             ? 2.0 * sw->wall_budget + SWEEP_HANG_GRACE
+                                             : 0.0,
+                           .run = pool_run,
+                           .started = pool_started,
+                           .done = pool_done,
+                           .tick = pool_tick,
+                           .user = &ctx};
+    exec_status es = exec_pool_run(&pc, tasks, todo);
+    free(tasks);
     int trc = table_write(sw);
     if (sw->tty && !sw->quiet)
         fputc('\n', stderr);
+    int rc = ctx.rc;
     if (rc == CLI_EXIT_OK)
         rc = trc;
-    return rc == CLI_EXIT_OK && stop_requested ? CLI_EXIT_CANCELED : rc;
+    return rc == CLI_EXIT_OK && es == EXEC_CANCELED ? CLI_EXIT_CANCELED : rc;
 }
 
 /* Decode every point's scene once: its key, or its row as `invalid`; a stored result makes it
@@ -769,17 +759,8 @@ int cli_cmd_sweep(int argc, char **argv)
     if (rc == CLI_EXIT_OK)
         rc = sweep_prepare(&sw);
     if (rc == CLI_EXIT_OK) {
-        struct sigaction sa, old_int, old_term;
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = on_signal;
-        sigemptyset(&sa.sa_mask);
-        stop_requested = 0;
-        sigaction(SIGINT, &sa, &old_int);
-        sigaction(SIGTERM, &sa, &old_term);
         sw.tty = isatty(STDERR_FILENO);
-        rc = sweep_execute(&sw);
-        sigaction(SIGINT, &old_int, NULL);
-        sigaction(SIGTERM, &old_term, NULL);
+        rc = sweep_execute(&sw); /* SIGINT/SIGTERM are the pool's while it runs (exec.h) */
     }
     sweep_fini(&sw);
     return rc;
