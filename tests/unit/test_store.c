@@ -85,8 +85,8 @@ static store_result sample_result(const char *key, const char *status, double S)
 }
 
 /* A row the codec decodes: a real tiny run (Q = 20, head 2:4, 0.2 tau_d), built once by
- * store_result_build; copies share its strings (key and status set per copy; model version 3,
- * not the current one, so that merge does not compare the fixed key with the scene's). */
+ * store_result_build; copies share its strings (key and status set per copy; the model version
+ * after the current one, so that merge does not compare the fixed key with the scene's). */
 static store_result valid_tmpl;
 
 static store_result valid_result(const char *key, const char *status)
@@ -113,7 +113,7 @@ static store_result valid_result(const char *key, const char *status)
     store_result r = valid_tmpl;
     snprintf(r.key, sizeof r.key, "%s", key);
     r.status = (char *)status;
-    r.model_version = 3;
+    r.model_version = arch_model_version() + 1;
     return r;
 }
 
@@ -565,7 +565,8 @@ static size_t result_count(store *st)
 /* Crafted rows (issue 14 item 7) are refused by merge with their key named, and nothing of the
  * file is merged: extra claiming "status" (which a reply would have carried twice), a 45-byte
  * waveform claiming Q = 5,000,000, a waveform that is not JSON, and a row whose query column
- * S is not its scene's. A good row in the same file as a bad one is not merged either. Paths
+ * S is not its scene's, a row of the current model version whose key is not its scene's. A
+ * good row in the same file as a bad one is not merged either. Paths
  * with '?', '%' and '#' are file names: the file is merged and no other file appears. */
 static void test_merge_rejects_crafted_rows(void)
 {
@@ -578,12 +579,14 @@ static void test_merge_rejects_crafted_rows(void)
     struct {
         const char *name, *extra, *waveform, *field;
         double S;
+        int current; /* of the current model version: its key must be its scene's */
     } cases[] = {
-        {"crafted_status.db", "{\"status\":\"pwned\"}", NULL, "extra.status", NAN},
+        {"crafted_status.db", "{\"status\":\"pwned\"}", NULL, "extra.status", NAN, 0},
         {"crafted_q.db", NULL, "{\"Q\":5000000,\"n_m\":41,\"t\":[0,1],\"x0\":[0,0.5]}",
-         "samples.Q", NAN},
-        {"crafted_text.db", NULL, "this is not JSON", "samples", NAN},
-        {"crafted_s.db", NULL, NULL, "params.S", 99.0},
+         "samples.Q", NAN, 0},
+        {"crafted_text.db", NULL, "this is not JSON", "samples", NAN, 0},
+        {"crafted_s.db", NULL, NULL, "params.S", 99.0, 0},
+        {"crafted_key.db", NULL, NULL, "key", NAN, 1},
     };
     CHECK_INT_EQ(strlen(cases[1].waveform), 45);
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
@@ -598,6 +601,8 @@ static void test_merge_rejects_crafted_rows(void)
         }
         if (!isnan(cases[c].S))
             x.S = cases[c].S;
+        if (cases[c].current)
+            x.model_version = arch_model_version();
         CHECK_INT_EQ(store_result_put(b, &x, &err), STORE_OK); /* the store itself trusts it */
         store_close(b);
         char pb[512];
