@@ -47,6 +47,7 @@ static int use_cli_serve; /* daemon_start runs `$ARCHSIM_CLI serve` instead of a
 static const char *out_dir;
 static char tmp_dir[256];
 static FILE *seen_file;
+static long curl_timeout_s = 30; /* per request; the large phase's bodies take longer (TSan) */
 static pthread_mutex_t seen_mu = PTHREAD_MUTEX_INITIALIZER;
 
 /* ---------------------------------------------------------------------------------------------
@@ -258,7 +259,7 @@ static int http(const daemon_t *d, const char *method, const char *tmpl, const c
     curl_easy_setopt(c, CURLOPT_WRITEDATA, r);
     curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, on_header);
     curl_easy_setopt(c, CURLOPT_HEADERDATA, r);
-    curl_easy_setopt(c, CURLOPT_TIMEOUT, 30L);
+    curl_easy_setopt(c, CURLOPT_TIMEOUT, curl_timeout_s);
     curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
     curl_easy_setopt(c, CURLOPT_PATH_AS_IS, 1L);
     if (strcmp(method, "HEAD") == 0)
@@ -1709,6 +1710,7 @@ static void phase_large(void)
     snprintf(db, sizeof db, "%s/large.db", tmp_dir);
     put_large_row(db, key);
     static const char *const flags[] = {"--http-threads", "4", "--workers", "1", NULL};
+    curl_timeout_s = 400; /* a 9 MB body under TSan on a loaded machine */
     if (daemon_start(&d, "large.db", flags) != 0) {
         CHECK(0);
         return;
