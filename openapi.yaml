@@ -705,7 +705,7 @@ components:
     bearer:
       type: http
       scheme: bearer
-      description: The first line of the daemon's `--token-file`.
+      description: The first line of the daemon's `--token-file`, without surrounding blanks (16..1024 characters; the scheme name is case-insensitive).
   headers:
     ETag:
       description: For a result with status ok (which never changes), the quoted cache key with a suffix naming the representation; absent otherwise.

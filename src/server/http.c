@@ -20,13 +20,19 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/socket.h>
 
 #include "codec.h"
 #include "srv.h"
 
+/* One libmicrohttpd daemon per listening socket: the --listen address, and [::1] beside a
+ * 127.0.0.1 default. */
+#define SRV_HTTP_SOCKETS 2
+
 struct srv_http {
-    struct MHD_Daemon *daemon;
+    struct MHD_Daemon *daemon[SRV_HTTP_SOCKETS];
+    size_t n;
     srv_ctx *ctx;
 };
 
@@ -95,9 +101,12 @@ static int token_ok(const srv_config *cfg, struct MHD_Connection *conn, const ch
         return 1;
     const char *h =
         MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION);
-    if (!h || strncmp(h, "Bearer ", 7) != 0)
+    /* RFC 9110: the scheme is case-insensitive, then one or more spaces. */
+    if (!h || strncasecmp(h, "Bearer", 6) != 0 || h[6] != ' ')
         return 0;
-    h += 7;
+    h += 6;
+    while (*h == ' ')
+        ++h;
     size_t n = strlen(cfg->token), m = strlen(h);
     unsigned char diff = (unsigned char)(n != m);
     for (size_t i = 0; i < n; ++i)
@@ -193,45 +202,81 @@ static void completed_cb(void *cls, struct MHD_Connection *conn, void **con_cls,
     }
 }
 
+/* Start one daemon on host:port. Returns NULL with errbuf filled. */
+static struct MHD_Daemon *start_one(srv_ctx *ctx, const char *host, unsigned port, char *errbuf,
+                                    size_t errcap)
+{
+    const srv_config *cfg = ctx->cfg;
+    struct sockaddr_storage ss;
+    memset(&ss, 0, sizeof ss);
+    struct sockaddr_in *sa4 = (struct sockaddr_in *)&ss;
+    struct sockaddr_in6 *sa6 = (struct sockaddr_in6 *)&ss;
+    unsigned flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG;
+    if (inet_pton(AF_INET, host, &sa4->sin_addr) == 1) {
+        sa4->sin_family = AF_INET;
+        sa4->sin_port = htons((uint16_t)port);
+    } else if (inet_pton(AF_INET6, host, &sa6->sin6_addr) == 1) {
+        sa6->sin6_family = AF_INET6;
+        sa6->sin6_port = htons((uint16_t)port);
+        flags |= MHD_USE_IPv6;
+    } else {
+        snprintf(errbuf, errcap, "--listen: '%s' is not an IPv4 or IPv6 address", host);
+        return NULL;
+    }
+    struct MHD_Daemon *d = MHD_start_daemon(
+        flags, (uint16_t)port, NULL, NULL, access_cb, ctx, MHD_OPTION_SOCK_ADDR,
+        (struct sockaddr *)&ss, MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)cfg->http_threads,
+        MHD_OPTION_NOTIFY_COMPLETED, completed_cb, NULL, MHD_OPTION_CONNECTION_TIMEOUT,
+        (unsigned int)60, MHD_OPTION_CONNECTION_LIMIT, (unsigned int)4000,
+        MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1, MHD_OPTION_END);
+    if (!d)
+        snprintf(errbuf, errcap, "could not listen on %s%s%s:%u", strchr(host, ':') ? "[" : "",
+                 host, strchr(host, ':') ? "]" : "", port);
+    return d;
+}
+
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap)
 {
     *out = NULL;
     const srv_config *cfg = ctx->cfg;
-    struct sockaddr_in sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sin_family = AF_INET;
-    sa.sin_port = htons((uint16_t)cfg->port);
-    if (inet_pton(AF_INET, cfg->listen_host, &sa.sin_addr) != 1) {
-        snprintf(errbuf, errcap, "--listen: '%s' is not an IPv4 address", cfg->listen_host);
-        return -1;
-    }
     srv_http *h = calloc(1, sizeof *h);
     if (!h) {
         snprintf(errbuf, errcap, "out of memory");
         return -1;
     }
     h->ctx = ctx;
-    h->daemon = MHD_start_daemon(
-        MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG, (uint16_t)cfg->port, NULL, NULL,
-        access_cb, ctx, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sa, MHD_OPTION_THREAD_POOL_SIZE,
-        (unsigned int)cfg->http_threads, MHD_OPTION_NOTIFY_COMPLETED, completed_cb, NULL,
-        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)60, MHD_OPTION_CONNECTION_LIMIT,
-        (unsigned int)4000, MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1, MHD_OPTION_END);
-    if (!h->daemon) {
-        snprintf(errbuf, errcap, "could not listen on %s:%u", cfg->listen_host, cfg->port);
+    h->daemon[0] = start_one(ctx, cfg->listen_host, cfg->port, errbuf, errcap);
+    if (!h->daemon[0]) {
         free(h);
         return -1;
     }
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(h->daemon, MHD_DAEMON_INFO_BIND_PORT);
+    h->n = 1;
+    const union MHD_DaemonInfo *info = MHD_get_daemon_info(h->daemon[0], MHD_DAEMON_INFO_BIND_PORT);
     *bound_port = info ? info->port : cfg->port;
+    if (srv_http_dual_loopback(cfg)) {
+        /* The same port on IPv6 loopback, so that "localhost" works whichever family a client
+         * tries first. A host without IPv6 keeps the IPv4 socket alone. */
+        char why[128];
+        h->daemon[1] = start_one(ctx, "::1", *bound_port, why, sizeof why);
+        if (h->daemon[1])
+            h->n = 2;
+        else
+            fprintf(stderr, "archsimd: %s (serving IPv4 loopback only)\n", why);
+    }
     *out = h;
     return 0;
+}
+
+int srv_http_dual_loopback(const srv_config *cfg)
+{
+    return strcmp(cfg->listen_host, "127.0.0.1") == 0;
 }
 
 void srv_http_stop(srv_http *http)
 {
     if (!http)
         return;
-    MHD_stop_daemon(http->daemon);
+    for (size_t i = 0; i < http->n; ++i)
+        MHD_stop_daemon(http->daemon[i]);
     free(http);
 }

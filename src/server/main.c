@@ -9,11 +9,15 @@
  * finish), stop the pool (running jobs return to QUEUED, so nothing accepted is lost), close.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <arpa/inet.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "arch.h"
 #include "codec.h"
@@ -38,14 +42,20 @@ void srv_config_init(srv_config *cfg)
 
 static const char usage[] =
     "usage: archsimd [options]\n"
-    "  --listen HOST:PORT   IPv4 address and port to bind (default 127.0.0.1:8080; port 0 =\n"
-    "                       any free port, printed on stderr)\n"
+    "  --listen HOST:PORT   address and port to bind (default 127.0.0.1:8080, which also binds\n"
+    "                       [::1] on the same port; IPv6 as [ADDR]:PORT; port 0 = any free\n"
+    "                       port, printed on stderr). A non-loopback address needs\n"
+    "                       --token-file (or --insecure-no-token)\n"
     "  --db PATH            SQLite database (default archsim.db; created if absent)\n"
     "  --workers N          simulation threads (default 2)\n"
     "  --queue-max N        QUEUED jobs accepted before 503 (default 64)\n"
     "  --http-threads N     HTTP threads (default 4)\n"
     "  --body-max BYTES     request body cap, 413 above it (default 1048576)\n"
-    "  --token-file PATH    require 'Authorization: Bearer <first line of PATH>'\n"
+    "  --token-file PATH    require 'Authorization: Bearer TOKEN', TOKEN = the file's first\n"
+    "                       line without surrounding whitespace (16..1024 characters); the\n"
+    "                       file must not be readable or writable by group or others\n"
+    "  --insecure-no-token  allow a non-loopback --listen without a token: anyone who can\n"
+    "                       reach the port may submit jobs and read every result\n"
     "  --port-file PATH     write the bound port to PATH once listening\n"
     "  --help\n";
 
@@ -62,45 +72,118 @@ static int parse_size(const char *flag, const char *v, size_t lo, size_t hi, siz
     return 0;
 }
 
+/* HOST:PORT, [V6]:PORT or :PORT (loopback). "localhost" is 127.0.0.1. */
 static int parse_listen(srv_config *cfg, const char *v)
 {
     const char *colon = v ? strrchr(v, ':') : NULL;
-    if (!colon || (size_t)(colon - v) >= sizeof cfg->listen_host) {
-        fprintf(stderr, "archsimd: --listen takes HOST:PORT (e.g. 127.0.0.1:8080)\n");
+    const char *host = v;
+    size_t host_len = colon ? (size_t)(colon - v) : 0;
+    if (v && v[0] == '[') {
+        const char *close = strchr(v, ']');
+        colon = close && close[1] == ':' ? close + 1 : NULL;
+        host = v + 1;
+        host_len = close ? (size_t)(close - host) : 0;
+    }
+    if (!colon || host_len >= sizeof cfg->listen_host) {
+        fprintf(stderr, "archsimd: --listen takes HOST:PORT (e.g. 127.0.0.1:8080 or [::1]:8080)\n");
         return -1;
     }
     size_t port;
     if (parse_size("--listen port", colon + 1, 0, 65535, &port) != 0)
         return -1;
-    if (colon == v)
+    if (host_len == 0 || (host_len == 9 && strncmp(host, "localhost", 9) == 0))
         snprintf(cfg->listen_host, sizeof cfg->listen_host, "127.0.0.1");
     else
-        snprintf(cfg->listen_host, sizeof cfg->listen_host, "%.*s", (int)(colon - v), v);
-    if (strcmp(cfg->listen_host, "localhost") == 0)
-        snprintf(cfg->listen_host, sizeof cfg->listen_host, "127.0.0.1");
+        snprintf(cfg->listen_host, sizeof cfg->listen_host, "%.*s", (int)host_len, host);
+    unsigned char addr[16];
+    if (inet_pton(AF_INET, cfg->listen_host, addr) != 1 &&
+        inet_pton(AF_INET6, cfg->listen_host, addr) != 1) {
+        fprintf(stderr, "archsimd: --listen: '%s' is not an IPv4 or IPv6 address\n",
+                cfg->listen_host);
+        return -1;
+    }
     cfg->port = (unsigned)port;
     return 0;
 }
 
+int srv_listen_is_loopback(const char *host)
+{
+    struct in_addr a4;
+    struct in6_addr a6;
+    if (inet_pton(AF_INET, host, &a4) == 1)
+        return (ntohl(a4.s_addr) >> 24) == 127;
+    return inet_pton(AF_INET6, host, &a6) == 1 && IN6_IS_ADDR_LOOPBACK(&a6);
+}
+
+/* The token is the first line of the file without surrounding blanks. The file must be a
+ * regular file that neither group nor others may read or write (it is a password), and the token
+ * must fit: a longer one is refused, never cut. */
 static int load_token(srv_config *cfg)
 {
-    FILE *f = fopen(cfg->token_file, "r");
-    if (!f) {
-        fprintf(stderr, "archsimd: --token-file %s: %s\n", cfg->token_file, strerror(errno));
+    const char *path = cfg->token_file;
+    int fd = open(path, O_RDONLY | O_NOCTTY);
+    struct stat sb;
+    if (fd < 0 || fstat(fd, &sb) != 0) {
+        fprintf(stderr, "archsimd: --token-file %s: %s\n", path, strerror(errno));
+        if (fd >= 0)
+            close(fd);
         return -1;
     }
-    char *line = fgets(cfg->token, sizeof cfg->token, f);
-    fclose(f);
-    if (line)
-        cfg->token[strcspn(cfg->token, "\r\n")] = '\0';
-    if (!line || strlen(cfg->token) < 16) {
+    int rc = -1;
+    if (!S_ISREG(sb.st_mode)) {
+        fprintf(stderr, "archsimd: --token-file %s: not a regular file\n", path);
+        goto done;
+    }
+    if (sb.st_mode & (S_IRWXG | S_IRWXO)) {
         fprintf(stderr,
-                "archsimd: --token-file %s: the first line must hold a token of at "
-                "least 16 characters\n",
-                cfg->token_file);
-        return -1;
+                "archsimd: --token-file %s: mode %03o lets group or others read or write the "
+                "token; chmod 600 it\n",
+                path, (unsigned)(sb.st_mode & 0777));
+        goto done;
     }
-    return 0;
+    char buf[SRV_TOKEN_MAX + 2];
+    ssize_t n = read(fd, buf, sizeof buf - 1);
+    if (n < 0) {
+        fprintf(stderr, "archsimd: --token-file %s: %s\n", path, strerror(errno));
+        goto done;
+    }
+    buf[n] = '\0';
+    size_t end = strcspn(buf, "\r\n");
+    int whole_line = end < (size_t)n || (size_t)n < sizeof buf - 1;
+    size_t start = 0;
+    while (start < end && (buf[start] == ' ' || buf[start] == '\t'))
+        ++start;
+    while (end > start && (buf[end - 1] == ' ' || buf[end - 1] == '\t'))
+        --end;
+    size_t len = end - start;
+    if (!whole_line || len > SRV_TOKEN_MAX) {
+        fprintf(stderr, "archsimd: --token-file %s: the token is longer than %d characters\n", path,
+                SRV_TOKEN_MAX);
+        goto done;
+    }
+    for (size_t i = start; i < end; ++i) {
+        unsigned char c = (unsigned char)buf[i];
+        if (c <= 0x20 || c >= 0x7f) {
+            fprintf(stderr,
+                    "archsimd: --token-file %s: the token must be printable ASCII without "
+                    "blanks inside\n",
+                    path);
+            goto done;
+        }
+    }
+    if (len < SRV_TOKEN_MIN) {
+        fprintf(stderr,
+                "archsimd: --token-file %s: the first line must hold a token of at least %d "
+                "characters\n",
+                path, SRV_TOKEN_MIN);
+        goto done;
+    }
+    memcpy(cfg->token, buf + start, len);
+    cfg->token[len] = '\0';
+    rc = 0;
+done:
+    close(fd);
+    return rc;
 }
 
 int srv_config_parse(srv_config *cfg, int argc, char **argv)
@@ -128,6 +211,9 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
         } else if (strcmp(a, "--token-file") == 0) {
             cfg->token_file = v;
             rc = v ? 0 : -1;
+        } else if (strcmp(a, "--insecure-no-token") == 0) {
+            cfg->insecure_no_token = 1;
+            continue; /* takes no value */
         } else if (strcmp(a, "--port-file") == 0) {
             cfg->port_file = v;
             rc = v ? 0 : -1;
@@ -144,6 +230,14 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
     }
     if (cfg->token_file && load_token(cfg) != 0)
         return -1;
+    if (!cfg->token_file && !cfg->insecure_no_token && !srv_listen_is_loopback(cfg->listen_host)) {
+        fprintf(stderr,
+                "archsimd: --listen %s is not a loopback address: anyone who can reach it could "
+                "submit jobs and read every result. Give --token-file PATH, or "
+                "--insecure-no-token to serve it without authentication anyway\n",
+                cfg->listen_host);
+        return -1;
+    }
     return 0;
 }
 
@@ -192,7 +286,8 @@ int srv_main(int argc, char **argv)
     }
     have_metrics = 1;
     store_error err;
-    if (srv_dbpool_init(&db, cfg.db_path, cfg.http_threads, &err) != 0) {
+    size_t http_threads = cfg.http_threads * (srv_http_dual_loopback(&cfg) ? 2 : 1);
+    if (srv_dbpool_init(&db, cfg.db_path, http_threads, &err) != 0) {
         fprintf(stderr, "archsimd: %s: %s\n", cfg.db_path, err.message);
         goto done;
     }
@@ -223,8 +318,16 @@ int srv_main(int argc, char **argv)
         fprintf(stderr, "archsimd: %s\n", errbuf);
         goto done;
     }
-    fprintf(stderr, "archsimd listening on http://%s:%u (db %s, %zu workers, queue max %zu)\n",
-            cfg.listen_host, port, cfg.db_path, cfg.workers, cfg.queue_max);
+    int v6 = strchr(cfg.listen_host, ':') != NULL;
+    fprintf(stderr, "archsimd listening on http://%s%s%s:%u (db %s, %zu workers, queue max %zu)\n",
+            v6 ? "[" : "", cfg.listen_host, v6 ? "]" : "", port, cfg.db_path, cfg.workers,
+            cfg.queue_max);
+    if (!cfg.token[0] && !srv_listen_is_loopback(cfg.listen_host))
+        fprintf(stderr,
+                "archsimd: WARNING: --insecure-no-token: %s is served without "
+                "authentication; anyone who can reach it may submit jobs and read every "
+                "result\n",
+                cfg.listen_host);
     if (cfg.port_file && write_port_file(cfg.port_file, port) != 0) {
         fprintf(stderr, "archsimd: --port-file %s: %s\n", cfg.port_file, strerror(errno));
         goto done;

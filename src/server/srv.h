@@ -44,8 +44,11 @@
 /* ---------------------------------------------------------------------------------------------
  * Configuration (flags of archsimd; defaults in srv_config_init).
  * ------------------------------------------------------------------------------------------- */
+#define SRV_TOKEN_MIN 16   /* characters of a bearer token, at least */
+#define SRV_TOKEN_MAX 1024 /* and at most (a longer one is refused, not cut) */
+
 typedef struct {
-    char listen_host[64];    /* IPv4 address to bind; "127.0.0.1" */
+    char listen_host[64];    /* IPv4 or IPv6 address to bind; "127.0.0.1" (and then also ::1) */
     unsigned port;           /* 8080; 0 = ephemeral (printed on stderr, written to port_file) */
     const char *db_path;     /* "archsim.db" */
     size_t workers;          /* simulation threads; 2 */
@@ -56,10 +59,13 @@ typedef struct {
     const char *port_file;   /* write the bound port here; NULL = no */
     double progress_write_s; /* seconds between progress writes to the db; 1.0 */
     double poll_s;           /* idle workers look at the queue at least this often; 1.0 */
-    char token[256];         /* loaded from token_file; "" = none */
+    int insecure_no_token;   /* --insecure-no-token: a non-loopback bind without a token */
+    char token[SRV_TOKEN_MAX + 1]; /* loaded from token_file; "" = none */
 } srv_config;
 
 void srv_config_init(srv_config *cfg);
+/* 1 if host (an IPv4 or IPv6 literal) is a loopback address (127.0.0.0/8, ::1). */
+int srv_listen_is_loopback(const char *host);
 
 /* Parse flags (argv[0] is the program name). Returns 0 and fills cfg, 1 after printing help,
  * or -1 after writing a message to stderr. cfg points into argv (borrowed). */
@@ -218,6 +224,9 @@ typedef struct srv_http srv_http;
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);
 /* Stop accepting, finish in-flight requests, free. Accepts NULL. */
 void srv_http_stop(srv_http *http);
+/* 1 if srv_http_start also binds [::1] (the --listen host is 127.0.0.1): the HTTP threads are
+ * then twice http_threads. */
+int srv_http_dual_loopback(const srv_config *cfg);
 
 /* ---------------------------------------------------------------------------------------------
  * Analysis (analysis.c): the engine's metrics and SVG pictures for stored results. Reentrant.

@@ -1014,16 +1014,31 @@ static void phase_malformed(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* Write text to path with mode (the daemon refuses a token file group or others can read). */
+static int write_file_mode(const char *path, const char *text, mode_t mode)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return -1;
+    int ok = fputs(text, f) >= 0;
+    ok &= fclose(f) == 0;
+    return ok && chmod(path, mode) == 0 ? 0 : -1;
+}
+
+/* Auth: every operation but health needs the token; the file's blanks are trimmed, the scheme
+ * is case-insensitive, a long token is compared whole (not cut at 255 characters). */
 static void phase_auth(void)
 {
     char token_file[300];
     snprintf(token_file, sizeof token_file, "%s/token", tmp_dir);
-    FILE *f = fopen(token_file, "w");
-    CHECK(f != NULL);
-    if (!f)
-        return;
-    fputs("s3cr3t-t0ken-7f2a9c41\n", f);
-    fclose(f);
+    char long_token[400];
+    memset(long_token, 'k', 300);
+    long_token[300] = '\0';
+    char long_file[300], long_text[420];
+    snprintf(long_file, sizeof long_file, "%s/long_token", tmp_dir);
+    snprintf(long_text, sizeof long_text, "%s\n", long_token);
+    CHECK_INT_EQ(write_file_mode(token_file, " \ts3cr3t-t0ken-7f2a9c41 \r\n\n", 0600), 0);
+    CHECK_INT_EQ(write_file_mode(long_file, long_text, 0400), 0);
     daemon_t d;
     const char *const flags[] = {"--token-file", token_file, NULL};
     if (daemon_start(&d, "auth.db", flags) != 0) {
@@ -1059,6 +1074,8 @@ static void phase_auth(void)
     const char *wrong[] = {"Authorization: Bearer not-the-token-at-all",
                            "Content-Type: application/json", NULL};
     const char *right[] = {"Authorization: Bearer s3cr3t-t0ken-7f2a9c41", NULL};
+    const char *lower[] = {"Authorization: bearer  s3cr3t-t0ken-7f2a9c41", NULL};
+    const char *no_space[] = {"Authorization: Bearers3cr3t-t0ken-7f2a9c41", NULL};
     for (size_t i = 0; i < sizeof ops / sizeof ops[0]; ++i) {
         resp r;
         CHECK_INT_EQ(http(&d, ops[i].method, ops[i].tmpl, ops[i].path, NULL, NULL, 0, &r), 0);
@@ -1073,11 +1090,46 @@ static void phase_auth(void)
     CHECK_INT_EQ(http(&d, "GET", "/v1/jobs", "/v1/jobs", right, NULL, 0, &r), 0);
     CHECK_INT_EQ(r.status, 200);
     resp_fini(&r);
+    CHECK_INT_EQ(http(&d, "GET", "/v1/jobs", "/v1/jobs", lower, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    resp_fini(&r);
+    CHECK_INT_EQ(http(&d, "GET", "/v1/jobs", "/v1/jobs", no_space, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 401);
+    resp_fini(&r);
     check_healthy(&d); /* health needs no token */
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+
+    /* A 300-character token: the whole of it opens, its first 255 characters do not. */
+    const char *const lflags[] = {"--token-file", long_file, NULL};
+    if (daemon_start(&d, "auth_long.db", lflags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char whole[440], cut[440];
+    snprintf(whole, sizeof whole, "Authorization: Bearer %s", long_token);
+    snprintf(cut, sizeof cut, "Authorization: Bearer %.255s", long_token);
+    const char *hw[] = {whole, NULL}, *hc[] = {cut, NULL};
+    CHECK_INT_EQ(http(&d, "GET", "/v1/jobs", "/v1/jobs", hw, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
+    resp_fini(&r);
+    CHECK_INT_EQ(http(&d, "GET", "/v1/jobs", "/v1/jobs", hc, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 401);
+    resp_fini(&r);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+
+    /* The named opt-out starts an open bind without a token, and says so. */
+    const char *const oflags[] = {"--listen", "0.0.0.0:0", "--insecure-no-token", NULL};
+    if (daemon_start(&d, "auth_open.db", oflags) != 0) {
+        CHECK(0);
+        return;
+    }
+    check_healthy(&d);
+    CHECK(log_contains(&d, "WARNING: --insecure-no-token"));
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
-/* Run archsimd with args (NULL-terminated) to completion; returns its exit status. */
+/* Run archsimd with args (NULL-terminated) to completion; returns its exit status, or -2 if it
+ * was still running after 15 s (it started: killed). */
 static int run_archsimd(const char *const *args)
 {
     const char *argv[16];
@@ -1094,10 +1146,17 @@ static int run_archsimd(const char *const *args)
         execv(archsimd_path, (char *const *)argv);
         _exit(127);
     }
-    int st = 0;
-    if (pid < 0 || waitpid(pid, &st, 0) != pid)
+    if (pid < 0)
         return -1;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    int st = 0;
+    for (int i = 0; i < 600; ++i) { /* 15 s: a daemon that started is killed and reported */
+        if (waitpid(pid, &st, WNOHANG) == pid)
+            return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        sleep_s(0.025);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, NULL, 0);
+    return -2;
 }
 
 static void check_flags(void)
@@ -1105,10 +1164,18 @@ static void check_flags(void)
     char short_token[300], db[300];
     snprintf(short_token, sizeof short_token, "%s/short_token", tmp_dir);
     snprintf(db, sizeof db, "%s/flags.db", tmp_dir);
-    FILE *f = fopen(short_token, "w");
-    if (f) {
-        fputs("abc\n", f);
-        fclose(f);
+    CHECK_INT_EQ(write_file_mode(short_token, "abc\n", 0600), 0);
+    char open_token[300], huge_token[300], blank_token[300];
+    snprintf(open_token, sizeof open_token, "%s/open_token", tmp_dir);
+    snprintf(huge_token, sizeof huge_token, "%s/huge_token", tmp_dir);
+    snprintf(blank_token, sizeof blank_token, "%s/blank_token", tmp_dir);
+    CHECK_INT_EQ(write_file_mode(open_token, "0123456789abcdef0123\n", 0644), 0);
+    CHECK_INT_EQ(write_file_mode(blank_token, "0123456789 abcdef0123\n", 0600), 0);
+    {
+        static char huge[1100];
+        memset(huge, 'h', 1025);
+        huge[1025] = '\n';
+        CHECK_INT_EQ(write_file_mode(huge_token, huge, 0600), 0);
     }
     const char *help[] = {"--help", NULL};
     CHECK_INT_EQ(run_archsimd(help), 0);
@@ -1123,13 +1190,20 @@ static void check_flags(void)
         {"--token-file", "/nonexistent/token", NULL},
         {"--token-file", short_token, NULL},
         {"--listen", "not-an-ip:0", "--db", db, NULL},
+        /* A non-loopback bind needs a token; a token file others can read is refused, and so
+         * is a token too long to keep whole or with a blank inside. */
+        {"--listen", "0.0.0.0:0", "--db", db, NULL},
+        {"--listen", "[::]:0", "--db", db, NULL},
+        {"--token-file", open_token, "--db", db, NULL},
+        {"--token-file", huge_token, "--db", db, NULL},
+        {"--token-file", blank_token, "--db", db, NULL},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
         int st = run_archsimd(bad[i]);
-        if (st == 0)
-            fprintf(stderr, "flags case %zu (%s %s) started\n", i, bad[i][0],
-                    bad[i][1] ? bad[i][1] : "");
-        CHECK(st != 0);
+        if (st <= 0 || st >= 128)
+            fprintf(stderr, "flags case %zu (%s %s) started or crashed (%d)\n", i, bad[i][0],
+                    bad[i][1] ? bad[i][1] : "", st);
+        CHECK(st > 0 && st < 128);
     }
 }
 
@@ -1177,6 +1251,14 @@ static void phase_methods(void)
     CHECK_INT_EQ(r.status, 200);
     resp_fini(&r);
     check_healthy(&d);
+    /* The default loopback bind answers on [::1] too (where the host has IPv6). */
+    if (log_contains(&d, "serving IPv4 loopback only")) {
+        fprintf(stderr, "note: no IPv6 loopback on this host; [::1] not checked\n");
+    } else {
+        daemon_t d6 = d;
+        snprintf(d6.base, sizeof d6.base, "http://[::1]:%u", d.port);
+        check_healthy(&d6);
+    }
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
