@@ -9,7 +9,7 @@ info:
     scene text, the engine's model version and the initial-condition lineage
     (docs/cache.md). Jobs follow the GA4GH TES states QUEUED, RUNNING, COMPLETE,
     NUMERICAL_ERROR, SYSTEM_ERROR and CANCELED. The queue lives in the database: a restart
-    (or a crash) loses no accepted job.
+    (or a crash) loses no accepted job, and one daemon serves one database.
 
     Every error has one shape, `{"error": {"code", "message", "field"}}`. `field` names what
     was wrong: a JSON path into the scene (`params.S`, `numerics.Q`), `body` for a body that is
@@ -908,7 +908,7 @@ components:
           type: boolean
         attempts:
           type: integer
-          description: Times a worker claimed the job (a restart counts).
+          description: Times a worker claimed the job (a restart counts). A job found RUNNING at start-up after the daemon's `--max-attempts` claims (default 3) ends SYSTEM_ERROR with error code `attempts`.
         created:
           $ref: '#/components/schemas/Timestamp'
         started:

@@ -3,8 +3,9 @@
  * `archsim serve`.
  *
  * Order: block SIGINT/SIGTERM in every thread (they are taken by sigwait in the main thread),
- * ignore SIGPIPE; one OpenBLAS thread (parallelism is across jobs); seed jansson; open the
- * database and put RUNNING jobs of a previous life back in the queue; start the workers, then
+ * ignore SIGPIPE; one OpenBLAS thread (parallelism is across jobs); seed jansson; take the
+ * database's owner lock (one daemon per database), open it and put RUNNING jobs of a previous
+ * life back in the queue (or end them after max_attempts); start the workers, then
  * HTTP; announce the port. On a signal: refuse new submits (503), stop HTTP (in-flight requests
  * finish), stop the pool (running jobs return to QUEUED, so nothing accepted is lost), close.
  */
@@ -38,6 +39,7 @@ void srv_config_init(srv_config *cfg)
     cfg->body_max = 1u << 20;
     cfg->progress_write_s = 1.0;
     cfg->poll_s = 1.0;
+    cfg->max_attempts = 3;
 }
 
 static const char usage[] =
@@ -57,6 +59,8 @@ static const char usage[] =
     "  --insecure-no-token  allow a non-loopback --listen without a token: anyone who can\n"
     "                       reach the port may submit jobs and read every result\n"
     "  --port-file PATH     write the bound port to PATH once listening\n"
+    "  --max-attempts N     a job the daemon died under N times ends SYSTEM_ERROR instead of\n"
+    "                       being retried at the next start (default 3; 0 = no limit)\n"
     "  --help\n";
 
 static int parse_size(const char *flag, const char *v, size_t lo, size_t hi, size_t *out)
@@ -211,6 +215,10 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
         } else if (strcmp(a, "--token-file") == 0) {
             cfg->token_file = v;
             rc = v ? 0 : -1;
+        } else if (strcmp(a, "--max-attempts") == 0) {
+            size_t n = 0;
+            rc = parse_size(a, v, 0, 1000, &n);
+            cfg->max_attempts = (int)n;
         } else if (strcmp(a, "--insecure-no-token") == 0) {
             cfg->insecure_no_token = 1;
             continue; /* takes no value */
@@ -274,7 +282,7 @@ int srv_main(int argc, char **argv)
     char errbuf[512];
     srv_metrics metrics;
     srv_dbpool db;
-    int have_metrics = 0, have_db = 0;
+    int have_metrics = 0, have_db = 0, owner_fd = -1;
     srv_pool *pool = NULL;
     srv_http *http = NULL;
     srv_ctx ctx = {.cfg = &cfg, .metrics = &metrics, .db = &db};
@@ -286,15 +294,21 @@ int srv_main(int argc, char **argv)
     }
     have_metrics = 1;
     store_error err;
+    /* One daemon per database: before anything reads the queue (a second daemon would requeue
+     * the first one's running jobs). Held until every connection is closed, below. */
+    if (store_owner_lock(cfg.db_path, &owner_fd, &err) != STORE_OK) {
+        fprintf(stderr, "archsimd: %s: %s\n", cfg.db_path, err.message);
+        goto done;
+    }
     size_t http_threads = cfg.http_threads * (srv_http_dual_loopback(&cfg) ? 2 : 1);
     if (srv_dbpool_init(&db, cfg.db_path, http_threads, &err) != 0) {
         fprintf(stderr, "archsimd: %s: %s\n", cfg.db_path, err.message);
         goto done;
     }
     have_db = 1;
-    size_t requeued = 0;
+    size_t requeued = 0, exhausted = 0;
     store *st = srv_dbpool_borrow(&db);
-    store_status src = store_job_requeue_running(st, &requeued, &err);
+    store_status src = store_job_requeue_running(st, cfg.max_attempts, &requeued, &exhausted, &err);
     srv_dbpool_return(&db, st);
     if (src != STORE_OK) {
         fprintf(stderr, "archsimd: requeue: %s\n", err.message);
@@ -302,6 +316,11 @@ int srv_main(int argc, char **argv)
     }
     if (requeued)
         fprintf(stderr, "archsimd: %zu interrupted job(s) back in the queue\n", requeued);
+    if (exhausted)
+        fprintf(stderr,
+                "archsimd: %zu interrupted job(s) ended SYSTEM_ERROR after %d attempts "
+                "(--max-attempts)\n",
+                exhausted, cfg.max_attempts);
 
     srv_pool_config pcfg = {.db_path = cfg.db_path,
                             .workers = cfg.workers,
@@ -346,6 +365,7 @@ done:
         srv_dbpool_fini(&db);
     if (have_metrics)
         srv_metrics_fini(&metrics);
+    store_owner_unlock(owner_fd); /* after every connection: see store_owner_lock */
     if (status == 0)
         fprintf(stderr, "archsimd: stopped\n");
     return status;

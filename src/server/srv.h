@@ -59,6 +59,7 @@ typedef struct {
     const char *port_file;   /* write the bound port here; NULL = no */
     double progress_write_s; /* seconds between progress writes to the db; 1.0 */
     double poll_s;           /* idle workers look at the queue at least this often; 1.0 */
+    int max_attempts;        /* claims before a job found RUNNING at start-up fails; 3, 0 = off */
     int insecure_no_token;   /* --insecure-no-token: a non-loopback bind without a token */
     char token[SRV_TOKEN_MAX + 1]; /* loaded from token_file; "" = none */
 } srv_config;

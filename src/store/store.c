@@ -15,11 +15,15 @@
 #include "store.h"
 #include "store_codec.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <time.h>
+#include <unistd.h>
 
 /* ---------------------------------------------------------------------------------------------
  * Vocabulary.
@@ -207,6 +211,11 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     X(S_JOB_CLAIM, "UPDATE jobs SET state = 'RUNNING', started = ?1, attempts = attempts + 1 "     \
                    "WHERE id = (SELECT id FROM jobs WHERE state = 'QUEUED' ORDER BY id LIMIT 1) "  \
                    "RETURNING " JOB_COLS)                                                          \
+    X(S_JOB_REQUEUE_EXHAUSTED,                                                                     \
+      "UPDATE jobs SET state = 'SYSTEM_ERROR', finished = ?1, error_code = 'attempts', "           \
+      "error_message = printf('the process running this job died %d times (the limit is %d "       \
+      "attempts, --max-attempts); it is not retried', attempts, ?2) "                              \
+      "WHERE state = 'RUNNING' AND cancel_requested = 0 AND ?2 > 0 AND attempts >= ?2")            \
     X(S_JOB_REQUEUE, "UPDATE jobs SET state = 'QUEUED' "                                           \
                      "WHERE state = 'RUNNING' AND cancel_requested = 0")                           \
     X(S_JOB_REQUEUE_CANCELED, "UPDATE jobs SET state = 'CANCELED', finished = ?1, "                \
@@ -766,22 +775,35 @@ done:
     return code;
 }
 
-store_status store_job_requeue_running(store *st, size_t *n_requeued, store_error *err)
+store_status store_job_requeue_running(store *st, int max_attempts, size_t *n_requeued,
+                                       size_t *n_failed, store_error *err)
 {
     err_ok(err);
-    if (!st)
+    if (!st || max_attempts < 0)
         return own_fail(err, STORE_EINVAL, "store_job_requeue_running: bad argument");
     store_status code = tx_begin(st, err);
     if (code != STORE_OK)
         return code;
+    int64_t now = store_now_ms();
     sqlite3_stmt *s = stmt_get(st, S_JOB_REQUEUE_CANCELED);
-    int rc = sqlite3_bind_int64(s, 1, store_now_ms());
+    int rc = sqlite3_bind_int64(s, 1, now);
     if (rc == SQLITE_OK)
         rc = step_done(s);
     if (rc != SQLITE_OK) {
         code = sql_fail(st->db, err, rc, "cancel requested jobs");
         goto done;
     }
+    s = stmt_get(st, S_JOB_REQUEUE_EXHAUSTED);
+    rc = sqlite3_bind_int64(s, 1, now);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int(s, 2, max_attempts);
+    if (rc == SQLITE_OK)
+        rc = step_done(s);
+    if (rc != SQLITE_OK) {
+        code = sql_fail(st->db, err, rc, "fail exhausted jobs");
+        goto done;
+    }
+    size_t failed = (size_t)sqlite3_changes(st->db);
     rc = step_done(stmt_get(st, S_JOB_REQUEUE));
     if (rc != SQLITE_OK) {
         code = sql_fail(st->db, err, rc, "requeue");
@@ -791,10 +813,45 @@ store_status store_job_requeue_running(store *st, size_t *n_requeued, store_erro
     code = tx_commit(st, err);
     if (code == STORE_OK && n_requeued)
         *n_requeued = n;
+    if (code == STORE_OK && n_failed)
+        *n_failed = failed;
 done:
     if (code != STORE_OK)
         tx_rollback(st);
     return code;
+}
+
+store_status store_owner_lock(const char *path, int *fd, store_error *err)
+{
+    err_ok(err);
+    if (!path || !path[0] || !fd)
+        return own_fail(err, STORE_EINVAL, "store_owner_lock: bad argument");
+    *fd = -1;
+    int f = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOCTTY, 0644);
+    if (f < 0) {
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "cannot open the database file: %s", strerror(errno));
+        return own_fail(err, STORE_EIO, msg);
+    }
+    if (flock(f, LOCK_EX | LOCK_NB) != 0) {
+        int e = errno;
+        close(f);
+        if (e == EWOULDBLOCK)
+            return own_fail(err, STORE_EBUSY,
+                            "another archsimd already serves this database (one daemon per "
+                            "database; stop it first, or give this one another --db)");
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "cannot lock the database file: %s", strerror(e));
+        return own_fail(err, STORE_EIO, msg);
+    }
+    *fd = f;
+    return STORE_OK;
+}
+
+void store_owner_unlock(int fd)
+{
+    if (fd >= 0)
+        close(fd); /* releases the flock */
 }
 
 /* Fetch a job inside an open transaction (no err_ok). */

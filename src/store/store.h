@@ -70,7 +70,8 @@ extern "C" {
     X(STORE_ENOMEM, "nomem", "out of memory")                                                      \
     X(STORE_EBUSY, "busy", "database busy or locked past the busy timeout")                        \
     X(STORE_ESCHEMA, "schema", "database schema is newer than this program or not an archsim db")  \
-    X(STORE_ESQL, "sql", "SQLite error")
+    X(STORE_ESQL, "sql", "SQLite error")                                                           \
+    X(STORE_EIO, "io", "cannot open or lock the database file")
 
 typedef enum {
 #define STORE_X_ENUM(name, slug, msg) name,
@@ -186,9 +187,13 @@ store_status store_job_submit(store *st, const char *key, const char *scene, con
  * claimers never get one job). STORE_ENOTFOUND when the queue is empty. */
 store_status store_job_claim(store *st, store_job *job, store_error *err);
 
-/* At start-up: every RUNNING job back to QUEUED (progress and cancel flag kept; a job whose
- * cancel was requested becomes CANCELED instead). *n_requeued counts them (may be NULL). */
-store_status store_job_requeue_running(store *st, size_t *n_requeued, store_error *err);
+/* At start-up: every RUNNING job (its process died under it) back to QUEUED, progress and cancel
+ * flag kept. A job whose cancel was requested becomes CANCELED instead, and a job already
+ * claimed max_attempts times (0 = no limit) ends SYSTEM_ERROR with error code "attempts" and a
+ * message naming the count, so a job that kills its process is not retried forever.
+ * *n_requeued and *n_failed (each may be NULL) count the requeued and the failed jobs. */
+store_status store_job_requeue_running(store *st, int max_attempts, size_t *n_requeued,
+                                       size_t *n_failed, store_error *err);
 
 /* Cancel: QUEUED → CANCELED at once; RUNNING → cancel_requested = 1 (the worker ends it);
  * terminal → STORE_ECONFLICT. *job (may be NULL) receives the row after the change. */
@@ -370,6 +375,22 @@ store_status store_check(store *st, store_error *err);
 
 /* Milliseconds since the epoch (the clock the store stamps rows with). */
 int64_t store_now_ms(void);
+
+/* ---------------------------------------------------------------------------------------------
+ * Ownership of a database by one long-running process (archsimd).
+ *
+ * store_owner_lock takes an exclusive, non-blocking flock(2) on the database file itself
+ * (creating an empty file if there is none, which SQLite then initialises), so that a second
+ * daemon on the same file — by any path to it — is refused instead of requeueing the first
+ * one's running jobs. The lock is independent of SQLite's own locks: other processes (archsim
+ * db, readers) open the file as usual. It is released when *fd is closed by store_owner_unlock
+ * or when the process dies (kill -9 included). *fd must stay open until every store handle of
+ * the process on that file is closed (closing another descriptor of the file would drop
+ * SQLite's POSIX locks). STORE_EBUSY when another process holds it; STORE_EIO when the file
+ * cannot be opened. Not for network file systems (nor is SQLite's WAL mode).
+ * ------------------------------------------------------------------------------------------- */
+store_status store_owner_lock(const char *path, int *fd, store_error *err);
+void store_owner_unlock(int fd); /* accepts -1 */
 
 #ifdef __cplusplus
 }

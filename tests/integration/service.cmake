@@ -9,7 +9,8 @@ if(TARGET archsimd)
   target_link_libraries(test_service PRIVATE archsim_warnings archsim_store PkgConfig::CURL
                         PkgConfig::JANSSON Threads::Threads)
   set(ARCHSIM_SERVICE_OUT ${CMAKE_BINARY_DIR}/service-contract)
-  foreach(phase basic dedupe cancel queue restart kill9 malformed auth methods dbcli study large)
+  foreach(phase basic dedupe cancel queue restart kill9 malformed auth methods dbcli study large
+                owner attempts)
     add_test(NAME service_${phase}
              COMMAND test_service ${phase} $<TARGET_FILE:archsimd> ${ARCHSIM_SERVICE_OUT})
     set_tests_properties(service_${phase} PROPERTIES

@@ -1884,6 +1884,83 @@ static void phase_large(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* ---------------------------------------------------------------------------------------------
+ * Reliability (issue 14).
+ * ------------------------------------------------------------------------------------------- */
+/* One daemon per database: a second archsimd on the same file is refused at start-up with a
+ * clear message and the first one's running job is left alone (still RUNNING, one attempt);
+ * archsim db's read-only commands work beside the live daemon. */
+static void phase_owner(void)
+{
+    daemon_t a, b;
+    const char *const flags[] = {"--workers", "1", NULL};
+    if (daemon_start(&a, "owner.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char s1[256];
+    scene(s1, sizeof s1, "12.125", "300"); /* seconds of work: running throughout */
+    long long id = submit(&a, s1, 202);
+    CHECK_STR_EQ(wait_state(&a, id, "RUNNING", 30), "RUNNING");
+    CHECK_INT_EQ(daemon_start(&b, "owner.db", flags), -1);
+    CHECK(log_contains(&b, "another archsimd already serves this database"));
+    json_t *job = job_json(&a, id);
+    CHECK_STR_EQ(jstr(job, "state"), "RUNNING");
+    CHECK_INT_EQ(json_integer_value(json_object_get(job, "attempts")), 1);
+    json_decref(job);
+    check_healthy(&a);
+    char args[800];
+    snprintf(args, sizeof args, "db --db '%s' stats > /dev/null", a.db);
+    CHECK_INT_EQ(run_cli(args), 0);
+    snprintf(args, sizeof args, "db --db '%s' export -o /dev/null", a.db);
+    CHECK_INT_EQ(run_cli(args), 0);
+    CHECK_INT_EQ(daemon_stop(&a, SIGTERM), 0);
+    /* Once the first has stopped, the next daemon takes the file. */
+    if (daemon_start(&b, "owner.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    resp r;
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", id);
+    CHECK(post_json(&b, "/v1/jobs/{id}:cancel", path, "", &r) == 200 || r.status == 202);
+    resp_fini(&r);
+    CHECK_INT_EQ(daemon_stop(&b, SIGTERM), 0);
+}
+
+/* A job the daemon dies under is retried at the next start until --max-attempts claims, then
+ * ends SYSTEM_ERROR with code "attempts" and a message naming the count. */
+static void phase_attempts(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", "--max-attempts", "2", NULL};
+    char s1[256];
+    scene(s1, sizeof s1, "12.375", "300");
+    long long id = 0;
+    for (int life = 1; life <= 3; ++life) {
+        if (daemon_start(&d, "attempts.db", flags) != 0) {
+            CHECK(0);
+            return;
+        }
+        if (life == 1)
+            id = submit(&d, s1, 202);
+        if (life < 3) {
+            CHECK_STR_EQ(wait_state(&d, id, "RUNNING", 30), "RUNNING");
+            CHECK_INT_EQ(daemon_stop(&d, SIGKILL), 128 + SIGKILL);
+        }
+    }
+    CHECK(log_contains(&d, "1 interrupted job(s) ended SYSTEM_ERROR after 2 attempts"));
+    json_t *job = job_json(&d, id);
+    CHECK_STR_EQ(jstr(job, "state"), "SYSTEM_ERROR");
+    CHECK_INT_EQ(json_integer_value(json_object_get(job, "attempts")), 2);
+    const json_t *e = json_object_get(job, "error");
+    CHECK_STR_EQ(jstr(e, "code"), "attempts");
+    CHECK(jstr(e, "message") && strstr(jstr(e, "message"), "died 2 times") != NULL);
+    json_decref(job);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 static int seen_has(char **lines, size_t n, const char *want)
 {
     for (size_t i = 0; i < n; ++i)
@@ -2041,6 +2118,7 @@ int main(int argc, char **argv)
         {"queue", phase_queue},         {"restart", phase_restart}, {"kill9", phase_kill9},
         {"malformed", phase_malformed}, {"auth", phase_auth},       {"methods", phase_methods},
         {"dbcli", phase_dbcli},         {"study", phase_study},     {"large", phase_large},
+        {"owner", phase_owner},         {"attempts", phase_attempts},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {

@@ -378,9 +378,10 @@ static void test_requeue(void)
         store_job_fini(&job);
     }
     CHECK_INT_EQ(store_job_cancel(st, ids[1], NULL, &err), STORE_OK); /* running, flagged */
-    size_t n = 99;
-    CHECK_INT_EQ(store_job_requeue_running(st, &n, &err), STORE_OK);
+    size_t n = 99, failed = 99;
+    CHECK_INT_EQ(store_job_requeue_running(st, 3, &n, &failed, &err), STORE_OK);
     CHECK_INT_EQ(n, 1);
+    CHECK_INT_EQ(failed, 0);
     CHECK_INT_EQ(store_job_get(st, ids[0], &job, &err), STORE_OK);
     CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
     store_job_fini(&job);
@@ -421,6 +422,74 @@ static int stop_at_once(void *user, const store_job *job)
     (void)user;
     (void)job;
     return 1;
+}
+
+/* A job found RUNNING at start-up max_attempts times ends SYSTEM_ERROR ("attempts", the count
+ * in its message) instead of being requeued again; below the limit it is requeued. */
+static void test_attempt_limit(void)
+{
+    store *st = open_db("attempts.db");
+    store_error err;
+    store_job job;
+    store_submit_outcome oc;
+    char k[65];
+    make_key(k, 300);
+    CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    int64_t id = job.id;
+    store_job_fini(&job);
+    size_t n = 0, failed = 0;
+    for (int attempt = 1; attempt <= 3; ++attempt) { /* three deaths under the job */
+        CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+        CHECK_INT_EQ(job.attempts, attempt);
+        store_job_fini(&job);
+        CHECK_INT_EQ(store_job_requeue_running(st, 3, &n, &failed, &err), STORE_OK);
+        CHECK_INT_EQ(n, attempt < 3 ? 1 : 0);
+        CHECK_INT_EQ(failed, attempt < 3 ? 0 : 1);
+    }
+    CHECK_INT_EQ(store_job_get(st, id, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_SYSTEM_ERROR);
+    CHECK_STR_EQ(job.error_code, "attempts");
+    CHECK(job.error_message && strstr(job.error_message, "died 3 times") != NULL);
+    CHECK(job.finished > 0);
+    store_job_fini(&job);
+    /* 0 = no limit. */
+    make_key(k, 301);
+    CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    store_job_fini(&job);
+    for (int attempt = 1; attempt <= 5; ++attempt) {
+        CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+        store_job_fini(&job);
+        CHECK_INT_EQ(store_job_requeue_running(st, 0, &n, &failed, &err), STORE_OK);
+        CHECK_INT_EQ(n, 1);
+        CHECK_INT_EQ(failed, 0);
+    }
+    CHECK_INT_EQ(store_job_requeue_running(st, -1, &n, &failed, &err), STORE_EINVAL);
+    store_close(st);
+}
+
+/* The owner lock: a second taker is refused (EBUSY) whatever path names the file; a reader opens
+ * the database beside it; closing the lock lets the next owner in. */
+static void test_owner_lock(void)
+{
+    char path[320], alias[340];
+    path_in_tmp(path, sizeof path, "owner.db");
+    snprintf(alias, sizeof alias, "%s/./owner.db", tmpdir);
+    store_error err;
+    int fd = -1, fd2 = -1;
+    CHECK_INT_EQ(store_owner_lock(path, &fd, &err), STORE_OK);
+    CHECK(fd >= 0);
+    /* flock locks belong to the open file description: a second open in this process conflicts
+     * just as another process's would. */
+    CHECK_INT_EQ(store_owner_lock(alias, &fd2, &err), STORE_EBUSY);
+    CHECK(strstr(err.message, "another archsimd") != NULL);
+    CHECK_INT_EQ(fd2, -1);
+    store *st = open_db("owner.db"); /* the empty file the lock created is a fresh database */
+    CHECK(st != NULL);
+    store_close(st);
+    store_owner_unlock(fd);
+    CHECK_INT_EQ(store_owner_lock(alias, &fd2, &err), STORE_OK);
+    store_owner_unlock(fd2);
+    CHECK_INT_EQ(store_owner_lock("/nonexistent-dir/x.db", &fd, &err), STORE_EIO);
 }
 
 static void test_lists(void)
@@ -1022,6 +1091,8 @@ int main(void)
     test_reopen_keeps_data();
     test_job_lifecycle();
     test_requeue();
+    test_attempt_limit();
+    test_owner_lock();
     test_lists();
     test_merge_and_maintenance();
     test_merge_rejects_crafted_rows();
