@@ -20,6 +20,20 @@ info:
     path with a method it does not support is `405` with an `Allow` header (field `method`).
     HEAD is accepted wherever GET is.
 
+    Before any operation, every request head is checked (docs/service.md, "Limits"), and a
+    request that fails is answered with the same error shape on any path: `400` for a malformed
+    request line or header line, `%00` in the path (field `path`) or a query value (field
+    `query`), more than 16 query parameters (field `query`), two different `Content-Length`
+    values or one that is not a decimal number (field `Content-Length`); `408` for a head not
+    complete within `--header-timeout` of the connect or a body not complete within
+    `--body-timeout` (code `request_timeout`); `411` for any `Transfer-Encoding` (bodies come
+    with a `Content-Length`); `413` for a `Content-Length` above `--body-max`; `414` for a
+    target longer than 4096 bytes; `431` for a head larger than 16384 bytes or with more than 64
+    header lines; `429` (code `too_many_connections`) when `--conn-per-ip` connections are open
+    from the client's address and `503` when `--conn-max` are open in all or `--body-budget`
+    bytes of request bodies are in flight; `505` for an HTTP version other than 1.0 and 1.1.
+    Every response closes its connection (`Connection: close`).
+
     When the daemon runs with `--token-file`, every operation except `GET /v1/health` needs
     `Authorization: Bearer <token>`.
   license:
@@ -146,6 +160,12 @@ paths:
           $ref: '#/components/responses/BadRequest'
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '411':
+          description: The body was sent with a `Transfer-Encoding` (chunked) instead of a `Content-Length`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
         '413':
           description: The body is larger than `--body-max` (default 1 MiB).
           content:

@@ -1,19 +1,25 @@
 /*
- * http.c — libmicrohttpd glue for archsimd: daemon start/stop, per-request state, the body
- * cap, bearer-token auth, the error shape and turning an srv_reply into an MHD response.
- * Routing and the endpoints are in api.c.
+ * http.c — libmicrohttpd glue for archsimd: the listening sockets and the gate in front
+ * (srv_gate.h), daemon start/stop, per-request state, the body cap, deadline and budget,
+ * bearer-token auth and turning an srv_reply into an MHD response. Routing and the endpoints
+ * are in api.c.
  *
  * DESIGN
- *   libmicrohttpd runs its own thread pool (MHD_USE_AUTO_INTERNAL_THREAD + THREAD_POOL_SIZE).
+ *   archsimd binds its sockets itself and gives them to the gate, which checks each request
+ *   head and hands the connection to libmicrohttpd (MHD_USE_NO_LISTEN_SOCKET,
+ *   MHD_add_connection); libmicrohttpd runs its own thread pool. Every response carries
+ *   "Connection: close", so each request of a connection is a new connection through the gate.
  *   The access handler is called once with the headers, then once per body chunk, then once
  *   more with no data. Per-request state (the body buffer) is allocated on the first call and
- *   freed in the completed callback — whatever happened to the connection. The body is capped:
- *   a Content-Length above the cap is refused with 413 on the first call (the body is never
- *   read); a chunked body that grows past it is discarded as it arrives and answered with 413
- *   at the end. Nothing here allocates in proportion to anything but the capped body.
+ *   freed in the completed callback — whatever happened to the connection. The body is capped
+ *   (the gate answers a Content-Length above --body-max with 413 before the body is read),
+ *   grown as it arrives, must arrive within --body-timeout of the headers (checked at each
+ *   chunk; a stalled upload meets libmicrohttpd's idle timeout, set to the same), and all bodies
+ *   in flight share --body-budget bytes: past it a request gets 503 before its body is read.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
+#include <errno.h>
 #include <microhttpd.h>
 #include <netinet/in.h>
 #include <stdarg.h>
@@ -22,17 +28,16 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "codec.h"
 #include "srv.h"
-
-/* One libmicrohttpd daemon per listening socket: the --listen address, and [::1] beside a
- * 127.0.0.1 default. */
-#define SRV_HTTP_SOCKETS 2
+#include "srv_gate.h"
 
 struct srv_http {
-    struct MHD_Daemon *daemon[SRV_HTTP_SOCKETS];
-    size_t n;
+    struct MHD_Daemon *daemon;
+    srv_gate *gate;
     srv_ctx *ctx;
 };
 
@@ -40,7 +45,27 @@ typedef struct {
     char *body;
     size_t len, cap;
     int too_large;
+    size_t reserved; /* bytes of --body-budget held (released in completed_cb) */
+    double t0;       /* monotonic time of the first call */
 } req_state;
+
+static double mono_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Reserve n bytes of the body budget; 0, or -1 when it is spent. */
+static int budget_take(srv_ctx *ctx, size_t n)
+{
+    size_t cur = atomic_load(&ctx->body_bytes);
+    do {
+        if (n > ctx->cfg->body_budget - cur || cur > ctx->cfg->body_budget)
+            return -1;
+    } while (!atomic_compare_exchange_weak(&ctx->body_bytes, &cur, cur + n));
+    return 0;
+}
 
 /* Send a reply; frees its body (MHD takes it). */
 static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv_reply *r)
@@ -77,6 +102,8 @@ static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv
         snprintf(ra, sizeof ra, "%d", r->retry_after);
         ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra) == MHD_YES;
     }
+    /* One request per connection: the next one goes through the gate's head check again. */
+    ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_CONNECTION, "close") == MHD_YES;
     if (r->status == MHD_HTTP_UNAUTHORIZED)
         ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer") == MHD_YES;
     enum MHD_Result rc = ok ? MHD_queue_response(conn, r->status, resp) : MHD_NO;
@@ -131,6 +158,7 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
             return send_error(ctx, conn, SRV_E_UNAUTHORIZED, "Authorization",
                               "a valid bearer token is required");
         }
+        rs->t0 = mono_now();
         const char *cl =
             MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
         if (cl) {
@@ -142,6 +170,21 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
                 snprintf(msg, sizeof msg, "request body larger than %zu bytes", cfg->body_max);
                 return send_error(ctx, conn, SRV_E_TOO_LARGE, "body", msg);
             }
+            if (end != cl && n > 0) {
+                if (budget_take(ctx, (size_t)n) != 0) {
+                    rs->too_large = 1;
+                    srv_reply r;
+                    memset(&r, 0, sizeof r);
+                    srv_reply_error(&r, SRV_E_UNAVAILABLE, "body",
+                                    "too many request bodies in flight (%zu bytes); try again",
+                                    cfg->body_budget);
+                    r.retry_after = 1;
+                    return send_reply(ctx, conn, &r);
+                }
+                rs->reserved = (size_t)n;
+                MHD_set_connection_option(conn, MHD_CONNECTION_OPTION_TIMEOUT,
+                                          (unsigned int)cfg->body_timeout_s);
+            }
         }
         return MHD_YES;
     }
@@ -150,6 +193,14 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
         *upload_data_size = 0;
         if (rs->too_large)
             return MHD_YES;
+        if (mono_now() - rs->t0 > cfg->body_timeout_s) {
+            /* A deadline, not an idle timer: trickling does not extend it. */
+            rs->too_large = 1;
+            char msg[96];
+            snprintf(msg, sizeof msg, "the request body did not arrive within %u s",
+                     cfg->body_timeout_s);
+            return send_error(ctx, conn, SRV_E_TIMEOUT, "body", msg);
+        }
         if (n > cfg->body_max - rs->len) {
             rs->too_large = 1;
             free(rs->body);
@@ -194,89 +245,147 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
 static void completed_cb(void *cls, struct MHD_Connection *conn, void **con_cls,
                          enum MHD_RequestTerminationCode toe)
 {
+    srv_ctx *ctx = cls;
     req_state *rs = *con_cls;
     if (rs) {
+        if (rs->reserved)
+            atomic_fetch_sub(&ctx->body_bytes, rs->reserved);
         free(rs->body);
         free(rs);
         *con_cls = NULL;
     }
 }
 
-/* Start one daemon on host:port. Returns NULL with errbuf filled. */
-static struct MHD_Daemon *start_one(srv_ctx *ctx, const char *host, unsigned port, char *errbuf,
-                                    size_t errcap)
+static void connection_cb(void *cls, struct MHD_Connection *conn, void **socket_context,
+                          enum MHD_ConnectionNotificationCode toe)
 {
-    const srv_config *cfg = ctx->cfg;
+    (void)socket_context;
+    srv_http *h = cls;
+    if (toe != MHD_CONNECTION_NOTIFY_CLOSED || !h->gate)
+        return;
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CONNECTION_FD);
+    if (ci)
+        srv_gate_closed(h->gate, ci->connect_fd);
+}
+
+/* A listening socket on host:port (port 0 = any). Returns the descriptor, or -1 with errbuf. */
+static int listen_on(const char *host, unsigned port, char *errbuf, size_t errcap)
+{
     struct sockaddr_storage ss;
     memset(&ss, 0, sizeof ss);
     struct sockaddr_in *sa4 = (struct sockaddr_in *)&ss;
     struct sockaddr_in6 *sa6 = (struct sockaddr_in6 *)&ss;
-    unsigned flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG;
+    socklen_t sl;
     if (inet_pton(AF_INET, host, &sa4->sin_addr) == 1) {
         sa4->sin_family = AF_INET;
         sa4->sin_port = htons((uint16_t)port);
+        sl = sizeof *sa4;
     } else if (inet_pton(AF_INET6, host, &sa6->sin6_addr) == 1) {
         sa6->sin6_family = AF_INET6;
         sa6->sin6_port = htons((uint16_t)port);
-        flags |= MHD_USE_IPv6;
+        sl = sizeof *sa6;
     } else {
         snprintf(errbuf, errcap, "--listen: '%s' is not an IPv4 or IPv6 address", host);
-        return NULL;
+        return -1;
     }
-    struct MHD_Daemon *d = MHD_start_daemon(
-        flags, (uint16_t)port, NULL, NULL, access_cb, ctx, MHD_OPTION_SOCK_ADDR,
-        (struct sockaddr *)&ss, MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)cfg->http_threads,
-        MHD_OPTION_NOTIFY_COMPLETED, completed_cb, NULL, MHD_OPTION_CONNECTION_TIMEOUT,
-        (unsigned int)60, MHD_OPTION_CONNECTION_LIMIT, (unsigned int)4000,
-        MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1, MHD_OPTION_END);
-    if (!d)
-        snprintf(errbuf, errcap, "could not listen on %s%s%s:%u", strchr(host, ':') ? "[" : "",
-                 host, strchr(host, ':') ? "]" : "", port);
-    return d;
+    int fd = socket(ss.ss_family, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    int one = 1;
+    int ok = fd >= 0 && setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one) == 0;
+    if (ok && ss.ss_family == AF_INET6)
+        ok = setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one) == 0;
+    ok = ok && bind(fd, (struct sockaddr *)&ss, sl) == 0 && listen(fd, 1024) == 0;
+    if (!ok) {
+        snprintf(errbuf, errcap, "could not listen on %s%s%s:%u: %s",
+                 strchr(host, ':') ? "[" : "", host, strchr(host, ':') ? "]" : "", port,
+                 strerror(errno));
+        if (fd >= 0)
+            close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+static unsigned bound_port_of(int fd)
+{
+    struct sockaddr_storage ss;
+    socklen_t sl = sizeof ss;
+    if (getsockname(fd, (struct sockaddr *)&ss, &sl) != 0)
+        return 0;
+    return ntohs(ss.ss_family == AF_INET6 ? ((struct sockaddr_in6 *)&ss)->sin6_port
+                                          : ((struct sockaddr_in *)&ss)->sin_port);
 }
 
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap)
 {
     *out = NULL;
     const srv_config *cfg = ctx->cfg;
-    srv_http *h = calloc(1, sizeof *h);
-    if (!h) {
-        snprintf(errbuf, errcap, "out of memory");
+    int fds[2];
+    size_t n = 0;
+    fds[0] = listen_on(cfg->listen_host, cfg->port, errbuf, errcap);
+    if (fds[0] < 0)
         return -1;
-    }
-    h->ctx = ctx;
-    h->daemon[0] = start_one(ctx, cfg->listen_host, cfg->port, errbuf, errcap);
-    if (!h->daemon[0]) {
-        free(h);
-        return -1;
-    }
-    h->n = 1;
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(h->daemon[0], MHD_DAEMON_INFO_BIND_PORT);
-    *bound_port = info ? info->port : cfg->port;
-    if (srv_http_dual_loopback(cfg)) {
+    n = 1;
+    *bound_port = bound_port_of(fds[0]);
+    if (strcmp(cfg->listen_host, "127.0.0.1") == 0) {
         /* The same port on IPv6 loopback, so that "localhost" works whichever family a client
          * tries first. A host without IPv6 keeps the IPv4 socket alone. */
-        char why[128];
-        h->daemon[1] = start_one(ctx, "::1", *bound_port, why, sizeof why);
-        if (h->daemon[1])
-            h->n = 2;
+        char why[160];
+        fds[1] = listen_on("::1", *bound_port, why, sizeof why);
+        if (fds[1] >= 0)
+            n = 2;
         else
             fprintf(stderr, "archsimd: %s (serving IPv4 loopback only)\n", why);
     }
+    srv_http *h = calloc(1, sizeof *h);
+    if (!h) {
+        snprintf(errbuf, errcap, "out of memory");
+        goto fail;
+    }
+    h->ctx = ctx;
+    h->daemon = MHD_start_daemon(
+        MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_NO_LISTEN_SOCKET | MHD_USE_ITC | MHD_USE_ERROR_LOG,
+        0, NULL, NULL, access_cb, ctx, MHD_OPTION_THREAD_POOL_SIZE,
+        (unsigned int)cfg->http_threads, MHD_OPTION_NOTIFY_COMPLETED, completed_cb, ctx,
+        MHD_OPTION_NOTIFY_CONNECTION, connection_cb, h, MHD_OPTION_CONNECTION_TIMEOUT,
+        (unsigned int)SRV_IDLE_TIMEOUT_S, MHD_OPTION_CONNECTION_LIMIT,
+        (unsigned int)(cfg->conn_max + 16), MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+        (size_t)SRV_MHD_POOL_BYTES, MHD_OPTION_END);
+    if (!h->daemon) {
+        snprintf(errbuf, errcap, "could not start libmicrohttpd");
+        goto fail;
+    }
+    srv_gate_config gc = {.limits = {.head_max = SRV_HEAD_MAX,
+                                     .uri_max = SRV_URI_MAX,
+                                     .headers_max = SRV_HEADERS_MAX,
+                                     .args_max = SRV_MAX_QUERY_ARGS,
+                                     .body_max = cfg->body_max},
+                          .conn_max = cfg->conn_max,
+                          .per_ip_max = cfg->per_ip_max,
+                          .header_timeout_s = cfg->header_timeout_s,
+                          .mhd = h->daemon,
+                          .metrics = ctx->metrics};
+    int rc = srv_gate_start(&gc, fds, n, &h->gate, errbuf, errcap);
+    n = 0; /* taken */
+    if (rc != 0)
+        goto fail;
     *out = h;
     return 0;
-}
-
-int srv_http_dual_loopback(const srv_config *cfg)
-{
-    return strcmp(cfg->listen_host, "127.0.0.1") == 0;
+fail:
+    for (size_t i = 0; i < n; ++i)
+        close(fds[i]);
+    if (h && h->daemon)
+        MHD_stop_daemon(h->daemon);
+    free(h);
+    return -1;
 }
 
 void srv_http_stop(srv_http *http)
 {
     if (!http)
         return;
-    for (size_t i = 0; i < http->n; ++i)
-        MHD_stop_daemon(http->daemon[i]);
+    srv_gate_stop(http->gate);       /* no new connection reaches libmicrohttpd */
+    MHD_stop_daemon(http->daemon);   /* in-flight requests finish; their slots are released */
+    srv_gate_destroy(http->gate);
     free(http);
 }

@@ -40,6 +40,11 @@ void srv_config_init(srv_config *cfg)
     cfg->progress_write_s = 1.0;
     cfg->poll_s = 1.0;
     cfg->max_attempts = 3;
+    cfg->conn_max = 4000;
+    cfg->per_ip_max = 64;
+    cfg->header_timeout_s = 10;
+    cfg->body_timeout_s = 30;
+    cfg->body_budget = (size_t)64 << 20;
 }
 
 static const char usage[] =
@@ -59,6 +64,12 @@ static const char usage[] =
     "  --insecure-no-token  allow a non-loopback --listen without a token: anyone who can\n"
     "                       reach the port may submit jobs and read every result\n"
     "  --port-file PATH     write the bound port to PATH once listening\n"
+    "  --conn-max N         connections open at once; beyond, 503 (default 4000)\n"
+    "  --conn-per-ip N      connections from one client address; beyond, 429 (default 64)\n"
+    "  --header-timeout S   seconds from connect to a complete request head (default 10)\n"
+    "  --body-timeout S     seconds from the head to a complete body (default 30)\n"
+    "  --body-budget BYTES  request body bytes in flight over all connections; beyond, 503\n"
+    "                       (default 67108864)\n"
     "  --max-attempts N     a job the daemon died under N times ends SYSTEM_ERROR instead of\n"
     "                       being retried at the next start (default 3; 0 = no limit)\n"
     "  --help\n";
@@ -215,6 +226,20 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
         } else if (strcmp(a, "--token-file") == 0) {
             cfg->token_file = v;
             rc = v ? 0 : -1;
+        } else if (strcmp(a, "--conn-max") == 0) {
+            rc = parse_size(a, v, 1, 100000, &cfg->conn_max);
+        } else if (strcmp(a, "--conn-per-ip") == 0) {
+            rc = parse_size(a, v, 1, 100000, &cfg->per_ip_max);
+        } else if (strcmp(a, "--header-timeout") == 0) {
+            size_t n = 0;
+            rc = parse_size(a, v, 1, 3600, &n);
+            cfg->header_timeout_s = (double)n;
+        } else if (strcmp(a, "--body-timeout") == 0) {
+            size_t n = 0;
+            rc = parse_size(a, v, 1, 3600, &n);
+            cfg->body_timeout_s = (unsigned)n;
+        } else if (strcmp(a, "--body-budget") == 0) {
+            rc = parse_size(a, v, 1024, (size_t)1 << 40, &cfg->body_budget);
         } else if (strcmp(a, "--max-attempts") == 0) {
             size_t n = 0;
             rc = parse_size(a, v, 0, 1000, &n);
@@ -235,6 +260,11 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
             return -1;
         }
         ++i;
+    }
+    if (cfg->body_budget < cfg->body_max) {
+        fprintf(stderr, "archsimd: --body-budget (%zu) must be at least --body-max (%zu)\n",
+                cfg->body_budget, cfg->body_max);
+        return -1;
     }
     if (cfg->token_file && load_token(cfg) != 0)
         return -1;
@@ -287,6 +317,7 @@ int srv_main(int argc, char **argv)
     srv_http *http = NULL;
     srv_ctx ctx = {.cfg = &cfg, .metrics = &metrics, .db = &db};
     atomic_init(&ctx.stopping, 0);
+    atomic_init(&ctx.body_bytes, 0);
 
     if (srv_metrics_init(&metrics) != 0) {
         fprintf(stderr, "archsimd: could not initialise metrics\n");
@@ -300,8 +331,7 @@ int srv_main(int argc, char **argv)
         fprintf(stderr, "archsimd: %s: %s\n", cfg.db_path, err.message);
         goto done;
     }
-    size_t http_threads = cfg.http_threads * (srv_http_dual_loopback(&cfg) ? 2 : 1);
-    if (srv_dbpool_init(&db, cfg.db_path, http_threads, &err) != 0) {
+    if (srv_dbpool_init(&db, cfg.db_path, cfg.http_threads, &err) != 0) {
         fprintf(stderr, "archsimd: %s: %s\n", cfg.db_path, err.message);
         goto done;
     }

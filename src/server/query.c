@@ -107,7 +107,35 @@ int srv_query_limit(const srv_query *q, size_t *limit, srv_reply *reply)
     return 0;
 }
 
-/* A finite decimal number, the whole string. */
+/* A decimal number, the whole string: [+-] digits [. digits] [e [+-] digits] (no hex, no
+ * inf/nan, no blanks — strtod alone would take "0x12" as 18). */
+static int is_decimal(const char *v)
+{
+    const char *p = v;
+    if (*p == '+' || *p == '-')
+        ++p;
+    size_t digits = 0;
+    while (*p >= '0' && *p <= '9')
+        ++p, ++digits;
+    if (*p == '.') {
+        ++p;
+        while (*p >= '0' && *p <= '9')
+            ++p, ++digits;
+    }
+    if (digits == 0)
+        return 0;
+    if (*p == 'e' || *p == 'E') {
+        ++p;
+        if (*p == '+' || *p == '-')
+            ++p;
+        if (!(*p >= '0' && *p <= '9'))
+            return 0;
+        while (*p >= '0' && *p <= '9')
+            ++p;
+    }
+    return *p == '\0';
+}
+
 int srv_query_real(const srv_query *q, const char *name, int *has, double *out, srv_reply *reply)
 {
     const char *v = srv_query_get(q, name);
@@ -115,9 +143,9 @@ int srv_query_real(const srv_query *q, const char *name, int *has, double *out, 
     if (!v)
         return 0;
     char *end = NULL;
-    double d = strtod(v, &end);
-    if (end == v || *end != '\0' || !isfinite(d)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, name, "%s must be a finite number", name);
+    double d = is_decimal(v) ? strtod(v, &end) : NAN;
+    if (!end || *end != '\0' || !isfinite(d)) {
+        srv_reply_error(reply, SRV_E_BAD_REQUEST, name, "%s must be a finite decimal number", name);
         return -1;
     }
     *has = 1;

@@ -24,6 +24,11 @@ static const char *const error_slug[] = {
 #undef SRV_X_SLUG
 };
 
+unsigned srv_error_status(srv_error_code code)
+{
+    return error_status[code];
+}
+
 void srv_sanitize(char *dst, size_t cap, const char *src, size_t len)
 {
     size_t o = 0;

@@ -44,6 +44,14 @@
 /* ---------------------------------------------------------------------------------------------
  * Configuration (flags of archsimd; defaults in srv_config_init).
  * ------------------------------------------------------------------------------------------- */
+/* Fixed limits of a request head (srv_gate.h; docs/service.md "Limits"). The memory pool of one
+ * libmicrohttpd connection holds a head that passed them with room to spare. */
+#define SRV_HEAD_MAX 16384      /* bytes of request line + headers */
+#define SRV_URI_MAX 4096        /* bytes of the request target */
+#define SRV_HEADERS_MAX 64      /* header lines */
+#define SRV_MHD_POOL_BYTES 131072 /* libmicrohttpd's memory per connection */
+#define SRV_IDLE_TIMEOUT_S 60   /* libmicrohttpd's idle timeout while a reply is read */
+
 #define SRV_TOKEN_MIN 16   /* characters of a bearer token, at least */
 #define SRV_TOKEN_MAX 1024 /* and at most (a longer one is refused, not cut) */
 
@@ -59,6 +67,11 @@ typedef struct {
     const char *port_file;   /* write the bound port here; NULL = no */
     double progress_write_s; /* seconds between progress writes to the db; 1.0 */
     double poll_s;           /* idle workers look at the queue at least this often; 1.0 */
+    size_t conn_max;         /* connections open at once before 503; 4000 */
+    size_t per_ip_max;       /* connections from one address before 429; 64 */
+    double header_timeout_s; /* accept → complete request head (a deadline); 10 */
+    unsigned body_timeout_s; /* head → complete body (a deadline); 30 */
+    size_t body_budget;      /* bytes of request bodies in flight, all connections; 64 MiB */
     int max_attempts;        /* claims before a job found RUNNING at start-up fails; 3, 0 = off */
     int insecure_no_token;   /* --insecure-no-token: a non-loopback bind without a token */
     char token[SRV_TOKEN_MAX + 1]; /* loaded from token_file; "" = none */
@@ -160,6 +173,7 @@ typedef struct {
     srv_metrics *metrics;
     atomic_int stopping;
     atomic_size_t large_replies; /* waveform and plot replies in progress (stream.c) */
+    atomic_size_t body_bytes; /* request body bytes reserved against cfg->body_budget */
 } srv_ctx;
 
 /* One request as the handlers see it. */
@@ -225,9 +239,7 @@ typedef struct srv_http srv_http;
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);
 /* Stop accepting, finish in-flight requests, free. Accepts NULL. */
 void srv_http_stop(srv_http *http);
-/* 1 if srv_http_start also binds [::1] (the --listen host is 127.0.0.1): the HTTP threads are
- * then twice http_threads. */
-int srv_http_dual_loopback(const srv_config *cfg);
+
 
 /* ---------------------------------------------------------------------------------------------
  * Analysis (analysis.c): the engine's metrics and SVG pictures for stored results. Reentrant.

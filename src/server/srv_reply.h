@@ -22,12 +22,18 @@
     X(SRV_E_NOT_FOUND, 404, "not_found")                                                           \
     X(SRV_E_METHOD, 405, "method_not_allowed")                                                     \
     X(SRV_E_NOT_ACCEPTABLE, 406, "not_acceptable")                                                 \
+    X(SRV_E_TIMEOUT, 408, "request_timeout")                                                       \
     X(SRV_E_CONFLICT, 409, "conflict")                                                             \
+    X(SRV_E_LENGTH_REQUIRED, 411, "length_required")                                               \
     X(SRV_E_TOO_LARGE, 413, "payload_too_large")                                                   \
+    X(SRV_E_URI_TOO_LONG, 414, "uri_too_long")                                                     \
     X(SRV_E_MEDIA_TYPE, 415, "unsupported_media_type")                                             \
+    X(SRV_E_TOO_MANY_CONNECTIONS, 429, "too_many_connections")                                     \
+    X(SRV_E_HEADERS_TOO_LARGE, 431, "header_fields_too_large")                                     \
     X(SRV_E_INTERNAL, 500, "internal")                                                             \
     X(SRV_E_QUEUE_FULL, 503, "queue_full")                                                         \
-    X(SRV_E_UNAVAILABLE, 503, "unavailable")
+    X(SRV_E_UNAVAILABLE, 503, "unavailable")                                                       \
+    X(SRV_E_HTTP_VERSION, 505, "http_version_not_supported")
 
 typedef enum {
 #define SRV_X_ENUM(name, status, slug) name,
@@ -80,6 +86,9 @@ void srv_reply_store_error(srv_reply *r, const store_error *err);
 json_t *srv_stored_json(const char *text);
 /* RFC 3339 UTC with milliseconds, or JSON null for 0. New reference. */
 json_t *srv_time_json(int64_t ms);
+/* The status of an error code (SRV_ERROR_TABLE). */
+unsigned srv_error_status(srv_error_code code);
+
 /* Copy src into dst (cap bytes) replacing anything outside printable ASCII by '?'. */
 void srv_sanitize(char *dst, size_t cap, const char *src, size_t len);
 

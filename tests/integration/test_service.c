@@ -27,6 +27,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -587,7 +593,8 @@ static void phase_basic(void)
     CHECK_STR_EQ(err_code(&r), "conflict");
     resp_fini(&r);
 
-    /* Media type and body cap (declared length, and chunked without a length). */
+    /* Media type and body cap (declared length); a chunked body is refused (411: bodies come
+     * with a Content-Length), whatever its size. */
     const char *text_ct[] = {"Content-Type: text/plain", NULL};
     CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", text_ct, "{}", -1, &r), 0);
     CHECK_INT_EQ(r.status, 415);
@@ -608,7 +615,11 @@ static void phase_basic(void)
         const char *chunked[] = {"Content-Type: application/json", "Transfer-Encoding: chunked",
                                  NULL};
         CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", chunked, huge, (long)big, &r), 0);
-        CHECK_INT_EQ(r.status, 413);
+        CHECK_INT_EQ(r.status, 411);
+        CHECK_STR_EQ(err_field(&r), "Transfer-Encoding");
+        resp_fini(&r);
+        CHECK_INT_EQ(http(&d, "POST", "/v1/jobs", "/v1/jobs", chunked, "{}", 2, &r), 0);
+        CHECK_INT_EQ(r.status, 411);
         resp_fini(&r);
         free(huge);
     }
@@ -1961,6 +1972,299 @@ static void phase_attempts(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* A TCP connection to the daemon from source address src (NULL = any), blocking. -1 on
+ * failure. */
+static int raw_connect(const daemon_t *d, const char *src)
+{
+    int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0)
+        return -1;
+    struct sockaddr_in sa = {.sin_family = AF_INET};
+    if (src) {
+        inet_pton(AF_INET, src, &sa.sin_addr);
+        if (bind(fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
+            close(fd);
+            return -1;
+        }
+    }
+    sa.sin_port = htons((uint16_t)d->port);
+    inet_pton(AF_INET, "127.0.0.1", &sa.sin_addr);
+    if (connect(fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
+        close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+/* Read until the peer closes or timeout; the bytes in out (NUL-terminated). */
+static size_t raw_read_all(int fd, char *out, size_t cap, double timeout)
+{
+    size_t n = 0;
+    double t0 = now_s();
+    while (n + 1 < cap && now_s() - t0 < timeout) {
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        if (poll(&p, 1, 100) <= 0)
+            continue;
+        ssize_t k = recv(fd, out + n, cap - 1 - n, 0);
+        if (k <= 0)
+            break;
+        n += (size_t)k;
+    }
+    out[n] = '\0';
+    return n;
+}
+
+/* Send raw bytes on a fresh connection and read the reply: its status (0 if none arrived within
+ * timeout) and, if the body is JSON, its error field in field (or ""). */
+static int raw_exchange(const daemon_t *d, const char *req, size_t len, char *field,
+                        size_t field_cap, double timeout)
+{
+    field[0] = '\0';
+    int fd = raw_connect(d, NULL);
+    if (fd < 0)
+        return -1;
+    size_t off = 0;
+    while (off < len) {
+        ssize_t k = send(fd, req + off, len - off, MSG_NOSIGNAL);
+        if (k <= 0)
+            break;
+        off += (size_t)k;
+    }
+    static char buf[65536];
+    raw_read_all(fd, buf, sizeof buf, timeout);
+    close(fd);
+    int status = 0;
+    if (sscanf(buf, "HTTP/1.%*d %d", &status) != 1)
+        return 0;
+    const char *body = strstr(buf, "\r\n\r\n");
+    int is_json = strstr(buf, "Content-Type: application/json") != NULL;
+    json_t *j = body && is_json ? json_loads(body + 4, 0, NULL) : NULL;
+    const char *f =
+        json_string_value(json_object_get(json_object_get(j, "error"), "field"));
+    if (!is_json || (status >= 400 && !json_object_get(j, "error")))
+        snprintf(field, field_cap, "<not the JSON error shape>");
+    else
+        snprintf(field, field_cap, "%s", f ? f : "");
+    json_decref(j);
+    return status;
+}
+
+/* The daemon's own refusals of malformed HTTP are JSON errors naming what was wrong, sent at
+ * once: hundreds of query parameters, two different Content-Lengths, %00 in a path or a query
+ * value, a hexadecimal number where the docs say decimal, bad versions, oversized heads and
+ * targets, chunked bodies. */
+static void phase_edges(void)
+{
+    daemon_t d;
+    if (daemon_start(&d, "edges.db", NULL) != 0) {
+        CHECK(0);
+        return;
+    }
+    static char many[8192], long_target[6000], big_head[20000], many_headers[4000];
+    int n = snprintf(many, sizeof many, "GET /v1/jobs?");
+    for (int i = 0; i < 500; ++i)
+        n += snprintf(many + n, sizeof many - (size_t)n, "%sa%d=1", i ? "&" : "", i);
+    snprintf(many + n, sizeof many - (size_t)n, " HTTP/1.1\r\nHost: x\r\n\r\n");
+    n = snprintf(long_target, sizeof long_target, "GET /v1/health?");
+    memset(long_target + n, 'a', 5000);
+    snprintf(long_target + n + 5000, sizeof long_target - (size_t)n - 5000,
+             " HTTP/1.1\r\nHost: x\r\n\r\n");
+    n = snprintf(big_head, sizeof big_head, "GET /v1/health HTTP/1.1\r\nHost: x\r\nX-Pad: ");
+    memset(big_head + n, 'p', 17000);
+    snprintf(big_head + n + 17000, sizeof big_head - (size_t)n - 17000, "\r\n\r\n");
+    n = snprintf(many_headers, sizeof many_headers, "GET /v1/health HTTP/1.1\r\n");
+    for (int i = 0; i < 80; ++i)
+        n += snprintf(many_headers + n, sizeof many_headers - (size_t)n, "X-H%d: v\r\n", i);
+    snprintf(many_headers + n, sizeof many_headers - (size_t)n, "\r\n");
+    const char *const post = "POST /v1/jobs HTTP/1.1\r\nHost: x\r\n"
+                             "Content-Type: application/json\r\n";
+    char dup_cl[256], same_cl[256], bad_cl[256], te[256], huge_cl[256];
+    snprintf(dup_cl, sizeof dup_cl, "%sContent-Length: 2\r\nContent-Length: 5\r\n\r\n{}", post);
+    snprintf(same_cl, sizeof same_cl,
+             "%sContent-Length: 19\r\nContent-Length: 19\r\n\r\n{\"params\":{\"S\":-1}}", post);
+    snprintf(bad_cl, sizeof bad_cl, "%sContent-Length: 2x\r\n\r\n{}", post);
+    snprintf(huge_cl, sizeof huge_cl, "%sContent-Length: 99999999999\r\n\r\n{}", post);
+    snprintf(te, sizeof te, "%sTransfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n", post);
+    struct {
+        const char *req;
+        int status;
+        const char *field;
+    } cases[] = {
+        {many, 400, "query"},
+        {dup_cl, 400, "Content-Length"},
+        {same_cl, 400, "params.S"}, /* identical repeats are one length (RFC 9112): body read */
+        {bad_cl, 400, "Content-Length"},
+        {huge_cl, 413, "body"},
+        {te, 411, "Transfer-Encoding"},
+        {"GET /v1/health%00x HTTP/1.1\r\nHost: x\r\n\r\n", 400, "path"},
+        {"GET /v1/jobs?state=QUEUED%00x HTTP/1.1\r\nHost: x\r\n\r\n", 400, "query"},
+        {"GET /v1/results?S=0x12 HTTP/1.1\r\nHost: x\r\n\r\n", 400, "S"},
+        {"GET /v1/results?S=inf HTTP/1.1\r\nHost: x\r\n\r\n", 400, "S"},
+        {"GET /v1/results?S=1e1 HTTP/1.1\r\nHost: x\r\n\r\n", 200, ""},
+        {"GET /v1/health HTTP/2.0\r\nHost: x\r\n\r\n", 505, "version"},
+        {"GET /v1/health HTTP/1.2\r\nHost: x\r\n\r\n", 505, "version"},
+        {"GET /v1/health HTTP/1.1\nHost: x\n\n", 400, "request"},
+        {"GARBAGE\r\n\r\n", 400, "request"},
+        {"GET /v1/health HTTP/1.1\r\nHost : x\r\n\r\n", 400, "headers"},
+        {"GET /v1/health HTTP/1.1\r\nHost: x\r\n folded\r\n\r\n", 400, "headers"},
+        {long_target, 414, "path"},
+        {big_head, 431, "headers"},
+        {many_headers, 431, "headers"},
+        {"GET /v1/health HTTP/1.0\r\n\r\n", 200, ""},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        char field[64];
+        double t0 = now_s();
+        int st = raw_exchange(&d, cases[i].req, strlen(cases[i].req), field, sizeof field, 10);
+        double dt = now_s() - t0;
+        if (st != cases[i].status || strcmp(field, cases[i].field) != 0)
+            fprintf(stderr, "edge case %zu: %d field '%s' (want %d '%s')\n", i, st, field,
+                    cases[i].status, cases[i].field);
+        CHECK_INT_EQ(st, cases[i].status);
+        CHECK_STR_EQ(field, cases[i].field);
+        CHECK(dt < 5.0); /* answered, not left to a timeout */
+    }
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+/* Connections: a head trickled a byte at a time is cut at --header-timeout however often bytes
+ * arrive (408, JSON); one address gets --conn-per-ip connections and then 429; health from
+ * another address answers within a second while hundreds of idle connections are open (the
+ * thousands-of-connections run is `test_service load`, docs/service.md). */
+static void phase_conns(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--header-timeout", "2", "--conn-per-ip", "50", NULL};
+    if (daemon_start(&d, "conns.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    /* Trickle: a byte every 0.2 s of "GET /v1/health HTTP/1.1\r\nX-Slow: aaaa…". */
+    int fd = raw_connect(&d, NULL);
+    CHECK(fd >= 0);
+    const char *slow = "GET /v1/health HTTP/1.1\r\nX-Slow: aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa";
+    double t0 = now_s();
+    int cut = 0;
+    for (size_t i = 0; fd >= 0 && i < strlen(slow) && now_s() - t0 < 8; ++i) {
+        if (send(fd, slow + i, 1, MSG_NOSIGNAL) != 1) {
+            cut = 1;
+            break;
+        }
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        if (poll(&p, 1, 200) > 0) {
+            cut = 1;
+            break;
+        }
+    }
+    double held = now_s() - t0;
+    char buf[2048];
+    if (fd >= 0) {
+        raw_read_all(fd, buf, sizeof buf, 3);
+        close(fd);
+        CHECK(strstr(buf, "408") != NULL && strstr(buf, "\"request_timeout\"") != NULL);
+    }
+    CHECK(cut);
+    CHECK(held < 5.0); /* the 2 s deadline, plus a sweep and a loaded machine's slack */
+
+    /* Idle connections from 127.0.0.2: 50 accepted, the 51st gets 429; 200 more from
+     * 127.0.0.3..6 stay idle while health is asked from 127.0.0.1. */
+    enum { N_IDLE = 250 };
+    int idle[N_IDLE];
+    size_t n_idle = 0;
+    for (int i = 0; i < 50; ++i) {
+        int c = raw_connect(&d, "127.0.0.2");
+        if (c >= 0)
+            idle[n_idle++] = c;
+    }
+    CHECK_INT_EQ(n_idle, 50);
+    int extra = raw_connect(&d, "127.0.0.2");
+    CHECK(extra >= 0);
+    if (extra >= 0) {
+        raw_read_all(extra, buf, sizeof buf, 5);
+        CHECK(strstr(buf, "HTTP/1.1 429") == buf);
+        CHECK(strstr(buf, "\"too_many_connections\"") != NULL);
+        close(extra);
+    }
+    for (int a = 3; a <= 6; ++a) {
+        char src[32];
+        snprintf(src, sizeof src, "127.0.0.%d", a);
+        for (int i = 0; i < 50 && n_idle < N_IDLE; ++i) {
+            int c = raw_connect(&d, src);
+            if (c >= 0)
+                idle[n_idle++] = c;
+        }
+    }
+    CHECK_INT_EQ(n_idle, N_IDLE);
+    for (int i = 0; i < 5; ++i) {
+        resp r;
+        CHECK_INT_EQ(get(&d, "/v1/health", "/v1/health", &r), 200);
+        if (r.seconds >= 1.0)
+            fprintf(stderr, "health took %.3f s beside %zu idle connections\n", r.seconds, n_idle);
+        CHECK(r.seconds < 1.0);
+        resp_fini(&r);
+    }
+    /* The idle ones are cut at the deadline too, freeing their slots. */
+    sleep_s(3.0);
+    size_t closed = 0;
+    for (size_t i = 0; i < n_idle; ++i) {
+        raw_read_all(idle[i], buf, sizeof buf, 0.5);
+        closed += strstr(buf, "408") != NULL;
+        close(idle[i]);
+    }
+    CHECK_INT_EQ(closed, n_idle);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+/* Load (not in the default suite): N idle connections (env ARCHSIM_LOAD_CONNS, default 3000)
+ * from 127.0.0.10.. in groups of 60, and health timed from 127.0.0.1 while they are open. */
+static void phase_load(void)
+{
+    const char *env = getenv("ARCHSIM_LOAD_CONNS");
+    size_t want = env ? (size_t)atol(env) : 3000;
+    struct rlimit rl;
+    getrlimit(RLIMIT_NOFILE, &rl);
+    if (want + 64 > rl.rlim_cur) {
+        fprintf(stderr, "load: nofile %ld is too small for %zu connections\n", (long)rl.rlim_cur,
+                want);
+        CHECK(0);
+        return;
+    }
+    daemon_t d;
+    const char *const flags[] = {"--header-timeout", "60", "--conn-per-ip", "60", NULL};
+    if (daemon_start(&d, "load.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    int *fds = calloc(want, sizeof *fds);
+    size_t n = 0;
+    double t0 = now_s();
+    for (size_t i = 0; fds && i < want; ++i) {
+        char src[32];
+        snprintf(src, sizeof src, "127.0.%zu.%zu", 1 + (i / 60) / 250, 10 + (i / 60) % 250);
+        int c = raw_connect(&d, src);
+        if (c >= 0)
+            fds[n++] = c;
+    }
+    double t_open = now_s() - t0, worst = 0, sum = 0;
+    for (int i = 0; i < 20; ++i) {
+        resp r;
+        CHECK_INT_EQ(get(&d, "/v1/health", "/v1/health", &r), 200);
+        worst = r.seconds > worst ? r.seconds : worst;
+        sum += r.seconds;
+        resp_fini(&r);
+    }
+    printf("load: %zu idle connections open in %.2f s; health x20: mean %.4f s, worst %.4f s\n", n,
+           t_open, sum / 20, worst);
+    CHECK_INT_EQ(n, want);
+    CHECK(worst < 1.0);
+    for (size_t i = 0; i < n; ++i)
+        close(fds[i]);
+    free(fds);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 static int seen_has(char **lines, size_t n, const char *want)
 {
     for (size_t i = 0; i < n; ++i)
@@ -2119,6 +2423,7 @@ int main(int argc, char **argv)
         {"malformed", phase_malformed}, {"auth", phase_auth},       {"methods", phase_methods},
         {"dbcli", phase_dbcli},         {"study", phase_study},     {"large", phase_large},
         {"owner", phase_owner},         {"attempts", phase_attempts},
+        {"edges", phase_edges},         {"conns", phase_conns},     {"load", phase_load},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
