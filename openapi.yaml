@@ -128,6 +128,13 @@ paths:
         key the answer is `200` with state COMPLETE and no job; if a job with that key is
         already QUEUED or RUNNING the answer is `202` with that job (`deduplicated: true`);
         otherwise a new QUEUED job (`202`). A full queue is `503` with `Retry-After`.
+
+        A scene whose cost exceeds the daemon's limits is `400` too, whatever its fields: its
+        samples to `run.t_end` (t_end / output_dt + 1 samples of 5 Q + 4 values, 25 bytes each
+        at most as JSON) above `--result-max` (128 MiB) names `run.output_dt`; its work estimate
+        (Q + 6 head_nf²)² t_end above `--work-max` (3.1e8, 16 times the accurate preset over
+        t_end 300) names `run.t_end`. Every job runs under a wall budget: the scene's
+        `run.wall_budget` capped by `--job-wall-max` (3600 s), shown in `progress.wall_budget`.
       requestBody:
         required: true
         content:
@@ -912,6 +919,9 @@ components:
         residual:
           type: [number, 'null']
           description: Current periodicity residual (rad); null before two beats.
+        wall_budget:
+          type: [number, 'null']
+          description: Wall seconds the run may take — the scene's run.wall_budget capped by the daemon's `--job-wall-max` (default 3600); null when neither sets one. A run that reaches it ends NUMERICAL_ERROR with code `wall_budget`.
     Job:
       type: object
       required: [id, key, state, progress, cancel_requested, attempts, created, started, finished, error, links]

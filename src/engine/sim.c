@@ -405,8 +405,10 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
     arch_samples *s = &res->samples;
     s->Q = Q;
     s->n_m = sim->model.P;
+    /* The buffers grow as samples come (store_sample doubles them): a run that stops early
+     * (periodic, wall budget, failure) never holds memory for samples it did not store. */
     const size_t nout = (size_t)floor(ro->t_end / ro->output_dt * (1.0 + 1e-12)) + 1;
-    arch_status rc = samples_reserve(s, Q, nout + 1);
+    arch_status rc = samples_reserve(s, Q, nout + 1 < 256 ? nout + 1 : 256);
     double *z = N_VGetArrayPointer(sim->y);
     if (rc == ARCH_OK)
         rc = store_sample(sim, s, 0.0, z);

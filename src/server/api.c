@@ -146,6 +146,10 @@ static void api_submit(const srv_request *req, srv_reply *reply)
                             aerr.message[0] ? aerr.message : "invalid scene");
         return;
     }
+    if (srv_scene_check_limits(&sc, ctx->cfg, "", reply) != 0) {
+        arch_scene_fini(&sc);
+        return;
+    }
     char key[65];
     char *canonical = codec_scene_canonical(&sc);
     ac = canonical ? codec_cache_key(&sc, NULL, key) : ARCH_ENOMEM;

@@ -23,6 +23,7 @@
 #include <microhttpd.h>
 #include <netinet/in.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,7 +38,7 @@
 
 struct srv_http {
     struct MHD_Daemon *daemon;
-    srv_gate *gate;
+    _Atomic(srv_gate *) gate; /* set after MHD starts; read by its threads in connection_cb */
     srv_ctx *ctx;
 };
 
@@ -261,12 +262,13 @@ static void connection_cb(void *cls, struct MHD_Connection *conn, void **socket_
 {
     (void)socket_context;
     srv_http *h = cls;
-    if (toe != MHD_CONNECTION_NOTIFY_CLOSED || !h->gate)
+    srv_gate *g = atomic_load(&h->gate);
+    if (toe != MHD_CONNECTION_NOTIFY_CLOSED || !g)
         return;
     const union MHD_ConnectionInfo *ci =
         MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CONNECTION_FD);
     if (ci)
-        srv_gate_closed(h->gate, ci->connect_fd);
+        srv_gate_closed(g, ci->connect_fd);
 }
 
 /* A listening socket on host:port (port 0 = any). Returns the descriptor, or -1 with errbuf. */
@@ -365,10 +367,12 @@ int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *err
                           .header_timeout_s = cfg->header_timeout_s,
                           .mhd = h->daemon,
                           .metrics = ctx->metrics};
-    int rc = srv_gate_start(&gc, fds, n, &h->gate, errbuf, errcap);
+    srv_gate *g = NULL;
+    int rc = srv_gate_start(&gc, fds, n, &g, errbuf, errcap);
     n = 0; /* taken */
     if (rc != 0)
         goto fail;
+    atomic_store(&h->gate, g);
     *out = h;
     return 0;
 fail:
@@ -384,8 +388,9 @@ void srv_http_stop(srv_http *http)
 {
     if (!http)
         return;
-    srv_gate_stop(http->gate);       /* no new connection reaches libmicrohttpd */
-    MHD_stop_daemon(http->daemon);   /* in-flight requests finish; their slots are released */
-    srv_gate_destroy(http->gate);
+    srv_gate *g = atomic_load(&http->gate);
+    srv_gate_stop(g);              /* no new connection reaches libmicrohttpd */
+    MHD_stop_daemon(http->daemon); /* in-flight requests finish; their slots are released */
+    srv_gate_destroy(g);
     free(http);
 }

@@ -40,6 +40,9 @@ void srv_config_init(srv_config *cfg)
     cfg->progress_write_s = 1.0;
     cfg->poll_s = 1.0;
     cfg->max_attempts = 3;
+    cfg->result_max = (size_t)128 << 20;
+    cfg->work_max = SRV_WORK_MAX_DEFAULT;
+    cfg->job_wall_max = 3600;
     cfg->conn_max = 4000;
     cfg->per_ip_max = 64;
     cfg->header_timeout_s = 10;
@@ -70,6 +73,12 @@ static const char usage[] =
     "  --body-timeout S     seconds from the head to a complete body (default 30)\n"
     "  --body-budget BYTES  request body bytes in flight over all connections; beyond, 503\n"
     "                       (default 67108864)\n"
+    "  --result-max BYTES   a scene whose samples could exceed BYTES as JSON is refused (400,\n"
+    "                       field run.output_dt; default 134217728)\n"
+    "  --work-max W         a scene with (Q + 6 head_nf^2)^2 t_end above W is refused (400,\n"
+    "                       field run.t_end; default 314572800)\n"
+    "  --job-wall-max S     wall seconds a job may run, capping run.wall_budget (default 3600;\n"
+    "                       0 = the scene's own budget only)\n"
     "  --max-attempts N     a job the daemon died under N times ends SYSTEM_ERROR instead of\n"
     "                       being retried at the next start (default 3; 0 = no limit)\n"
     "  --help\n";
@@ -240,6 +249,16 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
             cfg->body_timeout_s = (unsigned)n;
         } else if (strcmp(a, "--body-budget") == 0) {
             rc = parse_size(a, v, 1024, (size_t)1 << 40, &cfg->body_budget);
+        } else if (strcmp(a, "--result-max") == 0) {
+            rc = parse_size(a, v, 1024, (size_t)1 << 40, &cfg->result_max);
+        } else if (strcmp(a, "--work-max") == 0) {
+            size_t n = 0;
+            rc = parse_size(a, v, 1, (size_t)1 << 52, &n);
+            cfg->work_max = (double)n;
+        } else if (strcmp(a, "--job-wall-max") == 0) {
+            size_t n = 0;
+            rc = parse_size(a, v, 0, 10000000, &n);
+            cfg->job_wall_max = (double)n;
         } else if (strcmp(a, "--max-attempts") == 0) {
             size_t n = 0;
             rc = parse_size(a, v, 0, 1000, &n);
@@ -353,6 +372,7 @@ int srv_main(int argc, char **argv)
                 exhausted, cfg.max_attempts);
 
     srv_pool_config pcfg = {.db_path = cfg.db_path,
+                            .daemon = &cfg,
                             .workers = cfg.workers,
                             .progress_write_s = cfg.progress_write_s,
                             .poll_s = cfg.poll_s,

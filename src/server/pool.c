@@ -66,6 +66,7 @@ typedef struct {
     int64_t job_id;
     double last_write;
     double write_every;
+    double wall_budget; /* the run's (srv_job_wall_budget), reported with the progress */
 } progress_ctx;
 
 static int progress_cb(void *user, const arch_progress *p)
@@ -78,21 +79,25 @@ static int progress_cb(void *user, const arch_progress *p)
         return 0;
     c->last_write = now;
     char t[CODEC_REAL_MAX], t_end[CODEC_REAL_MAX], frac[CODEC_REAL_MAX], wall[CODEC_REAL_MAX];
-    char resid[CODEC_REAL_MAX], max_beats[24];
+    char resid[CODEC_REAL_MAX], max_beats[24], budget[CODEC_REAL_MAX];
     codec_format_real(p->t, t);
     codec_format_real(p->t_end, t_end);
     codec_format_real(p->t_end > 0 ? p->t / p->t_end : 0.0, frac);
     codec_format_real(p->wall, wall);
     codec_format_real(p->residual, resid); /* NaN before two beats: null */
+    if (c->wall_budget > 0)
+        codec_format_real(c->wall_budget, budget);
+    else
+        snprintf(budget, sizeof budget, "null");
     if (p->max_beats > 0)
         snprintf(max_beats, sizeof max_beats, "%zu", p->max_beats);
     else
         snprintf(max_beats, sizeof max_beats, "null");
-    char json[384];
+    char json[448];
     snprintf(json, sizeof json,
              "{\"t\":%s,\"t_end\":%s,\"fraction\":%s,\"steps\":%ld,\"wall\":%s,\"beats\":%zu,"
-             "\"max_beats\":%s,\"residual\":%s}",
-             t, t_end, frac, p->steps, wall, p->beats, max_beats, resid);
+             "\"max_beats\":%s,\"residual\":%s,\"wall_budget\":%s}",
+             t, t_end, frac, p->steps, wall, p->beats, max_beats, resid, budget);
     int flagged = 0;
     store_error err;
     if (store_job_progress(c->w->st, c->job_id, json, &flagged, &err) == STORE_OK && flagged) {
@@ -156,6 +161,10 @@ static void run_job(srv_worker *w, const store_job *job)
         return;
     }
 
+    /* The daemon's wall budget caps the scene's (the stored scene and its key are unchanged). */
+    if (pool->cfg.daemon)
+        sc.run.wall_budget = srv_job_wall_budget(sc.run.wall_budget, pool->cfg.daemon);
+
     pthread_mutex_lock(&pool->mu);
     w->job_id = job->id;
     atomic_store(&w->cancel, job->cancel_requested ? CANCEL_REQUEST : CANCEL_NONE);
@@ -167,7 +176,8 @@ static void run_job(srv_worker *w, const store_job *job)
     progress_ctx pc = {.w = w,
                        .job_id = job->id,
                        .last_write = t0 - pool->cfg.progress_write_s,
-                       .write_every = pool->cfg.progress_write_s};
+                       .write_every = pool->cfg.progress_write_s,
+                       .wall_budget = sc.run.wall_budget};
     arch_callbacks cb = {
         .progress = progress_cb, .user = &pc, .progress_interval = PROGRESS_INTERVAL_S};
     arch_result res;
@@ -184,7 +194,6 @@ static void run_job(srv_worker *w, const store_job *job)
     atomic_store(&w->cancel, CANCEL_NONE);
     pthread_mutex_unlock(&pool->mu);
 
-    double wall = mono_now() - t0;
     if (st == ARCH_ECANCELED && reason == CANCEL_SHUTDOWN) {
         finish(w, job, STORE_JOB_QUEUED, NULL, NULL, NULL, NULL);
         fprintf(stderr, "archsimd: job %lld back to QUEUED (shutdown)\n", (long long)job->id);
@@ -209,6 +218,9 @@ static void run_job(srv_worker *w, const store_job *job)
            st == ARCH_OK ? NULL : message, st == ARCH_OK ? NULL : res.error.field);
     if (have_row)
         store_result_fini(&row);
+    /* The job's wall time: from the claim to the committed result, so encoding and storing a
+     * large result count (the engine's own cost.wall covers arch_run only). */
+    double wall = mono_now() - t0;
     srv_metrics_job_done(pool->cfg.metrics, state, wall);
     fprintf(stderr, "archsimd: job %lld %s in %.3f s\n", (long long)job->id,
             store_job_state_name(state), wall);

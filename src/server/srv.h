@@ -52,6 +52,12 @@
 #define SRV_MHD_POOL_BYTES 131072 /* libmicrohttpd's memory per connection */
 #define SRV_IDLE_TIMEOUT_S 60   /* libmicrohttpd's idle timeout while a reply is read */
 
+/* Per-scene limits (limits.c). A JSON number of a sample is at most 24 characters plus its
+ * separator. The default work limit is 16 times the accurate preset's (Q 160, head_nf 4) over
+ * the default t_end of 300: (160 + 96)^2 * 300 * 16. */
+#define SRV_RESULT_BYTES_PER_VALUE 25.0
+#define SRV_WORK_MAX_DEFAULT (16.0 * 256.0 * 256.0 * 300.0)
+
 #define SRV_TOKEN_MIN 16   /* characters of a bearer token, at least */
 #define SRV_TOKEN_MAX 1024 /* and at most (a longer one is refused, not cut) */
 
@@ -72,12 +78,28 @@ typedef struct {
     double header_timeout_s; /* accept → complete request head (a deadline); 10 */
     unsigned body_timeout_s; /* head → complete body (a deadline); 30 */
     size_t body_budget;      /* bytes of request bodies in flight, all connections; 64 MiB */
+    size_t result_max;       /* worst-case JSON bytes of a result's samples; 128 MiB */
+    double work_max;         /* (Q + 6 head_nf^2)^2 t_end of a scene; SRV_WORK_MAX_DEFAULT */
+    double job_wall_max;     /* wall seconds a service job may run (caps run.wall_budget); 3600 */
     int max_attempts;        /* claims before a job found RUNNING at start-up fails; 3, 0 = off */
     int insecure_no_token;   /* --insecure-no-token: a non-loopback bind without a token */
     char token[SRV_TOKEN_MAX + 1]; /* loaded from token_file; "" = none */
 } srv_config;
 
 void srv_config_init(srv_config *cfg);
+/* What a scene may cost (limits.c). Stored samples of a run to t_end, their values (samples x
+ * state size), and the work estimate (Q + 6 head_nf^2)^2 t_end. */
+double srv_scene_samples(const arch_scene *sc);
+double srv_scene_values(const arch_scene *sc);
+double srv_scene_work(const arch_scene *sc);
+/* 0, or -1 after filling reply with a 400 naming the field (prefix + "run.output_dt" for the
+ * result size, prefix + "run.t_end" for the work) and the limit. */
+int srv_scene_check_limits(const arch_scene *sc, const srv_config *cfg, const char *prefix,
+                           srv_reply *reply);
+/* The wall budget a job runs with: the scene's run.wall_budget capped by --job-wall-max (a
+ * scene budget of 0 means the cap). */
+double srv_job_wall_budget(double scene_budget, const srv_config *cfg);
+
 /* 1 if host (an IPv4 or IPv6 literal) is a loopback address (127.0.0.0/8, ::1). */
 int srv_listen_is_loopback(const char *host);
 
@@ -147,6 +169,7 @@ typedef struct {
     double progress_write_s;
     double poll_s;
     srv_metrics *metrics; /* borrowed, outlives the pool */
+    const srv_config *daemon; /* borrowed: the job wall budget (srv_job_wall_budget) */
 } srv_pool_config;
 
 /* Start the workers (each opens its own store connection first). Returns 0, or -1 with a

@@ -158,6 +158,12 @@ static void study_submit(const srv_request *req, srv_reply *reply)
         reply_fault(reply, &fault);
         goto done;
     }
+    for (size_t i = 0; i < plan->n_runs; ++i) {
+        char prefix[64]; /* the run's scene, named by its label */
+        snprintf(prefix, sizeof prefix, "runs[%s].", plan->runs[i].label);
+        if (srv_scene_check_limits(&plan->runs[i].sc, ctx->cfg, prefix, reply) != 0)
+            goto done;
+    }
     canonical = study_spec_canonical(&sp);
     in = calloc(plan->n_runs ? plan->n_runs : 1, sizeof *in);
     texts = calloc(plan->n_runs ? plan->n_runs : 1, sizeof *texts);

@@ -181,6 +181,18 @@ static const char *const migrations[] = {
     "  job_id INTEGER REFERENCES jobs (id),"
     "  PRIMARY KEY (study_id, idx));"
     "CREATE INDEX study_runs_job ON study_runs (job_id);",
+    /* 2 → 3: the number of QUEUED jobs kept by triggers, so that submit and health read one
+     * row instead of counting the queue on every call. */
+    "CREATE TABLE queue_count (one INTEGER PRIMARY KEY CHECK (one = 1), queued INTEGER NOT NULL);"
+    "INSERT INTO queue_count VALUES (1, (SELECT count(*) FROM jobs WHERE state = 'QUEUED'));"
+    "CREATE TRIGGER jobs_queued_insert AFTER INSERT ON jobs WHEN new.state = 'QUEUED' "
+    "BEGIN UPDATE queue_count SET queued = queued + 1; END;"
+    "CREATE TRIGGER jobs_queued_update AFTER UPDATE OF state ON jobs "
+    "WHEN (old.state = 'QUEUED') <> (new.state = 'QUEUED') "
+    "BEGIN UPDATE queue_count SET queued = queued + (new.state = 'QUEUED') - "
+    "(old.state = 'QUEUED'); END;"
+    "CREATE TRIGGER jobs_queued_delete AFTER DELETE ON jobs WHEN old.state = 'QUEUED' "
+    "BEGIN UPDATE queue_count SET queued = queued - 1; END;",
 };
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
 #define LIST_PAGE_MAX 1000 /* the largest page store_study_list reads */
@@ -205,7 +217,7 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     X(S_RES_HIT, "SELECT 1 FROM results WHERE key = ?1 AND status = 'ok'")                         \
     X(S_JOB_ACTIVE,                                                                                \
       "SELECT " JOB_COLS " FROM jobs WHERE key = ?1 AND state IN ('QUEUED','RUNNING')")            \
-    X(S_JOB_NQUEUED, "SELECT count(*) FROM jobs WHERE state = 'QUEUED'")                           \
+    X(S_JOB_NQUEUED, "SELECT queued FROM queue_count")                                             \
     X(S_JOB_INSERT, "INSERT INTO jobs (key, scene, lineage, state, created) "                      \
                     "VALUES (?1, ?2, ?3, 'QUEUED', ?4) RETURNING " JOB_COLS)                       \
     X(S_JOB_CLAIM, "UPDATE jobs SET state = 'RUNNING', started = ?1, attempts = attempts + 1 "     \

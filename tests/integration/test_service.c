@@ -121,7 +121,7 @@ static int daemon_start(daemon_t *d, const char *db_name, const char *const *ext
         _exit(127);
     }
     d->pid = pid;
-    for (int i = 0; i < 400; ++i) {
+    for (int i = 0; i < 2400; ++i) { /* 60 s: a sanitizer build on a loaded machine is slow */
         FILE *f = fopen(port_file, "r");
         if (f) {
             int ok = fscanf(f, "%u", &d->port) == 1;
@@ -915,6 +915,20 @@ static void phase_malformed(void)
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"Q\":100000}}", 400, "numerics.Q"},
         {"POST", "/v1/jobs", "/v1/jobs", J, "{\"numerics\":{\"head_nf\":1000}}", 400,
          "numerics.head_nf"},
+        /* Within every field's range but too costly together (issue 14): months of work and a
+         * 16 GB sample buffer; a 260 MB result; 16 times the accurate preset's work. */
+        {"POST", "/v1/jobs", "/v1/jobs", J,
+         "{\"numerics\":{\"Q\":400},\"run\":{\"t_end\":100000,\"stop_when_periodic\":false,"
+         "\"max_beats\":0}}",
+         400, "run.output_dt"},
+        {"POST", "/v1/jobs", "/v1/jobs", J,
+         "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":10,"
+         "\"output_dt\":1e-4}}",
+         400, "run.output_dt"},
+        {"POST", "/v1/jobs", "/v1/jobs", J,
+         "{\"numerics\":{\"Q\":400,\"head_nf\":12,\"head_nq\":12},\"run\":{\"t_end\":1000,"
+         "\"output_dt\":10}}",
+         400, "run.t_end"},
         /* Invalid UTF-8. */
         {"POST", "/v1/jobs", "/v1/jobs", J, nbsp, 400, "body"},
         {"POST", "/v1/jobs", "/v1/jobs", J, badkey, 400, "body"},
@@ -2265,6 +2279,69 @@ static void phase_load(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* A job runs under the daemon's wall budget (--job-wall-max caps run.wall_budget), shown in its
+ * progress; reaching it ends the job NUMERICAL_ERROR with code wall_budget. */
+static void phase_budget(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", "--job-wall-max", "1", NULL};
+    if (daemon_start(&d, "budget.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char s1[256];
+    scene(s1, sizeof s1, "12.625", "300"); /* far more than a second of work */
+    long long id = submit(&d, s1, 202);
+    CHECK_STR_EQ(wait_state(&d, id, "NUMERICAL_ERROR", 60), "NUMERICAL_ERROR");
+    json_t *job = job_json(&d, id);
+    CHECK_STR_EQ(jstr(json_object_get(job, "error"), "code"), "wall_budget");
+    CHECK(json_number_value(json_object_get(json_object_get(job, "progress"), "wall_budget")) ==
+          1.0);
+    json_decref(job);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+    const char *const wflags[] = {"--workers", "1", NULL};
+    if (daemon_start(&d, "wall.db", wflags) != 0) {
+        CHECK(0);
+        return;
+    }
+
+    /* The job's wall time counts encoding and storing its result: a 10001-sample result (about
+     * 20 MB of JSON) is reported no shorter than started → finished of its row. */
+    const char *big = "{\"params\":{\"S\":12.875},\"numerics\":{\"Q\":20,\"head_nf\":2,"
+                      "\"head_nq\":4},\"run\":{\"t_end\":2,\"output_dt\":2e-4}}";
+    long long idb = submit(&d, big, 202);
+    CHECK_STR_EQ(wait_state(&d, idb, "COMPLETE", 120), "COMPLETE");
+    store *st = NULL;
+    store_config cfg = {.path = d.db, .read_only = 1};
+    store_error err;
+    store_job row;
+    double logged = -1;
+    if (store_open(&cfg, &st, &err) == STORE_OK && store_job_get(st, idb, &row, &err) == STORE_OK) {
+        char line[512], want[64];
+        snprintf(want, sizeof want, "job %lld COMPLETE in %%lf s", idb);
+        for (int tries = 0; logged < 0 && tries < 200; ++tries) { /* logged after the commit */
+            FILE *f = fopen(d.log, "r");
+            while (f && logged < 0 && fgets(line, sizeof line, f)) {
+                const char *p = strstr(line, "job ");
+                if (p && sscanf(p, want, &logged) != 1)
+                    logged = -1;
+            }
+            if (f)
+                fclose(f);
+            if (logged < 0)
+                sleep_s(0.05);
+        }
+        double row_s = (double)(row.finished - row.started) * 1e-3;
+        printf("big result: job wall %.3f s, row started → finished %.3f s\n", logged, row_s);
+        CHECK(logged >= row_s - 0.01); /* the row's times are whole milliseconds */
+        store_job_fini(&row);
+    } else {
+        CHECK(0);
+    }
+    store_close(st);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 static int seen_has(char **lines, size_t n, const char *want)
 {
     for (size_t i = 0; i < n; ++i)
@@ -2424,6 +2501,7 @@ int main(int argc, char **argv)
         {"dbcli", phase_dbcli},         {"study", phase_study},     {"large", phase_large},
         {"owner", phase_owner},         {"attempts", phase_attempts},
         {"edges", phase_edges},         {"conns", phase_conns},     {"load", phase_load},
+        {"budget", phase_budget},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {

@@ -464,6 +464,27 @@ static void test_attempt_limit(void)
         CHECK_INT_EQ(failed, 0);
     }
     CHECK_INT_EQ(store_job_requeue_running(st, -1, &n, &failed, &err), STORE_EINVAL);
+    /* The kept queue length follows every transition: one QUEUED (the unlimited job) now; claim,
+     * cancel and a new submit move it. */
+    size_t queued = 99;
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 1);
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    int64_t running = job.id;
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 0);
+    make_key(k, 302);
+    CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    int64_t fresh = job.id;
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_finish(st, running, STORE_JOB_QUEUED, NULL, NULL, NULL, NULL, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 2);
+    CHECK_INT_EQ(store_job_cancel(st, fresh, NULL, &err), STORE_OK);
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 1);
     store_close(st);
 }
 
@@ -894,14 +915,20 @@ static void test_migration_v1(void)
     path_in_tmp(path, sizeof path, "v1.db");
     sqlite3 *db = NULL;
     CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
-    CHECK_INT_EQ(sqlite3_exec(db, "DROP TABLE study_runs; DROP TABLE studies; "
-                                  "PRAGMA user_version = 1", NULL, NULL, NULL),
+    CHECK_INT_EQ(sqlite3_exec(db, "DROP TRIGGER jobs_queued_insert; DROP TRIGGER "
+                                  "jobs_queued_update; DROP TRIGGER jobs_queued_delete; "
+                                  "DROP TABLE queue_count; DROP TABLE study_runs; "
+                                  "DROP TABLE studies; PRAGMA user_version = 1",
+                                  NULL, NULL, NULL),
                  SQLITE_OK);
     sqlite3_close(db);
     st = open_db("v1.db");
     CHECK_INT_EQ(store_job_get(st, id, &job, &err), STORE_OK);
     CHECK_STR_EQ(job.key, key);
     store_job_fini(&job);
+    size_t queued = 0; /* the counter starts from the migrated queue */
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 1);
     store_study sd;
     CHECK_INT_EQ(store_study_get(st, 1, 0, &sd, &err), STORE_ENOTFOUND);
     store_close(st);
