@@ -1576,7 +1576,14 @@ static void phase_study(void)
 
     /* A long study: its files are not made yet (409); one run canceled through /v1/jobs, then
      * the study canceled; its rows say canceled. */
-    const char *longer = "{\"scene\":" STUDY_SCENE ",\"t_end\":5000,\"ladders\":{\"Q\":[20],"
+    const char *too_long = "{\"scene\":" STUDY_SCENE ",\"t_end\":5000,\"ladders\":{\"Q\":[20],"
+                           "\"head\":[],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,"
+                           "\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
+    /* Its reference run would store 50001 samples of 204 values: past --result-max. */
+    CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", too_long, &r), 400);
+    CHECK_STR_EQ(err_field(&r), "runs[reference].run.output_dt");
+    resp_fini(&r);
+    const char *longer = "{\"scene\":" STUDY_SCENE ",\"t_end\":1000,\"ladders\":{\"Q\":[20],"
                          "\"head\":[],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,"
                          "\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
     CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", longer, &r), 202);
