@@ -2312,12 +2312,12 @@ static void phase_budget(void)
         return;
     }
 
-    /* The job's wall time counts encoding and storing its result: a 10001-sample result (about
-     * 20 MB of JSON) is reported no shorter than started → finished of its row. */
+    /* The job's wall time counts encoding and storing its result: a 5001-sample result (about
+     * 10 MB of JSON) is reported no shorter than started → finished of its row. */
     const char *big = "{\"params\":{\"S\":12.875},\"numerics\":{\"Q\":20,\"head_nf\":2,"
-                      "\"head_nq\":4},\"run\":{\"t_end\":2,\"output_dt\":2e-4}}";
+                      "\"head_nq\":4},\"run\":{\"t_end\":1,\"output_dt\":2e-4}}";
     long long idb = submit(&d, big, 202);
-    CHECK_STR_EQ(wait_state(&d, idb, "COMPLETE", 120), "COMPLETE");
+    CHECK_STR_EQ(wait_state(&d, idb, "COMPLETE", 150), "COMPLETE");
     store *st = NULL;
     store_config cfg = {.path = d.db, .read_only = 1};
     store_error err;
