@@ -1,5 +1,5 @@
 /*
- * load_get.c — load check of archsimd's cached-result GETs: many concurrent keep-alive clients
+ * load_get.c — load check of archsimd's cached-result GETs: many concurrent clients
  * on loopback, bounded in count and time; prints requests/s and latency percentiles.
  *
  *   load_get [ARCHSIMD] [--clients N] [--seconds S] [--path result|waveform|csv|health]
@@ -111,7 +111,7 @@ static void *client_main(void *arg)
         curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
     while (now_s() < cl->until && cl->n < cl->cap) {
         double t0 = now_s();
-        CURLcode rc = curl_easy_perform(c); /* reuses the connection (keep-alive) */
+        CURLcode rc = curl_easy_perform(c); /* a new connection each time: every reply closes */
         double dt = now_s() - t0;
         long status = 0;
         if (rc == CURLE_OK)

@@ -2239,7 +2239,8 @@ static void phase_conns(void)
 }
 
 /* Load (not in the default suite): N idle connections (env ARCHSIM_LOAD_CONNS, default 3000)
- * from 127.0.0.10.. in groups of 60, and health timed from 127.0.0.1 while they are open. */
+ * from 127.0.1.10.. in groups of 60 (--conn-per-ip 60, --conn-max N + 100), and health timed
+ * from 127.0.0.1 while they are open. */
 static void phase_load(void)
 {
     const char *env = getenv("ARCHSIM_LOAD_CONNS");
@@ -2253,7 +2254,10 @@ static void phase_load(void)
         return;
     }
     daemon_t d;
-    const char *const flags[] = {"--header-timeout", "60", "--conn-per-ip", "60", NULL};
+    char conn_max[32];
+    snprintf(conn_max, sizeof conn_max, "%zu", want + 100);
+    const char *const flags[] = {"--header-timeout", "60", "--conn-per-ip", "60",
+                                 "--conn-max",       conn_max, NULL};
     if (daemon_start(&d, "load.db", flags) != 0) {
         CHECK(0);
         return;
