@@ -122,29 +122,13 @@ static double shape_residual(const arch_samples *s, size_t n_avail, double c0, d
 
 /* ---- options ------------------------------------------------------------------------------ */
 
-void arch_beat_opts_init(arch_beat_opts *o)
+/* The options that are not scene fields, at their documented defaults (docs/metrics.md). */
+static void beat_opts_fixed(arch_beat_opts *o)
 {
-    if (!o)
-        return;
     memset(o, 0, sizeof *o);
-    o->phase_signal = ARCH_PHASE_KAPPA;
-    o->phase_s = 0.5;
     o->phase_hysteresis = 0.0;
-    o->stable_beats = 3;
-    o->period_tol = 1e-2;
-    o->periodicity_tol = 0.05;
-    o->amplitude_tol = 1e-2;
-    o->max_beats = 100;
-    o->still_window = 5.0;
-    o->still_psi_tol = 1e-4;
-    o->still_m_tol = 1e-3;
-    o->still_x0_tol = 1e-4;
     o->still_windows = 3;
     o->sustain_periods = 2.0;
-    o->head_offset = 0.04;
-    o->length_um = 50.0;
-    o->tau_d = 0.01;
-    o->frame_rate = 60.0;
     o->casa_cross_tol = 1e-6;
     o->class_hyper_vcl = 150.0;
     o->class_hyper_lin = 0.5;
@@ -154,6 +138,41 @@ void arch_beat_opts_init(arch_beat_opts *o)
     o->branch = ARCH_BRANCH_UNKNOWN;
     o->class_penetrative_wavenumber = 1.5;
     o->class_penetrative_yaw = 0.45;
+}
+
+void arch_scene_beat_opts(const arch_scene *sc, arch_beat_opts *bo)
+{
+    const arch_run_opts *ro = &sc->run;
+    beat_opts_fixed(bo);
+    bo->phase_signal = ro->phase_signal;
+    bo->phase_s = ro->phase_s;
+    bo->stable_beats = ro->stable_beats;
+    bo->period_tol = ro->period_tol;
+    bo->periodicity_tol = ro->periodicity_tol;
+    bo->amplitude_tol = ro->amplitude_tol;
+    bo->max_beats = ro->max_beats;
+    bo->still_window = ro->still_window;
+    bo->still_psi_tol = ro->still_psi_tol;
+    bo->still_m_tol = ro->still_m_tol;
+    bo->still_x0_tol = ro->still_x0_tol;
+    /* The CASA track follows the head centroid, a1 behind the joint (model.md 2.2). */
+    bo->head_offset = sc->effects.head == ARCH_HEAD_ELLIPSOID ? sc->params.head_a1 : 0.0;
+    bo->length_um = sc->units.length_um;
+    bo->tau_d = sc->units.tau_d;
+    bo->frame_rate = sc->units.frame_rate;
+}
+
+/* The defaults of the members that are scene fields (stop rules, units, the head offset) live
+ * once, in the scene's field table (scene.c): the default options are those of the default
+ * scene. */
+void arch_beat_opts_init(arch_beat_opts *o)
+{
+    if (!o)
+        return;
+    arch_scene sc;
+    arch_scene_init(&sc);
+    arch_scene_beat_opts(&sc, o);
+    arch_scene_fini(&sc);
 }
 
 static int nonneg(double v)

@@ -420,7 +420,8 @@ typedef struct {
  * has established it: the lower (penetrative) or the upper (activated) sheet. */
 typedef enum { ARCH_BRANCH_UNKNOWN = 0, ARCH_BRANCH_LOWER, ARCH_BRANCH_UPPER } arch_branch;
 
-/* Fill every field with its documented default. */
+/* Fill every field with its documented default: arch_scene_beat_opts of the default scene (the
+ * stop rules, units and head offset are scene fields; their defaults live in its field table). */
 void arch_beat_opts_init(arch_beat_opts *opts);
 /* The options a run of sc uses: its stop rules (run.*), classification thresholds at their
  * documented defaults (docs/metrics.md). */

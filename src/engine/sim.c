@@ -145,28 +145,6 @@ static arch_status set_err(arch_error *err, arch_status code, int foreign, const
     return code;
 }
 
-void arch_scene_beat_opts(const arch_scene *sc, arch_beat_opts *bo)
-{
-    const arch_run_opts *ro = &sc->run;
-    arch_beat_opts_init(bo);
-    bo->phase_signal = ro->phase_signal;
-    bo->phase_s = ro->phase_s;
-    bo->stable_beats = ro->stable_beats;
-    bo->period_tol = ro->period_tol;
-    bo->periodicity_tol = ro->periodicity_tol;
-    bo->amplitude_tol = ro->amplitude_tol;
-    bo->max_beats = ro->max_beats;
-    bo->still_window = ro->still_window;
-    bo->still_psi_tol = ro->still_psi_tol;
-    bo->still_m_tol = ro->still_m_tol;
-    bo->still_x0_tol = ro->still_x0_tol;
-    /* The CASA track follows the head centroid, a1 behind the joint (model.md 2.2). */
-    bo->head_offset = sc->effects.head == ARCH_HEAD_ELLIPSOID ? sc->params.head_a1 : 0.0;
-    bo->length_um = sc->units.length_um;
-    bo->tau_d = sc->units.tau_d;
-    bo->frame_rate = sc->units.frame_rate;
-}
-
 arch_status arch_result_analyse(const arch_scene *sc, arch_result *res, arch_error *err)
 {
     arch_beat_opts bo;
