@@ -60,7 +60,8 @@ HEALTHCHECK --interval=30s --timeout=5s --start-period=15s --retries=3 \
   CMD curl -fsS -o /dev/null http://127.0.0.1:8080/v1/health || exit 1
 # Listening on every interface of the container (that is what the port mapping reaches), so a
 # token is required: mount it as a secret at /run/secrets/archsim_token (compose.yaml does),
-# owned by uid 10001 and readable by no group or others.
+# owned by uid 10001 and readable by no group or others (archsimd refuses it otherwise; without
+# a token it refuses this listen unless given --insecure-no-token).
 # Arguments after the image name replace CMD, e.g. `--workers 4 --token-file /run/secrets/t`.
 ENTRYPOINT ["archsimd", "--listen", "0.0.0.0:8080", "--db", "/var/lib/archsim/archsim.db"]
 CMD ["--token-file", "/run/secrets/archsim_token"]
