@@ -1,7 +1,15 @@
 /*
- * check.h — assertion macros for the test programs. Each failing check prints both operands,
- * the expression and file:line, counts the failure and lets the test go on; a test program
- * returns check_exit() (non-zero if any check failed).
+ * check.h — assertion macros for the test programs. A failing check prints file:line and the
+ * expression; the typed checks (CHECK_INT_EQ, CHECK_NEAR, CHECK_REL, CHECK_STR_EQ) also print
+ * both operands' values (plain CHECK(cond) has no operands to print: give the values in a
+ * printf next to it where they matter). The failure is counted and the test goes on; a test
+ * program returns check_exit() (non-zero if any check failed).
+ *
+ * Known failures: checks between mark = check_group_begin() and check_group_end(mark, mode, what)
+ * form a group. mode CHECK_EXPECT_PASS counts their failures as usual; CHECK_EXPECT_FAIL
+ * requires at least one of them to fail (then it is reported as a known finding and not
+ * counted; if all pass, "known finding gone" is one failure, so the expectation is updated on
+ * purpose); CHECK_MAY_FAIL reports a failure as a known finding and never counts it.
  */
 #ifndef ARCHSIM_CHECK_H
 #define ARCHSIM_CHECK_H
@@ -67,6 +75,29 @@ static int check_count_ = 0;
                     #b, a_ ? a_ : "(null)", b_ ? b_ : "(null)");                                  \
         }                                                                                         \
     } while (0)
+
+enum { CHECK_EXPECT_PASS, CHECK_EXPECT_FAIL, CHECK_MAY_FAIL };
+
+static inline int check_group_begin(void)
+{
+    return check_failures_;
+}
+
+static inline void check_group_end(int mark, int mode, const char *what)
+{
+    const int failed = check_failures_ - mark;
+    if (mode == CHECK_EXPECT_PASS)
+        return;
+    check_failures_ = mark;
+    if (failed > 0) {
+        fprintf(stderr, "known finding reproduced (%d check(s) above, not counted): %s\n", failed,
+                what);
+    } else if (mode == CHECK_EXPECT_FAIL) {
+        ++check_failures_;
+        fprintf(stderr, "known finding gone (its checks now pass; update the expectation): %s\n",
+                what);
+    }
+}
 
 static inline int check_exit(void)
 {

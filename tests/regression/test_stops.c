@@ -18,12 +18,13 @@
  *   numerical_failure numerics.max_err_test_fails = 1 makes CVODE give up (CV_ERR_FAILURE) in the
  *                     first switching transient;
  *   canceled          a progress callback that asks to stop at its fourth call;
- *   self_contact      (M, kappa_c) = (1900, 5), the paper's example of a flagellum that wraps
- *                     round the head and self-intersects (model.md 6.1, [ARCH] Supp. Fig. S9):
- *                     with the repulsion on, two segments cross at t ≈ 15 on this grid. This is
- *                     a coarse-grid contact (ds = 5 eps, where the repulsion is under-resolved;
- *                     docs/engine.md): at Q = 80 the same point beats without contact
- *                     (docs/phase-diagram.md). It is used here only to provoke the stop;
+ *   self_contact      a constructed crossing, not a physical run: the user initial shape
+ *                     (run.initial = user) runs straight from the joint for s < 0.3, turns
+ *                     three quarters of a circle of radius 0.08 and runs straight on, so its
+ *                     last leg crosses the first (segments 5 and 16 at Q = 20). The contact
+ *                     check after the first accepted step must end the run, naming those
+ *                     segments. The same shape with run.stop_on_contact = false runs to its
+ *                     t_end (the check, not the integration, ends the run);
  * and the status of every one of them (ARCH_OK for the first four).
  */
 #include <stdlib.h>
@@ -38,6 +39,22 @@ static void cheap_scene(arch_scene *sc)
     sc->numerics.head_nf = 2;
     sc->numerics.head_nq = 6;
     sc->run.t_end = 200.0;
+}
+
+/* Straight for s < 0.3 along +x, then 3/4 of a circle of radius 0.08 (counter-clockwise), then
+ * straight on heading -y: the last leg crosses the first at 0.08 behind the start of the turn. */
+static void crossing_shape(arch_scene *sc)
+{
+    const size_t Q = sc->numerics.Q;
+    const double pi = 3.14159265358979323846;
+    const double s0 = 0.3, r = 0.08, arc = 1.5 * pi * r, ds = 1.0 / (double)Q;
+    sc->run.initial = ARCH_INITIAL_USER;
+    sc->initial.n_theta = Q;
+    sc->initial.theta = malloc(Q * sizeof(double));
+    for (size_t k = 0; k < Q; ++k) {
+        const double s = ((double)k + 0.5) * ds;
+        sc->initial.theta[k] = s < s0 ? 0.0 : (s < s0 + arc ? (s - s0) / r : 1.5 * pi);
+    }
 }
 
 static int cancel_on_fourth(void *user, const arch_progress *p)
@@ -133,15 +150,20 @@ int main(void)
     CHECK_INT_EQ(calls, 4);
     arch_result_fini(&res);
 
-    /* self_contact: the physical case, not a constructed shape. */
+    /* self_contact: a shape that crosses itself from the start. */
     cheap_scene(&sc);
-    sc.params.M = 1900.0;
-    sc.params.kappa_c = 5.0;
-    sc.run.t_end = 100.0;
+    crossing_shape(&sc);
+    sc.run.t_end = 1.0;
     run_expect(&sc, NULL, &res, ARCH_ECONTACT, "self_contact");
-    CHECK(res.t_final > 1.0 && res.t_final < 100.0);
-    CHECK(res.error.message[0] != '\0');
-    fprintf(stderr, "self_contact: %s\n", res.error.message);
+    CHECK(res.t_final > 0.0 && res.t_final < 0.01);
+    CHECK_STR_EQ(res.error.message, "flagellum segments 5 and 16 cross (s = 0.225 and 0.775)");
+    arch_result_fini(&res);
+    cheap_scene(&sc);
+    crossing_shape(&sc);
+    sc.run.t_end = 0.05;
+    sc.run.output_dt = 0.01;
+    sc.run.stop_on_contact = 0;
+    run_expect(&sc, NULL, &res, ARCH_OK, "t_end");
     arch_result_fini(&res);
 
     return check_exit();

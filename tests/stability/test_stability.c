@@ -5,16 +5,30 @@
  * discretisations and very tight tolerances; a nearly straight initial shape; an initial shape
  * that already touches itself.
  *
- * Usage: test_stability CASE | --list | --all. For each case the run must
- *   - end in a classified result or a named failure (never internal/nomem/invalid) within its
- *     wall budget;
- *   - store no NaN or Inf: every sample and the final state finite, and the result JSON free of
- *     NaN/Infinity tokens (undefined metrics are null);
- *   - keep the swimmer force- and moment-free at every RHS to 1e-9 (free anchor);
- *   - keep every segment of length exactly ds (inextensible by construction) to 1e-12;
- *   - give a bitwise identical record when run twice;
- *   - (cases marked "refine") change its metrics continuously when Q doubles: the period and
- *     the mean |kappa| profile move by less than 15 %.
+ * Usage: test_stability CASE | --list | --all. Expected outcome, for each case and each Q it
+ * runs at (the table `expected` below):
+ *   - the run ends with the expected status and stop reason (and, for a named failure, a message
+ *     containing the expected words), the expected beat class, and at least the expected number
+ *     of beats. Where that outcome is an artefact rather than the physics the row names the
+ *     finding (docs/engine.md) and the ctest carries the label known_finding;
+ *   - the wall budget: the run does not end on its wall budget unless that is the expected stop,
+ *     and the engine's recorded wall time stays within 10 % + 5 s of the budget (the budget is
+ *     read after each step);
+ *   - nothing non-finite stored: every sample and the final state finite, and the result JSON
+ *     free of NaN/Infinity tokens (undefined metrics are null);
+ *   - the swimmer force- and moment-free at every RHS to 1e-9 (free anchor);
+ *   - the record consistent with the integrated state: the stored positions x(s), y(s) equal this
+ *     test's own reconstruction from the stored X0 and theta (every segment ds long, ds = 1/Q,
+ *     to 1e-12 per unit length), the stored curvature equals the differences of the stored theta,
+ *     and the last sample equals the final state vector when it was taken at t_final;
+ *   - a bitwise identical record when run twice;
+ *   - (cases marked "refine") metrics that change continuously when Q doubles: both runs end
+ *     with the same stop reason, both have a finite period (a NaN period fails), and the period
+ *     and the mean |kappa| profile move by less than 15 %.
+ * A check group a row marks xfail is a known failure: it must fail (the program reports it as
+ * "known finding reproduced" and it does not count as a failure); if it passes the program fails
+ * with "known finding gone", so the table is updated on purpose. A red run therefore means a
+ * regression or a changed outcome, never a known finding.
  * A summary line per case: stop reason, class, beats, wall, steps, error-test and convergence
  * failures, min distances.
  */
@@ -105,6 +119,101 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
     }
 }
 
+/* ---- expected outcomes ----------------------------------------------------------------------
+ * What the engine does now (model version 2; measured by `test_stability --all`, the table in
+ * docs/engine.md "Hard-case suite"). Findings named here are described in docs/engine.md
+ * "Findings and departures". When the physics changes on purpose (the repulsion rewrite, a new
+ * model version), rerun the cases and update the rows; each row stands alone. */
+#define F_REP_GAP                                                                                 \
+    "the repulsion can be stepped around at M = 2000: segments cross at coarse Q "               \
+    "(docs/engine.md, 'The repulsion can be stepped around')"
+#define F_REP_HEAD                                                                                \
+    "segment repulsion closes the self-crossing gap, then the flagellum enters the head between " \
+    "its quadrature points (docs/engine.md, same finding)"
+#define F_WRAP                                                                                    \
+    "wrap-around (1900, 5) is not continuous under refinement: self_contact at Q = 40, periodic " \
+    "at Q = 80 (docs/engine.md, 'Wrap-around at (M, kappa_c) = (1900, 5)')"
+#define F_SEGREP_WALL                                                                             \
+    "segment repulsion at (12, 18.2, 2000, 1), Q = 40: deep contact, ~75 000 convergence "        \
+    "failures, ends on its 900 s wall budget near t = 6.5; the absolute 1e-9 balance bound may "  \
+    "be exceeded at trial states there (docs/engine.md, Hard-case suite)"
+
+enum { G_REFINE = 1u << 0, G_BALANCE = 1u << 1 }; /* check groups a row may mark */
+
+typedef struct {
+    const char *name;
+    size_t Q;
+    const char *status;   /* arch_status_name; NULL: outcome not measured yet (see the rows) */
+    const char *stop;     /* arch_stop_reason_name */
+    const char *cls;      /* arch_beat_class_name */
+    size_t min_beats;     /* beats_simulated at least */
+    const char *message;  /* words of the error message of a named failure, or NULL */
+    unsigned xfail;       /* groups that must fail (known finding) */
+    unsigned xmay;        /* groups that may fail (known finding, not reproducible each run) */
+    const char *finding;  /* NULL, or the finding this outcome is */
+} stab_expect;
+
+static const stab_expect expected[] = {
+    /* case                 Q   status          stop            class           beats message */
+    {"corner_low", 20, "ok", "t_end", "none", 2, NULL, 0, 0, NULL},
+    {"corner_high", 20, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"corner_mixed", 20, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"wrap_towards_head", 20, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_WRAP},
+    {"nearly_straight", 20, "ok", "t_end", "activated", 3, NULL, 0, 0, NULL},
+    {"touching_start", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"tight_tolerance", 20, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"fig1_refine", 20, "ok", "periodic", "activated", 9, NULL, 0, 0, NULL},
+    {"fig1_refine", 40, "ok", "periodic", "activated", 9, NULL, 0, 0, NULL},
+    {"segment_repulsion_high", 20, "self_contact", "self_contact", "none", 1, "enters the head", 0,
+     0, F_REP_HEAD},
+    {"slow_corner_0000", 40, "ok", "periodic", "activated", 5, NULL, 0, 0, NULL},
+    {"slow_corner_0001", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"slow_corner_0010", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"slow_corner_0011", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"slow_corner_0100", 40, "ok", "periodic", "activated", 5, NULL, 0, 0, NULL},
+    {"slow_corner_0101", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"slow_corner_0110", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"slow_corner_0111", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"slow_corner_1000", 40, "ok", "t_end", "activated", 3, NULL, 0, 0, NULL},
+    {"slow_corner_1001", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"slow_corner_1010", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"slow_corner_1011", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
+    {"slow_corner_1100", 40, "ok", "t_end", "hyperactivated", 3, NULL, 0, 0, NULL},
+    {"slow_corner_1101", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"slow_corner_1110", 40, "self_contact", "self_contact", "activated", 3, "cross", 0, 0,
+     F_REP_GAP},
+    {"slow_corner_1111", 40, "ok", "t_end", "activated", 7, NULL, 0, 0, NULL},
+    {"slow_wrap_default", 40, "self_contact", "self_contact", "none", 0, "cross", G_REFINE, 0,
+     F_WRAP},
+    {"slow_wrap_default", 80, "ok", "periodic", "activated", 6, NULL, 0, 0, F_WRAP},
+    {"slow_segment_repulsion_mixed", 40, "wall_budget", "wall_budget", "none", 0, "wall-clock", 0,
+     G_BALANCE, F_SEGREP_WALL},
+    /* Not measured at model version 2 (each needs 1-2 CPU-hours: `test_stability CASE`); until a
+     * run fills them in they only require a classified result or a named failure. */
+    {"slow_fine_q160", 160, NULL, NULL, NULL, 0, NULL, 0, 0, NULL},
+    {"slow_segment_wrap", 40, NULL, NULL, NULL, 0, NULL, 0, 0, NULL},
+
+};
+#define N_EXPECTED (sizeof expected / sizeof expected[0])
+
+static const stab_expect *expectation(const char *name, size_t Q)
+{
+    for (size_t i = 0; i < N_EXPECTED; ++i)
+        if (strcmp(expected[i].name, name) == 0 && expected[i].Q == Q)
+            return &expected[i];
+    return NULL;
+}
+
+static int group_mode(const stab_expect *e, unsigned g)
+{
+    if (e && (e->xfail & g))
+        return CHECK_EXPECT_FAIL;
+    if (e && (e->xmay & g))
+        return CHECK_MAY_FAIL;
+    return CHECK_EXPECT_PASS;
+}
+
+/* ---- checks --------------------------------------------------------------------------------- */
 static int finite_all(const double *v, size_t n)
 {
     for (size_t i = 0; i < n; ++i)
@@ -131,13 +240,74 @@ static int same_record(const arch_result *a, const arch_result *b)
            memcmp(x->y0, y->y0, n * sizeof(double)) == 0;
 }
 
+/* The stored positions against this test's own reconstruction: from the stored joint X0 walk
+ * along the stored tangent angles by ds = 1/Q (so every segment is ds long), and the stored
+ * curvature against the differences of the stored angles. Returns the worst position error per
+ * unit length; *kworst gets the worst curvature error. */
+static double record_error(const arch_samples *s, double *kworst)
+{
+    const size_t Q = s->Q;
+    const double ds = 1.0 / (double)Q;
+    double worst = 0.0;
+    *kworst = 0.0;
+    for (size_t i = 0; i < s->n; ++i) {
+        const double *th = s->theta + i * Q, *x = s->x + i * (Q + 1), *y = s->y + i * (Q + 1);
+        double cx = s->x0[i], cy = s->y0[i];
+        worst = fmax(worst, fmax(fabs(x[0] - cx), fabs(y[0] - cy)));
+        for (size_t k = 0; k < Q; ++k) {
+            cx += ds * cos(th[k]);
+            cy += ds * sin(th[k]);
+            const double scale = 1.0 + fabs(cx) + fabs(cy);
+            worst = fmax(worst, fmax(fabs(x[k + 1] - cx), fabs(y[k + 1] - cy)) / scale);
+        }
+        for (size_t j = 1; j < Q; ++j) {
+            const double k = (th[j] - th[j - 1]) / ds;
+            *kworst = fmax(*kworst, fabs(s->kappa[i * (Q - 1) + j - 1] - k) / (1.0 + fabs(k)));
+        }
+    }
+    return worst;
+}
+
+static void check_outcome(const stab_case *c, size_t Q, const arch_result *r)
+{
+    const stab_expect *e = expectation(c->name, Q);
+    if (!e) {
+        CHECK(!"no expected outcome for this case and Q in the table `expected`");
+        return;
+    }
+    if (!e->status) {
+        printf("|   | expected outcome not measured at this model version: only a classified result "
+               "or a named failure is required |\n");
+        CHECK(r->status != ARCH_EINTERNAL && r->status != ARCH_ENOMEM && r->status != ARCH_EINVAL);
+        CHECK(r->status != ARCH_EWALL);
+        return;
+    }
+    CHECK_STR_EQ(arch_status_name(r->status), e->status);
+    CHECK_STR_EQ(arch_stop_reason_name((arch_stop_reason)r->stop_reason), e->stop);
+    CHECK_STR_EQ(arch_beat_class_name((arch_beat_class)r->metrics.beat_class), e->cls);
+    CHECK(r->metrics.beats_simulated >= e->min_beats);
+    if (r->metrics.beats_simulated < e->min_beats)
+        fprintf(stderr, "  beats %zu, expected at least %zu\n", r->metrics.beats_simulated,
+                e->min_beats);
+    if (e->message)
+        CHECK(strstr(r->error.message, e->message) != NULL);
+    if (e->finding)
+        printf("|   | expected outcome is a known finding: %s |\n", e->finding);
+    /* the wall budget: not spent unless that is the expected stop, and honoured */
+    if (strcmp(e->stop, "wall_budget") != 0)
+        CHECK(r->status != ARCH_EWALL);
+    CHECK(r->cost.wall <= 1.1 * c->wall + 5.0);
+}
+
 static void check_result(const stab_case *c, const arch_scene *sc, const arch_result *r)
 {
     const arch_samples *s = &r->samples;
     const size_t Q = s->Q;
-    /* a classified result or a named failure */
-    CHECK(r->status != ARCH_EINTERNAL && r->status != ARCH_ENOMEM && r->status != ARCH_EINVAL);
+    const stab_expect *e = expectation(c->name, Q);
+    check_outcome(c, Q, r);
     CHECK(s->n >= 1);
+    if (s->n < 1)
+        return;
     /* nothing non-finite stored */
     CHECK(finite_all(s->t, s->n) && finite_all(s->x0, s->n) && finite_all(s->y0, s->n));
     CHECK(finite_all(s->theta, s->n * Q) && finite_all(s->m, s->n * (Q - 1)));
@@ -153,20 +323,27 @@ static void check_result(const stab_case *c, const arch_scene *sc, const arch_re
     }
     free(text);
     /* force- and moment-free at every RHS */
+    const int mark = check_group_begin();
     CHECK(r->diag.max_force_imbalance < 1e-9);
     CHECK(r->diag.max_moment_imbalance < 1e-9);
-    /* inextensible: every segment exactly ds long */
-    double worst = 0.0;
-    for (size_t i = 0; i < s->n; ++i)
-        for (size_t k = 0; k < Q; ++k) {
-            const double dx = s->x[i * (Q + 1) + k + 1] - s->x[i * (Q + 1) + k];
-            const double dy = s->y[i * (Q + 1) + k + 1] - s->y[i * (Q + 1) + k];
-            worst = fmax(worst, fabs(sqrt(dx * dx + dy * dy) - 1.0 / (double)Q));
-        }
-    CHECK(worst < 1e-12);
-    (void)c;
+    if (r->diag.max_force_imbalance >= 1e-9 || r->diag.max_moment_imbalance >= 1e-9)
+        fprintf(stderr, "  imbalance: force %.3g, moment %.3g\n", r->diag.max_force_imbalance,
+                r->diag.max_moment_imbalance);
+    check_group_end(mark, group_mode(e, G_BALANCE), e ? e->finding : "");
+    /* the record against the integrated state */
+    double kerr = 0.0;
+    const double perr = record_error(s, &kerr);
+    CHECK(perr < 1e-12);
+    CHECK(kerr < 1e-9);
+    if (perr >= 1e-12 || kerr >= 1e-9)
+        fprintf(stderr, "  record: positions off by %.3g per unit length, curvature by %.3g\n",
+                perr, kerr);
+    if (r->z_final && s->t[s->n - 1] == r->t_final) {
+        const size_t last = s->n - 1;
+        CHECK(s->x0[last] == r->z_final[0] && s->y0[last] == r->z_final[1]);
+        CHECK(memcmp(s->theta + last * Q, r->z_final + 2, Q * sizeof(double)) == 0);
+    }
 }
-
 static void summary(const stab_case *c, size_t Q, const arch_result *r)
 {
     printf("| %s | Q=%zu | %s | %s | %s | %zu | %.1f | %.1f | %ld | %ld | %ld | %.4f | %.4f |\n",
@@ -216,21 +393,51 @@ static void run_case(const stab_case *c)
         arch_run(&fine, NULL, &rf);
         summary(c, 2 * c->Q, &rf);
         check_result(c, &fine, &rf);
+        const stab_expect *e = expectation(c->name, c->Q);
+        const int mark = check_group_begin();
         CHECK_INT_EQ(rf.stop_reason, r1.stop_reason);
-        if (isfinite(r1.metrics.period) && isfinite(rf.metrics.period)) {
-            const double dp = fabs(rf.metrics.period / r1.metrics.period - 1.0);
-            const double dk = rel_l2(&r1.metrics, &rf.metrics);
-            printf("|   | refinement Q=%zu -> %zu: period %+.2f %%, mean |kappa| profile %.2f %% (L2) |\n",
-                   c->Q, 2 * c->Q, 100 * dp, 100 * dk);
-            CHECK(dp < 0.15);
-            CHECK(dk < 0.15);
-        }
+        CHECK(isfinite(r1.metrics.period) && isfinite(rf.metrics.period));
+        const double dp = fabs(rf.metrics.period / r1.metrics.period - 1.0);
+        const double dk = rel_l2(&r1.metrics, &rf.metrics);
+        printf("|   | refinement Q=%zu -> %zu: period %+.2f %%, mean |kappa| profile %.2f %% (L2) |\n",
+               c->Q, 2 * c->Q, 100 * dp, 100 * dk);
+        CHECK(dp < 0.15); /* NaN fails */
+        CHECK(dk < 0.15);
+        check_group_end(mark, group_mode(e, G_REFINE), e ? e->finding : "");
         arch_result_fini(&rf);
         arch_scene_fini(&fine);
     }
     arch_result_fini(&r1);
     arch_result_fini(&r2);
     arch_scene_fini(&sc);
+}
+
+/* --check-table NAME...: every case has an expected row for each Q it runs at, and the NAMEs
+ * (the ctest list labelled known_finding in stability.cmake) are exactly the cases whose rows
+ * name a finding. */
+static int check_table(int n, char **names)
+{
+    int listed = 0;
+    for (size_t i = 0; i < N_CASES; ++i) {
+        const stab_case *c = &cases[i];
+        const stab_expect *e = expectation(c->name, c->Q);
+        const stab_expect *f = c->refine ? expectation(c->name, 2 * c->Q) : NULL;
+        CHECK(e != NULL && (!c->refine || f != NULL));
+        if (!e || (c->refine && !f))
+            fprintf(stderr, "  %s: no expected outcome for its Q\n", c->name);
+        const int finding = (e && e->finding) || (f && f->finding);
+        int in_list = 0;
+        for (int k = 0; k < n; ++k)
+            in_list |= strcmp(names[k], c->name) == 0;
+        listed += in_list;
+        CHECK(finding == in_list);
+        if (finding != in_list)
+            fprintf(stderr, "  %s: %s\n", c->name,
+                    finding ? "names a finding but is not labelled known_finding"
+                            : "labelled known_finding but names no finding");
+    }
+    CHECK_INT_EQ(listed, n);
+    return check_exit();
 }
 
 void openblas_set_num_threads(int);
@@ -248,6 +455,8 @@ int main(int argc, char **argv)
             printf("%s\n", cases[i].name);
         return 0;
     }
+    if (strcmp(argv[1], "--check-table") == 0)
+        return check_table(argc - 2, argv + 2);
     printf("| case | Q | status | stop | class | beats | t | wall s | steps | err-test fails | conv fails | min dist flag | min dist head |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     int found = 0;
