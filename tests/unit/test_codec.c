@@ -1,7 +1,9 @@
 /*
  * test_codec.c — unit tests of src/codec: scene decoding (defaults, every error class with its
  * exact JSON path), canonical text, cache key, overrides, number formatting, result JSON round
- * trip with non-finite values, error objects.
+ * trip with non-finite values, error objects; and the default scene's cache key pinned as a
+ * golden value (test_golden_key), so an accidental change of the canonical text or of the key
+ * recipe fails here instead of silently orphaning every cached result.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -416,6 +418,49 @@ static void perturb(arch_scene *sc, const arch_field *f)
     }
     case ARCH_FIELD_BOOL: *(int *)p = !*(int *)p; break;
     }
+}
+
+/* Golden values of the default scene (arch_scene_init), written down by hand from
+ * `archsim scene --defaults --key` and `archsim scene --defaults --canonical | head -c -1 |
+ * sha256sum` (the text without its trailing newline). They change only on purpose: when ARCH_MODEL_VERSION is bumped, or when
+ * the canonical text changes deliberately (a new scene field, a changed default, a changed
+ * number format). Then update all three here in the same commit, together with the example in
+ * docs/cache.md; every cached result of the old key is orphaned (docs/cache.md, "What is, and is
+ * not, in the key"). */
+#define GOLDEN_MODEL_VERSION 2
+#define GOLDEN_CANONICAL_SHA256 "2996e94db3b50ebae2776e48ff09b9e515896a80d8bb64bd372a1562709aaf99"
+#define GOLDEN_KEY "530ed81f94dc86132246d6524b0330b3c7a3874983943ff844db4f43d6ce5995"
+
+static void test_golden_key(void)
+{
+    arch_scene sc;
+    arch_scene_init(&sc);
+    char key[65] = "", canon_sha[65] = "";
+    CHECK_INT_EQ(codec_cache_key(&sc, NULL, key), ARCH_OK);
+    char *canon = codec_scene_canonical(&sc);
+    CHECK(canon != NULL);
+    if (canon)
+        sha_hex(canon, "", canon_sha);
+    free(canon);
+    const int version_moved = ARCH_MODEL_VERSION != GOLDEN_MODEL_VERSION;
+    const int text_moved = strcmp(canon_sha, GOLDEN_CANONICAL_SHA256) != 0;
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, GOLDEN_MODEL_VERSION);
+    CHECK_STR_EQ(canon_sha, GOLDEN_CANONICAL_SHA256);
+    CHECK_STR_EQ(key, GOLDEN_KEY);
+    if (version_moved || text_moved || strcmp(key, GOLDEN_KEY) != 0)
+        fprintf(stderr,
+                "test_golden_key: the default scene's cache key changed (%s%s%s).\n"
+                "  If that is on purpose (ARCH_MODEL_VERSION bumped, or the canonical scene text\n"
+                "  changed deliberately: a new field, a changed default or number format), update\n"
+                "  GOLDEN_MODEL_VERSION, GOLDEN_CANONICAL_SHA256 and GOLDEN_KEY in\n"
+                "  tests/unit/test_codec.c to the values printed below, and docs/cache.md's example.\n"
+                "  If not, the change orphans every cached result: undo it.\n"
+                "  now: model version %d, canonical sha256 %s, key %s\n",
+                version_moved ? "model version moved" : "",
+                version_moved && text_moved ? ", " : "",
+                text_moved ? "canonical text moved" : (version_moved ? "" : "key recipe moved"),
+                ARCH_MODEL_VERSION, canon_sha, key);
+    arch_scene_fini(&sc);
 }
 
 static void test_cache_key(void)
@@ -1104,6 +1149,7 @@ int main(void)
     test_bad_scenes();
     test_canonical();
     test_cache_key();
+    test_golden_key();
     test_override();
     test_result_round_trip();
     test_error_json();
