@@ -1,6 +1,13 @@
 /*
  * preset_reference.h — the stored reference for the preset checks (test_presets,
- * test_presets_accurate) and the presets' error targets. Provenance: docs/accuracy.md, "Presets".
+ * test_presets_accurate), the presets' error targets, and each preset's measured error with its
+ * drift band. Provenance: docs/accuracy.md, "Presets".
+ *
+ * The converged values below are produced by this engine (Richardson extrapolation of its own
+ * runs): they are self-convergence values, not an independent oracle. They show that each preset
+ * is within its target of what the engine converges to; they cannot show that the engine
+ * converges to the right physics (the analytic and published checks do that: test_statics,
+ * test_relax, test_kernels, model.md §3/§6).
  */
 #ifndef ARCHSIM_PRESET_REFERENCE_H
 #define ARCHSIM_PRESET_REFERENCE_H
@@ -30,5 +37,24 @@
 /* A bound on the error of those values: the extrapolation with order 2 instead of the observed
  * one moves them by 0.006 % and 0.008 %; head and rtol add < 0.01 %. */
 #define PRESET_REF_ERROR 0.0002
+
+/* The measured errors (relative, |value / converged - 1|, over beats 7-9) at model version 2, and
+ * a drift band around each: a run must stay within the band of its measured error as well as
+ * within its target, so a regression far smaller than the target is caught. The bands are set
+ * by the measured integration noise (docs/accuracy.md, "What it shows": three perturbations of
+ * the first CVODE step moved fast by up to 0.27 % in frequency and 0.46 % in vsl, default by up
+ * to 0.01 % and 0.06 %; accurate moved by 0.001 % and 0.002 %), about 1.5x the largest drift
+ * seen, in units of the relative error. A change that alters the numerics on purpose (a model
+ * version bump) re-measures these with `test_presets fast default` / `test_presets accurate`
+ * and updates them here and in docs/accuracy.md. */
+#define PRESET_MEASURED_FAST_FREQUENCY 0.01293
+#define PRESET_MEASURED_FAST_VSL 0.01137
+#define PRESET_DRIFT_FAST 0.007
+#define PRESET_MEASURED_DEFAULT_FREQUENCY 0.00528
+#define PRESET_MEASURED_DEFAULT_VSL 0.00037
+#define PRESET_DRIFT_DEFAULT 0.001
+#define PRESET_MEASURED_ACCURATE_FREQUENCY 0.00053
+#define PRESET_MEASURED_ACCURATE_VSL 0.00004
+#define PRESET_DRIFT_ACCURATE 0.0001
 
 #endif

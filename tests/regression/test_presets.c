@@ -5,9 +5,13 @@
  * examples/progressive.json) from its parabola; each preset runs through beat PRESET_REF_BEAT,
  * and its frequency and vsl_per_beat over the window ending at that beat (arch_metrics_at_beat)
  * are compared with the stored converged values over the same beats, so that stopping at a
- * different beat does not enter the error (docs/metrics.md §6). Each relative error must be at
- * most the preset's target less the stored values' own error bound. The error bound, never the
- * time. The converged values cost hours to recompute, so they are stored: preset_reference.h.
+ * different beat does not enter the error (docs/metrics.md §6). Expected outcome: each
+ * relative error is at most the preset's target less the stored values' own error bound, and
+ * within the preset's drift band (the measured integration noise) of the error measured when the
+ * values were stored — the target says the preset is good enough, the band catches a regression
+ * well inside the target. The error bound, never the time. The converged values cost hours to
+ * recompute, so they are stored: preset_reference.h. They are the engine's own self-convergence
+ * values (a change detector), not an independent oracle.
  */
 #include "arch_int.h"
 #include "check.h"
@@ -17,10 +21,17 @@ void openblas_set_num_threads(int);
 
 static void check_preset(const char *name)
 {
-    static const struct { const char *name; int preset; double target; } presets[3] = {
-        {"fast", ARCH_ACCURACY_FAST, PRESET_TARGET_FAST},
-        {"default", ARCH_ACCURACY_DEFAULT, PRESET_TARGET_DEFAULT},
-        {"accurate", ARCH_ACCURACY_ACCURATE, PRESET_TARGET_ACCURATE}};
+    static const struct {
+        const char *name;
+        int preset;
+        double target, measured_f, measured_v, drift;
+    } presets[3] = {
+        {"fast", ARCH_ACCURACY_FAST, PRESET_TARGET_FAST, PRESET_MEASURED_FAST_FREQUENCY,
+         PRESET_MEASURED_FAST_VSL, PRESET_DRIFT_FAST},
+        {"default", ARCH_ACCURACY_DEFAULT, PRESET_TARGET_DEFAULT, PRESET_MEASURED_DEFAULT_FREQUENCY,
+         PRESET_MEASURED_DEFAULT_VSL, PRESET_DRIFT_DEFAULT},
+        {"accurate", ARCH_ACCURACY_ACCURATE, PRESET_TARGET_ACCURATE,
+         PRESET_MEASURED_ACCURATE_FREQUENCY, PRESET_MEASURED_ACCURATE_VSL, PRESET_DRIFT_ACCURATE}};
     int i = 0;
     while (i < 3 && strcmp(presets[i].name, name) != 0)
         ++i;
@@ -58,6 +69,17 @@ static void check_preset(const char *name)
             r.cost.rhs_evals, r.cost.wall);
     CHECK(ef <= allowed);
     CHECK(ev <= allowed);
+    /* drift: within the band of the stored measured errors */
+    CHECK_NEAR(ef, presets[i].measured_f, presets[i].drift);
+    CHECK_NEAR(ev, presets[i].measured_v, presets[i].drift);
+    if (!(fabs(ef - presets[i].measured_f) <= presets[i].drift) ||
+        !(fabs(ev - presets[i].measured_v) <= presets[i].drift))
+        fprintf(stderr,
+                "%s: the errors left their drift band (stored %.3f %% / %.3f %%, band %.2f %%): a "
+                "change altered the numerics. If on purpose (model version bump), re-measure and "
+                "update preset_reference.h and docs/accuracy.md; if not, it is a regression.\n",
+                name, 100 * presets[i].measured_f, 100 * presets[i].measured_v,
+                100 * presets[i].drift);
     arch_metrics_fini(&w);
     arch_result_fini(&r);
     arch_scene_fini(&sc);

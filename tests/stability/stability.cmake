@@ -25,7 +25,7 @@ foreach(c corner_low corner_high corner_mixed wrap_towards_head nearly_straight 
   archsim_stability_case(${c} "stability;regression" 900)
 endforeach()
 foreach(c 0000 0001 0010 0011 0100 0101 0110 0111 1000 1001 1010 1011 1100 1101 1110 1111)
-  archsim_stability_case(slow_corner_${c} "stability;slow" 1800)
+  archsim_stability_case(slow_corner_${c} "stability;slow" 3600)
 endforeach()
 foreach(c slow_wrap_default slow_fine_q160 slow_segment_repulsion_mixed slow_segment_wrap)
   archsim_stability_case(${c} "stability;slow" 7200)

@@ -11,9 +11,12 @@
  *     containing the expected words), the expected beat class, and at least the expected number
  *     of beats. Where that outcome is an artefact rather than the physics the row names the
  *     finding (docs/engine.md) and the ctest carries the label known_finding;
- *   - the wall budget: the run does not end on its wall budget unless that is the expected stop,
- *     and the engine's recorded wall time stays within 10 % + 5 s of the budget (the budget is
- *     read after each step);
+ *   - the budgets: every case runs with a step budget (run.max_steps, about twice the steps
+ *     measured for it, so the outcome and the budget are both deterministic: a case that needs
+ *     more steps is a regression, seen as status step_budget) and a wall budget that is only a
+ *     runaway guard (well above the need on a loaded machine; timings are never asserted). The
+ *     run does not end on either unless that is the expected stop, and the engine honours the
+ *     wall budget: its recorded wall time stays within 10 % + 5 s of it (read after each step);
  *   - nothing non-finite stored: every sample and the final state finite, and the result JSON
  *     free of NaN/Infinity tokens (undefined metrics are null);
  *   - the swimmer force- and moment-free at every RHS to 1e-9 (free anchor);
@@ -43,46 +46,47 @@ typedef struct {
     const char *name;
     double S, rho, M, kappa_c;
     size_t Q, nf, nq;
-    double rtol, t_end, wall;
+    double rtol, t_end, wall; /* wall: a runaway guard, far above the run's need */
     int shape;  /* 0 parabola, 1 nearly straight, 2 touching hairpin */
     int refine; /* also run at 2Q and compare */
     int segrep; /* params.rep_distance = segment */
+    size_t max_steps; /* run.max_steps: about twice the measured steps (0: not measured) */
 } stab_case;
 
 #define SMALL 20, 2, 6
 #define DEFAULT 40, 4, 10
 static const stab_case cases[] = {
     /* quick: CI */
-    {"corner_low", 12, 18.2, 100, 1, SMALL, 1e-4, 60, 120, 0, 0, 0},
-    {"corner_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 120, 0, 0, 0},
-    {"corner_mixed", 12, 36.4, 2000, 1, SMALL, 1e-4, 60, 120, 0, 0, 0},
-    {"wrap_towards_head", 18, 36.4, 1900, 5, SMALL, 1e-4, 60, 120, 0, 0, 0},
-    {"nearly_straight", 18, 36.4, 900, 1.5, SMALL, 1e-4, 40, 120, 1, 0, 0},
-    {"touching_start", 18, 36.4, 900, 1.5, DEFAULT, 1e-4, 5, 120, 2, 0, 0},
-    {"tight_tolerance", 18, 36.4, 900, 1.5, SMALL, 1e-9, 5, 240, 0, 0, 0},
-    {"fig1_refine", 18, 36.4, 900, 1.5, SMALL, 1e-5, 150, 300, 0, 1, 0},
-    {"segment_repulsion_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 240, 0, 0, 1},
+    {"corner_low", 12, 18.2, 100, 1, SMALL, 1e-4, 60, 600, 0, 0, 0, 6500},
+    {"corner_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 600, 0, 0, 0, 2500},
+    {"corner_mixed", 12, 36.4, 2000, 1, SMALL, 1e-4, 60, 600, 0, 0, 0, 2000},
+    {"wrap_towards_head", 18, 36.4, 1900, 5, SMALL, 1e-4, 60, 600, 0, 0, 0, 4500},
+    {"nearly_straight", 18, 36.4, 900, 1.5, SMALL, 1e-4, 40, 600, 1, 0, 0, 5500},
+    {"touching_start", 18, 36.4, 900, 1.5, DEFAULT, 1e-4, 5, 600, 2, 0, 0, 2000},
+    {"tight_tolerance", 18, 36.4, 900, 1.5, SMALL, 1e-9, 5, 600, 0, 0, 0, 9000},
+    {"fig1_refine", 18, 36.4, 900, 1.5, SMALL, 1e-5, 150, 600, 0, 1, 0, 45000},
+    {"segment_repulsion_high", 18, 36.4, 2000, 10, SMALL, 1e-4, 60, 600, 0, 0, 1, 9000},
     /* slow: the 16 corners at the default discretisation, the wrap case, Q = 160 */
-    {"slow_corner_0000", 12, 18.2, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0001", 12, 18.2, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0010", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0011", 12, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0100", 12, 36.4, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0101", 12, 36.4, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0110", 12, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_0111", 12, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1000", 18, 18.2, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1001", 18, 18.2, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1010", 18, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1011", 18, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1100", 18, 36.4, 100, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1101", 18, 36.4, 100, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1110", 18, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_corner_1111", 18, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 900, 0, 0, 0},
-    {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 900, 0, 1, 0},
-    {"slow_segment_repulsion_mixed", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 20, 900, 0, 0, 1},
-    {"slow_segment_wrap", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 0, 1},
-    {"slow_fine_q160", 18, 36.4, 900, 1.5, 160, 4, 10, 1e-6, 20, 3600, 0, 0, 0},
+    {"slow_corner_0000", 12, 18.2, 100, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 15000},
+    {"slow_corner_0001", 12, 18.2, 100, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1500},
+    {"slow_corner_0010", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1500},
+    {"slow_corner_0011", 12, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1500},
+    {"slow_corner_0100", 12, 36.4, 100, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 15000},
+    {"slow_corner_0101", 12, 36.4, 100, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1500},
+    {"slow_corner_0110", 12, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 2000},
+    {"slow_corner_0111", 12, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1500},
+    {"slow_corner_1000", 18, 18.2, 100, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 15000},
+    {"slow_corner_1001", 18, 18.2, 100, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1000},
+    {"slow_corner_1010", 18, 18.2, 2000, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 7500},
+    {"slow_corner_1011", 18, 18.2, 2000, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 2000},
+    {"slow_corner_1100", 18, 36.4, 100, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 14000},
+    {"slow_corner_1101", 18, 36.4, 100, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1000},
+    {"slow_corner_1110", 18, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 20000},
+    {"slow_corner_1111", 18, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 62000},
+    {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 1, 0, 31000},
+    {"slow_segment_repulsion_mixed", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 20, 3000, 0, 0, 1, 100000},
+    {"slow_segment_wrap", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 0, 1, 0},
+    {"slow_fine_q160", 18, 36.4, 900, 1.5, 160, 4, 10, 1e-6, 20, 3600, 0, 0, 0, 0},
 };
 #define N_CASES (sizeof cases / sizeof cases[0])
 
@@ -101,6 +105,7 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
     sc->run.t_end = c->t_end;
     sc->run.output_dt = c->t_end > 20 ? 0.1 : 0.02;
     sc->run.wall_budget = c->wall;
+    sc->run.max_steps = c->max_steps;
     if (c->segrep)
         sc->params.rep_distance = ARCH_REP_DIST_SEGMENT;
     if (c->shape == 1)
@@ -133,10 +138,11 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
 #define F_WRAP                                                                                    \
     "wrap-around (1900, 5) is not continuous under refinement: self_contact at Q = 40, periodic " \
     "at Q = 80 (docs/engine.md, 'Wrap-around at (M, kappa_c) = (1900, 5)')"
-#define F_SEGREP_WALL                                                                             \
-    "segment repulsion at (12, 18.2, 2000, 1), Q = 40: deep contact, ~75 000 convergence "        \
-    "failures, ends on its 900 s wall budget near t = 6.5; the absolute 1e-9 balance bound may "  \
-    "be exceeded at trial states there (docs/engine.md, Hard-case suite)"
+#define F_SEGREP_STEPS                                                                            \
+    "segment repulsion at (12, 18.2, 2000, 1), Q = 40: deep contact, one convergence failure "    \
+    "every two steps, still short of t = 6.5 after 150 000 steps, so it ends on its step "       \
+    "budget; the absolute 1e-9 balance bound may be exceeded at trial states there "             \
+    "(docs/engine.md, Hard-case suite)"
 
 enum { G_REFINE = 1u << 0, G_BALANCE = 1u << 1 }; /* check groups a row may mark */
 
@@ -186,8 +192,8 @@ static const stab_expect expected[] = {
     {"slow_wrap_default", 40, "self_contact", "self_contact", "none", 0, "cross", G_REFINE, 0,
      F_WRAP},
     {"slow_wrap_default", 80, "ok", "periodic", "activated", 6, NULL, 0, 0, F_WRAP},
-    {"slow_segment_repulsion_mixed", 40, "wall_budget", "wall_budget", "none", 0, "wall-clock", 0,
-     G_BALANCE, F_SEGREP_WALL},
+    {"slow_segment_repulsion_mixed", 40, "step_budget", "numerical_failure", "none", 0,
+     "step budget", 0, G_BALANCE, F_SEGREP_STEPS},
     /* Not measured at model version 2 (each needs 1-2 CPU-hours: `test_stability CASE`); until a
      * run fills them in they only require a classified result or a named failure. */
     {"slow_fine_q160", 160, NULL, NULL, NULL, 0, NULL, 0, 0, NULL},
@@ -280,6 +286,7 @@ static void check_outcome(const stab_case *c, size_t Q, const arch_result *r)
                "or a named failure is required |\n");
         CHECK(r->status != ARCH_EINTERNAL && r->status != ARCH_ENOMEM && r->status != ARCH_EINVAL);
         CHECK(r->status != ARCH_EWALL);
+        CHECK(r->cost.wall <= 1.1 * c->wall + 5.0);
         return;
     }
     CHECK_STR_EQ(arch_status_name(r->status), e->status);
@@ -293,9 +300,11 @@ static void check_outcome(const stab_case *c, size_t Q, const arch_result *r)
         CHECK(strstr(r->error.message, e->message) != NULL);
     if (e->finding)
         printf("|   | expected outcome is a known finding: %s |\n", e->finding);
-    /* the wall budget: not spent unless that is the expected stop, and honoured */
-    if (strcmp(e->stop, "wall_budget") != 0)
+    /* the budgets: not spent unless that is the expected stop; the wall budget honoured */
+    if (strcmp(e->status, "wall_budget") != 0)
         CHECK(r->status != ARCH_EWALL);
+    if (strcmp(e->status, "step_budget") != 0)
+        CHECK(r->status != ARCH_ESTEPS);
     CHECK(r->cost.wall <= 1.1 * c->wall + 5.0);
 }
 

@@ -1,14 +1,25 @@
 /*
  * test_effects.c — the switchable physics of effects.* (issue 6):
  *   - local (resistive-force) against nonlocal (regularised-stokeslet segments) hydrodynamics
- *     for a straight slender filament translating along and across itself and rotating: the
- *     relative difference is O(1/ln(1/eps)) and shrinks as eps -> 0;
- *   - the local head's exact ellipsoid resistance against the NEAREST head as eps -> 0;
+ *     for a straight slender filament (Q = 400) translating along and across itself and
+ *     rotating about its centre, at eps = 0.02 ... 0.0025: each component's RFT/nonlocal - 1
+ *     equals its value measured when this test was written to 1e-3 (a 0.1 % change of either
+ *     drag fails; the computation is deterministic, so the margin only covers round-off across
+ *     compilers). What the measured values show: the translation drags agree to about 2 %, and
+ *     that difference grows slightly as eps falls (+0.8 % -> +2.3 % along, +0.5 % -> +2.2 %
+ *     across: at eps = 0.0025 the segment length equals eps, so this is not a convergence
+ *     statement); the rotation differs by 34 % -> 19 %, falling like 1/ln(1/eps) (checked:
+ *     error x ln(1/eps) < 1.5 and decreasing);
+ *   - the local head's exact ellipsoid resistance against the NEAREST head (96 force, 600
+ *     quadrature points) at eps = 0.01, 0.005, 0.002: the largest relative difference equals its
+ *     measured value (31.0 %, 13.2 %, 4.3 %) to 1e-3 and decreases;
  *   - repulsion auto equals on bit for bit on a run that starts in contact, and equals off bit
  *     for bit, with no pair evaluated, on a run that never comes close;
  *   - arch_asymmetric with equal thresholds equals arch bit for bit;
  *   - uniform stiffness and no end piece are selectable and validated;
- *   - clamped holds the head exactly still while the flagellum beats; clamped needs a head.
+ *   - clamped holds the head exactly still while the flagellum beats; clamped needs a head;
+ *   - a local run is force- and moment-free and never evaluates the head hydrodynamics (its cost
+ *     against nonlocal is measured by bench/, docs/effects.md, not asserted here).
  */
 #include <stdlib.h>
 
@@ -56,20 +67,27 @@ static void nonlocal_straight(size_t Q, double eps, double *Fpar, double *Fperp,
 static void local_vs_nonlocal(void)
 {
     const double eps[4] = {0.02, 0.01, 0.005, 0.0025};
+    /* RFT/nonlocal - 1 (parallel, normal, rotation), measured when the test was written */
+    static const double measured[4][3] = {{+0.008474, +0.004631, -0.337625},
+                                          {+0.017750, +0.016418, -0.266658},
+                                          {+0.021838, +0.020703, -0.221313},
+                                          {+0.023024, +0.021627, -0.190840}};
+    const double margin = 1e-3;
     double prev = INFINITY;
     for (int i = 0; i < 4; ++i) {
         double Fp, Fn, T;
         nonlocal_straight(400, eps[i], &Fp, &Fn, &T);
         const double L = log(2.0 * 0.5 / eps[i]);
         const double xp = 2.0 * ARCH_PI / (L - 0.5), xn = 4.0 * ARCH_PI / (L + 0.5);
-        const double dp = fabs(xp / Fp - 1), dn = fabs(xn / Fn - 1), dt = fabs(xn / 12.0 / T - 1);
-        const double worst = fmax(dp, fmax(dn, dt));
-        fprintf(stderr, "eps %.4f: RFT/nonlocal - 1: parallel %+.4f, normal %+.4f, rotation %+.4f;"
-                        " x ln(1/eps) = %.3f\n",
-                eps[i], xp / Fp - 1, xn / Fn - 1, xn / 12.0 / T - 1, worst * log(1.0 / eps[i]));
-        CHECK(worst * log(1.0 / eps[i]) < 1.5); /* O(1/ln(1/eps)) */
-        CHECK(worst < prev);                    /* and shrinking */
-        prev = worst;
+        const double d[3] = {xp / Fp - 1, xn / Fn - 1, xn / 12.0 / T - 1};
+        fprintf(stderr, "eps %.4f: RFT/nonlocal - 1: parallel %+.6f, normal %+.6f, rotation %+.6f;"
+                        " rotation x ln(1/eps) = %.3f\n",
+                eps[i], d[0], d[1], d[2], fabs(d[2]) * log(1.0 / eps[i]));
+        for (int c = 0; c < 3; ++c)
+            CHECK_NEAR(d[c], measured[i][c], margin);
+        CHECK(fabs(d[2]) * log(1.0 / eps[i]) < 1.5); /* rotation: O(1/ln(1/eps)) */
+        CHECK(fabs(d[2]) < prev);                   /* and shrinking */
+        prev = fabs(d[2]);
     }
 }
 
@@ -81,6 +99,7 @@ static void head_resistance(void)
     CHECK_REL(Rt[0], 0.541540, 2e-6);
     CHECK_REL(Rr[2], 8.750107e-4, 2e-6);
     const double epss[3] = {0.01, 0.005, 0.002};
+    const double measured[3] = {0.310449, 0.132195, 0.042814}; /* when the test was written */
     double prev = INFINITY;
     for (int i = 0; i < 3; ++i) {
         arch_head_geom g;
@@ -90,8 +109,9 @@ static void head_resistance(void)
         CHECK_INT_EQ(arch_head_geom_build(&g, 4, 10, ax, c), ARCH_OK);
         CHECK_INT_EQ(arch_nearest_resistance(&g, epss[i], F, M, &err), ARCH_OK);
         const double e = fmax(fabs(F[0] / Rt[0] - 1), fmax(fabs(F[1] / Rt[1] - 1), fabs(M[2] / Rr[2] - 1)));
-        fprintf(stderr, "head: NEAREST 96/600 vs exact at eps %.3f: max relative difference %.3f\n",
+        fprintf(stderr, "head: NEAREST 96/600 vs exact at eps %.3f: max relative difference %.6f\n",
                 epss[i], e);
+        CHECK_NEAR(e, measured[i], 1e-3);
         CHECK(e < prev);
         prev = e;
         arch_head_geom_fini(&g);
@@ -256,7 +276,8 @@ static void clamped(void)
     arch_scene_fini(&sc);
 }
 
-/* The local model swims (a free run completes, balanced) and costs less than nonlocal. */
+/* The local model swims (a free run completes, balanced) and spends nothing on the head
+ * hydrodynamics (its timer is never started). */
 static void local_run(void)
 {
     arch_scene sc;
