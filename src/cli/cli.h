@@ -118,6 +118,8 @@ int cli_load_scene(const cli_scene_source *src, arch_scene *sc);
 /* Create directory dir (one level) unless it exists. Returns CLI_EXIT_OK or CLI_EXIT_IO (message
  * printed). */
 int cli_make_dir(const char *dir);
+/* arch_clock_fn: CLOCK_MONOTONIC in seconds (for the engine's wall budget and cost.wall). */
+double cli_monotonic_clock(void *user);
 /* "DIR/KEY.json", malloc'ed (NULL when out of memory): where sweep and study keep one result. */
 char *cli_key_path(const char *dir, const char *key);
 /* Write the result JSON of sc and res atomically to "DIR/KEY.json" (cli_key_path). Returns

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -358,4 +359,13 @@ int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
     }
     free(path);
     return rc;
+}
+
+double cli_monotonic_clock(void *user)
+{
+    (void)user;
+    struct timespec ts;
+    if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0)
+        return 0.0;
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }

@@ -133,7 +133,10 @@ int cli_cmd_run(int argc, char **argv)
         goto done;
 
     progress_state ps = {.draw = !quiet && isatty(STDERR_FILENO), .drawn = 0};
-    arch_callbacks cb = {.progress = on_progress, .user = &ps, .progress_interval = 0.2};
+    arch_callbacks cb = {.progress = on_progress,
+                         .user = &ps,
+                         .progress_interval = 0.2,
+                         .clock = cli_monotonic_clock};
     struct sigaction sa, old_int, old_term;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sigint;

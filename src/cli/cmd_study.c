@@ -205,7 +205,10 @@ static void worker_run(const cli_study *cs, const study_run *r)
 {
     arch_result res;
     arch_result_init(&res);
-    arch_callbacks cb = {.progress = worker_progress, .user = NULL, .progress_interval = 0.5};
+    arch_callbacks cb = {.progress = worker_progress,
+                         .user = NULL,
+                         .progress_interval = 0.5,
+                         .clock = cli_monotonic_clock};
     arch_run(&r->sc, &cb, &res);
     int rc = cli_save_result(cs->runs_dir, r->key, &r->sc, &res);
     arch_result_fini(&res);

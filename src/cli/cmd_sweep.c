@@ -318,7 +318,10 @@ static void worker_run(const sweep *sw, size_t p)
     arch_result_init(&res);
     if (point_scene(sw, p, &sc, &err) != ARCH_OK) /* decoded once already: cannot fail but OOM */
         _exit(CLI_EXIT_INTERNAL);
-    arch_callbacks cb = {.progress = worker_progress, .user = NULL, .progress_interval = 0.5};
+    arch_callbacks cb = {.progress = worker_progress,
+                         .user = NULL,
+                         .progress_interval = 0.5,
+                         .clock = cli_monotonic_clock};
     arch_run(&sc, &cb, &res);
     if (res.status == ARCH_ECANCELED) {
         rc = CLI_EXIT_CANCELED; /* nothing stored: the point runs again on resume */

@@ -258,10 +258,17 @@ typedef struct {
  * samples so far kept). Runs on the caller's thread. */
 typedef int (*arch_progress_fn)(void *user, const arch_progress *p);
 
+/* A clock in seconds that never jumps (e.g. POSIX CLOCK_MONOTONIC), read by the run loop for
+ * run.wall_budget, progress_interval and cost.wall. The engine cannot read one itself (C17 has
+ * only the calendar clock, which jumps when the system time is set), so callers supply it. */
+typedef double (*arch_clock_fn)(void *user);
+
 typedef struct {
     arch_progress_fn progress;
     void *user;
     double progress_interval; /* wall seconds between calls; 0 = every step */
+    arch_clock_fn clock;      /* called with user; NULL: the calendar clock (TIME_UTC), which can
+                                 jump, so a budget or cost.wall may be off across a time change */
 } arch_callbacks;
 
 /* ---------------------------------------------------------------------------------------------

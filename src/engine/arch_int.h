@@ -186,7 +186,9 @@ void arch_model_track_distances(arch_model *mo, const double *z, const double *x
 void arch_model_positions(const arch_model *mo, const double *z, double *x, double *y);
 /* Reciprocal 1-norm condition estimate (dgecon) of the last factorised reduced system. */
 double arch_model_rcond(arch_model *mo);
-/* Monotonic wall clock in seconds (C11 timespec_get). */
+/* The calendar clock in seconds (C11 timespec_get, TIME_UTC; it jumps when the system time is
+ * set): the run loop's fallback when the caller gives no arch_callbacks.clock, and the cost
+ * breakdown's timers. */
 double arch_wall_clock(void);
 /* Stiffness E(s) of the scene (model.md 1). */
 double arch_stiffness_at(const arch_scene *sc, double s);

@@ -368,9 +368,15 @@ static void collect_stats(arch_sim *sim, arch_result *res)
     res->diag.repulsion_pairs = d->rep_pairs;
 }
 
+/* The caller's monotonic clock if it gave one, else the calendar clock (arch_callbacks). */
+static double run_clock(const arch_callbacks *cb)
+{
+    return cb && cb->clock ? cb->clock(cb->user) : arch_wall_clock();
+}
+
 arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *res)
 {
-    const double wall0 = arch_wall_clock();
+    const double wall0 = run_clock(cb);
     arch_error *e = &res->error;
     arch_error_clear(e);
     if (sim->ran) {
@@ -478,7 +484,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         long nst = 0;
         CVodeGetNumSteps(sim->cvode, &nst);
         nst += sim->base[0];
-        const double wall = arch_wall_clock();
+        const double wall = run_clock(cb);
         if (ro->wall_budget > 0.0 && wall - wall0 > ro->wall_budget) {
             char msg[128];
             snprintf(msg, sizeof msg, "wall-clock budget of %g s spent at t = %.6g", ro->wall_budget, t);
@@ -523,7 +529,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         rc = set_err(e, ARCH_ENOMEM, 0, "cannot allocate the metrics");
     }
     res->metrics.stop_reason = res->stop_reason;
-    res->cost.wall = arch_wall_clock() - wall0 + sim->cost.wall_setup;
+    res->cost.wall = run_clock(cb) - wall0 + sim->cost.wall_setup;
     res->cost.wall_integrator = res->cost.wall - res->cost.wall_setup - res->cost.wall_assembly -
                                 res->cost.wall_solve - res->cost.wall_jacobian;
     res->status = rc;

@@ -58,6 +58,13 @@ static double mono_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* arch_clock_fn for the engine's wall budget and cost.wall. */
+static double monotonic_clock(void *user)
+{
+    (void)user;
+    return mono_now();
+}
+
 /* ---------------------------------------------------------------------------------------------
  * One job.
  * ------------------------------------------------------------------------------------------- */
@@ -178,8 +185,10 @@ static void run_job(srv_worker *w, const store_job *job)
                        .last_write = t0 - pool->cfg.progress_write_s,
                        .write_every = pool->cfg.progress_write_s,
                        .wall_budget = sc.run.wall_budget};
-    arch_callbacks cb = {
-        .progress = progress_cb, .user = &pc, .progress_interval = PROGRESS_INTERVAL_S};
+    arch_callbacks cb = {.progress = progress_cb,
+                         .user = &pc,
+                         .progress_interval = PROGRESS_INTERVAL_S,
+                         .clock = monotonic_clock};
     arch_result res;
     arch_result_init(&res);
     arch_status st = ARCH_ECANCELED;

@@ -14,7 +14,9 @@
  *                     equilibrium (model.md 6.6), which the windowed stagnation rule finds
  *                     (≈ t = 53);
  *   t_end             t_end = 3.7, before any beat;
- *   wall_budget       run.wall_budget = 0.05 s on a run of t_end = 500;
+ *   wall_budget       run.wall_budget = 0.05 s on a run of t_end = 500, read from the caller's
+ *                     clock (arch_callbacks.clock): a fake clock that advances 0.01 s per read
+ *                     ends the run at the same step every time, and cost.wall is read from it;
  *   numerical_failure numerics.max_err_test_fails = 1 makes CVODE give up (CV_ERR_FAILURE) in the
  *                     first switching transient;
  *   canceled          a progress callback that asks to stop at its fourth call;
@@ -55,6 +57,13 @@ static void crossing_shape(arch_scene *sc)
         const double s = ((double)k + 0.5) * ds;
         sc->initial.theta[k] = s < s0 ? 0.0 : (s < s0 + arc ? (s - s0) / r : 1.5 * pi);
     }
+}
+
+/* arch_clock_fn: 0.01 s per read. */
+static double fake_clock(void *user)
+{
+    double *now = user;
+    return *now += 0.01;
 }
 
 static int cancel_on_fourth(void *user, const arch_progress *p)
@@ -127,12 +136,20 @@ int main(void)
     CHECK_INT_EQ(res.metrics.beating, 0);
     arch_result_fini(&res);
 
-    /* wall_budget. */
+    /* wall_budget, on the caller's (fake) clock: deterministic. */
+    double fake_now = 0.0;
+    const arch_callbacks fake = {.user = &fake_now, .clock = fake_clock};
     cheap_scene(&sc);
     sc.run.t_end = 500.0;
     sc.run.wall_budget = 0.05;
-    run_expect(&sc, NULL, &res, ARCH_EWALL, "wall_budget");
+    run_expect(&sc, &fake, &res, ARCH_EWALL, "wall_budget");
     CHECK(res.t_final < 500.0);
+    CHECK(fake_now > 0.05 && fake_now < 0.1);         /* a handful of reads: ~ one per step */
+    /* cost.wall is the run on that clock plus the set-up on the engine's own */
+    CHECK(res.cost.wall - res.cost.wall_setup >= 0.05 && res.cost.wall - res.cost.wall_setup < 0.1);
+    CHECK(res.cost.steps >= 3 && res.cost.steps <= 8);
+    fprintf(stderr, "wall_budget on the fake clock: %ld steps, clock at %.2f s\n", res.cost.steps,
+            fake_now);
     arch_result_fini(&res);
 
     /* numerical_failure: CVODE's error test may fail only once per step. */
@@ -144,7 +161,7 @@ int main(void)
 
     /* canceled through the progress callback. */
     int calls = 0;
-    arch_callbacks cb = {cancel_on_fourth, &calls, 0.0};
+    arch_callbacks cb = {.progress = cancel_on_fourth, .user = &calls, .progress_interval = 0.0};
     cheap_scene(&sc);
     run_expect(&sc, &cb, &res, ARCH_ECANCELED, "canceled");
     CHECK_INT_EQ(calls, 4);

@@ -21,9 +21,10 @@ function(archsim_stability_case c labels timeout)
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endfunction()
 foreach(c corner_low corner_high corner_mixed wrap_towards_head nearly_straight touching_start
-          tight_tolerance fig1_refine segment_repulsion_high)
+          tight_tolerance segment_repulsion_high)
   archsim_stability_case(${c} "stability;regression" 900)
 endforeach()
+archsim_stability_case(fig1_refine "stability;regression;heavy" 900) # heavy: see regression.cmake
 foreach(c 0000 0001 0010 0011 0100 0101 0110 0111 1000 1001 1010 1011 1100 1101 1110 1111)
   archsim_stability_case(slow_corner_${c} "stability;slow" 3600)
 endforeach()

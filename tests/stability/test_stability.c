@@ -35,8 +35,11 @@
  * A summary line per case: stop reason, class, beats, wall, steps, error-test and convergence
  * failures, min distances.
  */
+#define _POSIX_C_SOURCE 200809L
+
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "arch_int.h"
 #include "check.h"
@@ -382,6 +385,17 @@ static double rel_l2(const arch_metrics *a, const arch_metrics *b)
     return sqrt(num / den);
 }
 
+/* arch_clock_fn: the budgets and cost.wall on a clock that does not jump. */
+static double monotonic(void *user)
+{
+    (void)user;
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static const arch_callbacks clock_cb = {.clock = monotonic};
+
 static void run_case(const stab_case *c)
 {
     arch_scene sc;
@@ -389,17 +403,17 @@ static void run_case(const stab_case *c)
     arch_result r1, r2;
     arch_result_init(&r1);
     arch_result_init(&r2);
-    arch_run(&sc, NULL, &r1);
+    arch_run(&sc, &clock_cb, &r1);
     summary(c, c->Q, &r1);
     check_result(c, &sc, &r1);
-    arch_run(&sc, NULL, &r2);
+    arch_run(&sc, &clock_cb, &r2);
     CHECK(same_record(&r1, &r2)); /* bitwise reproducible */
     if (c->refine) {
         arch_scene fine;
         make_scene(c, 2 * c->Q, &fine);
         arch_result rf;
         arch_result_init(&rf);
-        arch_run(&fine, NULL, &rf);
+        arch_run(&fine, &clock_cb, &rf);
         summary(c, 2 * c->Q, &rf);
         check_result(c, &fine, &rf);
         const stab_expect *e = expectation(c->name, c->Q);

@@ -96,7 +96,7 @@ int main(void)
     /* Cancellation through the progress callback. */
     quick_scene(&sc);
     int calls = 0;
-    arch_callbacks cb = {cancel_after, &calls, 0.0};
+    arch_callbacks cb = {.progress = cancel_after, .user = &calls, .progress_interval = 0.0};
     arch_result_init(&res);
     CHECK_INT_EQ(arch_run(&sc, &cb, &res), ARCH_ECANCELED);
     check_partial(&res, ARCH_ECANCELED, "cancel");
