@@ -2,7 +2,7 @@
  * arch.h — public interface of libarchsim_engine, the ARCH sperm-flagellum solver.
  *
  * The engine integrates the ARCH model (Gallagher, Kirkman-Brown & Smith, PNAS Nexus 2023) as
- * specified in shared/design/model.md: a planar, inextensible, tapered elastic flagellum driven
+ * specified in docs/model.md: a planar, inextensible, tapered elastic flagellum driven
  * by a curvature-switched active moment, an ellipsoidal head clamped to its base, and nonlocal
  * Stokes flow by regularised stokeslets (analytic segments for the flagellum, NEAREST for the
  * head), integrated with SUNDIALS CVODE (BDF, Newton, structured Jacobian).

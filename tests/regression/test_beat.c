@@ -1,7 +1,9 @@
 /*
  * test_beat.c — the paper's Fig. 1 scene, (S, rho, M, kappa_c) = (18, 36.4, 900, 1.5) with the
- * default discretisation, must develop a sustained travelling-wave beat. Physical criteria, not
- * stored numbers, over the last three beats of t in [0, 120]:
+ * default discretisation, must develop a sustained travelling-wave beat. The run uses the
+ * default t_end (300) and stop rules, so it ends where the beat becomes periodic (t ~ 120, beat
+ * 9); samples every 0.05. Physical criteria, not stored numbers, over the last three beats
+ * before that stop (between the last four upward crossings after t = 40):
  *   - upward zero crossings of kappa(s = 0.5, t) give at least three full periods after the
  *     transient (t > 40), consecutive periods agree to 5 %, and the period is of order 10-20
  *     (model.md 4.2: accept 5..30);

@@ -1,7 +1,10 @@
 /*
  * test_reference.c — a stored reference run: the ARCH swimmer at Q = 20 with head sets 24/216,
  * Fig. 1 parameters, t in [0, 4], computed at RelTol 1e-11 (AbsTol 1e-13) by this engine at
- * model version 1. The test re-runs it at RelTol 1e-10 and requires every state component at
+ * model version 1. It is a change detector (this engine against its own earlier, tighter run),
+ * not an independent oracle: it catches an unintended change of the numbers, it cannot show they
+ * are right. The independent checks are the analytic and published ones (model.md §3, §6:
+ * test_kernels, test_nearest, test_effects' ellipsoid, test_relax, test_statics). The test re-runs it at RelTol 1e-10 and requires every state component at
  * t = 4 to agree to 2e-7 (the 1e-10 and 1e-11 runs differ by <= 3e-8; 1e-9 and 1e-11 by
  * <= 2e-7, so the tolerance tracks the integration error, not round-off).
  *

@@ -1,8 +1,12 @@
 /*
  * test_relax.c — the elastohydrodynamic solve against the passive filament relaxation of
- * model.md 6.4 (no head, uniform stiffness, M = 0, S = 1, eps = 0.01, parabola a = 0.5), run at
- * RelTol 1e-8 and compared to the tight-tolerance reference to 5e-5; and a straight passive
- * swimmer with a head stays exactly at rest.
+ * model.md 6.4 (no head, uniform stiffness, M = 0, S = 1, eps = 0.01, parabola a = 0.5) at
+ * Q = 20, 40, 80. The reference values are an independent oracle: a tight-tolerance Octave
+ * ode15s run of the group's own reference code ([EIF] rates_rsm_fecrs.m), not of this engine.
+ * Expected outcome at RelTol 1e-8: the initial end-to-end distance to 5e-7, the end-to-end
+ * distance at t = 0.01 and 0.02, theta_Q - theta_1 and the joint (x1, y1) at t = 0.01 to 5e-5,
+ * and the filament force- and moment-free to 1e-10 at every RHS. (The straight passive swimmer
+ * at rest is checked in test_statics.)
  */
 #include <stdlib.h>
 

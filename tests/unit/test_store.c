@@ -5,7 +5,9 @@
  * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
  * derived states, finalise, reopen, cancel, list, a full queue), and many threads each with its
  * own connection (claims never doubled, concurrent identical submits never duplicated).
- * Every documented error return is provoked on purpose.
+ * Every error class of store_status is provoked on purpose at least once (not found, conflict,
+ * queue full, invalid, busy, schema, sql) except STORE_ENOMEM, which would need allocation
+ * fault injection the store does not have; not every function's every error path is reached.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
