@@ -35,7 +35,12 @@
 #define PRESET_REF_VSL 0.0293311516
 
 /* A bound on the error of those values: the extrapolation with order 2 instead of the observed
- * one moves them by 0.006 % and 0.008 %; head and rtol add < 0.01 %. */
+ * one moves them by 0.006 % and 0.008 %; head and rtol add < 0.01 %.
+ * The three inputs mix tolerances (Q = 80 at rtol 1e-5, the others at 1e-6). Propagated through
+ * the three-point fit f(Q) = L + C Q^-p, a change of the Q = 80 frequency by the 0.004 % that
+ * rtol 1e-5 -> 1e-6 is bounded by moves the order by -0.09/+0.08 and the limit by -0.0028 % /
+ * +0.0025 %: inside the bound (computed, not run). The run that removes the mixing: the Q = 80
+ * input again at rtol 1e-6 (docs/accuracy.md, "The converged values", gives the command). */
 #define PRESET_REF_ERROR 0.0002
 
 /* The measured errors (relative, |value / converged - 1|, over beats 7-9) at model version 2, and
