@@ -427,9 +427,9 @@ static void perturb(arch_scene *sc, const arch_field *f)
  * number format). Then update all three here in the same commit, together with the example in
  * docs/cache.md; every cached result of the old key is orphaned (docs/cache.md, "What is, and is
  * not, in the key"). */
-#define GOLDEN_MODEL_VERSION 2
+#define GOLDEN_MODEL_VERSION 3
 #define GOLDEN_CANONICAL_SHA256 "2996e94db3b50ebae2776e48ff09b9e515896a80d8bb64bd372a1562709aaf99"
-#define GOLDEN_KEY "530ed81f94dc86132246d6524b0330b3c7a3874983943ff844db4f43d6ce5995"
+#define GOLDEN_KEY "29309796a3671c5614f1f0dcbbbf0922d37a03d717c58072dbd11666ebb7e969"
 
 static void test_golden_key(void)
 {
