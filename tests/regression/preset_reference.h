@@ -43,21 +43,23 @@
  * input again at rtol 1e-6 (docs/accuracy.md, "The converged values", gives the command). */
 #define PRESET_REF_ERROR 0.0002
 
-/* The measured errors (relative, |value / converged - 1|, over beats 7-9) at model version 2, and
- * a drift band around each: a run must stay within the band of its measured error as well as
- * within its target, so a regression far smaller than the target is caught. The bands are set
- * by the measured integration noise (docs/accuracy.md, "What it shows": three perturbations of
- * the first CVODE step moved fast by up to 0.27 % in frequency and 0.46 % in vsl, default by up
- * to 0.01 % and 0.06 %; accurate moved by 0.001 % and 0.002 %), about 1.5x the largest drift
- * seen, in units of the relative error. A change that alters the numerics on purpose (a model
- * version bump) re-measures these with `test_presets fast default` / `test_presets accurate`
- * and updates them here and in docs/accuracy.md. */
-#define PRESET_MEASURED_FAST_FREQUENCY 0.01293
-#define PRESET_MEASURED_FAST_VSL 0.01137
+/* The measured errors (relative, |value / converged - 1|, over beats 7-9) and a drift band around
+ * each: a run must stay within the band of its measured error as well as within its target, so a
+ * regression far smaller than the target is caught. The bands are about 1.5x the largest drift
+ * the integration noise has produced, in units of the relative error (docs/accuracy.md, "What it
+ * shows": three perturbations of the first CVODE step moved fast by up to 0.27 % in frequency
+ * and 0.46 % in vsl, default by up to 0.01 % and 0.06 %, accurate by 0.001 % and 0.002 %; the
+ * model version 3 linear-solver change moved fast by 0.06 % / 0.24 % and default by 0.07 % /
+ * 0.11 %). A change that alters the numerics on purpose (a model version bump) re-measures these
+ * with `test_presets fast default` / `test_presets accurate` and updates them here and in
+ * docs/accuracy.md. fast and default: measured at model version 3; accurate: at model version 2
+ * (its 25-minute run has not been repeated since). */
+#define PRESET_MEASURED_FAST_FREQUENCY 0.01229
+#define PRESET_MEASURED_FAST_VSL 0.00898
 #define PRESET_DRIFT_FAST 0.007
-#define PRESET_MEASURED_DEFAULT_FREQUENCY 0.00528
-#define PRESET_MEASURED_DEFAULT_VSL 0.00037
-#define PRESET_DRIFT_DEFAULT 0.001
+#define PRESET_MEASURED_DEFAULT_FREQUENCY 0.00455
+#define PRESET_MEASURED_DEFAULT_VSL 0.00143
+#define PRESET_DRIFT_DEFAULT 0.0016
 #define PRESET_MEASURED_ACCURATE_FREQUENCY 0.00053
 #define PRESET_MEASURED_ACCURATE_VSL 0.00004
 #define PRESET_DRIFT_ACCURATE 0.0001
