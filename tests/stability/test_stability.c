@@ -128,8 +128,9 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
 }
 
 /* ---- expected outcomes ----------------------------------------------------------------------
- * What the engine does now (model version 2; measured by `test_stability --all`, the table in
- * docs/engine.md "Hard-case suite"). Findings named here are described in docs/engine.md
+ * What the engine does now, measured by `test_stability CASE`: the quick cases at model version
+ * 3, the slow ones at model version 2 (the table in docs/engine.md "Hard-case suite"; a slow run
+ * at version 3 confirms or updates them). Findings named here are described in docs/engine.md
  * "Findings and departures". When the physics changes on purpose (the repulsion rewrite, a new
  * model version), rerun the cases and update the rows; each row stands alone. */
 #define F_REP_GAP                                                                                 \
@@ -173,8 +174,8 @@ static const stab_expect expected[] = {
     {"tight_tolerance", 20, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
     {"fig1_refine", 20, "ok", "periodic", "activated", 9, NULL, 0, 0, NULL},
     {"fig1_refine", 40, "ok", "periodic", "activated", 9, NULL, 0, 0, NULL},
-    {"segment_repulsion_high", 20, "self_contact", "self_contact", "none", 1, "enters the head", 0,
-     0, F_REP_HEAD},
+    {"segment_repulsion_high", 20, "self_contact", "self_contact", "none", 0, "enters the head", 0,
+     0, F_REP_HEAD}, /* version 2: 1 beat by t = 18.3; version 3: none by t = 18.6 */
     {"slow_corner_0000", 40, "ok", "periodic", "activated", 5, NULL, 0, 0, NULL},
     {"slow_corner_0001", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
     {"slow_corner_0010", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
