@@ -52,7 +52,8 @@
  * model version 3 linear-solver change moved fast by 0.06 % / 0.24 % and default by 0.07 % /
  * 0.11 %). A change that alters the numerics on purpose (a model version bump) re-measures these
  * with `test_presets fast default` / `test_presets accurate` and updates them here and in
- * docs/accuracy.md. fast and default: measured at model version 3; accurate: at model version 2
+ * docs/accuracy.md. fast and default: measured at model version 3 (version 4 changed no state);
+ * accurate: at model version 2
  * (its 25-minute run has not been repeated since). */
 #define PRESET_MEASURED_FAST_FREQUENCY 0.01229
 #define PRESET_MEASURED_FAST_VSL 0.00898

@@ -427,9 +427,9 @@ static void perturb(arch_scene *sc, const arch_field *f)
  * number format). Then update all three here in the same commit, together with the example in
  * docs/cache.md; every cached result of the old key is orphaned (docs/cache.md, "What is, and is
  * not, in the key"). */
-#define GOLDEN_MODEL_VERSION 3
-#define GOLDEN_CANONICAL_SHA256 "2996e94db3b50ebae2776e48ff09b9e515896a80d8bb64bd372a1562709aaf99"
-#define GOLDEN_KEY "29309796a3671c5614f1f0dcbbbf0922d37a03d717c58072dbd11666ebb7e969"
+#define GOLDEN_MODEL_VERSION 4
+#define GOLDEN_CANONICAL_SHA256 "586bc20aacf930be551516423a1ec812450c024e1f28d9dccc72450e5738de92"
+#define GOLDEN_KEY "904c54761db3a5849e3bc9c0591bbd2b3b77eac3bf70b6135af84a312a3fe3c9"
 
 static void test_golden_key(void)
 {
