@@ -86,7 +86,7 @@ static const stab_case cases[] = {
     {"slow_corner_1101", 18, 36.4, 100, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 1000},
     {"slow_corner_1110", 18, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 20000},
     {"slow_corner_1111", 18, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 62000},
-    {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 1, 0, 31000},
+    {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 3600, 0, 1, 0, 31000},
     {"slow_segment_repulsion_mixed", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 20, 3000, 0, 0, 1, 100000},
     {"slow_segment_wrap", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 0, 1, 0},
     {"slow_fine_q160", 18, 36.4, 900, 1.5, 160, 4, 10, 1e-6, 20, 3600, 0, 0, 0, 0},
