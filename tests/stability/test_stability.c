@@ -129,7 +129,8 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
 
 /* ---- expected outcomes ----------------------------------------------------------------------
  * What the engine does now, measured by `test_stability CASE`: the quick cases at model version
- * 3, the slow ones at model version 2 (the table in docs/engine.md "Hard-case suite"; a slow run
+ * 4 (whose classification rule calls the Fig. 1 beat penetrative), the slow ones at model
+ * version 2 (their classes may have moved with that rule too) (the table in docs/engine.md "Hard-case suite"; a slow run
  * at version 3 confirms or updates them). Findings named here are described in docs/engine.md
  * "Findings and departures". When the physics changes on purpose (the repulsion rewrite, a new
  * model version), rerun the cases and update the rows; each row stands alone. */
@@ -169,11 +170,11 @@ static const stab_expect expected[] = {
     {"corner_high", 20, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
     {"corner_mixed", 20, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
     {"wrap_towards_head", 20, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_WRAP},
-    {"nearly_straight", 20, "ok", "t_end", "activated", 3, NULL, 0, 0, NULL},
+    {"nearly_straight", 20, "ok", "t_end", "penetrative", 3, NULL, 0, 0, NULL}, /* v2: activated */
     {"touching_start", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
     {"tight_tolerance", 20, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
-    {"fig1_refine", 20, "ok", "periodic", "activated", 9, NULL, 0, 0, NULL},
-    {"fig1_refine", 40, "ok", "periodic", "activated", 9, NULL, 0, 0, NULL},
+    {"fig1_refine", 20, "ok", "periodic", "penetrative", 9, NULL, 0, 0, NULL}, /* v2: activated */
+    {"fig1_refine", 40, "ok", "periodic", "penetrative", 9, NULL, 0, 0, NULL}, /* v2: activated */
     {"segment_repulsion_high", 20, "self_contact", "self_contact", "none", 0, "enters the head", 0,
      0, F_REP_HEAD}, /* version 2: 1 beat by t = 18.3; version 3: none by t = 18.6 */
     {"slow_corner_0000", 40, "ok", "periodic", "activated", 5, NULL, 0, 0, NULL},
