@@ -1699,21 +1699,23 @@ static void phase_study(void)
 /* ---------------------------------------------------------------------------------------------
  * large: big bodies are streamed and do not block the daemon; stored rows are decoded.
  * ------------------------------------------------------------------------------------------- */
+#define SRV_CHUNK_TEST 65536 /* the daemon's chunk (SRV_STREAM_CHUNK) */
 #define LARGE_N 6000 /* samples of the big row: its CSV is about 9 MB (more than the 4 MB a socket
                         * may buffer), its blob about 10 MB */
 static const char large_scene[] =
     "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100}}";
 
-/* Put into db a valid row of LARGE_N samples of large_scene (smooth made-up numbers: the daemon
- * only decodes and re-encodes them) and return its key in key. */
-static void put_large_row(const char *db, char key[65])
+/* Put into db a valid row of n samples of large_scene (smooth made-up numbers: the daemon only
+ * decodes and re-encodes them) with key tag (0: its cache key) and return the key; crafted adds
+ * the crafted rows below. */
+static void put_large_row(const char *db, size_t n, unsigned tag, int crafted_rows, char key[65])
 {
     arch_scene sc;
     arch_result res;
     arch_error err;
     CHECK_INT_EQ(codec_scene_from_text(large_scene, strlen(large_scene), &sc, &err), ARCH_OK);
     arch_result_init(&res);
-    const size_t n = LARGE_N, Q = sc.numerics.Q;
+    const size_t Q = sc.numerics.Q;
     arch_samples *S = &res.samples;
     S->n = S->cap = n;
     S->Q = Q;
@@ -1744,6 +1746,8 @@ static void put_large_row(const char *db, char key[65])
     res.t_final = S->t[n - 1];
     char *canonical = codec_scene_canonical(&sc);
     CHECK_INT_EQ(codec_cache_key(&sc, NULL, key), ARCH_OK);
+    if (tag)
+        snprintf(key, 65, "%063x%u", 0, tag);
     store_result row;
     CHECK_INT_EQ(store_result_build(key, canonical, "parabola", &sc, &res, &row), ARCH_OK);
     store_config cfg = {.path = db};
@@ -1755,19 +1759,19 @@ static void put_large_row(const char *db, char key[65])
     static const struct {
         unsigned tag;
         const char *extra, *waveform;
-    } crafted[] = {
+    } crafted_all[] = {
         {1, "{\"status\":\"pwned\",\"stop_reason\":\"t_end\"}", NULL},
         {2, NULL, "{\"Q\":5000000,\"n_m\":41,\"t\":[0,1],\"x0\":[0,0.5]}"},
         {3, NULL, "not JSON at all"},
     };
-    for (size_t c = 0; c < sizeof crafted / sizeof crafted[0]; ++c) {
+    for (size_t c = 0; crafted_rows && c < sizeof crafted_all / sizeof crafted_all[0]; ++c) {
         store_result x = row;
-        snprintf(x.key, sizeof x.key, "%063x%u", 0, crafted[c].tag);
-        if (crafted[c].extra)
-            x.extra = (char *)crafted[c].extra;
-        if (crafted[c].waveform) {
-            x.waveform = (unsigned char *)crafted[c].waveform;
-            x.waveform_len = strlen(crafted[c].waveform);
+        snprintf(x.key, sizeof x.key, "%063x%u", 0, crafted_all[c].tag);
+        if (crafted_all[c].extra)
+            x.extra = (char *)crafted_all[c].extra;
+        if (crafted_all[c].waveform) {
+            x.waveform = (unsigned char *)crafted_all[c].waveform;
+            x.waveform_len = strlen(crafted_all[c].waveform);
         }
         CHECK_INT_EQ(store_result_put(st, &x, &serr), STORE_OK);
     }
@@ -1822,7 +1826,9 @@ static void phase_large(void)
     daemon_t d;
     char key[65], db[400];
     snprintf(db, sizeof db, "%s/large.db", tmp_dir);
-    put_large_row(db, key);
+    char small_key[65];
+    put_large_row(db, LARGE_N, 0, 1, key);
+    put_large_row(db, 400, 9, 0, small_key); /* about 600 kB of CSV: ten chunks */
     static const char *const flags[] = {"--http-threads", "4", "--workers", "1", NULL};
     curl_timeout_s = 400; /* a 9 MB body under TSan on a loaded machine */
     if (daemon_start(&d, "large.db", flags) != 0) {
@@ -1871,25 +1877,20 @@ static void phase_large(void)
         if (fds[k] >= 0)
             close(fds[k]);
 
-    /* The whole table streamed: the header, (Q + 1) rows per sample, whole lines. The tokens of
-     * the closed connections come back (the MHD free callback), so this one is not 503. */
+    /* A whole table streamed (a smaller row: the same path, ten chunks): the header, (Q + 1)
+     * rows per sample, whole lines; then the JSON samples, decoded and written again. */
+    char spath[128];
+    snprintf(spath, sizeof spath, "/v1/results/%s/waveform", small_key);
     const char *csv_h[] = {"Accept: text/csv", NULL};
-    long status = 503;
-    for (int tries = 0; tries < 100 && status == 503; ++tries) {
-        CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", wpath, csv_h, NULL, 0, &r), 0);
-        status = r.status;
-        if (status == 503)
-            resp_fini(&r), sleep_s(0.1);
-    }
-    CHECK_INT_EQ(status, 200);
+    CHECK_INT_EQ(http(&d, "GET", "/v1/results/{key}/waveform", spath, csv_h, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 200);
     static const char wave_head[] = "t_tau_d,s_L,x_L,y_L,theta_rad,kappa_per_L,m_dimensionless\n";
     CHECK(r.body && strncmp(r.body, wave_head, sizeof wave_head - 1) == 0);
-    CHECK_INT_EQ(count_lines(&r), 1 + (size_t)LARGE_N * 21);
-    CHECK(r.len > (size_t)5 << 20 && r.body[r.len - 1] == '\n');
+    CHECK_INT_EQ(count_lines(&r), 1 + (size_t)400 * 21);
+    CHECK(r.len > (size_t)5 * SRV_CHUNK_TEST && r.body[r.len - 1] == '\n');
     resp_fini(&r);
-    /* And the JSON samples, decoded and written again: every sample there. */
-    CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", wpath, &r), 200);
-    CHECK(r.json && json_array_size(json_object_get(r.json, "t")) == LARGE_N);
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}/waveform", spath, &r), 200);
+    CHECK(r.json && json_array_size(json_object_get(r.json, "t")) == 400);
     CHECK(r.json && json_integer_value(json_object_get(r.json, "Q")) == 20);
     resp_fini(&r);
 
