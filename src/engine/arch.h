@@ -93,9 +93,11 @@ typedef enum {
 } arch_active;
 typedef enum { ARCH_STIFFNESS_TAPERED = 0, ARCH_STIFFNESS_UNIFORM } arch_stiffness;
 typedef enum { ARCH_REP_HEAD_PER_POINT = 0, ARCH_REP_HEAD_AREA } arch_rep_head_weight;
-/* How flagellum-flagellum repulsion measures distance: midpoint to closest point of the other
- * segment (model.md 0 D4), or closest points of the two segments (no gap near segment ends). */
-typedef enum { ARCH_REP_DIST_MIDPOINT = 0, ARCH_REP_DIST_SEGMENT } arch_rep_distance;
+/* How the repulsion is discretised: the paper's integrals by quadrature (segment against
+ * segment, the head by its local analytic form; docs/engine.md), or the point-sampled forms:
+ * midpoint to closest point of the other segment (model.md 0 D4), closest points of the two
+ * segments. */
+typedef enum { ARCH_REP_DIST_QUADRATURE = 0, ARCH_REP_DIST_MIDPOINT, ARCH_REP_DIST_SEGMENT } arch_rep_distance;
 typedef enum { ARCH_INITIAL_PARABOLA = 0, ARCH_INITIAL_PARABOLA_SECTION, ARCH_INITIAL_USER } arch_initial;
 typedef enum { ARCH_JACOBIAN_STRUCTURED = 0, ARCH_JACOBIAN_FD } arch_jacobian;
 /* numerics.accuracy: a named preset fixes Q, head_nf, head_nq, rtol and atol (docs/accuracy.md);
@@ -119,6 +121,7 @@ typedef struct {
     double rep_exclusion_eps; /* arclength window delta = rep_exclusion_eps * eps_flag (whole segments) */
     int rep_head_weight;      /* arch_rep_head_weight */
     int rep_distance;         /* arch_rep_distance */
+    double rep_head_points;   /* per_point head weight: rep_head_points / head area per unit area */
 } arch_params;
 
 typedef struct {
@@ -147,6 +150,7 @@ typedef struct {
     size_t max_conv_fails;     /* CVODE nonlinear convergence failures allowed in one step */
     double rft_q;      /* length q in the resistive-force coefficients' log ln(2q/eps_flag) */
     int switch_events; /* bool: locate the ARCH law's switches by root finding, restart there */
+    double rep_nodes;  /* repulsion quadrature: outer Gauss nodes per decay length 1/B */
 } arch_numerics;
 
 typedef struct {

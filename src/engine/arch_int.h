@@ -123,9 +123,19 @@ typedef struct {
     double eps_f, eps_h;
     int active, has_head, repulsion;
     double rep_A, rep_B, rep_cut;
-    size_t rep_excl;       /* exclusion window in whole segments */
+    size_t rep_excl;       /* exclusion window in whole segments (midpoint, segment) */
     int rep_segment;       /* params.rep_distance = segment */
-    double rep_w;          /* head repulsion weight per quadrature point */
+    int rep_quad;          /* params.rep_distance = quadrature (repulsion.c) */
+    double rep_w;          /* head repulsion weight per quadrature point (midpoint, segment) */
+    double rep_rhoH;       /* head repulsion weight per unit area (quadrature) */
+    double rep_delta;      /* exclusion window in arclength (quadrature) */
+    double rep_phic, rep_dphic; /* phi and phi' at the cut-off (the shift) */
+    double rep_g8x[8], rep_g8w[8]; /* 8-point Gauss-Legendre on [-1, 1] */
+    size_t rep_no;         /* outer Gauss nodes per segment */
+    double *rep_xo, *rep_wo; /* [rep_no] outer nodes and weights on [0, 1] */
+    double *rep_fs;        /* [3Q] per segment: repulsion force and z-moment about X0 */
+    double *rep_dfs;       /* [3Q Q + 3Q] their derivatives in alpha, and suffix sums */
+    double head_a3;        /* head semi-axis normal to the beat plane */
     double head_reach;     /* max semi-axis, for the head repulsion early-out */
     double head_centre[2]; /* body-frame head centre */
     double head_a1, head_a2; /* in-plane semi-axes */
@@ -173,9 +183,28 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj);
 /* Initial state z0[nz] for the scene (model.md 0 D9). */
 arch_status arch_model_initial_state(const arch_model *mo, const arch_scene *sc, double *z0,
                                      arch_error *err);
+/* Repulsion (repulsion.c, model.md 5): constants and workspaces; head weights once the head's
+ * area is known; moments about joints 2..Q into brep (returns 1 if any force acted). */
+arch_status arch_repulsion_init(arch_model *mo, const arch_scene *sc);
+void arch_repulsion_head_weights(arch_model *mo, const arch_scene *sc);
+void arch_repulsion_fini(arch_model *mo);
+int arch_repulsion_moments(arch_model *mo, double *brep);
+/* The quadrature repulsion at the current geometry; with B != NULL also adds d brep/d theta to
+ * rows 0..Q-2, columns 0..Q-1 of B (leading dimension ldb). */
+int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb);
+/* Building blocks, exposed for the unit tests: the force at p = X - R from the piece [ta, tb]
+ * of the segment R + tau v, with derivatives in X and v; the head force at a body-frame point
+ * of the beat plane with its gradient; closest points of two segments. */
+void arch_rep_line(const arch_model *mo, double px, double py, double vx, double vy, double ta,
+                   double tb, int grad, double I[2], double GX[4], double GV[4]);
+int arch_rep_head(const arch_model *mo, double x, double y, double F[2], double G[4]);
+void arch_segment_closest(double px, double py, double ux, double uy, double qx, double qy,
+                          double vx, double vy, double *s_out, double *t_out);
 /* Self-contact check on lab-frame joint positions x, y (Q+1, from arch_model_positions) of state
- * z: two segments at least two apart that cross, or a joint beyond the repulsion window inside
- * the head's outline in the beat plane. Returns 1 and a description in msg, else 0. */
+ * z: two segments at least two apart that properly cross (the curve passes through itself), or
+ * a segment beyond the repulsion window with a point inside the head's outline in the beat plane
+ * (the curve passes into the head). Touching or near approach is not contact. Returns 1 and a
+ * description in msg, else 0. */
 int arch_model_contact(const arch_model *mo, const double *z, const double *x, const double *y,
                        char *msg, size_t len);
 /* Fold the minimum distances of the configuration (x, y from arch_model_positions) into diag:

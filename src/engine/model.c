@@ -15,7 +15,7 @@
  *     rows Q-1, Q   (R2) total force,  row Q+1 (R3) total z-moment about X0,
  *     rows Q+2..    (R4) no-slip at segment midpoints (x, y interleaved).
  * Only the right-hand side b (rows R1) depends on m and on curvature, affinely; the Jacobian
- * freezes the geometry of A and differentiates b exactly (plus repulsion by differences).
+ * freezes the geometry of A and differentiates b exactly (the repulsion's term: repulsion.c).
  * No function called per RHS allocates.
  */
 #include <math.h>
@@ -60,6 +60,7 @@ void arch_model_fini(arch_model *mo)
     if (!mo)
         return;
     arch_head_geom_fini(&mo->head);
+    arch_repulsion_fini(mo);
     double *bufs[] = {mo->E,   mo->wI,  mo->H,    mo->GK,   mo->crow, mo->jx,    mo->jy,
                       mo->mx,  mo->my,  mo->alpha, mo->xmid3, mo->Dhf, mo->Sfh,  mo->SG,
                       mo->SH,  mo->A,   mo->u,    mo->frep, mo->brep, mo->brep2, mo->Bj,
@@ -101,8 +102,7 @@ static arch_status build_head(arch_model *mo, const arch_scene *sc, arch_error *
     mo->head_reach = fmax(axes[0], fmax(axes[1], axes[2]));
     mo->head_a1 = axes[0];
     mo->head_a2 = axes[1];
-    mo->rep_w = sc->params.rep_head_weight == ARCH_REP_HEAD_AREA ? mo->head.area / (double)mo->head.nq
-                                                                 : 1.0;
+    arch_repulsion_head_weights(mo, sc);
     int ok = 1;
     mo->H = zalloc(nh * nh, &ok);
     mo->GK = zalloc(nh * 3, &ok);
@@ -186,17 +186,11 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
         mo->xi_perp = 4.0 * ARCH_PI / (L + 0.5);
         mo->xi_par = 2.0 * ARCH_PI / (L - 0.5);
     }
-    mo->repulsion = sc->effects.repulsion;
-    mo->rep_A = sc->params.rep_A;
-    mo->rep_B = sc->params.rep_B_eps / mo->eps_f;
-    mo->rep_cut = sc->params.rep_cutoff_eps * mo->eps_f;
-    mo->rep_segment = sc->params.rep_distance == ARCH_REP_DIST_SEGMENT;
-    mo->rep_excl = (size_t)ceil(sc->params.rep_exclusion_eps * mo->eps_f / mo->ds - 1e-9);
     mo->diag.min_dist_flag = mo->diag.min_dist_head = INFINITY;
     if (mo->clamped) /* the clamp's reaction balances the swimmer: no balance to report */
         mo->diag.max_force_imbalance = mo->diag.max_moment_imbalance = NAN;
 
-    int ok = 1;
+    int ok = arch_repulsion_init(mo, sc) == ARCH_OK;
     const size_t n = mo->n, P = mo->P;
     mo->E = zalloc(Q + 1, &ok);
     mo->wI = zalloc((Q - 1) * (P ? P : 1), &ok);
@@ -249,9 +243,7 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
         mo->head_reach = fmax(axes[0], fmax(axes[1], axes[2]));
         mo->head_a1 = axes[0];
         mo->head_a2 = axes[1];
-        mo->rep_w = sc->params.rep_head_weight == ARCH_REP_HEAD_AREA
-                        ? mo->head.area / (double)mo->head.nq
-                        : 1.0;
+        arch_repulsion_head_weights(mo, sc);
     } else if (mo->has_head) {
         arch_status rc = build_head(mo, sc, err);
         if (rc != ARCH_OK) {
@@ -296,150 +288,6 @@ static void geometry(arch_model *mo, const double *z)
         mo->xmid3[3 * k + 1] = mo->my[k];
         mo->xmid3[3 * k + 2] = 0.0;
     }
-}
-
-static double rep_magnitude(const arch_model *mo, double d)
-{
-    const double e = exp(-mo->rep_B * d);
-    return mo->rep_A * e / (1.0 - e);
-}
-
-/* Closest points of segments P0 + s u and Q0 + t v (s, t in [0, 1]): parameters into *s, *t. */
-static void segment_closest(double px, double py, double ux, double uy, double qx, double qy,
-                            double vx, double vy, double *s_out, double *t_out)
-{
-    const double wx = px - qx, wy = py - qy;
-    const double a = ux * ux + uy * uy, b = ux * vx + uy * vy, c = vx * vx + vy * vy;
-    const double d = ux * wx + uy * wy, e = vx * wx + vy * wy;
-    const double den = a * c - b * b;
-    double s = den > 1e-14 * a * c ? (b * e - c * d) / den : 0.0;
-    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-    double t = (b * s + e) / c;
-    if (t < 0.0 || t > 1.0) {
-        t = t < 0.0 ? 0.0 : 1.0;
-        s = (b * t - d) / a;
-        s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-    }
-    *s_out = s;
-    *t_out = t;
-}
-
-/* Segment-distance self-repulsion (params.rep_distance = segment): for each pair of segments
- * k < l outside the window, the closest points P_k, P_l at distance d < cut get equal and
- * opposite forces A e^{-Bd}/(1 - e^{-Bd}) ds along P_k - P_l, applied at those points; their
- * moments about the joints go straight into brep. Returns 1 if any pair acted. */
-static int repulsion_segments(arch_model *mo, double *brep)
-{
-    const size_t Q = mo->Q, ex = mo->rep_excl;
-    const double ds = mo->ds, cut = mo->rep_cut;
-    const int screen = mo->repulsion == ARCH_REPULSION_AUTO;
-    const double pre2 = (cut + ds) * (cut + ds);
-    int any = 0;
-    for (size_t k = 0; k < Q; ++k) {
-        for (size_t l = k + ex; l < Q; ++l) {
-            if (screen) {
-                const double mx = mo->mx[k] - mo->mx[l], my = mo->my[k] - mo->my[l];
-                if (mx * mx + my * my >= pre2)
-                    continue;
-            }
-            mo->diag.rep_pairs++;
-            const double ux = mo->jx[k + 1] - mo->jx[k], uy = mo->jy[k + 1] - mo->jy[k];
-            const double vx = mo->jx[l + 1] - mo->jx[l], vy = mo->jy[l + 1] - mo->jy[l];
-            double s, t;
-            segment_closest(mo->jx[k], mo->jy[k], ux, uy, mo->jx[l], mo->jy[l], vx, vy, &s, &t);
-            const double pkx = mo->jx[k] + s * ux, pky = mo->jy[k] + s * uy;
-            const double plx = mo->jx[l] + t * vx, ply = mo->jy[l] + t * vy;
-            const double dx = pkx - plx, dy = pky - ply, d = sqrt(dx * dx + dy * dy);
-            if (d >= cut || d <= 0.0)
-                continue;
-            any = 1;
-            const double f = rep_magnitude(mo, d) * ds / d, fx = f * dx, fy = f * dy;
-            /* +F at P_k on segment k acts on the pieces distal of joints j <= k+1; -F at P_l
-             * on those distal of joints j <= l+1 (joint j has index j-1; rows j = 2..Q). */
-            for (size_t j = 2; j <= Q; ++j) {
-                const double xj = mo->jx[j - 1], yj = mo->jy[j - 1];
-                double m = 0.0;
-                if (j - 1 <= k)
-                    m += (pkx - xj) * fy - (pky - yj) * fx;
-                if (j - 1 <= l)
-                    m -= (plx - xj) * fy - (ply - yj) * fx;
-                brep[j - 2] += m;
-            }
-        }
-    }
-    return any;
-}
-
-/* Repulsion force per length at the midpoints and its moments about joints 2..Q (model.md 5,
- * 0 D4), written to brep[j-2] = sum_{k>=j} ds [(X^m_k - X_j) x F_k]_z, in the units of b/S^4.
- * With repulsion "auto" a pair is examined only if its midpoints are closer than the cut-off
- * plus half a segment (the closest-point distance cannot then exceed the cut-off), and a
- * midpoint meets the head only inside the head's reach: the skipped pairs contribute exactly
- * zero, so "auto" equals "on" bit for bit. Returns 1 if any pair was within the cut-off. */
-static int repulsion(arch_model *mo, double *brep)
-{
-    const size_t Q = mo->Q, ex = mo->rep_excl;
-    const double ds = mo->ds, cut = mo->rep_cut;
-    const int screen = mo->repulsion == ARCH_REPULSION_AUTO;
-    const double pre2 = (cut + 0.5 * ds) * (cut + 0.5 * ds);
-    int any = 0;
-    memset(mo->frep, 0, 2 * Q * sizeof(double));
-    for (size_t k = 0; k < Q && !mo->rep_segment; ++k) {
-        for (size_t l = 0; l < Q; ++l) {
-            if ((k > l ? k - l : l - k) < ex)
-                continue;
-            if (screen) {
-                const double mx = mo->mx[k] - mo->mx[l], my = mo->my[k] - mo->my[l];
-                if (mx * mx + my * my >= pre2)
-                    continue;
-            }
-            mo->diag.rep_pairs++;
-            /* closest point of segment l to midpoint k */
-            const double ax = mo->jx[l], ay = mo->jy[l];
-            const double tx = mo->jx[l + 1] - ax, ty = mo->jy[l + 1] - ay;
-            double p = ((mo->mx[k] - ax) * tx + (mo->my[k] - ay) * ty) / (ds * ds);
-            p = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
-            const double dx = mo->mx[k] - (ax + p * tx), dy = mo->my[k] - (ay + p * ty);
-            const double d = sqrt(dx * dx + dy * dy);
-            if (d >= cut || d <= 0.0)
-                continue;
-            any = 1;
-            const double f = rep_magnitude(mo, d) * ds / d;
-            mo->frep[2 * k] += f * dx;
-            mo->frep[2 * k + 1] += f * dy;
-        }
-    }
-    if (mo->has_head) {
-        for (size_t k = ex; k < Q; ++k) {
-            const double cx = mo->mx[k] - mo->head_centre[0], cy = mo->my[k] - mo->head_centre[1];
-            if (screen && sqrt(cx * cx + cy * cy) > mo->head_reach + cut)
-                continue;
-            for (size_t q = 0; q < mo->head.nq; ++q) {
-                const double *Y = mo->head.yq + 3 * q;
-                const double dx = mo->mx[k] - Y[0], dy = mo->my[k] - Y[1], dz = -Y[2];
-                const double d = sqrt(dx * dx + dy * dy + dz * dz);
-                mo->diag.rep_pairs++;
-                if (d >= cut)
-                    continue;
-                any = 1;
-                const double f = rep_magnitude(mo, d) * mo->rep_w / d;
-                mo->frep[2 * k] += f * dx;
-                mo->frep[2 * k + 1] += f * dy;
-            }
-        }
-    }
-    for (size_t j = 2; j <= Q; ++j) {
-        double sm = 0.0;
-        if (any) {
-            const double xj = mo->jx[j - 1], yj = mo->jy[j - 1];
-            for (size_t k = j - 1; k < Q; ++k)
-                sm += ds * ((mo->mx[k] - xj) * mo->frep[2 * k + 1] - (mo->my[k] - yj) * mo->frep[2 * k]);
-        }
-        brep[j - 2] = sm;
-    }
-    if (mo->rep_segment)
-        any |= repulsion_segments(mo, brep);
-    return any;
 }
 
 /* Local hydrodynamics (effects.hydrodynamics = local): resistive-force theory for the segments,
@@ -703,7 +551,7 @@ int arch_model_rhs(arch_model *mo, const double *z, double *zdot)
     const double t0 = now_seconds();
     int contact = 0;
     if (mo->repulsion != ARCH_REPULSION_OFF)
-        contact = repulsion(mo, mo->brep);
+        contact = arch_repulsion_moments(mo, mo->brep);
     mo->diag.contact = contact;
     const double tr = now_seconds();
     fill_b(mo, z, contact ? mo->brep : NULL);
@@ -766,17 +614,21 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
         for (size_t p = 0; p < P; ++p)
             COL(B, n, j - 2, Q + p) = mo->M * COL(mo->wI, Q - 1, j - 2, p) / S4;
     }
-    /* Repulsion moments by differences in each theta_i when contact is active (model.md 0 D5). */
-    if (mo->repulsion != ARCH_REPULSION_OFF) {
+    /* Repulsion moments: analytic with the quadrature (repulsion.c), else by differences in each
+     * theta_i when contact is active (model.md 0 D5). */
+    if (mo->repulsion != ARCH_REPULSION_OFF && mo->rep_quad) {
         geometry(mo, z);
-        if (repulsion(mo, mo->brep)) {
+        arch_rep_quadrature(mo, mo->brep, B, n);
+    } else if (mo->repulsion != ARCH_REPULSION_OFF) {
+        geometry(mo, z);
+        if (arch_repulsion_moments(mo, mo->brep)) {
             double *zp = mo->work; /* 4n >= nz scratch */
             memcpy(zp, z, nz * sizeof(double));
             for (size_t i = 0; i < Q; ++i) {
                 const double hstep = 1e-7 * fmax(1.0, fabs(z[2 + i]));
                 zp[2 + i] = z[2 + i] + hstep;
                 geometry(mo, zp);
-                repulsion(mo, mo->brep2);
+                arch_repulsion_moments(mo, mo->brep2);
                 for (size_t j = 0; j + 1 < Q; ++j)
                     COL(B, n, j, i) += (mo->brep2[j] - mo->brep[j]) / hstep;
                 zp[2 + i] = z[2 + i];
@@ -794,7 +646,7 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
     }
     /* U_body at z for the rotation term of Xdot0. */
     fill_b(mo, z, NULL);
-    if (mo->repulsion != ARCH_REPULSION_OFF && repulsion(mo, mo->brep))
+    if (mo->repulsion != ARCH_REPULSION_OFF && arch_repulsion_moments(mo, mo->brep))
         fill_b(mo, z, mo->brep);
     arch_lu_apply(mo->A, n, n, mo->piv, mo->u, 1, n);
     const double c = cos(z[2]), s = sin(z[2]);
@@ -882,11 +734,22 @@ int arch_model_contact(const arch_model *mo, const double *z, const double *x, c
     }
     if (mo->has_head) {
         const double c = cos(z[2]), s = sin(z[2]);
-        for (size_t j = mo->rep_excl + 1; j <= Q; ++j) {
-            const double dx = x[j] - x[0], dy = y[j] - y[0];
-            const double u = c * dx + s * dy + mo->head_a1, v = -s * dx + c * dy;
-            if ((u * u) / (mo->head_a1 * mo->head_a1) + (v * v) / (mo->head_a2 * mo->head_a2) < 1.0) {
-                snprintf(msg, len, "the flagellum enters the head at s = %.3f", (double)j / (double)Q);
+        /* segments beyond the window against the head's outline: the point of each segment
+         * nearest the centre in coordinates scaled by the semi-axes, inside the unit circle */
+        for (size_t k = mo->rep_excl; k < Q; ++k) {
+            double p[2][2];
+            for (int e = 0; e < 2; ++e) {
+                const double dx = x[k + (size_t)e] - x[0], dy = y[k + (size_t)e] - y[0];
+                p[e][0] = (c * dx + s * dy + mo->head_a1) / mo->head_a1;
+                p[e][1] = (-s * dx + c * dy) / mo->head_a2;
+            }
+            const double ddx = p[1][0] - p[0][0], ddy = p[1][1] - p[0][1];
+            double t = -(p[0][0] * ddx + p[0][1] * ddy) / (ddx * ddx + ddy * ddy);
+            t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+            const double u = p[0][0] + t * ddx, v = p[0][1] + t * ddy;
+            if (u * u + v * v < 1.0) {
+                snprintf(msg, len, "the flagellum enters the head at s = %.3f",
+                         ((double)k + t) / (double)Q);
                 return 1;
             }
         }

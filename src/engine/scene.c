@@ -22,7 +22,7 @@ static const char *const names_repulsion[] = {"on", "off", "auto", NULL};
 static const char *const names_active[] = {"arch", "passive", "constant", "arch_asymmetric", NULL};
 static const char *const names_stiffness[] = {"tapered", "uniform", NULL};
 static const char *const names_rep_head[] = {"per_point", "area", NULL};
-static const char *const names_rep_distance[] = {"midpoint", "segment", NULL};
+static const char *const names_rep_distance[] = {"quadrature", "midpoint", "segment", NULL};
 static const char *const names_initial[] = {"parabola", "parabola_section", "user", NULL};
 static const char *const names_jacobian[] = {"structured", "fd", NULL};
 static const char *const names_phase[] = {"kappa", "m", NULL};
@@ -85,15 +85,23 @@ static const arch_field fields[] = {
     REAL("params.rep_cutoff_eps", params.rep_cutoff_eps, 4.0, 0.0, 100.0, 1, "eps_flag",
          "Pairs farther apart than rep_cutoff_eps * eps_flag feel no repulsion."),
     REAL("params.rep_exclusion_eps", params.rep_exclusion_eps, 8.0, 0.0, 100.0, 1, "eps_flag",
-         "Arclength window (rounded up to whole segments) inside which flagellum points do not "
-         "repel; must be at least rep_cutoff_eps."),
+         "Arclength window |s - s'| < delta inside which flagellum points do not repel (the "
+         "point-sampled forms round it up to whole segments); must be at least rep_cutoff_eps."),
     ENUM("params.rep_head_weight", params.rep_head_weight, names_rep_head,
-         "Weight of each head point in the head repulsion: 1 per point, or area per point."),
+         "Weight of the head surface in the head repulsion: per_point, weight 1 per point of a "
+         "rep_head_points-point set (with rep_distance = quadrature: rep_head_points / A_H per "
+         "unit area, independent of numerics.head_nq; else 1 per head quadrature point), or "
+         "area (1 per unit area, the paper's dY)."),
+    REAL("params.rep_head_points", params.rep_head_points, 216.0, 0.0, 1.0e6, 0, "points",
+         "Point count whose weight of 1 per point per_point spreads over the head surface with "
+         "rep_distance = quadrature (216 = the default numerics.head_nq = 6)."),
 
     ENUM("params.rep_distance", params.rep_distance, names_rep_distance,
-         "Flagellum self-repulsion distance: midpoint to the other segment (model.md 0 D4), or "
-         "between the closest points of the two segments, which also covers crossings near "
-         "segment ends (docs/engine.md)."),
+         "Discretisation of the repulsion: quadrature, the paper's integrals segment against "
+         "segment to quadrature accuracy and the head by a local analytic form (converges in Q; "
+         "docs/engine.md); midpoint, sampled at segment midpoints against the other segment "
+         "(model.md 0 D4); segment, between the closest points of the two segments. The last two "
+         "are under-resolved (kept for comparison)."),
     ENUM("effects.hydrodynamics", effects.hydrodynamics, names_hydro,
          "nonlocal: regularised stokeslets with a NEAREST head (the paper); local: resistive-force "
          "theory for the flagellum and the ellipsoid's exact resistance for the head."),
@@ -145,6 +153,9 @@ static const arch_field fields[] = {
     BOOL("numerics.switch_events", numerics.switch_events, 0,
          "Locate every switch of the ARCH law (m = 0, kappa = +-kappa_c) with CVODE's root "
          "finding and restart the BDF history there (docs/engine.md)."),
+    REAL("numerics.rep_nodes", numerics.rep_nodes, 2.0, 0.0, 100.0, 1, "per decay length",
+         "Repulsion quadrature (rep_distance = quadrature): outer Gauss-Legendre nodes per "
+         "decay length 1/B on each segment (at least 2 per segment)."),
     REAL("numerics.rft_q", numerics.rft_q, 0.5, 0.0, 100.0, 1, "flagellum lengths",
          "Length q of the resistive-force coefficients 4 pi/(ln(2q/a) + 1/2), 2 pi/(ln(2q/a) - "
          "1/2) with a = eps_flag (effects.hydrodynamics = local); 0.5 matches a straight "
