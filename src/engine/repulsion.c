@@ -525,8 +525,11 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
                 continue;
             /* exact: beyond the head's reach plus the cut-off no point of the segment feels it */
             const double cx = mo->mx[k] - mo->head_centre[0], cy = mo->my[k] - mo->head_centre[1];
+            const int far = sqrt(cx * cx + cy * cy) > mo->head_reach + cut + 0.5 * ds;
+            if (screen && far)
+                continue;
             mo->diag.rep_pairs++;
-            if (sqrt(cx * cx + cy * cy) > mo->head_reach + cut + 0.5 * ds)
+            if (far)
                 continue;
             const double tkx = cos(mo->alpha[k]), tky = sin(mo->alpha[k]);
             const double lo = fmax(0.0, delta - (double)k * ds); /* the window ends at s = delta */
