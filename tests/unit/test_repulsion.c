@@ -394,13 +394,16 @@ static void test_contact(void)
     arch_model_fini(&mo);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
-    test_line();
-    test_pairs();
-    test_symmetry();
-    test_jacobian();
-    test_head();
-    test_contact();
+    /* test_repulsion [line|pairs|symmetry|jacobian|head|contact]: one part, or all */
+    static const struct {
+        const char *name;
+        void (*fn)(void);
+    } parts[] = {{"line", test_line},         {"pairs", test_pairs}, {"symmetry", test_symmetry},
+                 {"jacobian", test_jacobian}, {"head", test_head},   {"contact", test_contact}};
+    for (size_t i = 0; i < sizeof parts / sizeof parts[0]; ++i)
+        if (argc < 2 || strcmp(argv[1], parts[i].name) == 0)
+            parts[i].fn();
     return check_exit();
 }
