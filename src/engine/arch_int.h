@@ -135,6 +135,7 @@ typedef struct {
     double *rep_xo, *rep_wo; /* [rep_no] outer nodes and weights on [0, 1] */
     double *rep_fs;        /* [3Q] per segment: repulsion force and z-moment about X0 */
     double *rep_dfs;       /* [3Q Q + 3Q] their derivatives in alpha, and suffix sums */
+    double *rep_t;         /* [2Q] unit tangents (cos, sin of alpha) */
     double head_a3;        /* head semi-axis normal to the beat plane */
     double head_reach;     /* max semi-axis, for the head repulsion early-out */
     double head_centre[2]; /* body-frame head centre */

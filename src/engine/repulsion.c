@@ -229,7 +229,8 @@ arch_status arch_repulsion_init(arch_model *mo, const arch_scene *sc)
     mo->rep_wo = calloc(mo->rep_no, sizeof(double));
     mo->rep_fs = calloc(3 * Q, sizeof(double));
     mo->rep_dfs = calloc(3 * Q * Q + 3 * Q, sizeof(double));
-    if (!mo->rep_xo || !mo->rep_wo || !mo->rep_fs || !mo->rep_dfs)
+    mo->rep_t = calloc(2 * Q, sizeof(double));
+    if (!mo->rep_xo || !mo->rep_wo || !mo->rep_fs || !mo->rep_dfs || !mo->rep_t)
         ok = 0;
     if (!ok)
         return ARCH_ENOMEM;
@@ -254,6 +255,7 @@ void arch_repulsion_fini(arch_model *mo)
     free(mo->rep_wo);
     free(mo->rep_fs);
     free(mo->rep_dfs);
+    free(mo->rep_t);
 }
 
 /* The shifted kernel phi(r) and phi'(r) for 0 < r < cut. */
@@ -349,6 +351,11 @@ int arch_rep_head(const arch_model *mo, double x, double y, double F[2], double 
     memset(G, 0, 4 * sizeof(double));
     const double a = mo->head_a1, b = mo->head_a2, c3 = mo->head_a3, cut = mo->rep_cut;
     const double u = x - mo->head_centre[0], v = y - mo->head_centre[1];
+    /* beyond reach: a point on the outline scaled by rho0 about the centre is at least
+     * (rho0 - 1) b from it (b the smaller in-plane semi-axis: the support function is >= b) */
+    const double rho0 = sqrt((u / a) * (u / a) + (v / b) * (v / b));
+    if ((rho0 - 1.0) * fmin(a, b) >= cut)
+        return 0;
     /* nearest point Y(psi) = (a cos psi, b sin psi) of the outline: (X - Y).Y'(psi) = 0 */
     double psi = atan2(a * v, b * u);
     for (int it = 0; it < 50; ++it) {
@@ -443,8 +450,13 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
         memset(dfs, 0, (3 * Q * Q + 3 * Q) * sizeof(double));
     int any = 0;
     const double pre2 = (cut + ds) * (cut + ds);
+    double *tc = mo->rep_t, *ts = mo->rep_t + Q; /* unit tangents, once per call */
     for (size_t k = 0; k < Q; ++k) {
-        const double tkx = cos(mo->alpha[k]), tky = sin(mo->alpha[k]);
+        tc[k] = cos(mo->alpha[k]);
+        ts[k] = sin(mo->alpha[k]);
+    }
+    for (size_t k = 0; k < Q; ++k) {
+        const double tkx = tc[k], tky = ts[k];
         for (size_t l = k + 1; l < Q; ++l) {
             if ((double)(l - k + 1) * ds <= delta)
                 continue; /* every point pair inside the window */
@@ -454,7 +466,7 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
                     continue;
             }
             mo->diag.rep_pairs++;
-            const double tlx = cos(mo->alpha[l]), tly = sin(mo->alpha[l]);
+            const double tlx = tc[l], tly = ts[l];
             double s, t;
             arch_segment_closest(mo->jx[k], mo->jy[k], ds * tkx, ds * tky, mo->jx[l], mo->jy[l],
                                  ds * tlx, ds * tly, &s, &t);
@@ -488,7 +500,7 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
                 if (!grad)
                     continue;
                 for (size_t i = 0; i <= l; ++i) {
-                    const double nx = -sin(mo->alpha[i]), ny = cos(mo->alpha[i]);
+                    const double nx = -ts[i], ny = tc[i];
                     /* d(X - R)/d alpha_i and dX/d alpha_i */
                     double ex = 0.0, ey = 0.0, xx = 0.0, xy = 0.0;
                     if (i < k) {
@@ -531,7 +543,7 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
             mo->diag.rep_pairs++;
             if (far)
                 continue;
-            const double tkx = cos(mo->alpha[k]), tky = sin(mo->alpha[k]);
+            const double tkx = tc[k], tky = ts[k];
             const double lo = fmax(0.0, delta - (double)k * ds); /* the window ends at s = delta */
             for (size_t a = 0; a < no; ++a) {
                 const double sig = lo + (ds - lo) * mo->rep_xo[a], w = (ds - lo) * mo->rep_wo[a];
@@ -544,7 +556,7 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
                 if (!grad)
                     continue;
                 for (size_t i = 0; i <= k; ++i) {
-                    const double nx = -sin(mo->alpha[i]), ny = cos(mo->alpha[i]);
+                    const double nx = -ts[i], ny = tc[i];
                     const double L = i < k ? ds : sig, xx = L * nx, xy = L * ny;
                     const double dF0 = G[0] * xx + G[1] * xy, dF1 = G[2] * xx + G[3] * xy;
                     dfs[(3 * k) * Q + i] += w * dF0;
@@ -573,7 +585,7 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
             suf[3 * i + 2] += dfs[(3 * m + 2) * Q + i];
             double D = suf[3 * i + 2] - (xj * suf[3 * i + 1] - yj * suf[3 * i]);
             if (i < j - 1) /* dX_j/d alpha_i = ds n_i */
-                D -= ds * (-sin(mo->alpha[i]) * SF1 - cos(mo->alpha[i]) * SF0);
+                D -= ds * (-ts[i] * SF1 - tc[i] * SF0);
             if (i >= 1) {
                 COL(B, ldb, j - 2, i) += D;
                 col0 -= D;
