@@ -415,7 +415,8 @@ int arch_rep_head(const arch_model *mo, double x, double y, double F[2], double 
     /* d psi / dX = Y' / (|Y'|^2 - (X - Y).Y''), Y' = (-a sn, b cs), Y'' = -(a cs, b sn) */
     const double ypx = -a * sn, ypy = b * cs;
     const double den = ypx * ypx + ypy * ypy + ex * a * cs + ey * b * sn;
-    const double qx = ypx / den, qy = ypy / den;
+    /* den > 0 outside the outline; inside it may vanish (the evolute): drop the psi terms */
+    const double qx = den > 0.0 ? ypx / den : 0.0, qy = den > 0.0 ? ypy / den : 0.0;
     const double Np = (a * a - b * b) * sn * cs / N;
     const double npx = -b * sn / N - nx * Np / N, npy = a * cs / N - ny * Np / N;
     const double dH = 0.5 * a * b * (-3.0 * Np / (N * N * N * N) - Np / (c3 * c3 * N * N));
