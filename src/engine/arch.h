@@ -35,7 +35,7 @@ extern "C" {
  * 3: the engine-speed changes of issue 11 (docs/performance.md).
  * 4: metrics.casa (CASA kinematics of the head track) in every result; the beat class from the
  *    published hyperactivation criteria and the measured step (docs/metrics.md section 4). */
-#define ARCH_MODEL_VERSION 4
+#define ARCH_MODEL_VERSION 5
 
 /* ---------------------------------------------------------------------------------------------
  * Errors: one table generates the enum and arch_strerror().

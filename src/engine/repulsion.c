@@ -450,7 +450,6 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
     if (grad)
         memset(dfs, 0, (3 * Q * Q + 3 * Q) * sizeof(double));
     int any = 0;
-    const double pre2 = (cut + ds) * (cut + ds);
     double *tc = mo->rep_t, *ts = mo->rep_t + Q; /* unit tangents, once per call */
     for (size_t k = 0; k < Q; ++k) {
         tc[k] = cos(mo->alpha[k]);
@@ -461,18 +460,24 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
         for (size_t l = k + 1; l < Q; ++l) {
             if ((double)(l - k + 1) * ds <= delta)
                 continue; /* every point pair inside the window */
-            if (screen) {
-                const double dx = mo->mx[k] - mo->mx[l], dy = mo->my[k] - mo->my[l];
-                if (dx * dx + dy * dy >= pre2)
+            /* every contributing point pair lies on the parts sigma in [0, hk] of k and
+             * tau in [tl, ds] of l (the window); nearer than cut, or nothing acts */
+            const double tlx = tc[l], tly = ts[l];
+            const double hk = fmin(ds, (double)(l - k + 1) * ds - delta);
+            const double tl = fmax(0.0, delta - (double)(l - k) * ds);
+            if (screen) { /* sub-segment midpoints: exact, cheaper than the closest points */
+                const double dx = mo->jx[k] + 0.5 * hk * tkx - mo->jx[l] - 0.5 * (tl + ds) * tlx;
+                const double dy = mo->jy[k] + 0.5 * hk * tky - mo->jy[l] - 0.5 * (tl + ds) * tly;
+                const double reach = cut + 0.5 * hk + 0.5 * (ds - tl);
+                if (dx * dx + dy * dy >= reach * reach)
                     continue;
             }
             mo->diag.rep_pairs++;
-            const double tlx = tc[l], tly = ts[l];
             double s, t;
-            arch_segment_closest(mo->jx[k], mo->jy[k], ds * tkx, ds * tky, mo->jx[l], mo->jy[l],
-                                 ds * tlx, ds * tly, &s, &t);
-            const double gx = mo->jx[k] + s * ds * tkx - mo->jx[l] - t * ds * tlx;
-            const double gy = mo->jy[k] + s * ds * tky - mo->jy[l] - t * ds * tly;
+            arch_segment_closest(mo->jx[k], mo->jy[k], hk * tkx, hk * tky, mo->jx[l] + tl * tlx,
+                                 mo->jy[l] + tl * tly, (ds - tl) * tlx, (ds - tl) * tly, &s, &t);
+            const double gx = mo->jx[k] + s * hk * tkx - mo->jx[l] - (tl + t * (ds - tl)) * tlx;
+            const double gy = mo->jy[k] + s * hk * tky - mo->jy[l] - (tl + t * (ds - tl)) * tly;
             if (gx * gx + gy * gy >= cut * cut)
                 continue;
             /* outer pieces of segment k: the window clips the inner interval for sigma > s1 and

@@ -13,7 +13,8 @@
  * (CVODE's first step scaled by output_dt, not t_end) changes results only within the integration
  * tolerance: this run still agrees with the table to the 2e-7 below, so the table stands.
  * Version 4 (CASA kinematics and the new beat class in the metrics) changes no state: the table
- * stands.
+ * stands. Version 5 (the repulsion by quadrature, params.rep_distance = quadrature) changes only
+ * runs in which something comes within the cut-off 4 eps; this run never does: the table stands.
  */
 #include "arch_int.h"
 #include "check.h"
@@ -32,7 +33,7 @@ static const double ref_m[19] = {
 
 int main(void)
 {
-    CHECK_INT_EQ(ARCH_MODEL_VERSION, 4);
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, 5);
     arch_scene sc;
     arch_scene_init(&sc);
     sc.numerics.Q = 20;

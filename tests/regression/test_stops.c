@@ -12,7 +12,11 @@
  *                     that): the run ends after exactly 2 beats;
  *   no_beat           effects.active = constant: m frozen at +1 bends the flagellum to its static
  *                     equilibrium (model.md 6.6), which the windowed stagnation rule finds
- *                     (≈ t = 53);
+ *                     (≈ t = 53). That equilibrium is a spiral whose turns touch; the point-sampled
+ *                     repulsion (params.rep_distance = midpoint) holds them apart, the converged
+ *                     quadrature does not (the run ends in self_contact at t ≈ 19, and at M = 500
+ *                     and 700 too; at M = 300 and 100 it is not still by t = 200), so this case
+ *                     uses the midpoint repulsion: it tests the stop rule, not the repulsion;
  *   t_end             t_end = 3.7, before any beat;
  *   wall_budget       run.wall_budget = 0.05 s on a run of t_end = 500, read from the caller's
  *                     clock (arch_callbacks.clock): a fake clock that advances 0.01 s per read
@@ -120,6 +124,7 @@ int main(void)
     /* no_beat: the frozen active moment bends the flagellum to rest. */
     cheap_scene(&sc);
     sc.effects.active = ARCH_ACTIVE_CONSTANT;
+    sc.params.rep_distance = ARCH_REP_DIST_MIDPOINT;
     run_expect(&sc, NULL, &res, ARCH_OK, "no_beat");
     CHECK_INT_EQ(res.metrics.beating, 0);
     CHECK_INT_EQ(res.metrics.beat_class, ARCH_CLASS_NONE);
