@@ -427,9 +427,9 @@ static void perturb(arch_scene *sc, const arch_field *f)
  * number format). Then update all three here in the same commit, together with the example in
  * docs/cache.md; every cached result of the old key is orphaned (docs/cache.md, "What is, and is
  * not, in the key"). */
-#define GOLDEN_MODEL_VERSION 4
-#define GOLDEN_CANONICAL_SHA256 "586bc20aacf930be551516423a1ec812450c024e1f28d9dccc72450e5738de92"
-#define GOLDEN_KEY "904c54761db3a5849e3bc9c0591bbd2b3b77eac3bf70b6135af84a312a3fe3c9"
+#define GOLDEN_MODEL_VERSION 5
+#define GOLDEN_CANONICAL_SHA256 "cff64b2261422c2826a581c6ed44c698f2a6bd2237ee7acc037c510349172dd0"
+#define GOLDEN_KEY "b69d435e92bd11440200112e1c7791e572b74db2785cb43b5e718f74f2e4a694"
 
 static void test_golden_key(void)
 {
