@@ -9,11 +9,13 @@ target_compile_definitions(archsim_engine PRIVATE ARCH_VERSION_STRING="${PROJECT
 # The assembly's kernel loops (kernels.c, head.c) are written for the auto-vectoriser: sqrt
 # without errno and no floating-point traps (the engine reads neither errno nor the FP
 # exception flags; no value changes), so that sqrt and selects do not block it, and the
-# vectoriser's dynamic cost model, so that loops with a remainder are vectorised at -O2. None of
-# these reorders floating-point operations (ISO C mode keeps -ffp-contract=off; no -ffast-math),
-# so the values are those of the scalar code.
+# vectoriser's dynamic cost model (a GCC flag; clang, used by the fuzz preset, has none), so
+# that loops with a remainder are vectorised at -O2. None of these reorders floating-point
+# operations (ISO C mode keeps -ffp-contract=off; no -ffast-math), so the values are those of the
+# scalar code.
 target_compile_options(archsim_engine PRIVATE -fno-math-errno -fno-trapping-math
-                       $<$<NOT:$<CONFIG:Debug>>:-ftree-vectorize -fvect-cost-model=dynamic>)
+                       $<$<NOT:$<CONFIG:Debug>>:-ftree-vectorize>
+                       $<$<AND:$<NOT:$<CONFIG:Debug>>,$<C_COMPILER_ID:GNU>>:-fvect-cost-model=dynamic>)
 target_link_libraries(archsim_engine
   PRIVATE $<BUILD_INTERFACE:archsim_warnings> SUNDIALS::cvode SUNDIALS::nvecserial
           SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense LAPACK::LAPACK BLAS::BLAS

@@ -171,9 +171,12 @@ int srv_head_check(const char *buf, size_t len, const srv_head_limits *lim, srv_
     memset(v, 0, sizeof *v);
     size_t scan = len < lim->head_max ? len : lim->head_max;
     /* The request line first, as soon as it is complete: a bad version or target is answered
-     * without waiting for the rest of the head. */
+     * without waiting for the rest of the head. Only its first line_max bytes decide, so that a
+     * verdict never depends on bytes that arrive later. */
+    const size_t line_max = lim->uri_max + 32; /* method, blanks, version, CRLF */
+    const size_t line_scan = scan < line_max ? scan : line_max;
     const char *eol = NULL;
-    for (size_t i = 0; i + 1 < scan && !eol; ++i) {
+    for (size_t i = 0; i + 1 < line_scan && !eol; ++i) {
         if (buf[i] == '\r' && buf[i + 1] == '\n')
             eol = buf + i;
         else if (buf[i] == '\n' || buf[i] == '\0' || (buf[i] == '\r' && buf[i + 1] != '\n'))
@@ -181,7 +184,7 @@ int srv_head_check(const char *buf, size_t len, const srv_head_limits *lim, srv_
                            "request lines must end in CRLF and hold no NUL");
     }
     if (!eol) {
-        if (scan > lim->uri_max + 32)
+        if (scan >= line_max)
             return verdict(v, 414, SRV_E_URI_TOO_LONG, "path", "the request line is too long");
         if (len >= lim->head_max)
             return verdict(v, 431, SRV_E_HEADERS_TOO_LARGE, "headers",

@@ -3,7 +3,8 @@
  * libmicrohttpd (srv_head_check, src/server/head.c). Properties beyond memory safety: the check
  * reads no byte past head_max; a verdict never changes when more bytes follow (a prefix that
  * was refused or accepted stays so — the gate decides once); an accepted head ends in a blank
- * line at head_len, holds no "%00", no Transfer-Encoding and a Content-Length within body_max;
+ * line at head_len, holds no "%00" in its request line (a header value is never decoded), no
+ * Transfer-Encoding and a Content-Length within body_max;
  * every refusal carries an error code with a 4xx or 505 status, a field and a message. Built
  * with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise a replay driver runs the files
  * named on the command line (the seed corpus, as a ctest).
@@ -49,7 +50,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     if (decided && v.status == 0) {
         if (v.head_len < 4 || v.head_len > n || memcmp(buf + v.head_len - 4, "\r\n\r\n", 4) != 0 ||
-            contains_ci(buf, v.head_len, "%00") ||
+            contains_ci(buf, (size_t)((const char *)memchr(buf, '\n', v.head_len) - buf), "%00") ||
             contains_ci(buf, v.head_len, "\r\nTransfer-Encoding:") ||
             v.content_length > LIM.body_max) {
             fprintf(stderr, "accepted a head it should not have\n");
