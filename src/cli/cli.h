@@ -58,6 +58,7 @@ int cli_cmd_export(int argc, char **argv); /* cmd_plot.c */
 int cli_cmd_db(int argc, char **argv);     /* cmd_db.c */
 int cli_cmd_serve(int argc, char **argv);  /* cmd_serve.c */
 int cli_cmd_sweep(int argc, char **argv);  /* cmd_sweep.c */
+int cli_cmd_chain(int argc, char **argv);  /* cmd_chain.c */
 int cli_cmd_phase(int argc, char **argv);  /* cmd_phase.c */
 int cli_cmd_study(int argc, char **argv);  /* cmd_study.c */
 
@@ -115,6 +116,25 @@ int cli_scene_args_finish(cli_scene_args *a, const char *cmd);
  * message printed), CLI_EXIT_IO or CLI_EXIT_INTERNAL. */
 int cli_load_scene(const cli_scene_source *src, arch_scene *sc);
 
+/* The scene object of src before decoding: the file (or {} for --defaults) with the --set
+ * overrides applied. *out is a new reference on CLI_EXIT_OK; else CLI_EXIT_USAGE, CLI_EXIT_IO or
+ * CLI_EXIT_INTERNAL (message printed). */
+int cli_scene_root(const cli_scene_source *src, json_t **out);
+
+/* The result database `--from KEY` looks keys up in when --db is not given (the daemon's). */
+#define CLI_DEFAULT_DB "archsim.db"
+
+/* Continuation (cli_parent.c). The parent of --from: a result file, or a cache key (64 hex
+ * digits that are not a file's name) looked up in the database db (NULL: CLI_DEFAULT_DB).
+ * p is codec_parent_init'ed by the caller. Returns CLI_EXIT_OK, CLI_EXIT_USAGE (not a result,
+ * no such key: message printed), CLI_EXIT_IO or CLI_EXIT_INTERNAL. */
+int cli_load_parent(const char *from, const char *db, codec_parent *p);
+/* The child's scene (codec_continue): src's file or --defaults when given, else the parent's
+ * scene, then src's --set overrides, started from the parent's final state. sc is initialised
+ * here, owned by the caller on CLI_EXIT_OK. CLI_EXIT_USAGE names the field for a parent that
+ * ended in a failure, or a field that changes the state's size (numerics.Q, ...). */
+int cli_load_child(const codec_parent *p, const cli_scene_source *src, arch_scene *sc);
+
 /* Create directory dir (one level) unless it exists. Returns CLI_EXIT_OK or CLI_EXIT_IO (message
  * printed). */
 int cli_make_dir(const char *dir);
@@ -127,6 +147,58 @@ char *cli_key_path(const char *dir, const char *key);
  * cannot be encoded). */
 int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
                     const arch_result *res);
+
+/* A field path and its values as text (passed to codec_scene_override): one --grid axis of a
+ * sweep, or the --step list of a chain (cli_axis.c). */
+#define CLI_AXIS_MAX_VALUES 100000
+typedef struct {
+    const char *path; /* borrowed from argv (the text before '=') */
+    size_t path_len;
+    char **values;    /* owned */
+    size_t n;
+} cli_axis;
+
+/* "path=v1,a:step:b,..." into ax (zeroed here): values and ranges a:step:b (b included when it
+ * is reached to 1e-9 steps; values rounded to 12 significant digits), at most
+ * CLI_AXIS_MAX_VALUES. Returns CLI_EXIT_OK, CLI_EXIT_USAGE or CLI_EXIT_INTERNAL (message
+ * printed, prefixed with what: "sweep: --grid"). */
+int cli_axis_parse(cli_axis *ax, const char *spec, const char *what);
+void cli_axis_fini(cli_axis *ax);
+/* Append "name=value" (name the last component of the path, value number i; a space before it
+ * unless first) into buf (cap > 0). Returns the length written (truncated to cap - 1). */
+size_t cli_axis_label(const cli_axis *ax, size_t i, int first, char *buf, size_t cap);
+/* A finite number and nothing else: 0, or -1. */
+int cli_parse_real(const char *s, double *out);
+
+/* One table row of a stored result (sweep and chain tables): how it ended and its headline
+ * metrics. Text cells are "" when unknown, numbers NaN. */
+typedef struct {
+    char status[24]; /* arch status slug, or the table's own (invalid, io, crashed, ...) */
+    char stop_reason[24];
+    char beat_class[24];
+    double period, frequency, vsl, vap, yaw, amplitude, wavenumber, beats, wall;
+    char error[520]; /* field (128) + ": " + message (384) */
+} cli_row;
+
+/* The columns cli_row_csv writes, comma-separated. */
+#define CLI_ROW_HEADER                                                                            \
+    "stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,"      \
+    "yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,wall_s"
+
+void cli_row_init(cli_row *row); /* every cell unknown */
+/* Fill row from the result file at path. Returns 0, or -1 when the file is missing or
+ * unreadable (status "io", error says why). */
+int cli_row_read(const char *path, cli_row *row);
+/* A scene that did not decode: status "invalid", error "field: message". */
+void cli_row_invalid(cli_row *row, const arch_error *err);
+/* The CLI_ROW_HEADER cells of row (no leading or trailing comma). */
+void cli_row_csv(FILE *fp, const cli_row *row);
+/* One CSV cell: quoted when it holds a comma, quote or line end. */
+void cli_csv_text(FILE *fp, const char *s);
+/* A number in shortest round-trip form; nothing for a non-finite value. */
+void cli_csv_real(FILE *fp, double v);
+/* snprintf(dst, cap, "%s", src), "" for NULL. */
+void cli_copy_text(char *dst, size_t cap, const char *src);
 
 /* An output that appears whole or not at all: a file written as a temporary in the same
  * directory and renamed over path on commit, or stdout (path NULL or "-"). */

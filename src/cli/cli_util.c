@@ -175,7 +175,7 @@ int cli_scene_args_finish(cli_scene_args *a, const char *cmd)
     return CLI_EXIT_OK;
 }
 
-int cli_load_scene(const cli_scene_source *src, arch_scene *sc)
+int cli_scene_root(const cli_scene_source *src, json_t **out)
 {
     arch_error err;
     char *text = NULL;
@@ -183,44 +183,52 @@ int cli_load_scene(const cli_scene_source *src, arch_scene *sc)
     json_t *root = NULL;
     int rc;
     arch_error_clear(&err);
-    arch_scene_init(sc);
+    *out = NULL;
     if (src->defaults) {
         root = json_object();
         if (!root) {
-            rc = CLI_EXIT_INTERNAL;
             cli_message("out of memory");
-            goto done;
+            return CLI_EXIT_INTERNAL;
         }
     } else {
         rc = cli_read_file(src->path, &text, &len);
         if (rc != CLI_EXIT_OK)
-            goto done;
+            return rc;
         root = codec_json_parse(text, len, &err);
+        free(text);
         if (!root) {
-            rc = err.code == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
             cli_message("%s: %s", strcmp(src->path, "-") ? src->path : "stdin", err.message);
-            goto done;
+            return err.code == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
         }
     }
     for (size_t i = 0; i < src->n_sets; ++i) {
         if (codec_scene_override(root, src->sets[i], &err) != ARCH_OK) {
-            rc = err.code == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
             if (err.field[0])
                 cli_print_error(&err);
             else
                 cli_message("--set: %s", err.message);
-            goto done;
+            json_decref(root);
+            return err.code == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
         }
     }
+    *out = root;
+    return CLI_EXIT_OK;
+}
+
+int cli_load_scene(const cli_scene_source *src, arch_scene *sc)
+{
+    arch_error err;
+    json_t *root = NULL;
+    arch_error_clear(&err);
+    arch_scene_init(sc);
+    int rc = cli_scene_root(src, &root);
+    if (rc != CLI_EXIT_OK)
+        return rc;
     if (codec_scene_from_json(root, sc, &err) != ARCH_OK) {
         rc = err.code == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
         cli_print_error(&err);
-        goto done;
     }
-    rc = CLI_EXIT_OK;
-done:
     json_decref(root);
-    free(text);
     return rc;
 }
 

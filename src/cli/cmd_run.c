@@ -23,10 +23,14 @@
 
 static const char usage[] =
     "usage: archsim run [SCENE.json|-] [--defaults] [--out FILE] [--plot DIR] [--csv DIR]\n"
-    "                   [--quiet] [--set path=value ...]\n"
+    "                   [--quiet] [--set path=value ...] [--from RESULT.json|KEY [--db FILE]]\n"
     "  Integrate SCENE (a file, or - / nothing for stdin; --defaults: the default scene) and\n"
     "  write the result JSON to stdout or, atomically, to FILE. --set overrides one scene field\n"
     "  (repeatable, applied in order): --set params.kappa_c=2.5 --set effects.head=none.\n"
+    "  --from continues a stored run: its final theta and m copied exactly, X0 and t reset;\n"
+    "  the scene is the parent's (or SCENE / --defaults when given) with the --set overrides;\n"
+    "  the parent is a result file or a cache key in the database FILE (default archsim.db).\n"
+    "  The parent must have ended ok and have the same state size (numerics.Q, ...).\n"
     "  --plot DIR / --csv DIR also write the SVG pictures / CSV tables of the run into DIR (as\n"
     "  `archsim plot` / `archsim export` would from the saved result).\n"
     "  Exit codes: see `archsim help`.\n";
@@ -90,6 +94,7 @@ int cli_cmd_run(int argc, char **argv)
 {
     cli_scene_args args;
     const char *out_path = NULL, *plot_dir = NULL, *csv_dir = NULL, *value;
+    const char *from = NULL, *db = NULL;
     int quiet = 0, rc = CLI_EXIT_OK;
     cli_scene_args_init(&args);
     for (int i = 1; i < argc; ++i) {
@@ -111,6 +116,14 @@ int cli_cmd_run(int argc, char **argv)
             if (m < 0)
                 return CLI_EXIT_USAGE;
             csv_dir = value;
+        } else if ((m = cli_option(argc, argv, &i, "--from", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            from = value;
+        } else if ((m = cli_option(argc, argv, &i, "--db", &value)) != 0) {
+            if (m < 0)
+                return CLI_EXIT_USAGE;
+            db = value;
         } else if ((m = cli_scene_arg(&args, "run", argc, argv, &i)) != 0) {
             if (m < 0)
                 return CLI_EXIT_USAGE;
@@ -119,15 +132,37 @@ int cli_cmd_run(int argc, char **argv)
             return CLI_EXIT_USAGE;
         }
     }
-    if ((rc = cli_scene_args_finish(&args, "run")) != CLI_EXIT_OK)
+    if (db && !from) {
+        cli_message("run: --db is only for --from KEY\n%s", usage);
+        return CLI_EXIT_USAGE;
+    }
+    if (!from && (rc = cli_scene_args_finish(&args, "run")) != CLI_EXIT_OK)
         return rc;
+    if (from && args.src.defaults && args.src.path) {
+        cli_message("run: give a scene or --defaults, not both");
+        return CLI_EXIT_USAGE;
+    }
 
     arch_scene sc;
     arch_result res;
     cli_output out;
     arch_result_init(&res);
-    if ((rc = cli_load_scene(&args.src, &sc)) != CLI_EXIT_OK)
+    if (from) {
+        codec_parent parent;
+        codec_parent_init(&parent);
+        rc = cli_load_parent(from, db, &parent);
+        if (rc == CLI_EXIT_OK)
+            rc = cli_load_child(&parent, &args.src, &sc);
+        else
+            arch_scene_init(&sc);
+        codec_parent_fini(&parent);
+        if (rc != CLI_EXIT_OK) {
+            arch_scene_fini(&sc);
+            return rc;
+        }
+    } else if ((rc = cli_load_scene(&args.src, &sc)) != CLI_EXIT_OK) {
         return rc;
+    }
     /* Open the output before the run: a bad path should not cost a simulation. */
     if ((rc = cli_output_open(&out, out_path)) != CLI_EXIT_OK)
         goto done;

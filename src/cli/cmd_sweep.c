@@ -59,14 +59,6 @@ static const char usage[] =
     "  metrics, wall seconds, status). A point's failure is recorded in its row; exit 0 once\n"
     "  every point has a row, 15 when interrupted. Draw the M x kappa_c map with `archsim phase`.\n";
 
-/* One grid axis: a field path and its values as text (passed to codec_scene_override). */
-typedef struct {
-    const char *path; /* borrowed from argv (the text before '=') */
-    size_t path_len;
-    char **values;    /* owned */
-    size_t n;
-} sweep_axis;
-
 typedef enum { POINT_PENDING = 0, POINT_RUNNING, POINT_DONE } point_state;
 
 /* One grid point and its table row. Text cells are "" when unknown, numbers NaN. */
@@ -76,15 +68,11 @@ typedef struct {
     pid_t pid;
     double started;     /* monotonic seconds at fork */
     int skipped;        /* result found on disk */
-    char status[24];    /* arch status slug, or invalid / crashed / killed / io / canceled */
-    char stop_reason[24];
-    char beat_class[24];
-    double period, frequency, vsl, vap, yaw, amplitude, wavenumber, beats, wall;
-    char error[520];  /* field (128) + ": " + message (384) */
+    cli_row row;        /* status: also invalid / crashed / killed / io / canceled */
 } sweep_point;
 
 typedef struct {
-    sweep_axis axes[SWEEP_MAX_AXES];
+    cli_axis axes[SWEEP_MAX_AXES];
     size_t n_axes;
     size_t n_points;
     sweep_point *points; /* [n_points] */
@@ -102,101 +90,6 @@ static double now_seconds(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* ---------------------------------------------------------------------------------------------
- * Grid specification.
- * ------------------------------------------------------------------------------------------- */
-static int axis_push(sweep_axis *ax, const char *text, size_t len)
-{
-    char **v = realloc(ax->values, (ax->n + 1) * sizeof *v);
-    if (!v)
-        return -1;
-    ax->values = v;
-    if (!(v[ax->n] = malloc(len + 1)))
-        return -1;
-    memcpy(v[ax->n], text, len);
-    v[ax->n][len] = '\0';
-    ax->n++;
-    return 0;
-}
-
-static int parse_real(const char *s, double *out)
-{
-    char *end;
-    errno = 0;
-    *out = strtod(s, &end);
-    return end != s && *end == '\0' && errno == 0 && isfinite(*out) ? 0 : -1;
-}
-
-/* Expand "a:step:b" (b included when it is reached to 1e-9 steps) into ax. The values are
- * rounded to 12 significant digits so that 1:0.1:2 gives 1.3, not 1.3000000000000003. */
-static int axis_range(sweep_axis *ax, const char *item)
-{
-    char buf[128], *p1, *p2;
-    double a, step, b;
-    if (strlen(item) >= sizeof buf)
-        return -1;
-    strcpy(buf, item);
-    if (!(p1 = strchr(buf, ':')) || !(p2 = strchr(p1 + 1, ':')) || strchr(p2 + 1, ':'))
-        return -1;
-    *p1++ = '\0';
-    *p2++ = '\0';
-    if (parse_real(buf, &a) || parse_real(p1, &step) || parse_real(p2, &b) || step == 0.0 ||
-        (b - a) / step < 0.0)
-        return -1;
-    double count = floor((b - a) / step + 1e-9) + 1.0;
-    if (count > SWEEP_MAX_POINTS)
-        return -1;
-    for (size_t i = 0; i < (size_t)count; ++i) {
-        char tmp[40], out[CODEC_REAL_MAX];
-        snprintf(tmp, sizeof tmp, "%.12g", a + (double)i * step);
-        size_t n = codec_format_real(strtod(tmp, NULL), out);
-        if (axis_push(ax, out, n))
-            return -2;
-    }
-    return 0;
-}
-
-/* "path=v1,a:step:b,..." into ax. Returns CLI_EXIT_OK, CLI_EXIT_USAGE or CLI_EXIT_INTERNAL
- * (message printed). */
-static int axis_parse(sweep_axis *ax, const char *spec)
-{
-    const char *eq = strchr(spec, '=');
-    memset(ax, 0, sizeof *ax);
-    if (!eq || eq == spec || eq[1] == '\0') {
-        cli_message("sweep: --grid %s: expected path=values", spec);
-        return CLI_EXIT_USAGE;
-    }
-    ax->path = spec;
-    ax->path_len = (size_t)(eq - spec);
-    for (const char *item = eq + 1; *item;) {
-        const char *comma = strchr(item, ',');
-        size_t len = comma ? (size_t)(comma - item) : strlen(item);
-        char one[128];
-        if (len == 0 || len >= sizeof one) {
-            cli_message("sweep: --grid %s: empty or overlong value", spec);
-            return CLI_EXIT_USAGE;
-        }
-        memcpy(one, item, len);
-        one[len] = '\0';
-        int r = strchr(one, ':') ? axis_range(ax, one) : axis_push(ax, one, len);
-        if (r == -1 && strchr(one, ':')) {
-            cli_message("sweep: --grid %s: '%s' is not a range a:step:b with b reachable from a",
-                        spec, one);
-            return CLI_EXIT_USAGE;
-        }
-        if (r != 0) {
-            cli_message("out of memory");
-            return CLI_EXIT_INTERNAL;
-        }
-        item += len + (comma ? 1 : 0);
-        if (comma && *item == '\0') {
-            cli_message("sweep: --grid %s: trailing comma", spec);
-            return CLI_EXIT_USAGE;
-        }
-    }
-    return CLI_EXIT_OK;
 }
 
 /* Index of point p along axis a (the last axis varies fastest). */
@@ -217,7 +110,7 @@ static arch_status point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_e
     json_t *root = json_deep_copy(sw->base);
     arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
     for (size_t a = 0; a < sw->n_axes && st == ARCH_OK; ++a) {
-        const sweep_axis *ax = &sw->axes[a];
+        const cli_axis *ax = &sw->axes[a];
         const char *v = ax->values[point_index(sw, p, a)];
         size_t n = ax->path_len + strlen(v) + 2;
         char *assign = malloc(n);
@@ -244,56 +137,12 @@ static char *point_path(const sweep *sw, const sweep_point *pt)
     return cli_key_path(sw->points_dir, pt->key);
 }
 
-static void copy_text(char *dst, size_t cap, const char *src)
-{
-    snprintf(dst, cap, "%s", src ? src : "");
-}
-
-static double member_real(const json_t *obj, const char *name)
-{
-    const json_t *v = json_object_get(obj, name);
-    return json_is_number(v) ? json_number_value(v) : NAN;
-}
-
 /* Fill pt's row from its result file. Returns 0, or -1 when the file is missing or unreadable
- * (pt->status and error say which). */
+ * (the row's status and error say which). */
 static int point_read(const sweep *sw, sweep_point *pt)
 {
     char *path = point_path(sw, pt);
-    FILE *fp = path ? fopen(path, "rb") : NULL;
-    json_error_t jerr;
-    json_t *root = fp ? json_loadf(fp, 0, &jerr) : NULL;
-    int rc = -1;
-    if (!fp) {
-        copy_text(pt->status, sizeof pt->status, "io");
-        snprintf(pt->error, sizeof pt->error, "no result file: %s", strerror(errno));
-    } else if (!root) {
-        copy_text(pt->status, sizeof pt->status, "io");
-        snprintf(pt->error, sizeof pt->error, "unreadable result file: line %d: %s", jerr.line,
-                 jerr.text);
-    } else {
-        const json_t *m = json_object_get(root, "metrics");
-        const json_t *e = json_object_get(root, "error");
-        copy_text(pt->status, sizeof pt->status, json_string_value(json_object_get(root, "status")));
-        copy_text(pt->stop_reason, sizeof pt->stop_reason,
-                  json_string_value(json_object_get(root, "stop_reason")));
-        copy_text(pt->beat_class, sizeof pt->beat_class,
-                  json_string_value(json_object_get(m, "beat_class")));
-        pt->period = member_real(m, "period");
-        pt->frequency = member_real(m, "frequency");
-        pt->vsl = member_real(m, "vsl_per_beat");
-        pt->vap = member_real(m, "vap_per_beat");
-        pt->yaw = member_real(m, "yaw");
-        pt->amplitude = member_real(m, "amplitude");
-        pt->wavenumber = member_real(m, "wavenumber");
-        pt->beats = member_real(m, "beats_simulated");
-        pt->wall = round(1e3 * member_real(json_object_get(root, "cost"), "wall")) / 1e3;
-        copy_text(pt->error, sizeof pt->error, json_string_value(json_object_get(e, "message")));
-        rc = 0;
-    }
-    json_decref(root);
-    if (fp)
-        fclose(fp);
+    int rc = path ? cli_row_read(path, &pt->row) : -1;
     free(path);
     return rc;
 }
@@ -339,30 +188,6 @@ static void worker_run(const sweep *sw, size_t p)
 /* ---------------------------------------------------------------------------------------------
  * The table and the progress line.
  * ------------------------------------------------------------------------------------------- */
-static void csv_text(FILE *fp, const char *s)
-{
-    if (!strpbrk(s, ",\"\n\r")) {
-        fputs(s, fp);
-        return;
-    }
-    fputc('"', fp);
-    for (; *s; ++s) {
-        if (*s == '"')
-            fputc('"', fp);
-        fputc(*s == '\n' || *s == '\r' ? ' ' : *s, fp);
-    }
-    fputc('"', fp);
-}
-
-static void csv_real(FILE *fp, double v)
-{
-    char buf[CODEC_REAL_MAX];
-    if (isfinite(v)) {
-        codec_format_real(v, buf);
-        fputs(buf, fp);
-    }
-}
-
 /* Rewrite DIR/table.csv from the rows so far (pending points have an empty status). */
 static int table_write(const sweep *sw)
 {
@@ -382,33 +207,23 @@ static int table_write(const sweep *sw)
     for (size_t a = 0; a < sw->n_axes; ++a) {
         char name[160];
         snprintf(name, sizeof name, "%.*s", (int)sw->axes[a].path_len, sw->axes[a].path);
-        csv_text(fp, name);
+        cli_csv_text(fp, name);
         fputc(',', fp);
     }
-    fputs("stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,"
-          "yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,wall_s,status,key,error\n",
-          fp);
+    fputs(CLI_ROW_HEADER ",status,key,error\n", fp);
     for (size_t p = 0; p < sw->n_points; ++p) {
         const sweep_point *pt = &sw->points[p];
         for (size_t a = 0; a < sw->n_axes; ++a) {
-            csv_text(fp, sw->axes[a].values[point_index(sw, p, a)]);
+            cli_csv_text(fp, sw->axes[a].values[point_index(sw, p, a)]);
             fputc(',', fp);
         }
-        csv_text(fp, pt->stop_reason);
+        cli_row_csv(fp, &pt->row);
         fputc(',', fp);
-        csv_text(fp, pt->beat_class);
-        const double nums[] = {pt->period, pt->frequency, pt->vsl,  pt->vap, pt->yaw,
-                               pt->amplitude, pt->wavenumber, pt->beats, pt->wall};
-        for (size_t k = 0; k < sizeof nums / sizeof nums[0]; ++k) {
-            fputc(',', fp);
-            csv_real(fp, nums[k]);
-        }
+        cli_csv_text(fp, pt->state == POINT_DONE ? pt->row.status : "");
         fputc(',', fp);
-        csv_text(fp, pt->state == POINT_DONE ? pt->status : "");
+        cli_csv_text(fp, pt->key);
         fputc(',', fp);
-        csv_text(fp, pt->key);
-        fputc(',', fp);
-        csv_text(fp, pt->error);
+        cli_csv_text(fp, pt->row.error);
         fputc('\n', fp);
     }
     if (ferror(fp)) {
@@ -423,17 +238,8 @@ static void point_label(const sweep *sw, size_t p, char *buf, size_t cap)
 {
     size_t used = 0;
     buf[0] = '\0';
-    for (size_t a = 0; a < sw->n_axes && used < cap; ++a) {
-        const sweep_axis *ax = &sw->axes[a];
-        const char *name = ax->path;
-        for (size_t k = 0; k < ax->path_len; ++k)
-            if (ax->path[k] == '.')
-                name = ax->path + k + 1;
-        int len = (int)(ax->path_len - (size_t)(name - ax->path));
-        int w = snprintf(buf + used, cap - used, "%s%.*s=%s", a ? " " : "", len, name,
-                         ax->values[point_index(sw, p, a)]);
-        used += w > 0 ? (size_t)w : 0;
-    }
+    for (size_t a = 0; a < sw->n_axes && used < cap; ++a)
+        used += cli_axis_label(&sw->axes[a], point_index(sw, p, a), a == 0, buf + used, cap - used);
 }
 
 static void progress_line(const sweep *sw, size_t last, double t0)
@@ -446,7 +252,7 @@ static void progress_line(const sweep *sw, size_t last, double t0)
             continue;
         ++done;
         skipped += pt->skipped;
-        failed += strcmp(pt->status, "ok") != 0;
+        failed += strcmp(pt->row.status, "ok") != 0;
     }
     if (sw->quiet)
         return;
@@ -455,8 +261,8 @@ static void progress_line(const sweep *sw, size_t last, double t0)
         const sweep_point *pt = &sw->points[last];
         char where[160];
         point_label(sw, last, where, sizeof where);
-        snprintf(label, sizeof label, "; %s: %s %s %s vsl %.3g", where, pt->status,
-                 pt->stop_reason, pt->beat_class, pt->vsl);
+        snprintf(label, sizeof label, "; %s: %s %s %s vsl %.3g", where, pt->row.status,
+                 pt->row.stop_reason, pt->row.beat_class, pt->row.vsl);
     }
     fprintf(stderr, "%sarchsim: sweep %zu/%zu (%zu skipped, %zu not ok), %zu running, %.0f s%s%s",
             sw->tty ? "\r\033[K" : "", done, sw->n_points, skipped, failed, running,
@@ -473,21 +279,23 @@ static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now, i
 {
     pt->state = POINT_DONE;
     pt->pid = 0;
+    cli_row *row = &pt->row;
     if (WIFSIGNALED(ws)) {
-        copy_text(pt->status, sizeof pt->status, WTERMSIG(ws) == SIGKILL ? "killed" : "crashed");
-        snprintf(pt->error, sizeof pt->error, "worker ended by signal %d after %.0f s",
+        cli_copy_text(row->status, sizeof row->status,
+                      WTERMSIG(ws) == SIGKILL ? "killed" : "crashed");
+        snprintf(row->error, sizeof row->error, "worker ended by signal %d after %.0f s",
                  WTERMSIG(ws), now - pt->started);
-        pt->wall = round(1e3 * (now - pt->started)) / 1e3;
+        row->wall = round(1e3 * (now - pt->started)) / 1e3;
         return;
     }
     int code = WIFEXITED(ws) ? WEXITSTATUS(ws) : CLI_EXIT_INTERNAL;
     if (code == CLI_EXIT_CANCELED && canceled) {
-        copy_text(pt->status, sizeof pt->status, "canceled");
-        copy_text(pt->error, sizeof pt->error, "sweep interrupted");
+        cli_copy_text(row->status, sizeof row->status, "canceled");
+        cli_copy_text(row->error, sizeof row->error, "sweep interrupted");
         return;
     }
     if (point_read(sw, pt) != 0 && code != CLI_EXIT_OK)
-        snprintf(pt->error, sizeof pt->error, "worker exit code %d, no result stored", code);
+        snprintf(row->error, sizeof row->error, "worker exit code %d, no result stored", code);
 }
 
 /* The pool's callbacks (exec.h): ctx is the sweep being run. */
@@ -515,8 +323,8 @@ static void pool_done(void *user, const exec_outcome *o)
     sweep *sw = ((sweep_run_ctx *)user)->sw;
     sweep_point *pt = &sw->points[o->task];
     if (o->fork_errno) {
-        copy_text(pt->status, sizeof pt->status, "internal");
-        snprintf(pt->error, sizeof pt->error, "fork: %s", strerror(o->fork_errno));
+        cli_copy_text(pt->row.status, sizeof pt->row.status, "internal");
+        snprintf(pt->row.error, sizeof pt->row.error, "fork: %s", strerror(o->fork_errno));
         pt->state = POINT_DONE;
         return;
     }
@@ -581,8 +389,7 @@ static int sweep_prepare(sweep *sw)
         arch_scene sc;
         arch_error err;
         arch_error_clear(&err);
-        pt->period = pt->frequency = pt->vsl = pt->vap = pt->yaw = NAN;
-        pt->amplitude = pt->wavenumber = pt->beats = pt->wall = NAN;
+        cli_row_init(&pt->row);
         arch_status st = point_scene(sw, p, &sc, &err);
         if (st == ARCH_OK) {
             st = codec_cache_key(&sc, NULL, pt->key);
@@ -595,11 +402,7 @@ static int sweep_prepare(sweep *sw)
         if (st != ARCH_OK) {
             pt->key[0] = '\0';
             pt->state = POINT_DONE;
-            copy_text(pt->status, sizeof pt->status, "invalid");
-            if (err.field[0] && strncmp(err.message, err.field, strlen(err.field)) != 0)
-                snprintf(pt->error, sizeof pt->error, "%s: %s", err.field, err.message);
-            else
-                copy_text(pt->error, sizeof pt->error, err.message);
+            cli_row_invalid(&pt->row, &err);
             continue;
         }
         char *path = point_path(sw, pt);
@@ -609,14 +412,13 @@ static int sweep_prepare(sweep *sw)
         }
         struct stat stbuf;
         if (stat(path, &stbuf) == 0 && point_read(sw, pt) == 0 &&
-            strcmp(pt->status, "canceled") != 0) {
+            strcmp(pt->row.status, "canceled") != 0) {
             pt->state = POINT_DONE;
             pt->skipped = 1;
         } else {
             sweep_point fresh = {.state = POINT_PENDING};
             memcpy(fresh.key, pt->key, sizeof fresh.key);
-            fresh.period = fresh.frequency = fresh.vsl = fresh.vap = fresh.yaw = NAN;
-            fresh.amplitude = fresh.wavenumber = fresh.beats = fresh.wall = NAN;
+            cli_row_init(&fresh.row);
             *pt = fresh;
         }
         free(path);
@@ -662,11 +464,8 @@ static int load_base(const cli_scene_source *src, json_t **out)
 
 static void sweep_fini(sweep *sw)
 {
-    for (size_t a = 0; a < sw->n_axes; ++a) {
-        for (size_t k = 0; k < sw->axes[a].n; ++k)
-            free(sw->axes[a].values[k]);
-        free(sw->axes[a].values);
-    }
+    for (size_t a = 0; a < sw->n_axes; ++a)
+        cli_axis_fini(&sw->axes[a]);
     free(sw->points);
     free(sw->points_dir);
     json_decref(sw->base);
@@ -697,7 +496,7 @@ int cli_cmd_sweep(int argc, char **argv)
                 cli_message("sweep: at most %d --grid axes", SWEEP_MAX_AXES);
                 rc = CLI_EXIT_USAGE;
             } else
-                rc = axis_parse(&sw.axes[sw.n_axes++], value);
+                rc = cli_axis_parse(&sw.axes[sw.n_axes++], value, "sweep: --grid");
         } else if ((m = cli_option(argc, argv, &i, "--jobs", &value)) != 0) {
             char *end;
             long j = m > 0 ? strtol(value, &end, 10) : 0;
@@ -707,7 +506,7 @@ int cli_cmd_sweep(int argc, char **argv)
             } else
                 sw.jobs = (size_t)j;
         } else if ((m = cli_option(argc, argv, &i, "--wall-budget", &value)) != 0) {
-            if (m < 0 || parse_real(value, &sw.wall_budget) || sw.wall_budget < 0) {
+            if (m < 0 || cli_parse_real(value, &sw.wall_budget) || sw.wall_budget < 0) {
                 cli_message("sweep: --wall-budget takes seconds >= 0");
                 rc = CLI_EXIT_USAGE;
             } else if (sw.wall_budget > 0) {

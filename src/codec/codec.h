@@ -72,9 +72,47 @@ char *codec_scene_canonical(const arch_scene *sc);
  * lineage is not one of those forms (the hex parts must be 64 lower-case hex digits). */
 arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[65]);
 
+/* The lineage codec_cache_key(sc, NULL, ...) derives, into out (NUL-terminated): "parabola",
+ * "user:<hex>" or, for a continuation (initial.parent set), "result:<parent key>". For the
+ * store's lineage column. Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL (malformed parent). */
+arch_status codec_scene_lineage(const arch_scene *sc, char out[72]);
+
 /* Lower-case hex SHA-256 (64 chars + NUL into out[65]) of the bytes of a followed by those of b
  * (b may be NULL). Both NUL-terminated. The hash behind codec_cache_key and the study key. */
 void codec_sha256_hex(const char *a, const char *b, char out[65]);
+
+/* ---------------------------------------------------------------------------------------------
+ * Continuation (model.md 0 D7; docs/cache.md): a run that starts from a stored run's final state.
+ * ------------------------------------------------------------------------------------------- */
+/* A parent run: its scene, final state, cache key and how it ended. Caller-owned:
+ * codec_parent_init, one of the codec_parent_from_* (any number of times), codec_parent_fini. */
+typedef struct {
+    arch_scene sc;   /* the parent's scene */
+    double *z;       /* its final state (arch_result.z_final), owned; NULL if it has none */
+    size_t n;
+    char key[65];    /* its cache key */
+    char status[24]; /* arch_status_name of how it ended */
+} codec_parent;
+
+void codec_parent_init(codec_parent *p);
+void codec_parent_fini(codec_parent *p); /* accepts NULL */
+/* From a result JSON (as codec_result_from_json reads it); the key is codec_cache_key of its
+ * scene (whose initial.parent carries its own lineage). ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL. */
+arch_status codec_parent_from_result(const json_t *root, codec_parent *p, arch_error *err);
+/* From a stored row: key, canonical scene text, status slug and the final state as JSON array
+ * text (may be NULL: codec_continue then refuses). ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL. */
+arch_status codec_parent_from_stored(const char *key, const char *scene, const char *status,
+                                     const char *final_state, codec_parent *p, arch_error *err);
+/* The child's scene: base (a scene object, borrowed; NULL = the parent's scene) without its
+ * "initial" object and run.initial, then the "path=value" overrides sets[0..n_sets) in order
+ * (codec_scene_override), decoded, then continued from the parent's final state with
+ * arch_scene_continue (theta and m copied, X0 = 0, initial.parent = the parent's key, so
+ * codec_cache_key gives the lineage "result:<parent key>"). child is initialised here and owned
+ * by the caller on ARCH_OK (finalised on failure). ARCH_EINVAL with err->field "from" for a
+ * parent that did not end "ok" or has no final state, the overridden field for a bad override,
+ * or the field that changes the state's size (numerics.Q, ...); ARCH_ENOMEM. */
+arch_status codec_continue(const codec_parent *p, const json_t *base, const char *const *sets,
+                           size_t n_sets, arch_scene *child, arch_error *err);
 
 /* Apply one "path=value" override to a scene JSON object before decoding (CLI --set, sweeps).
  * path is a scalar field path from arch_scene_fields() or initial.theta / initial.m /

@@ -46,31 +46,29 @@ void codec_sha256_hex(const char *a, const char *b, char out[65])
     to_hex(digest, out);
 }
 
-static int is_hex64(const char *s)
-{
-    size_t n = 0;
-    for (; s[n]; ++n)
-        if (!((s[n] >= '0' && s[n] <= '9') || (s[n] >= 'a' && s[n] <= 'f')))
-            return 0;
-    return n == 64;
-}
-
 static int lineage_valid(const char *lineage)
 {
     if (strcmp(lineage, "parabola") == 0)
         return 1;
     if (strncmp(lineage, "user:", 5) == 0)
-        return is_hex64(lineage + 5);
+        return arch_key_form_valid(lineage + 5);
     if (strncmp(lineage, "result:", 7) == 0)
-        return is_hex64(lineage + 7);
+        return arch_key_form_valid(lineage + 7);
     return 0;
 }
 
-/* "user:<sha256 of the canonical "initial" object>" or "parabola"; out holds 5 + 64 + 1. */
-static arch_status derive_lineage(const arch_scene *sc, char out[72])
+/* "result:<parent key>" for a continuation (initial.parent set), "user:<sha256 of the
+ * canonical "initial" object>" or "parabola"; out holds 7 + 64 + 1. */
+arch_status codec_scene_lineage(const arch_scene *sc, char out[72])
 {
     if (sc->run.initial != ARCH_INITIAL_USER) {
         snprintf(out, 72, "parabola");
+        return ARCH_OK;
+    }
+    if (sc->initial.parent[0]) {
+        if (!arch_key_form_valid(sc->initial.parent))
+            return ARCH_EINVAL;
+        snprintf(out, 72, "result:%s", sc->initial.parent);
         return ARCH_OK;
     }
     json_t *v = codec_scene_to_json(sc);
@@ -92,7 +90,7 @@ arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[
     if (!sc)
         return ARCH_EINVAL;
     if (!lineage) {
-        arch_status rc = derive_lineage(sc, derived);
+        arch_status rc = codec_scene_lineage(sc, derived);
         if (rc != ARCH_OK)
             return rc;
         lineage = derived;

@@ -18,7 +18,7 @@
 
 static const char *const scalar_sections[] = {"params", "effects", "numerics", "run", "units",
                                                 NULL};
-static const char *const initial_keys[] = {"theta", "m", "x0", NULL};
+static const char *const initial_keys[] = {"theta", "m", "x0", "parent", NULL};
 
 void codec_global_init(void)
 {
@@ -240,6 +240,14 @@ static arch_status decode_initial(const json_t *obj, arch_scene *sc, arch_error 
                 sc->initial.x0[1] = x0[1];
             }
             free(x0);
+        } else if (strcmp(key, "parent") == 0) {
+            const char *text = json_string_value(v);
+            if (!text || strlen(text) >= sizeof sc->initial.parent)
+                return codec_fail(err, ARCH_EINVAL, path,
+                                  "%s must be a cache key: a string of 64 lower-case hex digits",
+                                  path);
+            snprintf(sc->initial.parent, sizeof sc->initial.parent, "%s", text);
+            rc = ARCH_OK;
         } else {
             rc = fail_unknown(err, path, "initial");
         }
@@ -394,7 +402,7 @@ static json_t *scalar_to_json(const arch_scene *sc, const arch_field *f)
 static int initial_present(const arch_scene *sc)
 {
     return sc->initial.theta || sc->initial.m || sc->initial.x0[0] != 0.0 ||
-           sc->initial.x0[1] != 0.0;
+           sc->initial.x0[1] != 0.0 || sc->initial.parent[0];
 }
 
 /* {"theta": [...], "m": [...], "x0": [x, y]} with the arrays that are present. */
@@ -409,6 +417,8 @@ static json_t *initial_to_json(const arch_scene *sc)
     if (sc->initial.m)
         bad |= json_object_set_new(o, "m", reals_array(sc->initial.m, sc->initial.n_m));
     bad |= json_object_set_new(o, "x0", reals_array(sc->initial.x0, 2));
+    if (sc->initial.parent[0]) /* only for a continuation: other texts keep their keys */
+        bad |= json_object_set_new(o, "parent", json_string(sc->initial.parent));
     if (bad) {
         json_decref(o);
         return NULL;

@@ -186,6 +186,11 @@ typedef struct {
     double *m;       /* P initial active moments (nodes 2..J_ell), or NULL for m0 everywhere */
     size_t n_m;
     double x0[2];    /* joint position */
+    /* Continuation provenance: the cache key (64 lower-case hex digits) of the stored result
+     * whose final state these arrays are (model.md 0 D7), or "" for a shape of the user's own.
+     * The engine does not read it; the codec writes it and derives the cache key's lineage
+     * "result:<parent>" from it (docs/cache.md). */
+    char parent[65];
 } arch_initial_shape;
 
 /* Dimensional scales of the reported kinematics (docs/metrics.md section 3.1): they turn the
@@ -224,6 +229,21 @@ arch_status arch_accuracy_apply(arch_scene *sc, int preset);
 int arch_accuracy_of(const arch_scene *sc);
 /* 1 if the field at JSON path `path` is fixed by accuracy presets. */
 int arch_accuracy_controls(const char *path);
+
+/* Continuation (model.md 0 D7): make sc start from the final state z[0..n) of a run of the
+ * scene `parent` (the layout of arch_result.z_final: X0, theta_1..theta_Q, m_2..m_{J_ell}).
+ * theta and m are copied exactly, X0 is reset to (0, 0), run.initial becomes "user" and
+ * initial.parent = parent_key (64 lower-case hex digits, or NULL / "" for none). Everything
+ * else in sc is the caller's: only the fields it changed differ from the parent. Both scenes
+ * must be valid. The state must keep its size: ARCH_EINVAL with err->field naming the first
+ * field whose difference changes it (numerics.Q, effects.active, effects.end_piece,
+ * params.ell), or "z_final" when n is not the parent's state size, or "initial.parent" for a
+ * malformed key; sc is unchanged on error. ARCH_ENOMEM leaves sc unchanged too. */
+arch_status arch_scene_continue(arch_scene *sc, const arch_scene *parent, const double *z,
+                                size_t n, const char *parent_key, arch_error *err);
+
+/* 1 if s is the form of a cache key: exactly 64 lower-case hex digits (docs/cache.md). */
+int arch_key_form_valid(const char *s);
 
 /* Derived sizes for a (valid) scene. */
 size_t arch_scene_n_m(const arch_scene *sc);     /* P: number of m nodes (0 when passive) */

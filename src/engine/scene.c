@@ -297,6 +297,7 @@ void arch_scene_fini(arch_scene *sc)
     sc->initial.theta = NULL;
     sc->initial.m = NULL;
     sc->initial.n_theta = sc->initial.n_m = 0;
+    sc->initial.parent[0] = '\0';
 }
 
 arch_status arch_scene_copy(arch_scene *dst, const arch_scene *src)
@@ -342,6 +343,15 @@ size_t arch_scene_n_m(const arch_scene *sc)
 size_t arch_scene_n_state(const arch_scene *sc)
 {
     return 2 + sc->numerics.Q + arch_scene_n_m(sc);
+}
+
+int arch_key_form_valid(const char *s)
+{
+    size_t n = 0;
+    for (; s[n]; ++n)
+        if (!((s[n] >= '0' && s[n] <= '9') || (s[n] >= 'a' && s[n] <= 'f')))
+            return 0;
+    return n == 64;
 }
 
 /* Fill err for field `path`. fmt starts with "%s", which stands for the path; the remaining
@@ -484,5 +494,76 @@ arch_status arch_scene_validate(const arch_scene *sc, arch_error *err)
     for (int i = 0; i < 2; ++i)
         if (!isfinite(sc->initial.x0[i]))
             return fail_field(err, i ? "initial.x0[1]" : "initial.x0[0]", "%s must be finite");
+    if (sc->initial.parent[0]) {
+        if (!arch_key_form_valid(sc->initial.parent))
+            return fail_field(err, "initial.parent",
+                              "%s must be a cache key: 64 lower-case hex digits");
+        if (sc->run.initial != ARCH_INITIAL_USER)
+            return fail_field(err, "initial.parent", "%s is given but run.initial is not \"user\"");
+    }
+    return ARCH_OK;
+}
+
+/* The first field whose difference between a and b changes the state's size, or NULL. */
+static const char *state_size_field(const arch_scene *a, const arch_scene *b)
+{
+    if (a->numerics.Q != b->numerics.Q)
+        return "numerics.Q";
+    if ((a->effects.active == ARCH_ACTIVE_PASSIVE) != (b->effects.active == ARCH_ACTIVE_PASSIVE))
+        return "effects.active";
+    if (arch_scene_n_m(a) == arch_scene_n_m(b))
+        return NULL;
+    return a->effects.end_piece != b->effects.end_piece ? "effects.end_piece" : "params.ell";
+}
+
+arch_status arch_scene_continue(arch_scene *sc, const arch_scene *parent, const double *z,
+                                size_t n, const char *parent_key, arch_error *err)
+{
+    if (!sc || !parent || (!z && n))
+        return fail_field(err, "", "continuation: missing scene or state");
+    const char *field = state_size_field(sc, parent);
+    if (field) {
+        char mine[64], theirs[64];
+        const char *what = strcmp(field, "numerics.Q") == 0 ? "Q" : "active moments";
+        snprintf(mine, sizeof mine, "%zu", strcmp(field, "numerics.Q") == 0 ? sc->numerics.Q
+                                                                            : arch_scene_n_m(sc));
+        snprintf(theirs, sizeof theirs, "%zu",
+                 strcmp(field, "numerics.Q") == 0 ? parent->numerics.Q : arch_scene_n_m(parent));
+        return fail_field(err, field,
+                          "%s differs from the parent run's, so its final state does not fit "
+                          "(%s %s here, %s in the parent): a continuation keeps the state's size",
+                          what, mine, theirs);
+    }
+    const size_t Q = sc->numerics.Q, P = arch_scene_n_m(sc);
+    if (n != 2 + Q + P)
+        return fail_field(err, "z_final", "%s holds %g values; a state of this scene has %g",
+                          (double)n, (double)(2 + Q + P));
+    if (parent_key && parent_key[0] && !arch_key_form_valid(parent_key))
+        return fail_field(err, "initial.parent",
+                          "%s must be a cache key: 64 lower-case hex digits");
+    double *theta = malloc(Q * sizeof *theta);
+    double *m = P ? malloc(P * sizeof *m) : NULL;
+    if (!theta || (P && !m)) {
+        free(theta);
+        free(m);
+        if (err) {
+            arch_error_clear(err);
+            err->code = ARCH_ENOMEM;
+            snprintf(err->message, sizeof err->message, "out of memory");
+        }
+        return ARCH_ENOMEM;
+    }
+    memcpy(theta, z + 2, Q * sizeof *theta);
+    if (P)
+        memcpy(m, z + 2 + Q, P * sizeof *m);
+    free(sc->initial.theta);
+    free(sc->initial.m);
+    sc->initial.theta = theta;
+    sc->initial.n_theta = Q;
+    sc->initial.m = m;
+    sc->initial.n_m = P;
+    sc->initial.x0[0] = sc->initial.x0[1] = 0.0;
+    snprintf(sc->initial.parent, sizeof sc->initial.parent, "%s", parent_key ? parent_key : "");
+    sc->run.initial = ARCH_INITIAL_USER;
     return ARCH_OK;
 }

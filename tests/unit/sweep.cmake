@@ -4,3 +4,9 @@ if(TARGET archsim)
   set_tests_properties(test_sweep PROPERTIES LABELS unit TIMEOUT 300
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
+# archsim run --from and archsim chain: continuation, lineage, the stored steps (issue 10).
+if(TARGET archsim)
+  add_test(NAME test_chain COMMAND sh ${CMAKE_CURRENT_LIST_DIR}/test_chain.sh $<TARGET_FILE:archsim>)
+  set_tests_properties(test_chain PROPERTIES LABELS unit TIMEOUT 300
+                       ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endif()
