@@ -52,6 +52,8 @@ tags:
     description: The shared result cache.
   - name: studies
     description: Accuracy studies (docs/accuracy.md) run as sets of ordinary jobs.
+  - name: chains
+    description: Continuation chains (docs/service.md, docs/cache.md) — parameter steps run in order, each from the previous final state.
   - name: service
     description: Health, version and metrics.
 paths:
@@ -480,6 +482,167 @@ paths:
                 $ref: '#/components/schemas/Error'
         default:
           $ref: '#/components/responses/Unexpected'
+  /v1/chains:
+    post:
+      operationId: submitChain
+      tags: [chains]
+      summary: Submit a continuation chain
+      description: |
+        The body is `{"scene": {...}, "steps": [{"path": value, ...}, ...], "from": KEY}`.
+        Step i is the scene (every default filled) with step i's overrides (the field paths of
+        `archsim run --set`), run from the final state of step i - 1 (model.md §0 D7: θ and m
+        copied exactly, X0 and t reset); step 0 starts from the scene's own initial shape, or
+        from the final state of the cached result `from`. Without `scene` (and with `from`)
+        each step is its parent's scene with the step's overrides. Each step is an ordinary job
+        keyed with its parent's key as lineage (docs/cache.md), exactly as `archsim chain` keys
+        it: a step the cache holds needs no job, so a repeated chain — or the prefix it shares
+        with a stored one — is answered from the cache. Steps are submitted one at a time, each
+        once the step before it is COMPLETE; the first step that ends otherwise stops the chain
+        (`failed_step`). Checked before anything is stored, `400` naming the field: the members,
+        each step's scene (`steps[1].params.S`), a step or parent whose state has another size
+        (`steps[1].numerics.Q`, `steps[0].effects.end_piece`, ...), a `from` key that the cache
+        does not hold or whose result did not end `ok` (`from`). The chain key (hash of the
+        canonical chain text and the model version) names one chain: submitting it again returns
+        it — `200` with `cached: true` when COMPLETE, `202` while it runs; a chain that ended
+        CANCELED or SYSTEM_ERROR, or on a wall budget, is reopened from its failed step (`202`).
+        When the queue is full a step waits in the chain and is submitted when a job ends.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ChainSpec'
+            example:
+              scene:
+                params:
+                  S: 18
+                  rho: 36.4
+                  M: 900
+                run:
+                  output_dt: 0.1
+                  stop_when_periodic: true
+              steps:
+                - params.kappa_c: 2.5
+                - params.kappa_c: 3
+                - params.kappa_c: 3.5
+                - params.kappa_c: 3
+                - params.kappa_c: 2.5
+      responses:
+        '200':
+          description: The same chain exists and is COMPLETE, or every step was in the cache.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ChainSubmitReply'
+        '202':
+          description: Accepted; a new chain, the same chain still running, or a reopened one.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ChainSubmitReply'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '415':
+          description: The body is not sent as `application/json`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
+    get:
+      operationId: listChains
+      tags: [chains]
+      summary: List chains
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - name: cursor
+          in: query
+          description: The `next_cursor` of the previous page.
+          schema:
+            type: string
+            pattern: '^[1-9][0-9]{0,17}$'
+      responses:
+        '200':
+          description: Chains in ascending id order (summaries, without steps).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ChainPage'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/chains/{id}:
+    get:
+      operationId: getChain
+      tags: [chains]
+      summary: One chain
+      description: |
+        State, progress in steps, the step it stopped at, the spec as resolved, and each step
+        submitted so far: its overrides (`label`), cache key, parent key, job, state and, once
+        it has a result, the result's link and metrics. A GET also submits the next step when
+        the last one has completed (a step finished by another process).
+      parameters:
+        - $ref: '#/components/parameters/ChainId'
+      responses:
+        '200':
+          description: The chain.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Chain'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/chains/{id}:cancel:
+    post:
+      operationId: cancelChain
+      tags: [chains]
+      summary: Cancel a chain
+      description: |
+        No further step is submitted, and the step that is QUEUED or RUNNING is canceled (as
+        `POST /v1/jobs/{id}:cancel` does) unless another open chain or study shares its job.
+        `200` when no step was running (the chain is CANCELED), `202` when the running step was
+        asked to stop (CANCELED within about a second), `409` when the chain has already ended.
+      parameters:
+        - $ref: '#/components/parameters/ChainId'
+      responses:
+        '200':
+          description: Canceled.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Chain'
+        '202':
+          description: Its running step will stop shortly.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Chain'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The chain has already ended.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
   /v1/studies:
     post:
       operationId: submitStudy
@@ -752,6 +915,14 @@ components:
       in: path
       required: true
       description: A positive integer study id.
+      schema:
+        type: integer
+        minimum: 1
+    ChainId:
+      name: id
+      in: path
+      required: true
+      description: A positive integer chain id.
       schema:
         type: integer
         minimum: 1
@@ -1409,6 +1580,145 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/StudySummary'
+        next_cursor:
+          type: [string, 'null']
+    ChainSpec:
+      type: object
+      required: [steps]
+      additionalProperties: false
+      properties:
+        scene:
+          type: object
+          description: The base scene (as for POST /v1/jobs); default the default scene, or with `from` the parent's scene.
+        steps:
+          type: array
+          minItems: 1
+          maxItems: 1000
+          items:
+            type: object
+            description: Field path (`params.kappa_c`, `effects.head`, ...) to value; may be empty (a step that changes nothing).
+            additionalProperties: true
+        from:
+          oneOf:
+            - $ref: '#/components/schemas/Key'
+            - type: 'null'
+          description: The cache key of a stored result (status ok) that step 0 continues.
+    ChainSummary:
+      type: object
+      required: [id, key, state, cancel_requested, created, finished, progress, failed_step, links]
+      properties:
+        id:
+          type: integer
+        key:
+          $ref: '#/components/schemas/Key'
+        state:
+          type: string
+          description: QUEUED (step 0 queued), RUNNING (a step active, or the next one to be submitted), COMPLETE (every step ok), NUMERICAL_ERROR or SYSTEM_ERROR (a step ended so; the chain stopped there), CANCELED.
+          enum: [QUEUED, RUNNING, COMPLETE, NUMERICAL_ERROR, SYSTEM_ERROR, CANCELED]
+        cancel_requested:
+          type: boolean
+        created:
+          $ref: '#/components/schemas/Timestamp'
+        finished:
+          $ref: '#/components/schemas/Timestamp'
+        progress:
+          type: object
+          required: [steps_total, steps_done, steps_submitted]
+          properties:
+            steps_total:
+              type: integer
+            steps_done:
+              type: integer
+              description: Leading steps COMPLETE.
+            steps_submitted:
+              type: integer
+        failed_step:
+          oneOf:
+            - type: 'null'
+            - type: object
+              required: [index, label, key, state, error_code, result_status]
+              properties:
+                index:
+                  type: integer
+                label:
+                  type: string
+                key:
+                  $ref: '#/components/schemas/Key'
+                state:
+                  $ref: '#/components/schemas/JobState'
+                error_code:
+                  type: [string, 'null']
+                result_status:
+                  type: [string, 'null']
+        links:
+          type: object
+          properties:
+            self:
+              type: string
+            cancel:
+              type: string
+    ChainStep:
+      type: object
+      required: [index, label, key, parent, job_id, state, error_code, result_status, result, metrics]
+      properties:
+        index:
+          type: integer
+        label:
+          type: string
+          description: The step's overrides, `path=value` separated by spaces.
+        key:
+          $ref: '#/components/schemas/Key'
+        parent:
+          oneOf:
+            - $ref: '#/components/schemas/Key'
+            - type: 'null'
+          description: The key whose final state the step starts from (the previous step, or `from` for step 0); null for a fresh start.
+        job_id:
+          type: [integer, 'null']
+          description: The job computing it; null when the result was cached when the step was submitted.
+        state:
+          $ref: '#/components/schemas/JobState'
+        error_code:
+          type: [string, 'null']
+        result_status:
+          type: [string, 'null']
+        result:
+          type: [string, 'null']
+        metrics:
+          type: [object, 'null']
+          description: The stored result's metrics (as in GET /v1/results/{key}).
+    ChainSubmitReply:
+      allOf:
+        - $ref: '#/components/schemas/Chain'
+        - type: object
+          required: [cached, deduplicated]
+          properties:
+            cached:
+              type: boolean
+              description: Every step is COMPLETE (the chain existed, or the cache held every step).
+            deduplicated:
+              type: boolean
+              description: The chain existed and is still running.
+    Chain:
+      allOf:
+        - $ref: '#/components/schemas/ChainSummary'
+        - type: object
+          properties:
+            steps:
+              type: array
+              items:
+                $ref: '#/components/schemas/ChainStep'
+            spec:
+              type: object
+              description: The canonical chain text as JSON (from, the base scene with every default or null, each step's overrides as `path=value` strings).
+    ChainPage:
+      type: object
+      required: [chains, next_cursor]
+      properties:
+        chains:
+          type: array
+          items:
+            $ref: '#/components/schemas/ChainSummary'
         next_cursor:
           type: [string, 'null']
     Health:

@@ -599,6 +599,10 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
             api_result_list(req, reply);
     } else if (has_prefix(p, "/v1/results/", &rest)) {
         route_result(req, reply, rest);
+    } else if (strcmp(p, "/v1/chains") == 0) {
+        srv_api_chains(req, reply);
+    } else if (has_prefix(p, "/v1/chains/", &rest)) {
+        srv_api_chain(req, reply, rest);
     } else if (strcmp(p, "/v1/studies") == 0) {
         srv_api_studies(req, reply);
     } else if (has_prefix(p, "/v1/studies/", &rest)) {

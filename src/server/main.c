@@ -376,12 +376,18 @@ int srv_main(int argc, char **argv)
                             .workers = cfg.workers,
                             .progress_write_s = cfg.progress_write_s,
                             .poll_s = cfg.poll_s,
-                            .metrics = &metrics};
+                            .metrics = &metrics,
+                            .on_job_end = srv_chains_job_ended,
+                            .on_job_end_user = &cfg};
     if (srv_pool_create(&pcfg, &pool, errbuf, sizeof errbuf) != 0) {
         fprintf(stderr, "archsimd: %s\n", errbuf);
         goto done;
     }
     ctx.pool = pool;
+    /* Chains whose step ended while the daemon was down move on now. */
+    st = srv_dbpool_borrow(&db);
+    srv_chains_job_ended(&cfg, pool, st);
+    srv_dbpool_return(&db, st);
     unsigned port = 0;
     if (srv_http_start(&ctx, &http, &port, errbuf, sizeof errbuf) != 0) {
         fprintf(stderr, "archsimd: %s\n", errbuf);

@@ -284,6 +284,8 @@ static void *worker_main(void *arg)
         if (rc == STORE_OK) {
             run_job(w, &job);
             store_job_fini(&job);
+            if (pool->cfg.on_job_end)
+                pool->cfg.on_job_end(pool->cfg.on_job_end_user, pool, w->st);
             continue;
         }
         if (rc != STORE_ENOTFOUND)

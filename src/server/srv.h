@@ -170,6 +170,10 @@ typedef struct {
     double poll_s;
     srv_metrics *metrics; /* borrowed, outlives the pool */
     const srv_config *daemon; /* borrowed: the job wall budget (srv_job_wall_budget) */
+    /* Called by a worker after each job it ended (NULL = none), with the pool and the worker's
+     * own store connection: chains submit their next step here. */
+    void (*on_job_end)(void *user, srv_pool *pool, store *st);
+    void *on_job_end_user;
 } srv_pool_config;
 
 /* Start the workers (each opens its own store connection first). Returns 0, or -1 with a
@@ -256,6 +260,14 @@ int srv_is_json_type(const char *ct);
  * work_precision.svg} (rest = what follows "/v1/studies/"). */
 void srv_api_studies(const srv_request *req, srv_reply *reply);
 void srv_api_study(const srv_request *req, srv_reply *reply, const char *rest);
+
+/* The chain endpoints (chains.c): POST and GET /v1/chains, /v1/chains/{id} and
+ * /v1/chains/{id}:cancel (rest = what follows "/v1/chains/"). */
+void srv_api_chains(const srv_request *req, srv_reply *reply);
+void srv_api_chain(const srv_request *req, srv_reply *reply, const char *rest);
+/* After a job ended (and at start-up): submit the next step of every chain waiting for one,
+ * on the caller's store connection. user is the srv_config (its queue_max). */
+void srv_chains_job_ended(void *user, srv_pool *pool, store *st);
 
 typedef struct srv_http srv_http;
 /* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */

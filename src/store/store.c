@@ -193,6 +193,22 @@ static const char *const migrations[] = {
     "(old.state = 'QUEUED'); END;"
     "CREATE TRIGGER jobs_queued_delete AFTER DELETE ON jobs WHEN old.state = 'QUEUED' "
     "BEGIN UPDATE queue_count SET queued = queued - 1; END;",
+    /* 3 → 4: chains (POST /v1/chains): steps are added one by one as the chain advances */
+    "CREATE TABLE chains ("
+    "  id INTEGER PRIMARY KEY AUTOINCREMENT,"
+    "  key TEXT NOT NULL UNIQUE CHECK (length(key) = 64),"
+    "  spec TEXT NOT NULL,"
+    "  n_steps INTEGER NOT NULL CHECK (n_steps > 0),"
+    "  cancel_requested INTEGER NOT NULL DEFAULT 0,"
+    "  created INTEGER NOT NULL);"
+    "CREATE TABLE chain_steps ("
+    "  chain_id INTEGER NOT NULL REFERENCES chains (id),"
+    "  idx INTEGER NOT NULL,"
+    "  key TEXT NOT NULL CHECK (length(key) = 64),"
+    "  label TEXT NOT NULL,"
+    "  job_id INTEGER REFERENCES jobs (id),"
+    "  PRIMARY KEY (chain_id, idx));"
+    "CREATE INDEX chain_steps_job ON chain_steps (job_id);",
 };
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
 #define LIST_PAGE_MAX 1000 /* the largest page store_study_list reads */
@@ -291,7 +307,30 @@ _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema v
     X(S_STUDY_FINALISE, "UPDATE studies SET final_state = ?2, finished = ?3, report = ?4, "       \
                         "accuracy_csv = ?5, orders_csv = ?6, work_precision_svg = ?7 "            \
                         "WHERE id = ?1 AND final_state IS NULL")                                   \
-    X(S_STUDY_LIST, "SELECT id FROM studies WHERE id > ?1 ORDER BY id LIMIT ?2")
+    X(S_STUDY_LIST, "SELECT id FROM studies WHERE id > ?1 ORDER BY id LIMIT ?2")                \
+    X(S_CHAIN_GET, "SELECT id, key, spec, n_steps, cancel_requested, created FROM chains "         \
+                   "WHERE id = ?1")                                                                \
+    X(S_CHAIN_BY_KEY, "SELECT id FROM chains WHERE key = ?1")                                      \
+    X(S_CHAIN_INSERT, "INSERT INTO chains (key, spec, n_steps, created) VALUES (?1, ?2, ?3, ?4) "  \
+                      "RETURNING id")                                                              \
+    X(S_CHAIN_STEPS,                                                                               \
+      "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
+      "j.finished FROM chain_steps AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                  \
+      "LEFT JOIN results AS res ON res.key = r.key WHERE r.chain_id = ?1 ORDER BY r.idx")         \
+    X(S_CHAIN_STEP_INSERT, "INSERT INTO chain_steps (chain_id, idx, key, label, job_id) "         \
+                           "VALUES (?1, ?2, ?3, ?4, ?5)")                                          \
+    X(S_CHAIN_REOPEN, "UPDATE chains SET cancel_requested = 0 WHERE id = ?1")                      \
+    X(S_CHAIN_TRUNCATE, "DELETE FROM chain_steps WHERE chain_id = ?1 AND idx >= ?2")               \
+    X(S_CHAIN_CANCEL, "UPDATE chains SET cancel_requested = 1 WHERE id = ?1")                      \
+    X(S_CHAIN_JOB_SHARED,                                                                          \
+      "SELECT (SELECT count(*) FROM chain_steps AS o JOIN chains AS c ON c.id = o.chain_id "      \
+      "        WHERE o.job_id = ?1 AND o.chain_id <> ?2 AND c.cancel_requested = 0) + "           \
+      "       (SELECT count(*) FROM study_runs AS o JOIN studies AS s ON s.id = o.study_id "      \
+      "        WHERE o.job_id = ?1 AND s.final_state IS NULL AND s.cancel_requested = 0)")        \
+    X(S_CHAIN_LIST, "SELECT id FROM chains WHERE id > ?1 ORDER BY id LIMIT ?2")                    \
+    X(S_CHAIN_OPEN, "SELECT c.id FROM chains AS c WHERE c.cancel_requested = 0 AND c.n_steps > "  \
+                    "(SELECT count(*) FROM chain_steps AS r WHERE r.chain_id = c.id) "            \
+                    "ORDER BY c.id LIMIT ?1")
 
 enum {
 #define STMT_X_ENUM(name, sql) name,
@@ -1251,28 +1290,30 @@ static void study_derive(store_study *sd)
                                      : STORE_JOB_COMPLETE;
 }
 
-/* Read the runs of study sd->id into sd. */
-static store_status study_runs_locked(store *st, store_study *sd, store_error *err)
+/* Read the runs of a study or the steps of a chain (statement which, bound to id) into
+ * *runs / *n_runs (appended; the caller frees them with the record). */
+static store_status runs_read_locked(store *st, int which, int64_t id, store_study_run **runs,
+                                     size_t *n_runs, store_error *err)
 {
-    sqlite3_stmt *s = stmt_get(st, S_STUDY_RUNS);
-    int rc = sqlite3_bind_int64(s, 1, sd->id);
+    sqlite3_stmt *s = stmt_get(st, which);
+    int rc = sqlite3_bind_int64(s, 1, id);
     if (rc != SQLITE_OK)
         return sql_fail(st->db, err, rc, "bind");
     store_status code = STORE_OK;
     size_t cap = 0;
     int oom = 0;
     while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
-        if (sd->n_runs == cap) {
+        if (*n_runs == cap) {
             size_t nc = cap ? 2 * cap : 16;
-            store_study_run *nr = realloc(sd->runs, nc * sizeof *nr);
+            store_study_run *nr = realloc(*runs, nc * sizeof *nr);
             if (!nr) {
                 oom = 1;
                 break;
             }
-            sd->runs = nr;
+            *runs = nr;
             cap = nc;
         }
-        store_study_run *r = &sd->runs[sd->n_runs++];
+        store_study_run *r = &(*runs)[(*n_runs)++];
         memset(r, 0, sizeof *r);
         copy_key(r->key, sqlite3_column_text(s, 0));
         r->label = col_dup(s, 1, &oom);
@@ -1288,11 +1329,17 @@ static store_status study_runs_locked(store *st, store_study *sd, store_error *e
             break;
     }
     if (oom)
-        code = own_fail(err, STORE_ENOMEM, "out of memory reading a study");
+        code = own_fail(err, STORE_ENOMEM, "out of memory reading runs");
     else if (rc != SQLITE_DONE)
-        code = sql_fail(st->db, err, rc, "study runs");
+        code = sql_fail(st->db, err, rc, "runs");
     sqlite3_reset(s);
     return code;
+}
+
+/* Read the runs of study sd->id into sd. */
+static store_status study_runs_locked(store *st, store_study *sd, store_error *err)
+{
+    return runs_read_locked(st, S_STUDY_RUNS, sd->id, &sd->runs, &sd->n_runs, err);
 }
 
 /* Read study id (its runs, its state; outputs when asked) inside the caller's transaction or
@@ -1497,41 +1544,40 @@ store_status store_study_get(store *st, int64_t id, int with_outputs, store_stud
     return code;
 }
 
-store_status store_study_list(store *st, int64_t after_id, size_t limit, store_study_fn fn,
-                              void *user, size_t *n_seen, store_error *err)
+/* One record of a list walk: read id, hand it to the caller's callback, release it. */
+typedef store_status (*visit_fn)(store *st, int64_t id, void *user, int *stop, store_error *err);
+
+/* The list of studies or chains (statement which: ids > ?1, at most ?2): the page's ids first,
+ * then each record (its statements are reset per record), in one read snapshot. */
+static store_status list_walk(store *st, int which, int64_t after_id, size_t limit,
+                              visit_fn visit, void *user, size_t *n_seen, store_error *err)
 {
     err_ok(err);
     if (n_seen)
         *n_seen = 0;
-    if (!st || !fn || limit == 0 || limit > LIST_PAGE_MAX)
-        return own_fail(err, STORE_EINVAL, "store_study_list: bad argument");
+    if (!st || limit == 0 || limit > LIST_PAGE_MAX)
+        return own_fail(err, STORE_EINVAL, "list: bad argument");
     int rc = sqlite3_exec(st->db, "BEGIN", NULL, NULL, NULL);
     if (rc != SQLITE_OK)
         return sql_fail(st->db, err, rc, "begin");
-    /* The page's ids first, then each study: S_STUDY_GET and S_STUDY_RUNS are reset per study. */
     int64_t ids[LIST_PAGE_MAX];
     size_t n_ids = 0, n = 0;
-    store_status code = STORE_OK;
-    sqlite3_stmt *s = stmt_get(st, S_STUDY_LIST);
-    size_t want = limit;
+    sqlite3_stmt *s = stmt_get(st, which);
     rc = sqlite3_bind_int64(s, 1, after_id);
     if (rc == SQLITE_OK)
-        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)want);
-    while (rc == SQLITE_OK && (rc = sqlite3_step(s)) == SQLITE_ROW && n_ids < want) {
+        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)limit);
+    while (rc == SQLITE_OK && (rc = sqlite3_step(s)) == SQLITE_ROW && n_ids < limit) {
         ids[n_ids++] = sqlite3_column_int64(s, 0);
         rc = SQLITE_OK;
     }
     sqlite3_reset(s);
+    store_status code = STORE_OK;
     if (rc != SQLITE_OK && rc != SQLITE_DONE && rc != SQLITE_ROW)
-        code = sql_fail(st->db, err, rc, "list studies");
+        code = sql_fail(st->db, err, rc, "list");
     for (size_t i = 0; code == STORE_OK && i < n_ids; ++i) {
-        store_study sd;
-        code = study_get_locked(st, ids[i], 0, &sd, err);
-        if (code != STORE_OK)
-            break;
-        ++n;
-        int stop = fn(user, &sd);
-        store_study_fini(&sd);
+        int stop = 0;
+        code = visit(st, ids[i], user, &stop, err);
+        n += code == STORE_OK;
         if (stop)
             break;
     }
@@ -1539,6 +1585,32 @@ store_status store_study_list(store *st, int64_t after_id, size_t limit, store_s
     if (n_seen)
         *n_seen = n;
     return code;
+}
+
+typedef struct {
+    store_study_fn fn;
+    void *user;
+} study_visit_ctx;
+
+static store_status study_visit(store *st, int64_t id, void *user, int *stop, store_error *err)
+{
+    study_visit_ctx *c = user;
+    store_study sd;
+    store_status code = study_get_locked(st, id, 0, &sd, err);
+    if (code == STORE_OK) {
+        *stop = c->fn(c->user, &sd);
+        store_study_fini(&sd);
+    }
+    return code;
+}
+
+store_status store_study_list(store *st, int64_t after_id, size_t limit, store_study_fn fn,
+                              void *user, size_t *n_seen, store_error *err)
+{
+    if (!fn)
+        return own_fail(err, STORE_EINVAL, "store_study_list: bad argument");
+    study_visit_ctx c = {fn, user};
+    return list_walk(st, S_STUDY_LIST, after_id, limit, study_visit, &c, n_seen, err);
 }
 
 /* Whether another open study shares job_id. */
@@ -1665,6 +1737,348 @@ done:
     store_study_fini(&cur);
     if (code != STORE_OK)
         tx_rollback(st);
+    return code;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Chains.
+ * ------------------------------------------------------------------------------------------- */
+void store_chain_fini(store_chain *c)
+{
+    if (!c)
+        return;
+    for (size_t i = 0; c->runs && i < c->n_runs; ++i) {
+        free(c->runs[i].label);
+        free(c->runs[i].error_code);
+        free(c->runs[i].result_status);
+    }
+    free(c->runs);
+    free(c->spec);
+    memset(c, 0, sizeof *c);
+}
+
+/* The chain's state from its steps (rule in store.h). */
+static void chain_derive(store_chain *c)
+{
+    c->n_done = 0;
+    c->failed_step = -1;
+    c->finished = 0;
+    while (c->n_done < c->n_runs && c->runs[c->n_done].state == STORE_JOB_COMPLETE)
+        ++c->n_done;
+    int64_t last = c->n_runs ? c->runs[c->n_runs - 1].finished : 0;
+    if (c->n_done < c->n_runs) {
+        const store_study_run *r = &c->runs[c->n_done];
+        if (store_job_state_is_terminal(r->state)) {
+            c->failed_step = (long)c->n_done;
+            c->state = c->cancel_requested ? STORE_JOB_CANCELED : r->state;
+            c->finished = r->finished ? r->finished : c->created;
+        } else {
+            c->state = r->state == STORE_JOB_QUEUED && c->n_runs == 1 ? STORE_JOB_QUEUED
+                                                                      : STORE_JOB_RUNNING;
+        }
+        return;
+    }
+    if (c->n_done == c->n_steps) {
+        c->state = STORE_JOB_COMPLETE;
+        c->finished = last ? last : c->created;
+    } else if (c->cancel_requested) {
+        c->state = STORE_JOB_CANCELED;
+        c->finished = last ? last : c->created;
+    } else {
+        c->state = c->n_runs ? STORE_JOB_RUNNING : STORE_JOB_QUEUED;
+    }
+}
+
+static store_status chain_get_locked(store *st, int64_t id, store_chain *c, store_error *err)
+{
+    memset(c, 0, sizeof *c);
+    sqlite3_stmt *s = stmt_get(st, S_CHAIN_GET);
+    int rc = sqlite3_bind_int64(s, 1, id);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "bind");
+    store_status code = STORE_OK;
+    int oom = 0;
+    rc = sqlite3_step(s);
+    if (rc == SQLITE_ROW) {
+        c->id = sqlite3_column_int64(s, 0);
+        copy_key(c->key, sqlite3_column_text(s, 1));
+        c->spec = col_dup(s, 2, &oom);
+        c->n_steps = (size_t)sqlite3_column_int64(s, 3);
+        c->cancel_requested = sqlite3_column_int(s, 4);
+        c->created = sqlite3_column_int64(s, 5);
+        if (oom)
+            code = own_fail(err, STORE_ENOMEM, "out of memory reading a chain");
+    } else if (rc == SQLITE_DONE) {
+        code = own_fail(err, STORE_ENOTFOUND, "no such chain");
+    } else {
+        code = sql_fail(st->db, err, rc, "get chain");
+    }
+    sqlite3_reset(s);
+    if (code == STORE_OK)
+        code = runs_read_locked(st, S_CHAIN_STEPS, id, &c->runs, &c->n_runs, err);
+    if (code == STORE_OK)
+        chain_derive(c);
+    else
+        store_chain_fini(c);
+    return code;
+}
+
+/* Run a one-shot statement bound to (id) or (id, idx). */
+static store_status chain_exec(store *st, int which, int64_t id, int64_t idx, int with_idx,
+                               const char *what, store_error *err)
+{
+    sqlite3_stmt *s = stmt_get(st, which);
+    int rc = sqlite3_bind_int64(s, 1, id);
+    if (rc == SQLITE_OK && with_idx)
+        rc = sqlite3_bind_int64(s, 2, idx);
+    if (rc == SQLITE_OK)
+        rc = step_done(s);
+    return rc == SQLITE_OK ? STORE_OK : sql_fail(st->db, err, rc, what);
+}
+
+store_status store_chain_submit(store *st, const char *key, const char *spec, size_t n_steps,
+                                store_study_outcome *outcome, store_chain *chain,
+                                store_error *err)
+{
+    err_ok(err);
+    if (!st || !key_ok(key) || !spec || n_steps == 0 || !outcome || !chain)
+        return own_fail(err, STORE_EINVAL, "store_chain_submit: bad argument");
+    memset(chain, 0, sizeof *chain);
+    store_status code = tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    int64_t id = 0;
+    sqlite3_stmt *s = stmt_get(st, S_CHAIN_BY_KEY);
+    int rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_step(s);
+    id = rc == SQLITE_ROW ? sqlite3_column_int64(s, 0) : 0;
+    sqlite3_reset(s);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
+        code = sql_fail(st->db, err, rc, "find chain");
+        goto done;
+    }
+    if (id == 0) {
+        s = stmt_get(st, S_CHAIN_INSERT);
+        rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_text(s, 2, spec, -1, SQLITE_TRANSIENT);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_int64(s, 3, (sqlite3_int64)n_steps);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_int64(s, 4, store_now_ms());
+        if (rc == SQLITE_OK)
+            rc = sqlite3_step(s);
+        if (rc == SQLITE_ROW) {
+            id = sqlite3_column_int64(s, 0);
+            rc = sqlite3_step(s) == SQLITE_DONE ? SQLITE_OK : sqlite3_errcode(st->db);
+        }
+        sqlite3_reset(s);
+        if (rc != SQLITE_OK) {
+            code = sql_fail(st->db, err, rc, "insert chain");
+            goto done;
+        }
+        *outcome = STORE_STUDY_CREATED;
+    } else {
+        store_chain cur;
+        if ((code = chain_get_locked(st, id, &cur, err)) != STORE_OK)
+            goto done;
+        /* A wall-budget end is not deterministic either (docs/cache.md): run it again. */
+        const char *why = cur.failed_step >= 0 ? cur.runs[cur.failed_step].result_status : NULL;
+        int reopen = cur.state == STORE_JOB_CANCELED || cur.state == STORE_JOB_SYSTEM_ERROR ||
+                     (why && strcmp(why, "wall_budget") == 0);
+        size_t from = cur.failed_step >= 0 ? (size_t)cur.failed_step : cur.n_runs;
+        store_chain_fini(&cur);
+        *outcome = STORE_STUDY_EXISTING;
+        if (reopen) {
+            code = chain_exec(st, S_CHAIN_REOPEN, id, 0, 0, "reopen chain", err);
+            if (code == STORE_OK)
+                code = chain_exec(st, S_CHAIN_TRUNCATE, id, (int64_t)from, 1, "reopen chain",
+                                  err);
+            if (code != STORE_OK)
+                goto done;
+            *outcome = STORE_STUDY_REOPENED;
+        }
+    }
+    if ((code = chain_get_locked(st, id, chain, err)) != STORE_OK)
+        goto done;
+    code = tx_commit(st, err);
+    if (code != STORE_OK)
+        store_chain_fini(chain);
+done:
+    if (code != STORE_OK)
+        tx_rollback(st);
+    return code;
+}
+
+store_status store_chain_step_submit(store *st, int64_t id, size_t idx, const char *key,
+                                     const char *scene, const char *lineage, const char *label,
+                                     size_t queue_max, int *new_job, store_error *err)
+{
+    err_ok(err);
+    if (new_job)
+        *new_job = 0;
+    if (!st || !key_ok(key) || !scene || !lineage || !label)
+        return own_fail(err, STORE_EINVAL, "store_chain_step_submit: bad argument");
+    store_chain cur;
+    store_status code = tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    if ((code = chain_get_locked(st, id, &cur, err)) != STORE_OK)
+        goto done;
+    int ready = !cur.cancel_requested && idx == cur.n_runs && idx < cur.n_steps &&
+                (idx == 0 || cur.runs[idx - 1].state == STORE_JOB_COMPLETE);
+    store_chain_fini(&cur);
+    if (!ready) {
+        code = own_fail(err, STORE_ECONFLICT, "the chain is not waiting for this step");
+        goto done;
+    }
+    store_submit_outcome oc;
+    store_job job;
+    memset(&job, 0, sizeof job);
+    code = job_submit_locked(st, key, scene, lineage, queue_max, &oc, &job, err);
+    if (code != STORE_OK)
+        goto done;
+    int64_t job_id = oc == STORE_SUBMIT_CACHED ? 0 : job.id;
+    store_job_fini(&job);
+    sqlite3_stmt *s = stmt_get(st, S_CHAIN_STEP_INSERT);
+    int rc = sqlite3_bind_int64(s, 1, id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)idx);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(s, 3, key, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(s, 4, label, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = job_id ? sqlite3_bind_int64(s, 5, job_id) : sqlite3_bind_null(s, 5);
+    if (rc == SQLITE_OK)
+        rc = step_done(s);
+    if (rc != SQLITE_OK) {
+        code = sql_fail(st->db, err, rc, "chain step");
+        goto done;
+    }
+    code = tx_commit(st, err);
+    if (code == STORE_OK && new_job)
+        *new_job = oc == STORE_SUBMIT_CREATED;
+done:
+    if (code != STORE_OK)
+        tx_rollback(st);
+    return code;
+}
+
+store_status store_chain_get(store *st, int64_t id, store_chain *chain, store_error *err)
+{
+    err_ok(err);
+    if (!st || !chain)
+        return own_fail(err, STORE_EINVAL, "store_chain_get: bad argument");
+    int rc = sqlite3_exec(st->db, "BEGIN", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        return sql_fail(st->db, err, rc, "begin");
+    store_status code = chain_get_locked(st, id, chain, err);
+    (void)sqlite3_exec(st->db, code == STORE_OK ? "COMMIT" : "ROLLBACK", NULL, NULL, NULL);
+    return code;
+}
+
+typedef struct {
+    store_chain_fn fn;
+    void *user;
+} chain_visit_ctx;
+
+static store_status chain_visit(store *st, int64_t id, void *user, int *stop, store_error *err)
+{
+    chain_visit_ctx *v = user;
+    store_chain c;
+    store_status code = chain_get_locked(st, id, &c, err);
+    if (code == STORE_OK) {
+        *stop = v->fn(v->user, &c);
+        store_chain_fini(&c);
+    }
+    return code;
+}
+
+store_status store_chain_list(store *st, int64_t after_id, size_t limit, store_chain_fn fn,
+                              void *user, size_t *n_seen, store_error *err)
+{
+    if (!fn)
+        return own_fail(err, STORE_EINVAL, "store_chain_list: bad argument");
+    chain_visit_ctx c = {fn, user};
+    return list_walk(st, S_CHAIN_LIST, after_id, limit, chain_visit, &c, n_seen, err);
+}
+
+store_status store_chain_open_ids(store *st, int64_t *ids, size_t cap, size_t *n,
+                                  store_error *err)
+{
+    err_ok(err);
+    if (!st || !ids || !n || cap == 0)
+        return own_fail(err, STORE_EINVAL, "store_chain_open_ids: bad argument");
+    sqlite3_stmt *s = stmt_get(st, S_CHAIN_OPEN);
+    int rc = sqlite3_bind_int64(s, 1, (sqlite3_int64)cap);
+    *n = 0;
+    while (rc == SQLITE_OK && (rc = sqlite3_step(s)) == SQLITE_ROW && *n < cap) {
+        ids[(*n)++] = sqlite3_column_int64(s, 0);
+        rc = SQLITE_OK;
+    }
+    sqlite3_reset(s);
+    return rc == SQLITE_OK || rc == SQLITE_DONE || rc == SQLITE_ROW
+               ? STORE_OK
+               : sql_fail(st->db, err, rc, "open chains");
+}
+
+store_status store_chain_cancel(store *st, int64_t id, store_chain *chain, store_error *err)
+{
+    err_ok(err);
+    if (!st)
+        return own_fail(err, STORE_EINVAL, "store_chain_cancel: bad argument");
+    store_chain cur;
+    memset(&cur, 0, sizeof cur);
+    store_status code = tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    if ((code = chain_get_locked(st, id, &cur, err)) != STORE_OK)
+        goto done;
+    if (store_job_state_is_terminal(cur.state)) {
+        char msg[96];
+        snprintf(msg, sizeof msg, "chain %lld is already %s", (long long)id,
+                 store_job_state_name(cur.state));
+        code = own_fail(err, STORE_ECONFLICT, msg);
+        goto done;
+    }
+    if ((code = chain_exec(st, S_CHAIN_CANCEL, id, 0, 0, "cancel chain", err)) != STORE_OK)
+        goto done;
+    const store_study_run *r = cur.n_runs ? &cur.runs[cur.n_runs - 1] : NULL;
+    int queued = r && r->state == STORE_JOB_QUEUED;
+    if (r && r->job_id && (queued || r->state == STORE_JOB_RUNNING)) {
+        sqlite3_stmt *s = stmt_get(st, S_CHAIN_JOB_SHARED);
+        int rc = sqlite3_bind_int64(s, 1, r->job_id);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_int64(s, 2, id);
+        sqlite3_int64 shared = 0;
+        if (rc == SQLITE_OK)
+            rc = step_int64(s, 0, &shared);
+        if (rc == SQLITE_OK && shared == 0) {
+            s = stmt_get(st, queued ? S_JOB_CANCEL_QUEUED : S_JOB_CANCEL_RUNNING);
+            rc = sqlite3_bind_int64(s, 1, r->job_id);
+            if (rc == SQLITE_OK && queued)
+                rc = sqlite3_bind_int64(s, 2, store_now_ms());
+            if (rc == SQLITE_OK)
+                rc = step_done(s);
+        }
+        if (rc != SQLITE_OK) {
+            code = sql_fail(st->db, err, rc, "cancel step");
+            goto done;
+        }
+    }
+    store_chain_fini(&cur);
+    if ((code = chain_get_locked(st, id, &cur, err)) != STORE_OK)
+        goto done;
+    code = tx_commit(st, err);
+done:
+    if (code != STORE_OK)
+        tx_rollback(st);
+    if (code == STORE_OK && chain)
+        *chain = cur;
+    else
+        store_chain_fini(&cur);
     return code;
 }
 

@@ -14,7 +14,11 @@
  *     studies      one row per study key (an accuracy study, src/study): the canonical study
  *     study_runs   text, a cancel flag, and once every run has ended its final state and its
  *                  outputs (report JSON, accuracy.csv, orders.csv, the work-precision SVG); one
- *                  study_runs row per run: its cache key, label and the job that computes it.
+ *                  study_runs row per run: its cache key, label and the job that computes it;
+ *     chains       one row per chain key (a path of continuation steps, POST /v1/chains): the
+ *     chain_steps  canonical chain text, its number of steps and a cancel flag; one chain_steps
+ *                  row per step submitted so far (a step's key needs the previous step's result),
+ *                  with its cache key, label and job.
  *   The schema is versioned with PRAGMA user_version and migrated forward inside store_open; a
  *   database newer than this code is refused (STORE_ESCHEMA), never rewritten.
  *
@@ -56,7 +60,7 @@ extern "C" {
 #endif
 
 /* Schema version this code writes (PRAGMA user_version after store_open). */
-#define STORE_SCHEMA_VERSION 3
+#define STORE_SCHEMA_VERSION 4
 
 /* Format tag of the waveform blob written by this code (docs/store.md). */
 #define STORE_WAVEFORM_JSON "samples-json/1"
@@ -332,6 +336,67 @@ store_status store_study_cancel(store *st, int64_t id, store_study *study, store
 store_status store_study_finalise(store *st, int64_t id, store_job_state state, const char *report,
                                   const char *accuracy_csv, const char *orders_csv,
                                   const char *work_precision_svg, store_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * Chains: an ordered list of steps, each a continuation of the previous step's result, so a
+ * step can be submitted only once the step before it is COMPLETE. The store keeps the steps
+ * submitted so far (each a run as in a study: a cache hit, a shared job or a new one); the
+ * caller (the daemon) builds and submits the next step. A step's state follows the study-run
+ * rule. A chain's state: QUEUED while its only step is QUEUED; CANCELED once its cancel was
+ * requested and no step is active, or when a step was canceled; SYSTEM_ERROR or NUMERICAL_ERROR
+ * when a step ended so (failed_step says which; the chain stops there); COMPLETE when all
+ * n_steps are; else RUNNING (a step active, or the next one not yet submitted).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    int64_t id;
+    char key[65];
+    char *spec;            /* canonical chain text */
+    size_t n_steps;        /* steps planned */
+    int cancel_requested;
+    int64_t created, finished; /* finished: the end of the last step run, 0 while open */
+    store_job_state state; /* derived (rule above) */
+    size_t n_done;         /* leading steps COMPLETE */
+    long failed_step;      /* index of the step the chain stopped at, -1 if none */
+    size_t n_runs;         /* steps submitted so far (<= n_steps) */
+    store_study_run *runs; /* [n_runs] in order; label = the step's overrides */
+} store_chain;
+
+void store_chain_fini(store_chain *c); /* accepts zeroed records, may be called twice */
+
+/* In one transaction: find the chain with key, or create it (no steps yet: the caller submits
+ * step 0 with store_chain_step_submit). A chain that ended CANCELED or SYSTEM_ERROR, or whose
+ * failed step's result ended on its wall budget (not deterministic), is reopened:
+ * its cancel flag cleared and its steps from the failed one on dropped (they are submitted
+ * again). outcome: STORE_STUDY_CREATED, _EXISTING or _REOPENED. *chain is filled (caller finis). */
+store_status store_chain_submit(store *st, const char *key, const char *spec, size_t n_steps,
+                                store_study_outcome *outcome, store_chain *chain,
+                                store_error *err);
+
+/* In one transaction: submit step idx of chain id (as store_job_submit) and record it. idx must
+ * be the number of steps submitted so far, the step before it COMPLETE and the chain not
+ * canceled: otherwise STORE_ECONFLICT (another thread advanced it, or it stopped; read it
+ * again). STORE_EFULL when a new job would pass queue_max. *new_job (may be NULL) is 1 when a
+ * new job was queued. */
+store_status store_chain_step_submit(store *st, int64_t id, size_t idx, const char *key,
+                                     const char *scene, const char *lineage, const char *label,
+                                     size_t queue_max, int *new_job, store_error *err);
+
+store_status store_chain_get(store *st, int64_t id, store_chain *chain, store_error *err);
+
+/* Chains with id > after_id, ascending, at most limit (1..1000), in one read snapshot. */
+typedef int (*store_chain_fn)(void *user, const store_chain *chain);
+store_status store_chain_list(store *st, int64_t after_id, size_t limit, store_chain_fn fn,
+                              void *user, size_t *n_seen, store_error *err);
+
+/* The ids of chains that may need their next step submitted (not canceled, fewer steps
+ * submitted than planned), ascending, at most cap. */
+store_status store_chain_open_ids(store *st, int64_t *ids, size_t cap, size_t *n,
+                                  store_error *err);
+
+/* Cancel an open chain: its flag set, and its active step's job canceled as by store_job_cancel
+ * unless another open chain or study shares it. A chain in a terminal state is STORE_ECONFLICT.
+ * *chain (may be NULL) receives it after the change. */
+store_status store_chain_cancel(store *st, int64_t id, store_chain *chain, store_error *err);
 
 /* ---------------------------------------------------------------------------------------------
  * Maintenance (archsim db ...).

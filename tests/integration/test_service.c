@@ -9,7 +9,8 @@
  * /v1/studies: a tiny accuracy study run through the job queue, deduplicated, cached, shared with
  * /v1/jobs, canceled, failed rungs, a restart), large (a stored result of 10^4 samples whose
  * waveform is streamed while /v1/health answers within a second, the budget of large replies,
- * crafted rows that must not reach a reply undecoded); and contract, which
+ * crafted rows that must not reach a reply undecoded), chain (POST /v1/chains: lineage, cache,
+ * failed step, cancel); and contract, which
  * runs after all of them (a ctest fixture) and checks that every path, method and status in
  * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
  * STATUS" lines to OUT_DIR/PHASE.seen.
@@ -1007,6 +1008,26 @@ static void phase_malformed(void)
          NULL, 400, "id"},
         {"POST", "/v1/studies/{id}:cancel", "/v1/studies/1x:cancel", NULL, NULL, 400, "id"},
         {"GET", NULL, "/v1/studies/1/table.txt", NULL, NULL, 404, "path"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{", 400, "body"},
+        {"POST", "/v1/chains", "/v1/chains", J, "[]", 400, "body"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"bogus\":1,\"steps\":[{}]}", 400, "bogus"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"steps\":[]}", 400, "steps"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"steps\":{}}", 400, "steps"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"steps\":[{},3]}", 400, "steps[1]"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"steps\":[{\"params.S\":-1}]}", 400,
+         "steps[0].params.S"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"steps\":[{\"params.nope\":1}]}", 400,
+         "steps[0].params.nope"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"scene\":[],\"steps\":[{}]}", 400, "scene"},
+        {"POST", "/v1/chains", "/v1/chains", J, "{\"from\":\"abc\",\"steps\":[{}]}", 400, "from"},
+        {"POST", "/v1/chains", "/v1/chains", "text/plain", "{}", 415, "Content-Type"},
+        {"POST", "/v1/chains", "/v1/chains?x=1", J, "{}", 400, "x"},
+        {"GET", "/v1/chains", "/v1/chains?limit=0", NULL, NULL, 400, "limit"},
+        {"GET", "/v1/chains", "/v1/chains?cursor=x", NULL, NULL, 400, "cursor"},
+        {"GET", "/v1/chains/{id}", "/v1/chains/abc", NULL, NULL, 400, "id"},
+        {"GET", "/v1/chains/{id}", "/v1/chains/1?x=2", NULL, NULL, 400, "x"},
+        {"POST", "/v1/chains/{id}:cancel", "/v1/chains/1x:cancel", NULL, NULL, 400, "id"},
+        {"GET", NULL, "/v1/chains/1/steps", NULL, NULL, 404, "path"},
         /* Unknown paths. */
         {"GET", NULL, "/v2/jobs", NULL, NULL, 404, "path"},
         {"GET", NULL,
@@ -1095,6 +1116,10 @@ static void phase_auth(void)
         {"GET", "/v1/studies/{id}/accuracy.csv", "/v1/studies/1/accuracy.csv"},
         {"GET", "/v1/studies/{id}/orders.csv", "/v1/studies/1/orders.csv"},
         {"GET", "/v1/studies/{id}/work_precision.svg", "/v1/studies/1/work_precision.svg"},
+        {"GET", "/v1/chains", "/v1/chains"},
+        {"POST", "/v1/chains", "/v1/chains"},
+        {"GET", "/v1/chains/{id}", "/v1/chains/1"},
+        {"POST", "/v1/chains/{id}:cancel", "/v1/chains/1:cancel"},
     };
     const char *wrong[] = {"Authorization: Bearer not-the-token-at-all",
                            "Content-Type: application/json", NULL};
@@ -1262,6 +1287,9 @@ static void phase_methods(void)
         {"DELETE", "/v1/studies/1", "GET, HEAD"},
         {"GET", "/v1/studies/1:cancel", "POST"},
         {"PUT", "/v1/studies/1/accuracy.csv", "GET, HEAD"},
+        {"DELETE", "/v1/chains", "GET, HEAD, POST"},
+        {"DELETE", "/v1/chains/1", "GET, HEAD"},
+        {"GET", "/v1/chains/1:cancel", "POST"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         resp r;
@@ -2150,6 +2178,204 @@ static void phase_edges(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* ---------------------------------------------------------------------------------------------
+ * Chains (continuation, POST /v1/chains). Tiny scene as for the studies, t_end 0.2: each step a
+ * fraction of a second. Expected: the lineage (each step's parent is the step before; the same
+ * step from two parents has two keys; the same step from the same parent, in another chain or
+ * through "from", has one key and is a cache hit), a repeated chain answered from the cache
+ * (200, cached), a prefix reused, a missing or incompatible parent 400 naming the field, a failed
+ * step stopping the chain (failed_step), cancel of a queued (200) and a running (202) chain, 409
+ * for an ended one, 404 for an unknown id.
+ * ------------------------------------------------------------------------------------------- */
+#define CHAIN_SCENE "\"scene\":{\"params\":{\"S\":15.125},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":0.2}}"
+static json_t *chain_get_json(const daemon_t *d, long long id, long *status)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/chains/%lld", id);
+    resp r;
+    long st = get(d, "/v1/chains/{id}", path, &r);
+    if (status)
+        *status = st;
+    json_t *j = json_incref(r.json);
+    resp_fini(&r);
+    return j;
+}
+
+/* Poll until the chain is in state want, or has ended (or timeout); its state (static). */
+static const char *wait_chain(const daemon_t *d, long long id, const char *want, double timeout)
+{
+    static char last[32];
+    double t0 = now_s();
+    last[0] = '\0';
+    while (now_s() - t0 < timeout) {
+        json_t *j = chain_get_json(d, id, NULL);
+        const char *s = jstr(j, "state");
+        snprintf(last, sizeof last, "%s", s ? s : "");
+        json_decref(j);
+        if (strcmp(last, want) == 0 ||
+            (last[0] && strcmp(last, "QUEUED") != 0 && strcmp(last, "RUNNING") != 0))
+            return last;
+        sleep_s(0.05);
+    }
+    return last;
+}
+
+static const char *step_str(const json_t *chain, size_t i, const char *name)
+{
+    return jstr(json_array_get(json_object_get(chain, "steps"), i), name);
+}
+
+static long long chain_post(const daemon_t *d, const char *body, long want, json_t **out)
+{
+    resp r;
+    long st = post_json(d, "/v1/chains", "/v1/chains", body, &r);
+    CHECK_INT_EQ(st, want);
+    if (st != want)
+        fprintf(stderr, "  chain %s -> %s\n", body, r.body ? r.body : "");
+    long long id = (long long)json_integer_value(json_object_get(r.json, "id"));
+    if (out)
+        *out = json_incref(r.json);
+    resp_fini(&r);
+    return id;
+}
+
+static void phase_chain(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", NULL};
+    if (daemon_start(&d, "chain.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    /* Up and down: 2.5 3 2.5. */
+    static const char up_down[] = "{" CHAIN_SCENE ",\"steps\":[{\"params.kappa_c\":2.5},"
+                                  "{\"params.kappa_c\":3},{\"params.kappa_c\":2.5}]}";
+    json_t *j = NULL;
+    long long a = chain_post(&d, up_down, 202, &j);
+    CHECK(json_is_false(json_object_get(j, "cached")));
+    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "progress"), "steps_total")),
+                 3);
+    json_decref(j);
+    CHECK_STR_EQ(wait_chain(&d, a, "COMPLETE", 120), "COMPLETE");
+    j = chain_get_json(&d, a, NULL);
+    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "progress"), "steps_done")),
+                 3);
+    char k[3][65];
+    for (size_t i = 0; i < 3; ++i)
+        snprintf(k[i], sizeof k[i], "%s", step_str(j, i, "key") ? step_str(j, i, "key") : "");
+    CHECK(json_is_null(json_object_get(json_array_get(json_object_get(j, "steps"), 0), "parent")));
+    CHECK_STR_EQ(step_str(j, 1, "parent"), k[0]);
+    CHECK_STR_EQ(step_str(j, 2, "parent"), k[1]);
+    CHECK(strcmp(k[0], k[2]) != 0); /* kappa_c 2.5 from two parents: two keys */
+    CHECK_STR_EQ(step_str(j, 2, "label"), "params.kappa_c=2.5");
+    CHECK(json_is_object(json_object_get(json_array_get(json_object_get(j, "steps"), 2), "metrics")));
+    CHECK(json_is_null(json_object_get(j, "failed_step")));
+    json_decref(j);
+    /* The stored step 2 names its parent in its scene. */
+    char path[128];
+    snprintf(path, sizeof path, "/v1/results/%s", k[2]);
+    resp r;
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}", path, &r), 200);
+    CHECK_STR_EQ(json_string_value(json_object_get(
+                     json_object_get(json_object_get(r.json, "scene"), "initial"), "parent")),
+                 k[1]);
+    resp_fini(&r);
+    /* Repeated (spelt otherwise): the same chain, answered from the cache. */
+    static const char again[] = "{\"steps\":[{\"params.kappa_c\":2.50},{\"params.kappa_c\":3.0},"
+                                "{\"params.kappa_c\":25e-1}]," CHAIN_SCENE "}";
+    CHECK_INT_EQ(chain_post(&d, again, 200, &j), a);
+    CHECK(json_is_true(json_object_get(j, "cached")));
+    json_decref(j);
+    /* A chain sharing the prefix: its first two steps are cache hits at once (no job). */
+    static const char prefix[] = "{" CHAIN_SCENE ",\"steps\":[{\"params.kappa_c\":2.5},"
+                                 "{\"params.kappa_c\":3},{\"params.kappa_c\":2}]}";
+    long long b = chain_post(&d, prefix, 202, &j);
+    CHECK(b != a);
+    CHECK(json_integer_value(json_object_get(json_object_get(j, "progress"), "steps_submitted")) >=
+          3);
+    CHECK_STR_EQ(step_str(j, 1, "key"), k[1]);
+    CHECK(json_is_null(json_object_get(json_array_get(json_object_get(j, "steps"), 0), "job_id")));
+    json_decref(j);
+    CHECK_STR_EQ(wait_chain(&d, b, "COMPLETE", 120), "COMPLETE");
+    j = chain_get_json(&d, b, NULL);
+    char k_b2[65];
+    snprintf(k_b2, sizeof k_b2, "%s", step_str(j, 2, "key") ? step_str(j, 2, "key") : "");
+    json_decref(j);
+    /* From a stored parent: the same step from the same parent has the same key, cached. */
+    char body[512];
+    snprintf(body, sizeof body, "{\"from\":\"%s\",\"steps\":[{\"params.kappa_c\":2}]}", k[1]);
+    chain_post(&d, body, 200, &j);
+    CHECK_STR_EQ(step_str(j, 0, "key"), k_b2);
+    CHECK_STR_EQ(step_str(j, 0, "parent"), k[1]); /* step 0's parent is "from" */
+    json_decref(j);
+    /* A missing parent, an incompatible parent, an incompatible step: 400 naming the field. */
+    snprintf(body, sizeof body,
+             "{\"from\":\"0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef\","
+             "\"steps\":[{}]}");
+    CHECK_INT_EQ(post_json(&d, "/v1/chains", "/v1/chains", body, &r), 400);
+    CHECK_STR_EQ(err_field(&r), "from");
+    resp_fini(&r);
+    snprintf(body, sizeof body,
+             "{\"from\":\"%s\",\"steps\":[{\"numerics.accuracy\":\"custom\",\"numerics.Q\":40}]}",
+             k[1]);
+    CHECK_INT_EQ(post_json(&d, "/v1/chains", "/v1/chains", body, &r), 400);
+    CHECK_STR_EQ(err_field(&r), "steps[0].numerics.Q");
+    resp_fini(&r);
+    CHECK_INT_EQ(post_json(&d, "/v1/chains", "/v1/chains",
+                           "{" CHAIN_SCENE ",\"steps\":[{},{\"numerics.Q\":40}]}", &r),
+                 400);
+    CHECK_STR_EQ(err_field(&r), "steps[1].numerics.Q");
+    resp_fini(&r);
+    /* A failed step stops the chain there and says which. */
+    long long f = chain_post(&d,
+                             "{" CHAIN_SCENE ",\"steps\":[{\"params.kappa_c\":2.5},"
+                             "{\"run.t_end\":1000,\"run.wall_budget\":0.001},{}]}",
+                             202, NULL);
+    CHECK_STR_EQ(wait_chain(&d, f, "NUMERICAL_ERROR", 120), "NUMERICAL_ERROR");
+    j = chain_get_json(&d, f, NULL);
+    const json_t *failed = json_object_get(j, "failed_step");
+    CHECK_INT_EQ(json_integer_value(json_object_get(failed, "index")), 1);
+    CHECK_STR_EQ(jstr(failed, "result_status"), "wall_budget");
+    CHECK_INT_EQ(
+        json_integer_value(json_object_get(json_object_get(j, "progress"), "steps_submitted")), 2);
+    json_decref(j);
+    /* Cancel: a running chain (202), a queued one behind it (200), an ended one (409). */
+    long st = 0;
+    long long l1 = chain_post(&d, "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":900}]}", 202, NULL);
+    CHECK_STR_EQ(wait_chain(&d, l1, "RUNNING", 60), "RUNNING");
+    long long l2 = chain_post(&d, "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":901}]}", 202, NULL);
+    snprintf(path, sizeof path, "/v1/chains/%lld:cancel", l2);
+    CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", path, "", &r), 200);
+    CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/chains/%lld:cancel", l1);
+    CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", path, "", &r), 202);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_chain(&d, l1, "CANCELED", 60), "CANCELED");
+    CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", path, "", &r), 409);
+    resp_fini(&r);
+    /* A canceled chain submitted again is reopened. */
+    CHECK_INT_EQ(chain_post(&d, "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":901}]}", 202, &j), l2);
+    CHECK_STR_EQ(jstr(j, "state"), "QUEUED");
+    json_decref(j);
+    snprintf(path, sizeof path, "/v1/chains/%lld:cancel", l2);
+    st = post_json(&d, "/v1/chains/{id}:cancel", path, "", &r);
+    CHECK(st == 200 || st == 202); /* 202 if the worker took it meanwhile */
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_chain(&d, l2, "CANCELED", 60), "CANCELED");
+    /* List and lookups. */
+    CHECK_INT_EQ(get(&d, "/v1/chains", "/v1/chains?limit=2", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "chains")), 2);
+    CHECK(json_is_string(json_object_get(r.json, "next_cursor")));
+    resp_fini(&r);
+    json_decref(chain_get_json(&d, 999, &st));
+    CHECK_INT_EQ(st, 404);
+    CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", "/v1/chains/999:cancel", "", &r), 404);
+    resp_fini(&r);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 /* Connections: a head trickled a byte at a time is cut at --header-timeout however often bytes
  * arrive (408, JSON); one address gets --conn-per-ip connections and then 429; health from
  * another address answers within a second while hundreds of idle connections are open (the
@@ -2366,7 +2592,7 @@ static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
                                          "kill9", "malformed", "auth",   "methods", "dbcli",
-                                         "study", "large"};
+                                         "study", "large", "chain"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -2514,6 +2740,7 @@ int main(int argc, char **argv)
         {"owner", phase_owner},         {"attempts", phase_attempts},
         {"edges", phase_edges},         {"conns", phase_conns},     {"load", phase_load},
         {"budget", phase_budget},
+        {"chain", phase_chain},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {

@@ -1,9 +1,12 @@
 /*
  * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
- * version 2 keeps its jobs and gains the study tables), the job life cycle, the transactional
+ * the current version keeps its jobs and gains the study and chain tables), the job life cycle,
+ * the transactional
  * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
  * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
- * derived states, finalise, reopen, cancel, list, a full queue), and many threads each with its
+ * derived states, finalise, reopen, cancel, list, a full queue), chains (steps only in order
+ * and only after a COMPLETE one, a cached step without a job, the failed step, cancel, reopen),
+ * and many threads each with its
  * own connection (claims never doubled, concurrent identical submits never duplicated).
  * Every error class of store_status is provoked on purpose at least once (not found, conflict,
  * queue full, invalid, busy, schema, sql) except STORE_ENOMEM, which would need allocation
@@ -919,7 +922,8 @@ static void test_migration_v1(void)
     CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
     CHECK_INT_EQ(sqlite3_exec(db, "DROP TRIGGER jobs_queued_insert; DROP TRIGGER "
                                   "jobs_queued_update; DROP TRIGGER jobs_queued_delete; "
-                                  "DROP TABLE queue_count; DROP TABLE study_runs; "
+                                  "DROP TABLE queue_count; DROP TABLE chain_steps; DROP TABLE chains; "
+                                  "DROP TABLE study_runs; "
                                   "DROP TABLE studies; PRAGMA user_version = 1",
                                   NULL, NULL, NULL),
                  SQLITE_OK);
@@ -1108,6 +1112,100 @@ static void test_studies(void)
     store_close(st);
 }
 
+/* Chains: step i only after step i-1 is COMPLETE; a cached step has no job; the first step that
+ * fails stops the chain (failed_step); cancel; a canceled chain reopened from its failed step. */
+static void test_chains(void)
+{
+    store *st = open_db("chains.db");
+    store_error err;
+    char ck[65], k0[65], k1[65], k2[65];
+    make_key(ck, 501);
+    make_key(k0, 502);
+    make_key(k1, 503);
+    make_key(k2, 504);
+    store_study_outcome oc;
+    store_chain c;
+    CHECK_INT_EQ(store_chain_submit(st, ck, "{\"steps\":3}", 3, &oc, &c, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_STUDY_CREATED);
+    CHECK_INT_EQ(c.state, STORE_JOB_QUEUED);
+    CHECK_INT_EQ(c.n_runs, 0);
+    int64_t id = c.id;
+    store_chain_fini(&c);
+    int64_t ids[4];
+    size_t n = 0;
+    CHECK_INT_EQ(store_chain_open_ids(st, ids, 4, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 1);
+    /* Out of order: step 1 before step 0. */
+    int nj = 0;
+    CHECK_INT_EQ(store_chain_step_submit(st, id, 1, k1, "{}", "result:x", "b", 0, &nj, &err),
+                 STORE_ECONFLICT);
+    /* Step 0 is cached: no job. */
+    store_result r = sample_result(k0, "ok", 14.385);
+    CHECK_INT_EQ(store_result_put(st, &r, &err), STORE_OK);
+    CHECK_INT_EQ(store_chain_step_submit(st, id, 0, k0, "{}", "parabola", "a", 0, &nj, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(nj, 0);
+    CHECK_INT_EQ(store_chain_step_submit(st, id, 0, k0, "{}", "parabola", "a", 0, &nj, &err),
+                 STORE_ECONFLICT); /* submitted already */
+    CHECK_INT_EQ(store_chain_get(st, id, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.n_done, 1);
+    CHECK_INT_EQ(c.state, STORE_JOB_RUNNING); /* the next step is still to be submitted */
+    CHECK_INT_EQ(c.runs[0].job_id, 0);
+    CHECK_STR_EQ(c.runs[0].label, "a");
+    store_chain_fini(&c);
+    /* Step 1 is a new job; step 2 must wait for it. */
+    CHECK_INT_EQ(store_chain_step_submit(st, id, 1, k1, "{}", "result:k0", "b", 0, &nj, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(nj, 1);
+    CHECK_INT_EQ(store_chain_step_submit(st, id, 2, k2, "{}", "result:k1", "c", 0, &nj, &err),
+                 STORE_ECONFLICT);
+    store_job job;
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_STR_EQ(job.key, k1);
+    store_result bad = sample_result(k1, "self_contact", 14.385);
+    CHECK_INT_EQ(store_job_finish(st, job.id, STORE_JOB_NUMERICAL_ERROR, &bad, "self_contact",
+                                  "crossed", NULL, &err),
+                 STORE_OK);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_chain_get(st, id, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_NUMERICAL_ERROR);
+    CHECK_INT_EQ(c.failed_step, 1);
+    CHECK_INT_EQ(c.n_done, 1);
+    store_chain_fini(&c);
+    CHECK_INT_EQ(store_chain_step_submit(st, id, 2, k2, "{}", "result:k1", "c", 0, &nj, &err),
+                 STORE_ECONFLICT); /* the chain stopped at step 1 */
+    CHECK_INT_EQ(store_chain_cancel(st, id, NULL, &err), STORE_ECONFLICT); /* ended */
+    /* The same key again: a numerical failure is deterministic, nothing reopened. */
+    CHECK_INT_EQ(store_chain_submit(st, ck, "{\"steps\":3}", 3, &oc, &c, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_STUDY_EXISTING);
+    store_chain_fini(&c);
+
+    /* A second chain canceled while its step 0 is queued, then reopened. */
+    char ck2[65], q0[65];
+    make_key(ck2, 505);
+    make_key(q0, 506);
+    CHECK_INT_EQ(store_chain_submit(st, ck2, "{}", 2, &oc, &c, &err), STORE_OK);
+    int64_t id2 = c.id;
+    store_chain_fini(&c);
+    CHECK_INT_EQ(store_chain_step_submit(st, id2, 0, q0, "{}", "parabola", "x", 0, &nj, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_chain_cancel(st, id2, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_CANCELED);
+    CHECK_INT_EQ(c.runs[0].state, STORE_JOB_CANCELED);
+    store_chain_fini(&c);
+    CHECK_INT_EQ(store_chain_step_submit(st, id2, 1, k2, "{}", "r", "y", 0, &nj, &err),
+                 STORE_ECONFLICT);
+    CHECK_INT_EQ(store_chain_submit(st, ck2, "{}", 2, &oc, &c, &err), STORE_OK);
+    CHECK_INT_EQ(oc, STORE_STUDY_REOPENED);
+    CHECK_INT_EQ(c.n_runs, 0); /* its steps from the failed one on are gone */
+    CHECK_INT_EQ(c.cancel_requested, 0);
+    store_chain_fini(&c);
+    CHECK_INT_EQ(store_chain_get(st, 999, &c, &err), STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_chain_submit(st, "nothex", "{}", 2, &oc, &c, &err), STORE_EINVAL);
+    CHECK_INT_EQ(store_chain_submit(st, ck2, "{}", 0, &oc, &c, &err), STORE_EINVAL);
+    store_close(st);
+}
+
 int main(void)
 {
     snprintf(tmpdir, sizeof tmpdir, "/tmp/archsim_test_store.XXXXXX");
@@ -1128,6 +1226,7 @@ int main(void)
     test_busy_and_schema();
     test_migration_v1();
     test_studies();
+    test_chains();
     test_threads();
     store_result_fini(&valid_tmpl);
     char cmd[300];
