@@ -59,6 +59,7 @@ int cli_cmd_db(int argc, char **argv);     /* cmd_db.c */
 int cli_cmd_serve(int argc, char **argv);  /* cmd_serve.c */
 int cli_cmd_sweep(int argc, char **argv);  /* cmd_sweep.c */
 int cli_cmd_chain(int argc, char **argv);  /* cmd_chain.c */
+int cli_cmd_hysteresis(int argc, char **argv); /* cmd_hysteresis.c */
 int cli_cmd_phase(int argc, char **argv);  /* cmd_phase.c */
 int cli_cmd_study(int argc, char **argv);  /* cmd_study.c */
 
@@ -199,6 +200,22 @@ void cli_csv_text(FILE *fp, const char *s);
 void cli_csv_real(FILE *fp, double v);
 /* snprintf(dst, cap, "%s", src), "" for NULL. */
 void cli_copy_text(char *dst, size_t cap, const char *src);
+
+/* A parsed CSV table (cli_csv.c): header and rows of malloc'ed cells. */
+typedef struct {
+    char **cells;   /* [n_cells] row-major, row 0 is the header */
+    size_t n_cells; /* n_rows * n_cols once parsed */
+    size_t n_rows, n_cols;
+} cli_csv;
+
+/* Parse text (RFC 4180 quoting). Returns CLI_EXIT_OK, CLI_EXIT_USAGE (ragged or empty table;
+ * message printed, prefixed with name) or CLI_EXIT_INTERNAL. c is always cli_csv_fini-able. */
+int cli_csv_parse(const char *text, const char *name, cli_csv *c);
+void cli_csv_fini(cli_csv *c);
+/* Cell (row, col); "" for col < 0. Row 0 is the header. */
+const char *cli_csv_cell(const cli_csv *c, size_t row, int col);
+/* Index of the header cell name, or -1. */
+int cli_csv_column(const cli_csv *c, const char *name);
 
 /* An output that appears whole or not at all: a file written as a temporary in the same
  * directory and renamed over path on commit, or stdout (path NULL or "-"). */

@@ -33,120 +33,6 @@ static const char usage[] =
     "  y = params.M by default, each cell coloured by beat_class with vsl_per_beat_L printed.\n"
     "  --markdown also prints the same grid as a Markdown table on stdout.\n";
 
-/* One parsed CSV: header and rows of malloc'ed cells. */
-typedef struct {
-    char **cells;   /* [n_cells] row-major, row 0 is the header */
-    size_t n_cells; /* n_rows * n_cols once parsed */
-    size_t n_rows, n_cols;
-} phase_csv;
-
-static void csv_fini(phase_csv *c)
-{
-    for (size_t k = 0; k < c->n_cells; ++k)
-        free(c->cells[k]);
-    free(c->cells);
-}
-
-/* Parse one CSV field starting at *p (RFC 4180 quoting); advances *p past its separator and
- * sets *end_of_row when the field was the last of its line. NULL on ENOMEM. */
-static char *csv_field(const char **p, int *end_of_row)
-{
-    const char *s = *p;
-    size_t cap = 16, n = 0;
-    char *out = malloc(cap);
-    if (!out)
-        return NULL;
-    int quoted = *s == '"';
-    if (quoted)
-        ++s;
-    for (;; ++s) {
-        char ch = *s;
-        if (ch == '\0')
-            break;
-        if (quoted && ch == '"') {
-            if (s[1] != '"') {
-                quoted = 0;
-                continue;
-            }
-            ++s;
-        } else if (!quoted && (ch == ',' || ch == '\n' || ch == '\r')) {
-            break;
-        }
-        if (n + 2 > cap) {
-            char *grown = realloc(out, cap *= 2);
-            if (!grown) {
-                free(out);
-                return NULL;
-            }
-            out = grown;
-        }
-        out[n++] = ch;
-    }
-    out[n] = '\0';
-    if (*s == '\r')
-        ++s;
-    *end_of_row = *s != ',';
-    if (*s)
-        ++s;
-    *p = s;
-    return out;
-}
-
-/* Returns CLI_EXIT_OK, CLI_EXIT_USAGE (ragged or empty table; message printed) or
- * CLI_EXIT_INTERNAL. c is always csv_fini-able. */
-static int csv_parse(const char *text, const char *name, phase_csv *c)
-{
-    size_t cap = 0, col = 0;
-    memset(c, 0, sizeof *c);
-    for (const char *p = text; *p;) {
-        int eor = 0;
-        char *v = csv_field(&p, &eor);
-        if (!v)
-            return CLI_EXIT_INTERNAL;
-        if (c->n_cells == cap) {
-            size_t ncap = cap ? 2 * cap : 1024;
-            char **grown = realloc(c->cells, ncap * sizeof *grown);
-            if (!grown) {
-                free(v);
-                return CLI_EXIT_INTERNAL;
-            }
-            c->cells = grown;
-            cap = ncap;
-        }
-        c->cells[c->n_cells++] = v;
-        ++col;
-        if (!eor)
-            continue;
-        if (c->n_rows == 0)
-            c->n_cols = col;
-        if (col != c->n_cols) {
-            cli_message("phase: %s: line %zu has %zu cells, the header %zu", name,
-                        c->n_rows + 1, col, c->n_cols);
-            return CLI_EXIT_USAGE;
-        }
-        c->n_rows++;
-        col = 0;
-    }
-    if (col != 0 || c->n_rows < 2) {
-        cli_message("phase: %s: empty or truncated table", name);
-        return CLI_EXIT_USAGE;
-    }
-    return CLI_EXIT_OK;
-}
-
-static const char *cell(const phase_csv *c, size_t row, int col)
-{
-    return col < 0 ? "" : c->cells[row * c->n_cols + (size_t)col];
-}
-
-static int column(const phase_csv *c, const char *name)
-{
-    for (size_t j = 0; j < c->n_cols; ++j)
-        if (strcmp(c->cells[j], name) == 0)
-            return (int)j;
-    return -1;
-}
-
 /* Distinct values of a column, in increasing numeric order (text order if not numbers). */
 typedef struct {
     const char **v;
@@ -163,14 +49,14 @@ static int value_cmp(const void *a, const void *b)
     return strcmp(x, y);
 }
 
-static int axis_collect(const phase_csv *c, int col, phase_axis *ax)
+static int axis_collect(const cli_csv *c, int col, phase_axis *ax)
 {
     ax->n = 0;
     ax->v = malloc((c->n_rows ? c->n_rows : 1) * sizeof *ax->v);
     if (!ax->v)
         return -1;
     for (size_t r = 1; r < c->n_rows; ++r) {
-        const char *s = cell(c, r, col);
+        const char *s = cli_csv_cell(c, r, col);
         size_t k = 0;
         while (k < ax->n && strcmp(ax->v[k], s) != 0)
             ++k;
@@ -215,11 +101,11 @@ static const char *short_name(const char *col)
 /* The three text lines of a cell: vsl_per_beat to three decimals (num, 32 bytes) or a dash, the
  * class (or the status when there is none), and a status other than ok, else a stop other than
  * periodic, else "". */
-static void cell_lines(const phase_csv *c, size_t r, const int cols[4], char *num,
+static void cell_lines(const cli_csv *c, size_t r, const int cols[4], char *num,
                        const char *lines[3])
 {
-    const char *cls = cell(c, r, cols[0]), *vsl = cell(c, r, cols[1]);
-    const char *status = cell(c, r, cols[2]), *stop = cell(c, r, cols[3]);
+    const char *cls = cli_csv_cell(c, r, cols[0]), *vsl = cli_csv_cell(c, r, cols[1]);
+    const char *status = cli_csv_cell(c, r, cols[2]), *stop = cli_csv_cell(c, r, cols[3]);
     int ok = strcmp(status, "ok") == 0 || cols[2] < 0;
     char *end;
     double v = strtod(vsl, &end);
@@ -234,10 +120,10 @@ static void cell_lines(const phase_csv *c, size_t r, const int cols[4], char *nu
 /* One cell: the class colour, vsl_per_beat, the class, and on a third line what makes the cell
  * provisional (a status other than ok, else a stop other than periodic). A row without a status
  * (a point still pending in a running sweep) is an empty outline. */
-static void draw_cell(codec_buf *b, const phase_csv *c, size_t r, double x, double y,
+static void draw_cell(codec_buf *b, const cli_csv *c, size_t r, double x, double y,
                       const int cols[4])
 {
-    const char *cls = cell(c, r, cols[0]), *status = cell(c, r, cols[2]);
+    const char *cls = cli_csv_cell(c, r, cols[0]), *status = cli_csv_cell(c, r, cols[2]);
     int ok = strcmp(status, "ok") == 0;
     if (status[0] == '\0' && cols[2] >= 0) {
         render_svg_el(b, "rect", NULL,
@@ -267,7 +153,7 @@ static void draw_cell(codec_buf *b, const phase_csv *c, size_t r, double x, doub
 
 /* The map as a Markdown table on md: one row per y value (largest first, as in the SVG), one
  * column per x value, each cell "class vsl" plus the third line in parentheses. */
-static void phase_markdown(FILE *md, const phase_csv *c, const phase_axis *ax,
+static void phase_markdown(FILE *md, const cli_csv *c, const phase_axis *ax,
                            const phase_axis *ay, const size_t *owner, const char *xcol,
                            const char *ycol, const int cols[4])
 {
@@ -284,7 +170,7 @@ static void phase_markdown(FILE *md, const phase_csv *c, const phase_axis *ax,
             size_t r = owner[iy * ax->n + ix];
             char num[32];
             const char *lines[3];
-            if (!r || !cell(c, r, cols[2])[0]) {
+            if (!r || !cli_csv_cell(c, r, cols[2])[0]) {
                 fputs(" |", md);
                 continue;
             }
@@ -296,12 +182,12 @@ static void phase_markdown(FILE *md, const phase_csv *c, const phase_axis *ax,
     }
 }
 
-static int phase_svg(codec_buf *b, FILE *md, const phase_csv *c, const char *xcol,
+static int phase_svg(codec_buf *b, FILE *md, const cli_csv *c, const char *xcol,
                      const char *ycol, const char *title)
 {
-    int xc = column(c, xcol), yc = column(c, ycol);
-    int cols[4] = {column(c, "beat_class"), column(c, "vsl_per_beat_L"), column(c, "status"),
-                   column(c, "stop_reason")};
+    int xc = cli_csv_column(c, xcol), yc = cli_csv_column(c, ycol);
+    int cols[4] = {cli_csv_column(c, "beat_class"), cli_csv_column(c, "vsl_per_beat_L"), cli_csv_column(c, "status"),
+                   cli_csv_column(c, "stop_reason")};
     if (xc < 0 || yc < 0 || cols[0] < 0 || cols[1] < 0) {
         cli_message("phase: the table needs columns %s, %s, beat_class and vsl_per_beat_L", xcol,
                     ycol);
@@ -317,10 +203,10 @@ static int phase_svg(codec_buf *b, FILE *md, const phase_csv *c, const char *xco
         goto done;
     }
     for (size_t r = 1; r < c->n_rows && rc == CLI_EXIT_OK; ++r) {
-        size_t k = axis_find(&ay, cell(c, r, yc)) * ax.n + axis_find(&ax, cell(c, r, xc));
+        size_t k = axis_find(&ay, cli_csv_cell(c, r, yc)) * ax.n + axis_find(&ax, cli_csv_cell(c, r, xc));
         if (owner[k]) {
             cli_message("phase: rows %zu and %zu share %s = %s, %s = %s (a third grid axis?)",
-                        owner[k], r, xcol, cell(c, r, xc), ycol, cell(c, r, yc));
+                        owner[k], r, xcol, cli_csv_cell(c, r, xc), ycol, cli_csv_cell(c, r, yc));
             rc = CLI_EXIT_USAGE;
         }
         owner[k] = r;
@@ -433,8 +319,8 @@ int cli_cmd_phase(int argc, char **argv)
     int rc = cli_read_file(pos[0], &text, &len);
     if (rc != CLI_EXIT_OK)
         return rc;
-    phase_csv c;
-    rc = csv_parse(text, pos[0], &c);
+    cli_csv c;
+    rc = cli_csv_parse(text, pos[0], &c);
     if (rc == CLI_EXIT_INTERNAL)
         cli_message("out of memory");
     cli_output out;
@@ -447,7 +333,7 @@ int cli_cmd_phase(int argc, char **argv)
         rc = cli_output_commit(&out);
     }
     codec_buf_fini(&svg);
-    csv_fini(&c);
+    cli_csv_fini(&c);
     free(text);
     return rc;
 }

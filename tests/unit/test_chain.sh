@@ -13,7 +13,9 @@
 #     incompatible parent (another numerics.Q) is refused with exit 2 (3 for a missing file)
 #     naming the field; a chain whose step ends on a budget stops there (exit 14) and names the
 #     step, later steps not_run; a chain step whose override changes numerics.Q is refused
-#     (exit 2) with numerics.Q in its row.
+#     (exit 2) with numerics.Q in its row;
+#   - archsim hysteresis draws a chain table's up and down branches and lists the values
+#     visited both ways.
 set -u
 A=$1
 NAME=chain
@@ -79,6 +81,7 @@ grep -o '"scene":{.*},"status"' "$T/s1.json" >"$T/sc1"
 grep -o '"scene":{.*},"status"' "$C/steps/$k1.json" >"$T/sc2"
 [ -s "$T/sc1" ] && cmp -s "$T/sc1" "$T/sc2" || fail "chain: step 1's scene differs from run --from step 0"
 grep -c ',ok,0,' "$C/chain.csv" | grep -q '^3$' || fail "chain: not 3 computed ok rows: $(cat "$C/chain.csv")"
+cp "$C/chain.csv" "$T/updown.csv"
 
 # Repeated: answered from the stored steps, nothing rewritten.
 ls -l --time-style=full-iso "$C/steps" >"$T/ls1"
@@ -109,6 +112,23 @@ sed -n 4p "$F/chain.csv" | grep -q ',not_run,,' || fail "chain not_run row: $(se
 expect 2 chain --defaults $QUICK --step numerics.Q=20,40 --out "$T/q"
 sed -n 3p "$T/q/chain.csv" | grep -q 'invalid.*numerics.Q' || fail "chain Q row: $(cat "$T/q/chain.csv")"
 grep -q 'step 1 (Q=40) refused: numerics.Q' "$T/err" || fail "chain Q message: $(cat "$T/err")"
+
+# The hysteresis picture of the up-down chain: both branches drawn, kappa_c 2.5 visited both
+# ways (the short runs never beat, so their periods are undefined: "—", not two beats).
+expect 0 hysteresis "$T/h.svg" "$T/updown.csv=up-down" --y beats_simulated --markdown
+tail -n 1 "$T/h.svg" | grep -q '^</svg>$' || fail "hysteresis: SVG not closed"
+n=$(grep -c '<polyline' "$T/h.svg")
+[ "$n" -eq 2 ] || fail "hysteresis: $n branches drawn, expected 2 (up, down)"
+# Up 2.5 -> 3 (solid), down 3 -> 2.5 (dashed): two points each, the turning step in both.
+pts=$(grep '<polyline' "$T/h.svg" | sed 's/.*points="\([^"]*\)".*/\1/' | awk '{print NF}' | tr '\n' ' ')
+[ "$pts" = "2 2 " ] || fail "hysteresis: branch sizes '$pts', expected '2 2 '"
+grep '<polyline' "$T/h.svg" | sed -n 2p | grep -q 'stroke-dasharray' || fail "hysteresis: down branch not dashed"
+grep -q '^| 2.5 |.*| — |$' "$T/out" || fail "hysteresis markdown: $(cat "$T/out")"
+grep -q '1 values visited both ways, 0 with two coexisting beats' "$T/out" ||
+    fail "hysteresis count: $(cat "$T/out")"
+expect 2 hysteresis "$T/h.svg" "$T/updown.csv" --y nope
+expect 2 hysteresis "$T/h.svg"
+expect 0 help hysteresis
 
 # Usage errors.
 expect 2 chain --defaults $QUICK --out "$T/none"
