@@ -2527,8 +2527,10 @@ static void phase_budget(void)
         CHECK(0);
         return;
     }
-    char s1[256];
-    scene(s1, sizeof s1, "12.625", "300"); /* far more than a second of work */
+    /* Far more than a second of work: 2000 tau_d, not stopped at the periodic beat. */
+    const char *s1 = "{\"params\":{\"S\":12.625},\"numerics\":{\"Q\":20,\"head_nf\":2,"
+                     "\"head_nq\":4},\"run\":{\"t_end\":2000,\"output_dt\":1,"
+                     "\"stop_when_periodic\":false,\"max_beats\":0}}";
     long long id = submit(&d, s1, 202);
     CHECK_STR_EQ(wait_state(&d, id, "NUMERICAL_ERROR", 60), "NUMERICAL_ERROR");
     json_t *job = job_json(&d, id);
