@@ -6,9 +6,10 @@
 # Each sampled tuple is run to its normal stop (examples/progressive.json: periodic stop, rest,
 # contact, max_beats or t_end 300) as `archsim run` with --set overrides, on JOBS worker
 # processes at once (xargs -P), one OpenBLAS thread each. The summary prints the distribution of
-# wall seconds per tuple (median, p90, max), the stop reasons, failures and budget ends, the RHS
-# per simulated tau_d, and the extrapolation of the sample's total to the whole grid on JOBS
-# workers with a 95 % bootstrap interval. A figure, never an assertion.
+# wall and user-CPU seconds per tuple (median, p90, max), the stop reasons, failures and budget
+# ends, the RHS per simulated tau_d, and the extrapolation of the sample's total to the whole
+# grid on JOBS workers with a 95 % bootstrap interval, from the wall times and from the CPU
+# times (the latter is what two free cores would take). A figure, never an assertion.
 #
 # usage: bench/sweep_sample.sh [--list] [--n N] [--seed SEED] [--jobs J] [--out DIR]
 #                              [--wall-budget S] [--archsim PATH] [--set path=value ...]
@@ -93,17 +94,19 @@ sample >"$out/tuples.txt"
 t0=$(date +%s.%N)
 # One line per tuple: index S rho M kappa_c; each run is skipped if its result exists.
 export archsim out budget
-printf -v setstr '%q ' "${sets[@]}"
+setstr=
+[ ${#sets[@]} -gt 0 ] && printf -v setstr '%q ' "${sets[@]}"
 export setstr
 xargs -P "$jobs" -L 1 bash -c '
     i=$0 S=$1 rho=$2 M=$3 kc=$4
     f="$out/points/$i.json"
     [ -s "$f" ] && exit 0
     eval "extra=($setstr)"
-    "$archsim" run "'"$here"'/examples/progressive.json" --quiet \
+    /usr/bin/time -f %U -o "$f.cpu" "$archsim" run "'"$here"'/examples/progressive.json" --quiet \
         --set params.S="$S" --set params.rho="$rho" --set params.M="$M" --set params.kappa_c="$kc" \
         "${extra[@]}" --set run.wall_budget="$budget" --out "$f.part" >/dev/null 2>&1 || true
     [ -s "$f.part" ] && mv "$f.part" "$f"
+    [ -s "$f" ] && mv "$f.cpu" "$out/points/$i.cpu"
     exit 0' <"$out/tuples.txt"
 t1=$(date +%s.%N)
 echo "end $(date -u +%FT%TZ); $(uptime); elapsed $(echo "$t1 - $t0" | bc) s" >>"$out/run.txt"
@@ -120,18 +123,20 @@ for line in open(os.path.join(out, "tuples.txt")):
         continue
     r = json.load(open(f))
     c = r["cost"]
+    fc = os.path.join(out, "points", i + ".cpu")
+    cpu = float(open(fc).read().split()[-1]) if os.path.exists(fc) else None
     rows.append(dict(i=i, S=S, rho=rho, M=M, kc=kc, status=r["status"], stop=r["stop_reason"],
-                     wall=c["wall"], rhs=c["rhs_evals"], steps=c["steps"], t=r["t_final"],
+                     wall=c["wall"], cpu=cpu, rhs=c["rhs_evals"], steps=c["steps"], t=r["t_final"],
                      beats=(r.get("metrics") or {}).get("beats_simulated")))
 print(open(os.path.join(out, "run.txt")).read().rstrip())
-print(f"{'idx':>5} {'S':>3} {'rho':>5} {'M':>5} {'kc':>4}  {'status':<12} {'stop':<14} {'wall_s':>8} {'t':>7} {'beats':>5} {'RHS':>7} {'RHS/tau':>7}")
+print(f"{'idx':>5} {'S':>3} {'rho':>5} {'M':>5} {'kc':>4}  {'status':<12} {'stop':<14} {'wall_s':>8} {'cpu_s':>7} {'t':>7} {'beats':>5} {'RHS':>7} {'RHS/tau':>7}")
 for r in rows:
     if r["wall"] is None:
         print(f"{r['i']:>5} {r['S']:>3} {r['rho']:>5} {r['M']:>5} {r['kc']:>4}  missing")
         continue
     rpt = r["rhs"] / r["t"] if r["t"] > 0 else float("nan")
     print(f"{r['i']:>5} {r['S']:>3} {r['rho']:>5} {r['M']:>5} {r['kc']:>4}  {r['status']:<12} {r['stop']:<14} "
-          f"{r['wall']:8.2f} {r['t']:7.1f} {str(r['beats']):>5} {r['rhs']:7d} {rpt:7.1f}")
+          f"{r['wall']:8.2f} {(r['cpu'] if r['cpu'] is not None else float('nan')):7.2f} {r['t']:7.1f} {str(r['beats']):>5} {r['rhs']:7d} {rpt:7.1f}")
 done = [r for r in rows if r["wall"] is not None]
 w = sorted(r["wall"] for r in done)
 def pct(v, p):
@@ -150,6 +155,11 @@ print(f"failures (status other than ok / self_contact / wall_budget): {len(fails
 if w:
     print(f"wall per tuple (s, {jobs} concurrent): median {pct(w, 0.5):.2f}  p90 {pct(w, 0.9):.2f}  "
           f"max {w[-1]:.2f}  mean {statistics.fmean(w):.2f}  sum {sum(w):.1f}")
+    cpus = sorted(r["cpu"] for r in done if r["cpu"] is not None)
+    if cpus:
+        print(f"CPU (user) s per tuple: median {pct(cpus, 0.5):.2f}  p90 {pct(cpus, 0.9):.2f}  "
+              f"max {cpus[-1]:.2f}  mean {statistics.fmean(cpus):.2f}  sum {sum(cpus):.1f} "
+              f"(wall / CPU {sum(w) / max(sum(cpus), 1e-9):.2f}: the load)")
     tot_rhs = sum(r["rhs"] for r in done); tot_t = sum(r["t"] for r in done)
     print(f"RHS: {tot_rhs} over {tot_t:.1f} tau_d simulated ({tot_rhs / tot_t:.1f} per tau_d); "
           f"wall per RHS {1e3 * sum(w) / tot_rhs:.3f} ms")
@@ -159,6 +169,10 @@ if w:
     means = sorted(statistics.fmean(rng.choices(w, k=len(w))) for _ in range(4000))
     lo, hi = means[int(0.025 * len(means))], means[int(0.975 * len(means)) - 1]
     h = lambda m: m * total / jobs / 3600.0
-    print(f"extrapolated whole grid ({total} tuples, {jobs} workers): {h(statistics.fmean(w)):.2f} h "
+    print(f"extrapolated whole grid ({total} tuples, {jobs} workers), from wall: {h(statistics.fmean(w)):.2f} h "
           f"(95 % bootstrap interval {h(lo):.2f} .. {h(hi):.2f} h)")
+    if len(cpus) == len(w):
+        cm = sorted(statistics.fmean(rng.choices(cpus, k=len(cpus))) for _ in range(4000))
+        print(f"extrapolated whole grid from CPU time (two free cores): {h(statistics.fmean(cpus)):.2f} h "
+              f"(95 % bootstrap interval {h(cm[int(0.025 * len(cm))]):.2f} .. {h(cm[int(0.975 * len(cm)) - 1]):.2f} h)")
 EOF

@@ -34,8 +34,11 @@ extern "C" {
  *    integration tolerance; docs/engine.md).
  * 3: the engine-speed changes of issue 11 (docs/performance.md).
  * 4: metrics.casa (CASA kinematics of the head track) in every result; the beat class from the
- *    published hyperactivation criteria and the measured step (docs/metrics.md section 4). */
-#define ARCH_MODEL_VERSION 5
+ *    published hyperactivation criteria and the measured step (docs/metrics.md section 4).
+ * 5: the repulsion by quadrature (docs/effects.md).
+ * 6: numerics.switch_events runs restart with an output time ahead of t (they failed at their
+ *    first located switch; other runs unchanged). */
+#define ARCH_MODEL_VERSION 6
 
 /* ---------------------------------------------------------------------------------------------
  * Errors: one table generates the enum and arch_strerror().

@@ -407,12 +407,13 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
     size_t next = 1;
     double t = 0.0, last_cb = wall0;
     /* In one-step mode CVODE reads tout only on the first call (and after a restart), for the
-     * direction and the scale of its first step. The first output time, not t_end, gives that
-     * scale, so a run is the same step for step whatever its t_end: a longer run reproduces a
-     * shorter one up to the shorter one's end. */
+     * direction and the scale of its first step. One output spacing past the current time, not
+     * t_end, gives that scale, so a run is the same step for step whatever its t_end: a longer
+     * run reproduces a shorter one up to the shorter one's end. (After a restart at a switching
+     * event tout must lie ahead of t, or CVODE rejects the stop time as behind it.) */
     const double t_scale = fmin(ro->t_end, ro->output_dt);
     while (rc == ARCH_OK && t < ro->t_end && beat == ARCH_BEAT_CONTINUE) {
-        const int flag = CVode(sim->cvode, t_scale, sim->y, &t, CV_ONE_STEP);
+        const int flag = CVode(sim->cvode, t + t_scale, sim->y, &t, CV_ONE_STEP);
         if (flag < 0) {
             rc = cvode_failure(sim, flag, t, e);
             break;

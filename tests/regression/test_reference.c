@@ -33,7 +33,7 @@ static const double ref_m[19] = {
 
 int main(void)
 {
-    CHECK_INT_EQ(ARCH_MODEL_VERSION, 5);
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, 6);
     arch_scene sc;
     arch_scene_init(&sc);
     sc.numerics.Q = 20;

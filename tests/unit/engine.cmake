@@ -5,3 +5,4 @@ archsim_add_test(test_arch_law SOURCES unit/test_arch_law.c LIBS archsim_engine 
 archsim_add_test(test_failures SOURCES unit/test_failures.c LIBS archsim_engine LABELS unit TIMEOUT 600)
 archsim_add_test(test_effects SOURCES unit/test_effects.c LIBS archsim_engine LABELS unit TIMEOUT 600)
 archsim_add_test(test_repulsion SOURCES unit/test_repulsion.c LIBS archsim_engine LABELS unit TIMEOUT 600)
+archsim_add_test(test_events SOURCES unit/test_events.c LIBS archsim_engine LABELS unit)
