@@ -427,9 +427,9 @@ static void perturb(arch_scene *sc, const arch_field *f)
  * number format). Then update all three here in the same commit, together with the example in
  * docs/cache.md; every cached result of the old key is orphaned (docs/cache.md, "What is, and is
  * not, in the key"). */
-#define GOLDEN_MODEL_VERSION 5
+#define GOLDEN_MODEL_VERSION 6
 #define GOLDEN_CANONICAL_SHA256 "cff64b2261422c2826a581c6ed44c698f2a6bd2237ee7acc037c510349172dd0"
-#define GOLDEN_KEY "b69d435e92bd11440200112e1c7791e572b74db2785cb43b5e718f74f2e4a694"
+#define GOLDEN_KEY "dee6be9fc0aad2a5f76d5db3912799c1707d2a52491e0bc4d5cad8f1203d9f90"
 
 static void test_golden_key(void)
 {
