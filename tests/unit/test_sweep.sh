@@ -78,8 +78,11 @@ grep -q '^-2,1,,,.*,invalid,,"params.kappa_c must be' "$F/table.csv" || fail "in
 grep -q '^1.5,1,numerical_failure,.*,cvode,[0-9a-f]*,.*CV_ERR_FAILURE' "$F/table.csv" ||
     fail "cvode row: $(cat "$F/table.csv")"
 grep -q '^1.5,10,t_end,.*,ok,' "$F/table.csv" || fail "ok row: $(cat "$F/table.csv")"
+# The wall-budget row: a run that cannot end by itself (no periodic stop, no beat cap, a far t_end), so
+# the 0.5 s budget ends it however fast the engine is.
 W="$T/wall"
-expect 0 sweep --defaults $QUICK --set run.t_end=1000 --grid params.M=500 --wall-budget 0.5 \
+expect 0 sweep --defaults $QUICK --set run.t_end=100000 --set run.stop_when_periodic=false --set run.max_beats=0 \
+    --grid params.M=500 --wall-budget 0.5 \
     --out "$W" --quiet
 grep -q '^500,wall_budget,.*,wall_budget,' "$W/table.csv" || fail "wall row: $(cat "$W/table.csv")"
 
