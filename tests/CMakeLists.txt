@@ -13,6 +13,24 @@ function(archsim_add_test name)
   endif()
 endfunction()
 
+# archsim_add_fuzz(NAME SOURCE f.c LIBS t... CORPUS dir): with ARCHSIM_FUZZ on and clang, the
+# libFuzzer target NAME (ASan + UBSan); otherwise the replay driver over the files in CORPUS as the
+# ctest NAME_corpus (labels unit, fuzz), which every build runs.
+function(archsim_add_fuzz name)
+  cmake_parse_arguments(F "" "SOURCE;CORPUS" "LIBS" ${ARGN})
+  file(GLOB corpus ${F_CORPUS}/*)
+  if(ARCHSIM_FUZZ AND CMAKE_C_COMPILER_ID MATCHES "Clang")
+    add_executable(${name} ${F_SOURCE})
+    target_compile_definitions(${name} PRIVATE ARCHSIM_LIBFUZZER=1)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(${name} PRIVATE archsim_warnings ${F_LIBS})
+  else()
+    archsim_add_test(${name}_corpus SOURCES ${F_SOURCE} LIBS ${F_LIBS} LABELS unit fuzz
+                     ARGS ${corpus})
+  endif()
+endfunction()
+
 # Each module contributes its own tests/<layer>/<module>.cmake so that parallel work does not
 # collide in one list.
 file(GLOB ARCHSIM_TEST_LISTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cmake)
