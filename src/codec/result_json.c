@@ -771,12 +771,16 @@ static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_e
     }
     if (!row->error && json_object_set_new(root, "error", json_null()) != 0)
         return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
-    json_t *status = json_string(row->status), *t_final = json_real(row->t_final);
-    if (json_object_set_new(root, "status", status) != 0 ||
-        json_object_set_new(root, "t_final", t_final ? t_final : json_null()) != 0)
-        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    /* status first: json_string refuses text that is not UTF-8, and nothing may be made before
+     * that refusal that it would leave unowned (fuzz_row found t_final leaking there). */
+    json_t *status = json_string(row->status);
     if (!status)
         return codec_fail(err, ARCH_EINVAL, "status", "status must be a UTF-8 status name");
+    if (json_object_set_new(root, "status", status) != 0)
+        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    json_t *t_final = json_real(row->t_final);
+    if (json_object_set_new(root, "t_final", t_final ? t_final : json_null()) != 0)
+        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
     if (!row->extra)
         return ARCH_OK;
     json_t *extra = NULL;
