@@ -350,6 +350,18 @@ static void scene(char *out, size_t cap, const char *S, const char *t_end)
              S, t_end);
 }
 
+/* A scene that cannot end by itself within a test (no periodic stop, no beat cap, the largest
+ * t_end, sparse samples so the daemon's result limit accepts it): for phases that need a job
+ * RUNNING until they kill or cancel it, however fast the engine is. */
+static void endless_scene(char *out, size_t cap, const char *S)
+{
+    snprintf(out, cap,
+             "{\"params\":{\"S\":%s},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+             "\"run\":{\"t_end\":100000,\"output_dt\":10,\"stop_when_periodic\":false,"
+             "\"max_beats\":0}}",
+             S);
+}
+
 /* Submit; returns the job id (0 on failure or cache hit). */
 static long long submit(const daemon_t *d, const char *body, long expect_status)
 {
@@ -1960,7 +1972,7 @@ static void phase_owner(void)
         return;
     }
     char s1[256];
-    scene(s1, sizeof s1, "12.125", "300"); /* seconds of work: running throughout */
+    endless_scene(s1, sizeof s1, "12.125"); /* running throughout: cancelled at the end */
     long long id = submit(&a, s1, 202);
     CHECK_STR_EQ(wait_state(&a, id, "RUNNING", 30), "RUNNING");
     CHECK_INT_EQ(daemon_start(&b, "owner.db", flags), -1);
@@ -1996,7 +2008,7 @@ static void phase_attempts(void)
     daemon_t d;
     const char *const flags[] = {"--workers", "1", "--max-attempts", "2", NULL};
     char s1[256];
-    scene(s1, sizeof s1, "12.375", "300");
+    endless_scene(s1, sizeof s1, "12.375"); /* running until each kill */
     long long id = 0;
     for (int life = 1; life <= 3; ++life) {
         if (daemon_start(&d, "attempts.db", flags) != 0) {
