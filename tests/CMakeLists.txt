@@ -26,7 +26,7 @@ function(archsim_add_fuzz name)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(${name} PRIVATE archsim_warnings ${F_LIBS})
   else()
-    archsim_add_test(${name}_corpus SOURCES ${F_SOURCE} LIBS ${F_LIBS} LABELS unit fuzz
+    archsim_add_test(${name}_corpus SOURCES ${F_SOURCE} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_replay.c LIBS ${F_LIBS} LABELS unit fuzz
                      ARGS ${corpus})
   endif()
 endfunction()

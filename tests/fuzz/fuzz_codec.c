@@ -2,7 +2,7 @@
  * fuzz_codec.c — fuzz target for the codec's decoders: scene text (codec_scene_from_text) and
  * result JSON (codec_result_from_json). Properties checked beyond memory safety: a decoded
  * scene's canonical text decodes to the same canonical text and has a cache key; a decoded result
- * encodes again. Built with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise a replay driver
+ * encodes again. Built with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise tests/fuzz/fuzz_replay.c
  * runs the files named on the command line (the seed corpus, as a ctest under ASan).
  */
 #include <stdint.h>
@@ -67,23 +67,3 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     return 0;
 }
-
-#ifndef ARCHSIM_LIBFUZZER
-/* Replay driver: run every file named on the command line through the target. */
-int main(int argc, char **argv)
-{
-    for (int i = 1; i < argc; ++i) {
-        FILE *fp = fopen(argv[i], "rb");
-        if (!fp) {
-            perror(argv[i]);
-            return 1;
-        }
-        static uint8_t buf[1 << 20];
-        size_t n = fread(buf, 1, sizeof buf, fp);
-        fclose(fp);
-        LLVMFuzzerTestOneInput(buf, n);
-    }
-    fprintf(stderr, "fuzz_codec: %d inputs replayed\n", argc - 1);
-    return 0;
-}
-#endif

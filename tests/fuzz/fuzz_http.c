@@ -6,7 +6,7 @@
  * line at head_len, holds no "%00" in its request line (a header value is never decoded), no
  * Transfer-Encoding and a Content-Length within body_max;
  * every refusal carries an error code with a 4xx or 505 status, a field and a message. Built
- * with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise a replay driver runs the files
+ * with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise tests/fuzz/fuzz_replay.c runs the files
  * named on the command line (the seed corpus, as a ctest).
  */
 #include <stdint.h>
@@ -70,23 +70,3 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     free(buf);
     return 0;
 }
-
-#ifndef ARCHSIM_LIBFUZZER
-/* Replay driver: run every file named on the command line through the target. */
-int main(int argc, char **argv)
-{
-    for (int i = 1; i < argc; ++i) {
-        FILE *fp = fopen(argv[i], "rb");
-        if (!fp) {
-            perror(argv[i]);
-            return 1;
-        }
-        static uint8_t buf[1 << 16];
-        size_t n = fread(buf, 1, sizeof buf, fp);
-        fclose(fp);
-        LLVMFuzzerTestOneInput(buf, n);
-    }
-    fprintf(stderr, "fuzz_http: %d inputs replayed\n", argc - 1);
-    return 0;
-}
-#endif

@@ -13,7 +13,7 @@
  * Properties beyond memory safety (each a deliberate abort): a refusal names a field; the
  * validator and the decoder agree (a row the validator accepts decodes); a decoded row renders
  * without an internal error, and the streamed waveform table equals the whole one byte for byte.
- * Built with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise a replay driver runs the files
+ * Built with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise tests/fuzz/fuzz_replay.c runs the files
  * named on the command line (the seed corpus, as the ctest fuzz_row_corpus).
  */
 #include <stdint.h>
@@ -173,23 +173,3 @@ done:
         free(f[k]);
     return 0;
 }
-
-#ifndef ARCHSIM_LIBFUZZER
-/* Replay driver: run every file named on the command line through the target. */
-int main(int argc, char **argv)
-{
-    static uint8_t buf[1 << 20];
-    for (int i = 1; i < argc; ++i) {
-        FILE *fp = fopen(argv[i], "rb");
-        if (!fp) {
-            perror(argv[i]);
-            return 1;
-        }
-        size_t n = fread(buf, 1, sizeof buf, fp);
-        fclose(fp);
-        LLVMFuzzerTestOneInput(buf, n);
-    }
-    fprintf(stderr, "fuzz_row: %d inputs replayed\n", argc - 1);
-    return 0;
-}
-#endif

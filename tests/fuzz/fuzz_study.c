@@ -2,7 +2,7 @@
  * fuzz_study.c — fuzz target for the study spec decoder behind POST /v1/studies
  * (study_spec_from_json). Properties beyond memory safety: a decoded spec's canonical text
  * decodes again to the same canonical text and has a study key; a refusal names a field.
- * Built with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise a replay driver runs the files
+ * Built with libFuzzer when ARCHSIM_FUZZ is on (clang); otherwise tests/fuzz/fuzz_replay.c runs the files
  * named on the command line (the seed corpus, as a ctest).
  */
 #include <stdint.h>
@@ -66,23 +66,3 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     study_spec_fini(&sp2);
     return 0;
 }
-
-#ifndef ARCHSIM_LIBFUZZER
-/* Replay driver: run every file named on the command line through the target. */
-int main(int argc, char **argv)
-{
-    for (int i = 1; i < argc; ++i) {
-        FILE *fp = fopen(argv[i], "rb");
-        if (!fp) {
-            perror(argv[i]);
-            return 1;
-        }
-        static uint8_t buf[1 << 16];
-        size_t n = fread(buf, 1, sizeof buf, fp);
-        fclose(fp);
-        LLVMFuzzerTestOneInput(buf, n);
-    }
-    fprintf(stderr, "fuzz_study: %d inputs replayed\n", argc - 1);
-    return 0;
-}
-#endif
