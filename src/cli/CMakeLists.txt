@@ -1,7 +1,7 @@
 file(GLOB ARCH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 if(ARCH_CLI_SOURCES)
   add_executable(archsim ${ARCH_CLI_SOURCES})
-  target_link_libraries(archsim PRIVATE archsim_warnings archsim_codec archsim_render archsim_exec archsim_study BLAS::BLAS)
+  target_link_libraries(archsim PRIVATE archsim_warnings archsim_codec archsim_render archsim_exec archsim_study archsim_campaign BLAS::BLAS)
   target_compile_definitions(archsim PRIVATE ARCHSIM_GIT_DESCRIBE="${ARCHSIM_GIT_DESCRIBE}")
   if(ARCHSIM_BUILD_SERVER AND TARGET archsim_store)
     target_link_libraries(archsim PRIVATE archsim_store)

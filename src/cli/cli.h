@@ -15,7 +15,9 @@
 #include <stdio.h>
 
 #include "arch.h"
+#include "campaign.h"
 #include "codec.h"
+#include "render.h"
 
 /* Exit codes. Engine failures get one code per class so that batch scripts (Slurm arrays) can
  * tell a numerical failure from a budget stop without parsing the result. */
@@ -149,73 +151,26 @@ char *cli_key_path(const char *dir, const char *key);
 int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
                     const arch_result *res);
 
-/* A field path and its values as text (passed to codec_scene_override): one --grid axis of a
- * sweep, or the --step list of a chain (cli_axis.c). */
-#define CLI_AXIS_MAX_VALUES 100000
-typedef struct {
-    const char *path; /* borrowed from argv (the text before '=') */
-    size_t path_len;
-    char **values;    /* owned */
-    size_t n;
-} cli_axis;
+/* The grid axes of a sweep and the --step list of a chain are campaign_axis (campaign.h):
+ * "path=v1,a:step:b,..." into ax. Returns CLI_EXIT_OK, CLI_EXIT_USAGE or CLI_EXIT_INTERNAL
+ * (message printed, prefixed with what: "sweep: --grid"). ax is campaign_axis_fini-able. */
+int cli_axis_parse(campaign_axis *ax, const char *spec, const char *what);
 
-/* "path=v1,a:step:b,..." into ax (zeroed here): values and ranges a:step:b (b included when it
- * is reached to 1e-9 steps; values rounded to 12 significant digits), at most
- * CLI_AXIS_MAX_VALUES. Returns CLI_EXIT_OK, CLI_EXIT_USAGE or CLI_EXIT_INTERNAL (message
- * printed, prefixed with what: "sweep: --grid"). */
-int cli_axis_parse(cli_axis *ax, const char *spec, const char *what);
-void cli_axis_fini(cli_axis *ax);
-/* Append "name=value" (name the last component of the path, value number i; a space before it
- * unless first) into buf (cap > 0). Returns the length written (truncated to cap - 1). */
-size_t cli_axis_label(const cli_axis *ax, size_t i, int first, char *buf, size_t cap);
-/* A finite number and nothing else: 0, or -1. */
-int cli_parse_real(const char *s, double *out);
-
-/* One table row of a stored result (sweep and chain tables): how it ended and its headline
- * metrics. Text cells are "" when unknown, numbers NaN. */
-typedef struct {
-    char status[24]; /* arch status slug, or the table's own (invalid, io, crashed, ...) */
-    char stop_reason[24];
-    char beat_class[24];
-    double period, frequency, vsl, vap, yaw, amplitude, wavenumber, beats, wall;
-    char error[520]; /* field (128) + ": " + message (384) */
-} cli_row;
-
-/* The columns cli_row_csv writes, comma-separated. */
-#define CLI_ROW_HEADER                                                                            \
-    "stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,"      \
-    "yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,wall_s"
-
-void cli_row_init(cli_row *row); /* every cell unknown */
-/* Fill row from the result file at path. Returns 0, or -1 when the file is missing or
- * unreadable (status "io", error says why). */
-int cli_row_read(const char *path, cli_row *row);
-/* A scene that did not decode: status "invalid", error "field: message". */
-void cli_row_invalid(cli_row *row, const arch_error *err);
-/* The CLI_ROW_HEADER cells of row (no leading or trailing comma). */
-void cli_row_csv(FILE *fp, const cli_row *row);
+/* Table rows (sweep and chain tables) are campaign_row (campaign.h). Fill row from the result
+ * file at path. Returns 0, or -1 when the file is missing or unreadable (status "io", error
+ * says why). */
+int cli_row_read(const char *path, campaign_row *row);
+/* The CAMPAIGN_ROW_HEADER cells of row (no leading or trailing comma). */
+void cli_row_csv(FILE *fp, const campaign_row *row);
 /* One CSV cell: quoted when it holds a comma, quote or line end. */
 void cli_csv_text(FILE *fp, const char *s);
-/* A number in shortest round-trip form; nothing for a non-finite value. */
-void cli_csv_real(FILE *fp, double v);
 /* snprintf(dst, cap, "%s", src), "" for NULL. */
 void cli_copy_text(char *dst, size_t cap, const char *src);
 
-/* A parsed CSV table (cli_csv.c): header and rows of malloc'ed cells. */
-typedef struct {
-    char **cells;   /* [n_cells] row-major, row 0 is the header */
-    size_t n_cells; /* n_rows * n_cols once parsed */
-    size_t n_rows, n_cols;
-} cli_csv;
-
-/* Parse text (RFC 4180 quoting). Returns CLI_EXIT_OK, CLI_EXIT_USAGE (ragged or empty table;
- * message printed, prefixed with name) or CLI_EXIT_INTERNAL. c is always cli_csv_fini-able. */
-int cli_csv_parse(const char *text, const char *name, cli_csv *c);
-void cli_csv_fini(cli_csv *c);
-/* Cell (row, col); "" for col < 0. Row 0 is the header. */
-const char *cli_csv_cell(const cli_csv *c, size_t row, int col);
-/* Index of the header cell name, or -1. */
-int cli_csv_column(const cli_csv *c, const char *name);
+/* A CSV table the CLI wrote (sweep's table.csv, chain's chain.csv) is read as a render_table
+ * (render.h): parse text, prefixing a message with name. Returns CLI_EXIT_OK, CLI_EXIT_USAGE
+ * (ragged or empty table; message printed) or CLI_EXIT_INTERNAL. t is render_table_fini-able. */
+int cli_table_parse(const char *text, const char *name, render_table *t);
 
 /* An output that appears whole or not at all: a file written as a temporary in the same
  * directory and renamed over path on commit, or stdout (path NULL or "-"). */

@@ -79,11 +79,11 @@ typedef struct {
     char parent[65];
     int cached;
     int run;      /* reached (computed, stored or refused) */
-    cli_row row;
+    campaign_row row;
 } chain_step;
 
 typedef struct {
-    cli_axis axes[CHAIN_MAX_AXES];
+    campaign_axis axes[CHAIN_MAX_AXES];
     size_t n_axes, n_steps;
     chain_step *steps;
     json_t *base;         /* the scene object with the --set overrides */
@@ -114,7 +114,7 @@ static void step_label(const chain *ch, size_t i, char *buf, size_t cap)
     size_t used = 0;
     buf[0] = '\0';
     for (size_t a = 0; a < ch->n_axes && used < cap; ++a)
-        used += cli_axis_label(&ch->axes[a], i, a == 0, buf + used, cap - used);
+        used += campaign_axis_label(&ch->axes[a], i, a == 0, buf + used, cap - used);
 }
 
 /* The scene of step i (initialised here; the caller finis it on ARCH_OK). parent NULL: a
@@ -161,7 +161,7 @@ static int table_write(const chain *ch)
         cli_csv_text(fp, name);
         fputc(',', fp);
     }
-    fputs(CLI_ROW_HEADER ",status,cached,key,parent,error\n", fp);
+    fputs(CAMPAIGN_ROW_HEADER ",status,cached,key,parent,error\n", fp);
     for (size_t i = 0; i < ch->n_steps; ++i) {
         const chain_step *s = &ch->steps[i];
         fprintf(fp, "%zu,", i);
@@ -200,7 +200,7 @@ static int chain_step_do(chain *ch, size_t i, const codec_parent *parent, codec_
     if (st == ARCH_OK && (st = codec_cache_key(&sc, NULL, s->key)) != ARCH_OK)
         snprintf(err.message, sizeof err.message, "the cache key could not be made");
     if (st != ARCH_OK) {
-        cli_row_invalid(&s->row, &err);
+        campaign_row_invalid(&s->row, &err);
         cli_message("chain: step %zu (%s) refused: %s", i, label, s->row.error);
         arch_scene_fini(&sc);
         return st == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
@@ -223,7 +223,7 @@ static int chain_step_do(chain *ch, size_t i, const codec_parent *parent, codec_
         arch_callbacks cb = {.progress = on_progress, .user = NULL, .progress_interval = 0.2};
         arch_run(&sc, &cb, &res);
         if (res.status == ARCH_ECANCELED) {
-            cli_row_init(&s->row);
+            campaign_row_init(&s->row);
             cli_copy_text(s->row.status, sizeof s->row.status, "canceled");
             cli_copy_text(s->row.error, sizeof s->row.error, "chain interrupted");
             rc = CLI_EXIT_CANCELED; /* nothing stored: the step runs again next time */
@@ -296,7 +296,7 @@ static int chain_execute(chain *ch, codec_parent *first)
 static void chain_fini(chain *ch)
 {
     for (size_t a = 0; a < ch->n_axes; ++a)
-        cli_axis_fini(&ch->axes[a]);
+        campaign_axis_fini(&ch->axes[a]);
     free(ch->steps);
     free(ch->steps_dir);
     json_decref(ch->base);
@@ -329,7 +329,7 @@ int cli_cmd_chain(int argc, char **argv)
                 rc = cli_axis_parse(&ch.axes[ch.n_axes++], value, "chain: --step");
         } else if ((m = cli_option(argc, argv, &i, "--wall-budget", &value)) != 0) {
             double wb = 0;
-            if (m < 0 || cli_parse_real(value, &wb) || wb < 0) {
+            if (m < 0 || campaign_parse_real(value, &wb) || wb < 0) {
                 cli_message("chain: --wall-budget takes seconds >= 0");
                 rc = CLI_EXIT_USAGE;
             } else if (wb > 0) {
@@ -405,7 +405,7 @@ int cli_cmd_chain(int argc, char **argv)
         } else {
             snprintf(ch.steps_dir, n, "%s/steps", ch.dir);
             for (size_t i = 0; i < ch.n_steps; ++i)
-                cli_row_init(&ch.steps[i].row);
+                campaign_row_init(&ch.steps[i].row);
         }
     }
     if (rc == CLI_EXIT_OK && (rc = cli_make_dir(ch.dir)) == CLI_EXIT_OK)

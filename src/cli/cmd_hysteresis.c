@@ -36,7 +36,7 @@ static const char usage[] =
 
 typedef struct {
     const char *path, *label;
-    cli_csv csv;
+    render_table csv;
     hyst_point *pts; /* [n_rows - 1], ok rows only in up/down */
     size_t n_up, n_down;
     hyst_point *up, *down;
@@ -46,7 +46,7 @@ typedef struct {
 static double num(const char *s)
 {
     double v;
-    return cli_parse_real(s, &v) == 0 ? v : NAN;
+    return campaign_parse_real(s, &v) == 0 ? v : NAN;
 }
 
 static int table_load(hyst_table *t, const char *xcol, const char *ycol)
@@ -56,12 +56,12 @@ static int table_load(hyst_table *t, const char *xcol, const char *ycol)
     int rc = cli_read_file(t->path, &text, &len);
     if (rc != CLI_EXIT_OK)
         return rc;
-    rc = cli_csv_parse(text, t->path, &t->csv);
+    rc = cli_table_parse(text, t->path, &t->csv);
     free(text);
     if (rc != CLI_EXIT_OK)
         return rc;
-    int xc = cli_csv_column(&t->csv, xcol), yc = cli_csv_column(&t->csv, ycol);
-    int sc = cli_csv_column(&t->csv, "status");
+    int xc = render_table_column(&t->csv, xcol), yc = render_table_column(&t->csv, ycol);
+    int sc = render_table_column(&t->csv, "status");
     if (xc < 0 || yc < 0 || sc < 0) {
         cli_message("hysteresis: %s has no column %s", t->path,
                     xc < 0 ? xcol : yc < 0 ? ycol : "status");
@@ -76,11 +76,11 @@ static int table_load(hyst_table *t, const char *xcol, const char *ycol)
     }
     t->turn = 1;
     for (size_t r = 1; r <= n; ++r)
-        if (num(cli_csv_cell(&t->csv, r, xc)) > num(cli_csv_cell(&t->csv, t->turn, xc)))
+        if (num(render_table_cell(&t->csv, r, xc)) > num(render_table_cell(&t->csv, t->turn, xc)))
             t->turn = r;
     for (size_t r = 1; r <= n; ++r) {
-        double x = num(cli_csv_cell(&t->csv, r, xc)), y = num(cli_csv_cell(&t->csv, r, yc));
-        if (strcmp(cli_csv_cell(&t->csv, r, sc), "ok") != 0 || !isfinite(x) || !isfinite(y))
+        double x = num(render_table_cell(&t->csv, r, xc)), y = num(render_table_cell(&t->csv, r, yc));
+        if (strcmp(render_table_cell(&t->csv, r, sc), "ok") != 0 || !isfinite(x) || !isfinite(y))
             continue;
         if (r <= t->turn)
             t->up[t->n_up++] = (hyst_point){x, y};
@@ -95,23 +95,23 @@ static size_t branch_row(const hyst_table *t, int xc, double x, int down)
 {
     size_t lo = down ? t->turn : 1, hi = down ? t->csv.n_rows - 1 : t->turn;
     for (size_t r = lo; r <= hi; ++r)
-        if (fabs(num(cli_csv_cell(&t->csv, r, xc)) - x) < 1e-9 * fmax(1.0, fabs(x)))
+        if (fabs(num(render_table_cell(&t->csv, r, xc)) - x) < 1e-9 * fmax(1.0, fabs(x)))
             return r;
     return 0;
 }
 
 static void beat_cell(FILE *md, const hyst_table *t, size_t r, const char *ycol)
 {
-    const cli_csv *c = &t->csv;
-    const char *status = cli_csv_cell(c, r, cli_csv_column(c, "status"));
+    const render_table *c = &t->csv;
+    const char *status = render_table_cell(c, r, render_table_column(c, "status"));
     if (strcmp(status, "ok") != 0) {
         fprintf(md, " %s |", status[0] ? status : "—");
         return;
     }
-    double y = num(cli_csv_cell(c, r, cli_csv_column(c, ycol)));
-    double T = num(cli_csv_cell(c, r, cli_csv_column(c, "period_tau_d")));
-    double k = num(cli_csv_cell(c, r, cli_csv_column(c, "wavenumber_per_L")));
-    const char *stop = cli_csv_cell(c, r, cli_csv_column(c, "stop_reason"));
+    double y = num(render_table_cell(c, r, render_table_column(c, ycol)));
+    double T = num(render_table_cell(c, r, render_table_column(c, "period_tau_d")));
+    double k = num(render_table_cell(c, r, render_table_column(c, "wavenumber_per_L")));
+    const char *stop = render_table_cell(c, r, render_table_column(c, "stop_reason"));
     if (isfinite(T))
         fprintf(md, " %.4g (T %.3g, k %.3g%s%s) |", y, T, k, strcmp(stop, "periodic") ? ", " : "",
                 strcmp(stop, "periodic") ? stop : "");
@@ -122,19 +122,19 @@ static void beat_cell(FILE *md, const hyst_table *t, size_t r, const char *ycol)
 static void table_markdown(FILE *md, const hyst_table *t, const char *xcol, const char *ycol,
                            double gap)
 {
-    const cli_csv *c = &t->csv;
-    int xc = cli_csv_column(c, xcol), tc = cli_csv_column(c, "period_tau_d");
+    const render_table *c = &t->csv;
+    int xc = render_table_column(c, xcol), tc = render_table_column(c, "period_tau_d");
     fprintf(md, "\n%s (%s):\n\n| %s | up: %s (period, wavenumber) | down | beats |\n|---|---|---|---|\n",
             t->label, t->path, xcol, ycol);
     size_t both = 0, two = 0;
     for (size_t r = 1; r <= t->turn; ++r) {
-        double x = num(cli_csv_cell(c, r, xc));
+        double x = num(render_table_cell(c, r, xc));
         size_t d = branch_row(t, xc, x, 1);
-        fprintf(md, "| %s |", cli_csv_cell(c, r, xc));
+        fprintf(md, "| %s |", render_table_cell(c, r, xc));
         beat_cell(md, t, r, ycol);
         if (d && d != r) {
             beat_cell(md, t, d, ycol);
-            double tu = num(cli_csv_cell(c, r, tc)), td = num(cli_csv_cell(c, d, tc));
+            double tu = num(render_table_cell(c, r, tc)), td = num(render_table_cell(c, d, tc));
             int ok = isfinite(tu) && isfinite(td);
             double rel = ok ? fabs(tu - td) / fmin(tu, td) : NAN;
             ++both;
@@ -178,7 +178,7 @@ int cli_cmd_hysteresis(int argc, char **argv)
             rc = m < 0 ? CLI_EXIT_USAGE : rc;
             title = value;
         } else if ((m = cli_option(argc, argv, &i, "--period-gap", &value)) != 0) {
-            if (m < 0 || cli_parse_real(value, &gap) || gap <= 0) {
+            if (m < 0 || campaign_parse_real(value, &gap) || gap <= 0) {
                 cli_message("hysteresis: --period-gap takes a fraction > 0");
                 rc = CLI_EXIT_USAGE;
             }
@@ -229,7 +229,7 @@ int cli_cmd_hysteresis(int argc, char **argv)
     for (size_t k = 0; k < n && rc == CLI_EXIT_OK && markdown; ++k)
         table_markdown(stdout, &t[k], xcol, ycol, gap);
     for (size_t k = 0; k < n; ++k) {
-        cli_csv_fini(&t[k].csv);
+        render_table_fini(&t[k].csv);
         free(t[k].up);
         free(t[k].down);
         free(labels[k]);

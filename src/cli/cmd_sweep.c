@@ -68,11 +68,11 @@ typedef struct {
     pid_t pid;
     double started;     /* monotonic seconds at fork */
     int skipped;        /* result found on disk */
-    cli_row row;        /* status: also invalid / crashed / killed / io / canceled */
+    campaign_row row;        /* status: also invalid / crashed / killed / io / canceled */
 } sweep_point;
 
 typedef struct {
-    cli_axis axes[SWEEP_MAX_AXES];
+    campaign_axis axes[SWEEP_MAX_AXES];
     size_t n_axes;
     size_t n_points;
     sweep_point *points; /* [n_points] */
@@ -95,9 +95,7 @@ static double now_seconds(void)
 /* Index of point p along axis a (the last axis varies fastest). */
 static size_t point_index(const sweep *sw, size_t p, size_t a)
 {
-    for (size_t b = sw->n_axes; b-- > a + 1;)
-        p /= sw->axes[b].n;
-    return p % sw->axes[a].n;
+    return campaign_grid_index(sw->axes, sw->n_axes, p, a);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -110,7 +108,7 @@ static arch_status point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_e
     json_t *root = json_deep_copy(sw->base);
     arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
     for (size_t a = 0; a < sw->n_axes && st == ARCH_OK; ++a) {
-        const cli_axis *ax = &sw->axes[a];
+        const campaign_axis *ax = &sw->axes[a];
         const char *v = ax->values[point_index(sw, p, a)];
         size_t n = ax->path_len + strlen(v) + 2;
         char *assign = malloc(n);
@@ -204,28 +202,32 @@ static int table_write(const sweep *sw)
     if (rc != CLI_EXIT_OK)
         return rc;
     FILE *fp = out.fp;
+    const char *paths[SWEEP_MAX_AXES], *values[SWEEP_MAX_AXES];
+    size_t lens[SWEEP_MAX_AXES];
     for (size_t a = 0; a < sw->n_axes; ++a) {
-        char name[160];
-        snprintf(name, sizeof name, "%.*s", (int)sw->axes[a].path_len, sw->axes[a].path);
-        cli_csv_text(fp, name);
-        fputc(',', fp);
+        paths[a] = sw->axes[a].path;
+        lens[a] = sw->axes[a].path_len;
     }
-    fputs(CLI_ROW_HEADER ",status,key,error\n", fp);
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    campaign_table_head(&b, paths, lens, sw->n_axes);
     for (size_t p = 0; p < sw->n_points; ++p) {
         const sweep_point *pt = &sw->points[p];
-        for (size_t a = 0; a < sw->n_axes; ++a) {
-            cli_csv_text(fp, sw->axes[a].values[point_index(sw, p, a)]);
-            fputc(',', fp);
+        for (size_t a = 0; a < sw->n_axes; ++a)
+            values[a] = sw->axes[a].values[point_index(sw, p, a)];
+        campaign_table_line(&b, values, sw->n_axes, &pt->row,
+                            pt->state == POINT_DONE ? pt->row.status : "", pt->key);
+        if (b.len >= CODEC_BUF_FLUSH || p + 1 == sw->n_points) {
+            if (b.data)
+                fputs(b.data, fp);
+            codec_buf_reset(&b);
         }
-        cli_row_csv(fp, &pt->row);
-        fputc(',', fp);
-        cli_csv_text(fp, pt->state == POINT_DONE ? pt->row.status : "");
-        fputc(',', fp);
-        cli_csv_text(fp, pt->key);
-        fputc(',', fp);
-        cli_csv_text(fp, pt->row.error);
-        fputc('\n', fp);
     }
+    if (codec_buf_status(&b) != ARCH_OK) {
+        out.failed = 1;
+        out.errno_saved = ENOMEM;
+    }
+    codec_buf_fini(&b);
     if (ferror(fp)) {
         out.failed = 1;
         out.errno_saved = errno;
@@ -239,7 +241,7 @@ static void point_label(const sweep *sw, size_t p, char *buf, size_t cap)
     size_t used = 0;
     buf[0] = '\0';
     for (size_t a = 0; a < sw->n_axes && used < cap; ++a)
-        used += cli_axis_label(&sw->axes[a], point_index(sw, p, a), a == 0, buf + used, cap - used);
+        used += campaign_axis_label(&sw->axes[a], point_index(sw, p, a), a == 0, buf + used, cap - used);
 }
 
 static void progress_line(const sweep *sw, size_t last, double t0)
@@ -279,7 +281,7 @@ static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now, i
 {
     pt->state = POINT_DONE;
     pt->pid = 0;
-    cli_row *row = &pt->row;
+    campaign_row *row = &pt->row;
     if (WIFSIGNALED(ws)) {
         cli_copy_text(row->status, sizeof row->status,
                       WTERMSIG(ws) == SIGKILL ? "killed" : "crashed");
@@ -389,7 +391,7 @@ static int sweep_prepare(sweep *sw)
         arch_scene sc;
         arch_error err;
         arch_error_clear(&err);
-        cli_row_init(&pt->row);
+        campaign_row_init(&pt->row);
         arch_status st = point_scene(sw, p, &sc, &err);
         if (st == ARCH_OK) {
             st = codec_cache_key(&sc, NULL, pt->key);
@@ -402,7 +404,7 @@ static int sweep_prepare(sweep *sw)
         if (st != ARCH_OK) {
             pt->key[0] = '\0';
             pt->state = POINT_DONE;
-            cli_row_invalid(&pt->row, &err);
+            campaign_row_invalid(&pt->row, &err);
             continue;
         }
         char *path = point_path(sw, pt);
@@ -418,7 +420,7 @@ static int sweep_prepare(sweep *sw)
         } else {
             sweep_point fresh = {.state = POINT_PENDING};
             memcpy(fresh.key, pt->key, sizeof fresh.key);
-            cli_row_init(&fresh.row);
+            campaign_row_init(&fresh.row);
             *pt = fresh;
         }
         free(path);
@@ -465,7 +467,7 @@ static int load_base(const cli_scene_source *src, json_t **out)
 static void sweep_fini(sweep *sw)
 {
     for (size_t a = 0; a < sw->n_axes; ++a)
-        cli_axis_fini(&sw->axes[a]);
+        campaign_axis_fini(&sw->axes[a]);
     free(sw->points);
     free(sw->points_dir);
     json_decref(sw->base);
@@ -506,7 +508,7 @@ int cli_cmd_sweep(int argc, char **argv)
             } else
                 sw.jobs = (size_t)j;
         } else if ((m = cli_option(argc, argv, &i, "--wall-budget", &value)) != 0) {
-            if (m < 0 || cli_parse_real(value, &sw.wall_budget) || sw.wall_budget < 0) {
+            if (m < 0 || campaign_parse_real(value, &sw.wall_budget) || sw.wall_budget < 0) {
                 cli_message("sweep: --wall-budget takes seconds >= 0");
                 rc = CLI_EXIT_USAGE;
             } else if (sw.wall_budget > 0) {
@@ -535,13 +537,10 @@ int cli_cmd_sweep(int argc, char **argv)
         cli_message("sweep: the scene must be a file or --defaults (it is read twice)");
         rc = CLI_EXIT_USAGE;
     }
-    sw.n_points = 1;
-    for (size_t a = 0; a < sw.n_axes && rc == CLI_EXIT_OK; ++a) {
-        if (sw.n_points * sw.axes[a].n > SWEEP_MAX_POINTS) {
-            cli_message("sweep: more than %d points", SWEEP_MAX_POINTS);
-            rc = CLI_EXIT_USAGE;
-        }
-        sw.n_points *= sw.axes[a].n;
+    if (rc == CLI_EXIT_OK &&
+        campaign_grid_size(sw.axes, sw.n_axes, SWEEP_MAX_POINTS, &sw.n_points) != ARCH_OK) {
+        cli_message("sweep: more than %d points", SWEEP_MAX_POINTS);
+        rc = CLI_EXIT_USAGE;
     }
     if (rc == CLI_EXIT_OK)
         rc = load_base(&args.src, &sw.base);

@@ -104,6 +104,39 @@ arch_status render_csv_waveform_begin(render_csv_cursor *c, const arch_samples *
                                       arch_error *err);
 int render_csv_waveform_next(render_csv_cursor *c, codec_buf *out, size_t bytes);
 
+/* ---------------------------------------------------------------------------------------------
+ * Tables read back, and the pictures drawn from them.
+ *   render_table: a CSV table the project wrote (a sweep's table.csv, a chain's chain.csv),
+ *                 RFC 4180 quoting, parsed into cells; row 0 is the header
+ *   phase map:    a sweep table as a grid of cells, x and y two of its columns (the paper's
+ *                 Fig. 2b: x params.kappa_c, y params.M increasing upwards), each cell coloured
+ *                 by beat_class with vsl_per_beat_L printed, then the class and what makes the
+ *                 cell provisional (a status other than ok — dashed outline —, else a stop other
+ *                 than periodic); a row without metrics is white, a pending one (empty status) an
+ *                 empty outline. Two rows with the same (x, y) are ARCH_EINVAL (a third axis)
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    char **cells;   /* [n_cells] row-major, owned */
+    size_t n_cells; /* n_rows * n_cols once parsed */
+    size_t n_rows, n_cols;
+} render_table;
+
+/* ARCH_OK, ARCH_EINVAL (a ragged, empty or header-only table: err says which line) or
+ * ARCH_ENOMEM. t is render_table_fini-able after any return. */
+arch_status render_table_parse(const char *text, render_table *t, arch_error *err);
+void render_table_fini(render_table *t);
+/* Cell (row, col); "" for col < 0. Row 0 is the header. Borrowed from t. */
+const char *render_table_cell(const render_table *t, size_t row, int col);
+/* Index of the header cell name, or -1. */
+int render_table_column(const render_table *t, const char *name);
+
+/* The phase map of t into out (SVG); with md non-NULL also the same grid as a Markdown table
+ * (one row per y value, largest first; each cell "class vsl" and the third line in
+ * parentheses). ARCH_EINVAL names the missing column (err.field "x", "y" or the column) or the
+ * two rows sharing a cell. */
+arch_status render_svg_phase(const render_table *t, const char *xcol, const char *ycol,
+                             const char *title, codec_buf *out, codec_buf *md, arch_error *err);
+
 #ifdef __cplusplus
 }
 #endif

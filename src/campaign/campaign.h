@@ -1,0 +1,110 @@
+/*
+ * campaign.h — the parts of a campaign (architecture.md, "campaign": a planned set of runs, each
+ * an ordinary cached job, and a table made from their results) that the CLI (`archsim sweep`,
+ * `archsim chain`) and the daemon (POST /v1/sweeps) share, so that a sweep planned by either is
+ * the same set of scenes with the same keys and its table has the same columns:
+ *
+ *   campaign_axis   a field path with a list of values, "path=v1,a:step:b,...": one --grid axis
+ *                   of a sweep (the daemon's "grid" members), the --step list of a chain
+ *   campaign_grid_* the cartesian product of axes (the last axis varies fastest)
+ *   campaign_row    one table row read from a result (its JSON: a result file, or the summary
+ *                   the daemon decodes from the store): how the run ended and its metrics
+ *   campaign_table_* the sweep table's header and lines (`DIR/table.csv`, GET
+ *                   /v1/sweeps/{id}/table.csv): the swept paths, the row's cells, status, key,
+ *                   error — columns in docs/cli.md "sweep"
+ *
+ * Pure functions of their arguments, reentrant, no I/O: text goes into a caller-owned codec_buf
+ * (codec.h; its failure is sticky, check codec_buf_status once). Errors: arch_status with an
+ * arch_error naming what was wrong (message, and field where there is one).
+ */
+#ifndef ARCHSIM_CAMPAIGN_H
+#define ARCHSIM_CAMPAIGN_H
+
+#include <stddef.h>
+
+#include <jansson.h>
+
+#include "arch.h"
+#include "codec.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---------------------------------------------------------------------------------------------
+ * Axes.
+ * ------------------------------------------------------------------------------------------- */
+#define CAMPAIGN_AXIS_MAX_VALUES 100000
+
+typedef struct {
+    const char *path; /* borrowed from the spec text (the text before '='), path_len long */
+    size_t path_len;
+    char **values;    /* [n] owned: each value as text for codec_scene_override */
+    size_t n;
+} campaign_axis;
+
+/* "path=v1,a:step:b,..." into ax (zeroed here; spec borrowed for ax's life): single values
+ * (numbers or enum names, as text) and ranges a:step:b, b included when a whole number of steps
+ * reaches it to 1e-9 of a step, each value rounded to 12 significant digits (1:0.1:2 gives 1.3,
+ * not 1.3000000000000003), at most CAMPAIGN_AXIS_MAX_VALUES. Returns ARCH_OK, ARCH_EINVAL (err's
+ * message says what is wrong with spec: no '=', an empty item, a trailing comma, a range that
+ * does not reach b) or ARCH_ENOMEM. ax is campaign_axis_fini-able after any return. */
+arch_status campaign_axis_parse(campaign_axis *ax, const char *spec, arch_error *err);
+void campaign_axis_fini(campaign_axis *ax); /* accepts a zeroed axis, may be called twice */
+/* Append "name=value" (name the last component of the path, value number i; a space before it
+ * unless first) into buf (cap > 0). Returns the length written (truncated to cap - 1). */
+size_t campaign_axis_label(const campaign_axis *ax, size_t i, int first, char *buf, size_t cap);
+/* A finite number and nothing else: 0 and *out, or -1. */
+int campaign_parse_real(const char *s, double *out);
+
+/* The number of points of the product of axes[0..n_axes) into *n: ARCH_OK, or ARCH_EINVAL when
+ * it exceeds max (*n is then the first partial product above max, or SIZE_MAX on overflow). */
+arch_status campaign_grid_size(const campaign_axis *axes, size_t n_axes, size_t max, size_t *n);
+/* Index into axes[a].values of point p (the last axis varies fastest). */
+size_t campaign_grid_index(const campaign_axis *axes, size_t n_axes, size_t p, size_t a);
+
+/* ---------------------------------------------------------------------------------------------
+ * Table rows.
+ * ------------------------------------------------------------------------------------------- */
+/* One table row of a result: how it ended and its headline metrics. Text cells are "" when
+ * unknown, numbers NaN. */
+typedef struct {
+    char status[24]; /* arch status slug, or the table's own (invalid, io, crashed, ...) */
+    char stop_reason[24];
+    char beat_class[24];
+    double period, frequency, vsl, vap, yaw, amplitude, wavenumber, beats, wall;
+    char error[520]; /* field (128) + ": " + message (384) */
+} campaign_row;
+
+/* The columns campaign_row_csv writes, comma-separated (units in docs/metrics.md). */
+#define CAMPAIGN_ROW_HEADER                                                                       \
+    "stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,"      \
+    "yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,wall_s"
+
+void campaign_row_init(campaign_row *row); /* every cell unknown */
+/* Fill row from a result as JSON (codec_result_to_json or codec_result_summary_json: status,
+ * stop_reason, metrics, cost, error; root borrowed). Members that are absent stay unknown. */
+void campaign_row_from_json(const json_t *root, campaign_row *row);
+/* A scene that did not decode: status "invalid", error "field: message". */
+void campaign_row_invalid(campaign_row *row, const arch_error *err);
+/* The CAMPAIGN_ROW_HEADER cells of row (no leading or trailing comma). */
+void campaign_row_csv(codec_buf *b, const campaign_row *row);
+/* One CSV cell: quoted when it holds a comma, quote or line end (a line end becomes a space). */
+void campaign_csv_text(codec_buf *b, const char *s);
+/* A number in shortest round-trip form; nothing for a non-finite value. */
+void campaign_csv_real(codec_buf *b, double v);
+
+/* ---------------------------------------------------------------------------------------------
+ * The sweep table: one column per swept path, CAMPAIGN_ROW_HEADER, status, key, error.
+ * ------------------------------------------------------------------------------------------- */
+/* The header line: paths[0..n) (each paths[i], lens[i] bytes long), then the row's columns. */
+void campaign_table_head(codec_buf *b, const char *const *paths, const size_t *lens, size_t n);
+/* One line: values[0..n) (NULL: an empty cell), the row's cells, status ("" while the point is
+ * pending), key ("" when the scene did not decode) and the row's error. */
+void campaign_table_line(codec_buf *b, const char *const *values, size_t n,
+                         const campaign_row *row, const char *status, const char *key);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* ARCHSIM_CAMPAIGN_H */

@@ -1,0 +1,125 @@
+/*
+ * campaign_row.c — one row of the sweep and chain tables, read from a result as JSON, and the
+ * sweep table's lines.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "campaign.h"
+
+static void copy_text(char *dst, size_t cap, const char *src)
+{
+    snprintf(dst, cap, "%s", src ? src : "");
+}
+
+void campaign_row_init(campaign_row *row)
+{
+    memset(row, 0, sizeof *row);
+    row->period = row->frequency = row->vsl = row->vap = row->yaw = NAN;
+    row->amplitude = row->wavenumber = row->beats = row->wall = NAN;
+}
+
+void campaign_row_invalid(campaign_row *row, const arch_error *err)
+{
+    copy_text(row->status, sizeof row->status, "invalid");
+    if (err->field[0] && strncmp(err->message, err->field, strlen(err->field)) != 0)
+        snprintf(row->error, sizeof row->error, "%s: %s", err->field, err->message);
+    else
+        copy_text(row->error, sizeof row->error, err->message);
+}
+
+static double member_real(const json_t *obj, const char *name)
+{
+    const json_t *v = json_object_get(obj, name);
+    return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+void campaign_row_from_json(const json_t *root, campaign_row *row)
+{
+    const json_t *m = json_object_get(root, "metrics");
+    const json_t *e = json_object_get(root, "error");
+    copy_text(row->status, sizeof row->status, json_string_value(json_object_get(root, "status")));
+    copy_text(row->stop_reason, sizeof row->stop_reason,
+              json_string_value(json_object_get(root, "stop_reason")));
+    copy_text(row->beat_class, sizeof row->beat_class,
+              json_string_value(json_object_get(m, "beat_class")));
+    row->period = member_real(m, "period");
+    row->frequency = member_real(m, "frequency");
+    row->vsl = member_real(m, "vsl_per_beat");
+    row->vap = member_real(m, "vap_per_beat");
+    row->yaw = member_real(m, "yaw");
+    row->amplitude = member_real(m, "amplitude");
+    row->wavenumber = member_real(m, "wavenumber");
+    row->beats = member_real(m, "beats_simulated");
+    row->wall = round(1e3 * member_real(json_object_get(root, "cost"), "wall")) / 1e3;
+    copy_text(row->error, sizeof row->error, json_string_value(json_object_get(e, "message")));
+}
+
+void campaign_csv_text(codec_buf *b, const char *s)
+{
+    if (!strpbrk(s, ",\"\n\r")) {
+        codec_buf_puts(b, s);
+        return;
+    }
+    codec_buf_putc(b, '"');
+    for (; *s; ++s) {
+        if (*s == '"')
+            codec_buf_putc(b, '"');
+        codec_buf_putc(b, *s == '\n' || *s == '\r' ? ' ' : *s);
+    }
+    codec_buf_putc(b, '"');
+}
+
+void campaign_csv_real(codec_buf *b, double v)
+{
+    char buf[CODEC_REAL_MAX];
+    if (isfinite(v)) {
+        size_t n = codec_format_real(v, buf);
+        codec_buf_put(b, buf, n);
+    }
+}
+
+void campaign_row_csv(codec_buf *b, const campaign_row *row)
+{
+    campaign_csv_text(b, row->stop_reason);
+    codec_buf_putc(b, ',');
+    campaign_csv_text(b, row->beat_class);
+    const double nums[] = {row->period,    row->frequency,  row->vsl,   row->vap, row->yaw,
+                           row->amplitude, row->wavenumber, row->beats, row->wall};
+    for (size_t k = 0; k < sizeof nums / sizeof nums[0]; ++k) {
+        codec_buf_putc(b, ',');
+        campaign_csv_real(b, nums[k]);
+    }
+}
+
+void campaign_table_head(codec_buf *b, const char *const *paths, const size_t *lens, size_t n)
+{
+    for (size_t a = 0; a < n; ++a) {
+        char name[160];
+        snprintf(name, sizeof name, "%.*s", (int)lens[a], paths[a]);
+        campaign_csv_text(b, name);
+        codec_buf_putc(b, ',');
+    }
+    codec_buf_puts(b, CAMPAIGN_ROW_HEADER ",status,key,error\n");
+}
+
+void campaign_table_line(codec_buf *b, const char *const *values, size_t n,
+                         const campaign_row *row, const char *status, const char *key)
+{
+    for (size_t a = 0; a < n; ++a) {
+        campaign_csv_text(b, values[a] ? values[a] : "");
+        codec_buf_putc(b, ',');
+    }
+    campaign_row_csv(b, row);
+    codec_buf_putc(b, ',');
+    campaign_csv_text(b, status);
+    codec_buf_putc(b, ',');
+    campaign_csv_text(b, key);
+    codec_buf_putc(b, ',');
+    campaign_csv_text(b, row->error);
+    codec_buf_putc(b, '\n');
+}
