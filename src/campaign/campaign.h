@@ -8,7 +8,8 @@
  *                   of a sweep (the daemon's "grid" members), the --step list of a chain
  *   campaign_grid_* the cartesian product of axes (the last axis varies fastest)
  *   campaign_row    one table row read from a result (its JSON: a result file, or the summary
- *                   the daemon decodes from the store): how the run ended and its metrics
+ *                   the daemon decodes from the store): how the run ended, its metrics and its
+ *                   CASA kinematics
  *   campaign_table_* the sweep table's header and lines (`DIR/table.csv`, GET
  *                   /v1/sweeps/{id}/table.csv): the swept paths, the row's cells, status, key,
  *                   error — columns in docs/cli.md "sweep"
@@ -66,24 +67,36 @@ size_t campaign_grid_index(const campaign_axis *axes, size_t n_axes, size_t p, s
 /* ---------------------------------------------------------------------------------------------
  * Table rows.
  * ------------------------------------------------------------------------------------------- */
-/* One table row of a result: how it ended and its headline metrics. Text cells are "" when
- * unknown, numbers NaN. */
+/* One table row of a result: how it ended, its headline metrics and the CASA kinematics of its
+ * head track with the WHO category (docs/metrics.md 3.1, 4), named as in metrics.csv. Text
+ * cells are "" when unknown, numbers NaN. */
 typedef struct {
     char status[24]; /* arch status slug, or the table's own (invalid, io, crashed, ...) */
     char stop_reason[24];
-    char beat_class[24];
-    double period, frequency, vsl, vap, yaw, amplitude, wavenumber, beats, wall;
+    char beat_class[24]; /* "hyperactivated": the CASA hyperactivation test passed */
+    double period, frequency, vsl, vap, yaw, amplitude, wavenumber, beats;
+    /* metrics.casa: per beat and per L, then in Hz, um/s and um through the scene's units */
+    double vcl, casa_vap, casa_vsl, lin, str, wob, alh, bcf;
+    double beat_frequency_hz, vcl_um_s, vap_um_s, vsl_um_s, alh_um, bcf_hz;
+    char motility[24]; /* WHO category slug */
+    double wall;
     char error[520]; /* field (128) + ": " + message (384) */
 } campaign_row;
 
 /* The columns campaign_row_csv writes, comma-separated (units in docs/metrics.md). */
 #define CAMPAIGN_ROW_HEADER                                                                       \
     "stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,"      \
-    "yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,wall_s"
+    "yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,casa_vcl_per_beat_L,"                   \
+    "casa_vap_per_beat_L,casa_vsl_per_beat_L,casa_lin,casa_str,casa_wob,casa_alh_L,"              \
+    "casa_bcf_per_beat,beat_frequency_hz,casa_vcl_um_per_s,casa_vap_um_per_s,casa_vsl_um_per_s,"  \
+    "casa_alh_um,casa_bcf_hz,motility,wall_s"
+/* Its number of cells. */
+#define CAMPAIGN_ROW_CELLS 26
 
 void campaign_row_init(campaign_row *row); /* every cell unknown */
 /* Fill row from a result as JSON (codec_result_to_json or codec_result_summary_json: status,
- * stop_reason, metrics, cost, error; root borrowed). Members that are absent stay unknown. */
+ * stop_reason, metrics with metrics.casa, cost, error; root borrowed). Members that are absent
+ * stay unknown (a result written before metrics.casa existed has empty CASA cells). */
 void campaign_row_from_json(const json_t *root, campaign_row *row);
 /* A scene that did not decode: status "invalid", error "field: message". */
 void campaign_row_invalid(campaign_row *row, const arch_error *err);

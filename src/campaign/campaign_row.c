@@ -1,6 +1,7 @@
 /*
- * campaign_row.c — one row of the sweep and chain tables, read from a result as JSON, and the
- * sweep table's lines.
+ * campaign_row.c — one row of the sweep and chain tables, read from a result as JSON (the
+ * metrics and metrics.casa members, named in the table as in metrics.csv), and the sweep
+ * table's lines.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -21,6 +22,9 @@ void campaign_row_init(campaign_row *row)
     memset(row, 0, sizeof *row);
     row->period = row->frequency = row->vsl = row->vap = row->yaw = NAN;
     row->amplitude = row->wavenumber = row->beats = row->wall = NAN;
+    row->vcl = row->casa_vap = row->casa_vsl = row->lin = row->str = row->wob = NAN;
+    row->alh = row->bcf = row->beat_frequency_hz = row->vcl_um_s = row->vap_um_s = NAN;
+    row->vsl_um_s = row->alh_um = row->bcf_hz = NAN;
 }
 
 void campaign_row_invalid(campaign_row *row, const arch_error *err)
@@ -55,6 +59,23 @@ void campaign_row_from_json(const json_t *root, campaign_row *row)
     row->amplitude = member_real(m, "amplitude");
     row->wavenumber = member_real(m, "wavenumber");
     row->beats = member_real(m, "beats_simulated");
+    const json_t *c = json_object_get(m, "casa");
+    row->vcl = member_real(c, "vcl");
+    row->casa_vap = member_real(c, "vap");
+    row->casa_vsl = member_real(c, "vsl");
+    row->lin = member_real(c, "lin");
+    row->str = member_real(c, "str");
+    row->wob = member_real(c, "wob");
+    row->alh = member_real(c, "alh");
+    row->bcf = member_real(c, "bcf");
+    row->beat_frequency_hz = member_real(c, "beat_frequency_hz");
+    row->vcl_um_s = member_real(c, "vcl_um_s");
+    row->vap_um_s = member_real(c, "vap_um_s");
+    row->vsl_um_s = member_real(c, "vsl_um_s");
+    row->alh_um = member_real(c, "alh_um");
+    row->bcf_hz = member_real(c, "bcf_hz");
+    copy_text(row->motility, sizeof row->motility,
+              json_string_value(json_object_get(c, "motility")));
     row->wall = round(1e3 * member_real(json_object_get(root, "cost"), "wall")) / 1e3;
     copy_text(row->error, sizeof row->error, json_string_value(json_object_get(e, "message")));
 }
@@ -88,12 +109,20 @@ void campaign_row_csv(codec_buf *b, const campaign_row *row)
     campaign_csv_text(b, row->stop_reason);
     codec_buf_putc(b, ',');
     campaign_csv_text(b, row->beat_class);
-    const double nums[] = {row->period,    row->frequency,  row->vsl,   row->vap, row->yaw,
-                           row->amplitude, row->wavenumber, row->beats, row->wall};
+    const double nums[] = {row->period,   row->frequency, row->vsl,        row->vap,
+                           row->yaw,      row->amplitude, row->wavenumber, row->beats,
+                           row->vcl,      row->casa_vap,  row->casa_vsl,   row->lin,
+                           row->str,      row->wob,       row->alh,        row->bcf,
+                           row->beat_frequency_hz, row->vcl_um_s, row->vap_um_s,
+                           row->vsl_um_s, row->alh_um,    row->bcf_hz};
     for (size_t k = 0; k < sizeof nums / sizeof nums[0]; ++k) {
         codec_buf_putc(b, ',');
         campaign_csv_real(b, nums[k]);
     }
+    codec_buf_putc(b, ',');
+    campaign_csv_text(b, row->motility);
+    codec_buf_putc(b, ',');
+    campaign_csv_real(b, row->wall);
 }
 
 void campaign_table_head(codec_buf *b, const char *const *paths, const size_t *lens, size_t n)

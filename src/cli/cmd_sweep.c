@@ -56,8 +56,9 @@ static const char usage[] =
     "  run.wall_budget=S; it runs in one of N worker processes (default 1) and its result goes\n"
     "  to DIR/points/<cache key>.json (DIR defaults to sweep). Points with a stored result are\n"
     "  skipped, so an interrupted sweep resumes. DIR/table.csv: one row per point (grid values,\n"
-    "  metrics, wall seconds, status). A point's failure is recorded in its row; exit 0 once\n"
-    "  every point has a row, 15 when interrupted. Draw the M x kappa_c map with `archsim phase`.\n";
+    "  metrics, CASA kinematics, wall seconds, status). A point's failure is recorded in its\n"
+    "  row; exit 0 once every point has a row, 15 when interrupted. Draw the M x kappa_c map\n"
+    "  with `archsim phase`.\n";
 
 typedef enum { POINT_PENDING = 0, POINT_RUNNING, POINT_DONE } point_state;
 

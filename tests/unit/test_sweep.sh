@@ -3,7 +3,8 @@
 # cheap scenes (Q = 20, a 4-point head, t_end = 2): the files written, one table row per grid
 # point with its grid values, resumability (a second sweep runs nothing and leaves every stored
 # result untouched), per-point failures recorded in the table without stopping the sweep, the
-# a:step:b range syntax, and the phase map drawn from the table.
+# a:step:b range syntax, the CASA columns (the values of the point's metrics.csv, the um columns
+# scaling with units.length_um), and the phase map drawn from the table.
 set -u
 A=$1
 NAME=sweep
@@ -34,7 +35,7 @@ expect 0 sweep --defaults $QUICK --grid params.M=123.5,870 --grid params.kappa_c
 [ "$(ls "$S/points" | wc -l)" -eq 4 ] || fail "sweep: $(ls "$S/points" | wc -l) point files, expected 4"
 n=$(wc -l <"$S/table.csv")
 [ "$n" -eq 5 ] || fail "sweep: table.csv has $n lines, expected 5"
-head -n 1 "$S/table.csv" | grep -q '^params.M,params.kappa_c,stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,wall_s,status,key,error$' ||
+head -n 1 "$S/table.csv" | grep -q '^params.M,params.kappa_c,stop_reason,beat_class,period_tau_d,frequency_per_tau_d,vsl_per_beat_L,vap_per_beat_L,yaw_rad,amplitude_L,wavenumber_per_L,beats_simulated,casa_vcl_per_beat_L,casa_vap_per_beat_L,casa_vsl_per_beat_L,casa_lin,casa_str,casa_wob,casa_alh_L,casa_bcf_per_beat,beat_frequency_hz,casa_vcl_um_per_s,casa_vap_um_per_s,casa_vsl_um_per_s,casa_alh_um,casa_bcf_hz,motility,wall_s,status,key,error$' ||
     fail "sweep: header $(head -n 1 "$S/table.csv")"
 # Rows in grid order, the last axis fastest, each ok and stopped at t_end with its key's file.
 i=0
@@ -85,6 +86,43 @@ expect 0 sweep --defaults $QUICK --set run.t_end=100000 --set run.stop_when_peri
     --grid params.M=500 --wall-budget 0.5 \
     --out "$W" --quiet
 grep -q '^500,wall_budget,.*,wall_budget,' "$W/table.csv" || fail "wall row: $(cat "$W/table.csv")"
+
+# The CASA columns: a beating scene (3 beats by t = 50 at Q = 20) at two flagellum lengths. Every
+# column the table shares with the point's metrics.csv (archsim export) holds the same value, and
+# the um/s and um columns scale with units.length_um while the per-beat ones do not.
+C="$T/casa"
+expect 0 sweep --defaults $QUICK --set run.t_end=50 --set params.M=900 --set params.kappa_c=1.5 \
+    --grid units.length_um=30,60 --out "$C" --quiet
+# cell FILE ROW NAME: the cell of column NAME in data row ROW (1-based) of a CSV without quotes.
+cell() { awk -F, -v r="$2" -v n="$3" 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == n) c = i }
+    NR == r + 1 && c { print $c }' "$1"; }
+# same A B: two numbers equal to 1e-9 relative, both present.
+same() { awk -v a="$1" -v b="$2" 'BEGIN { d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b;
+    exit !(a != "" && b != "" && d <= 1e-9 * m) }'; }
+for r in 1 2; do
+    key=$(cell "$C/table.csv" $r key)
+    expect 0 export "$C/points/$key.json" "$C/x$r"
+    for col in period_tau_d vsl_per_beat_L casa_vcl_per_beat_L casa_vap_per_beat_L \
+        casa_vsl_per_beat_L casa_lin casa_str casa_wob casa_alh_L casa_bcf_per_beat \
+        beat_frequency_hz casa_vcl_um_per_s casa_vap_um_per_s casa_vsl_um_per_s casa_alh_um \
+        casa_bcf_hz; do
+        a=$(cell "$C/table.csv" $r $col); b=$(cell "$C/x$r/metrics.csv" 1 $col)
+        same "$a" "$b" || fail "casa row $r: $col is '$a' in table.csv, '$b' in metrics.csv"
+    done
+    for col in beat_class motility; do
+        a=$(cell "$C/table.csv" $r $col); b=$(cell "$C/x$r/metrics.csv" 1 $col)
+        [ -n "$a" ] && [ "$a" = "$b" ] || fail "casa row $r: $col '$a' in table.csv, '$b' in metrics.csv"
+    done
+done
+for col in casa_vcl_per_beat_L casa_alh_L beat_frequency_hz; do
+    same "$(cell "$C/table.csv" 2 $col)" "$(cell "$C/table.csv" 1 $col)" ||
+        fail "casa: $col depends on units.length_um: $(cell "$C/table.csv" 1 $col), $(cell "$C/table.csv" 2 $col)"
+done
+for col in casa_vcl_um_per_s casa_vsl_um_per_s casa_alh_um; do
+    a=$(cell "$C/table.csv" 1 $col); b=$(cell "$C/table.csv" 2 $col)
+    same "$(awk -v a="$a" 'BEGIN { printf "%.17g", 2 * a }')" "$b" ||
+        fail "casa: $col at 60 um is $b, expected twice the 30 um value $a"
+done
 
 # Usage errors.
 expect 2 sweep --defaults $QUICK --out "$T/none"
