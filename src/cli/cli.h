@@ -61,6 +61,7 @@ int cli_cmd_db(int argc, char **argv);     /* cmd_db.c */
 int cli_cmd_serve(int argc, char **argv);  /* cmd_serve.c */
 int cli_cmd_sweep(int argc, char **argv);  /* cmd_sweep.c */
 int cli_cmd_chain(int argc, char **argv);  /* cmd_chain.c */
+int cli_cmd_cusp(int argc, char **argv);   /* cmd_cusp.c */
 int cli_cmd_hysteresis(int argc, char **argv); /* cmd_hysteresis.c */
 int cli_cmd_phase(int argc, char **argv);  /* cmd_phase.c */
 int cli_cmd_study(int argc, char **argv);  /* cmd_study.c */
@@ -166,6 +167,30 @@ void cli_row_csv(FILE *fp, const campaign_row *row);
 void cli_csv_text(FILE *fp, const char *s);
 /* snprintf(dst, cap, "%s", src), "" for NULL. */
 void cli_copy_text(char *dst, size_t cap, const char *src);
+
+/* One continuation step (cli_step.c; `archsim chain`, `archsim cusp`). */
+typedef struct {
+    char key[65];    /* its cache key ("" before the scene was made) */
+    char parent[65]; /* the parent's key, "" for a fresh start */
+    int cached;      /* 1: found in the steps directory, not run */
+    int run;         /* reached: computed, found or refused (0: not_run) */
+    campaign_row row;
+} cli_step;
+
+void cli_step_init(cli_step *s);
+/* The step whose scene is base (a scene object, borrowed; NULL only with a parent: the parent's
+ * scene) with the overrides sets[0..n_sets), started from parent's final state (NULL: a fresh
+ * start from the scene's initial shape). Its result is steps_dir/<key>.json: read when stored
+ * (a stored step that ended canceled or wall_budget runs again), else run with cb when may_run
+ * and saved there. Fills s. Returns CLI_EXIT_OK when the step ended ok, with next (when not
+ * NULL, codec_parent_init'ed by the caller) holding its final state; otherwise the exit code of
+ * how it ended (cli_exit_code: 16 for self_contact, ...), CLI_EXIT_USAGE for a refused scene
+ * (row status invalid, error naming the field), CLI_EXIT_CANCELED when cb canceled it (nothing
+ * stored), CLI_EXIT_FAILURE when it is not stored and may_run is 0 (s->run = 0, status
+ * not_run), CLI_EXIT_IO / CLI_EXIT_INTERNAL. Prints only for those last two. */
+int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
+                const codec_parent *parent, const char *steps_dir, int may_run,
+                const arch_callbacks *cb, cli_step *s, codec_parent *next);
 
 /* A CSV table the CLI wrote (sweep's table.csv, chain's chain.csv) is read as a render_table
  * (render.h): parse text, prefixing a message with name. Returns CLI_EXIT_OK, CLI_EXIT_USAGE

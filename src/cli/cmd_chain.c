@@ -30,7 +30,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -74,13 +73,7 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-typedef struct {
-    char key[65];
-    char parent[65];
-    int cached;
-    int run;      /* reached (computed, stored or refused) */
-    campaign_row row;
-} chain_step;
+typedef cli_step chain_step;
 
 typedef struct {
     campaign_axis axes[CHAIN_MAX_AXES];
@@ -115,28 +108,6 @@ static void step_label(const chain *ch, size_t i, char *buf, size_t cap)
     buf[0] = '\0';
     for (size_t a = 0; a < ch->n_axes && used < cap; ++a)
         used += campaign_axis_label(&ch->axes[a], i, a == 0, buf + used, cap - used);
-}
-
-/* The scene of step i (initialised here; the caller finis it on ARCH_OK). parent NULL: a
- * fresh start from the base scene. */
-static arch_status step_scene(const chain *ch, size_t i, const codec_parent *parent,
-                              arch_scene *sc, arch_error *err)
-{
-    char buf[CHAIN_MAX_AXES][192];
-    const char *sets[CHAIN_MAX_AXES + 1];
-    size_t n = step_sets(ch, i, buf, sets);
-    if (parent)
-        return codec_continue(parent, ch->base, sets, n, sc, err);
-    json_t *root = json_deep_copy(ch->base);
-    arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
-    for (size_t k = 0; k < n && st == ARCH_OK; ++k)
-        st = codec_scene_override(root, sets[k], err);
-    if (st == ARCH_OK)
-        st = codec_scene_from_json(root, sc, err);
-    else
-        arch_scene_init(sc);
-    json_decref(root);
-    return st;
 }
 
 static int table_write(const chain *ch)
@@ -188,73 +159,27 @@ static int table_write(const chain *ch)
 static int chain_step_do(chain *ch, size_t i, const codec_parent *parent, codec_parent *next)
 {
     chain_step *s = &ch->steps[i];
-    char label[256];
+    char label[256], buf[CHAIN_MAX_AXES][192];
+    const char *sets[CHAIN_MAX_AXES + 1];
+    size_t n = step_sets(ch, i, buf, sets);
     step_label(ch, i, label, sizeof label);
-    arch_scene sc;
-    arch_error err;
-    arch_error_clear(&err);
-    s->run = 1;
-    if (parent)
-        snprintf(s->parent, sizeof s->parent, "%s", parent->key);
-    arch_status st = step_scene(ch, i, parent, &sc, &err);
-    if (st == ARCH_OK && (st = codec_cache_key(&sc, NULL, s->key)) != ARCH_OK)
-        snprintf(err.message, sizeof err.message, "the cache key could not be made");
-    if (st != ARCH_OK) {
-        campaign_row_invalid(&s->row, &err);
-        cli_message("chain: step %zu (%s) refused: %s", i, label, s->row.error);
-        arch_scene_fini(&sc);
-        return st == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
-    }
-    char *path = cli_key_path(ch->steps_dir, s->key);
-    if (!path) {
-        arch_scene_fini(&sc);
-        cli_message("out of memory");
-        return CLI_EXIT_INTERNAL;
-    }
-    struct stat sb;
-    int rc = CLI_EXIT_OK;
+    arch_callbacks cb = {.progress = on_progress, .user = NULL, .progress_interval = 0.2};
     double t0 = now_seconds();
-    if (stat(path, &sb) == 0 && cli_row_read(path, &s->row) == 0 &&
-        strcmp(s->row.status, "canceled") != 0 && strcmp(s->row.status, "wall_budget") != 0) {
-        s->cached = 1;
-    } else {
-        arch_result res;
-        arch_result_init(&res);
-        arch_callbacks cb = {.progress = on_progress, .user = NULL, .progress_interval = 0.2};
-        arch_run(&sc, &cb, &res);
-        if (res.status == ARCH_ECANCELED) {
-            campaign_row_init(&s->row);
-            cli_copy_text(s->row.status, sizeof s->row.status, "canceled");
-            cli_copy_text(s->row.error, sizeof s->row.error, "chain interrupted");
-            rc = CLI_EXIT_CANCELED; /* nothing stored: the step runs again next time */
-        } else if ((rc = cli_save_result(ch->steps_dir, s->key, &sc, &res)) == CLI_EXIT_OK &&
-                   cli_row_read(path, &s->row) != 0) {
-            rc = CLI_EXIT_IO;
-        }
-        arch_result_fini(&res);
+    int rc = cli_step_do(ch->base, sets, n, parent, ch->steps_dir, 1, &cb, s, next);
+    if (rc == CLI_EXIT_USAGE && strcmp(s->row.status, "invalid") == 0) {
+        cli_message("chain: step %zu (%s) refused: %s", i, label, s->row.error);
+        return rc;
     }
-    arch_scene_fini(&sc);
-    if (rc == CLI_EXIT_OK && strcmp(s->row.status, "ok") == 0) {
-        /* The next step's parent, read back from the file like any stored result. */
-        rc = cli_load_parent(path, NULL, next);
-    } else if (rc == CLI_EXIT_OK) {
-        arch_status how = ARCH_EINTERNAL;
-        for (int c = 0; c < ARCH_STATUS_COUNT; ++c)
-            if (strcmp(arch_status_name((arch_status)c), s->row.status) == 0)
-                how = (arch_status)c;
-        rc = cli_exit_code(how);
-        if (rc == CLI_EXIT_OK)
-            rc = CLI_EXIT_INTERNAL;
+    if (rc != CLI_EXIT_OK && rc != CLI_EXIT_CANCELED && rc != CLI_EXIT_IO &&
+        rc != CLI_EXIT_INTERNAL)
         cli_message("chain: step %zu (%s) ended with %s%s%s; the chain stops there (%zu of %zu "
                     "steps not run)",
                     i, label, s->row.status, s->row.error[0] ? ": " : "", s->row.error,
                     ch->n_steps - i - 1, ch->n_steps);
-    }
     if (!ch->quiet)
         cli_message("chain step %zu/%zu %s: %s %s %s vsl %.4g, %.1f s%s", i + 1, ch->n_steps,
                     label, s->row.status, s->row.stop_reason, s->row.beat_class, s->row.vsl,
                     now_seconds() - t0, s->cached ? " (stored)" : "");
-    free(path);
     return rc;
 }
 
@@ -405,7 +330,7 @@ int cli_cmd_chain(int argc, char **argv)
         } else {
             snprintf(ch.steps_dir, n, "%s/steps", ch.dir);
             for (size_t i = 0; i < ch.n_steps; ++i)
-                campaign_row_init(&ch.steps[i].row);
+                cli_step_init(&ch.steps[i]);
         }
     }
     if (rc == CLI_EXIT_OK && (rc = cli_make_dir(ch.dir)) == CLI_EXIT_OK)

@@ -21,7 +21,6 @@
 #include <string.h>
 
 #include "cli.h"
-#include "hysteresis_svg.h"
 
 #define HYST_MAX_TABLES 16
 
@@ -37,9 +36,9 @@ static const char usage[] =
 typedef struct {
     const char *path, *label;
     render_table csv;
-    hyst_point *pts; /* [n_rows - 1], ok rows only in up/down */
+    render_hyst_point *pts; /* [n_rows - 1], ok rows only in up/down */
     size_t n_up, n_down;
-    hyst_point *up, *down;
+    render_hyst_point *up, *down;
     size_t turn; /* row (1-based) of the largest x */
 } hyst_table;
 
@@ -83,9 +82,9 @@ static int table_load(hyst_table *t, const char *xcol, const char *ycol)
         if (strcmp(render_table_cell(&t->csv, r, sc), "ok") != 0 || !isfinite(x) || !isfinite(y))
             continue;
         if (r <= t->turn)
-            t->up[t->n_up++] = (hyst_point){x, y};
+            t->up[t->n_up++] = (render_hyst_point){x, y};
         if (r >= t->turn)
-            t->down[t->n_down++] = (hyst_point){x, y};
+            t->down[t->n_down++] = (render_hyst_point){x, y};
     }
     return CLI_EXIT_OK;
 }
@@ -210,22 +209,30 @@ int cli_cmd_hysteresis(int argc, char **argv)
     }
     for (size_t k = 0; k < n && rc == CLI_EXIT_OK; ++k)
         rc = table_load(&t[k], xcol, ycol);
-    hyst_series s[HYST_MAX_TABLES];
+    render_hyst_series s[HYST_MAX_TABLES];
     for (size_t k = 0; k < n; ++k)
-        s[k] = (hyst_series){t[k].label, t[k].up, t[k].n_up, t[k].down, t[k].n_down};
+        s[k] = (render_hyst_series){t[k].label, t[k].up, t[k].n_up, t[k].down, t[k].n_down};
     cli_output out;
-    if (rc == CLI_EXIT_OK && (rc = cli_output_open(&out, out_path)) == CLI_EXIT_OK) {
-        char xlabel[160], ylabel[160];
+    codec_buf svg;
+    codec_buf_init(&svg, NULL, NULL);
+    if (rc == CLI_EXIT_OK) {
+        char xlabel[160];
+        arch_error err;
+        arch_error_clear(&err);
         snprintf(xlabel, sizeof xlabel, "%s (up: solid, filled; down: dashed, open)", xcol);
-        snprintf(ylabel, sizeof ylabel, "%s", ycol);
-        if (hyst_svg(out.fp, s, n, title, xlabel, ylabel) != 0) {
-            cli_output_abort(&out);
+        arch_status st = render_hysteresis_svg(s, n, title, xlabel, ycol, &svg, &err);
+        if (st == ARCH_EINVAL) {
             cli_message("hysteresis: nothing to draw (no step ended ok)");
             rc = CLI_EXIT_FAILURE;
-        } else {
+        } else if (st != ARCH_OK) {
+            cli_message("out of memory");
+            rc = CLI_EXIT_INTERNAL;
+        } else if ((rc = cli_output_open(&out, out_path)) == CLI_EXIT_OK) {
+            cli_output_write(&out, svg.data ? svg.data : "", svg.len);
             rc = cli_output_commit(&out);
         }
     }
+    codec_buf_fini(&svg);
     for (size_t k = 0; k < n && rc == CLI_EXIT_OK && markdown; ++k)
         table_markdown(stdout, &t[k], xcol, ycol, gap);
     for (size_t k = 0; k < n; ++k) {

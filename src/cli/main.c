@@ -26,6 +26,7 @@ static const cli_command commands[] = {
     {"export", cli_cmd_export, "write the waveform and metrics of a saved result as CSV"},
     {"sweep", cli_cmd_sweep, "run a scene over a grid of field values, resumable, into a table"},
     {"chain", cli_cmd_chain, "run parameter steps in order, each from the previous final state"},
+    {"cusp", cli_cmd_cusp, "the cusp surface: kappa_c up and down by continuation per M, folds"},
     {"hysteresis", cli_cmd_hysteresis, "draw chain tables' up and down branches; where they coexist"},
     {"study", cli_cmd_study, "accuracy study: ladders of Q, head, eps, rtol against a reference"},
     {"phase", cli_cmd_phase, "draw a sweep table as an SVG phase map (class and vsl per cell)"},

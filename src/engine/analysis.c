@@ -724,13 +724,22 @@ static int classify(const arch_metrics *m, const arch_beat_opts *o)
     if (c->vcl_um_s >= o->class_hyper_vcl && c->lin <= o->class_hyper_lin &&
         c->alh_um >= o->class_hyper_alh)
         return ARCH_CLASS_HYPERACTIVATED;
-    if (o->branch == ARCH_BRANCH_LOWER)
+    arch_beat_class provisional =
+        m->wavenumber >= o->class_penetrative_wavenumber && m->yaw < o->class_penetrative_yaw
+            ? ARCH_CLASS_PENETRATIVE
+            : ARCH_CLASS_ACTIVATED;
+    return (int)arch_beat_class_on_branch(provisional, o->branch);
+}
+
+arch_beat_class arch_beat_class_on_branch(arch_beat_class c, int branch)
+{
+    if (c == ARCH_CLASS_NONE || c == ARCH_CLASS_HYPERACTIVATED)
+        return c;
+    if (branch == ARCH_BRANCH_LOWER)
         return ARCH_CLASS_PENETRATIVE;
-    if (o->branch == ARCH_BRANCH_UPPER)
+    if (branch == ARCH_BRANCH_UPPER)
         return ARCH_CLASS_ACTIVATED;
-    if (m->wavenumber >= o->class_penetrative_wavenumber && m->yaw < o->class_penetrative_yaw)
-        return ARCH_CLASS_PENETRATIVE;
-    return ARCH_CLASS_ACTIVATED;
+    return c;
 }
 
 /* WHO motility category from the CASA vap (docs/metrics.md section 4). */

@@ -563,6 +563,12 @@ typedef enum {
 
 const char *arch_beat_class_name(arch_beat_class c);
 arch_status arch_beat_class_from_name(const char *name, arch_beat_class *out);
+/* The class of a beat classed c with the branch unknown, once its cusp branch (arch_branch) is
+ * known: none and hyperactivated stay (their tests come first, docs/metrics.md section 4), a
+ * lower branch is penetrative, an upper activated, an unknown branch leaves c. The rule the
+ * classifier applies to arch_beat_opts.branch; `archsim cusp` applies it to the branches its
+ * continuation paths establish. */
+arch_beat_class arch_beat_class_on_branch(arch_beat_class c, int branch);
 
 /* WHO laboratory manual (6th ed., 2021) motility categories, from the CASA vap. */
 #define ARCH_MOTILITY_TABLE(X)                                                                    \

@@ -137,6 +137,57 @@ int render_table_column(const render_table *t, const char *name);
 arch_status render_svg_phase(const render_table *t, const char *xcol, const char *ycol,
                              const char *title, codec_buf *out, codec_buf *md, arch_error *err);
 
+/* ---------------------------------------------------------------------------------------------
+ * The hysteresis picture (`archsim hysteresis`, paper Fig. 3c): one quantity against a stepped
+ * parameter, for each continuation path its up branch (solid line, filled markers) and its down
+ * branch (dashed, open markers), arrows the way the path went. ARCH_EINVAL when there is no
+ * point to draw.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    double x, y;
+} render_hyst_point;
+
+/* One path: its label ("M = 900") and its two branches, each in the order it was run. */
+typedef struct {
+    const char *label;
+    const render_hyst_point *up;
+    size_t n_up;
+    const render_hyst_point *down;
+    size_t n_down;
+} render_hyst_series;
+
+arch_status render_hysteresis_svg(const render_hyst_series *s, size_t n, const char *title,
+                                  const char *xlabel, const char *ylabel, codec_buf *out,
+                                  arch_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * The cusp surface (`archsim cusp`, paper Fig. 3a/b): for each M the steps of the up and down
+ * continuation paths in kappa_c (and fresh-start cells), drawn as a two-sheet map over
+ * (kappa_c, M) — each coarse cell split into the up path's and the down path's velocity, the
+ * cells with two beats outlined, the two fold lines across the rows — and below it one panel of
+ * vsl against kappa_c per M (up solid, down dashed, fresh starts as crosses, the fold intervals
+ * shaded). ARCH_EINVAL when there is nothing to draw or a point has no kappa or vsl.
+ * ------------------------------------------------------------------------------------------- */
+enum { RENDER_CUSP_UP = 0, RENDER_CUSP_DOWN, RENDER_CUSP_FRESH };
+
+typedef struct {
+    double m, kappa, vsl; /* the point's M, kappa_c and vsl per beat (L) */
+    int dir;              /* RENDER_CUSP_UP, _DOWN or _FRESH */
+    int pass;             /* 0 coarse, 1 the finer second pass (drawn in the panels only) */
+    int segment;          /* points of one path and segment are joined */
+    int two;              /* up point of pass 0 whose down point at the same kappa_c is another
+                             beat: its map cell is outlined */
+} render_cusp_point;
+
+typedef struct {
+    double m;                  /* one row of the map and one panel, in this order */
+    double up_from, up_to;     /* the up path jumps between these kappa_c (NaN: unknown) */
+    double down_from, down_to; /* the down path drops between these */
+} render_cusp_fold;
+
+arch_status render_cusp_svg(const render_cusp_point *p, size_t n, const render_cusp_fold *f,
+                            size_t n_m, const char *title, codec_buf *out, arch_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -10,3 +10,9 @@ if(TARGET archsim)
   set_tests_properties(test_chain PROPERTIES LABELS unit TIMEOUT 300
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
+# archsim cusp: up and down paths per M, the second pass, the tables and picture (issue 10).
+if(TARGET archsim)
+  add_test(NAME test_cusp_cli COMMAND sh ${CMAKE_CURRENT_LIST_DIR}/test_cusp.sh $<TARGET_FILE:archsim>)
+  set_tests_properties(test_cusp_cli PROPERTIES LABELS unit TIMEOUT 300
+                       ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endif()

@@ -1,0 +1,109 @@
+/*
+ * cli_step.c — one continuation step, found on disk or run (shared by `archsim chain` and
+ * `archsim cusp`): its scene from a base scene, overrides and a parent's final state, its cache
+ * key, DIR/<key>.json, and the next step's parent read back from that file.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli.h"
+
+void cli_step_init(cli_step *s)
+{
+    memset(s, 0, sizeof *s);
+    campaign_row_init(&s->row);
+}
+
+/* The scene of the step (initialised here; the caller finis it on ARCH_OK). */
+static arch_status step_scene(const json_t *base, const char *const *sets, size_t n,
+                              const codec_parent *parent, arch_scene *sc, arch_error *err)
+{
+    if (parent)
+        return codec_continue(parent, base, sets, n, sc, err);
+    json_t *root = json_deep_copy(base);
+    arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
+    for (size_t k = 0; k < n && st == ARCH_OK; ++k)
+        st = codec_scene_override(root, sets[k], err);
+    if (st == ARCH_OK)
+        st = codec_scene_from_json(root, sc, err);
+    else
+        arch_scene_init(sc);
+    json_decref(root);
+    return st;
+}
+
+/* A stored step worth reusing: read, and not ended by a cancel or a wall budget (neither is
+ * deterministic). */
+static int stored_usable(const char *path, campaign_row *row)
+{
+    struct stat sb;
+    return stat(path, &sb) == 0 && cli_row_read(path, row) == 0 &&
+           strcmp(row->status, "canceled") != 0 && strcmp(row->status, "wall_budget") != 0;
+}
+
+int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
+                const codec_parent *parent, const char *steps_dir, int may_run,
+                const arch_callbacks *cb, cli_step *s, codec_parent *next)
+{
+    arch_scene sc;
+    arch_error err;
+    arch_error_clear(&err);
+    s->run = 1;
+    if (parent)
+        cli_copy_text(s->parent, sizeof s->parent, parent->key);
+    arch_status st = step_scene(base, sets, n_sets, parent, &sc, &err);
+    if (st == ARCH_OK && (st = codec_cache_key(&sc, NULL, s->key)) != ARCH_OK)
+        snprintf(err.message, sizeof err.message, "the cache key could not be made");
+    if (st != ARCH_OK) {
+        campaign_row_invalid(&s->row, &err);
+        arch_scene_fini(&sc);
+        return st == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+    }
+    char *path = cli_key_path(steps_dir, s->key);
+    if (!path) {
+        arch_scene_fini(&sc);
+        cli_message("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    int rc = CLI_EXIT_OK;
+    if (stored_usable(path, &s->row)) {
+        s->cached = 1;
+    } else if (!may_run) {
+        s->run = 0;
+        campaign_row_init(&s->row);
+        cli_copy_text(s->row.status, sizeof s->row.status, "not_run");
+        rc = CLI_EXIT_FAILURE;
+    } else {
+        arch_result res;
+        arch_result_init(&res);
+        arch_run(&sc, cb, &res);
+        if (res.status == ARCH_ECANCELED) {
+            campaign_row_init(&s->row);
+            cli_copy_text(s->row.status, sizeof s->row.status, "canceled");
+            cli_copy_text(s->row.error, sizeof s->row.error, "interrupted");
+            rc = CLI_EXIT_CANCELED; /* nothing stored: the step runs again next time */
+        } else if ((rc = cli_save_result(steps_dir, s->key, &sc, &res)) == CLI_EXIT_OK &&
+                   cli_row_read(path, &s->row) != 0) {
+            rc = CLI_EXIT_IO;
+        }
+        arch_result_fini(&res);
+    }
+    arch_scene_fini(&sc);
+    if (rc == CLI_EXIT_OK && strcmp(s->row.status, "ok") == 0) {
+        if (next) /* read back from the file like any stored result */
+            rc = cli_load_parent(path, NULL, next);
+    } else if (rc == CLI_EXIT_OK) {
+        arch_status how = ARCH_EINTERNAL;
+        for (int c = 0; c < ARCH_STATUS_COUNT; ++c)
+            if (strcmp(arch_status_name((arch_status)c), s->row.status) == 0)
+                how = (arch_status)c;
+        rc = cli_exit_code(how);
+        if (rc == CLI_EXIT_OK)
+            rc = CLI_EXIT_INTERNAL;
+    }
+    free(path);
+    return rc;
+}

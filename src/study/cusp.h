@@ -1,0 +1,77 @@
+/*
+ * cusp.h — the branch structure of the cusp surface (paper Fig. 3a/b) from continuation paths at
+ * one value of the other parameter (M): the kappa_c values with two coexisting beats, the two
+ * fold positions, and which sheet (arch_branch) each step is on. Used by `archsim cusp`
+ * (docs/cusp.md); pure, no I/O.
+ *
+ * Definitions (docs/cusp.md, "Branches and folds"):
+ *   - the step of a direction at kappa is its point of segment 0 of the highest pass there (the
+ *     finer second pass supersedes the coarse path where both visited kappa);
+ *   - two beats at kappa: the up step and the down step at that kappa both ended ok with a period,
+ *     and their periods differ by more than same_tol relative to the smaller (archsim cusp
+ *     passes twice the scene's run.period_tol: each run's period is within its stop rule's
+ *     tolerance of its limit cycle, so one cycle reached from two sides agrees to that);
+ *   - at such a kappa the lower sheet is the beat with the smaller vsl per beat;
+ *   - the fold of the up branch lies between two_hi (the largest kappa with two beats) and the
+ *     next kappa the up path visited above it; the fold of the down branch between two_lo and
+ *     the next kappa the down path visited below it;
+ *   - branches, when two beats were found and the up beat is the lower one at each such kappa:
+ *     an up step of the first up path (segment 0) is lower at kappa <= two_hi, upper above; a
+ *     down step of segment 0 is upper at kappa >= two_lo, lower below; at a kappa inside
+ *     [two_lo, two_hi] where up and down agree (one beat) neither is assigned. Any other point
+ *     (a superseded coarse point, a fresh start: segment > 0 after a failed step, or a
+ *     fresh-start map cell) is on the
+ *     sheet of the continuation beat at its kappa that it equals (to same_tol), CUSP_OTHER when
+ *     it equals none of them.
+ */
+#ifndef ARCHSIM_CUSP_H
+#define ARCHSIM_CUSP_H
+
+#include <stddef.h>
+
+#include "arch.h"
+
+typedef enum { CUSP_UP = 0, CUSP_DOWN, CUSP_FRESH } cusp_dir;
+
+/* A fresh start (or a restarted segment) whose beat is none of the continuation beats at its
+ * kappa; the other values are arch_branch. */
+#define CUSP_BRANCH_OTHER 3
+
+typedef struct {
+    double kappa;  /* the stepped parameter */
+    int dir;       /* cusp_dir */
+    int segment;   /* within its direction: 0 continues from the first fresh start; each
+                      restart after a failed step begins the next segment */
+    int pass;      /* 0 the coarse paths, 1 the finer second pass near the folds: at one
+                      kappa and direction the highest pass is the path's step */
+    int ok;        /* ended ok (its metrics describe a beat or its absence) */
+    double period; /* tau_d; NaN without a complete beat */
+    double vsl;    /* vsl per beat (L) */
+    int branch;    /* out: arch_branch or CUSP_BRANCH_OTHER */
+} cusp_point;
+
+typedef struct {
+    size_t n_two;              /* kappa values with two beats */
+    double two_lo, two_hi;     /* the least and greatest of them (NaN when n_two = 0) */
+    int contiguous;            /* every kappa in [two_lo, two_hi] visited both ways has two beats */
+    int reversed;              /* at some such kappa the up beat is the faster one: no branches */
+    double up_from, up_to;     /* the up branch's fold lies in (up_from, up_to); NaN unknown */
+    double down_from, down_to; /* the down branch's fold in (down_to, down_from); NaN unknown */
+} cusp_folds;
+
+/* Two beats whose periods a, b differ by more than tol relative to the smaller: 1, else 0 (0
+ * also when either is not finite). */
+int cusp_distinct(double a, double b, double tol);
+
+/* Analyse the n points of one M (any order) and set each point's branch. */
+void cusp_analyse(cusp_point *p, size_t n, double same_tol, cusp_folds *f);
+
+/* The step of a path (values in the order run, n of them) with the largest |log(T[i+1]/T[i])|
+ * over consecutive finite periods: returns i (the jump is from step i to i + 1), or n when no
+ * two consecutive steps have finite periods. */
+size_t cusp_largest_jump(const double *period, size_t n);
+
+/* "lower", "upper", "other" or "unknown". */
+const char *cusp_branch_name(int branch);
+
+#endif

@@ -1,0 +1,188 @@
+/*
+ * test_cusp.c — the branches and folds of continuation paths (src/study/cusp.h, docs/cusp.md)
+ * on constructed tables, and the class by branch (arch_beat_class_on_branch).
+ * Expected outcome: every check passes —
+ *   - one coexisting kappa (3.5) on a 0.5 path: the up fold in (3.5, 4), the down fold in
+ *     (3, 3.5), up steps <= 3.5 lower and above upper, down steps >= 3.5 upper and below lower;
+ *     fresh starts matching a sheet get it, one matching neither is "other";
+ *   - a finer second pass (3.25 ... 3.75 both ways) supersedes the coarse steps: two beats at
+ *     3.25 ... 3.75, the folds in (3.75, 4) and (3, 3.25), a superseded coarse step takes the
+ *     sheet of the fine step it equals;
+ *   - paths that jump at the same place (no kappa with two beats): no fold, no branch;
+ *   - the up beat faster than the down beat: reversed, no branch; one agreeing kappa inside the
+ *     interval: not contiguous, and that kappa's steps get no branch;
+ *   - periods closer than the tolerance are one beat, NaN periods are never two;
+ *   - the largest jump is the largest |log T ratio| over consecutive finite periods;
+ *   - none and hyperactivated keep their class on any branch, lower is penetrative, upper
+ *     activated, unknown keeps the class.
+ */
+#include <math.h>
+#include <stddef.h>
+
+#include "check.h"
+#include "cusp.h"
+
+#define TOL 0.02
+
+static cusp_point pt(double k, int dir, int pass, double T, double v)
+{
+    return (cusp_point){
+        .kappa = k, .dir = dir, .segment = 0, .pass = pass, .ok = 1, .period = T, .vsl = v};
+}
+
+/* The coarse paths of docs/hysteresis.md's M = 900 (periods and velocities rounded). */
+static size_t coarse(cusp_point *p)
+{
+    size_t n = 0;
+    p[n++] = pt(2.5, CUSP_UP, 0, 13.7, 0.033);
+    p[n++] = pt(3.0, CUSP_UP, 0, 14.7, 0.035);
+    p[n++] = pt(3.5, CUSP_UP, 0, 16.3, 0.037);
+    p[n++] = pt(4.0, CUSP_UP, 0, 29.2, 0.090);
+    p[n++] = pt(4.5, CUSP_UP, 0, 31.5, 0.099);
+    p[n++] = pt(4.5, CUSP_DOWN, 0, 31.5, 0.099);
+    p[n++] = pt(4.0, CUSP_DOWN, 0, 29.2, 0.089);
+    p[n++] = pt(3.5, CUSP_DOWN, 0, 26.4, 0.076);
+    p[n++] = pt(3.0, CUSP_DOWN, 0, 14.7, 0.035);
+    p[n++] = pt(2.5, CUSP_DOWN, 0, 13.7, 0.033);
+    return n;
+}
+
+static void test_coarse(void)
+{
+    cusp_point p[16];
+    size_t n = coarse(p);
+    p[n++] = pt(3.5, CUSP_FRESH, 0, 26.2, 0.076); /* the upper beat */
+    p[n++] = pt(3.0, CUSP_FRESH, 0, 40.0, 0.1);   /* neither */
+    p[n++] = pt(4.0, CUSP_FRESH, 0, 29.3, 0.09);  /* the one beat there */
+    cusp_folds f;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.n_two, 1);
+    CHECK_NEAR(f.two_lo, 3.5, 0);
+    CHECK_NEAR(f.two_hi, 3.5, 0);
+    CHECK_INT_EQ(f.contiguous, 1);
+    CHECK_INT_EQ(f.reversed, 0);
+    CHECK_NEAR(f.up_from, 3.5, 0);
+    CHECK_NEAR(f.up_to, 4.0, 0);
+    CHECK_NEAR(f.down_from, 3.5, 0);
+    CHECK_NEAR(f.down_to, 3.0, 0);
+    const int want[] = {ARCH_BRANCH_LOWER, ARCH_BRANCH_LOWER, ARCH_BRANCH_LOWER, ARCH_BRANCH_UPPER,
+                        ARCH_BRANCH_UPPER, ARCH_BRANCH_UPPER, ARCH_BRANCH_UPPER, ARCH_BRANCH_UPPER,
+                        ARCH_BRANCH_LOWER, ARCH_BRANCH_LOWER, ARCH_BRANCH_UPPER, CUSP_BRANCH_OTHER,
+                        ARCH_BRANCH_UPPER};
+    for (size_t i = 0; i < n; ++i) {
+        if (p[i].branch != want[i])
+            fprintf(stderr, "point %zu (kappa %g, dir %d): branch %s, expected %s\n", i, p[i].kappa,
+                    p[i].dir, cusp_branch_name(p[i].branch), cusp_branch_name(want[i]));
+        CHECK_INT_EQ(p[i].branch, want[i]);
+    }
+}
+
+static void test_fine(void)
+{
+    cusp_point p[24];
+    size_t n = coarse(p);
+    p[n++] = pt(3.25, CUSP_UP, 1, 15.2, 0.036);
+    p[n++] = pt(3.5, CUSP_UP, 1, 16.3, 0.037);
+    p[n++] = pt(3.75, CUSP_UP, 1, 16.9, 0.039);
+    p[n++] = pt(3.75, CUSP_DOWN, 1, 27.1, 0.080);
+    p[n++] = pt(3.5, CUSP_DOWN, 1, 26.4, 0.076);
+    p[n++] = pt(3.25, CUSP_DOWN, 1, 23.8, 0.064);
+    cusp_folds f;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.n_two, 3);
+    CHECK_NEAR(f.two_lo, 3.25, 0);
+    CHECK_NEAR(f.two_hi, 3.75, 0);
+    CHECK_NEAR(f.up_from, 3.75, 0);
+    CHECK_NEAR(f.up_to, 4.0, 0);
+    CHECK_NEAR(f.down_from, 3.25, 0);
+    CHECK_NEAR(f.down_to, 3.0, 0);
+    CHECK_INT_EQ(p[2].branch, ARCH_BRANCH_LOWER);  /* coarse up 3.5, superseded */
+    CHECK_INT_EQ(p[7].branch, ARCH_BRANCH_UPPER);  /* coarse down 3.5, superseded */
+    CHECK_INT_EQ(p[12].branch, ARCH_BRANCH_LOWER); /* fine up 3.75 */
+    CHECK_INT_EQ(p[13].branch, ARCH_BRANCH_UPPER); /* fine down 3.75 */
+    CHECK_INT_EQ(p[15].branch, ARCH_BRANCH_UPPER); /* fine down 3.25 */
+    CHECK_INT_EQ(p[8].branch, ARCH_BRANCH_LOWER);  /* coarse down 3.0 */
+}
+
+static void test_no_fold(void)
+{
+    cusp_point p[16];
+    size_t n = coarse(p);
+    p[7].period = 16.4; /* down at 3.5 on the slow beat too: one jump, at the same place */
+    p[7].vsl = 0.037;
+    cusp_folds f;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.n_two, 0);
+    CHECK(isnan(f.two_lo) && isnan(f.up_from) && isnan(f.down_from));
+    for (size_t i = 0; i < n; ++i)
+        CHECK_INT_EQ(p[i].branch, ARCH_BRANCH_UNKNOWN);
+}
+
+static void test_reversed_and_gaps(void)
+{
+    cusp_point p[16];
+    size_t n = coarse(p);
+    p[2].vsl = 0.2; /* the up beat at 3.5 faster than the down beat */
+    cusp_folds f;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.reversed, 1);
+    for (size_t i = 0; i < n; ++i)
+        CHECK_INT_EQ(p[i].branch, ARCH_BRANCH_UNKNOWN);
+    /* Two beats at 3 and 4, one at 3.5 between them. */
+    n = coarse(p);
+    p[7].period = 16.3;
+    p[8].period = 24.0;
+    p[8].vsl = 0.06;
+    p[6].period = 29.2;
+    p[3].period = 18.0; /* up 4.0 still on the slow beat */
+    p[3].vsl = 0.04;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.n_two, 2);
+    CHECK_INT_EQ(f.contiguous, 0);
+    CHECK_NEAR(f.two_lo, 3.0, 0);
+    CHECK_NEAR(f.two_hi, 4.0, 0);
+    CHECK_INT_EQ(p[2].branch, ARCH_BRANCH_UNKNOWN);
+    CHECK_INT_EQ(p[7].branch, ARCH_BRANCH_UNKNOWN);
+    CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_LOWER);
+    CHECK_INT_EQ(p[8].branch, ARCH_BRANCH_UPPER);
+}
+
+static void test_helpers(void)
+{
+    CHECK_INT_EQ(cusp_distinct(10.0, 10.19, TOL), 0);
+    CHECK_INT_EQ(cusp_distinct(10.0, 10.21, TOL), 1);
+    CHECK_INT_EQ(cusp_distinct(10.21, 10.0, TOL), 1);
+    CHECK_INT_EQ(cusp_distinct(NAN, 10.0, TOL), 0);
+    const double T[] = {14.0, 14.7, 16.3, 29.2, 31.5};
+    CHECK_INT_EQ(cusp_largest_jump(T, 5), 2);
+    const double D[] = {31.5, 29.2, 26.4, 14.7, 13.7};
+    CHECK_INT_EQ(cusp_largest_jump(D, 5), 2);
+    const double G[] = {NAN, 1.0, NAN, 2.0};
+    CHECK_INT_EQ(cusp_largest_jump(G, 4), 4);
+    const double H[] = {10.0, NAN, 10.5, 30.0};
+    CHECK_INT_EQ(cusp_largest_jump(H, 4), 2);
+}
+
+static void test_class_on_branch(void)
+{
+    CHECK_INT_EQ(arch_beat_class_on_branch(ARCH_CLASS_ACTIVATED, ARCH_BRANCH_LOWER),
+                 ARCH_CLASS_PENETRATIVE);
+    CHECK_INT_EQ(arch_beat_class_on_branch(ARCH_CLASS_PENETRATIVE, ARCH_BRANCH_UPPER),
+                 ARCH_CLASS_ACTIVATED);
+    CHECK_INT_EQ(arch_beat_class_on_branch(ARCH_CLASS_PENETRATIVE, ARCH_BRANCH_UNKNOWN),
+                 ARCH_CLASS_PENETRATIVE);
+    CHECK_INT_EQ(arch_beat_class_on_branch(ARCH_CLASS_HYPERACTIVATED, ARCH_BRANCH_LOWER),
+                 ARCH_CLASS_HYPERACTIVATED);
+    CHECK_INT_EQ(arch_beat_class_on_branch(ARCH_CLASS_NONE, ARCH_BRANCH_UPPER), ARCH_CLASS_NONE);
+}
+
+int main(void)
+{
+    test_coarse();
+    test_fine();
+    test_no_fold();
+    test_reversed_and_gaps();
+    test_helpers();
+    test_class_on_branch();
+    return check_exit();
+}
