@@ -30,7 +30,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "campaign.h"
 #include "cli.h"
@@ -64,12 +63,6 @@ static int on_progress(void *user, const arch_progress *p)
     return stop_requested ? 1 : 0;
 }
 
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static const char *const dir_names[] = {"up", "down", "fresh"};
 
@@ -168,7 +161,7 @@ static int run_path(cusp_job *j, size_t mi, int dir, int pass, char *const *vals
         snprintf(kset, sizeof kset, "params.kappa_c=%s", vals[i]);
         const char *sets[3] = {mset, kset, j->budget_set};
         arch_callbacks cb = {.progress = on_progress, .user = NULL, .progress_interval = 0.2};
-        double t0 = now_seconds();
+        double t0 = cli_monotonic_clock(NULL);
         int src = cli_step_do(j->base, sets, j->budget_set[0] ? 3 : 2, from, j->steps_dir,
                               j->may_run, &cb, &r->step, &next);
         if (r->step.run && !r->step.cached && src != CLI_EXIT_USAGE)
@@ -185,7 +178,7 @@ static int run_path(cusp_job *j, size_t mi, int dir, int pass, char *const *vals
             cli_message("cusp M=%s %s%s kappa_c=%s: %s %s %s vsl %.4g T %.4g, %.1f s",
                         j->ms.values[mi], dir_names[dir], pass ? " (fine)" : "", vals[i],
                         r->step.row.status, r->step.row.stop_reason, r->step.row.beat_class,
-                        r->step.row.vsl, r->step.row.period, now_seconds() - t0);
+                        r->step.row.vsl, r->step.row.period, cli_monotonic_clock(NULL) - t0);
         have = src == CLI_EXIT_OK;
         codec_parent tmp = cur;
         cur = next;
@@ -627,7 +620,7 @@ static int write_outputs(cusp_job *j, FILE *md)
 static int execute(cusp_job *j, const char *fresh, FILE *md)
 {
     int rc = CLI_EXIT_OK;
-    double t0 = now_seconds();
+    double t0 = cli_monotonic_clock(NULL);
     char **down = malloc(j->ks.n * sizeof *down);
     if (!down) {
         cli_message("out of memory");
@@ -645,7 +638,7 @@ static int execute(cusp_job *j, const char *fresh, FILE *md)
             rc = write_outputs(j, NULL);
         if (!j->quiet)
             cli_message("cusp: M=%s done (%zu of %zu), %zu steps run, %.0f s", j->ms.values[mi],
-                        mi + 1, j->ms.n, j->runs, now_seconds() - t0);
+                        mi + 1, j->ms.n, j->runs, cli_monotonic_clock(NULL) - t0);
     }
     free(down);
     if (rc == CLI_EXIT_OK && fresh)
