@@ -9,6 +9,16 @@
 
 #define ARCH_PI 3.14159265358979323846
 
+/* The assembly's vectorised loops, compiled also for AVX2 and chosen at load time (GCC's
+ * function multi-versioning). AVX2 brings no FMA and the engine keeps -ffp-contract=off, so both
+ * versions compute the same values. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && \
+    !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define ARCH_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define ARCH_VECTOR_CLONES
+#endif
+
 /* ---- scene.c ---------------------------------------------------------------------------- */
 /* Index (1-based) of the last joint that carries an active moment [model.md 0 D2]. */
 size_t arch_scene_j_ell(const arch_scene *sc);

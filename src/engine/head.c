@@ -304,6 +304,7 @@ arch_status arch_head_geom_plane(arch_head_geom *g)
 /* The sums run over each block's points in increasing q, as in arch_nearest_operator, with the
  * same operations (r_z = 0 - Y_z, S_i2 = r_i r_z inv, then times zsign), so the entries are
  * identical; the inner loop runs over the field points, which the vectoriser can take. */
+ARCH_VECTOR_CLONES
 void arch_nearest_plane(const arch_head_geom *g, double eps, const double *restrict x,
                         const double *restrict y, size_t n, double *A, size_t lda, double *acc)
 {

@@ -71,6 +71,7 @@ void arch_segment_integral(const double xc[3], double theta, double h, double ep
  * log without -ffast-math), and a second vector loop the entries. */
 #define SEG_CHUNK 32
 
+ARCH_VECTOR_CLONES
 void arch_segment_plane_sub(double xc, double yc, double c, double s, double h, double eps,
                             const double *restrict x, const double *restrict y, size_t n,
                             double *restrict colx, double *restrict coly)
@@ -112,6 +113,7 @@ void arch_segment_plane_sub(double xc, double yc, double c, double s, double h, 
     }
 }
 
+ARCH_VECTOR_CLONES
 void arch_segment_cols(double xc, double yc, double c, double s, double h, double eps,
                        const double *restrict xyz, size_t n, double *restrict colx,
                        double *restrict coly)
