@@ -9,8 +9,9 @@
  * and many threads each with its
  * own connection (claims never doubled, concurrent identical submits never duplicated).
  * Every error class of store_status is provoked on purpose at least once (not found, conflict,
- * queue full, invalid, busy, schema, sql) except STORE_ENOMEM, which would need allocation
- * fault injection the store does not have; not every function's every error path is reached.
+ * queue full, invalid, busy — also from a step inside the row loop —, schema, sql) except
+ * STORE_ENOMEM, which would need allocation fault injection the store does not have; not every
+ * function's every error path is reached.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -758,6 +759,17 @@ static void test_busy_and_schema(void)
     CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_EBUSY);
     CHECK_INT_EQ(sqlite3_exec(raw, "COMMIT", NULL, NULL, NULL), SQLITE_OK);
     CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+    store_job_fini(&job);
+    /* A step that fails inside the row loop (UPDATE … RETURNING outside a transaction, while
+     * another writer holds the lock) is reported as EBUSY, not read as "no row". */
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_INT_EQ(sqlite3_exec(raw, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
+    int cancel = -1;
+    CHECK_INT_EQ(store_job_progress(st, job.id, "{\"t\":2.385}", &cancel, &err), STORE_EBUSY);
+    CHECK_INT_EQ(cancel, -1);
+    CHECK_INT_EQ(sqlite3_exec(raw, "COMMIT", NULL, NULL, NULL), SQLITE_OK);
+    CHECK_INT_EQ(store_job_progress(st, job.id, "{\"t\":2.385}", &cancel, &err), STORE_OK);
+    CHECK_INT_EQ(cancel, 0);
     store_job_fini(&job);
 
     /* A file whose user_version is newer: merge refuses it and changes nothing. */
