@@ -5,7 +5,6 @@
 #   3. every layer under ASan + UBSan: engine, codec, study, store, server and CLI tests and the
 #      fuzz corpus replay (all but the slow ones, the heavy ones — long runs of engine paths the
 #      others cover — and the install test).
-#   4. a report (never a failure) of how far the C sources are from .clang-format.
 # Long physics runs: `ctest --preset slow` after this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,4 +12,3 @@ export OPENBLAS_NUM_THREADS=1
 cmake --workflow --preset release
 cmake --workflow --preset tsan
 cmake --workflow --preset asan
-scripts/format-report.sh
