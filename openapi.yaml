@@ -34,8 +34,9 @@ info:
     bytes of request bodies are in flight; `505` for an HTTP version other than 1.0 and 1.1.
     Every response closes its connection (`Connection: close`).
 
-    When the daemon runs with `--token-file`, every operation except `GET /v1/health` needs
-    `Authorization: Bearer <token>`.
+    When the daemon runs with `--token-file`, every operation except `GET /v1/health` and the
+    dashboard's files (`GET /`, `/dashboard.js`, `/dashboard.css`, `/favicon.svg`) needs
+    `Authorization: Bearer <token>`. Every response carries `X-Content-Type-Options: nosniff`.
   license:
     name: MIT
     identifier: MIT
@@ -56,6 +57,8 @@ tags:
     description: Continuation chains (docs/service.md, docs/cache.md) — parameter steps run in order, each from the previous final state.
   - name: service
     description: Health, version and metrics.
+  - name: dashboard
+    description: The web page served at `/` (docs/dashboard.md) and its assets, compiled into archsimd.
 paths:
   /v1/health:
     get:
@@ -114,6 +117,100 @@ paths:
                 type: string
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /:
+    get:
+      operationId: getDashboard
+      tags: [dashboard]
+      summary: The dashboard page
+      description: |
+        The dashboard (docs/dashboard.md): the job, chain and study lists with live progress,
+        a form that submits a scene to `POST /v1/jobs`, the result pages with metrics and plots.
+        Its API calls carry the token the user types into it.
+        Needs no token (it carries no data); sent with `Content-Security-Policy: default-src 'none';
+        script-src 'self'; style-src 'self'; img-src 'self' blob:; connect-src 'self';
+        form-action 'none'; base-uri 'none'; frame-ancestors 'none'`.
+      security:
+        - {}
+      responses:
+        '200':
+          description: The file, with `Content-Security-Policy`, `X-Content-Type-Options` and `Cache-Control` headers.
+          content:
+            text/html:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /dashboard.js:
+    get:
+      operationId: getDashboardScript
+      tags: [dashboard]
+      summary: The dashboard's script
+      description: |
+        The page's only script.
+        Needs no token (it carries no data); sent with `Content-Security-Policy: default-src 'none';
+        script-src 'self'; style-src 'self'; img-src 'self' blob:; connect-src 'self';
+        form-action 'none'; base-uri 'none'; frame-ancestors 'none'`.
+      security:
+        - {}
+      responses:
+        '200':
+          description: The file, with `Content-Security-Policy`, `X-Content-Type-Options` and `Cache-Control` headers.
+          content:
+            text/javascript:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /dashboard.css:
+    get:
+      operationId: getDashboardStyle
+      tags: [dashboard]
+      summary: The dashboard's style sheet
+      description: |
+        The page's only style sheet.
+        Needs no token (it carries no data); sent with `Content-Security-Policy: default-src 'none';
+        script-src 'self'; style-src 'self'; img-src 'self' blob:; connect-src 'self';
+        form-action 'none'; base-uri 'none'; frame-ancestors 'none'`.
+      security:
+        - {}
+      responses:
+        '200':
+          description: The file, with `Content-Security-Policy`, `X-Content-Type-Options` and `Cache-Control` headers.
+          content:
+            text/css:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /favicon.svg:
+    get:
+      operationId: getDashboardIcon
+      tags: [dashboard]
+      summary: The dashboard's icon
+      description: |
+        The page's icon.
+        Needs no token (it carries no data); sent with `Content-Security-Policy: default-src 'none';
+        script-src 'self'; style-src 'self'; img-src 'self' blob:; connect-src 'self';
+        form-action 'none'; base-uri 'none'; frame-ancestors 'none'`.
+      security:
+        - {}
+      responses:
+        '200':
+          description: The file, with `Content-Security-Policy`, `X-Content-Type-Options` and `Cache-Control` headers.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadRequest'
         default:

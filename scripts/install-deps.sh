@@ -6,7 +6,8 @@ SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 PKGS=(build-essential cmake pkg-config curl sqlite3
       libsundials-dev libopenblas-dev liblapacke-dev libmicrohttpd-dev libjansson-dev
-      libsqlite3-dev nettle-dev libcurl4-openssl-dev)
+      libsqlite3-dev nettle-dev libcurl4-openssl-dev
+      chromium)  # chromium: the dashboard's browser test (tests/browser)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -16,7 +17,8 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=600 install -y \
     --no-install-recommends "${missing[@]}"
 fi
-# Node-based tools used by the test suite (OpenAPI linter), pinned, installed locally.
+# Node-based tools used by the test suite (OpenAPI linter, puppeteer-core for the browser test),
+# pinned, installed locally.
 if [[ -x scripts/install-node-tools.sh ]]; then
   scripts/install-node-tools.sh
 fi

@@ -1,5 +1,6 @@
 #!/bin/sh
-# Install the pinned Node tools (tools/package.json: @redocly/cli for linting openapi.yaml)
+# Install the pinned Node tools (tools/package.json: @redocly/cli for linting openapi.yaml,
+# puppeteer-core for driving Chromium in the dashboard's browser test, tests/browser)
 # into tools/node_modules. Uses `npm ci` when tools/package-lock.json exists (CI), otherwise
 # `npm install` (which writes the lock file). Needs node >= 18 and npm; without npm it says so
 # and exits 0 (scripts/install-deps.sh calls it unconditionally).

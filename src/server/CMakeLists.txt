@@ -1,8 +1,20 @@
 # src/server: archsimd (issue 4). libarchsim_server holds everything but main(), so that
 # `archsim serve` (src/cli) runs the same daemon.
+# The dashboard's page and assets (dashboard/), compiled in as byte arrays (dashboard.c serves
+# them); edited assets are embedded again at the next build.
+set(ARCHSIM_DASHBOARD_ASSETS ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/index.html
+    ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/dashboard.js
+    ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/dashboard.css
+    ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/favicon.svg)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.c
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.c
+          "-DINPUTS=${ARCHSIM_DASHBOARD_ASSETS}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  DEPENDS ${ARCHSIM_DASHBOARD_ASSETS} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+  COMMENT "Embedding the dashboard assets" VERBATIM)
 add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c analysis.c stream.c
             reply.c query.c head.c gate.c limits.c
-            studies.c chains.c)
+            studies.c chains.c dashboard.c ${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.c)
 target_include_directories(archsim_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(archsim_server PRIVATE ARCHSIM_BUILD="${ARCHSIM_GIT_DESCRIBE}")
 target_link_libraries(archsim_server

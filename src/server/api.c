@@ -607,6 +607,8 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
         srv_api_studies(req, reply);
     } else if (has_prefix(p, "/v1/studies/", &rest)) {
         srv_api_study(req, reply, rest);
+    } else if (srv_dashboard_path(p)) {
+        srv_api_dashboard(req, reply);
     } else {
         char path[80];
         srv_sanitize(path, sizeof path, p, strlen(p));

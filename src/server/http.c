@@ -103,6 +103,13 @@ static enum MHD_Result send_reply(srv_ctx *ctx, struct MHD_Connection *conn, srv
         snprintf(ra, sizeof ra, "%d", r->retry_after);
         ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra) == MHD_YES;
     }
+    if (r->csp) {
+        ok &= MHD_add_response_header(resp, "Content-Security-Policy", r->csp) == MHD_YES;
+        ok &= MHD_add_response_header(resp, "Referrer-Policy", "no-referrer") == MHD_YES;
+        ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache") == MHD_YES;
+    }
+    /* Every body is what its Content-Type says: no browser may guess another type. */
+    ok &= MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff") == MHD_YES;
     /* One request per connection: the next one goes through the gate's head check again. */
     ok &= MHD_add_response_header(resp, MHD_HTTP_HEADER_CONNECTION, "close") == MHD_YES;
     if (r->status == MHD_HTTP_UNAUTHORIZED)
@@ -125,7 +132,7 @@ static enum MHD_Result send_error(srv_ctx *ctx, struct MHD_Connection *conn, srv
 /* Constant-time comparison of the presented bearer token. */
 static int token_ok(const srv_config *cfg, struct MHD_Connection *conn, const char *path)
 {
-    if (!cfg->token[0] || strcmp(path, "/v1/health") == 0)
+    if (!cfg->token[0] || strcmp(path, "/v1/health") == 0 || srv_dashboard_path(path))
         return 1;
     const char *h =
         MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION);

@@ -269,6 +269,11 @@ void srv_api_chain(const srv_request *req, srv_reply *reply, const char *rest);
  * on the caller's store connection. user is the srv_config (its queue_max). */
 void srv_chains_job_ended(void *user, srv_pool *pool, store *st);
 
+/* The dashboard (dashboard.c): GET /, /dashboard.js, /dashboard.css and /favicon.svg, compiled in.
+ * srv_dashboard_path: 1 if path is one of them (they need no token). */
+int srv_dashboard_path(const char *path);
+void srv_api_dashboard(const srv_request *req, srv_reply *reply);
+
 typedef struct srv_http srv_http;
 /* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);

@@ -62,6 +62,7 @@ typedef struct {
     const char *allow;        /* 405: static list of methods */
     char etag_buf[72];        /* ETag header value, "" = none */
     int retry_after;          /* seconds, 0 = no header */
+    const char *csp;          /* static Content-Security-Policy (the dashboard), NULL = none */
 } srv_reply;
 
 /* Fill reply with the error shape. field may be NULL (null in JSON); fmt is printf-like. Any

@@ -188,6 +188,7 @@ typedef struct {
     char retry_after[16];
     char allow[64];
     char etag[128];
+    char csp[512]; /* Content-Security-Policy */
     json_t *json; /* parsed body if JSON */
     double seconds;
 } resp;
@@ -235,6 +236,7 @@ static size_t on_header(char *p, size_t size, size_t n, void *user)
     header_value(p, len, "Retry-After", r->retry_after, sizeof r->retry_after);
     header_value(p, len, "Allow", r->allow, sizeof r->allow);
     header_value(p, len, "ETag", r->etag, sizeof r->etag);
+    header_value(p, len, "Content-Security-Policy", r->csp, sizeof r->csp);
     return len;
 }
 
@@ -1159,6 +1161,33 @@ static void phase_auth(void)
     CHECK_INT_EQ(r.status, 401);
     resp_fini(&r);
     check_healthy(&d); /* health needs no token */
+    /* Nor do the dashboard's page and assets (they carry no data: the page's API calls carry
+     * the token), each with its Content-Type and the Content-Security-Policy; a query parameter
+     * is refused as anywhere, and a path beside them still needs the token. */
+    static const struct {
+        const char *path, *ctype;
+    } pages[] = {{"/", "text/html; charset=utf-8"},
+                 {"/dashboard.js", "text/javascript; charset=utf-8"},
+                 {"/dashboard.css", "text/css; charset=utf-8"},
+                 {"/favicon.svg", "image/svg+xml"}};
+    for (size_t i = 0; i < sizeof pages / sizeof pages[0]; ++i) {
+        CHECK_INT_EQ(http(&d, "GET", pages[i].path, pages[i].path, NULL, NULL, 0, &r), 0);
+        CHECK_INT_EQ(r.status, 200);
+        CHECK_STR_EQ(r.ctype, pages[i].ctype);
+        CHECK(strstr(r.csp, "default-src 'none'") != NULL);
+        CHECK(strstr(r.csp, "script-src 'self';") != NULL);
+        CHECK(r.len > 100);
+        resp_fini(&r);
+        char q[64];
+        snprintf(q, sizeof q, "%s?v=1", pages[i].path);
+        CHECK_INT_EQ(http(&d, "GET", pages[i].path, q, NULL, NULL, 0, &r), 0);
+        CHECK_INT_EQ(r.status, 400);
+        CHECK_STR_EQ(err_field(&r), "v");
+        resp_fini(&r);
+    }
+    CHECK_INT_EQ(http(&d, "GET", NULL, "/index.html", NULL, NULL, 0, &r), 0);
+    CHECK_INT_EQ(r.status, 401);
+    resp_fini(&r);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 
     /* A 300-character token: the whole of it opens, its first 255 characters do not. */
@@ -1302,6 +1331,8 @@ static void phase_methods(void)
         {"DELETE", "/v1/chains", "GET, HEAD, POST"},
         {"DELETE", "/v1/chains/1", "GET, HEAD"},
         {"GET", "/v1/chains/1:cancel", "POST"},
+        {"POST", "/", "GET, HEAD"},
+        {"PUT", "/dashboard.js", "GET, HEAD"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         resp r;
