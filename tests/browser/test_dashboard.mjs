@@ -16,7 +16,8 @@
 //      unknown key spelt as HTML markup is shown as text (no element is made from it);
 //   4. the form submits a tiny scene (fast preset, t_end T_END): the page follows the job to
 //      COMPLETE, the result page shows the metrics (beat class, stop reason), the CASA table
-//      and the waveform SVG as a loaded image;
+//      and the four SVG plots as loaded images — with samples every 0.002 tau_d, so that the
+//      stored waveform passes 1 MiB and the plots are large replies, two at a time;
 //   5. a chain (two steps) and a study (three runs) submitted through the API: the lists show
 //      the job, the chain and the study COMPLETE (and the campaigns' runs as jobs); the chain
 //      page lists its two steps, the study page its three runs and its work-precision SVG;
@@ -73,7 +74,7 @@ async function startDaemon() {
   const log = fs.openSync(path.join(tmp, 'archsimd.log'), 'w');
   const child = spawn(archsimd, ['--listen', '127.0.0.1:0', '--db', path.join(tmp, 't.db'),
                                  '--port-file', portFile, '--token-file', tokenFile,
-                                 '--workers', '1'],
+                                 '--workers', '1', '--http-threads', '4'],
                       { stdio: ['ignore', log, log],
                         env: Object.assign({}, process.env, { OPENBLAS_NUM_THREADS: '1' }) });
   for (let i = 0; i < 300; ++i) {
@@ -180,7 +181,10 @@ async function main() {
                       10000), 'markup in an error message is shown as text');
     check(await page.$('#injected') === null && await page.$('#banner img') === null,
           'no element is made from markup in an error message');
-    await setField('#f-extra', '');
+    // Samples every 0.002 tau_d: the stored waveform passes 1 MiB, so its plots are large
+    // replies (docs/service.md), of which the daemon serves two at a time (--http-threads 4)
+    // and answers more with 503 and Retry-After: the page must still show all four.
+    await setField('#f-extra', '{"run": {"output_dt": 0.002}}');
     await page.select('#f-accuracy', 'fast');
     await setField('#f-t_end', T_END);
     await page.screenshot({ path: path.join(outDir, 'form.png'), fullPage: true });
@@ -197,9 +201,11 @@ async function main() {
                               .catch(() => null);
     check(done && state === 'COMPLETE', `the job page follows the job to COMPLETE (${state})`);
     await page.screenshot({ path: path.join(outDir, 'job.png'), fullPage: true });
-    const link = await page.$('#job-result');
-    if (check(link !== null, 'the job page links its result')) {
-      await link.click();
+    // Links are clicked inside the page (query and click in one step): the views re-render
+    // on every refresh, so a handle taken a moment before could be a replaced node.
+    const clickIn = (sel) => page.$eval(sel, (a) => { a.click(); return true; })
+                                 .catch(() => false);
+    if (check(await clickIn('#job-result'), 'the job page links its result')) {
       check(await until(page, () => /^#\/results\/[0-9a-f]{64}$/.test(location.hash), 5000),
             'the link opens the result page');
       check(await until(page, () => document.querySelector('#metrics [data-metric=beat_class]'),
@@ -210,10 +216,15 @@ async function main() {
       check(await page.$('#casa [data-metric=motility]') !== null,
             'the result page shows the CASA table');
       check(await until(page, () => {
-        const img = document.querySelector('img[data-plot=waveform]');
-        return img && img.complete && img.naturalWidth > 0 && img.src.startsWith('blob:');
-      }, 20000), 'the waveform SVG is shown as a loaded image');
-      await until(page, () => document.querySelectorAll('figure.plot .muted').length === 0, 20000);
+        const names = ['waveform', 'track', 'limit_cycle', 'kymograph'];
+        return names.every((n) => {
+          const img = document.querySelector(`img[data-plot=${n}]`);
+          return img && img.complete && img.naturalWidth > 0 && img.src.startsWith('blob:');
+        });
+      }, 30000), 'the four SVG plots are shown as loaded images');
+      const plotErrors = await page.$$eval('figure.plot .error', (e) => e.map((x) => x.textContent));
+      check(plotErrors.length === 0, 'no plot shows an error' +
+            (plotErrors.length ? ': ' + plotErrors.join('; ') : ''));
       await page.screenshot({ path: path.join(outDir, 'result.png'), fullPage: true });
     }
     // A chain and a study submitted through the API: listed with their progress, and their
@@ -246,7 +257,7 @@ async function main() {
     check(await page.$$eval('#list-jobs tbody tr', (r) => r.length) >= 6,
           'the job list shows the chain\'s and the study\'s runs as jobs');
     await page.screenshot({ path: path.join(outDir, 'lists.png'), fullPage: true });
-    await page.click('#list-chains tbody tr a');
+    check(await clickIn('#list-chains tbody tr a'), 'the chain list links the chain');
     check(await until(page, () => document.querySelectorAll('#members tbody tr').length === 2 &&
                                   /Chain #1/.test(document.querySelector('#campaign-title')
                                                           .textContent), 10000),

@@ -15,6 +15,7 @@
   const TOKEN_KEY = 'archsim-token';
   const PLOTS = ['waveform', 'track', 'limit_cycle', 'kymograph'];
   const ACTIVE = new Set(['QUEUED', 'RUNNING']);
+  const RETRIES = 5; /* of a GET answered 503 with Retry-After */
 
   /* The collections the lists show, newest first. A new campaign type of the API (a
    * collection with id, state, created and a progress object of X_done / X_total counts) is one
@@ -101,10 +102,17 @@
     const t = token();
     if (t) headers.Authorization = 'Bearer ' + t;
     let resp;
-    try {
-      resp = await fetch(path, { method: o.method, headers, body: o.body, cache: 'no-store' });
-    } catch (e) {
-      throw new ApiError(0, 'network', null, 'the daemon did not answer (' + e.message + ')');
+    for (let attempt = 0;; ++attempt) {
+      try {
+        resp = await fetch(path, { method: o.method, headers, body: o.body, cache: 'no-store' });
+      } catch (e) {
+        throw new ApiError(0, 'network', null, 'the daemon did not answer (' + e.message + ')');
+      }
+      /* A GET the daemon asks to retry (503 with Retry-After: the large-reply budget, a busy
+       * database) is retried a few times after the time it names. */
+      const after = Number(resp.headers.get('Retry-After'));
+      if (resp.status !== 503 || o.method !== 'GET' || !(after > 0) || attempt >= RETRIES) break;
+      await new Promise((r) => setTimeout(r, 1000 * Math.min(after, 10)));
     }
     if (resp.ok) return o.raw ? resp : { status: resp.status, json: await resp.json() };
     let code = 'http_' + resp.status, field = null, message = resp.statusText || 'error';
@@ -271,12 +279,13 @@
         const box = boxes[list.name];
         try {
           const items = await fetchNewest(list);
+          list.seen = true;
           box.sec.hidden = false;
           clear(box.body).append(items.length ? listTable(list, items)
                                               : el('p', { class: 'muted' }, 'none yet'));
         } catch (e) {
-          if (list.optional && e instanceof ApiError && e.status === 404) {
-            box.sec.hidden = true; /* this daemon has no such collection */
+          if (list.optional && !list.seen) {
+            box.sec.hidden = true; /* not (yet) known to this daemon: 404, or 401 before it */
             return;
           }
           box.sec.hidden = false;
@@ -475,10 +484,11 @@
   /* An SVG the API serves, fetched with the token, shown as an <img> of a blob: URL (an SVG
    * in an <img> runs no script). */
   const blobUrls = [];
+  let plotQueue = Promise.resolve(); /* one plot at a time: each can be a large reply */
   function plotFigure(path, caption) {
     const fig = el('figure', { class: 'plot' }, el('figcaption', {}, caption),
                    el('span', { class: 'muted' }, 'loading…'));
-    (async () => {
+    plotQueue = plotQueue.then(async () => {
       try {
         const resp = await api(path, { raw: true });
         const type = resp.headers.get('Content-Type') || '';
@@ -490,7 +500,7 @@
       } catch (e) {
         fig.replaceChild(errorNode(e), fig.lastChild);
       }
-    })();
+    });
     return fig;
   }
 
