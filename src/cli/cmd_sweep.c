@@ -23,6 +23,8 @@
  * into its row and never stop the sweep. A point whose stored result was `canceled` is run again.
  * SIGINT/SIGTERM stop the launching of points and cancel the running ones (through the engine's
  * progress callback; nothing is stored for them), the table is written, and the exit code is 15.
+ * Two sweeps over one DIR share the work through per-point claim files (below): a point
+ * claimed by the other sweep is waited for, not run twice.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -44,6 +46,9 @@
 #define SWEEP_MAX_AXES 8
 #define SWEEP_MAX_POINTS 100000
 #define SWEEP_HANG_GRACE 60.0     /* seconds beyond twice the wall budget before a kill */
+#define SWEEP_EXIT_ELSEWHERE 64   /* a worker's exit: the point is claimed by another sweep */
+#define SWEEP_EXIT_STORED 65      /* a worker's exit: another sweep has stored the point */
+#define SWEEP_RECHECK 5.0         /* seconds between looks at points running elsewhere */
 
 static const char usage[] =
     "usage: archsim sweep [SCENE.json|-] [--defaults] [--set path=value ...]\n"
@@ -60,7 +65,8 @@ static const char usage[] =
     "  row; exit 0 once every point has a row, 15 when interrupted. Draw the M x kappa_c map\n"
     "  with `archsim phase`.\n";
 
-typedef enum { POINT_PENDING = 0, POINT_RUNNING, POINT_DONE } point_state;
+/* ELSEWHERE: another sweep over the same DIR holds the point's claim; looked at again later. */
+typedef enum { POINT_PENDING = 0, POINT_RUNNING, POINT_DONE, POINT_ELSEWHERE } point_state;
 
 /* One grid point and its table row. Text cells are "" when unknown, numbers NaN. */
 typedef struct {
@@ -147,6 +153,74 @@ static int point_read(const sweep *sw, sweep_point *pt)
 }
 
 /* ---------------------------------------------------------------------------------------------
+ * Claims: two sweeps over one DIR (the same command started twice, on one machine, to share the
+ * work) run each point once. A worker first looks for the point's result (stored since this
+ * sweep started), then claims the point by link()ing a file holding its pid to
+ * DIR/points/<key>.claim (atomic, refused if it exists); the claim goes when the point is
+ * stored or canceled. A claim whose pid no longer exists (a crashed or killed sweep) is stale
+ * and is taken over.
+ * ------------------------------------------------------------------------------------------- */
+static char *claim_path(const sweep *sw, const sweep_point *pt, const char *suffix)
+{
+    size_t n = strlen(sw->points_dir) + strlen(pt->key) + strlen(suffix) + 2;
+    char *path = malloc(n);
+    if (path)
+        snprintf(path, n, "%s/%s%s", sw->points_dir, pt->key, suffix);
+    return path;
+}
+
+/* The pid in the claim at path if that process is alive, else 0 (no claim, or a stale one). */
+static pid_t claim_holder(const char *path)
+{
+    FILE *fp = fopen(path, "r");
+    long pid = 0;
+    if (!fp)
+        return 0;
+    if (fscanf(fp, "%ld", &pid) != 1)
+        pid = 0;
+    fclose(fp);
+    if (pid > 0 && (kill((pid_t)pid, 0) == 0 || errno == EPERM))
+        return (pid_t)pid;
+    return 0;
+}
+
+/* Claim pt for this process: 1 claimed, 0 held by a live process, -1 could not (errno). */
+static int claim_take(const sweep *sw, const sweep_point *pt)
+{
+    char pid_suffix[40];
+    snprintf(pid_suffix, sizeof pid_suffix, ".claim.%ld", (long)getpid());
+    char *path = claim_path(sw, pt, ".claim"), *tmp = claim_path(sw, pt, pid_suffix);
+    int rc = -1;
+    FILE *fp = tmp ? fopen(tmp, "w") : NULL;
+    if (fp) {
+        int bad = fprintf(fp, "%ld\n", (long)getpid()) < 0;
+        bad |= fclose(fp) != 0;
+        for (int attempt = 0; !bad && path && attempt < 2 && rc < 0; ++attempt) {
+            if (link(tmp, path) == 0)
+                rc = 1;
+            else if (errno != EEXIST)
+                break;
+            else if (claim_holder(path) != 0)
+                rc = 0;
+            else
+                unlink(path); /* stale: its sweep is gone */
+        }
+        unlink(tmp);
+    }
+    free(path);
+    free(tmp);
+    return rc;
+}
+
+static void claim_drop(const sweep *sw, const sweep_point *pt)
+{
+    char *path = claim_path(sw, pt, ".claim");
+    if (path)
+        unlink(path);
+    free(path);
+}
+
+/* ---------------------------------------------------------------------------------------------
  * The worker: runs in the forked child, never returns.
  * ------------------------------------------------------------------------------------------- */
 static int worker_progress(void *user, const arch_progress *p)
@@ -166,6 +240,26 @@ static void worker_run(const sweep *sw, size_t p)
     arch_result_init(&res);
     if (point_scene(sw, p, &sc, &err) != ARCH_OK) /* decoded once already: cannot fail but OOM */
         _exit(CLI_EXIT_INTERNAL);
+    char *stored = point_path(sw, &sw->points[p]);
+    if (!stored)
+        _exit(CLI_EXIT_INTERNAL);
+    if (access(stored, F_OK) == 0) /* stored since this sweep started (another sweep's) */
+        _exit(SWEEP_EXIT_STORED);
+    int claim = claim_take(sw, &sw->points[p]);
+    if (claim == 0)
+        _exit(SWEEP_EXIT_ELSEWHERE);
+    if (claim < 0) {
+        cli_message("sweep: cannot claim %s in %s: %s", sw->points[p].key, sw->points_dir,
+                    strerror(errno));
+        _exit(CLI_EXIT_IO);
+    }
+    /* A sweep stores a point before it drops the claim: one that finished between the look
+     * above and the claim has left the result. */
+    if (access(stored, F_OK) == 0) {
+        claim_drop(sw, &sw->points[p]);
+        _exit(SWEEP_EXIT_STORED);
+    }
+    free(stored);
     arch_callbacks cb = {.progress = worker_progress,
                          .user = NULL,
                          .progress_interval = 0.5,
@@ -178,6 +272,7 @@ static void worker_run(const sweep *sw, size_t p)
         if (rc == CLI_EXIT_OK)
             rc = cli_exit_code(res.status);
     }
+    claim_drop(sw, &sw->points[p]);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
     fflush(stderr);
@@ -292,6 +387,15 @@ static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now, i
         return;
     }
     int code = WIFEXITED(ws) ? WEXITSTATUS(ws) : CLI_EXIT_INTERNAL;
+    if (code == SWEEP_EXIT_ELSEWHERE) {
+        pt->state = POINT_ELSEWHERE; /* looked at again once the pool is through */
+        cli_copy_text(row->status, sizeof row->status, "elsewhere");
+        return;
+    }
+    if (code == SWEEP_EXIT_STORED) {
+        pt->skipped = 1;
+        code = CLI_EXIT_OK;
+    }
     if (code == CLI_EXIT_CANCELED && canceled) {
         cli_copy_text(row->status, sizeof row->status, "canceled");
         cli_copy_text(row->error, sizeof row->error, "sweep interrupted");
@@ -308,13 +412,24 @@ typedef struct {
     int rc; /* first failure to write the table */
 } sweep_run_ctx;
 
+/* The task number n_points is a pause: a worker that sleeps SWEEP_RECHECK seconds (or until a
+ * stop is requested), so that waiting for points running elsewhere is interruptible like the
+ * rest of the sweep. */
 static void pool_run(void *user, size_t p)
 {
-    worker_run(((sweep_run_ctx *)user)->sw, p);
+    const sweep *sw = ((sweep_run_ctx *)user)->sw;
+    if (p == sw->n_points) {
+        for (int k = 0; k < (int)(10 * SWEEP_RECHECK) && !exec_stop_requested(); ++k)
+            nanosleep(&(struct timespec){.tv_sec = 0, .tv_nsec = 100000000L}, NULL);
+        _exit(CLI_EXIT_OK);
+    }
+    worker_run(sw, p);
 }
 
 static void pool_started(void *user, size_t p, pid_t pid)
 {
+    if (p == ((sweep_run_ctx *)user)->sw->n_points)
+        return;
     sweep_point *pt = &((sweep_run_ctx *)user)->sw->points[p];
     pt->state = POINT_RUNNING;
     pt->pid = pid;
@@ -324,6 +439,8 @@ static void pool_started(void *user, size_t p, pid_t pid)
 static void pool_done(void *user, const exec_outcome *o)
 {
     sweep *sw = ((sweep_run_ctx *)user)->sw;
+    if (o->task == sw->n_points)
+        return;
     sweep_point *pt = &sw->points[o->task];
     if (o->fork_errno) {
         cli_copy_text(pt->row.status, sizeof pt->row.status, "internal");
@@ -338,6 +455,8 @@ static void pool_tick(void *user, size_t last, size_t running)
 {
     (void)running;
     sweep_run_ctx *ctx = user;
+    if (last == ctx->sw->n_points)
+        return;
     int trc = table_write(ctx->sw);
     if (trc != CLI_EXIT_OK)
         ctx->rc = trc;
@@ -373,6 +492,47 @@ static int sweep_execute(sweep *sw)
                            .tick = pool_tick,
                            .user = &ctx};
     exec_status es = exec_pool_run(&pc, tasks, todo);
+    /* Points another sweep was running: read them once stored, run them once their claim is
+     * gone (that sweep stopped first), else pause and look again. */
+    while (es == EXEC_OK) {
+        size_t elsewhere = 0;
+        todo = 0;
+        for (size_t p = 0; p < sw->n_points; ++p) {
+            sweep_point *pt = &sw->points[p];
+            if (pt->state != POINT_ELSEWHERE)
+                continue;
+            char *path = point_path(sw, pt), *claim = claim_path(sw, pt, ".claim");
+            if (!path || !claim) {
+                free(path);
+                free(claim);
+                free(tasks);
+                cli_message("out of memory");
+                return CLI_EXIT_INTERNAL;
+            }
+            campaign_row_init(&pt->row);
+            if (access(path, F_OK) == 0) {
+                point_read(sw, pt);
+                pt->state = POINT_DONE;
+                pt->skipped = 1;
+                progress_line(sw, p, ctx.t0);
+            } else if (claim_holder(claim) == 0) {
+                pt->state = POINT_PENDING;
+                tasks[todo++] = p;
+            } else {
+                cli_copy_text(pt->row.status, sizeof pt->row.status, "elsewhere");
+                ++elsewhere;
+            }
+            free(path);
+            free(claim);
+        }
+        if (todo == 0 && elsewhere == 0)
+            break;
+        if (table_write(sw) != CLI_EXIT_OK)
+            ctx.rc = CLI_EXIT_IO;
+        if (todo == 0)
+            tasks[todo++] = sw->n_points; /* the pause */
+        es = exec_pool_run(&pc, tasks, todo);
+    }
     free(tasks);
     int trc = table_write(sw);
     if (sw->tty && !sw->quiet)

@@ -3,7 +3,7 @@
 # cheap scenes (Q = 20, a 4-point head, t_end = 2): the files written, one table row per grid
 # point with its grid values, resumability (a second sweep runs nothing and leaves every stored
 # result untouched), per-point failures recorded in the table without stopping the sweep, the
-# a:step:b range syntax, the CASA columns (the values of the point's metrics.csv, the um columns
+# a:step:b range syntax, two sweeps over one directory running each point once, the CASA columns (the values of the point's metrics.csv, the um columns
 # scaling with units.length_um), and the phase map drawn from the table.
 set -u
 A=$1
@@ -123,6 +123,33 @@ for col in casa_vcl_um_per_s casa_vsl_um_per_s casa_alh_um; do
     same "$(awk -v a="$a" 'BEGIN { printf "%.17g", 2 * a }')" "$b" ||
         fail "casa: $col at 60 um is $b, expected twice the 30 um value $a"
 done
+
+# Two sweeps over one DIR share the work: each point runs once (the claims), both end with
+# every point, and no claim is left behind.
+P="$T/par"
+"$A" sweep --defaults $QUICK --grid params.M=300,700,1100 --grid params.kappa_c=1,2,3 --out "$P" \
+    2>"$T/par1.err" &
+"$A" sweep --defaults $QUICK --grid params.M=300,700,1100 --grid params.kappa_c=1,2,3 --out "$P" \
+    2>"$T/par2.err"
+wait $! || fail "parallel sweep 1 exit $?: $(cat "$T/par1.err")"
+ran=0
+for e in "$T/par1.err" "$T/par2.err"; do
+    s=$(grep -o 'sweep 9/9 ([0-9]* skipped' "$e" | tail -n 1 | grep -o '[0-9]* skipped' | cut -d' ' -f1)
+    [ -n "$s" ] || fail "parallel: no final progress line in $e: $(cat "$e")"
+    ran=$((ran + 9 - ${s:-0}))
+done
+[ "$ran" -eq 9 ] || fail "parallel: the two sweeps ran $ran points between them, expected 9"
+[ "$(ls "$P/points" | grep -c '\.json$')" -eq 9 ] || fail "parallel: $(ls "$P/points")"
+ls "$P/points" | grep -q claim && fail "parallel: a claim left behind: $(ls "$P/points")"
+[ "$(grep -c ',ok,' "$P/table.csv")" -eq 9 ] || fail "parallel: table $(cat "$P/table.csv")"
+# A stale claim (its process is gone) is taken over.
+key=$(sed -n 2p "$S/table.csv" | awk -F, '{print $(NF-1)}')
+rm "$S/points/$key.json"
+sh -c 'echo $$' >"$S/points/$key.claim"
+expect 0 sweep --defaults $QUICK --grid params.M=123.5,870,1300 --grid params.kappa_c=1.25:0.75:2 \
+    --out "$S" --quiet
+[ -s "$S/points/$key.json" ] || fail "stale claim: the point was not run"
+[ -e "$S/points/$key.claim" ] && fail "stale claim: still there"
 
 # Usage errors.
 expect 2 sweep --defaults $QUICK --out "$T/none"
