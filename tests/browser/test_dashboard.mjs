@@ -4,8 +4,8 @@
 //
 // Starts ARCHSIMD on a free port with a temporary database and --token-file, drives Debian's
 // Chromium (/usr/bin/chromium, or $ARCHSIM_CHROMIUM) with puppeteer-core (pinned in
-// TOOLS_DIR/package.json), and writes screenshots (form.png, job.png, result.png, lists.png,
-// study.png) to OUT_DIR. T_END (default 2) is run.t_end of the scene the form submits.
+// TOOLS_DIR/package.json), and writes screenshots (form.png, job-running.png when the job
+// runs long enough, job.png, result.png, lists.png, study.png) to OUT_DIR. T_END (default 2) is run.t_end of the scene the form submits.
 //
 // Expected outcome (exit 0) when every step holds:
 //   1. the page loads without the token; the lists show the API's 401 with its field
@@ -16,8 +16,9 @@
 //      unknown key spelt as HTML markup is shown as text (no element is made from it);
 //   4. the form submits a tiny scene (fast preset, t_end T_END): the page follows the job to
 //      COMPLETE, the result page shows the metrics (beat class, stop reason), the CASA table
-//      and the four SVG plots as loaded images — with samples every 0.002 tau_d, so that the
-//      stored waveform passes 1 MiB and the plots are large replies, two at a time;
+//      and the four SVG plots as loaded images — with 1000 samples (run.output_dt = T_END /
+//      1000), so that the stored waveform passes 1 MiB and the plots are large replies, two at
+//      a time;
 //   5. a chain (two steps) and a study (three runs) submitted through the API: the lists show
 //      the job, the chain and the study COMPLETE (and the campaigns' runs as jobs); the chain
 //      page lists its two steps, the study page its three runs and its work-precision SVG;
@@ -181,10 +182,11 @@ async function main() {
                       10000), 'markup in an error message is shown as text');
     check(await page.$('#injected') === null && await page.$('#banner img') === null,
           'no element is made from markup in an error message');
-    // Samples every 0.002 tau_d: the stored waveform passes 1 MiB, so its plots are large
-    // replies (docs/service.md), of which the daemon serves two at a time (--http-threads 4)
-    // and answers more with 503 and Retry-After: the page must still show all four.
-    await setField('#f-extra', '{"run": {"output_dt": 0.002}}');
+    // 1000 samples (output_dt = t_end / 1000): the stored waveform passes 1 MiB, so its plots
+    // are large replies (docs/service.md), of which the daemon serves two at a time
+    // (--http-threads 4) and answers more with 503 and Retry-After: the page must still show
+    // all four.
+    await setField('#f-extra', JSON.stringify({ run: { output_dt: Number(T_END) / 1000 } }));
     await page.select('#f-accuracy', 'fast');
     await setField('#f-t_end', T_END);
     await page.screenshot({ path: path.join(outDir, 'form.png'), fullPage: true });
@@ -193,6 +195,13 @@ async function main() {
     await page.click('#submit-scene');
     check(await until(page, () => /^#\/jobs\/\d+$/.test(location.hash), 10000),
           'the submit goes to the job page');
+    // A picture of the job while it runs, when it runs long enough to be seen (not a check).
+    if (await until(page, () => {
+      const s = document.querySelector('#job-state [data-state]');
+      const p = document.querySelector('#job-body progress');
+      return s && s.dataset.state === 'RUNNING' && p && p.value > 0;
+    }, 5000))
+      await page.screenshot({ path: path.join(outDir, 'job-running.png'), fullPage: true });
     const done = await until(page, () => {
       const s = document.querySelector('#job-state [data-state]');
       return s && !['QUEUED', 'RUNNING'].includes(s.dataset.state);

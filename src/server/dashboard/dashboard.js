@@ -213,7 +213,8 @@
       let label = (100 * p.fraction).toFixed(0) + ' %';
       if (typeof p.t === 'number' && typeof p.t_end === 'number')
         label += ' · t ' + fmtNum(p.t, 3) + ' / ' + fmtNum(p.t_end, 3);
-      if (typeof p.beats === 'number') label += ' · ' + p.beats + ' beats';
+      if (typeof p.beats === 'number')
+        label += ' · ' + p.beats + (p.beats === 1 ? ' beat' : ' beats');
       return { value: Math.min(1, Math.max(0, p.fraction)), label };
     }
     for (const k of Object.keys(p)) {
