@@ -6,7 +6,8 @@
 # (stability_table checks that this list and the table agree).
 set(ARCHSIM_STABILITY_FINDINGS corner_high corner_mixed wrap_towards_head segment_repulsion_high
     slow_corner_0010 slow_corner_0011 slow_corner_0110 slow_corner_0111 slow_corner_1010
-    slow_corner_1011 slow_corner_1110 slow_wrap_default slow_segment_repulsion_mixed)
+    slow_corner_1011 slow_corner_1110 slow_corner_1111 slow_wrap_default
+    slow_segment_repulsion_mixed)
 add_executable(test_stability stability/test_stability.c)
 target_include_directories(test_stability PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/src/engine)
 target_link_libraries(test_stability PRIVATE archsim_warnings archsim_engine archsim_codec BLAS::BLAS)

@@ -129,10 +129,10 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
 
 /* ---- expected outcomes ----------------------------------------------------------------------
  * What the engine does now, measured by `test_stability CASE`: the quick cases at model version
- * 4 (whose classification rule calls the Fig. 1 beat penetrative), the slow ones at model
- * version 2 (their classes may have moved with that rule too) (the table in docs/engine.md "Hard-case suite"; a slow run
- * at version 3 confirms or updates them). Findings named here are described in docs/engine.md
- * "Findings and departures". When the physics changes on purpose (the repulsion rewrite, a new
+ * 6 (they run in `ctest --preset release`), the 16 slow corners and the wrap case at Q = 40 at
+ * model version 6 (the table in docs/engine.md "Hard-case suite"), the wrap case at Q = 80 and
+ * slow_segment_repulsion_mixed at model version 2. Findings named here are described in
+ * docs/engine.md "Findings and departures". When the physics changes on purpose (the repulsion rewrite, a new
  * model version), rerun the cases and update the rows; each row stands alone. */
 #define F_REP_GAP                                                                                 \
     "the repulsion can be stepped around at M = 2000: segments cross at coarse Q "               \
@@ -189,11 +189,12 @@ static const stab_expect expected[] = {
     {"slow_corner_1001", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
     {"slow_corner_1010", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
     {"slow_corner_1011", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0, F_REP_GAP},
-    {"slow_corner_1100", 40, "ok", "t_end", "hyperactivated", 3, NULL, 0, 0, NULL},
+    {"slow_corner_1100", 40, "ok", "t_end", "activated", 3, NULL, 0, 0, NULL}, /* v2: hyper- */
     {"slow_corner_1101", 40, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
     {"slow_corner_1110", 40, "self_contact", "self_contact", "activated", 3, "cross", 0, 0,
      F_REP_GAP},
-    {"slow_corner_1111", 40, "ok", "t_end", "activated", 7, NULL, 0, 0, NULL},
+    {"slow_corner_1111", 40, "self_contact", "self_contact", "none", 0, "cross", 0, 0,
+     F_REP_GAP}, /* v2 (point-sampled repulsion): ok, t_end, 7 beats */
     {"slow_wrap_default", 40, "self_contact", "self_contact", "none", 0, "cross", G_REFINE, 0,
      F_WRAP},
     {"slow_wrap_default", 80, "ok", "periodic", "activated", 6, NULL, 0, 0, F_WRAP},
