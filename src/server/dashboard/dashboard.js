@@ -18,13 +18,13 @@
   const RETRIES = 5; /* of a GET answered 503 with Retry-After */
 
   /* The collections the lists show, newest first. A new campaign type of the API (a
-   * collection with id, state, created and a progress object of X_done / X_total counts) is one
-   * more entry here; its detail page (#/NAME/ID) is the generic campaign view, which shows its
+   * collection with id, state, created and a progress object of X_total and X_done (or done)
+   * counts) is one more entry here; its detail page (#/NAME/ID) is the generic campaign view, which shows its
    * members (the array named by `members`) and the SVG files among its links. */
   const LISTS = [
     { name: 'jobs', title: 'Jobs', path: '/v1/jobs', detail: '#/jobs/' },
     { name: 'sweeps', title: 'Sweeps', one: 'Sweep', path: '/v1/sweeps', detail: '#/sweeps/',
-      members: 'tuples', optional: true },
+      members: 'points', optional: true },
     { name: 'chains', title: 'Chains', one: 'Chain', path: '/v1/chains', detail: '#/chains/',
       members: 'steps' },
     { name: 'studies', title: 'Accuracy studies', one: 'Accuracy study', path: '/v1/studies',
@@ -218,10 +218,12 @@
       return { value: Math.min(1, Math.max(0, p.fraction)), label };
     }
     for (const k of Object.keys(p)) {
-      const m = /^(.*)_done$/.exec(k);
-      if (m && typeof p[k] === 'number' && typeof p[m[1] + '_total'] === 'number') {
-        const total = p[m[1] + '_total'];
-        return { value: total > 0 ? p[k] / total : 0, label: p[k] + ' / ' + total + ' ' + m[1] };
+      const m = /^(.*)_total$/.exec(k);
+      if (!m) continue;
+      const done = typeof p[m[1] + '_done'] === 'number' ? p[m[1] + '_done'] : p.done;
+      if (typeof p[k] === 'number' && typeof done === 'number') {
+        const total = p[k];
+        return { value: total > 0 ? done / total : 0, label: done + ' / ' + total + ' ' + m[1] };
       }
     }
     return null;
