@@ -60,7 +60,7 @@ extern "C" {
 #endif
 
 /* Schema version this code writes (PRAGMA user_version after store_open). */
-#define STORE_SCHEMA_VERSION 4
+#define STORE_SCHEMA_VERSION 5
 
 /* Format tag of the waveform blob written by this code (docs/store.md). */
 #define STORE_WAVEFORM_JSON "samples-json/1"
@@ -397,6 +397,71 @@ store_status store_chain_open_ids(store *st, int64_t *ids, size_t cap, size_t *n
  * unless another open chain or study shares it. A chain in a terminal state is STORE_ECONFLICT.
  * *chain (may be NULL) receives it after the change. */
 store_status store_chain_cancel(store *st, int64_t id, store_chain *chain, store_error *err);
+
+/* ---------------------------------------------------------------------------------------------
+ * Campaigns: a set of member runs of one kind (sweeps: POST /v1/sweeps) submitted in one
+ * transaction, followed and canceled together (architecture.md, "campaign"). A run is as in a
+ * study (a cache hit without a job, a shared active job, or a new one) and its state follows the
+ * study-run rule; the campaign's state follows the study rule (never finalised: always derived
+ * from its runs). Progress counts the runs by state; n_cached counts the COMPLETE ones answered
+ * from the cache when they were submitted (no job). The store keeps campaigns in the tables
+ * campaigns (one row per kind and key) and campaign_runs (docs/store.md).
+ * ------------------------------------------------------------------------------------------- */
+typedef enum {
+    STORE_CAMPAIGN_SWEEP = 0, /* "sweep" */
+    STORE_CAMPAIGN_KIND_COUNT
+} store_campaign_kind;
+
+const char *store_campaign_kind_name(store_campaign_kind kind);
+
+typedef struct {
+    int64_t id;
+    store_campaign_kind kind;
+    char key[65];
+    char *spec;            /* the canonical campaign text the caller stored */
+    int cancel_requested;
+    int64_t created, finished; /* finished: the last run's end, 0 while open */
+    store_job_state state;     /* derived (rule above) */
+    size_t n_runs;
+    size_t n_queued, n_running; /* runs QUEUED, RUNNING */
+    size_t n_complete;          /* runs COMPLETE (cached ones included) */
+    size_t n_failed;            /* runs ended otherwise: NUMERICAL_ERROR, SYSTEM_ERROR, CANCELED */
+    size_t n_cached;            /* COMPLETE runs that needed no job */
+    store_study_run *runs;      /* [n_runs] in submission order */
+} store_campaign;
+
+void store_campaign_fini(store_campaign *c); /* accepts zeroed records, may be called twice */
+
+/* In one transaction: find the campaign of kind with key, or create it (spec, and runs[0..n),
+ * n >= 1, each submitted as by store_job_submit); one that ended otherwise than COMPLETE is
+ * reopened (its cancel flag cleared, every run not COMPLETE submitted again; the same n runs in
+ * the same order are needed, else STORE_EINVAL). outcome: STORE_STUDY_CREATED, _EXISTING (open
+ * or COMPLETE: nothing changed) or _REOPENED. queue_max > 0 bounds the QUEUED jobs after the
+ * submit: a campaign whose new jobs would pass it is STORE_EFULL and nothing is written — all
+ * of its jobs or none. *n_new (may be NULL) counts the jobs created, and on STORE_EFULL the new
+ * jobs the campaign needed. *campaign is filled (caller finis it). */
+store_status store_campaign_submit(store *st, store_campaign_kind kind, const char *key,
+                                   const char *spec, const store_study_run_in *runs, size_t n,
+                                   size_t queue_max, store_study_outcome *outcome,
+                                   store_campaign *campaign, size_t *n_new, store_error *err);
+
+/* The campaign of kind with this id (one of another kind is STORE_ENOTFOUND). */
+store_status store_campaign_get(store *st, store_campaign_kind kind, int64_t id,
+                                store_campaign *campaign, store_error *err);
+
+/* Campaigns of kind with id > after_id, ascending, at most limit (1..1000), in one read
+ * snapshot; fn as for store_study_list. */
+typedef int (*store_campaign_fn)(void *user, const store_campaign *campaign);
+store_status store_campaign_list(store *st, store_campaign_kind kind, int64_t after_id,
+                                 size_t limit, store_campaign_fn fn, void *user, size_t *n_seen,
+                                 store_error *err);
+
+/* Cancel an open campaign in one transaction: its flag set, and each of its runs' QUEUED or
+ * RUNNING jobs canceled as by store_job_cancel unless another open study, chain or campaign
+ * shares it (the caller tells the workers of RUNNING ones flagged). One in a terminal state is
+ * STORE_ECONFLICT. *campaign (may be NULL) receives it after the change. */
+store_status store_campaign_cancel(store *st, store_campaign_kind kind, int64_t id,
+                                   store_campaign *campaign, store_error *err);
 
 /* ---------------------------------------------------------------------------------------------
  * Maintenance (archsim db ...).

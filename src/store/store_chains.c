@@ -252,17 +252,11 @@ store_status store_chain_cancel(store *st, int64_t id, store_chain *chain, store
     }
     if ((code = store_exec_ids(st, S_CHAIN_CANCEL, 1, id, 0, "cancel chain", err)) != STORE_OK)
         goto done;
-    const store_study_run *r = cur.n_runs ? &cur.runs[cur.n_runs - 1] : NULL;
-    int queued = r && r->state == STORE_JOB_QUEUED;
-    if (r && r->job_id && (queued || r->state == STORE_JOB_RUNNING)) {
-        int shared = 0;
-        code = store_job_shared_locked(st, S_CHAIN_JOB_SHARED, r->job_id, id, &shared,
-                                       "cancel step", err);
-        if (code == STORE_OK && !shared)
-            code = store_job_cancel_locked(st, r->job_id, queued, "cancel step", err);
-        if (code != STORE_OK)
-            goto done;
-    }
+    /* Only the last step submitted can be active. */
+    if (cur.n_runs && (code = store_runs_cancel_locked(st, S_CHAIN_JOB_SHARED, id,
+                                                       &cur.runs[cur.n_runs - 1], 1, err)) !=
+                          STORE_OK)
+        goto done;
     store_chain_fini(&cur);
     if ((code = chain_get_locked(st, id, &cur, err)) != STORE_OK)
         goto done;

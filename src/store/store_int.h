@@ -7,9 +7,11 @@
  *   store_open.c     the schema and its migrations, store_open / store_close, the owner lock
  *   store_jobs.c     the job queue: submit, claim, requeue, cancel, progress, finish, list
  *   store_results.c  the result cache: put, get, list
- *   store_runs.c     what studies and chains share: their member runs, the paged list walk
+ *   store_runs.c     what studies, chains and campaigns share: their member runs (submit, read,
+ *                    the state rule and counts, cancel sparing a shared job), the paged list
  *   store_studies.c  studies (POST /v1/studies)
  *   store_chains.c   chains of continuation steps (POST /v1/chains)
+ *   store_campaigns.c campaigns of a kind: sweeps (POST /v1/sweeps)
  *   store_maint.c    stats, queue length, merge, vacuum, integrity check (`archsim db`)
  *
  * Threads: like the handle, nothing here is thread-safe; every function works on one handle
@@ -37,6 +39,22 @@
 #define RES_COLS                                                                                   \
     "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "       \
     "waveform_format, created, t_final, final_state, extra"
+
+/* Whether job ?1 is a member of another open campaign: each statement below asking it counts
+ * the members of every kind (studies not finalised, chains and campaigns not canceled; a
+ * member whose job is active belongs to an open one), its own kind's except its own (?2). */
+#define JOB_SHARED_STUDIES                                                                         \
+    "(SELECT count(*) FROM study_runs AS o JOIN studies AS s ON s.id = o.study_id "               \
+    " WHERE o.job_id = ?1 AND s.final_state IS NULL AND s.cancel_requested = 0)"
+#define JOB_SHARED_CHAINS(not_self)                                                                \
+    "(SELECT count(*) FROM chain_steps AS o JOIN chains AS c ON c.id = o.chain_id "               \
+    " WHERE o.job_id = ?1 AND c.cancel_requested = 0" JOB_SHARED_SELF(not_self, "o.chain_id") ")"
+#define JOB_SHARED_CAMPAIGNS(not_self)                                                             \
+    "(SELECT count(*) FROM campaign_runs AS o JOIN campaigns AS c ON c.id = o.campaign_id "       \
+    " WHERE o.job_id = ?1 AND c.cancel_requested = 0" JOB_SHARED_SELF(not_self, "o.campaign_id") ")"
+#define JOB_SHARED_SELF(not_self, col) JOB_SHARED_SELF_##not_self(col)
+#define JOB_SHARED_SELF_0(col) ""
+#define JOB_SHARED_SELF_1(col) " AND " col " <> ?2"
 
 /* Statements prepared once per handle (store_open); append new ones in their concern's group. */
 #define STMT_TABLE(X)                                                                              \
@@ -114,9 +132,9 @@
                       "work_precision_svg = NULL WHERE id = ?1")                                   \
     X(S_STUDY_CANCEL, "UPDATE studies SET cancel_requested = 1 WHERE id = ?1")                     \
     X(S_STUDY_JOB_SHARED,                                                                          \
-      "SELECT count(*) FROM study_runs AS o JOIN studies AS s ON s.id = o.study_id "              \
-      "WHERE o.job_id = ?1 AND o.study_id <> ?2 AND s.final_state IS NULL "                       \
-      "AND s.cancel_requested = 0")                                                               \
+      "SELECT (SELECT count(*) FROM study_runs AS o JOIN studies AS s ON s.id = o.study_id "      \
+      "        WHERE o.job_id = ?1 AND o.study_id <> ?2 AND s.final_state IS NULL "               \
+      "        AND s.cancel_requested = 0) + " JOB_SHARED_CHAINS(0) " + " JOB_SHARED_CAMPAIGNS(0))  \
     X(S_STUDY_FINALISE, "UPDATE studies SET final_state = ?2, finished = ?3, report = ?4, "       \
                         "accuracy_csv = ?5, orders_csv = ?6, work_precision_svg = ?7 "            \
                         "WHERE id = ?1 AND final_state IS NULL")                                   \
@@ -136,14 +154,30 @@
     X(S_CHAIN_TRUNCATE, "DELETE FROM chain_steps WHERE chain_id = ?1 AND idx >= ?2")               \
     X(S_CHAIN_CANCEL, "UPDATE chains SET cancel_requested = 1 WHERE id = ?1")                      \
     X(S_CHAIN_JOB_SHARED,                                                                          \
-      "SELECT (SELECT count(*) FROM chain_steps AS o JOIN chains AS c ON c.id = o.chain_id "      \
-      "        WHERE o.job_id = ?1 AND o.chain_id <> ?2 AND c.cancel_requested = 0) + "           \
-      "       (SELECT count(*) FROM study_runs AS o JOIN studies AS s ON s.id = o.study_id "      \
-      "        WHERE o.job_id = ?1 AND s.final_state IS NULL AND s.cancel_requested = 0)")        \
+      "SELECT " JOB_SHARED_CHAINS(1) " + " JOB_SHARED_STUDIES " + " JOB_SHARED_CAMPAIGNS(0))     \
     X(S_CHAIN_LIST, "SELECT id FROM chains WHERE id > ?1 ORDER BY id LIMIT ?2")                    \
     X(S_CHAIN_OPEN, "SELECT c.id FROM chains AS c WHERE c.cancel_requested = 0 AND c.n_steps > "  \
                     "(SELECT count(*) FROM chain_steps AS r WHERE r.chain_id = c.id) "            \
-                    "ORDER BY c.id LIMIT ?1")
+                    "ORDER BY c.id LIMIT ?1") \
+    X(S_CAMPAIGN_GET, "SELECT id, kind, key, spec, cancel_requested, created FROM campaigns "      \
+                      "WHERE id = ?1")                                                             \
+    X(S_CAMPAIGN_INSERT, "INSERT INTO campaigns (kind, key, spec, created) "                       \
+                         "VALUES (?1, ?2, ?3, ?4) RETURNING id")                                   \
+    X(S_CAMPAIGN_RUNS,                                                                             \
+      "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
+      "j.finished FROM campaign_runs AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                \
+      "LEFT JOIN results AS res ON res.key = r.key WHERE r.campaign_id = ?1 ORDER BY r.idx")      \
+    X(S_CAMPAIGN_RUN_INSERT, "INSERT INTO campaign_runs (campaign_id, idx, key, label, job_id) "  \
+                             "VALUES (?1, ?2, ?3, ?4, ?5)")                                        \
+    X(S_CAMPAIGN_RUN_SET_JOB,                                                                      \
+      "UPDATE campaign_runs SET job_id = ?3 WHERE campaign_id = ?1 AND idx = ?2")                 \
+    X(S_CAMPAIGN_REOPEN, "UPDATE campaigns SET cancel_requested = 0 WHERE id = ?1")                \
+    X(S_CAMPAIGN_CANCEL, "UPDATE campaigns SET cancel_requested = 1 WHERE id = ?1")                \
+    X(S_CAMPAIGN_JOB_SHARED,                                                                       \
+      "SELECT " JOB_SHARED_CAMPAIGNS(1) " + " JOB_SHARED_STUDIES " + " JOB_SHARED_CHAINS(0))     \
+    X(S_SWEEP_BY_KEY, "SELECT id FROM campaigns WHERE kind = 'sweep' AND key = ?1")                \
+    X(S_SWEEP_LIST, "SELECT id FROM campaigns WHERE kind = 'sweep' AND id > ?1 "                  \
+                    "ORDER BY id LIMIT ?2")
 
 /* The statement ids: S_BEGIN … (the SQL text is in store_open.c, which prepares them). */
 enum {
@@ -280,6 +314,28 @@ store_status store_run_insert(store *st, int which, int64_t owner_id, size_t idx
 /* Whether another open study or chain shares job_id (statement which: job ?1, owner ?2). */
 store_status store_job_shared_locked(store *st, int which, int64_t job_id, int64_t owner_id,
                                      int *shared, const char *what, store_error *err);
+
+/* The state of a set of member runs by the study rule (store.h) and their counts: state and
+ * finished (the last run's end, or created; 0 while a run is active). */
+typedef struct {
+    store_job_state state;
+    int64_t finished;
+    size_t n_queued, n_running, n_complete, n_failed, n_cached;
+    size_t n_done; /* runs in a terminal state */
+} store_runs_summary;
+void store_runs_derive(const store_study_run *runs, size_t n, int cancel_requested,
+                       int64_t created, store_runs_summary *out);
+/* Submit member run idx of owner_id (as store_job_submit, bounded by queue_max when > 0) and
+ * record it: a new row (insert_stmt, as store_run_insert) when insert, else its job updated
+ * (set_job_stmt: owner ?1, idx ?2, job ?3 or NULL). *n_new counts the jobs created. */
+store_status store_run_submit_locked(store *st, int insert_stmt, int set_job_stmt,
+                                     int64_t owner_id, size_t idx, const store_study_run_in *run,
+                                     int insert, size_t queue_max, size_t *n_new,
+                                     store_error *err);
+/* Cancel the QUEUED and RUNNING jobs of runs[0..n) that no other open campaign shares
+ * (statement shared: job ?1, owner ?2 = owner_id), as store_job_cancel does. */
+store_status store_runs_cancel_locked(store *st, int shared, int64_t owner_id,
+                                      const store_study_run *runs, size_t n, store_error *err);
 
 /* One record of a list walk: read id, hand it to the caller's callback, release it. */
 typedef store_status (*store_visit_fn)(store *st, int64_t id, void *user, int *stop,

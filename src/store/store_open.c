@@ -110,6 +110,24 @@ static const char *const migrations[] = {
     "  job_id INTEGER REFERENCES jobs (id),"
     "  PRIMARY KEY (chain_id, idx));"
     "CREATE INDEX chain_steps_job ON chain_steps (job_id);",
+    /* 4 → 5: campaigns of a kind (POST /v1/sweeps), their runs submitted with them */
+    "CREATE TABLE campaigns ("
+    "  id INTEGER PRIMARY KEY AUTOINCREMENT,"
+    "  kind TEXT NOT NULL CHECK (length(kind) BETWEEN 1 AND 15),"
+    "  key TEXT NOT NULL CHECK (length(key) = 64),"
+    "  spec TEXT NOT NULL,"
+    "  cancel_requested INTEGER NOT NULL DEFAULT 0,"
+    "  created INTEGER NOT NULL,"
+    "  UNIQUE (kind, key));"
+    "CREATE INDEX campaigns_kind ON campaigns (kind, id);"
+    "CREATE TABLE campaign_runs ("
+    "  campaign_id INTEGER NOT NULL REFERENCES campaigns (id),"
+    "  idx INTEGER NOT NULL,"
+    "  key TEXT NOT NULL CHECK (length(key) = 64),"
+    "  label TEXT NOT NULL,"
+    "  job_id INTEGER REFERENCES jobs (id),"
+    "  PRIMARY KEY (campaign_id, idx));"
+    "CREATE INDEX campaign_runs_job ON campaign_runs (job_id);",
 };
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
 _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema version");

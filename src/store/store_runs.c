@@ -1,8 +1,9 @@
 /*
- * store_runs.c — what studies and chains share: the member runs of either (a study's runs, a
- * chain's steps: one key, label and job each, read with their job's state and their result's
- * status), and the paged list of either, walked in one read snapshot. Declared in store_int.h;
- * the state rules are store.h's.
+ * store_runs.c — what studies, chains and campaigns share: their member runs (a study's runs, a
+ * chain's steps, a sweep's tuples: one key, label and job each, read with their job's state and
+ * their result's status; submitted and recorded; their state and counts by the study rule; the
+ * cancel of their jobs that spares one another open campaign shares), and the paged list of any
+ * of them, walked in one read snapshot. Declared in store_int.h; the state rules are store.h's.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "store_int.h"
@@ -164,4 +165,97 @@ store_status store_job_shared_locked(store *st, int which, int64_t job_id, int64
                                         : store_sql_fail(st->db, err, rc, what);
     *shared = v > 0;
     return code;
+}
+
+void store_runs_derive(const store_study_run *runs, size_t n, int cancel_requested,
+                       int64_t created, store_runs_summary *out)
+{
+    size_t sys = 0, num = 0;
+    int64_t last = 0;
+    memset(out, 0, sizeof *out);
+    for (size_t i = 0; i < n; ++i) {
+        const store_study_run *r = &runs[i];
+        if (r->finished > last)
+            last = r->finished;
+        switch (r->state) {
+        case STORE_JOB_QUEUED:
+            ++out->n_queued;
+            break;
+        case STORE_JOB_RUNNING:
+            ++out->n_running;
+            break;
+        case STORE_JOB_SYSTEM_ERROR:
+        case STORE_JOB_CANCELED:
+            ++sys;
+            break;
+        case STORE_JOB_NUMERICAL_ERROR:
+            ++num;
+            break;
+        case STORE_JOB_COMPLETE:
+            ++out->n_complete;
+            out->n_cached += r->job_id == 0;
+            break;
+        default:
+            break;
+        }
+    }
+    size_t active = out->n_queued + out->n_running;
+    out->n_failed = sys + num;
+    out->n_done = n - active;
+    if (active) {
+        out->state = out->n_running || out->n_done ? STORE_JOB_RUNNING : STORE_JOB_QUEUED;
+        return;
+    }
+    out->finished = last ? last : created;
+    out->state = cancel_requested ? STORE_JOB_CANCELED
+                 : sys            ? STORE_JOB_SYSTEM_ERROR
+                 : num            ? STORE_JOB_NUMERICAL_ERROR
+                                  : STORE_JOB_COMPLETE;
+}
+
+store_status store_runs_cancel_locked(store *st, int shared, int64_t owner_id,
+                                      const store_study_run *runs, size_t n, store_error *err)
+{
+    for (size_t i = 0; i < n; ++i) {
+        const store_study_run *r = &runs[i];
+        int queued = r->state == STORE_JOB_QUEUED;
+        if (!r->job_id || (!queued && r->state != STORE_JOB_RUNNING))
+            continue;
+        int other = 0;
+        store_status code =
+            store_job_shared_locked(st, shared, r->job_id, owner_id, &other, "shared job", err);
+        if (code == STORE_OK && !other)
+            code = store_job_cancel_locked(st, r->job_id, queued, "cancel run", err);
+        if (code != STORE_OK)
+            return code;
+    }
+    return STORE_OK;
+}
+
+store_status store_run_submit_locked(store *st, int insert_stmt, int set_job_stmt,
+                                     int64_t owner_id, size_t idx, const store_study_run_in *run,
+                                     int insert, size_t queue_max, size_t *n_new,
+                                     store_error *err)
+{
+    if (!store_key_ok(run->key) || !run->scene || !run->lineage || !run->label)
+        return store_fail(err, STORE_EINVAL, "submit: bad member run");
+    int64_t job_id = 0;
+    int created = 0;
+    store_status code = store_member_submit_locked(st, run->key, run->scene, run->lineage,
+                                                   queue_max, &job_id, &created, err);
+    if (code != STORE_OK)
+        return code;
+    *n_new += (size_t)created;
+    if (insert)
+        return store_run_insert(st, insert_stmt, owner_id, idx, run->key, run->label, job_id,
+                                "member run", err);
+    sqlite3_stmt *s = store_stmt(st, set_job_stmt);
+    int rc = sqlite3_bind_int64(s, 1, owner_id);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)idx);
+    if (rc == SQLITE_OK)
+        rc = job_id ? sqlite3_bind_int64(s, 3, job_id) : sqlite3_bind_null(s, 3);
+    if (rc == SQLITE_OK)
+        rc = store_step_done(s);
+    return rc == SQLITE_OK ? STORE_OK : store_sql_fail(st->db, err, rc, "member run");
 }

@@ -27,45 +27,13 @@ void store_study_fini(store_study *s)
 /* The study's state from its runs (rule in store.h), and finished, n_done. */
 static void study_derive(store_study *sd)
 {
-    size_t active = 0, running = 0, sys = 0, num = 0;
-    int64_t last = 0;
-    sd->n_done = 0;
-    for (size_t i = 0; i < sd->n_runs; ++i) {
-        const store_study_run *r = &sd->runs[i];
-        if (r->finished > last)
-            last = r->finished;
-        switch (r->state) {
-        case STORE_JOB_QUEUED:
-            ++active;
-            break;
-        case STORE_JOB_RUNNING:
-            ++active;
-            ++running;
-            break;
-        case STORE_JOB_SYSTEM_ERROR:
-        case STORE_JOB_CANCELED:
-            ++sys;
-            break;
-        case STORE_JOB_NUMERICAL_ERROR:
-            ++num;
-            break;
-        default:
-            break;
-        }
-    }
-    sd->n_done = sd->n_runs - active;
+    store_runs_summary sum;
+    store_runs_derive(sd->runs, sd->n_runs, sd->cancel_requested, sd->created, &sum);
+    sd->n_done = sum.n_done;
     if (sd->finalised)
         return;
-    sd->finished = 0;
-    if (active) {
-        sd->state = running || sd->n_done ? STORE_JOB_RUNNING : STORE_JOB_QUEUED;
-        return;
-    }
-    sd->finished = last ? last : sd->created;
-    sd->state = sd->cancel_requested ? STORE_JOB_CANCELED
-                : sys                ? STORE_JOB_SYSTEM_ERROR
-                : num                ? STORE_JOB_NUMERICAL_ERROR
-                                     : STORE_JOB_COMPLETE;
+    sd->state = sum.state;
+    sd->finished = sum.finished;
 }
 
 /* The study row (STUDY_COLS, STUDY_OUTPUTS) into *user, a zeroed store_study. */
@@ -120,27 +88,8 @@ static store_status study_run_submit(store *st, int64_t study_id, size_t i,
                                      const store_study_run_in *run, int insert, size_t queue_max,
                                      size_t *n_new, store_error *err)
 {
-    if (!store_key_ok(run->key) || !run->scene || !run->lineage || !run->label)
-        return store_fail(err, STORE_EINVAL, "store_study_submit: bad run");
-    int64_t job_id = 0;
-    int created = 0;
-    store_status code = store_member_submit_locked(st, run->key, run->scene, run->lineage,
-                                                   queue_max, &job_id, &created, err);
-    if (code != STORE_OK)
-        return code;
-    *n_new += (size_t)created;
-    if (insert)
-        return store_run_insert(st, S_STUDY_RUN_INSERT, study_id, i, run->key, run->label, job_id,
-                                "study run", err);
-    sqlite3_stmt *s = store_stmt(st, S_STUDY_RUN_SET_JOB);
-    int rc = sqlite3_bind_int64(s, 1, study_id);
-    if (rc == SQLITE_OK)
-        rc = sqlite3_bind_int64(s, 2, (sqlite3_int64)i);
-    if (rc == SQLITE_OK)
-        rc = job_id ? sqlite3_bind_int64(s, 3, job_id) : sqlite3_bind_null(s, 3);
-    if (rc == SQLITE_OK)
-        rc = store_step_done(s);
-    return rc == SQLITE_OK ? STORE_OK : store_sql_fail(st->db, err, rc, "study run");
+    return store_run_submit_locked(st, S_STUDY_RUN_INSERT, S_STUDY_RUN_SET_JOB, study_id, i, run,
+                                   insert, queue_max, n_new, err);
 }
 
 static store_status study_insert_locked(store *st, const char *key, const char *spec, int64_t *id,
@@ -279,21 +228,9 @@ store_status store_study_cancel(store *st, int64_t id, store_study *study, store
     }
     if ((code = store_exec_ids(st, S_STUDY_CANCEL, 1, id, 0, "cancel study", err)) != STORE_OK)
         goto done;
-    for (size_t i = 0; i < cur.n_runs; ++i) {
-        const store_study_run *r = &cur.runs[i];
-        int queued = r->state == STORE_JOB_QUEUED;
-        if (!r->job_id || (!queued && r->state != STORE_JOB_RUNNING))
-            continue;
-        int shared = 0;
-        code = store_job_shared_locked(st, S_STUDY_JOB_SHARED, r->job_id, id, &shared, "shared job",
-                                       err);
-        if (code != STORE_OK)
-            goto done;
-        if (shared)
-            continue;
-        if ((code = store_job_cancel_locked(st, r->job_id, queued, "cancel run", err)) != STORE_OK)
-            goto done;
-    }
+    code = store_runs_cancel_locked(st, S_STUDY_JOB_SHARED, id, cur.runs, cur.n_runs, err);
+    if (code != STORE_OK)
+        goto done;
     store_study_fini(&cur);
     if ((code = study_get_locked(st, id, 0, &cur, err)) != STORE_OK)
         goto done;

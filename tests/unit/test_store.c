@@ -1,11 +1,14 @@
 /*
  * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
- * the current version keeps its jobs and gains the study and chain tables), the job life cycle,
+ * the current version keeps its jobs and gains the study, chain and campaign tables; a version 4
+ * file keeps its study and gains the campaign tables), the job life cycle,
  * the transactional
  * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
  * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
  * derived states, finalise, reopen, cancel, list, a full queue), chains (steps only in order
  * and only after a COMPLETE one, a cached step without a job, the failed step, cancel, reopen),
+ * campaigns (all runs or none against the queue bound, progress counts, cancel sparing a job
+ * another open campaign or study shares, reopen, lists by kind),
  * and many threads each with its
  * own connection (claims never doubled, concurrent identical submits never duplicated).
  * Every error class of store_status is provoked on purpose at least once (not found, conflict,
@@ -935,6 +938,7 @@ static void test_migration_v1(void)
     CHECK_INT_EQ(sqlite3_exec(db, "DROP TRIGGER jobs_queued_insert; DROP TRIGGER "
                                   "jobs_queued_update; DROP TRIGGER jobs_queued_delete; "
                                   "DROP TABLE queue_count; DROP TABLE chain_steps; DROP TABLE chains; "
+                                  "DROP TABLE campaign_runs; DROP TABLE campaigns; "
                                   "DROP TABLE study_runs; "
                                   "DROP TABLE studies; PRAGMA user_version = 1",
                                   NULL, NULL, NULL),
@@ -1218,6 +1222,210 @@ static void test_chains(void)
     store_close(st);
 }
 
+/* A version 4 database (the campaign tables dropped, user_version 4), holding a study, is
+ * migrated to version 5 on open: its jobs and study kept, the campaign tables new and empty. */
+static void test_migration_v4(void)
+{
+    char key[65], skey[65], path[512];
+    make_key(key, 45);
+    make_key(skey, 46);
+    store *st = open_db("v4.db");
+    store_error err;
+    const store_study_run_in run = {key, "{}", "parabola", "reference"};
+    store_study sd;
+    store_study_outcome so;
+    CHECK_INT_EQ(store_study_submit(st, skey, "{}", &run, 1, 0, &so, &sd, NULL, &err), STORE_OK);
+    int64_t sid = sd.id, jid = sd.runs[0].job_id;
+    store_study_fini(&sd);
+    store_close(st);
+    path_in_tmp(path, sizeof path, "v4.db");
+    sqlite3 *db = NULL;
+    CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
+    CHECK_INT_EQ(sqlite3_exec(db, "DROP TABLE campaign_runs; DROP TABLE campaigns; "
+                                  "PRAGMA user_version = 4",
+                              NULL, NULL, NULL),
+                 SQLITE_OK);
+    sqlite3_close(db);
+    st = open_db("v4.db");
+    CHECK_INT_EQ(store_study_get(st, sid, 0, &sd, &err), STORE_OK);
+    CHECK_INT_EQ(sd.n_runs, 1);
+    CHECK_INT_EQ(sd.n_runs ? sd.runs[0].job_id : 0, jid);
+    CHECK_INT_EQ(sd.state, STORE_JOB_QUEUED);
+    store_study_fini(&sd);
+    store_campaign c;
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, 1, &c, &err), STORE_ENOTFOUND);
+    store_stats stats;
+    CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
+    CHECK_INT_EQ(stats.schema_version, 5);
+    store_close(st);
+}
+
+static int count_campaign(void *user, const store_campaign *c)
+{
+    int64_t *last = user;
+    *last = c->id;
+    return 0;
+}
+
+/* Campaigns (sweeps): one transaction per submit — cached, shared and new runs, all or none
+ * against the queue bound (EFULL telling how many new jobs it needed); progress counts; the
+ * same key is the same campaign; cancel spares a job another open campaign or study shares;
+ * a canceled campaign is reopened; lists and lookups by kind. */
+static void test_campaigns(void)
+{
+    store *st = open_db("campaigns.db");
+    store_error err;
+    char k[5][65], ckey[65], ckey2[65], skey[65];
+    for (unsigned i = 0; i < 5; ++i)
+        make_key(k[i], 500 + i);
+    make_key(ckey, 901);
+    make_key(ckey2, 902);
+    make_key(skey, 903);
+    store_result ok0 = sample_result(k[0], "ok", 14.385);
+    CHECK_INT_EQ(store_result_put(st, &ok0, &err), STORE_OK);
+    store_job job;
+    store_submit_outcome oc;
+    CHECK_INT_EQ(store_job_submit(st, k[1], "{\"s\":1}", "parabola", 0, &oc, &job, &err),
+                 STORE_OK);
+    int64_t j1 = job.id;
+    store_job_fini(&job);
+    const store_study_run_in runs[4] = {{k[0], "{\"s\":0}", "parabola", "M=100"},
+                                        {k[1], "{\"s\":1}", "parabola", "M=500"},
+                                        {k[2], "{\"s\":2}", "parabola", "M=900"},
+                                        {k[3], "{\"s\":3}", "parabola", "M=1300"}};
+    store_campaign c;
+    store_study_outcome so;
+    size_t n_new = 0, queued = 0;
+    /* Two new jobs beside the one queued: a bound of 2 refuses the whole campaign. */
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey, "{}", runs, 4, 2, &so, &c,
+                                       &n_new, &err),
+                 STORE_EFULL);
+    CHECK_INT_EQ(n_new, 2);
+    CHECK(strstr(err.message, "2 new jobs") != NULL);
+    CHECK_INT_EQ(store_queue_length(st, &queued, &err), STORE_OK);
+    CHECK_INT_EQ(queued, 1);
+    int64_t last = -1;
+    size_t seen = 9;
+    CHECK_INT_EQ(store_campaign_list(st, STORE_CAMPAIGN_SWEEP, 0, 10, count_campaign, &last,
+                                     &seen, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(seen, 0);
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey, "{\"spec\":1}", runs, 4, 3,
+                                       &so, &c, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(so, STORE_STUDY_CREATED);
+    CHECK_INT_EQ(n_new, 2);
+    CHECK_INT_EQ(c.kind, STORE_CAMPAIGN_SWEEP);
+    CHECK_STR_EQ(c.spec, "{\"spec\":1}");
+    CHECK_INT_EQ(c.n_runs, 4);
+    CHECK_INT_EQ(c.n_complete, 1);
+    CHECK_INT_EQ(c.n_cached, 1);
+    CHECK_INT_EQ(c.n_queued, 3);
+    CHECK_INT_EQ(c.n_running + c.n_failed, 0);
+    CHECK_INT_EQ(c.state, STORE_JOB_RUNNING); /* one tuple done already */
+    CHECK_INT_EQ(c.runs[0].job_id, 0);
+    CHECK_INT_EQ(c.runs[1].job_id, j1);
+    CHECK_STR_EQ(c.runs[3].label, "M=1300");
+    int64_t cid = c.id, j2 = c.runs[2].job_id, j3 = c.runs[3].job_id;
+    store_campaign_fini(&c);
+    /* The same key: the same campaign, nothing submitted. */
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey, "{\"spec\":1}", runs, 4, 0,
+                                       &so, &c, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(so, STORE_STUDY_EXISTING);
+    CHECK_INT_EQ(c.id, cid);
+    CHECK_INT_EQ(n_new, 0);
+    store_campaign_fini(&c);
+    /* A second campaign sharing k3's job, and a study sharing k2's. */
+    const store_study_run_in runs2[2] = {{k[3], "{\"s\":3}", "parabola", "M=1300"},
+                                         {k[4], "{\"s\":4}", "parabola", "M=1700"}};
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey2, "{}", runs2, 2, 0, &so, &c,
+                                       &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(n_new, 1);
+    CHECK_INT_EQ(c.runs[0].job_id, j3);
+    int64_t cid2 = c.id;
+    store_campaign_fini(&c);
+    store_study sd;
+    CHECK_INT_EQ(store_study_submit(st, skey, "{}", &runs[2], 1, 0, &so, &sd, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(sd.runs[0].job_id, j2);
+    int64_t sid = sd.id;
+    store_study_fini(&sd);
+    /* k1's job runs; cancel: k1 is flagged, k2 (the study's) and k3 (campaign 2's) are spared. */
+    claim_expect(st, j1);
+    CHECK_INT_EQ(store_campaign_cancel(st, STORE_CAMPAIGN_SWEEP, cid, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.cancel_requested, 1);
+    CHECK_INT_EQ(c.runs[1].state, STORE_JOB_RUNNING);
+    CHECK_INT_EQ(c.runs[1].cancel_requested, 1);
+    CHECK_INT_EQ(c.runs[2].state, STORE_JOB_QUEUED);
+    CHECK_INT_EQ(c.runs[3].state, STORE_JOB_QUEUED);
+    CHECK_INT_EQ(c.state, STORE_JOB_RUNNING);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_job_finish(st, j1, STORE_JOB_CANCELED, NULL, "canceled", "canceled", NULL,
+                                  &err),
+                 STORE_OK);
+    /* The study's cancel spares k2 no longer (campaign 1 is canceled) but must spare nothing
+     * else: k2's job ends CANCELED; campaign 2's jobs stay queued. */
+    CHECK_INT_EQ(store_study_cancel(st, sid, NULL, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_get(st, j2, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_CANCELED);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_get(st, j3, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_QUEUED);
+    store_job_fini(&job);
+    /* Campaign 1 still has k3 active (campaign 2's job): RUNNING until it ends. Campaign 2's
+     * cancel ends both. */
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, cid, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_RUNNING);
+    CHECK_INT_EQ(c.n_failed, 2);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_cancel(st, STORE_CAMPAIGN_SWEEP, cid2, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_CANCELED);
+    CHECK(c.finished > 0);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, cid, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_CANCELED);
+    CHECK_INT_EQ(c.n_complete, 1);
+    CHECK_INT_EQ(c.n_failed, 3);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_cancel(st, STORE_CAMPAIGN_SWEEP, cid, NULL, &err),
+                 STORE_ECONFLICT);
+    CHECK(strstr(err.message, "already CANCELED") != NULL);
+    /* Submitted again, a canceled campaign is reopened: its runs without an ok result get new
+     * jobs; a different number of runs is refused. */
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey, "{}", runs, 3, 0, &so, &c,
+                                       &n_new, &err),
+                 STORE_EINVAL);
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey, "{}", runs, 4, 0, &so, &c,
+                                       &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(so, STORE_STUDY_REOPENED);
+    CHECK_INT_EQ(n_new, 3);
+    CHECK_INT_EQ(c.id, cid);
+    CHECK_INT_EQ(c.cancel_requested, 0);
+    CHECK_INT_EQ(c.n_queued, 3);
+    CHECK(c.runs[1].job_id != j1);
+    store_campaign_fini(&c);
+    /* Lists and lookups. */
+    CHECK_INT_EQ(store_campaign_list(st, STORE_CAMPAIGN_SWEEP, 0, 1, count_campaign, &last, &seen,
+                                     &err),
+                 STORE_OK);
+    CHECK_INT_EQ(seen, 1);
+    CHECK_INT_EQ(last, cid);
+    CHECK_INT_EQ(store_campaign_list(st, STORE_CAMPAIGN_SWEEP, cid, 10, count_campaign, &last,
+                                     &seen, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(seen, 1);
+    CHECK_INT_EQ(last, cid2);
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, 999, &c, &err), STORE_ENOTFOUND);
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ckey, "{}", runs, 0, 0, &so, &c,
+                                       &n_new, &err),
+                 STORE_EINVAL);
+    CHECK_STR_EQ(store_campaign_kind_name(STORE_CAMPAIGN_SWEEP), "sweep");
+    store_close(st);
+}
+
 int main(void)
 {
     snprintf(tmpdir, sizeof tmpdir, "/tmp/archsim_test_store.XXXXXX");
@@ -1237,8 +1445,10 @@ int main(void)
     test_merge_rejects_crafted_rows();
     test_busy_and_schema();
     test_migration_v1();
+    test_migration_v4();
     test_studies();
     test_chains();
+    test_campaigns();
     test_threads();
     store_result_fini(&valid_tmpl);
     char cmd[300];
