@@ -879,8 +879,8 @@ paths:
       tags: [studies]
       summary: Cancel a study
       description: |
-        Cancels every QUEUED or RUNNING job of the study's runs that no other open study shares
-        (as `POST /v1/jobs/{id}:cancel` does). `200` when none was running (the study is
+        Cancels every QUEUED or RUNNING job of the study's runs that no other open study or
+        chain shares (as `POST /v1/jobs/{id}:cancel` does). `200` when none was running (the study is
         CANCELED), `202` when running jobs were asked to stop (CANCELED within about a second),
         `409` when the study has already ended.
       parameters:
@@ -1616,6 +1616,9 @@ components:
           description: The job computing it; null when the result was cached at submit.
         state:
           $ref: '#/components/schemas/JobState'
+        error_code:
+          type: [string, 'null']
+          description: Its job's error code (canceled, attempts, ...), null if none.
         result_status:
           type: [string, 'null']
         result:

@@ -365,8 +365,6 @@ void srv_chains_job_ended(void *user, srv_pool *pool, store *st)
 static json_t *step_json(store *st, const store_chain *c, size_t i, const char *from)
 {
     const store_study_run *r = &c->runs[i];
-    char result[96];
-    snprintf(result, sizeof result, "/v1/results/%s", r->key);
     json_t *metrics = json_null();
     if (st && r->result_status) {
         store_result row;
@@ -377,15 +375,17 @@ static json_t *step_json(store *st, const store_chain *c, size_t i, const char *
             store_result_fini(&row);
         }
     }
-    return json_pack("{s:I,s:s,s:s,s:o,s:o,s:s,s:o,s:o,s:o,s:o}", "index", (json_int_t)i, "label",
-                     r->label ? r->label : "", "key", r->key, "parent",
-                     i ? json_string(c->runs[i - 1].key) : from ? json_string(from) : json_null(),
-                     "job_id",
-                     r->job_id ? json_integer(r->job_id) : json_null(), "state",
-                     store_job_state_name(r->state), "error_code",
-                     r->error_code ? json_string(r->error_code) : json_null(), "result_status",
-                     r->result_status ? json_string(r->result_status) : json_null(), "result",
-                     r->result_status ? json_string(result) : json_null(), "metrics", metrics);
+    json_t *o = srv_campaign_run_json(r);
+    if (!o) {
+        json_decref(metrics);
+        return NULL;
+    }
+    json_object_set_new(o, "index", json_integer((json_int_t)i));
+    json_object_set_new(o, "parent", i      ? json_string(c->runs[i - 1].key)
+                                     : from ? json_string(from)
+                                            : json_null());
+    json_object_set_new(o, "metrics", metrics);
+    return o;
 }
 
 /* A chain as JSON: the summary; with st (detail) also its spec and every submitted step. */
@@ -501,18 +501,11 @@ static int spec_check(store *st, const chain_spec *sp, arch_scene *base, srv_rep
 static void chain_submit(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
-    if (srv_submit_check(req, "chain", reply) != 0)
+    json_t *root = srv_campaign_body(req, "chain", reply);
+    if (!root)
         return;
     arch_error aerr;
     arch_error_clear(&aerr);
-    json_t *root = codec_json_parse(req->body, req->body_len, &aerr);
-    if (!root) {
-        if (aerr.code == ARCH_ENOMEM)
-            srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory reading the body");
-        else
-            srv_reply_error(reply, SRV_E_BAD_REQUEST, "body", "%s", aerr.message);
-        return;
-    }
     chain_spec sp;
     arch_status ac = spec_from_json(root, &sp, &aerr);
     json_decref(root);
@@ -606,12 +599,7 @@ static void chain_cancel(const srv_request *req, srv_reply *reply, int64_t id)
         srv_reply_lookup_error(reply, rc, &err, "chain", id);
         return;
     }
-    unsigned status = 200;
-    const store_study_run *r = c.n_runs ? &c.runs[c.n_runs - 1] : NULL;
-    if (r && r->state == STORE_JOB_RUNNING && r->cancel_requested) {
-        srv_pool_cancel(req->ctx->pool, r->job_id);
-        status = 202; /* the worker stops it within a second */
-    }
+    unsigned status = srv_campaign_stop_running(req->ctx, c.runs, c.n_runs); /* the last step */
     srv_reply_obj(reply, status, chain_json(st, &c));
     srv_dbpool_return(req->ctx->db, st);
     store_chain_fini(&c);
@@ -622,31 +610,10 @@ static int append_chain(void *user, const store_chain *c)
     return json_array_append_new(user, chain_json(NULL, c)) != 0;
 }
 
-static void chain_list(const srv_request *req, srv_reply *reply)
+static store_status list_chains(store *st, int64_t after, size_t limit, json_t *arr, size_t *n,
+                                store_error *err)
 {
-    static const char *const allowed[] = {"limit", "cursor", NULL};
-    srv_query q;
-    size_t limit;
-    int64_t cursor;
-    if (srv_query_parse(req, allowed, &q, reply) != 0 ||
-        srv_query_id_page(&q, &limit, &cursor, reply) != 0)
-        return;
-    json_t *arr = json_array();
-    if (!arr) {
-        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
-        return;
-    }
-    store *st = srv_dbpool_borrow(req->ctx->db);
-    size_t n = 0;
-    store_error err;
-    store_status rc = store_chain_list(st, cursor, limit, append_chain, arr, &n, &err);
-    srv_dbpool_return(req->ctx->db, st);
-    if (rc != STORE_OK) {
-        json_decref(arr);
-        srv_reply_store_error(reply, &err);
-        return;
-    }
-    srv_reply_id_page(reply, "chains", arr, n, limit);
+    return store_chain_list(st, after, limit, append_chain, arr, n, err);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -654,32 +621,16 @@ static void chain_list(const srv_request *req, srv_reply *reply)
  * ------------------------------------------------------------------------------------------- */
 void srv_api_chains(const srv_request *req, srv_reply *reply)
 {
-    if (!srv_method_ok(req, SRV_M_GET | SRV_M_POST, reply))
-        return;
-    if (req->method[0] == 'P')
-        chain_submit(req, reply);
-    else
-        chain_list(req, reply);
+    srv_campaign_collection(req, reply, chain_submit, "chains", list_chains);
 }
 
 void srv_api_chain(const srv_request *req, srv_reply *reply, const char *rest)
 {
-    size_t id_len = strcspn(rest, ":/");
-    const char *tail = rest + id_len;
-    int is_cancel = strcmp(tail, ":cancel") == 0;
-    if (tail[0] && !is_cancel) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "path", "no such resource");
+    srv_campaign_target t;
+    if (srv_campaign_route(req, rest, "chain", NULL, &t, reply) != 0)
         return;
-    }
-    int64_t id;
-    if (!srv_parse_id(rest, id_len, &id)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "id", "chain id must be a positive integer");
-        return;
-    }
-    if (is_cancel) {
-        if (srv_method_ok(req, SRV_M_POST, reply))
-            chain_cancel(req, reply, id);
-    } else if (srv_method_ok(req, SRV_M_GET, reply)) {
-        chain_get(req, reply, id);
-    }
+    if (t.cancel)
+        chain_cancel(req, reply, t.id);
+    else
+        chain_get(req, reply, t.id);
 }

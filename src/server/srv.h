@@ -274,6 +274,37 @@ void srv_chains_job_ended(void *user, srv_pool *pool, store *st);
 int srv_dashboard_path(const char *path);
 void srv_api_dashboard(const srv_request *req, srv_reply *reply);
 
+/* What the campaign endpoints share (campaign.c). */
+/* A member run as JSON: label, key, job_id (null: answered from the cache), state, error_code,
+ * result_status, result (link, null without a result). New reference or NULL. */
+json_t *srv_campaign_run_json(const store_study_run *r);
+/* After a store cancel: tell the workers running the members whose cancel was requested.
+ * Returns 202 when one was told (they stop within a second), else 200. */
+unsigned srv_campaign_stop_running(srv_ctx *ctx, const store_study_run *runs, size_t n);
+/* GET /v1/KIND?limit=&cursor=: list(st, after, limit, arr, &n, err) appends up to limit
+ * summaries to arr; the reply is the page {name: [...], next_cursor}. */
+typedef store_status (*srv_campaign_list_fn)(store *st, int64_t after, size_t limit, json_t *arr,
+                                             size_t *n, store_error *err);
+void srv_campaign_list(const srv_request *req, srv_reply *reply, const char *name,
+                       srv_campaign_list_fn list);
+/* The body of a campaign POST as JSON (srv_submit_check first, what naming the body for a 415):
+ * a new reference, or NULL with reply filled (400 body, 415, 503). */
+json_t *srv_campaign_body(const srv_request *req, const char *what, srv_reply *reply);
+/* POST /v1/KIND → submit, GET /v1/KIND → the list page (405 otherwise). */
+void srv_campaign_collection(const srv_request *req, srv_reply *reply,
+                             void (*submit)(const srv_request *req, srv_reply *reply),
+                             const char *name, srv_campaign_list_fn list);
+/* rest (what follows "/v1/KIND/") as {id}, {id}:cancel or {id}/FILE with FILE in files
+ * (NULL-terminated, may be NULL), the method checked (POST for cancel, else GET). 0 with *t, or
+ * -1 with reply filled (404 path, 400 id naming what, 405). */
+typedef struct {
+    int64_t id;
+    int cancel;
+    const char *file; /* one of files, or NULL */
+} srv_campaign_target;
+int srv_campaign_route(const srv_request *req, const char *rest, const char *what,
+                       const char *const *files, srv_campaign_target *t, srv_reply *reply);
+
 typedef struct srv_http srv_http;
 /* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */
 int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *errbuf, size_t errcap);

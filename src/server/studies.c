@@ -34,17 +34,6 @@
 /* ---------------------------------------------------------------------------------------------
  * Encoding.
  * ------------------------------------------------------------------------------------------- */
-static json_t *run_json(const store_study_run *r)
-{
-    char result[96];
-    snprintf(result, sizeof result, "/v1/results/%s", r->key);
-    return json_pack("{s:s,s:s,s:o,s:s,s:o,s:o}", "label", r->label ? r->label : "", "key", r->key,
-                     "job_id", r->job_id ? json_integer(r->job_id) : json_null(), "state",
-                     store_job_state_name(r->state), "result_status",
-                     r->result_status ? json_string(r->result_status) : json_null(), "result",
-                     r->result_status ? json_string(result) : json_null());
-}
-
 /* A study as JSON: the summary; with detail also each run, the spec and the table. */
 static json_t *study_json(const store_study *sd, int detail)
 {
@@ -66,7 +55,7 @@ static json_t *study_json(const store_study *sd, int detail)
         return o;
     json_t *runs = json_array();
     for (size_t i = 0; runs && i < sd->n_runs; ++i)
-        if (json_array_append_new(runs, run_json(&sd->runs[i])) != 0) {
+        if (json_array_append_new(runs, srv_campaign_run_json(&sd->runs[i])) != 0) {
             json_decref(runs);
             runs = NULL;
         }
@@ -125,24 +114,17 @@ static int runs_in(const study *plan, store_study_run_in *in, char **texts)
 static void study_submit(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
-    if (srv_submit_check(req, "study", reply) != 0)
+    json_t *root = srv_campaign_body(req, "study", reply);
+    if (!root)
         return;
     arch_error aerr;
     arch_error_clear(&aerr);
-    json_t *root = codec_json_parse(req->body, req->body_len, &aerr);
     study_spec sp;
     study *plan = NULL;
     store_study_run_in *in = NULL;
     char **texts = NULL;
     char *canonical = NULL;
     char key[65];
-    if (!root) {
-        if (aerr.code == ARCH_ENOMEM)
-            srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory reading the body");
-        else
-            srv_reply_error(reply, SRV_E_BAD_REQUEST, "body", "%s", aerr.message);
-        return;
-    }
     arch_status ac = study_spec_from_json(root, &sp, &aerr);
     json_decref(root);
     if (ac != ARCH_OK) {
@@ -383,14 +365,7 @@ static void study_cancel(const srv_request *req, srv_reply *reply, int64_t id)
         srv_reply_lookup_error(reply, rc, &err, "study", id);
         return;
     }
-    unsigned status = 200;
-    for (size_t i = 0; i < sd.n_runs; ++i) {
-        const store_study_run *r = &sd.runs[i];
-        if (r->state == STORE_JOB_RUNNING && r->cancel_requested) {
-            srv_pool_cancel(req->ctx->pool, r->job_id);
-            status = 202; /* the workers stop them within a second */
-        }
-    }
+    unsigned status = srv_campaign_stop_running(req->ctx, sd.runs, sd.n_runs);
     srv_reply_obj(reply, status, study_json(&sd, 1));
     store_study_fini(&sd);
 }
@@ -400,31 +375,10 @@ static int append_study(void *user, const store_study *sd)
     return json_array_append_new(user, study_json(sd, 0)) != 0;
 }
 
-static void study_list(const srv_request *req, srv_reply *reply)
+static store_status list_studies(store *st, int64_t after, size_t limit, json_t *arr, size_t *n,
+                                 store_error *err)
 {
-    static const char *const allowed[] = {"limit", "cursor", NULL};
-    srv_query q;
-    size_t limit;
-    int64_t cursor;
-    if (srv_query_parse(req, allowed, &q, reply) != 0 ||
-        srv_query_id_page(&q, &limit, &cursor, reply) != 0)
-        return;
-    json_t *arr = json_array();
-    if (!arr) {
-        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
-        return;
-    }
-    store *st = srv_dbpool_borrow(req->ctx->db);
-    size_t n = 0;
-    store_error err;
-    store_status rc = store_study_list(st, cursor, limit, append_study, arr, &n, &err);
-    srv_dbpool_return(req->ctx->db, st);
-    if (rc != STORE_OK) {
-        json_decref(arr);
-        srv_reply_store_error(reply, &err);
-        return;
-    }
-    srv_reply_id_page(reply, "studies", arr, n, limit);
+    return store_study_list(st, after, limit, append_study, arr, n, err);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -432,41 +386,19 @@ static void study_list(const srv_request *req, srv_reply *reply)
  * ------------------------------------------------------------------------------------------- */
 void srv_api_studies(const srv_request *req, srv_reply *reply)
 {
-    if (!srv_method_ok(req, SRV_M_GET | SRV_M_POST, reply))
-        return;
-    if (req->method[0] == 'P')
-        study_submit(req, reply);
-    else
-        study_list(req, reply);
+    srv_campaign_collection(req, reply, study_submit, "studies", list_studies);
 }
 
 void srv_api_study(const srv_request *req, srv_reply *reply, const char *rest)
 {
     static const char *const files[] = {"accuracy.csv", "orders.csv", "work_precision.svg", NULL};
-    size_t id_len = strcspn(rest, ":/");
-    const char *tail = rest + id_len;
-    int is_cancel = strcmp(tail, ":cancel") == 0;
-    const char *file = NULL;
-    if (tail[0] == '/')
-        for (const char *const *f = files; *f; ++f)
-            if (strcmp(tail + 1, *f) == 0)
-                file = *f;
-    if (tail[0] && !is_cancel && !file) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "path", "no such resource");
+    srv_campaign_target t;
+    if (srv_campaign_route(req, rest, "study", files, &t, reply) != 0)
         return;
-    }
-    int64_t id;
-    if (!srv_parse_id(rest, id_len, &id)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "id", "study id must be a positive integer");
-        return;
-    }
-    if (is_cancel) {
-        if (srv_method_ok(req, SRV_M_POST, reply))
-            study_cancel(req, reply, id);
-    } else if (srv_method_ok(req, SRV_M_GET, reply)) {
-        if (file)
-            study_file(req, reply, id, file);
-        else
-            study_get(req, reply, id);
-    }
+    if (t.cancel)
+        study_cancel(req, reply, t.id);
+    else if (t.file)
+        study_file(req, reply, t.id, t.file);
+    else
+        study_get(req, reply, t.id);
 }
