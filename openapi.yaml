@@ -53,6 +53,8 @@ tags:
     description: The shared result cache.
   - name: studies
     description: Accuracy studies (docs/accuracy.md) run as sets of ordinary jobs.
+  - name: sweeps
+    description: Parameter sweeps (docs/service.md) — a scene over a grid or a list of field values, each tuple an ordinary cached job.
   - name: chains
     description: Continuation chains (docs/service.md, docs/cache.md) — parameter steps run in order, each from the previous final state.
   - name: service
@@ -708,7 +710,8 @@ paths:
       summary: Cancel a chain
       description: |
         No further step is submitted, and the step that is QUEUED or RUNNING is canceled (as
-        `POST /v1/jobs/{id}:cancel` does) unless another open chain or study shares its job.
+        `POST /v1/jobs/{id}:cancel` does) unless another open chain, study or sweep shares its
+        job.
         `200` when no step was running (the chain is CANCELED), `202` when the running step was
         asked to stop (CANCELED within about a second), `409` when the chain has already ended.
       parameters:
@@ -879,8 +882,8 @@ paths:
       tags: [studies]
       summary: Cancel a study
       description: |
-        Cancels every QUEUED or RUNNING job of the study's runs that no other open study or
-        chain shares (as `POST /v1/jobs/{id}:cancel` does). `200` when none was running (the study is
+        Cancels every QUEUED or RUNNING job of the study's runs that no other open study, chain
+        or sweep shares (as `POST /v1/jobs/{id}:cancel` does). `200` when none was running (the study is
         CANCELED), `202` when running jobs were asked to stop (CANCELED within about a second),
         `409` when the study has already ended.
       parameters:
@@ -987,6 +990,267 @@ paths:
           $ref: '#/components/responses/StudyNotDone'
         default:
           $ref: '#/components/responses/Unexpected'
+  /v1/sweeps:
+    post:
+      operationId: submitSweep
+      tags: [sweeps]
+      summary: Submit a parameter sweep
+      description: |
+        The body is `{"scene": {...}, "grid": ["path=SPEC", ...]}` or `{"scene": {...},
+        "points": [{"path": value, ...}, ...]}`. A grid axis is `archsim sweep --grid`'s
+        argument, parsed by the same code: SPEC is a comma list of single values (`900`, an
+        enum name `none`) and ranges `a:step:b` (b included when a whole number of steps
+        reaches it; values rounded to 12 significant digits); the tuples are the cartesian
+        product, the last axis varying fastest (at most 8 axes and 100000 tuples). A point is
+        a set of field paths and JSON values (as `archsim run --set`). Each tuple's scene is the
+        scene with its values applied, exactly as `archsim sweep` builds it, and each tuple is
+        an ordinary job keyed by the cache key of that scene: a tuple whose result is cached
+        needs no job, a tuple that is QUEUED or RUNNING for anyone shares that job, so a sweep
+        overlapping an earlier one runs only its new tuples (`new_jobs`). The sweep and all of
+        its jobs are stored in one transaction, or nothing is. Checked first, `400` naming the
+        field: the members, the grid (`grid[1]`: no `=`, an empty value, a trailing comma, a
+        range that does not reach its end, a path swept twice), each tuple's scene (`grid[0]`
+        for the axis whose value is refused, `points[3].params.S`, `scene.params.S` for the base
+        scene), each tuple against the daemon's per-run limits (`points[5].run.t_end` for
+        `--work-max`, `points[5].run.output_dt` for `--result-max`; a grid's tuples are numbered
+        in grid order), more than 100000 tuples (`grid`), and more new jobs than the queue
+        admits at all (`grid` or `points`, naming `--queue-max` and the number needed). When the
+        new jobs fit `--queue-max` but not the queue's room now, `503` (nothing submitted). The
+        sweep key (the hash of the columns, each tuple's values and cache key, and the model
+        version) names one sweep: submitting it again returns it, `200` with `cached: true` when
+        COMPLETE, `202` while it runs; one that ended otherwise is reopened under its id (its
+        tuples without an `ok` result submitted again, `202`). A new sweep is `202`, or `200`
+        when every tuple was in the cache.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SweepSpec'
+            example:
+              scene:
+                run:
+                  t_end: 250
+              grid:
+                - params.M=100,500,900,1300,1700
+                - params.kappa_c=1:0.5:3,4,5
+      responses:
+        '200':
+          description: The same sweep exists and is COMPLETE, or every tuple was in the cache.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepSubmitReply'
+        '202':
+          description: Accepted; a new sweep, the same sweep still running, or a reopened one.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepSubmitReply'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '415':
+          description: The body is not sent as `application/json`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        '503':
+          description: The queue has no room for the sweep's new jobs now (code `queue_full`), or the daemon is stopping (code `unavailable`).
+          headers:
+            Retry-After:
+              description: Seconds to wait before trying again.
+              schema:
+                type: integer
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
+    get:
+      operationId: listSweeps
+      tags: [sweeps]
+      summary: List sweeps
+      description: Summaries with state and progress in tuples, for a dashboard to poll.
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - name: cursor
+          in: query
+          description: The `next_cursor` of the previous page.
+          schema:
+            type: string
+            pattern: '^[1-9][0-9]{0,17}$'
+      responses:
+        '200':
+          description: Sweeps in ascending id order (summaries, without their tuples).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepPage'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/sweeps/{id}:
+    get:
+      operationId: getSweep
+      tags: [sweeps]
+      summary: One sweep
+      description: |
+        State (the job vocabulary, derived from its tuples as a study's state is), progress in
+        tuples (`done` COMPLETE — `cached` of them answered from the cache —, `failed` ended
+        otherwise, `running`, `queued`), the swept columns, and every tuple: its index, values,
+        label, cache key, job (null when cached), state and result link.
+      parameters:
+        - $ref: '#/components/parameters/SweepId'
+      responses:
+        '200':
+          description: The sweep.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Sweep'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/sweeps/{id}:cancel:
+    post:
+      operationId: cancelSweep
+      tags: [sweeps]
+      summary: Cancel a sweep
+      description: |
+        Cancels every QUEUED or RUNNING job of the sweep's tuples that no other open sweep,
+        study or chain shares (as `POST /v1/jobs/{id}:cancel` does). `200` when none was
+        running, `202` when running jobs were asked to stop (CANCELED within about a second),
+        `409` when the sweep has already ended.
+      parameters:
+        - $ref: '#/components/parameters/SweepId'
+      responses:
+        '200':
+          description: Canceled.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepSummary'
+        '202':
+          description: Its running jobs will stop shortly.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepSummary'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The sweep has already ended.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/sweeps/{id}/table:
+    get:
+      operationId: getSweepTable
+      tags: [sweeps]
+      summary: The sweep's table as JSON
+      description: |
+        The cells of `table.csv`: `columns` is its header, each row an object keyed by column
+        (numbers as numbers, empty cells null). Available at any time; a tuple still pending has
+        a null status.
+      parameters:
+        - $ref: '#/components/parameters/SweepId'
+      responses:
+        '200':
+          description: The table.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SweepTable'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/sweeps/{id}/table.csv:
+    get:
+      operationId: getSweepTableCsv
+      tags: [sweeps]
+      summary: The sweep's table.csv
+      description: |
+        One row per tuple in sweep order, the columns of `archsim sweep`'s `DIR/table.csv`
+        (docs/cli.md "sweep"): the swept paths, `stop_reason`, `beat_class`, `period_tau_d`,
+        `frequency_per_tau_d`, `vsl_per_beat_L`, `vap_per_beat_L`, `yaw_rad`, `amplitude_L`,
+        `wavenumber_per_L`, `beats_simulated`, `wall_s`, `status` (empty while the tuple is
+        pending; the result's status, or its job's error code when it has no result), `key`,
+        `error`; written by the CLI's row producer from the stored results.
+      parameters:
+        - $ref: '#/components/parameters/SweepId'
+      responses:
+        '200':
+          description: The CSV.
+          content:
+            text/csv:
+              schema:
+                type: string
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/sweeps/{id}/phase.svg:
+    get:
+      operationId: getSweepPhase
+      tags: [sweeps]
+      summary: The sweep's phase map
+      description: |
+        The picture `archsim phase` draws from the table (docs/cli.md "phase"): a cell per (x, y)
+        tuple coloured by beat class with vsl per beat printed, pending tuples as empty
+        outlines. x and y are two swept columns (default `params.kappa_c` and `params.M` when
+        swept, else the last and the first column); `400` naming `x` or `y` for a column that is
+        not swept, a sweep of one column, or two tuples in one cell (a third axis).
+      parameters:
+        - $ref: '#/components/parameters/SweepId'
+        - name: x
+          in: query
+          description: The column across.
+          schema:
+            type: string
+        - name: y
+          in: query
+          description: The column up.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: The picture.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
 components:
   securitySchemes:
     bearer:
@@ -1012,6 +1276,14 @@ components:
       in: path
       required: true
       description: A positive integer study id.
+      schema:
+        type: integer
+        minimum: 1
+    SweepId:
+      name: id
+      in: path
+      required: true
+      description: A positive integer sweep id.
       schema:
         type: integer
         minimum: 1
@@ -1069,7 +1341,7 @@ components:
           schema:
             $ref: '#/components/schemas/Error'
     NotFound:
-      description: No such job, result, plot or study.
+      description: No such job, result, plot, study, chain or sweep.
       content:
         application/json:
           schema:
@@ -1672,6 +1944,160 @@ components:
           items:
             type: object
             description: knob, h, metric, order (null with fewer than 2 rungs), rungs_used, reference_limited, reference_error_estimate, compared_with (finest_rung — the ladder's own finest rung, for ladders of 3 rungs or more and for eps — or reference), rungs.
+    SweepSpec:
+      type: object
+      additionalProperties: false
+      description: Exactly one of `grid` and `points`.
+      properties:
+        scene:
+          type: object
+          description: The base scene (docs/scene.md); default the default scene.
+        grid:
+          type: array
+          minItems: 1
+          maxItems: 8
+          items:
+            type: string
+            description: '`path=SPEC`, as `archsim sweep --grid`.'
+        points:
+          type: array
+          minItems: 1
+          maxItems: 100000
+          items:
+            type: object
+            description: Field path to JSON value (as `archsim run --set`).
+            additionalProperties: true
+    SweepSummary:
+      type: object
+      required: [id, key, state, cancel_requested, created, finished, progress, links]
+      properties:
+        id:
+          type: integer
+        key:
+          $ref: '#/components/schemas/Key'
+        state:
+          $ref: '#/components/schemas/JobState'
+        cancel_requested:
+          type: boolean
+        created:
+          $ref: '#/components/schemas/Timestamp'
+        finished:
+          $ref: '#/components/schemas/Timestamp'
+        progress:
+          type: object
+          required: [tuples_total, done, cached, failed, running, queued]
+          properties:
+            tuples_total:
+              type: integer
+            done:
+              type: integer
+              description: Tuples COMPLETE (the cached ones included).
+            cached:
+              type: integer
+              description: Tuples answered from the cache at submit, without a job.
+            failed:
+              type: integer
+              description: Tuples ended NUMERICAL_ERROR, SYSTEM_ERROR or CANCELED.
+            running:
+              type: integer
+            queued:
+              type: integer
+        links:
+          type: object
+          properties:
+            self:
+              type: string
+            cancel:
+              type: string
+            table:
+              type: string
+            table_csv:
+              type: string
+            phase_svg:
+              type: string
+    SweepSubmitReply:
+      allOf:
+        - $ref: '#/components/schemas/SweepSummary'
+        - type: object
+          required: [cached, deduplicated, new_jobs]
+          properties:
+            cached:
+              type: boolean
+              description: COMPLETE without a new job.
+            deduplicated:
+              type: boolean
+              description: The sweep existed and is still running.
+            new_jobs:
+              type: integer
+              description: Jobs this submit created (the tuples neither cached nor already queued or running).
+    SweepPoint:
+      type: object
+      required: [index, label, values, key, job_id, state, cached, error_code, result_status, result]
+      properties:
+        index:
+          type: integer
+        label:
+          type: string
+          description: '`M=900 kappa_c=2`: the last component of each swept path and the value.'
+        values:
+          type: object
+          description: Swept path to the tuple's value as the table shows it.
+          additionalProperties:
+            type: string
+        key:
+          $ref: '#/components/schemas/Key'
+        job_id:
+          type: [integer, 'null']
+          description: The job computing it; null when the result was cached at submit.
+        state:
+          $ref: '#/components/schemas/JobState'
+        cached:
+          type: boolean
+        error_code:
+          type: [string, 'null']
+        result_status:
+          type: [string, 'null']
+        result:
+          type: [string, 'null']
+    Sweep:
+      allOf:
+        - $ref: '#/components/schemas/SweepSummary'
+        - type: object
+          required: [columns, points]
+          properties:
+            columns:
+              type: array
+              items:
+                type: string
+              description: The swept paths, the table's first columns.
+            points:
+              type: array
+              items:
+                $ref: '#/components/schemas/SweepPoint'
+    SweepTable:
+      type: object
+      required: [columns, rows]
+      properties:
+        columns:
+          type: array
+          items:
+            type: string
+        rows:
+          type: array
+          items:
+            type: object
+            additionalProperties:
+              type: [string, number, 'null']
+    SweepPage:
+      type: object
+      required: [sweeps, next_cursor]
+      properties:
+        sweeps:
+          type: array
+          items:
+            $ref: '#/components/schemas/SweepSummary'
+        next_cursor:
+          type: [string, 'null']
     StudyPage:
       type: object
       required: [studies, next_cursor]

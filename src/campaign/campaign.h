@@ -64,6 +64,16 @@ arch_status campaign_grid_size(const campaign_axis *axes, size_t n_axes, size_t 
 /* Index into axes[a].values of point p (the last axis varies fastest). */
 size_t campaign_grid_index(const campaign_axis *axes, size_t n_axes, size_t p, size_t a);
 
+/* The scene of one point: a copy of base (a scene object, borrowed) with "path=value" applied
+ * for each i < n with values[i] != NULL (paths[i] lens[i] bytes long; values as text for
+ * codec_scene_override), then extra_set when not NULL ("run.wall_budget=S"), decoded and
+ * validated into *sc (initialised here, the caller's on ARCH_OK): exactly what `archsim run
+ * SCENE --set ...` would simulate. ARCH_EINVAL names the field in err (an unknown path, or the
+ * decoded scene's field), ARCH_ENOMEM. */
+arch_status campaign_point_scene(const json_t *base, const char *const *paths, const size_t *lens,
+                                 const char *const *values, size_t n, const char *extra_set,
+                                 arch_scene *sc, arch_error *err);
+
 /* ---------------------------------------------------------------------------------------------
  * Table rows.
  * ------------------------------------------------------------------------------------------- */

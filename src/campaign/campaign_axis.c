@@ -164,3 +164,38 @@ size_t campaign_grid_index(const campaign_axis *axes, size_t n_axes, size_t p, s
         p /= axes[b].n;
     return p % axes[a].n;
 }
+
+arch_status campaign_point_scene(const json_t *base, const char *const *paths, const size_t *lens,
+                                 const char *const *values, size_t n, const char *extra_set,
+                                 arch_scene *sc, arch_error *err)
+{
+    arch_error_clear(err);
+    arch_scene_init(sc);
+    json_t *root = json_deep_copy(base);
+    arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
+    for (size_t a = 0; a < n && st == ARCH_OK; ++a) {
+        if (!values[a])
+            continue;
+        size_t len = lens[a] + strlen(values[a]) + 2;
+        char *assign = malloc(len);
+        if (!assign) {
+            st = ARCH_ENOMEM;
+            break;
+        }
+        snprintf(assign, len, "%.*s=%s", (int)lens[a], paths[a], values[a]);
+        st = codec_scene_override(root, assign, err);
+        free(assign);
+    }
+    if (st == ARCH_OK && extra_set)
+        st = codec_scene_override(root, extra_set, err);
+    if (st == ARCH_OK) {
+        arch_scene_fini(sc);
+        st = codec_scene_from_json(root, sc, err);
+    }
+    if (st == ARCH_ENOMEM) {
+        err->code = ARCH_ENOMEM;
+        snprintf(err->message, sizeof err->message, "out of memory");
+    }
+    json_decref(root);
+    return st;
+}

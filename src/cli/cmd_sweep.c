@@ -112,29 +112,15 @@ static size_t point_index(const sweep *sw, size_t p, size_t a)
 /* Decode the scene of point p into *sc (initialised here; fini'd by the caller on ARCH_OK). */
 static arch_status point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_error *err)
 {
-    json_t *root = json_deep_copy(sw->base);
-    arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
-    for (size_t a = 0; a < sw->n_axes && st == ARCH_OK; ++a) {
-        const campaign_axis *ax = &sw->axes[a];
-        const char *v = ax->values[point_index(sw, p, a)];
-        size_t n = ax->path_len + strlen(v) + 2;
-        char *assign = malloc(n);
-        if (!assign) {
-            st = ARCH_ENOMEM;
-            break;
-        }
-        snprintf(assign, n, "%.*s=%s", (int)ax->path_len, ax->path, v);
-        st = codec_scene_override(root, assign, err);
-        free(assign);
+    const char *paths[SWEEP_MAX_AXES], *values[SWEEP_MAX_AXES];
+    size_t lens[SWEEP_MAX_AXES];
+    for (size_t a = 0; a < sw->n_axes; ++a) {
+        paths[a] = sw->axes[a].path;
+        lens[a] = sw->axes[a].path_len;
+        values[a] = sw->axes[a].values[point_index(sw, p, a)];
     }
-    if (st == ARCH_OK && sw->budget_set[0])
-        st = codec_scene_override(root, sw->budget_set, err);
-    if (st == ARCH_OK)
-        st = codec_scene_from_json(root, sc, err);
-    if (st == ARCH_ENOMEM)
-        snprintf(err->message, sizeof err->message, "out of memory");
-    json_decref(root);
-    return st;
+    return campaign_point_scene(sw->base, paths, lens, values, sw->n_axes,
+                                sw->budget_set[0] ? sw->budget_set : NULL, sc, err);
 }
 
 static char *point_path(const sweep *sw, const sweep_point *pt)

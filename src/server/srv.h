@@ -273,6 +273,10 @@ void srv_chains_job_ended(void *user, srv_pool *pool, store *st);
  * srv_dashboard_path: 1 if path is one of them (they need no token). */
 int srv_dashboard_path(const char *path);
 void srv_api_dashboard(const srv_request *req, srv_reply *reply);
+/* The sweep endpoints (sweeps.c): POST and GET /v1/sweeps, /v1/sweeps/{id}, {id}:cancel and
+ * {id}/{table, table.csv, phase.svg} (rest = what follows "/v1/sweeps/"). */
+void srv_api_sweeps(const srv_request *req, srv_reply *reply);
+void srv_api_sweep(const srv_request *req, srv_reply *reply, const char *rest);
 
 /* What the campaign endpoints share (campaign.c). */
 /* A member run as JSON: label, key, job_id (null: answered from the cache), state, error_code,

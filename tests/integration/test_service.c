@@ -10,7 +10,9 @@
  * /v1/jobs, canceled, failed rungs, a restart), large (a stored result of 10^4 samples whose
  * waveform is streamed while /v1/health answers within a second, the budget of large replies,
  * crafted rows that must not reach a reply undecoded), chain (POST /v1/chains: lineage, cache,
- * failed step, cancel); and contract, which
+ * failed step, cancel), sweep (POST /v1/sweeps: a grid run as jobs, its table against the jobs
+ * and the CLI's, an overlapping sweep running only its new tuples, bad input, cancel, a
+ * restart); and contract, which
  * runs after all of them (a ctest fixture) and checks that every path, method and status in
  * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
  * STATUS" lines to OUT_DIR/PHASE.seen.
@@ -1134,6 +1136,13 @@ static void phase_auth(void)
         {"POST", "/v1/chains", "/v1/chains"},
         {"GET", "/v1/chains/{id}", "/v1/chains/1"},
         {"POST", "/v1/chains/{id}:cancel", "/v1/chains/1:cancel"},
+        {"GET", "/v1/sweeps", "/v1/sweeps"},
+        {"POST", "/v1/sweeps", "/v1/sweeps"},
+        {"GET", "/v1/sweeps/{id}", "/v1/sweeps/1"},
+        {"POST", "/v1/sweeps/{id}:cancel", "/v1/sweeps/1:cancel"},
+        {"GET", "/v1/sweeps/{id}/table", "/v1/sweeps/1/table"},
+        {"GET", "/v1/sweeps/{id}/table.csv", "/v1/sweeps/1/table.csv"},
+        {"GET", "/v1/sweeps/{id}/phase.svg", "/v1/sweeps/1/phase.svg"},
     };
     const char *wrong[] = {"Authorization: Bearer not-the-token-at-all",
                            "Content-Type: application/json", NULL};
@@ -1333,6 +1342,10 @@ static void phase_methods(void)
         {"GET", "/v1/chains/1:cancel", "POST"},
         {"POST", "/", "GET, HEAD"},
         {"PUT", "/dashboard.js", "GET, HEAD"},
+        {"DELETE", "/v1/sweeps", "GET, HEAD, POST"},
+        {"DELETE", "/v1/sweeps/1", "GET, HEAD"},
+        {"GET", "/v1/sweeps/1:cancel", "POST"},
+        {"POST", "/v1/sweeps/1/table.csv", "GET, HEAD"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         resp r;
@@ -2231,12 +2244,15 @@ static void phase_edges(void)
  * for an ended one, 404 for an unknown id.
  * ------------------------------------------------------------------------------------------- */
 #define CHAIN_SCENE "\"scene\":{\"params\":{\"S\":15.125},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":0.2}}"
-static json_t *chain_get_json(const daemon_t *d, long long id, long *status)
+/* GET /v1/KIND/{id}SUB as JSON (a new reference; *status the HTTP status when not NULL). */
+static json_t *campaign_get_json(const daemon_t *d, const char *kind, long long id,
+                                 const char *sub, long *status)
 {
-    char path[64];
-    snprintf(path, sizeof path, "/v1/chains/%lld", id);
+    char path[128], tmpl[96];
+    snprintf(path, sizeof path, "/v1/%s/%lld%s", kind, id, sub);
+    snprintf(tmpl, sizeof tmpl, "/v1/%s/{id}%s", kind, sub);
     resp r;
-    long st = get(d, "/v1/chains/{id}", path, &r);
+    long st = get(d, tmpl, path, &r);
     if (status)
         *status = st;
     json_t *j = json_incref(r.json);
@@ -2244,14 +2260,16 @@ static json_t *chain_get_json(const daemon_t *d, long long id, long *status)
     return j;
 }
 
-/* Poll until the chain is in state want, or has ended (or timeout); its state (static). */
-static const char *wait_chain(const daemon_t *d, long long id, const char *want, double timeout)
+/* Poll campaign KIND id until it is in state want, or has ended (or timeout); its state
+ * (static). */
+static const char *wait_campaign(const daemon_t *d, const char *kind, long long id,
+                                 const char *want, double timeout)
 {
     static char last[32];
     double t0 = now_s();
     last[0] = '\0';
     while (now_s() - t0 < timeout) {
-        json_t *j = chain_get_json(d, id, NULL);
+        json_t *j = campaign_get_json(d, kind, id, "", NULL);
         const char *s = jstr(j, "state");
         snprintf(last, sizeof last, "%s", s ? s : "");
         json_decref(j);
@@ -2263,23 +2281,42 @@ static const char *wait_chain(const daemon_t *d, long long id, const char *want,
     return last;
 }
 
+static json_t *chain_get_json(const daemon_t *d, long long id, long *status)
+{
+    return campaign_get_json(d, "chains", id, "", status);
+}
+
+static const char *wait_chain(const daemon_t *d, long long id, const char *want, double timeout)
+{
+    return wait_campaign(d, "chains", id, want, timeout);
+}
+
 static const char *step_str(const json_t *chain, size_t i, const char *name)
 {
     return jstr(json_array_get(json_object_get(chain, "steps"), i), name);
 }
 
-static long long chain_post(const daemon_t *d, const char *body, long want, json_t **out)
+/* POST /v1/KIND with body, expecting status want; the id (and the reply in *out when not NULL). */
+static long long campaign_post(const daemon_t *d, const char *kind, const char *body, long want,
+                               json_t **out)
 {
+    char path[64];
+    snprintf(path, sizeof path, "/v1/%s", kind);
     resp r;
-    long st = post_json(d, "/v1/chains", "/v1/chains", body, &r);
+    long st = post_json(d, path, path, body, &r);
     CHECK_INT_EQ(st, want);
     if (st != want)
-        fprintf(stderr, "  chain %s -> %s\n", body, r.body ? r.body : "");
+        fprintf(stderr, "  %s %s -> %s\n", kind, body, r.body ? r.body : "");
     long long id = (long long)json_integer_value(json_object_get(r.json, "id"));
     if (out)
         *out = json_incref(r.json);
     resp_fini(&r);
     return id;
+}
+
+static long long chain_post(const daemon_t *d, const char *body, long want, json_t **out)
+{
+    return campaign_post(d, "chains", body, want, out);
 }
 
 static void phase_chain(void)
@@ -2415,6 +2452,471 @@ static void phase_chain(void)
     CHECK_INT_EQ(st, 404);
     CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", "/v1/chains/999:cancel", "", &r), 404);
     resp_fini(&r);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Sweeps (POST /v1/sweeps). Tiny scene (Q = 20, head 2:4, t_end 30: two beats, 0.4 s of one core
+ * at load 12). Expected: a 2 x 2 grid completes, its table (JSON and CSV) has the CLI's columns in grid
+ * order and each row is its tuple's job and stored result (the CLI's `archsim sweep` of the same
+ * grid gives the same header, keys and statuses); an overlapping sweep creates jobs only for its
+ * new tuples (the job count grows by 2, 2 tuples cached); the same sweep spelt otherwise is the
+ * same sweep (200, cached); a list of points all in the cache is COMPLETE at once; bad input is
+ * 400 naming the field (unknown member, neither or both of grid and points, an unknown path, a
+ * range that does not reach its end, a value out of range, an invalid point, a grid larger than
+ * the queue admits naming the limit and the size, a grid over 100000 points, a tuple over the
+ * work limit) and leaves no sweep and no job behind; 503 when the queue has no room now; cancel
+ * spares a job another open sweep shares (the canceled sweep stays RUNNING until that job ends),
+ * 202 with running tuples, 200 with queued ones only, 409 once ended, and a canceled sweep
+ * submitted again is reopened under its id; the phase map
+ * and its x/y errors; a restart mid-sweep loses nothing.
+ * ------------------------------------------------------------------------------------------- */
+#define SWEEP_SCENE "{\"params\":{\"S\":13.375},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":30}}"
+#define SWEEP_ENDLESS "{\"params\":{\"S\":13.625},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,\"stop_when_periodic\":false,\"max_beats\":0}}"
+
+static json_t *sweep_get_json(const daemon_t *d, long long id, const char *sub, long *status)
+{
+    return campaign_get_json(d, "sweeps", id, sub, status);
+}
+
+static const char *wait_sweep(const daemon_t *d, long long id, const char *want, double timeout)
+{
+    return wait_campaign(d, "sweeps", id, want, timeout);
+}
+
+static long long sweep_post(const daemon_t *d, const char *body, long want, json_t **out)
+{
+    return campaign_post(d, "sweeps", body, want, out);
+}
+
+static json_int_t progress_of(const json_t *sw, const char *name)
+{
+    return json_integer_value(json_object_get(json_object_get(sw, "progress"), name));
+}
+
+/* Jobs and sweeps the daemon holds (one page of up to 1000 each). */
+static size_t count_of(const daemon_t *d, const char *tmpl, const char *path, const char *member)
+{
+    resp r;
+    get(d, tmpl, path, &r);
+    size_t n = json_array_size(json_object_get(r.json, member));
+    resp_fini(&r);
+    return n;
+}
+
+/* Line i (0 = header) of text, copied into out. */
+static void nth_line(const char *text, size_t i, char *out, size_t cap)
+{
+    const char *p = text ? text : "";
+    for (size_t k = 0; k < i && p; ++k) {
+        p = strchr(p, '\n');
+        p = p ? p + 1 : NULL;
+    }
+    size_t n = p ? strcspn(p, "\n") : 0;
+    snprintf(out, cap, "%.*s", (int)n, p ? p : "");
+}
+
+/* Cell col of a CSV line without quoted cells. */
+static void csv_cell(const char *line, size_t col, char *out, size_t cap)
+{
+    const char *p = line;
+    for (size_t k = 0; k < col && p; ++k) {
+        p = strchr(p, ',');
+        p = p ? p + 1 : NULL;
+    }
+    size_t n = p ? strcspn(p, ",") : 0;
+    snprintf(out, cap, "%.*s", (int)n, p ? p : "");
+}
+
+static void phase_sweep(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "2", "--queue-max", "8", NULL};
+    if (daemon_start(&d, "sweep.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    resp r;
+    json_t *j = NULL;
+    char path[256];
+    /* A 2 x 2 grid: four new jobs. */
+    static const char grid_a[] = "{\"scene\":" SWEEP_SCENE ",\"grid\":[\"params.kappa_c=2,2.5\","
+                                 "\"params.M=500:400:900\"]}";
+    size_t jobs0 = count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs");
+    long long a = sweep_post(&d, grid_a, 202, &j);
+    CHECK_INT_EQ(progress_of(j, "tuples_total"), 4);
+    CHECK_INT_EQ(json_integer_value(json_object_get(j, "new_jobs")), 4);
+    CHECK(json_is_false(json_object_get(j, "cached")));
+    json_decref(j);
+    CHECK_INT_EQ(count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs"), jobs0 + 4);
+    /* The table of a running sweep: every row, the pending ones without a status. */
+    snprintf(path, sizeof path, "/v1/sweeps/%lld/table.csv", a);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}/table.csv", path, &r), 200);
+    CHECK_INT_EQ(count_lines(&r), 5);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_sweep(&d, a, "COMPLETE", 120), "COMPLETE");
+    j = sweep_get_json(&d, a, "", NULL);
+    CHECK_INT_EQ(progress_of(j, "done"), 4);
+    CHECK_INT_EQ(progress_of(j, "failed"), 0);
+    CHECK_INT_EQ(progress_of(j, "cached"), 0);
+    const json_t *pts = json_object_get(j, "points");
+    CHECK_INT_EQ(json_array_size(pts), 4);
+    /* Grid order, the last axis fastest. */
+    static const char *const want_vals[4][2] = {{"2", "500"}, {"2", "900"}, {"2.5", "500"},
+                                                {"2.5", "900"}};
+    char keys[4][65];
+    for (size_t i = 0; i < 4; ++i) {
+        const json_t *pt = json_array_get(pts, i);
+        const json_t *vals = json_object_get(pt, "values");
+        CHECK_STR_EQ(jstr(vals, "params.kappa_c"), want_vals[i][0]);
+        CHECK_STR_EQ(jstr(vals, "params.M"), want_vals[i][1]);
+        snprintf(keys[i], sizeof keys[i], "%s", jstr(pt, "key") ? jstr(pt, "key") : "");
+        /* Each tuple is an ordinary job of that key. */
+        json_t *job = job_json(&d, (long long)json_integer_value(json_object_get(pt, "job_id")));
+        CHECK_STR_EQ(jstr(job, "key"), keys[i]);
+        CHECK_STR_EQ(jstr(job, "state"), "COMPLETE");
+        json_decref(job);
+    }
+    json_decref(j);
+    /* The CSV: the CLI's columns, one row per tuple, each row its stored result. */
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}/table.csv", path, &r), 200);
+    CHECK(strncmp(r.ctype, "text/csv", 8) == 0);
+    char line[2048], c[128];
+    nth_line(r.body, 0, line, sizeof line);
+    /* The swept paths first, then the row's columns, status, key, error last. */
+    static const char head[] = "params.kappa_c,params.M,stop_reason,beat_class,period_tau_d,";
+    CHECK(strncmp(line, head, sizeof head - 1) == 0);
+    size_t n_cols = 1;
+    for (const char *q = line; *q; ++q)
+        n_cols += *q == ',';
+    CHECK(n_cols > 16);
+    CHECK(strlen(line) > 17 && strcmp(line + strlen(line) - 17, ",status,key,error") == 0);
+    size_t col_vsl = 0, col_beats = 0, col_status = n_cols - 3, col_key = n_cols - 2;
+    for (size_t k = 0; k < n_cols; ++k) {
+        csv_cell(line, k, c, sizeof c);
+        col_vsl = strcmp(c, "vsl_per_beat_L") == 0 ? k : col_vsl;
+        col_beats = strcmp(c, "beats_simulated") == 0 ? k : col_beats;
+    }
+    CHECK(col_vsl == 6 && col_beats > col_vsl);
+    CHECK_INT_EQ(count_lines(&r), 5);
+    for (size_t i = 0; i < 4; ++i) {
+        nth_line(r.body, i + 1, line, sizeof line);
+        csv_cell(line, col_key, c, sizeof c);
+        CHECK_STR_EQ(c, keys[i]);
+        csv_cell(line, col_status, c, sizeof c);
+        CHECK_STR_EQ(c, "ok");
+        csv_cell(line, 0, c, sizeof c);
+        CHECK_STR_EQ(c, want_vals[i][0]);
+        /* The row's metrics are the stored result's, to the last digit. */
+        char rp[320];
+        snprintf(rp, sizeof rp, "/v1/results/%s", keys[i]);
+        resp rr;
+        CHECK_INT_EQ(get(&d, "/v1/results/{key}", rp, &rr), 200);
+        const json_t *m = json_object_get(rr.json, "metrics");
+        csv_cell(line, col_beats, c, sizeof c);
+        CHECK(c[0] && strtod(c, NULL) ==
+                          json_number_value(json_object_get(m, "beats_simulated")));
+        csv_cell(line, col_vsl, c, sizeof c);
+        CHECK(c[0] && strtod(c, NULL) == json_number_value(json_object_get(m, "vsl_per_beat")));
+        csv_cell(line, 2, c, sizeof c);
+        CHECK_STR_EQ(c, jstr(rr.json, "stop_reason"));
+        resp_fini(&rr);
+    }
+    char csv_a[16384];
+    snprintf(csv_a, sizeof csv_a, "%s", r.body ? r.body : "");
+    resp_fini(&r);
+    /* The same table as JSON. */
+    j = sweep_get_json(&d, a, "/table", NULL);
+    CHECK_INT_EQ(json_array_size(json_object_get(j, "columns")), n_cols);
+    CHECK_INT_EQ(json_array_size(json_object_get(j, "rows")), 4);
+    CHECK_STR_EQ(jstr(json_array_get(json_object_get(j, "rows"), 3), "key"), keys[3]);
+    CHECK(json_is_number(json_object_get(json_array_get(json_object_get(j, "rows"), 3),
+                                         "beats_simulated")));
+    json_decref(j);
+    /* `archsim sweep` of the same grid: the same header, keys and statuses. */
+    const char *cli = getenv("ARCHSIM_CLI");
+    if (cli) {
+        char scene_file[400], out[400], cmd[1600];
+        snprintf(scene_file, sizeof scene_file, "%s/sweep_scene.json", tmp_dir);
+        snprintf(out, sizeof out, "%s/sweep_cli", tmp_dir);
+        FILE *f = fopen(scene_file, "w");
+        if (f) {
+            fputs(SWEEP_SCENE, f);
+            fclose(f);
+        }
+        snprintf(cmd, sizeof cmd,
+                 "'%s' sweep '%s' --grid params.kappa_c=2,2.5 --grid params.M=500:400:900 "
+                 "--quiet --out '%s'",
+                 cli, scene_file, out);
+        CHECK_INT_EQ(system(cmd), 0);
+        char table[440];
+        snprintf(table, sizeof table, "%s/table.csv", out);
+        f = fopen(table, "r");
+        CHECK(f != NULL);
+        char cli_text[16384] = "";
+        if (f) {
+            size_t n = fread(cli_text, 1, sizeof cli_text - 1, f);
+            cli_text[n] = '\0';
+            fclose(f);
+        }
+        for (size_t i = 0; i < 5; ++i) {
+            char l1[2048], l2[2048], c1[128], c2[128];
+            nth_line(csv_a, i, l1, sizeof l1);
+            nth_line(cli_text, i, l2, sizeof l2);
+            for (size_t col = 0; col < n_cols; ++col) {
+                if (col == n_cols - 4) /* wall_s: the run's own wall time */
+                    continue;
+                csv_cell(l1, col, c1, sizeof c1);
+                csv_cell(l2, col, c2, sizeof c2);
+                if (strcmp(c1, c2) != 0)
+                    fprintf(stderr, "sweep table line %zu column %zu: daemon '%s', CLI '%s'\n",
+                            i, col, c1, c2);
+                CHECK_STR_EQ(c1, c2);
+            }
+        }
+    }
+    /* The phase map (x kappa_c, y M), and its column errors. */
+    snprintf(path, sizeof path, "/v1/sweeps/%lld/phase.svg", a);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}/phase.svg", path, &r), 200);
+    CHECK_STR_EQ(r.ctype, "image/svg+xml");
+    CHECK(r.body && strncmp(r.body, "<svg", 4) == 0 && strstr(r.body, ">900<") != NULL);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/sweeps/%lld/phase.svg?x=params.S", a);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}/phase.svg", path, &r), 400);
+    CHECK_STR_EQ(err_field(&r), "x");
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/sweeps/%lld/phase.svg?z=1", a);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}/phase.svg", path, &r), 400);
+    resp_fini(&r);
+
+    /* Overlap: kappa_c 2.5 is cached, 3 is new — two jobs, not four. */
+    static const char grid_b[] = "{\"scene\":" SWEEP_SCENE ",\"grid\":[\"params.kappa_c=2.5,3\","
+                                 "\"params.M=500,900\"]}";
+    size_t jobs1 = count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs");
+    long long b = sweep_post(&d, grid_b, 202, &j);
+    CHECK(b != a);
+    CHECK_INT_EQ(json_integer_value(json_object_get(j, "new_jobs")), 2);
+    CHECK_INT_EQ(progress_of(j, "cached"), 2);
+    json_decref(j);
+    CHECK_INT_EQ(count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs"), jobs1 + 2);
+    CHECK_STR_EQ(wait_sweep(&d, b, "COMPLETE", 120), "COMPLETE");
+    j = sweep_get_json(&d, b, "", NULL);
+    CHECK(json_is_true(json_object_get(json_array_get(json_object_get(j, "points"), 0), "cached")));
+    CHECK(json_is_null(json_object_get(json_array_get(json_object_get(j, "points"), 0), "job_id")));
+    CHECK_STR_EQ(jstr(json_array_get(json_object_get(j, "points"), 0), "key"), keys[2]);
+    CHECK(json_is_false(json_object_get(json_array_get(json_object_get(j, "points"), 2), "cached")));
+    json_decref(j);
+    /* The same sweep spelt otherwise (a range for the list): the same sweep, from the cache. */
+    static const char grid_b2[] = "{\"grid\":[\"params.kappa_c=2.5:0.5:3\",\"params.M=500,900\"],"
+                                  "\"scene\":" SWEEP_SCENE "}";
+    CHECK_INT_EQ(sweep_post(&d, grid_b2, 200, &j), b);
+    CHECK(json_is_true(json_object_get(j, "cached")));
+    CHECK_INT_EQ(json_integer_value(json_object_get(j, "new_jobs")), 0);
+    json_decref(j);
+    /* A list of points, all cached: COMPLETE at once, no job. */
+    static const char pts_c[] = "{\"scene\":" SWEEP_SCENE ",\"points\":[{\"params.kappa_c\":2,"
+                                "\"params.M\":500},{\"params.M\":900,\"params.kappa_c\":3}]}";
+    long long pc = sweep_post(&d, pts_c, 200, &j);
+    CHECK_STR_EQ(jstr(j, "state"), "COMPLETE");
+    CHECK_INT_EQ(progress_of(j, "cached"), 2);
+    json_decref(j);
+    j = sweep_get_json(&d, pc, "", NULL);
+    CHECK_STR_EQ(jstr(json_array_get(json_object_get(j, "points"), 0), "key"), keys[0]);
+    CHECK_STR_EQ(json_string_value(json_array_get(json_object_get(j, "columns"), 0)), "params.M");
+    json_decref(j);
+    /* A one-column sweep has no phase map. */
+    long long one = sweep_post(&d, "{\"scene\":" SWEEP_SCENE ",\"grid\":[\"params.kappa_c=2\"]}",
+                               200, NULL);
+    snprintf(path, sizeof path, "/v1/sweeps/%lld/phase.svg", one);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}/phase.svg", path, &r), 400);
+    CHECK_STR_EQ(err_field(&r), "y");
+    resp_fini(&r);
+
+    /* Bad input: 400 naming the field, and nothing stored. */
+    size_t jobs2 = count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs");
+    size_t sweeps2 = count_of(&d, "/v1/sweeps", "/v1/sweeps?limit=1000", "sweeps");
+    static const struct {
+        const char *body, *field, *needle;
+    } bad[] = {
+        {"{\"grid\":[\"params.M=1,2\"],\"foo\":1}", "foo", "foo"},
+        {"{\"scene\":{}}", "grid", "neither"},
+        {"{\"grid\":[\"params.M=1\"],\"points\":[{}]}", "points", "both"},
+        {"{\"grid\":[]}", "grid", "grid"},
+        {"{\"grid\":[\"params.nope=1,2\"]}", "grid[0]", "nope"},
+        {"{\"grid\":[\"params.M=500\",\"params.M=900\"]}", "grid[1]", "swept"},
+        {"{\"grid\":[\"params.M=900:100:500\"]}", "grid[0]", "range"},
+        {"{\"grid\":[\"params.M=1,\"]}", "grid[0]", "trailing"},
+        {"{\"grid\":[\"params.M=-5,500\"]}", "grid[0]", "params.M"},
+        {"{\"grid\":[\"params.kappa_c=1:0.1:2\",\"params.M=100:100:900\"]," "\"scene\":" SWEEP_SCENE "}",
+         "grid", "99 tuples of which 97 need a new job, more than the queue admits (--queue-max 8)"},
+        {"{\"grid\":[\"params.M=1:1:1000\",\"params.kappa_c=1:1:1000\"]}", "grid", "100000"},
+        {"{\"scene\":{\"numerics\":{\"Q\":40,\"head_nf\":2,\"head_nq\":4},\"run\":{\"output_dt\":10}},"
+         "\"grid\":[\"run.t_end=30,100000\"]}", "points[1].run.t_end", "--work-max"},
+        {"{\"scene\":" SWEEP_SCENE ",\"grid\":[\"run.t_end=30,1e9\"]}", "grid[0]", "run.t_end"},
+        {"{\"scene\":" SWEEP_SCENE ",\"points\":[{\"params.S\":14},{\"params.S\":-3}]}",
+         "points[1].params.S", "point 1"},
+        {"{\"scene\":{\"params\":{\"S\":-1}},\"grid\":[\"params.M=500\"]}", "scene.params.S", "S"},
+        {"{\"points\":[3]}", "points[0]", "object"},
+        {"[1]", "body", "object"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        CHECK_INT_EQ(post_json(&d, "/v1/sweeps", "/v1/sweeps", bad[i].body, &r), 400);
+        const char *msg = jstr(json_object_get(r.json, "error"), "message");
+        if (!err_field(&r) || strcmp(err_field(&r), bad[i].field) != 0 || !msg ||
+            !strstr(msg, bad[i].needle))
+            fprintf(stderr, "bad sweep %zu: %s -> %s\n", i, bad[i].body, r.body ? r.body : "");
+        CHECK_STR_EQ(err_field(&r), bad[i].field);
+        CHECK(msg && strstr(msg, bad[i].needle) != NULL);
+        resp_fini(&r);
+    }
+    const char *text_ct[] = {"Content-Type: text/plain", NULL};
+    CHECK_INT_EQ(http(&d, "POST", "/v1/sweeps", "/v1/sweeps", text_ct, "{}", -1, &r), 0);
+    CHECK_INT_EQ(r.status, 415);
+    resp_fini(&r);
+    CHECK_INT_EQ(count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs"), jobs2);
+    CHECK_INT_EQ(count_of(&d, "/v1/sweeps", "/v1/sweeps?limit=1000", "sweeps"), sweeps2);
+
+    /* Cancel. Sweep E: six tuples that cannot end by themselves (two run, four queue); sweep F
+     * shares E's last tuple. A sweep needing six more new jobs has no room now: 503, nothing. */
+    static const char grid_e[] = "{\"scene\":" SWEEP_ENDLESS ",\"grid\":[\"params.kappa_c=2:0.25:3.25\"]}";
+    static const char grid_f[] = "{\"scene\":" SWEEP_ENDLESS ",\"grid\":[\"params.kappa_c=3.25,3.5\"]}";
+    static const char grid_g[] = "{\"scene\":" SWEEP_ENDLESS ",\"grid\":[\"params.kappa_c=4:0.25:5.25\"]}";
+    long long e = sweep_post(&d, grid_e, 202, NULL);
+    long long f = sweep_post(&d, grid_f, 202, &j);
+    CHECK_INT_EQ(json_integer_value(json_object_get(j, "new_jobs")), 1);
+    json_decref(j);
+    size_t jobs3 = count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs");
+    sweeps2 = count_of(&d, "/v1/sweeps", "/v1/sweeps?limit=1000", "sweeps");
+    CHECK_INT_EQ(post_json(&d, "/v1/sweeps", "/v1/sweeps", grid_g, &r), 503);
+    CHECK_STR_EQ(err_code(&r), "queue_full");
+    CHECK(r.retry_after[0] != '\0');
+    resp_fini(&r);
+    CHECK_INT_EQ(count_of(&d, "/v1/jobs", "/v1/jobs?limit=1000", "jobs"), jobs3);
+    CHECK_INT_EQ(count_of(&d, "/v1/sweeps", "/v1/sweeps?limit=1000", "sweeps"), sweeps2);
+    CHECK_STR_EQ(wait_sweep(&d, e, "RUNNING", 60), "RUNNING");
+    double t0 = now_s();
+    while (now_s() - t0 < 60) { /* both workers busy with E's first tuples */
+        j = sweep_get_json(&d, e, "", NULL);
+        json_int_t running = progress_of(j, "running");
+        json_decref(j);
+        if (running == 2)
+            break;
+        sleep_s(0.05);
+    }
+    snprintf(path, sizeof path, "/v1/sweeps/%lld:cancel", e);
+    CHECK_INT_EQ(post_json(&d, "/v1/sweeps/{id}:cancel", path, "", &r), 202);
+    resp_fini(&r);
+    /* Five of E's tuples end CANCELED; the sixth is F's too and F is open, so it goes on and E
+     * stays RUNNING (cancel_requested) until it ends. */
+    t0 = now_s();
+    json_int_t failed = 0;
+    while (now_s() - t0 < 60 && failed != 5) {
+        j = sweep_get_json(&d, e, "", NULL);
+        failed = progress_of(j, "failed");
+        json_decref(j);
+        if (failed != 5)
+            sleep_s(0.05);
+    }
+    CHECK_INT_EQ(failed, 5);
+    j = sweep_get_json(&d, e, "", NULL);
+    CHECK_STR_EQ(jstr(j, "state"), "RUNNING");
+    CHECK(json_is_true(json_object_get(j, "cancel_requested")));
+    json_t *shared = json_incref(json_array_get(json_object_get(j, "points"), 5));
+    json_decref(j);
+    CHECK(strcmp(jstr(shared, "state") ? jstr(shared, "state") : "", "CANCELED") != 0);
+    json_decref(shared);
+    snprintf(path, sizeof path, "/v1/sweeps/%lld:cancel", f);
+    long cst = post_json(&d, "/v1/sweeps/{id}:cancel", path, "", &r);
+    CHECK(cst == 200 || cst == 202);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_sweep(&d, f, "CANCELED", 60), "CANCELED");
+    CHECK_STR_EQ(wait_sweep(&d, e, "CANCELED", 60), "CANCELED");
+    snprintf(path, sizeof path, "/v1/sweeps/%lld:cancel", e);
+    CHECK_INT_EQ(post_json(&d, "/v1/sweeps/{id}:cancel", path, "", &r), 409);
+    resp_fini(&r);
+    /* A queued-only sweep is canceled at once (200). */
+    long long g = sweep_post(&d, grid_g, 202, NULL);
+    snprintf(path, sizeof path, "/v1/sweeps/%lld:cancel", g);
+    cst = post_json(&d, "/v1/sweeps/{id}:cancel", path, "", &r);
+    CHECK(cst == 200 || cst == 202);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_sweep(&d, g, "CANCELED", 60), "CANCELED");
+    {   /* a sweep of queued tuples behind a running one: 200 */
+        long long busy = submit(&d, "{\"params\":{\"S\":13.875},\"numerics\":{\"Q\":20,\"head_nf\":2,"
+                                    "\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,"
+                                    "\"stop_when_periodic\":false,\"max_beats\":0}}", 202);
+        long long busy2 = submit(&d, "{\"params\":{\"S\":13.9375},\"numerics\":{\"Q\":20,\"head_nf\":2,"
+                                     "\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,"
+                                     "\"stop_when_periodic\":false,\"max_beats\":0}}", 202);
+        CHECK_STR_EQ(wait_state(&d, busy, "RUNNING", 60), "RUNNING");
+        CHECK_STR_EQ(wait_state(&d, busy2, "RUNNING", 60), "RUNNING");
+        long long q = sweep_post(&d, "{\"scene\":" SWEEP_SCENE ",\"grid\":[\"params.kappa_c=4,4.5\"]}",
+                                 202, NULL);
+        snprintf(path, sizeof path, "/v1/sweeps/%lld:cancel", q);
+        CHECK_INT_EQ(post_json(&d, "/v1/sweeps/{id}:cancel", path, "", &r), 200);
+        CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
+        resp_fini(&r);
+        /* Submitted again, a canceled sweep is reopened under its id. */
+        CHECK_INT_EQ(sweep_post(&d, "{\"scene\":" SWEEP_SCENE ",\"grid\":[\"params.kappa_c=4,4.5\"]}",
+                                202, &j), q);
+        CHECK_INT_EQ(json_integer_value(json_object_get(j, "new_jobs")), 2);
+        json_decref(j);
+        const long long busy_ids[2] = {busy, busy2};
+        for (size_t k = 0; k < 2; ++k) {
+            snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", busy_ids[k]);
+            CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+            resp_fini(&r);
+        }
+        CHECK_STR_EQ(wait_sweep(&d, q, "COMPLETE", 120), "COMPLETE");
+    }
+
+    /* Lists and lookups. */
+    CHECK_INT_EQ(get(&d, "/v1/sweeps", "/v1/sweeps?limit=2", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "sweeps")), 2);
+    CHECK(json_is_string(json_object_get(r.json, "next_cursor")));
+    CHECK(json_is_object(json_object_get(json_array_get(json_object_get(r.json, "sweeps"), 0),
+                                         "progress")));
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps", "/v1/sweeps?limit=0", &r), 400);
+    CHECK_STR_EQ(err_field(&r), "limit");
+    resp_fini(&r);
+    long st = 0;
+    json_decref(sweep_get_json(&d, 999, "", &st));
+    CHECK_INT_EQ(st, 404);
+    json_decref(sweep_get_json(&d, 999, "/table", &st));
+    CHECK_INT_EQ(st, 404);
+    json_decref(sweep_get_json(&d, 999, "/table.csv", &st));
+    CHECK_INT_EQ(st, 404);
+    json_decref(sweep_get_json(&d, 999, "/phase.svg", &st));
+    CHECK_INT_EQ(st, 404);
+    CHECK_INT_EQ(get(&d, "/v1/sweeps/{id}", "/v1/sweeps/x1", &r), 400);
+    CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, NULL, "/v1/sweeps/1/nope", &r), 404);
+    resp_fini(&r);
+    CHECK_INT_EQ(post_json(&d, "/v1/sweeps/{id}:cancel", "/v1/sweeps/999:cancel", "", &r), 404);
+    resp_fini(&r);
+    CHECK_INT_EQ(post_json(&d, "/v1/sweeps/{id}:cancel", "/v1/sweeps/0:cancel", "", &r), 400);
+    resp_fini(&r);
+
+    /* Restart mid-sweep: stopped with tuples running and queued, the sweep completes after the
+     * restart under its id, every tuple done, none lost. */
+    static const char grid_r[] = "{\"scene\":{\"params\":{\"S\":13.125},\"numerics\":{\"Q\":20,"
+                                 "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":3}},"
+                                 "\"grid\":[\"params.kappa_c=2:0.5:3.5\"]}";
+    long long rs = sweep_post(&d, grid_r, 202, NULL);
+    CHECK_STR_EQ(wait_sweep(&d, rs, "RUNNING", 60), "RUNNING");
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+    if (daemon_start(&d, "sweep.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    CHECK_STR_EQ(wait_sweep(&d, rs, "COMPLETE", 180), "COMPLETE");
+    j = sweep_get_json(&d, rs, "", NULL);
+    CHECK_INT_EQ(progress_of(j, "done"), 4);
+    CHECK_INT_EQ(progress_of(j, "tuples_total"), 4);
+    json_decref(j);
     check_healthy(&d);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
@@ -2637,7 +3139,7 @@ static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
                                          "kill9", "malformed", "auth",   "methods", "dbcli",
-                                         "study", "large", "chain"};
+                                         "study", "large", "chain", "sweep"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -2785,7 +3287,7 @@ int main(int argc, char **argv)
         {"owner", phase_owner},         {"attempts", phase_attempts},
         {"edges", phase_edges},         {"conns", phase_conns},     {"load", phase_load},
         {"budget", phase_budget},
-        {"chain", phase_chain},
+        {"chain", phase_chain},         {"sweep", phase_sweep},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {
