@@ -2470,7 +2470,7 @@ static void phase_chain(void)
  * spares a job another open sweep shares (the canceled sweep stays RUNNING until that job ends),
  * 202 with running tuples, 200 with queued ones only, 409 once ended, and a canceled sweep
  * submitted again is reopened under its id; the phase map
- * and its x/y errors; a restart mid-sweep loses nothing.
+ * and its x/y errors; a restart mid-sweep (SIGTERM, and kill -9) loses nothing.
  * ------------------------------------------------------------------------------------------- */
 #define SWEEP_SCENE "{\"params\":{\"S\":13.375},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":30}}"
 #define SWEEP_ENDLESS "{\"params\":{\"S\":13.625},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,\"stop_when_periodic\":false,\"max_beats\":0}}"
@@ -2916,6 +2916,21 @@ static void phase_sweep(void)
     j = sweep_get_json(&d, rs, "", NULL);
     CHECK_INT_EQ(progress_of(j, "done"), 4);
     CHECK_INT_EQ(progress_of(j, "tuples_total"), 4);
+    json_decref(j);
+    /* And killed (-9) mid-sweep: the same after the restart. */
+    static const char grid_k[] = "{\"scene\":{\"params\":{\"S\":13.125},\"numerics\":{\"Q\":20,"
+                                 "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":3}},"
+                                 "\"grid\":[\"params.kappa_c=4:0.5:5.5\"]}";
+    long long ks = sweep_post(&d, grid_k, 202, NULL);
+    CHECK_STR_EQ(wait_sweep(&d, ks, "RUNNING", 60), "RUNNING");
+    CHECK_INT_EQ(daemon_stop(&d, SIGKILL), 128 + SIGKILL);
+    if (daemon_start(&d, "sweep.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    CHECK_STR_EQ(wait_sweep(&d, ks, "COMPLETE", 180), "COMPLETE");
+    j = sweep_get_json(&d, ks, "", NULL);
+    CHECK_INT_EQ(progress_of(j, "done"), 4);
     json_decref(j);
     check_healthy(&d);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
