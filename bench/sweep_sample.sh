@@ -8,8 +8,8 @@
 # processes at once (xargs -P), one OpenBLAS thread each. The summary prints the distribution of
 # wall and user-CPU seconds per tuple (median, p90, max), the stop reasons, failures and budget
 # ends, the RHS per simulated tau_d, and the extrapolation of the sample's total to the whole
-# grid on JOBS workers with a 95 % bootstrap interval, from the wall times and from the CPU
-# times (the latter is what two free cores would take). A figure, never an assertion.
+# grid with a 95 % bootstrap interval, from the wall times (on JOBS workers) and from the CPU
+# times (two workers on two free cores, whatever JOBS is). A figure, never an assertion.
 #
 # usage: bench/sweep_sample.sh [--list] [--n N] [--seed SEED] [--jobs J] [--out DIR]
 #                              [--wall-budget S] [--archsim PATH] [--set path=value ...]
@@ -172,7 +172,9 @@ if w:
     print(f"extrapolated whole grid ({total} tuples, {jobs} workers), from wall: {h(statistics.fmean(w)):.2f} h "
           f"(95 % bootstrap interval {h(lo):.2f} .. {h(hi):.2f} h)")
     if len(cpus) == len(w):
+        # two workers on two otherwise free cores, whatever --jobs the sample ran with
         cm = sorted(statistics.fmean(rng.choices(cpus, k=len(cpus))) for _ in range(4000))
-        print(f"extrapolated whole grid from CPU time (two free cores): {h(statistics.fmean(cpus)):.2f} h "
-              f"(95 % bootstrap interval {h(cm[int(0.025 * len(cm))]):.2f} .. {h(cm[int(0.975 * len(cm)) - 1]):.2f} h)")
+        h2 = lambda m: m * total / 2 / 3600.0
+        print(f"extrapolated whole grid from CPU time (two free cores): {h2(statistics.fmean(cpus)):.2f} h "
+              f"(95 % bootstrap interval {h2(cm[int(0.025 * len(cm))]):.2f} .. {h2(cm[int(0.975 * len(cm)) - 1]):.2f} h)")
 EOF
