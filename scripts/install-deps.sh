@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs what archsim needs to build and test on Debian 12 (run as root, or with sudo).
-# Idempotent: re-running only checks that the packages are there.
+# Idempotent: re-running only checks that the packages are there. slurm-wlm and munge are for
+# tests/integration/test_slurm.sh, which starts a private single-node Slurm (docs/slurm.md).
 set -euo pipefail
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
-PKGS=(build-essential cmake pkg-config curl sqlite3
+PKGS=(build-essential cmake pkg-config curl sqlite3 slurm-wlm munge
       libsundials-dev libopenblas-dev liblapacke-dev libmicrohttpd-dev libjansson-dev
       libsqlite3-dev nettle-dev libcurl4-openssl-dev
       chromium)  # chromium: the dashboard's browser test (tests/browser)

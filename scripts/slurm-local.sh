@@ -1,0 +1,184 @@
+#!/usr/bin/env bash
+# slurm-local.sh start|stop|env DIR [--max-array-size N] — a private single-node Slurm cluster
+# (munged + slurmctld + slurmd) living entirely in DIR, started by hand, without systemd
+# (shared/design/environment.md, "Slurm and MPI on one machine"). For the tests of
+# `archsim sweep --slurm` and for trying the Slurm executor on one machine (docs/slurm.md).
+#
+#   start DIR   create DIR if needed, write DIR/slurm.conf and a fresh munge key, start the three
+#               daemons, wait until `sinfo` shows the node idle (exit 1 with the daemons' log
+#               tails when it does not within 60 s; nothing is left running then).
+#               --max-array-size N sets MaxArraySize (default 1001, Slurm's own default).
+#   stop DIR    cancel every job of this cluster, `scontrol shutdown`, stop munged; kills, by the
+#               pids in DIR, whatever of these daemons is still alive after 20 s. Safe to run
+#               twice or after a failed start.
+#   env DIR     print `export SLURM_CONF=DIR/slurm.conf` (the client commands sbatch, squeue,
+#               scontrol find the cluster through it; nothing else is needed).
+#
+# Runs as root (slurmd starts jobs as their user; this cluster runs root's jobs). The ports are
+# chosen free at start, so several such clusters can run on one machine at once. Requires the
+# Debian packages slurm-wlm and munge (scripts/install-deps.sh installs them).
+set -euo pipefail
+
+die() { echo "slurm-local: $*" >&2; exit 1; }
+[[ $# -ge 2 ]] || die "usage: slurm-local.sh start|stop|env DIR [--max-array-size N]"
+cmd=$1
+D=$2
+shift 2
+max_array=1001
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --max-array-size) [[ $# -ge 2 && $2 =~ ^[1-9][0-9]*$ ]] || die "--max-array-size takes a number >= 1"
+                      max_array=$2; shift 2 ;;
+    *) die "unknown option $1" ;;
+  esac
+done
+
+abs_dir() { mkdir -p "$1" && (cd "$1" && pwd -P); }
+
+# A TCP port nothing listens on (probed with bash's /dev/tcp; no ss/netstat needed).
+free_port() {
+  local p tries=0
+  while ((tries++ < 200)); do
+    p=$((20000 + RANDOM % 30000))
+    if ! (exec 3<>"/dev/tcp/127.0.0.1/$p") 2>/dev/null; then
+      echo "$p"
+      return 0
+    fi
+  done
+  die "no free TCP port found"
+}
+
+pid_alive() { [[ -s $1 ]] && kill -0 "$(cat "$1" 2>/dev/null)" 2>/dev/null; }
+
+stop_cluster() {
+  local D=$1
+  [[ -f $D/slurm.conf ]] || return 0
+  export SLURM_CONF=$D/slurm.conf
+  if pid_alive "$D/run/slurmctld.pid"; then
+    # Every job here is this cluster's own: cancel them so no slurmstepd outlives the daemons.
+    local jobs
+    jobs=$(timeout 10 squeue -h -o %A 2>/dev/null || true)
+    if [[ -n $jobs ]]; then
+      # shellcheck disable=SC2086
+      timeout 10 scancel $jobs 2>/dev/null || true
+      for _ in $(seq 1 40); do
+        [[ -z $(timeout 5 squeue -h -o %A 2>/dev/null || true) ]] && break
+        sleep 0.5
+      done
+    fi
+    timeout 10 scontrol shutdown >/dev/null 2>&1 || true
+  fi
+  for _ in $(seq 1 40); do
+    pid_alive "$D/run/slurmctld.pid" || pid_alive "$D/run/slurmd.pid" || break
+    sleep 0.5
+  done
+  for d in slurmd slurmctld; do
+    if pid_alive "$D/run/$d.pid"; then
+      echo "slurm-local: $d did not stop; killing pid $(cat "$D/run/$d.pid")" >&2
+      kill -9 "$(cat "$D/run/$d.pid")" 2>/dev/null || true
+    fi
+  done
+  if pid_alive "$D/run/munged.pid"; then
+    munged -S "$D/munge/munge.sock" --stop >/dev/null 2>&1 || true
+    for _ in $(seq 1 20); do pid_alive "$D/run/munged.pid" || break; sleep 0.25; done
+    pid_alive "$D/run/munged.pid" && kill -9 "$(cat "$D/run/munged.pid")" 2>/dev/null || true
+  fi
+  return 0
+}
+
+case $cmd in
+  env)
+    D=$(abs_dir "$D")
+    [[ -f $D/slurm.conf ]] || die "$D/slurm.conf does not exist (run start first)"
+    echo "export SLURM_CONF=$D/slurm.conf"
+    exit 0 ;;
+  stop)
+    [[ -d $D ]] || exit 0
+    D=$(abs_dir "$D")
+    stop_cluster "$D"
+    exit 0 ;;
+  start) ;;
+  *) die "unknown command $cmd (start, stop or env)" ;;
+esac
+
+[[ $(id -u) -eq 0 ]] || die "start must run as root (slurmd runs jobs as their submitting user)"
+for b in munged slurmctld slurmd sinfo scontrol; do
+  command -v "$b" >/dev/null 2>&1 || PATH=$PATH:/usr/sbin:/sbin
+  command -v "$b" >/dev/null 2>&1 || die "$b not found: install slurm-wlm and munge (scripts/install-deps.sh)"
+done
+D=$(abs_dir "$D")
+chmod 700 "$D"
+if [[ -f $D/slurm.conf ]] && pid_alive "$D/run/slurmctld.pid"; then
+  die "a cluster is already running in $D (stop it first)"
+fi
+stop_cluster "$D" # the remains of an earlier start
+rm -rf "$D/munge" "$D/state" "$D/spool" "$D/run" "$D/log"
+mkdir -p "$D/munge" "$D/state" "$D/spool" "$D/run" "$D/log"
+chmod 700 "$D/munge"
+
+# munge: a private key (mode 400 in a 700 directory) and socket.
+head -c 1024 /dev/urandom >"$D/munge/munge.key"
+chmod 400 "$D/munge/munge.key"
+munged --force -S "$D/munge/munge.sock" --key-file="$D/munge/munge.key" \
+  --pid-file="$D/run/munged.pid" --log-file="$D/log/munged.log" --seed-file="$D/munge/munged.seed" ||
+  { cat "$D/log/munged.log" >&2 2>/dev/null || true; die "munged did not start"; }
+
+host=$(hostname -s)
+ctld_port=$(free_port)
+slurmd_port=$(free_port)
+[[ $slurmd_port != "$ctld_port" ]] || slurmd_port=$((ctld_port + 1))
+cat >"$D/slurm.conf" <<EOF
+# A private single-node cluster written by scripts/slurm-local.sh; everything lives in $D.
+ClusterName=archsimlocal
+SlurmctldHost=$host(127.0.0.1)
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+AuthInfo=socket=$D/munge/munge.sock
+CredType=cred/munge
+MpiDefault=none
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+SlurmdParameters=config_overrides
+ReturnToService=2
+StateSaveLocation=$D/state
+SlurmdSpoolDir=$D/spool
+SlurmctldPidFile=$D/run/slurmctld.pid
+SlurmdPidFile=$D/run/slurmd.pid
+SlurmctldLogFile=$D/log/slurmctld.log
+SlurmdLogFile=$D/log/slurmd.log
+AccountingStorageType=accounting_storage/none
+JobAcctGatherType=jobacct_gather/none
+JobCompType=jobcomp/none
+MaxArraySize=$max_array
+KillWait=5
+MinJobAge=600
+InactiveLimit=0
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$(nproc) RealMemory=1000 State=UNKNOWN
+PartitionName=debug Nodes=$host Default=YES OverSubscribe=YES MaxTime=INFINITE State=UP
+EOF
+export SLURM_CONF=$D/slurm.conf
+
+fail_start() {
+  echo "slurm-local: $*" >&2
+  for f in slurmctld slurmd munged; do
+    [[ -f $D/log/$f.log ]] && { echo "--- $D/log/$f.log (tail)" >&2; tail -n 15 "$D/log/$f.log" >&2; }
+  done
+  stop_cluster "$D"
+  exit 1
+}
+slurmctld -f "$D/slurm.conf" || fail_start "slurmctld did not start"
+slurmd -f "$D/slurm.conf" || fail_start "slurmd did not start"
+for _ in $(seq 1 120); do
+  state=$(timeout 5 sinfo -h -o %T 2>/dev/null || true)
+  if [[ $state == idle* ]]; then
+    echo "slurm-local: node $host idle (slurmctld port $ctld_port); export SLURM_CONF=$D/slurm.conf"
+    exit 0
+  fi
+  sleep 0.5
+done
+fail_start "node not idle after 60 s (sinfo: ${state:-no answer})"
