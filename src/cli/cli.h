@@ -48,7 +48,7 @@ int cli_exit_code(arch_status status);
 typedef struct {
     const char *name;
     int (*fn)(int argc, char **argv);
-    const char *summary; /* one line for `archsim help` */
+    const char *summary; /* one line for `archsim help`; NULL: internal, not listed */
 } cli_command;
 
 int cli_cmd_run(int argc, char **argv);
@@ -65,6 +65,9 @@ int cli_cmd_cusp(int argc, char **argv);   /* cmd_cusp.c */
 int cli_cmd_hysteresis(int argc, char **argv); /* cmd_hysteresis.c */
 int cli_cmd_phase(int argc, char **argv);  /* cmd_phase.c */
 int cli_cmd_study(int argc, char **argv);  /* cmd_study.c */
+int cli_cmd_sweep_task(int argc, char **argv);    /* cmd_sweep_slurm.c: one Slurm array task */
+int cli_cmd_sweep_collect(int argc, char **argv); /* cmd_sweep_slurm.c: the merge job */
+int cli_cmd_job_task(int argc, char **argv); /* cmd_sweep_slurm.c: a job of archsimd's Slurm executor */
 
 /* ---------------------------------------------------------------------------------------------
  * Helpers (cli_util.c).

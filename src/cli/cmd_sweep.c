@@ -42,8 +42,8 @@
 
 #include "cli.h"
 #include "exec.h"
+#include "sweep.h"
 
-#define SWEEP_MAX_AXES 8
 #define SWEEP_MAX_POINTS 100000
 #define SWEEP_HANG_GRACE 60.0     /* seconds beyond twice the wall budget before a kill */
 #define SWEEP_EXIT_ELSEWHERE 64   /* a worker's exit: the point is claimed by another sweep */
@@ -53,7 +53,7 @@
 static const char usage[] =
     "usage: archsim sweep [SCENE.json|-] [--defaults] [--set path=value ...]\n"
     "                     --grid path=SPEC [--grid ...] [--jobs N] [--wall-budget S]\n"
-    "                     [--out DIR] [--quiet]\n"
+    "                     [--out DIR] [--quiet] [--slurm ...]\n"
     "  Run the scene at every point of the cartesian product of the --grid axes (the last axis\n"
     "  varies fastest). SPEC is a comma list of values and ranges a:step:b (b included):\n"
     "  --grid params.M=100,500,900 --grid params.kappa_c=1:0.5:3,4,5 --grid effects.head=none.\n"
@@ -63,34 +63,13 @@ static const char usage[] =
     "  skipped, so an interrupted sweep resumes. DIR/table.csv: one row per point (grid values,\n"
     "  metrics, CASA kinematics, wall seconds, status). A point's failure is recorded in its\n"
     "  row; exit 0 once every point has a row, 15 when interrupted. Draw the M x kappa_c map\n"
-    "  with `archsim phase`.\n";
-
-/* ELSEWHERE: another sweep over the same DIR holds the point's claim; looked at again later. */
-typedef enum { POINT_PENDING = 0, POINT_RUNNING, POINT_DONE, POINT_ELSEWHERE } point_state;
-
-/* One grid point and its table row. Text cells are "" when unknown, numbers NaN. */
-typedef struct {
-    point_state state;
-    char key[65];       /* "" for a scene that does not decode */
-    pid_t pid;
-    double started;     /* monotonic seconds at fork */
-    int skipped;        /* result found on disk */
-    campaign_row row;        /* status: also invalid / crashed / killed / io / canceled */
-} sweep_point;
-
-typedef struct {
-    campaign_axis axes[SWEEP_MAX_AXES];
-    size_t n_axes;
-    size_t n_points;
-    sweep_point *points; /* [n_points] */
-    json_t *base;        /* base scene object with the --set overrides applied */
-    double wall_budget;  /* 0 = none */
-    char budget_set[64]; /* "run.wall_budget=S" or "" */
-    const char *dir;
-    char *points_dir;
-    size_t jobs;
-    int quiet, tty;
-} sweep;
+    "  with `archsim phase`.\n"
+    "  --slurm [--slurm-throttle N] [--slurm-partition P] [--slurm-time T] [--db LAB.db]\n"
+    "          [--slurm-wait]\n"
+    "  Submit the points as Slurm job arrays instead (one point per array task, at most N at\n"
+    "  once, each writing its own database shard) and a job that merges the shards into LAB.db\n"
+    "  (default archsim.db) and writes DIR/table.csv when the arrays end. Points LAB.db holds\n"
+    "  are skipped. Prints the merge job's id; --slurm-wait waits for it (docs/slurm.md).\n";
 
 static double now_seconds(void)
 {
@@ -100,7 +79,7 @@ static double now_seconds(void)
 }
 
 /* Index of point p along axis a (the last axis varies fastest). */
-static size_t point_index(const sweep *sw, size_t p, size_t a)
+size_t sweep_point_index(const sweep *sw, size_t p, size_t a)
 {
     return campaign_grid_index(sw->axes, sw->n_axes, p, a);
 }
@@ -110,14 +89,14 @@ static size_t point_index(const sweep *sw, size_t p, size_t a)
  * ------------------------------------------------------------------------------------------- */
 
 /* Decode the scene of point p into *sc (initialised here; fini'd by the caller on ARCH_OK). */
-static arch_status point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_error *err)
+arch_status sweep_point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_error *err)
 {
     const char *paths[SWEEP_MAX_AXES], *values[SWEEP_MAX_AXES];
     size_t lens[SWEEP_MAX_AXES];
     for (size_t a = 0; a < sw->n_axes; ++a) {
         paths[a] = sw->axes[a].path;
         lens[a] = sw->axes[a].path_len;
-        values[a] = sw->axes[a].values[point_index(sw, p, a)];
+        values[a] = sw->axes[a].values[sweep_point_index(sw, p, a)];
     }
     return campaign_point_scene(sw->base, paths, lens, values, sw->n_axes,
                                 sw->budget_set[0] ? sw->budget_set : NULL, sc, err);
@@ -224,7 +203,7 @@ static void worker_run(const sweep *sw, size_t p)
     int rc;
     arch_error_clear(&err);
     arch_result_init(&res);
-    if (point_scene(sw, p, &sc, &err) != ARCH_OK) /* decoded once already: cannot fail but OOM */
+    if (sweep_point_scene(sw, p, &sc, &err) != ARCH_OK) /* decoded once already: cannot fail but OOM */
         _exit(CLI_EXIT_INTERNAL);
     char *stored = point_path(sw, &sw->points[p]);
     if (!stored)
@@ -269,7 +248,7 @@ static void worker_run(const sweep *sw, size_t p)
  * The table and the progress line.
  * ------------------------------------------------------------------------------------------- */
 /* Rewrite DIR/table.csv from the rows so far (pending points have an empty status). */
-static int table_write(const sweep *sw)
+int sweep_table_write(const sweep *sw)
 {
     size_t n = strlen(sw->dir) + sizeof "/table.csv";
     char *path = malloc(n);
@@ -296,7 +275,7 @@ static int table_write(const sweep *sw)
     for (size_t p = 0; p < sw->n_points; ++p) {
         const sweep_point *pt = &sw->points[p];
         for (size_t a = 0; a < sw->n_axes; ++a)
-            values[a] = sw->axes[a].values[point_index(sw, p, a)];
+            values[a] = sw->axes[a].values[sweep_point_index(sw, p, a)];
         campaign_table_line(&b, values, sw->n_axes, &pt->row,
                             pt->state == POINT_DONE ? pt->row.status : "", pt->key);
         if (b.len >= CODEC_BUF_FLUSH || p + 1 == sw->n_points) {
@@ -323,7 +302,7 @@ static void point_label(const sweep *sw, size_t p, char *buf, size_t cap)
     size_t used = 0;
     buf[0] = '\0';
     for (size_t a = 0; a < sw->n_axes && used < cap; ++a)
-        used += campaign_axis_label(&sw->axes[a], point_index(sw, p, a), a == 0, buf + used, cap - used);
+        used += campaign_axis_label(&sw->axes[a], sweep_point_index(sw, p, a), a == 0, buf + used, cap - used);
 }
 
 static void progress_line(const sweep *sw, size_t last, double t0)
@@ -443,7 +422,7 @@ static void pool_tick(void *user, size_t last, size_t running)
     sweep_run_ctx *ctx = user;
     if (last == ctx->sw->n_points)
         return;
-    int trc = table_write(ctx->sw);
+    int trc = sweep_table_write(ctx->sw);
     if (trc != CLI_EXIT_OK)
         ctx->rc = trc;
     progress_line(ctx->sw, last, ctx->t0);
@@ -513,14 +492,14 @@ static int sweep_execute(sweep *sw)
         }
         if (todo == 0 && elsewhere == 0)
             break;
-        if (table_write(sw) != CLI_EXIT_OK)
+        if (sweep_table_write(sw) != CLI_EXIT_OK)
             ctx.rc = CLI_EXIT_IO;
         if (todo == 0)
             tasks[todo++] = sw->n_points; /* the pause */
         es = exec_pool_run(&pc, tasks, todo);
     }
     free(tasks);
-    int trc = table_write(sw);
+    int trc = sweep_table_write(sw);
     if (sw->tty && !sw->quiet)
         fputc('\n', stderr);
     int rc = ctx.rc;
@@ -529,31 +508,41 @@ static int sweep_execute(sweep *sw)
     return rc == CLI_EXIT_OK && es == EXEC_CANCELED ? CLI_EXIT_CANCELED : rc;
 }
 
+int sweep_point_decode(sweep *sw, size_t p)
+{
+    sweep_point *pt = &sw->points[p];
+    arch_scene sc;
+    arch_error err;
+    arch_error_clear(&err);
+    memset(pt, 0, sizeof *pt);
+    campaign_row_init(&pt->row);
+    arch_status st = sweep_point_scene(sw, p, &sc, &err);
+    if (st == ARCH_OK) {
+        st = codec_cache_key(&sc, NULL, pt->key);
+        arch_scene_fini(&sc);
+    }
+    if (st == ARCH_ENOMEM) {
+        cli_message("out of memory");
+        return CLI_EXIT_INTERNAL;
+    }
+    if (st != ARCH_OK) {
+        pt->key[0] = '\0';
+        pt->state = POINT_DONE;
+        campaign_row_invalid(&pt->row, &err);
+    }
+    return CLI_EXIT_OK;
+}
+
 /* Decode every point's scene once: its key, or its row as `invalid`; a stored result makes it
  * skipped. */
 static int sweep_prepare(sweep *sw)
 {
     for (size_t p = 0; p < sw->n_points; ++p) {
         sweep_point *pt = &sw->points[p];
-        arch_scene sc;
-        arch_error err;
-        arch_error_clear(&err);
-        campaign_row_init(&pt->row);
-        arch_status st = point_scene(sw, p, &sc, &err);
-        if (st == ARCH_OK) {
-            st = codec_cache_key(&sc, NULL, pt->key);
-            arch_scene_fini(&sc);
-        }
-        if (st == ARCH_ENOMEM) {
-            cli_message("out of memory");
+        if (sweep_point_decode(sw, p) != CLI_EXIT_OK)
             return CLI_EXIT_INTERNAL;
-        }
-        if (st != ARCH_OK) {
-            pt->key[0] = '\0';
-            pt->state = POINT_DONE;
-            campaign_row_invalid(&pt->row, &err);
+        if (pt->state == POINT_DONE)
             continue;
-        }
         char *path = point_path(sw, pt);
         if (!path) {
             cli_message("out of memory");
@@ -611,13 +600,14 @@ static int load_base(const cli_scene_source *src, json_t **out)
     return CLI_EXIT_OK;
 }
 
-static void sweep_fini(sweep *sw)
+void sweep_fini(sweep *sw)
 {
     for (size_t a = 0; a < sw->n_axes; ++a)
         campaign_axis_fini(&sw->axes[a]);
     free(sw->points);
     free(sw->points_dir);
     json_decref(sw->base);
+    json_decref(sw->plan);
 }
 
 int cli_cmd_sweep(int argc, char **argv)
@@ -661,6 +651,38 @@ int cli_cmd_sweep(int argc, char **argv)
             } else if (sw.wall_budget > 0) {
                 snprintf(sw.budget_set, sizeof sw.budget_set, "run.wall_budget=%s", value);
             }
+        } else if (strcmp(argv[i], "--slurm") == 0) {
+            sw.slurm.on = 1;
+        } else if (strcmp(argv[i], "--slurm-wait") == 0) {
+            sw.slurm.wait = 1;
+        } else if ((m = cli_option(argc, argv, &i, "--slurm-throttle", &value)) != 0) {
+            char *end;
+            long t = m > 0 ? strtol(value, &end, 10) : 0;
+            if (m < 0 || *value == '\0' || *end != '\0' || t < 1 || t > SWEEP_MAX_POINTS) {
+                cli_message("sweep: --slurm-throttle takes a number of array tasks at once >= 1");
+                rc = CLI_EXIT_USAGE;
+            } else
+                sw.slurm.throttle = (size_t)t;
+        } else if ((m = cli_option(argc, argv, &i, "--slurm-partition", &value)) != 0) {
+            if (m < 0 || !*value || strpbrk(value, " \t\n,=")) {
+                cli_message("sweep: --slurm-partition takes one partition name");
+                rc = CLI_EXIT_USAGE;
+            } else
+                sw.slurm.partition = value;
+        } else if ((m = cli_option(argc, argv, &i, "--slurm-time", &value)) != 0) {
+            /* Slurm's forms: M, M:S, H:M:S, D-H, D-H:M, D-H:M:S. */
+            if (m < 0 || !*value || strspn(value, "0123456789:-") != strlen(value) ||
+                !strchr("0123456789", value[0]) || strlen(value) > 32) {
+                cli_message("sweep: --slurm-time takes a Slurm time limit (minutes, M:S, H:M:S "
+                            "or D-H:M:S)");
+                rc = CLI_EXIT_USAGE;
+            } else
+                sw.slurm.time_limit = value;
+        } else if ((m = cli_option(argc, argv, &i, "--db", &value)) != 0) {
+            if (m < 0 || !*value)
+                rc = CLI_EXIT_USAGE;
+            else
+                sw.slurm.db = value;
         } else if ((m = cli_option(argc, argv, &i, "--out", &value)) != 0) {
             if (m < 0)
                 rc = CLI_EXIT_USAGE;
@@ -676,6 +698,17 @@ int cli_cmd_sweep(int argc, char **argv)
     }
     if (rc == CLI_EXIT_OK && sw.n_axes == 0) {
         cli_message("sweep: needs at least one --grid path=values\n%s", usage);
+        rc = CLI_EXIT_USAGE;
+    }
+    if (rc == CLI_EXIT_OK && !sw.slurm.on &&
+        (sw.slurm.wait || sw.slurm.throttle || sw.slurm.partition || sw.slurm.time_limit ||
+         sw.slurm.db)) {
+        cli_message("sweep: --slurm-throttle, --slurm-partition, --slurm-time, --slurm-wait and "
+                    "--db go with --slurm");
+        rc = CLI_EXIT_USAGE;
+    }
+    if (rc == CLI_EXIT_OK && sw.slurm.on && sw.jobs != 1) {
+        cli_message("sweep: --jobs is for a local sweep; with --slurm use --slurm-throttle");
         rc = CLI_EXIT_USAGE;
     }
     if (rc == CLI_EXIT_OK)
@@ -701,6 +734,11 @@ int cli_cmd_sweep(int argc, char **argv)
         } else {
             snprintf(sw.points_dir, n, "%s/points", sw.dir);
         }
+    }
+    if (rc == CLI_EXIT_OK && sw.slurm.on) {
+        rc = sweep_slurm_run(&sw); /* its own directories, after Slurm has answered */
+        sweep_fini(&sw);
+        return rc;
     }
     if (rc == CLI_EXIT_OK && (rc = cli_make_dir(sw.dir)) == CLI_EXIT_OK)
         rc = cli_make_dir(sw.points_dir);

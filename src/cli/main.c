@@ -34,6 +34,11 @@ static const cli_command commands[] = {
     {"serve", cli_cmd_serve, "run the archsimd daemon (same flags as archsimd)"},
     {"version", cli_cmd_version, "print the program, model and library versions"},
     {"help", cmd_help, "this list, or `archsim help CMD` for one subcommand's usage"},
+    /* Internal: what the batch scripts of `archsim sweep --slurm` and of archsimd's Slurm
+     * executor run (docs/slurm.md). */
+    {"_sweep-task", cli_cmd_sweep_task, NULL},
+    {"_sweep-collect", cli_cmd_sweep_collect, NULL},
+    {"_job-task", cli_cmd_job_task, NULL},
 };
 #define N_COMMANDS (sizeof commands / sizeof commands[0])
 
@@ -49,7 +54,8 @@ static void print_usage(FILE *fp)
 {
     fprintf(fp, "usage: archsim COMMAND [ARGS...]\n\ncommands:\n");
     for (size_t i = 0; i < N_COMMANDS; ++i)
-        fprintf(fp, "  %-10s %s\n", commands[i].name, commands[i].summary);
+        if (commands[i].summary)
+            fprintf(fp, "  %-10s %s\n", commands[i].name, commands[i].summary);
     fprintf(fp, "\nexit codes:\n");
 #define CLI_X_DOC(name, value, doc) fprintf(fp, "  %3d  %s\n", value, doc);
     CLI_EXIT_TABLE(CLI_X_DOC)

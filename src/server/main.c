@@ -13,6 +13,7 @@
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -48,6 +49,7 @@ void srv_config_init(srv_config *cfg)
     cfg->header_timeout_s = 10;
     cfg->body_timeout_s = 30;
     cfg->body_budget = (size_t)64 << 20;
+    cfg->slurm.throttle = 64;
 }
 
 static const char usage[] =
@@ -81,6 +83,12 @@ static const char usage[] =
     "                       0 = the scene's own budget only)\n"
     "  --max-attempts N     a job the daemon died under N times ends SYSTEM_ERROR instead of\n"
     "                       being retried at the next start (default 3; 0 = no limit)\n"
+    "  --executor local|slurm  who runs the jobs: the worker threads (default), or Slurm\n"
+    "                       array tasks submitted by the daemon (docs/slurm.md)\n"
+    "  --slurm-dir DIR      work directory the compute nodes see (default DB.slurm)\n"
+    "  --slurm-archsim PATH the archsim program the tasks run (default: next to archsimd)\n"
+    "  --slurm-partition P  --slurm-time T   sbatch --partition / --time of the tasks\n"
+    "  --slurm-throttle N   Slurm tasks in flight at most (default 64)\n"
     "  --help\n";
 
 static int parse_size(const char *flag, const char *v, size_t lo, size_t hi, size_t *out)
@@ -266,6 +274,29 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv)
         } else if (strcmp(a, "--insecure-no-token") == 0) {
             cfg->insecure_no_token = 1;
             continue; /* takes no value */
+        } else if (strcmp(a, "--executor") == 0) {
+            rc = v && (strcmp(v, "local") == 0 || strcmp(v, "slurm") == 0) ? 0 : -1;
+            if (rc == 0)
+                cfg->executor_slurm = strcmp(v, "slurm") == 0;
+            else if (v)
+                fprintf(stderr, "archsimd: --executor takes local or slurm\n");
+        } else if (strcmp(a, "--slurm-dir") == 0) {
+            cfg->slurm.dir = v;
+            rc = v && v[0] ? 0 : -1;
+        } else if (strcmp(a, "--slurm-archsim") == 0) {
+            cfg->slurm.archsim = v;
+            rc = v && v[0] ? 0 : -1;
+        } else if (strcmp(a, "--slurm-partition") == 0) {
+            cfg->slurm.partition = v;
+            rc = v && v[0] && !strpbrk(v, " \t\n,=") ? 0 : -1;
+        } else if (strcmp(a, "--slurm-time") == 0) {
+            cfg->slurm.time_limit = v;
+            rc = v && v[0] && strspn(v, "0123456789:-") == strlen(v) ? 0 : -1;
+            if (v && rc != 0)
+                fprintf(stderr, "archsimd: --slurm-time takes a Slurm time limit (minutes, M:S, "
+                                "H:M:S or D-H:M:S)\n");
+        } else if (strcmp(a, "--slurm-throttle") == 0) {
+            rc = parse_size(a, v, 1, 100000, &cfg->slurm.throttle);
         } else if (strcmp(a, "--port-file") == 0) {
             cfg->port_file = v;
             rc = v ? 0 : -1;
@@ -371,7 +402,22 @@ int srv_main(int argc, char **argv)
                 "(--max-attempts)\n",
                 exhausted, cfg.max_attempts);
 
+    char slurm_dir[PATH_MAX], slurm_archsim[PATH_MAX];
+    if (cfg.executor_slurm && !cfg.slurm.dir) {
+        snprintf(slurm_dir, sizeof slurm_dir, "%s.slurm", cfg.db_path);
+        cfg.slurm.dir = slurm_dir;
+    }
+    if (cfg.executor_slurm && !cfg.slurm.archsim) {
+        /* archsim serve: this program; archsimd: the archsim installed beside it. */
+        ssize_t n = readlink("/proc/self/exe", slurm_archsim, sizeof slurm_archsim - 16);
+        slurm_archsim[n > 0 ? n : 0] = '\0';
+        char *slash = strrchr(slurm_archsim, '/');
+        if (slash && strcmp(slash + 1, "archsim") != 0)
+            snprintf(slash + 1, 16, "archsim");
+        cfg.slurm.archsim = slurm_archsim;
+    }
     srv_pool_config pcfg = {.db_path = cfg.db_path,
+                            .slurm = cfg.executor_slurm ? &cfg.slurm : NULL,
                             .daemon = &cfg,
                             .workers = cfg.workers,
                             .progress_write_s = cfg.progress_write_s,

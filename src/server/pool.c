@@ -43,6 +43,7 @@ typedef struct {
 
 struct srv_pool {
     srv_pool_config cfg;
+    srv_slurm *slurm; /* --executor slurm: every call below goes there; no worker threads */
     pthread_mutex_t mu; /* guards pending, stop, workers[].job_id */
     pthread_cond_t cv;
     size_t pending; /* wake-ups not yet consumed */
@@ -321,6 +322,13 @@ int srv_pool_create(const srv_pool_config *cfg, srv_pool **out, char *errbuf, si
     pool->n = cfg->workers;
     pthread_mutex_init(&pool->mu, NULL);
     cond_init_monotonic(&pool->cv);
+    if (cfg->slurm) {
+        pool->n = cfg->slurm->throttle;
+        if (srv_slurm_create(cfg, cfg->slurm, pool, &pool->slurm, errbuf, errcap) != 0)
+            goto fail;
+        *out = pool;
+        return 0;
+    }
     pool->workers = calloc(pool->n, sizeof *pool->workers);
     if (!pool->workers) {
         snprintf(errbuf, errcap, "worker pool: out of memory");
@@ -359,6 +367,7 @@ void srv_pool_destroy(srv_pool *pool)
 {
     if (!pool)
         return;
+    srv_slurm_destroy(pool->slurm);
     pthread_mutex_lock(&pool->mu);
     pool->stop = 1;
     for (size_t i = 0; pool->workers && i < pool->n; ++i) {
@@ -380,6 +389,10 @@ void srv_pool_destroy(srv_pool *pool)
 
 void srv_pool_notify(srv_pool *pool)
 {
+    if (pool->slurm) {
+        srv_slurm_notify(pool->slurm);
+        return;
+    }
     pthread_mutex_lock(&pool->mu);
     pool->pending++;
     pthread_cond_signal(&pool->cv);
@@ -388,6 +401,10 @@ void srv_pool_notify(srv_pool *pool)
 
 int srv_pool_cancel(srv_pool *pool, int64_t id)
 {
+    if (pool->slurm) { /* the dispatcher reads the cancel flag and scancels the task */
+        srv_slurm_notify(pool->slurm);
+        return 1;
+    }
     int found = 0;
     pthread_mutex_lock(&pool->mu);
     for (size_t i = 0; i < pool->n; ++i) {
@@ -403,6 +420,8 @@ int srv_pool_cancel(srv_pool *pool, int64_t id)
 
 size_t srv_pool_busy(srv_pool *pool)
 {
+    if (pool->slurm)
+        return srv_slurm_busy(pool->slurm);
     size_t busy = 0;
     pthread_mutex_lock(&pool->mu);
     for (size_t i = 0; i < pool->n; ++i)

@@ -61,6 +61,16 @@
 #define SRV_TOKEN_MIN 16   /* characters of a bearer token, at least */
 #define SRV_TOKEN_MAX 1024 /* and at most (a longer one is refused, not cut) */
 
+/* The Slurm executor (slurm_exec.c, docs/slurm.md): with it, the pool runs no simulation
+ * itself but submits the jobs it claims as Slurm array tasks. */
+typedef struct {
+    const char *dir;        /* work directory the compute nodes see (job files, shards, logs) */
+    const char *archsim;    /* the archsim program the tasks run (`archsim _job-task`) */
+    const char *partition;  /* NULL: the cluster's default */
+    const char *time_limit; /* NULL: the partition's default */
+    size_t throttle;        /* tasks in flight at most */
+} srv_slurm_config;
+
 typedef struct {
     char listen_host[64];    /* IPv4 or IPv6 address to bind; "127.0.0.1" (and then also ::1) */
     unsigned port;           /* 8080; 0 = ephemeral (printed on stderr, written to port_file) */
@@ -83,6 +93,9 @@ typedef struct {
     double job_wall_max;     /* wall seconds a service job may run (caps run.wall_budget); 3600 */
     int max_attempts;        /* claims before a job found RUNNING at start-up fails; 3, 0 = off */
     int insecure_no_token;   /* --insecure-no-token: a non-loopback bind without a token */
+    int executor_slurm;      /* --executor slurm (default local: the worker threads) */
+    srv_slurm_config slurm;  /* --slurm-dir (DB.slurm), --slurm-archsim, --slurm-partition,
+                                --slurm-time, --slurm-throttle (64) */
     char token[SRV_TOKEN_MAX + 1]; /* loaded from token_file; "" = none */
 } srv_config;
 
@@ -174,7 +187,18 @@ typedef struct {
      * own store connection: chains submit their next step here. */
     void (*on_job_end)(void *user, srv_pool *pool, store *st);
     void *on_job_end_user;
+    const srv_slurm_config *slurm; /* NULL: run jobs on the worker threads; else in Slurm */
 } srv_pool_config;
+
+typedef struct srv_slurm srv_slurm;
+/* Check that Slurm answers, write DIR/task.sh and start the dispatcher thread; -1 with errbuf
+ * when Slurm or the archsim program is missing (nothing left running). pool is the facade passed
+ * to on_job_end. */
+int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, srv_pool *pool,
+                     srv_slurm **out, char *errbuf, size_t errcap);
+void srv_slurm_destroy(srv_slurm *s); /* tasks in flight are scancel'ed, their jobs QUEUED */
+void srv_slurm_notify(srv_slurm *s);
+size_t srv_slurm_busy(srv_slurm *s); /* tasks in flight */
 
 /* Start the workers (each opens its own store connection first). Returns 0, or -1 with a
  * message in errbuf (nothing left running). */

@@ -1,0 +1,681 @@
+/*
+ * slurm_exec.c — archsimd's Slurm executor (`archsimd --executor slurm`, docs/slurm.md): the
+ * daemon keeps its queue and cache, but instead of running claimed jobs on its own threads it
+ * submits them as Slurm array tasks, follows them with `scontrol show job`, takes each finished
+ * task's result from its database shard and ends the job with the state the API already has.
+ *
+ * DESIGN. One dispatcher thread with its own store connection does everything, every poll_s
+ * (or at once after srv_pool_notify):
+ *   1. track: for every array in flight, `scontrol show job -o ARRAY`; a task in a final Slurm
+ *      state is finished (below); an array Slurm no longer knows ends its remaining tasks.
+ *   2. cancel: a job in flight whose cancel was requested (the DB flag that DELETE /v1/jobs
+ *      sets) gets `scancel ARRAY_TASK` once.
+ *   3. submit: claim up to (throttle - in flight) QUEUED jobs (store_job_claim: RUNNING,
+ *      attempts + 1), write DIR/jobs/ID.json (key, canonical scene, lineage, the daemon's wall
+ *      budget cap) and a batch file naming them, and `sbatch --array=0-(k-1) DIR/task.sh BATCH`.
+ *      A failed sbatch puts the jobs back in the queue and waits SUBMIT_BACKOFF_S.
+ * A task (`archsim _job-task DIR BATCH`) runs its job's scene and writes DIR/jobs/ID.db (one
+ * result row, written on node-local scratch and copied whole). Finishing a job reads that row
+ * (store_result_check: decoded strictly, key and scene consistent) and ends the job in one
+ * transaction with store_job_finish, mapping:
+ *   result ok                               COMPLETE (result stored)
+ *   engine failure (cvode, wall_budget, ...) NUMERICAL_ERROR, code = status (partial stored)
+ *   canceled: Slurm TIMEOUT                 SYSTEM_ERROR slurm_timeout (partial stored)
+ *   canceled: scancel / DELETE              CANCELED
+ *   no result: CANCELLED                    CANCELED
+ *   no result: TIMEOUT, NODE_FAIL, FAILED,  SYSTEM_ERROR slurm_timeout, slurm_node_fail,
+ *     OUT_OF_MEMORY, ...                      slurm_failed, ... (message: state, exit code, log)
+ *   no result, Slurm forgot the task        SYSTEM_ERROR slurm_lost
+ * Shutdown: every task in flight is scancel'ed and its job goes back to QUEUED (as the local
+ * pool does), so the next start submits it again.
+ *
+ * Threads and locks: mu guards stop, pending and n_inflight (read by srv_pool_busy from HTTP
+ * threads); leaf lock, never held across a Slurm command or SQLite. Everything else belongs to
+ * the dispatcher thread.
+ */
+#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath */
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "codec.h"
+#include "slurm.h"
+#include "srv.h"
+#include "store_codec.h"
+
+#define SUBMIT_BACKOFF_S 10.0 /* after a failed sbatch */
+
+typedef struct {
+    int64_t job_id;
+    char key[65];
+    size_t batch; /* index into batches */
+    size_t task;  /* array task index */
+    double claimed;
+    int cancel_sent;
+    int done;
+} inflight;
+
+typedef struct {
+    char array_id[SLURM_JOBID_MAX];
+    size_t n_tasks;
+    size_t remaining;
+} batch;
+
+struct srv_slurm {
+    srv_pool_config pcfg;
+    srv_slurm_config cfg;
+    srv_pool *pool; /* the facade handed to on_job_end */
+    char dir[PATH_MAX];
+    char sbatch[PATH_MAX], scontrol[PATH_MAX], scancel[PATH_MAX];
+    size_t max_array;
+    store *st;
+    pthread_t thread;
+    int started;
+    pthread_mutex_t mu; /* guards stop, pending, n_inflight */
+    pthread_cond_t cv;
+    int stop;
+    size_t pending;
+    size_t n_inflight;
+    /* The dispatcher's own. */
+    inflight *jobs;
+    size_t n_jobs, cap_jobs;
+    batch *batches;
+    size_t n_batches, cap_batches;
+    unsigned long batch_seq;
+    double backoff_until;
+};
+
+static double mono_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int path_in(const srv_slurm *s, char *out, size_t cap, const char *fmt, long long a)
+{
+    char tail[128];
+    snprintf(tail, sizeof tail, fmt, a);
+    return (size_t)snprintf(out, cap, "%s/%s", s->dir, tail) < cap ? 0 : -1;
+}
+
+static int write_file(const char *path, const char *text, mode_t mode)
+{
+    char tmp[PATH_MAX + 8];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *fp = fopen(tmp, "w");
+    if (!fp)
+        return -1;
+    int bad = fputs(text, fp) < 0;
+    bad |= fclose(fp) != 0;
+    if (bad || chmod(tmp, mode) != 0 || rename(tmp, path) != 0) {
+        unlink(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+static void set_inflight(srv_slurm *s, size_t n)
+{
+    pthread_mutex_lock(&s->mu);
+    s->n_inflight = n;
+    pthread_mutex_unlock(&s->mu);
+}
+
+static size_t count_inflight(const srv_slurm *s)
+{
+    size_t n = 0;
+    for (size_t k = 0; k < s->n_jobs; ++k)
+        n += !s->jobs[k].done;
+    return n;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Finishing a job.
+ * ------------------------------------------------------------------------------------------- */
+static void finish_job(srv_slurm *s, inflight *f, store_job_state state, const store_result *row,
+                       const char *code, const char *message)
+{
+    store_error err;
+    store_status rc = store_job_finish(s->st, f->job_id, state, row, code, message, NULL, &err);
+    if (rc != STORE_OK && row) {
+        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n",
+                (long long)f->job_id, err.message);
+        rc = store_job_finish(s->st, f->job_id, STORE_JOB_SYSTEM_ERROR, NULL, "store",
+                              "the result could not be stored", NULL, &err);
+    }
+    if (rc != STORE_OK)
+        fprintf(stderr, "archsimd: job %lld: finishing failed: %s\n", (long long)f->job_id,
+                err.message);
+    f->done = 1;
+    if (state != STORE_JOB_QUEUED) {
+        srv_metrics_job_done(s->pcfg.metrics, state, mono_now() - f->claimed);
+        fprintf(stderr, "archsimd: job %lld %s (Slurm)%s%s\n", (long long)f->job_id,
+                store_job_state_name(state), code ? ": " : "", code ? code : "");
+        if (s->pcfg.on_job_end)
+            s->pcfg.on_job_end(s->pcfg.on_job_end_user, s->pool, s->st);
+    }
+}
+
+/* The result row of job f from its shard: 1 (row filled, checked), 0 (no shard), -1 (a shard
+ * that does not hold a valid row for the key: message in msg). */
+static int shard_row(srv_slurm *s, const inflight *f, store_result *row, char *msg, size_t cap)
+{
+    char path[PATH_MAX];
+    memset(row, 0, sizeof *row);
+    if (path_in(s, path, sizeof path, "jobs/%lld.db", (long long)f->job_id) != 0 ||
+        access(path, F_OK) != 0)
+        return 0;
+    store *sh = NULL;
+    store_config cfg = {.path = path, .read_only = 1};
+    store_error err;
+    int rc = -1;
+    if (store_open(&cfg, &sh, &err) != STORE_OK ||
+        store_result_get(sh, f->key, 1, row, &err) != STORE_OK) {
+        snprintf(msg, cap, "shard %.200s: %.250s", path, err.message);
+    } else {
+        arch_error aerr;
+        arch_error_clear(&aerr);
+        if (store_result_check(row, &aerr) != ARCH_OK)
+            snprintf(msg, cap, "shard %.200s: %.100s: %.200s", path, aerr.field, aerr.message);
+        else
+            rc = 1;
+    }
+    store_close(sh);
+    if (rc != 1)
+        store_result_fini(row);
+    return rc;
+}
+
+static store_job_state state_of_status(const char *status)
+{
+    if (strcmp(status, "ok") == 0)
+        return STORE_JOB_COMPLETE;
+    static const char *const numerical[] = {"cvode",       "singular",    "nonfinite",
+                                            "step_budget", "wall_budget", "self_contact"};
+    for (size_t k = 0; k < sizeof numerical / sizeof numerical[0]; ++k)
+        if (strcmp(status, numerical[k]) == 0)
+            return STORE_JOB_NUMERICAL_ERROR;
+    return STORE_JOB_SYSTEM_ERROR;
+}
+
+/* Task f ended in Slurm (info NULL: Slurm no longer knows it). */
+static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
+{
+    char msg[640] = "", code[48];
+    const batch *b = &s->batches[f->batch];
+    slurm_state sst = info ? info->state : SLURM_OTHER;
+    const char *sname = info ? slurm_state_name(sst) : "unknown to Slurm";
+    store_result row;
+    int have = shard_row(s, f, &row, msg, sizeof msg);
+    int cancel_requested = 0;
+    store_job job;
+    store_error err;
+    if (store_job_get(s->st, f->job_id, &job, &err) == STORE_OK) {
+        cancel_requested = job.cancel_requested;
+        store_job_fini(&job);
+    }
+    if (have == 1) {
+        store_job_state state = state_of_status(row.status);
+        if (strcmp(row.status, "canceled") == 0) {
+            if (sst == SLURM_TIMEOUT) {
+                snprintf(msg, sizeof msg,
+                         "Slurm's time limit ended task %s_%zu at t = %.6g tau_d; the partial "
+                         "result is stored under the key",
+                         b->array_id, f->task, row.t_final);
+                finish_job(s, f, STORE_JOB_SYSTEM_ERROR, &row, "slurm_timeout", msg);
+            } else if (cancel_requested || sst == SLURM_CANCELLED) {
+                finish_job(s, f, STORE_JOB_CANCELED, NULL, "canceled",
+                           cancel_requested ? "canceled by request"
+                                            : "canceled in Slurm (scancel)");
+            } else {
+                snprintf(code, sizeof code, "slurm_%s", sname);
+                for (char *c = code; *c; ++c)
+                    *c = (char)(*c >= 'A' && *c <= 'Z' ? *c - 'A' + 'a' : *c);
+                snprintf(msg, sizeof msg, "task %s_%zu stopped (SIGTERM) and ended %s", b->array_id,
+                         f->task, sname);
+                finish_job(s, f, STORE_JOB_SYSTEM_ERROR, &row, code, msg);
+            }
+        } else {
+            const char *m = state == STORE_JOB_COMPLETE ? NULL : row.status;
+            finish_job(s, f, state, &row, m, m ? "the run ended with this status" : NULL);
+        }
+        store_result_fini(&row);
+        return;
+    }
+    if (have == 0 && (sst == SLURM_CANCELLED || cancel_requested)) {
+        finish_job(s, f, STORE_JOB_CANCELED, NULL, "canceled",
+                   cancel_requested ? "canceled by request" : "canceled in Slurm (scancel)");
+        return;
+    }
+    if (!info)
+        snprintf(code, sizeof code, "slurm_lost");
+    else {
+        snprintf(code, sizeof code, "slurm_%s", sname);
+        for (char *c = code; *c; ++c)
+            *c = (char)(*c >= 'A' && *c <= 'Z' ? *c - 'A' + 'a' : *c);
+    }
+    if (have == 0)
+        snprintf(msg, sizeof msg,
+                 "Slurm task %s_%zu ended %s (exit %d, signal %d) without a result; its log is "
+                 "%.200s/logs/%s_%zu.out",
+                 b->array_id, f->task, sname, info ? info->exit_code : -1,
+                 info ? info->exit_signal : -1, s->dir, b->array_id, f->task);
+    finish_job(s, f, STORE_JOB_SYSTEM_ERROR, NULL, code, msg);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * The three steps of a round.
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    slurm_job_info *tasks; /* [n_tasks] */
+    int *seen;
+    size_t n_tasks;
+} array_view;
+
+static void note_task(void *user, const slurm_job_info *info)
+{
+    array_view *v = user;
+    if (info->array_task >= 0 && (size_t)info->array_task < v->n_tasks) {
+        v->tasks[info->array_task] = *info;
+        v->seen[info->array_task] = 1;
+    }
+}
+
+static void track(srv_slurm *s)
+{
+    for (size_t bi = 0; bi < s->n_batches; ++bi) {
+        batch *b = &s->batches[bi];
+        if (b->remaining == 0)
+            continue;
+        array_view v = {.tasks = calloc(b->n_tasks, sizeof *v.tasks),
+                        .seen = calloc(b->n_tasks, sizeof *v.seen),
+                        .n_tasks = b->n_tasks};
+        char err[512];
+        size_t n = 0;
+        if (!v.tasks || !v.seen ||
+            slurm_job_query(s->scontrol, b->array_id, note_task, &v, &n, err, sizeof err) != 0) {
+            if (v.tasks && v.seen)
+                fprintf(stderr, "archsimd: Slurm array %s: %s\n", b->array_id, err);
+            free(v.tasks);
+            free(v.seen);
+            continue;
+        }
+        for (size_t k = 0; k < s->n_jobs; ++k) {
+            inflight *f = &s->jobs[k];
+            if (f->done || f->batch != bi)
+                continue;
+            if (n == 0) { /* the whole array has left Slurm's memory */
+                task_ended(s, f, NULL);
+            } else if (v.seen[f->task] && slurm_state_is_final(v.tasks[f->task].state)) {
+                task_ended(s, f, &v.tasks[f->task]);
+            }
+            if (f->done)
+                b->remaining--;
+        }
+        free(v.tasks);
+        free(v.seen);
+    }
+}
+
+static void cancels(srv_slurm *s)
+{
+    for (size_t k = 0; k < s->n_jobs; ++k) {
+        inflight *f = &s->jobs[k];
+        if (f->done || f->cancel_sent)
+            continue;
+        store_job job;
+        store_error err;
+        if (store_job_get(s->st, f->job_id, &job, &err) != STORE_OK)
+            continue;
+        int flagged = job.cancel_requested;
+        store_job_fini(&job);
+        if (!flagged)
+            continue;
+        char id[2 * SLURM_JOBID_MAX], msg[512];
+        snprintf(id, sizeof id, "%s_%zu", s->batches[f->batch].array_id, f->task);
+        const char *ids[] = {id};
+        if (slurm_cancel(s->scancel, ids, 1, msg, sizeof msg) != 0)
+            fprintf(stderr, "archsimd: job %lld: %s\n", (long long)f->job_id, msg);
+        f->cancel_sent = 1;
+    }
+}
+
+static int grow(void **arr, size_t *cap, size_t need, size_t size)
+{
+    if (need <= *cap)
+        return 0;
+    size_t c = *cap ? 2 * *cap : 16;
+    while (c < need)
+        c *= 2;
+    void *p = realloc(*arr, c * size);
+    if (!p)
+        return -1;
+    *arr = p;
+    *cap = c;
+    return 0;
+}
+
+/* The job file of a claimed job: its key, canonical scene, lineage and wall budget cap. */
+static int job_file(srv_slurm *s, const store_job *job, char *msg, size_t cap)
+{
+    arch_scene sc;
+    arch_error aerr;
+    arch_error_clear(&aerr);
+    if (codec_scene_from_text(job->scene, strlen(job->scene), &sc, &aerr) != ARCH_OK) {
+        snprintf(msg, cap, "stored scene does not decode: %s", aerr.message);
+        return -1;
+    }
+    double budget = srv_job_wall_budget(sc.run.wall_budget, s->pcfg.daemon);
+    arch_scene_fini(&sc);
+    char path[PATH_MAX], shard[PATH_MAX];
+    json_t *o = json_pack("{s:I,s:s,s:s,s:s,s:f}", "id", (json_int_t)job->id, "key", job->key,
+                          "scene", job->scene, "lineage", job->lineage, "wall_budget", budget);
+    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
+    json_decref(o);
+    int rc = -1;
+    if (text && path_in(s, path, sizeof path, "jobs/%lld.json", (long long)job->id) == 0 &&
+        path_in(s, shard, sizeof shard, "jobs/%lld.db", (long long)job->id) == 0) {
+        unlink(shard); /* an earlier attempt's */
+        rc = write_file(path, text, 0644);
+        if (rc != 0)
+            snprintf(msg, cap, "%.300s: %s", path, strerror(errno));
+    } else {
+        snprintf(msg, cap, "out of memory");
+    }
+    free(text);
+    return rc;
+}
+
+static void submit(srv_slurm *s)
+{
+    if (mono_now() < s->backoff_until)
+        return;
+    size_t busy = count_inflight(s);
+    if (busy >= s->cfg.throttle)
+        return;
+    size_t room = s->cfg.throttle - busy;
+    if (room > s->max_array)
+        room = s->max_array;
+    if (grow((void **)&s->jobs, &s->cap_jobs, s->n_jobs + room, sizeof *s->jobs) != 0 ||
+        grow((void **)&s->batches, &s->cap_batches, s->n_batches + 1, sizeof *s->batches) != 0)
+        return;
+    size_t first = s->n_jobs, k = 0;
+    char *list = calloc(room, 24);
+    if (!list)
+        return;
+    size_t used = 0;
+    while (k < room) {
+        store_job job;
+        store_error err;
+        if (store_job_claim(s->st, &job, &err) != STORE_OK)
+            break;
+        char msg[512];
+        inflight *f = &s->jobs[first + k];
+        *f = (inflight){.job_id = job.id, .batch = s->n_batches, .task = k, .claimed = mono_now()};
+        memcpy(f->key, job.key, sizeof f->key);
+        if (job_file(s, &job, msg, sizeof msg) != 0) {
+            finish_job(s, f, STORE_JOB_SYSTEM_ERROR, NULL, "slurm_submit", msg);
+        } else {
+            used += (size_t)sprintf(list + used, "%lld\n", (long long)job.id);
+            ++k;
+        }
+        store_job_fini(&job);
+    }
+    if (k == 0) {
+        free(list);
+        return;
+    }
+    char bfile[PATH_MAX], out[PATH_MAX + 32], task[PATH_MAX + 16], err[1024];
+    batch *b = &s->batches[s->n_batches];
+    *b = (batch){.n_tasks = k, .remaining = k};
+    long long seq = (long long)time(NULL) * 1000 + (long long)(s->batch_seq++ % 1000);
+    int rc = path_in(s, bfile, sizeof bfile, "batches/%lld.txt", seq);
+    if (rc == 0)
+        rc = write_file(bfile, list, 0644);
+    snprintf(out, sizeof out, "%s/logs/%%A_%%a.out", s->dir);
+    snprintf(task, sizeof task, "%s/task.sh", s->dir);
+    slurm_submit_opts o = {.sbatch = s->sbatch,
+                           .script = task,
+                           .script_arg = bfile,
+                           .array_n = k,
+                           .partition = s->cfg.partition,
+                           .time_limit = s->cfg.time_limit,
+                           .job_name = "archsimd-job",
+                           .output = out};
+    if (rc == 0)
+        rc = slurm_submit(&o, b->array_id, err, sizeof err);
+    else
+        snprintf(err, sizeof err, "%.300s: %s", bfile, strerror(errno));
+    free(list);
+    if (rc != 0) {
+        fprintf(stderr, "archsimd: submitting %zu job(s) to Slurm failed: %s; back in the queue, "
+                        "trying again in %.0f s\n",
+                k, err, SUBMIT_BACKOFF_S);
+        for (size_t j = 0; j < k; ++j) {
+            inflight *f = &s->jobs[first + j];
+            if (!f->done)
+                finish_job(s, f, STORE_JOB_QUEUED, NULL, NULL, NULL);
+        }
+        s->n_jobs = first;
+        s->backoff_until = mono_now() + SUBMIT_BACKOFF_S;
+        return;
+    }
+    s->n_jobs = first + k;
+    s->n_batches++;
+    fprintf(stderr, "archsimd: %zu job(s) submitted as Slurm array %s\n", k, b->array_id);
+}
+
+/* Drop the finished jobs and batches from the tables (indices of batches are kept while a job
+ * refers to them: batches are dropped only when nothing is in flight). */
+static void compact(srv_slurm *s)
+{
+    size_t w = 0;
+    for (size_t k = 0; k < s->n_jobs; ++k)
+        if (!s->jobs[k].done)
+            s->jobs[w++] = s->jobs[k];
+    s->n_jobs = w;
+    if (w == 0)
+        s->n_batches = 0;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * The dispatcher thread.
+ * ------------------------------------------------------------------------------------------- */
+static int wait_round(srv_slurm *s)
+{
+    struct timespec until;
+    clock_gettime(CLOCK_MONOTONIC, &until);
+    double d = s->pcfg.poll_s > 0 ? s->pcfg.poll_s : 1.0;
+    until.tv_sec += (time_t)d;
+    until.tv_nsec += (long)((d - floor(d)) * 1e9);
+    if (until.tv_nsec >= 1000000000L) {
+        until.tv_sec += 1;
+        until.tv_nsec -= 1000000000L;
+    }
+    pthread_mutex_lock(&s->mu);
+    while (!s->stop && s->pending == 0)
+        if (pthread_cond_timedwait(&s->cv, &s->mu, &until) == ETIMEDOUT)
+            break;
+    s->pending = 0;
+    int stop = s->stop;
+    pthread_mutex_unlock(&s->mu);
+    return stop;
+}
+
+static void *dispatcher_main(void *arg)
+{
+    srv_slurm *s = arg;
+    for (;;) {
+        track(s);
+        cancels(s);
+        pthread_mutex_lock(&s->mu);
+        int stop = s->stop;
+        pthread_mutex_unlock(&s->mu);
+        if (stop)
+            break;
+        submit(s);
+        compact(s);
+        set_inflight(s, count_inflight(s));
+        if (wait_round(s))
+            break;
+    }
+    /* Shutdown: what is in flight is canceled in Slurm and goes back to the queue. */
+    size_t n = 0;
+    char(*ids)[2 * SLURM_JOBID_MAX] = calloc(s->n_jobs ? s->n_jobs : 1, sizeof *ids);
+    const char **list = calloc(s->n_jobs ? s->n_jobs : 1, sizeof *list);
+    for (size_t k = 0; ids && list && k < s->n_jobs; ++k) {
+        inflight *f = &s->jobs[k];
+        if (f->done)
+            continue;
+        snprintf(ids[n], sizeof ids[n], "%s_%zu", s->batches[f->batch].array_id, f->task);
+        list[n] = ids[n];
+        ++n;
+        finish_job(s, f, STORE_JOB_QUEUED, NULL, NULL, NULL);
+    }
+    char err[512];
+    if (n > 0 && slurm_cancel(s->scancel, list, n, err, sizeof err) != 0)
+        fprintf(stderr, "archsimd: shutdown: %s\n", err);
+    if (n > 0)
+        fprintf(stderr, "archsimd: shutdown: %zu Slurm task(s) canceled, their jobs back to "
+                        "QUEUED\n", n);
+    free(ids);
+    free(list);
+    set_inflight(s, 0);
+    return NULL;
+}
+
+static void cond_init_monotonic(pthread_cond_t *cv)
+{
+    pthread_condattr_t attr;
+    pthread_condattr_init(&attr);
+    pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
+    pthread_cond_init(cv, &attr);
+    pthread_condattr_destroy(&attr);
+}
+
+/* mkdir -p of one level under s->dir. */
+static int make_sub(const srv_slurm *s, const char *name, char *errbuf, size_t errcap)
+{
+    char path[PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/%s", s->dir, name);
+    if (mkdir(path, 0755) != 0 && errno != EEXIST) {
+        snprintf(errbuf, errcap, "--slurm-dir: %s: %s", path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, srv_pool *pool,
+                     srv_slurm **out, char *errbuf, size_t errcap)
+{
+    *out = NULL;
+    srv_slurm *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(errbuf, errcap, "Slurm executor: out of memory");
+        return -1;
+    }
+    s->pcfg = *pcfg;
+    s->cfg = *scfg;
+    s->pool = pool;
+    pthread_mutex_init(&s->mu, NULL);
+    cond_init_monotonic(&s->cv);
+    char err[1024];
+    if (slurm_find("sbatch", s->sbatch, sizeof s->sbatch, err, sizeof err) != 0 ||
+        slurm_find("scontrol", s->scontrol, sizeof s->scontrol, err, sizeof err) != 0 ||
+        slurm_find("scancel", s->scancel, sizeof s->scancel, err, sizeof err) != 0) {
+        snprintf(errbuf, errcap, "--executor slurm: %s", err);
+        goto fail;
+    }
+    if (slurm_max_array_size(s->scontrol, &s->max_array, err, sizeof err) != 0) {
+        snprintf(errbuf, errcap, "--executor slurm: Slurm is not reachable: %s", err);
+        goto fail;
+    }
+    if (access(scfg->archsim, X_OK) != 0) {
+        snprintf(errbuf, errcap, "--slurm-archsim %s: %s (the program the tasks run)",
+                 scfg->archsim, strerror(errno));
+        goto fail;
+    }
+    if (mkdir(scfg->dir, 0755) != 0 && errno != EEXIST) {
+        snprintf(errbuf, errcap, "--slurm-dir %s: %s", scfg->dir, strerror(errno));
+        goto fail;
+    }
+    if (!realpath(scfg->dir, s->dir)) {
+        snprintf(errbuf, errcap, "--slurm-dir %s: %s", scfg->dir, strerror(errno));
+        goto fail;
+    }
+    if (make_sub(s, "jobs", errbuf, errcap) || make_sub(s, "batches", errbuf, errcap) ||
+        make_sub(s, "logs", errbuf, errcap))
+        goto fail;
+    char task[PATH_MAX + 16], text[2 * PATH_MAX + 256];
+    snprintf(task, sizeof task, "%s/task.sh", s->dir);
+    snprintf(text, sizeof text,
+             "#!/bin/sh\n# One job of archsimd --executor slurm: line SLURM_ARRAY_TASK_ID of the "
+             "batch file $1 names it.\nexec '%s' _job-task '%s' \"$1\"\n",
+             scfg->archsim, s->dir);
+    if (strchr(scfg->archsim, '\'') || strchr(s->dir, '\'') || write_file(task, text, 0755) != 0) {
+        snprintf(errbuf, errcap, "--slurm-dir: cannot write %s", task);
+        goto fail;
+    }
+    store_config cfg = {.path = pcfg->db_path};
+    store_error serr;
+    if (store_open(&cfg, &s->st, &serr) != STORE_OK) {
+        snprintf(errbuf, errcap, "Slurm executor: %s", serr.message);
+        goto fail;
+    }
+    int rc = pthread_create(&s->thread, NULL, dispatcher_main, s);
+    if (rc != 0) {
+        snprintf(errbuf, errcap, "Slurm executor: pthread_create: %s", strerror(rc));
+        goto fail;
+    }
+    s->started = 1;
+    fprintf(stderr, "archsimd: executor slurm: at most %zu tasks in flight, MaxArraySize %zu, "
+                    "files in %s\n",
+            s->cfg.throttle, s->max_array, s->dir);
+    *out = s;
+    return 0;
+fail:
+    srv_slurm_destroy(s);
+    return -1;
+}
+
+void srv_slurm_destroy(srv_slurm *s)
+{
+    if (!s)
+        return;
+    pthread_mutex_lock(&s->mu);
+    s->stop = 1;
+    pthread_cond_broadcast(&s->cv);
+    pthread_mutex_unlock(&s->mu);
+    if (s->started)
+        pthread_join(s->thread, NULL);
+    store_close(s->st);
+    free(s->jobs);
+    free(s->batches);
+    pthread_cond_destroy(&s->cv);
+    pthread_mutex_destroy(&s->mu);
+    free(s);
+}
+
+void srv_slurm_notify(srv_slurm *s)
+{
+    pthread_mutex_lock(&s->mu);
+    s->pending++;
+    pthread_cond_signal(&s->cv);
+    pthread_mutex_unlock(&s->mu);
+}
+
+size_t srv_slurm_busy(srv_slurm *s)
+{
+    pthread_mutex_lock(&s->mu);
+    size_t n = s->n_inflight;
+    pthread_mutex_unlock(&s->mu);
+    return n;
+}
