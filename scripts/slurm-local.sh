@@ -35,11 +35,14 @@ done
 
 abs_dir() { mkdir -p "$1" && (cd "$1" && pwd -P); }
 
-# A TCP port nothing listens on (probed with bash's /dev/tcp; no ss/netstat needed).
+# A TCP port nothing listens on (probed with bash's /dev/tcp; no ss/netstat needed), below the
+# kernel's ephemeral range so that no outgoing connection can be holding it.
 free_port() {
-  local p tries=0
+  local p tries=0 low=32768
+  read -r low _ </proc/sys/net/ipv4/ip_local_port_range 2>/dev/null || true
+  ((low > 11000)) || low=32768
   while ((tries++ < 200)); do
-    p=$((20000 + RANDOM % 30000))
+    p=$((10000 + RANDOM % (low - 10000)))
     if ! (exec 3<>"/dev/tcp/127.0.0.1/$p") 2>/dev/null; then
       echo "$p"
       return 0
@@ -124,10 +127,9 @@ munged --force -S "$D/munge/munge.sock" --key-file="$D/munge/munge.key" \
   { cat "$D/log/munged.log" >&2 2>/dev/null || true; die "munged did not start"; }
 
 host=$(hostname -s)
-ctld_port=$(free_port)
-slurmd_port=$(free_port)
-[[ $slurmd_port != "$ctld_port" ]] || slurmd_port=$((ctld_port + 1))
-cat >"$D/slurm.conf" <<EOF
+write_conf() {
+  local ctld_port=$1 slurmd_port=$2
+  cat >"$D/slurm.conf" <<EOF
 # A private single-node cluster written by scripts/slurm-local.sh; everything lives in $D.
 ClusterName=archsimlocal
 SlurmctldHost=$host(127.0.0.1)
@@ -161,24 +163,62 @@ InactiveLimit=0
 NodeName=$host NodeAddr=127.0.0.1 CPUs=$(nproc) RealMemory=1000 State=UNKNOWN
 PartitionName=debug Nodes=$host Default=YES OverSubscribe=YES MaxTime=INFINITE State=UP
 EOF
+}
 export SLURM_CONF=$D/slurm.conf
 
-fail_start() {
-  echo "slurm-local: $*" >&2
+logs_tail() {
   for f in slurmctld slurmd munged; do
     [[ -f $D/log/$f.log ]] && { echo "--- $D/log/$f.log (tail)" >&2; tail -n 15 "$D/log/$f.log" >&2; }
   done
+  return 0
+}
+fail_start() {
+  echo "slurm-local: $*" >&2
+  logs_tail
   stop_cluster "$D"
   exit 1
 }
-slurmctld -f "$D/slurm.conf" || fail_start "slurmctld did not start"
-slurmd -f "$D/slurm.conf" || fail_start "slurmd did not start"
-for _ in $(seq 1 120); do
-  state=$(timeout 5 sinfo -h -o %T 2>/dev/null || true)
-  if [[ $state == idle* ]]; then
-    echo "slurm-local: node $host idle (slurmctld port $ctld_port); export SLURM_CONF=$D/slurm.conf"
-    exit 0
+# Stop slurmctld and slurmd of a failed attempt (munged stays).
+stop_slurm() {
+  local d
+  for d in slurmd slurmctld; do
+    pid_alive "$D/run/$d.pid" && kill "$(cat "$D/run/$d.pid" 2>/dev/null)" 2>/dev/null
+  done
+  for _ in $(seq 1 20); do
+    pid_alive "$D/run/slurmctld.pid" || pid_alive "$D/run/slurmd.pid" || break
+    sleep 0.25
+  done
+  for d in slurmd slurmctld; do
+    pid_alive "$D/run/$d.pid" && kill -9 "$(cat "$D/run/$d.pid" 2>/dev/null)" 2>/dev/null
+    rm -f "$D/run/$d.pid"
+  done
+  rm -rf "$D/state" "$D/spool"
+  mkdir -p "$D/state" "$D/spool"
+}
+# The ports are free when chosen, but another program may take one before the daemons bind it:
+# a daemon that dies at start-up is retried on new ports (three attempts).
+state=""
+for attempt in 1 2 3; do
+  ctld_port=$(free_port)
+  slurmd_port=$(free_port)
+  [[ $slurmd_port != "$ctld_port" ]] || slurmd_port=$((ctld_port + 1))
+  write_conf "$ctld_port" "$slurmd_port"
+  slurmctld -f "$D/slurm.conf" || fail_start "slurmctld did not start"
+  slurmd -f "$D/slurm.conf" || fail_start "slurmd did not start"
+  for _ in $(seq 1 120); do
+    state=$(timeout 5 sinfo -h -o %T 2>/dev/null || true)
+    if [[ $state == idle* ]]; then
+      echo "slurm-local: node $host idle (slurmctld port $ctld_port); export SLURM_CONF=$D/slurm.conf"
+      exit 0
+    fi
+    sleep 0.5
+    { pid_alive "$D/run/slurmctld.pid" && pid_alive "$D/run/slurmd.pid"; } || break
+  done
+  if pid_alive "$D/run/slurmctld.pid" && pid_alive "$D/run/slurmd.pid"; then
+    break # both up and the node never idle: not a port problem
   fi
-  sleep 0.5
+  echo "slurm-local: attempt $attempt: a daemon died at start-up (ports $ctld_port, $slurmd_port); retrying" >&2
+  logs_tail
+  stop_slurm
 done
-fail_start "node not idle after 60 s (sinfo: ${state:-no answer})"
+fail_start "node not idle (sinfo: ${state:-no answer})"

@@ -135,23 +135,29 @@ static store_job_state state_of(arch_status st)
     }
 }
 
+void srv_job_finish(store *st, int64_t id, store_job_state state, const store_result *row,
+                    const char *code, const char *message, const char *field)
+{
+    store_error err;
+    store_status rc = store_job_finish(st, id, state, row, code, message,
+                                       field && field[0] ? field : NULL, &err);
+    if (rc != STORE_OK && row) {
+        /* The result could not be written (disk full, ...): the job must still end. */
+        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n", (long long)id,
+                err.message);
+        rc = store_job_finish(st, id, STORE_JOB_SYSTEM_ERROR, NULL, "store",
+                              "the result could not be stored", NULL, &err);
+    }
+    if (rc != STORE_OK)
+        fprintf(stderr, "archsimd: job %lld: finishing failed: %s\n", (long long)id,
+                err.message);
+}
+
 static void finish(srv_worker *w, const store_job *job, store_job_state state,
                    const store_result *row, const char *code, const char *message,
                    const char *field)
 {
-    store_error err;
-    store_status rc = store_job_finish(w->st, job->id, state, row, code, message,
-                                       field && field[0] ? field : NULL, &err);
-    if (rc != STORE_OK && row) {
-        /* The result could not be written (disk full, ...): the job must still end. */
-        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n", (long long)job->id,
-                err.message);
-        rc = store_job_finish(w->st, job->id, STORE_JOB_SYSTEM_ERROR, NULL, "store",
-                              "the result could not be stored", NULL, &err);
-    }
-    if (rc != STORE_OK)
-        fprintf(stderr, "archsimd: job %lld: finishing failed: %s\n", (long long)job->id,
-                err.message);
+    srv_job_finish(w->st, job->id, state, row, code, message, field);
 }
 
 static void run_job(srv_worker *w, const store_job *job)

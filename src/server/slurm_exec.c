@@ -143,17 +143,7 @@ static size_t count_inflight(const srv_slurm *s)
 static void finish_job(srv_slurm *s, inflight *f, store_job_state state, const store_result *row,
                        const char *code, const char *message)
 {
-    store_error err;
-    store_status rc = store_job_finish(s->st, f->job_id, state, row, code, message, NULL, &err);
-    if (rc != STORE_OK && row) {
-        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n",
-                (long long)f->job_id, err.message);
-        rc = store_job_finish(s->st, f->job_id, STORE_JOB_SYSTEM_ERROR, NULL, "store",
-                              "the result could not be stored", NULL, &err);
-    }
-    if (rc != STORE_OK)
-        fprintf(stderr, "archsimd: job %lld: finishing failed: %s\n", (long long)f->job_id,
-                err.message);
+    srv_job_finish(s->st, f->job_id, state, row, code, message, NULL);
     f->done = 1;
     if (state != STORE_JOB_QUEUED) {
         srv_metrics_job_done(s->pcfg.metrics, state, mono_now() - f->claimed);

@@ -200,6 +200,11 @@ void srv_slurm_destroy(srv_slurm *s); /* tasks in flight are scancel'ed, their j
 void srv_slurm_notify(srv_slurm *s);
 size_t srv_slurm_busy(srv_slurm *s); /* tasks in flight */
 
+/* End a RUNNING job (store_job_finish) with row (may be NULL); when the row cannot be stored the
+ * job still ends, SYSTEM_ERROR "store". Failures are reported on stderr. */
+void srv_job_finish(store *st, int64_t id, store_job_state state, const store_result *row,
+                    const char *code, const char *message, const char *field);
+
 /* Start the workers (each opens its own store connection first). Returns 0, or -1 with a
  * message in errbuf (nothing left running). */
 int srv_pool_create(const srv_pool_config *cfg, srv_pool **out, char *errbuf, size_t errcap);

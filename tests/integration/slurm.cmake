@@ -12,7 +12,7 @@ endif()
 if(TARGET archsim AND ARCHSIM_BUILD_SERVER)
   add_test(NAME slurm_daemon
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/test_slurm.sh $<TARGET_FILE:archsim> ${CMAKE_SOURCE_DIR} daemon)
-  set_tests_properties(slurm_daemon PROPERTIES LABELS "integration;slurm" TIMEOUT 300
+  set_tests_properties(slurm_daemon PROPERTIES LABELS "integration;slurm;tsan" TIMEOUT 300
                        SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
