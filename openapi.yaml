@@ -1490,7 +1490,7 @@ components:
           properties:
             code:
               type: string
-              description: Stable slug of the engine status (cvode, canceled, internal, ...).
+              description: Stable slug of the engine status (cvode, canceled, internal, ...); with `--executor slurm` also how the Slurm task ended without a usable result, `slurm_timeout` (Slurm's time limit; the partial result is stored under the key), `slurm_node_fail`, `slurm_failed`, `slurm_out_of_memory`, `slurm_lost`, ... (docs/slurm.md).
             message:
               type: [string, 'null']
             field:

@@ -34,6 +34,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -131,8 +132,9 @@ static char *sh_quote(const char *text)
     return s;
 }
 
-/* Remove RUN and what submission wrote into it (only the files this code makes). */
-static void remove_run(const char *run)
+/* Remove RUN: the files submission wrote, and whatever a canceled task already put into
+ * shards/ and logs/ (Slurm opens a task's log when it starts). 0 when RUN is gone. */
+static int remove_run(const char *run)
 {
     static const char *const files[] = {"plan.json", "task.sh", "merge.sh", "jobs.txt"};
     for (size_t k = 0; k < sizeof files / sizeof files[0]; ++k) {
@@ -143,12 +145,24 @@ static void remove_run(const char *run)
     }
     static const char *const dirs[] = {"shards", "logs"};
     for (size_t k = 0; k < sizeof dirs / sizeof dirs[0]; ++k) {
-        char *p = join(run, dirs[k]);
-        if (p)
-            rmdir(p);
-        free(p);
+        char *d = join(run, dirs[k]);
+        DIR *dp = d ? opendir(d) : NULL;
+        struct dirent *e;
+        while (dp && (e = readdir(dp)) != NULL) {
+            if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+                continue;
+            char *f = join(d, e->d_name);
+            if (f)
+                unlink(f);
+            free(f);
+        }
+        if (dp)
+            closedir(dp);
+        if (d)
+            rmdir(d);
+        free(d);
     }
-    rmdir(run);
+    return rmdir(run);
 }
 
 /* The table row of a key in the lab database: 1 (found, row filled), 0 (no such key), -1 (error,
@@ -480,7 +494,9 @@ static int submit_all(const sweep *sw, const slurm_tools *t, const char *run, si
         const char **list = calloc(submitted, sizeof *list);
         for (size_t k = 0; list && k < submitted; ++k)
             list[k] = ids[k];
-        if (!list || slurm_cancel(t->scancel, list, submitted, err, sizeof err) != 0)
+        /* An array whose tasks have all ended already is not an error here. */
+        if (!list || (slurm_cancel(t->scancel, list, submitted, err, sizeof err) != 0 &&
+                      !strstr(err, "already completing or completed")))
             cli_message("sweep --slurm: canceling the %zu array(s) submitted failed (%s): "
                         "scancel them by hand: see %s",
                         submitted, list ? err : "out of memory", jobs_path);
@@ -603,10 +619,15 @@ int sweep_slurm_run(sweep *sw)
     if (rc == CLI_EXIT_OK)
         rc = submit_all(sw, &t, run, n_tasks, merge_id);
     if (rc != CLI_EXIT_OK) {
-        remove_run(run);
-        cli_message("sweep --slurm: nothing is running; %s was removed, %s/table.csv and %s are "
-                    "as they were. Run the same command again once Slurm answers.",
-                    run, sw->dir, db);
+        if (remove_run(run) == 0)
+            cli_message("sweep --slurm: nothing is running; %s was removed, %s/table.csv and %s "
+                        "are as they were. Run the same command again once Slurm answers.",
+                        run, sw->dir, db);
+        else
+            cli_message("sweep --slurm: nothing is running; %s could not be removed entirely "
+                        "(%s): delete it; %s/table.csv and %s are as they were. Run the same "
+                        "command again once Slurm answers.",
+                        run, strerror(errno), sw->dir, db);
         goto done;
     }
     /* The table now: stored rows filled, the submitted points pending. */

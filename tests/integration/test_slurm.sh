@@ -15,8 +15,9 @@
 #      extended by one M value and one invalid kappa_c submits only the three new valid points.
 #   3. a task killed by scancel: its row is `canceled` (its partial result stored) and names
 #      Slurm's CANCELLED; the other point of that array is `ok`.
-#   4. a failed second sbatch (injected by a wrapper in front of the real sbatch): exit 1, the
-#      first array canceled in Slurm, the run directory removed.
+#   4. a failed second sbatch (injected by a wrapper in front of the real sbatch, 4 s late so
+#      that the first array's tasks have run): exit 1, the first array canceled in Slurm, the
+#      run directory removed with the tasks' logs and shards.
 #   5. no sbatch on PATH, and a cluster that is down: exit 1, a message saying which, nothing
 #      written.
 # With `daemon` (ctest slurm_daemon), instead:
@@ -277,14 +278,15 @@ sed -n 2p "$K/table.csv" | grep -q '^20,t_end,.*,ok,' || fail "ok row: $(sed -n 
 t4=$(date +%s.%N)
 echo "scancel case in $(secs $t3 $t4) s"
 
-# 4. The second sbatch fails: the first array is canceled and nothing is left.
+# 4. The second sbatch fails (after 4 s, so that the first array's tasks have started and
+# written their logs and shards): the first array is canceled and nothing is left.
 W=$T/wrap
 mkdir -p "$W"
 real_sbatch=$(command -v sbatch)
 cat >"$W/sbatch" <<EOF
 #!/bin/sh
 n=\$(cat "$W/count" 2>/dev/null || echo 0); n=\$((n + 1)); echo \$n >"$W/count"
-[ \$n -eq 2 ] && { echo "sbatch: error: injected failure" >&2; exit 1; }
+[ \$n -eq 2 ] && { sleep 4; echo "sbatch: error: injected failure" >&2; exit 1; }
 exec "$real_sbatch" "\$@"
 EOF
 chmod +x "$W/sbatch"
