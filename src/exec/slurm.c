@@ -324,7 +324,8 @@ static int field(const char *line, size_t len, const char *key, char *out, size_
 {
     size_t k = strlen(key);
     for (size_t i = 0; i + k < len; ++i) {
-        if ((i == 0 || line[i - 1] == ' ') && strncmp(line + i, key, k) == 0 && line[i + k] == '=') {
+        if ((i == 0 || line[i - 1] == ' ') && strncmp(line + i, key, k) == 0 &&
+            line[i + k] == '=') {
             const char *v = line + i + k + 1;
             size_t n = 0;
             while (v + n < line + len && v[n] != ' ')
@@ -353,8 +354,8 @@ int slurm_job_query(const char *scontrol, const char *job, slurm_job_fn fn, void
         char v[128];
         slurm_job_info info = {.array_task = -1, .exit_code = -1, .exit_signal = -1};
         if (field(line, len, "JobId", info.job_id, sizeof info.job_id) == 0) {
-            if (field(line, len, "ArrayTaskId", v, sizeof v) == 0 && strspn(v, "0123456789") ==
-                                                                         strlen(v) && v[0])
+            if (field(line, len, "ArrayTaskId", v, sizeof v) == 0 && v[0] &&
+                strspn(v, "0123456789") == strlen(v))
                 info.array_task = strtol(v, NULL, 10);
             info.state = field(line, len, "JobState", v, sizeof v) == 0 ? slurm_state_parse(v)
                                                                         : SLURM_OTHER;
