@@ -68,6 +68,7 @@ int cli_cmd_study(int argc, char **argv);  /* cmd_study.c */
 int cli_cmd_sweep_task(int argc, char **argv);    /* cmd_sweep_slurm.c: one Slurm array task */
 int cli_cmd_sweep_collect(int argc, char **argv); /* cmd_sweep_slurm.c: the merge job */
 int cli_cmd_job_task(int argc, char **argv); /* cmd_sweep_slurm.c: a job of archsimd's Slurm executor */
+int cli_cmd_fit(int argc, char **argv);    /* cmd_fit.c */
 
 /* ---------------------------------------------------------------------------------------------
  * Helpers (cli_util.c).

@@ -2,6 +2,7 @@
  * cmd_db.c — `archsim db`: maintenance of a result database (the lab's, or a cluster task's).
  *
  *   archsim db [--db PATH] merge OTHER.db...   fold other databases' results in (by key)
+ *   archsim db [--db PATH] import RESULT.json...   store result files (run --out, sweep points)
  *   archsim db [--db PATH] export [--waveform] [-o FILE]   results as JSON Lines
  *   archsim db [--db PATH] stats                one JSON object: jobs by state, sizes
  *   archsim db [--db PATH] vacuum               checkpoint, VACUUM, integrity check
@@ -17,11 +18,15 @@
 
 #ifdef ARCHSIM_HAVE_STORE
 #include "store.h"
+#include "store_codec.h"
 
 static const char db_usage[] =
     "usage: archsim db [--db PATH] COMMAND\n"
     "  merge OTHER.db...              add the results of other archsim databases; a key already\n"
     "                                 here is kept unless its run failed and the other's did not\n"
+    "  import RESULT.json...          store result files (archsim run --out, a sweep's\n"
+    "                                 DIR/points/*.json) under their cache keys, as a daemon's\n"
+    "                                 worker would; an ok row already stored is kept\n"
     "  export [--waveform] [-o FILE]  one JSON object per result and line (samples with\n"
     "                                 --waveform)\n"
     "  stats                          jobs by state, result count and sizes, as JSON\n"
@@ -56,6 +61,80 @@ static int db_merge(store *st, int argc, char **argv)
         cli_message("merged %s: %zu new, %zu replaced, %zu kept", argv[i], ms.inserted, ms.replaced,
                     ms.kept);
     }
+    return CLI_EXIT_OK;
+}
+
+/* One result file into the store: decoded strictly, keyed by its scene and lineage. */
+static int import_one(store *st, const char *path, int *inserted)
+{
+    char *text = NULL;
+    size_t len = 0;
+    int rc = cli_read_file(path, &text, &len);
+    if (rc != CLI_EXIT_OK)
+        return rc;
+    arch_error err;
+    arch_error_clear(&err);
+    arch_scene sc;
+    arch_result res;
+    json_t *root = codec_json_parse(text, len, &err);
+    free(text);
+    arch_status as = root ? codec_result_from_json(root, &sc, &res, &err) : err.code;
+    json_decref(root);
+    if (as != ARCH_OK) {
+        cli_message("db import: %s: %s%s%s", path, err.field[0] ? err.field : "",
+                    err.field[0] ? ": " : "", err.message);
+        return as == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+    }
+    char key[65], lineage[72];
+    char *scene = NULL;
+    store_result row;
+    as = codec_scene_lineage(&sc, lineage);
+    if (as == ARCH_OK)
+        as = codec_cache_key(&sc, NULL, key);
+    if (as == ARCH_OK && !(scene = codec_scene_canonical(&sc)))
+        as = ARCH_ENOMEM;
+    if (as == ARCH_OK)
+        as = store_result_build(key, scene, lineage, &sc, &res, &row);
+    rc = as == ARCH_OK ? CLI_EXIT_OK : as == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+    if (rc != CLI_EXIT_OK)
+        cli_message("db import: %s: %s", path, as == ARCH_ENOMEM ? "out of memory"
+                                                                 : "samples inconsistent with the scene");
+    if (rc == CLI_EXIT_OK) {
+        store_result have;
+        store_error serr;
+        int had_ok = 0;
+        if (store_result_get(st, key, 0, &have, &serr) == STORE_OK) {
+            had_ok = have.status && strcmp(have.status, "ok") == 0;
+            store_result_fini(&have);
+        }
+        if (store_result_put(st, &row, &serr) != STORE_OK) {
+            cli_message("db import: %s: %s", path, serr.message);
+            rc = CLI_EXIT_IO;
+        } else {
+            *inserted += !had_ok;
+        }
+        store_result_fini(&row);
+    }
+    free(scene);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return rc;
+}
+
+static int db_import(store *st, int argc, char **argv)
+{
+    if (argc < 1) {
+        cli_message("db import: name at least one RESULT.json");
+        return CLI_EXIT_USAGE;
+    }
+    int inserted = 0;
+    for (int i = 0; i < argc; ++i) {
+        int rc = import_one(st, argv[i], &inserted);
+        if (rc != CLI_EXIT_OK)
+            return rc;
+    }
+    cli_message("imported %d file%s: %d stored, %d kept (an ok row with that key was there)",
+                argc, argc == 1 ? "" : "s", inserted, argc - inserted);
     return CLI_EXIT_OK;
 }
 
@@ -225,7 +304,8 @@ int cli_cmd_db(int argc, char **argv)
     char **sub_argv = argv + i + 1;
     int read_only =
         strcmp(sub, "export") == 0 || strcmp(sub, "stats") == 0 || strcmp(sub, "check") == 0;
-    if (!read_only && strcmp(sub, "merge") != 0 && strcmp(sub, "vacuum") != 0) {
+    if (!read_only && strcmp(sub, "merge") != 0 && strcmp(sub, "vacuum") != 0 &&
+        strcmp(sub, "import") != 0) {
         cli_message("db: unknown command '%s' (try 'archsim db --help')", sub);
         return CLI_EXIT_USAGE;
     }
@@ -240,6 +320,8 @@ int cli_cmd_db(int argc, char **argv)
         return rc;
     if (strcmp(sub, "merge") == 0)
         rc = db_merge(st, sub_argc, sub_argv);
+    else if (strcmp(sub, "import") == 0)
+        rc = db_import(st, sub_argc, sub_argv);
     else if (strcmp(sub, "export") == 0)
         rc = db_export(st, sub_argc, sub_argv);
     else if (strcmp(sub, "stats") == 0)

@@ -30,6 +30,7 @@ static const cli_command commands[] = {
     {"hysteresis", cli_cmd_hysteresis, "draw chain tables' up and down branches; where they coexist"},
     {"study", cli_cmd_study, "accuracy study: ladders of Q, head, eps, rtol against a reference"},
     {"phase", cli_cmd_phase, "draw a sweep table as an SVG phase map (class and vsl per cell)"},
+    {"fit", cli_cmd_fit, "rank stored results against a tracked cell's mean |kappa|, then refine"},
     {"db", cli_cmd_db, "merge, export, stats, vacuum, check a result database"},
     {"serve", cli_cmd_serve, "run the archsimd daemon (same flags as archsimd)"},
     {"version", cli_cmd_version, "print the program, model and library versions"},

@@ -23,8 +23,7 @@ int cli_analyse(const arch_scene *sc, arch_result *res)
     return CLI_EXIT_OK;
 }
 
-/* Write buf to dir/name atomically. */
-static int write_file(const char *dir, const char *name, const codec_buf *buf)
+int cli_write_buf(const char *dir, const char *name, const codec_buf *buf)
 {
     size_t n = strlen(dir) + strlen(name) + 2;
     char *path = malloc(n);
@@ -67,7 +66,7 @@ int cli_write_plots(const char *dir, const arch_scene *sc, const arch_samples *s
             rc = CLI_EXIT_INTERNAL;
             break;
         }
-        rc = write_file(dir, name, &buf);
+        rc = cli_write_buf(dir, name, &buf);
     }
     codec_buf_fini(&buf);
     return rc;
@@ -96,7 +95,7 @@ int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *
             rc = st == ARCH_EINVAL ? CLI_EXIT_FAILURE : CLI_EXIT_INTERNAL;
             break;
         }
-        rc = write_file(dir, names[k], &buf);
+        rc = cli_write_buf(dir, names[k], &buf);
     }
     codec_buf_fini(&buf);
     return rc;

@@ -14,6 +14,7 @@
 #define ARCHSIM_PLOTOUT_H
 
 #include "arch.h"
+#include "codec.h"
 
 /* Recompute res->stop_reason and res->metrics of a saved result with its scene's stop rules
  * (arch_result_analyse). Returns CLI_EXIT_OK, or CLI_EXIT_FAILURE (no samples) /
@@ -29,5 +30,9 @@ int cli_write_plots(const char *dir, const arch_scene *sc, const arch_samples *s
 /* Create dir if needed and write the three CSVs. Same returns. */
 int cli_write_tables(const char *dir, const arch_scene *sc, const arch_samples *s,
                      const arch_metrics *m);
+
+/* Write the text of buf to dir/name atomically (cli_output). Returns CLI_EXIT_OK, CLI_EXIT_IO or
+ * CLI_EXIT_INTERNAL (message printed). */
+int cli_write_buf(const char *dir, const char *name, const codec_buf *buf);
 
 #endif

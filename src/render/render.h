@@ -67,6 +67,40 @@ const render_plot *render_plot_find(const char *name);
 const char *render_plot_names(void);
 
 /* ---------------------------------------------------------------------------------------------
+ * Fit pictures (docs/fit.md): a tracked cell against its best simulated match, in um.
+ *   fit_profile:   the mean |kappa| profiles, tracked (red) and simulated (blue, the simulated
+ *                  profile scaled by l over its whole length, dashed beyond the tracked part)
+ *   fit_waveforms: body-frame shapes, the simulation's over its final beat scaled by l (blue)
+ *                  and up to 12 tracked frames spread over the record (red), each tracked frame
+ *                  moved to start at 0 and turned so that its chord over the first
+ *                  RENDER_FIT_AXIS_UM points along +x (the tracked head axis is not known)
+ * ------------------------------------------------------------------------------------------- */
+#define RENDER_FIT_AXIS_UM 2.5
+
+typedef struct {
+    const double *s_um, *kappa_per_um;        /* tracked profile [n] */
+    size_t n;
+    const double *sim_s_L, *sim_kappa_per_L; /* simulated profile [n_sim] in L and 1/L */
+    size_t n_sim;
+    double l_um;                              /* flagellum length of the match */
+    const char *label;                        /* legend of the simulation (plain text) */
+} render_fit_profiles;
+
+arch_status render_svg_fit_profile(const render_fit_profiles *f, codec_buf *out, arch_error *err);
+
+typedef struct {
+    const arch_samples *sim;          /* the match's samples (NULL: no simulated shapes) */
+    const arch_metrics *sim_metrics;  /* its metrics (the final beat) */
+    double l_um;
+    size_t n_frames;                  /* tracked frames (0: none) */
+    const size_t *start;              /* [n_frames + 1] */
+    const double *x_um, *y_um;
+} render_fit_waveforms;
+
+arch_status render_svg_fit_waveforms(const render_fit_waveforms *w, codec_buf *out,
+                                     arch_error *err);
+
+/* ---------------------------------------------------------------------------------------------
  * Tables.
  *   waveform:  RENDER_WAVEFORM_CSV_HEADER; one row per sample i per joint j = 0..Q
  *              (n (Q + 1) rows, sample-major): t, s = j/Q, the joint's x and y, theta at the

@@ -314,6 +314,146 @@ arch_status render_svg_waveform(const arch_samples *s, const arch_metrics *m, co
     return pic_end(&p, err);
 }
 
+/* ---- fit pictures (render.h) -------------------------------------------------------------- */
+
+#define FIT_SIM_COLOUR "#1f5fbf"
+#define FIT_EXP_COLOUR "#d62728"
+
+/* Legend lines at the top left of the plot area: colour swatch and text. */
+static void legend(pic *p, int row, const char *col, const char *dash, const char *text)
+{
+    double y = p->T + 16.0 + 16.0 * row, x = p->L + 10.0;
+    render_svg_el(p->b, "line", NULL,
+                  "x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\" stroke=\"%s\" "
+                  "stroke-width=\"2\"%s",
+                  x, y - 4.0, x + 22.0, y - 4.0, col, dash);
+    render_svg_el_text(p->b, "text", text, "x=\"%.2f\" y=\"%.2f\"", x + 28.0, y);
+}
+
+arch_status render_svg_fit_profile(const render_fit_profiles *f, codec_buf *out, arch_error *err)
+{
+    if (!f || !out || f->n < 2 || f->n_sim < 2 || !(f->l_um > 0.0) || !f->s_um ||
+        !f->kappa_per_um || !f->sim_s_L || !f->sim_kappa_per_L)
+        return render_fail(err, ARCH_EINVAL, "no profiles to draw");
+    double x1 = f->sim_s_L[f->n_sim - 1] * f->l_um, y1 = 0.0;
+    for (size_t i = 0; i < f->n; ++i) {
+        x1 = fmax(x1, f->s_um[i]);
+        y1 = fmax(y1, f->kappa_per_um[i]);
+    }
+    for (size_t j = 0; j < f->n_sim; ++j)
+        if (isfinite(f->sim_kappa_per_L[j]))
+            y1 = fmax(y1, f->sim_kappa_per_L[j] / f->l_um);
+    pic p;
+    pic_begin(&p, out, MARGIN_R, "Mean |&#954;| along the flagellum");
+    pic_range(&p, 0.0, x1, 0.0, y1 > 0.0 ? y1 : 1.0, 0);
+    pic_axes(&p, "arclength s / &#181;m", "mean |&#954;| / (1/&#181;m)");
+    double *xy = malloc(2 * (f->n_sim > f->n ? f->n_sim : f->n) * sizeof *xy);
+    if (!xy)
+        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the profiles");
+    /* the simulation: solid over the tracked arclength, dashed beyond it */
+    double s_end = f->s_um[f->n - 1];
+    size_t n_in = 0;
+    for (size_t j = 0; j < f->n_sim; ++j) {
+        xy[2 * j] = f->sim_s_L[j] * f->l_um;
+        xy[2 * j + 1] = f->sim_kappa_per_L[j] / f->l_um;
+        n_in += xy[2 * j] <= s_end;
+    }
+    if (n_in < f->n_sim)
+        render_svg_polyline_begin(out, "fill=\"none\" stroke=\"%s\" stroke-width=\"1.4\" "
+                                  "stroke-dasharray=\"5 4\"", FIT_SIM_COLOUR);
+    for (size_t j = n_in ? n_in - 1 : 0; n_in < f->n_sim && j < f->n_sim; ++j)
+        render_svg_point(out, px(&p, xy[2 * j]), py(&p, xy[2 * j + 1]));
+    if (n_in < f->n_sim)
+        render_svg_polyline_end(out);
+    polyline(&p, xy, n_in, FIT_SIM_COLOUR, 2.0);
+    for (size_t i = 0; i < f->n; ++i) {
+        xy[2 * i] = f->s_um[i];
+        xy[2 * i + 1] = f->kappa_per_um[i];
+    }
+    polyline(&p, xy, f->n, FIT_EXP_COLOUR, 2.0);
+    free(xy);
+    legend(&p, 0, FIT_EXP_COLOUR, "", "tracked");
+    legend(&p, 1, FIT_SIM_COLOUR, "", f->label ? f->label : "simulation");
+    return pic_end(&p, err);
+}
+
+arch_status render_svg_fit_waveforms(const render_fit_waveforms *w, codec_buf *out,
+                                     arch_error *err)
+{
+    int have_sim = w && w->sim && samples_ok(w->sim) && w->l_um > 0.0;
+    int have_exp = w && w->n_frames > 0 && w->start && w->x_um && w->y_um;
+    if (!out || (!have_sim && !have_exp))
+        return render_fail(err, ARCH_EINVAL, "no shapes to draw");
+    size_t Q = have_sim ? w->sim->Q : 0, np = Q + 1;
+    double ta = 0.0, tb = 0.0;
+    int beat = have_sim && final_beat(w->sim, w->sim_metrics, &ta, &tb);
+    size_t nsim = have_sim ? (beat ? N_WAVEFORM_SHAPES : 1) : 0;
+    size_t nexp = have_exp ? (w->n_frames < N_WAVEFORM_SHAPES ? w->n_frames : N_WAVEFORM_SHAPES)
+                           : 0;
+    size_t max_np = np;
+    for (size_t f = 0; have_exp && f < w->n_frames; ++f)
+        max_np = w->start[f + 1] - w->start[f] > max_np ? w->start[f + 1] - w->start[f] : max_np;
+    double *th = malloc((Q ? Q : 1) * sizeof *th);
+    double *xy = malloc((nsim * np + nexp * max_np + 1) * 2 * sizeof *xy);
+    if (!th || !xy) {
+        free(th);
+        free(xy);
+        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the waveforms");
+    }
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    double *at = xy;
+    for (size_t q = 0; q < nsim; ++q, at += 2 * np) {
+        double tq = beat ? ta + (tb - ta) * (double)q / (double)nsim : w->sim->t[w->sim->n - 1];
+        theta_at(w->sim, tq, th);
+        body_shape(th, Q, at);
+        for (size_t k = 0; k < 2 * np; ++k)
+            at[k] *= w->l_um;
+    }
+    for (size_t q = 0; q < nexp; ++q) {
+        size_t f = nexp > 1 ? q * (w->n_frames - 1) / (nexp - 1) : 0;
+        size_t a = w->start[f], n = w->start[f + 1] - a;
+        const double *x = w->x_um + a, *y = w->y_um + a;
+        size_t k = 1; /* the head axis: the chord from point 0 to RENDER_FIT_AXIS_UM along */
+        double acc = 0.0;
+        while (k + 1 < n && (acc += hypot(x[k] - x[k - 1], y[k] - y[k - 1])) < RENDER_FIT_AXIS_UM)
+            ++k;
+        double ang = atan2(y[k] - y[0], x[k] - x[0]), c = cos(ang), sn = sin(ang);
+        for (size_t i = 0; i < n; ++i, at += 2) {
+            double dx = x[i] - x[0], dy = y[i] - y[0];
+            at[0] = c * dx + sn * dy;
+            at[1] = -sn * dx + c * dy;
+        }
+    }
+    for (double *v = xy; v < at; v += 2) {
+        extend(v[0], &x0, &x1);
+        extend(v[1], &y0, &y1);
+    }
+    pic p;
+    pic_begin(&p, out, MARGIN_R, "Waveforms, body frame (&#181;m)");
+    pic_range(&p, x0, x1, y0, y1, 1);
+    pic_axes(&p, "body-frame x / &#181;m", "body-frame y / &#181;m");
+    at = xy;
+    for (size_t q = 0; q < nsim; ++q, at += 2 * np)
+        polyline(&p, at, np, FIT_SIM_COLOUR, 1.4);
+    for (size_t q = 0; q < nexp; ++q) {
+        size_t f = nexp > 1 ? q * (w->n_frames - 1) / (nexp - 1) : 0;
+        size_t n = w->start[f + 1] - w->start[f];
+        polyline(&p, at, n, FIT_EXP_COLOUR, 1.4);
+        at += 2 * n;
+    }
+    render_svg_el(out, "circle", NULL, "cx=\"%.2f\" cy=\"%.2f\" r=\"4\" fill=\"black\"",
+                  px(&p, 0.0), py(&p, 0.0));
+    int row = 0;
+    if (nexp)
+        legend(&p, row++, FIT_EXP_COLOUR, "", "tracked frames");
+    if (nsim)
+        legend(&p, row, FIT_SIM_COLOUR, "", beat ? "simulation, final beat"
+                                                  : "simulation, final shape (no beat)");
+    free(xy);
+    free(th);
+    return pic_end(&p, err);
+}
+
 /* ---- (b) swimming track ------------------------------------------------------------------- */
 
 arch_status render_svg_track(const arch_samples *s, const arch_metrics *m, codec_buf *out,
