@@ -99,8 +99,9 @@ arch_status fit_curve_curvature(const double *x, const double *y, size_t n, doub
 double fit_curve_length(const double *x, const double *y, size_t n);
 
 /* The mean |kappa| profile of shapes: on the grid s = 0, ds, 2 ds, ..., the mean over the
- * frames that reach s of |kappa| (fit_curve_curvature), up to the last grid point reached by
- * at least min_cover of the frames. out is fit_profile_init'ed here. ARCH_EINVAL (field
+ * frames that reach s of |kappa| (fit_curve_curvature), over the run of grid points covered
+ * by at least min_cover of the frames: from the first covered point (a window with fewer than
+ * 3 chords leaves the first points out) to the last one before a gap. out is fit_profile_init'ed here. ARCH_EINVAL (field
  * "window_um", "ds_um", "min_cover" or "frame") when the options are out of range or fewer
  * than FIT_MIN_POINTS grid points are covered. */
 arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o,

@@ -148,10 +148,16 @@ arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o
             }
         }
     }
-    size_t used = 0;
+    /* the covered run of grid points: from the first covered one (the window may be too short
+     * for the first points) while covered */
+    size_t first = 0, used = 0;
     double need = o->min_cover * (double)sh->n_frames;
-    while (rc == ARCH_OK && used < m && (double)cnt[used] >= need && cnt[used] > 0)
+#define COVERED(j) ((double)cnt[j] >= need && cnt[j] > 0)
+    while (rc == ARCH_OK && first < m && !COVERED(first))
+        ++first;
+    while (rc == ARCH_OK && first + used < m && COVERED(first + used))
         ++used;
+#undef COVERED
     if (rc == ARCH_OK && used < FIT_MIN_POINTS)
         rc = fail(err, ARCH_EINVAL, "frame",
                   "the frames cover fewer than 4 points of the arclength grid (shorter than "
@@ -167,8 +173,8 @@ arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o
     if (rc == ARCH_OK) {
         out->n = used;
         for (size_t j = 0; j < used; ++j) {
-            out->s_um[j] = s[j];
-            out->kappa_per_um[j] = sum[j] / (double)cnt[j];
+            out->s_um[j] = s[first + j];
+            out->kappa_per_um[j] = sum[first + j] / (double)cnt[first + j];
         }
     }
     free(s);
