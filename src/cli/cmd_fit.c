@@ -191,7 +191,7 @@ static int parse_args(int argc, char **argv, fit_args *a)
             bad = fit_rank_parse(v, &a->opts.rank);
             break;
         default:
-            bad = cli_parse_real(v, &d);
+            bad = campaign_parse_real(v, &d);
             if (k == 7) {
                 a->step_M = d;
                 bad |= !(d > 0.0);
