@@ -57,6 +57,8 @@ tags:
     description: Parameter sweeps (docs/service.md) — a scene over a grid or a list of field values, each tuple an ordinary cached job.
   - name: chains
     description: Continuation chains (docs/service.md, docs/cache.md) — parameter steps run in order, each from the previous final state.
+  - name: fits
+    description: Fitting a tracked cell's mean |κ| profile against the cache, refined by ordinary jobs (docs/fit.md).
   - name: service
     description: Health, version and metrics.
   - name: dashboard
@@ -743,6 +745,190 @@ paths:
                 $ref: '#/components/schemas/Error'
         default:
           $ref: '#/components/responses/Unexpected'
+  /v1/fits:
+    post:
+      operationId: submitFit
+      tags: [fits]
+      summary: Fit a tracked cell
+      description: |
+        The body holds the tracked cell as CSV text — `profile_csv` (header
+        `s_um,mean_abs_kappa_per_um`: arclength in µm, mean |κ| in 1/µm) or `shapes_csv`
+        (header `frame,point,x_um,y_um`: tracked points per frame, curvature computed by a
+        tangent-angle line over `window_um`) — and the options of `archsim fit` (docs/fit.md).
+        Every stored result of this model version with status `ok` and a sustained beat is
+        ranked at once by the sum of squared differences of the two profiles over the tracked
+        arclength only (or by R̄ with `rank: rbar`), with the flagellum length l in
+        [`l_min_um`, `l_max_um`] minimised per result; then up to `refine` refinement runs
+        around the best match in (M, κ_c) are queued as ordinary jobs, a round at a time, and
+        the ranking is read again when a round's jobs have ended. A fit moves on when it is read
+        (`GET /v1/fits/{id}`). `400` names the member, or for a table the member with the line
+        and column in the message (`profile_csv`: "line 4: s_um must increase ..."). Fits live
+        in the daemon's memory: a restart forgets them, not their runs (cached like any job).
+        At most 64 are kept (the oldest COMPLETE one is dropped for a new one); with 64 running,
+        or while the daemon stops, the answer is `503 unavailable` with `Retry-After` (not
+        listed below: the contract test cannot hold 64 fits running).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/FitSpec'
+            example:
+              profile_csv: "s_um,mean_abs_kappa_per_um\n0,0.033\n1,0.034\n2,0.033\n3,0.035\n"
+              refine: 8
+              rounds: 2
+      responses:
+        '202':
+          description: Accepted; the search is done, refinement jobs (if any) are queued.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Fit'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '415':
+          description: The body is not sent as `application/json`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
+        default:
+          $ref: '#/components/responses/Unexpected'
+    get:
+      operationId: listFits
+      tags: [fits]
+      summary: The fits this daemon holds
+      responses:
+        '200':
+          description: Fits in ascending id order (at most 64; the oldest finished ones are dropped first).
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [fits]
+                properties:
+                  fits:
+                    type: array
+                    items:
+                      type: object
+                      required: [id, state, created, candidates, runs]
+                      properties:
+                        id:
+                          type: integer
+                        state:
+                          type: string
+                          enum: [RUNNING, COMPLETE]
+                        created:
+                          type: string
+                          format: date-time
+                        candidates:
+                          type: integer
+                        runs:
+                          type: integer
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/fits/{id}:
+    get:
+      operationId: getFit
+      tags: [fits]
+      summary: One fit
+      description: |
+        State (RUNNING while a refinement round's jobs are queued or running or a round remains,
+        then COMPLETE), progress in rounds and runs, the ranking so far, the refinement (each
+        round's steps and runs, the current round's jobs). Reading a fit collects a round whose
+        jobs have all ended and queues the next one.
+      parameters:
+        - $ref: '#/components/parameters/FitId'
+      responses:
+        '200':
+          description: The fit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Fit'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/fits/{id}/ranking.csv:
+    get:
+      operationId: getFitRankingCsv
+      tags: [fits]
+      summary: The ranking as CSV
+      description: '`rank,S,rho,M,kappa_c,l_um,ssd,rbar,n_used,refined,key`, the first `top` candidates (as `archsim fit` writes ranking.csv).'
+      parameters:
+        - $ref: '#/components/parameters/FitId'
+      responses:
+        '200':
+          description: The CSV.
+          content:
+            text/csv:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/fits/{id}/profile.svg:
+    get:
+      operationId: getFitProfileSvg
+      tags: [fits]
+      summary: The tracked and the best simulated profile
+      description: Mean |κ| against arclength in µm, tracked (red) and the best match's scaled by its l (blue).
+      parameters:
+        - $ref: '#/components/parameters/FitId'
+      responses:
+        '200':
+          description: The SVG.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/fits/{id}/waveforms.svg:
+    get:
+      operationId: getFitWaveformsSvg
+      tags: [fits]
+      summary: The best match's waveform and the tracked frames
+      description: Body-frame shapes in µm, the simulation's final beat (blue) and, for a fit of shapes, up to 12 tracked frames (red).
+      parameters:
+        - $ref: '#/components/parameters/FitId'
+      responses:
+        '200':
+          description: The SVG.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
   /v1/studies:
     post:
       operationId: submitStudy
@@ -1284,6 +1470,11 @@ components:
       in: path
       required: true
       description: A positive integer sweep id.
+    FitId:
+      name: id
+      in: path
+      required: true
+      description: A positive integer fit id.
       schema:
         type: integer
         minimum: 1
@@ -2237,6 +2428,199 @@ components:
             spec:
               type: object
               description: The canonical chain text as JSON (from, the base scene with every default or null, each step's overrides as `path=value` strings).
+    FitSpec:
+      type: object
+      additionalProperties: false
+      description: Exactly one of `profile_csv` and `shapes_csv`.
+      properties:
+        profile_csv:
+          type: string
+          description: CSV text, header `s_um,mean_abs_kappa_per_um`; arclength strictly increasing, at least 4 rows.
+        shapes_csv:
+          type: string
+          description: CSV text, header `frame,point,x_um,y_um`; frames increasing, points 0, 1, 2, ... per frame, at least 4 per frame.
+        refine:
+          type: integer
+          minimum: 0
+          maximum: 64
+          default: 8
+          description: Refinement runs at most (0 = search only).
+        rounds:
+          type: integer
+          minimum: 1
+          maximum: 10
+          default: 3
+        top:
+          type: integer
+          minimum: 0
+          maximum: 1000
+          default: 20
+          description: Candidates in the reply (0 = all).
+        l_min_um:
+          type: number
+          default: 30
+        l_max_um:
+          type: number
+          default: 60
+        rank:
+          type: string
+          enum: [ssd, rbar]
+          default: ssd
+        window_um:
+          type: number
+          default: 5
+          description: Full width of the tangent-angle fit window (shapes).
+        ds_um:
+          type: number
+          default: 1
+          description: Arclength grid spacing of the profile computed from shapes.
+        min_cover:
+          type: number
+          default: 0.5
+          description: Fraction of the frames that must reach a grid point.
+        step_M:
+          type: number
+          default: 100
+          description: Refinement step in M when the best match has no neighbour on that axis.
+        step_kappa_c:
+          type: number
+          default: 0.25
+        include_no_beat:
+          type: boolean
+          default: false
+    FitCandidate:
+      type: object
+      required: [rank, key, S, rho, M, kappa_c, l_um, ssd, rbar, n_used, refined]
+      properties:
+        rank:
+          type: integer
+        key:
+          type: string
+          pattern: '^[0-9a-f]{64}$'
+        S:
+          type: number
+        rho:
+          type: number
+        M:
+          type: number
+        kappa_c:
+          type: number
+        l_um:
+          type: number
+          description: The flagellum length of the best match (µm).
+        ssd:
+          type: number
+          description: Sum over the tracked points of (|κ̄_sim| − |κ̄_exp|)² (1/µm²).
+        rbar:
+          type: number
+          description: √ssd / √Σ|κ̄_sim|² (Fig. 4 caption).
+        n_used:
+          type: integer
+        refined:
+          type: boolean
+          description: The fit ran this result as a refinement run.
+    Fit:
+      type: object
+      required: [id, state, created, finished, progress, refinement, links, rank, l_range_um, tracked, searched, candidates]
+      properties:
+        id:
+          type: integer
+        state:
+          type: string
+          enum: [RUNNING, COMPLETE]
+        created:
+          type: string
+          format: date-time
+        finished:
+          type: [string, 'null']
+          format: date-time
+        progress:
+          type: object
+          required: [round, rounds_max, runs, budget]
+          properties:
+            round:
+              type: integer
+            rounds_max:
+              type: integer
+            runs:
+              type: integer
+              description: Refinement runs whose round has been collected.
+            budget:
+              type: integer
+        refinement:
+          type: object
+          required: [budget, runs, failed, cached, rounds, jobs, stopped]
+          properties:
+            budget:
+              type: integer
+            runs:
+              type: integer
+            failed:
+              type: integer
+            cached:
+              type: integer
+            rounds:
+              type: array
+              items:
+                type: object
+                required: [round, step_M, step_kappa_c, runs]
+                properties:
+                  round:
+                    type: integer
+                  step_M:
+                    type: number
+                  step_kappa_c:
+                    type: number
+                  runs:
+                    type: integer
+            jobs:
+              type: array
+              description: The runs of the round in progress.
+              items:
+                type: object
+                required: [key, M, kappa_c, job, state]
+                properties:
+                  key:
+                    type: string
+                  M:
+                    type: number
+                  kappa_c:
+                    type: number
+                  job:
+                    type: [integer, 'null']
+                  state:
+                    type: string
+                    description: The job's state; WAITING while the queue had no room for it; COMPLETE for a cache hit.
+            stopped:
+              type: [string, 'null']
+        links:
+          type: object
+        rank:
+          type: string
+          enum: [ssd, rbar]
+        l_range_um:
+          type: array
+          items:
+            type: number
+        tracked:
+          type: object
+          properties:
+            n:
+              type: integer
+            s_min_um:
+              type: number
+            s_max_um:
+              type: number
+        searched:
+          type: object
+          description: Rows read, candidates, and rows skipped by reason (another model version, not ok, no beat, no fit, bad rows).
+        candidates:
+          type: array
+          items:
+            $ref: '#/components/schemas/FitCandidate'
+        curvature:
+          type: object
+          description: For a fit of shapes, how the curvature was computed.
     ChainPage:
       type: object
       required: [chains, next_cursor]

@@ -53,10 +53,7 @@ static const char usage[] =
 /* The runs of one refinement round, shared with the workers (read-only there). */
 typedef struct {
     const char *db;
-    char **scenes; /* [n] canonical scene text of each refinement run */
-    char (*keys)[65];
-    char (*lineages)[72];
-    size_t n;
+    const fit_round *rd; /* the runs: scene text, key, lineage */
     size_t failed; /* parent only: workers that stored nothing (crash, fork, store failure) */
 } refine_batch;
 
@@ -76,7 +73,7 @@ static void refine_run(void *user, size_t t)
     arch_error err;
     arch_error_clear(&err);
     arch_result_init(&res);
-    if (codec_scene_from_text(b->scenes[t], strlen(b->scenes[t]), &sc, &err) != ARCH_OK)
+    if (codec_scene_from_text(b->rd->scenes[t], strlen(b->rd->scenes[t]), &sc, &err) != ARCH_OK)
         _exit(CLI_EXIT_INTERNAL);
     arch_callbacks cb = {.progress = worker_progress,
                          .progress_interval = 0.5,
@@ -89,7 +86,7 @@ static void refine_run(void *user, size_t t)
         store_config cfg = {.path = b->db};
         store_error serr;
         rc = CLI_EXIT_INTERNAL;
-        if (store_result_build(b->keys[t], b->scenes[t], b->lineages[t], &sc, &res, &row) ==
+        if (store_result_build(b->rd->keys[t], b->rd->scenes[t], b->rd->lineages[t], &sc, &res, &row) ==
             ARCH_OK) {
             if (store_open(&cfg, &st, &serr) == STORE_OK &&
                 store_result_put(st, &row, &serr) == STORE_OK)
@@ -268,26 +265,6 @@ static int load_input(const fit_args *a, fit_profile *prof, fit_shapes *sh)
     return st == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
 }
 
-/* Points already visited in the best's family (stored, run, failed) for the step sizes. */
-typedef struct {
-    fit_candidate *v;
-    size_t n, cap;
-} visited;
-
-static int visited_add(visited *vs, const fit_candidate *c)
-{
-    if (vs->n == vs->cap) {
-        size_t cap = vs->cap ? 2 * vs->cap : 64;
-        fit_candidate *v = realloc(vs->v, cap * sizeof *v);
-        if (!v)
-            return -1;
-        vs->v = v;
-        vs->cap = cap;
-    }
-    vs->v[vs->n++] = *c;
-    return 0;
-}
-
 typedef struct {
     size_t runs, failed, rounds, cached;
     double dM[FIT_MAX_ROUNDS], dk[FIT_MAX_ROUNDS];
@@ -295,175 +272,83 @@ typedef struct {
     char note[400]; /* why the refinement stopped early, or "" */
 } refine_report;
 
-/* One refinement round around r->c[0]: 0 with *ran set, or a CLI exit code. */
+/* One refinement round around r->c[0]: CLI_EXIT_OK with *ran set, or a CLI exit code. */
 static int refine_round(const fit_args *a, const fit_profile *exp, store **st, fit_ranking *r,
-                        visited *vs, refine_report *rep, size_t *ran)
+                        fit_visited *vs, refine_report *rep, size_t *ran)
 {
     *ran = 0;
-    /* the step sizes see the ranking and every point visited so far */
-    visited all = {0};
-    for (size_t i = 0; i < r->n; ++i)
-        if (visited_add(&all, &r->c[i]) != 0)
-            return CLI_EXIT_INTERNAL;
-    for (size_t i = 0; i < vs->n; ++i)
-        if (visited_add(&all, &vs->v[i]) != 0)
-            return CLI_EXIT_INTERNAL;
-    fit_point pts[8];
-    size_t np = 0;
-    double dM = 0, dk = 0;
-    fit_plan_neighbours(all.v, all.n, 0, a->step_M, a->step_kappa, pts, &np, &dM, &dk);
-    free(all.v);
-    rep->dM[rep->rounds] = dM;
-    rep->dk[rep->rounds] = dk;
-    store_result best;
-    store_error serr;
-    if (store_result_get(*st, r->c[0].key, 0, &best, &serr) != STORE_OK) {
-        cli_message("fit: reading the best match %s: %s", r->c[0].key, serr.message);
-        return CLI_EXIT_IO;
+    fit_round rd;
+    arch_error err;
+    arch_error_clear(&err);
+    arch_status as = fit_round_plan(*st, r, vs, a->step_M, a->step_kappa, a->refine - rep->runs,
+                                    &rd, &err);
+    if (as != ARCH_OK) {
+        cli_message("fit: planning refinement: %s", as == ARCH_ENOMEM ? "out of memory"
+                                                                      : err.message);
+        fit_round_fini(&rd);
+        return as == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_IO;
     }
-    refine_batch b = {.db = a->db};
-    b.scenes = calloc(8, sizeof *b.scenes);
-    b.keys = calloc(8, sizeof *b.keys);
-    b.lineages = calloc(8, sizeof *b.lineages);
-    int rc = b.scenes && b.keys && b.lineages ? CLI_EXIT_OK : CLI_EXIT_INTERNAL;
-    for (size_t i = 0; rc == CLI_EXIT_OK && i < np && rep->runs + b.n < a->refine; ++i) {
-        arch_error err;
-        arch_error_clear(&err);
-        arch_status as = fit_refine_scene(best.scene, pts[i], &b.scenes[b.n], b.keys[b.n],
-                                          b.lineages[b.n], &err);
-        if (as == ARCH_ENOMEM) {
-            rc = CLI_EXIT_INTERNAL;
-            break;
-        }
-        fit_candidate mark = r->c[0];
-        mark.M = pts[i].M;
-        mark.kappa_c = pts[i].kappa_c;
-        if (as != ARCH_OK) { /* out of the scene's range: that side of the grid ends here */
-            if (!a->quiet)
-                cli_message("fit: no refinement run at M=%g kappa_c=%g: %s", pts[i].M,
-                            pts[i].kappa_c, err.message);
-            if (strcmp(err.field, "initial.parent") == 0) {
-                snprintf(rep->note, sizeof rep->note, "%s", err.message);
-                break;
-            }
-            continue;
-        }
-        if (visited_add(vs, &mark) != 0) {
-            free(b.scenes[b.n]);
-            rc = CLI_EXIT_INTERNAL;
-            break;
-        }
-        store_result have;
-        store_status gs = store_result_get(*st, b.keys[b.n], 0, &have, &serr);
-        int stored_ok = gs == STORE_OK && have.status && strcmp(have.status, "ok") == 0;
-        if (gs == STORE_OK)
-            store_result_fini(&have);
-        if (stored_ok) { /* cached (under another family's rows or a skipped candidate) */
-            rep->cached++;
-            free(b.scenes[b.n]);
-            b.scenes[b.n] = NULL;
-            continue;
-        }
-        b.n++;
-    }
-    store_result_fini(&best);
-    if (rc == CLI_EXIT_OK && b.n > 0) {
+    rep->dM[rep->rounds] = rd.dM;
+    rep->dk[rep->rounds] = rd.dk;
+    rep->cached += rd.cached;
+    if (rd.stopped[0])
+        snprintf(rep->note, sizeof rep->note, "%s", rd.stopped);
+    if (rd.out_of_range && !a->quiet)
+        cli_message("fit: %zu neighbour%s of M=%g kappa_c=%g outside the scene's range", 
+                    rd.out_of_range, rd.out_of_range == 1 ? "" : "s", r->c[0].M, r->c[0].kappa_c);
+    int rc = CLI_EXIT_OK;
+    if (rd.n > 0) {
         if (!a->quiet)
             cli_message("fit: refinement round %zu: %zu run%s around M=%g kappa_c=%g "
                         "(steps %g, %g), %zu at a time",
-                        rep->rounds + 1, b.n, b.n == 1 ? "" : "s", r->c[0].M, r->c[0].kappa_c,
-                        dM, dk, a->jobs);
+                        rep->rounds + 1, rd.n, rd.n == 1 ? "" : "s", r->c[0].M, r->c[0].kappa_c,
+                        rd.dM, rd.dk, a->jobs);
+        refine_batch b = {.db = a->db, .rd = &rd};
         store_close(*st); /* no SQLite connection crosses a fork */
         *st = NULL;
-        size_t tasks[8];
-        for (size_t i = 0; i < b.n; ++i)
+        size_t tasks[FIT_ROUND_MAX];
+        for (size_t i = 0; i < rd.n; ++i)
             tasks[i] = i;
         exec_pool_config pc = {.jobs = a->jobs, .run = refine_run, .done = refine_done,
                                .user = &b};
-        exec_status es = exec_pool_run(&pc, tasks, b.n);
+        exec_status es = exec_pool_run(&pc, tasks, rd.n);
         rc = open_db(a->db, 0, st);
-        for (size_t i = 0; rc == CLI_EXIT_OK && i < b.n; ++i) {
-            store_result row;
-            if (store_result_get(*st, b.keys[i], 0, &row, &serr) != STORE_OK)
-                continue; /* counted by refine_done */
-            if (fit_ranking_add_row(r, &row, exp, &a->opts) != ARCH_OK)
-                rc = CLI_EXIT_INTERNAL;
-            size_t at = fit_ranking_find(r, b.keys[i]);
-            if (at < r->n)
-                r->c[at].refined = 1;
-            store_result_fini(&row);
-        }
+        if (rc == CLI_EXIT_OK && fit_round_collect(*st, &rd, exp, &a->opts, r, NULL) != ARCH_OK)
+            rc = CLI_EXIT_INTERNAL;
         rep->failed += b.failed;
-        rep->runs += b.n;
-        rep->round_runs[rep->rounds] = b.n;
-        *ran = b.n;
+        rep->runs += rd.n;
+        rep->round_runs[rep->rounds] = rd.n;
+        *ran = rd.n;
         if (rc == CLI_EXIT_OK && es == EXEC_CANCELED)
             rc = CLI_EXIT_CANCELED;
     }
-    for (size_t i = 0; b.scenes && i < 8; ++i)
-        free(b.scenes[i]);
-    free(b.scenes);
-    free(b.keys);
-    free(b.lineages);
+    fit_round_fini(&rd);
     return rc;
 }
 
-/* The overlay pictures of the best match: profile.svg, and waveforms.svg when its samples
- * decode (with the tracked frames when shapes were given). */
+/* The overlay pictures of the best match: profile.svg, waveforms.svg (with the tracked frames
+ * when shapes were given). */
 static int write_pictures(const fit_args *a, store *st, const fit_ranking *r,
                           const fit_profile *exp, const fit_shapes *sh)
 {
-    const fit_candidate *c = &r->c[0];
-    store_result row;
-    store_error serr;
-    if (store_result_get(st, c->key, 1, &row, &serr) != STORE_OK) {
-        cli_message("fit: reading the best match %s: %s", c->key, serr.message);
-        return CLI_EXIT_IO;
-    }
-    arch_scene sc;
-    arch_result res;
-    arch_error err;
-    arch_error_clear(&err);
-    arch_status as = store_result_decode(&row, &sc, &res, &err);
-    store_result_fini(&row);
-    if (as != ARCH_OK) {
-        cli_message("fit: the best match %s does not decode: %s", c->key, err.message);
-        return CLI_EXIT_FAILURE;
-    }
-    size_t n = res.metrics.n_curvature;
-    double *sL = malloc((n ? n : 1) * sizeof *sL);
-    int rc = sL ? CLI_EXIT_OK : CLI_EXIT_INTERNAL;
-    for (size_t j = 0; sL && j < n; ++j)
-        sL[j] = (double)j / (double)(n - 1);
-    char label[200];
-    snprintf(label, sizeof label, "simulation S %g, rho %g, M %g, kappa_c %g, l %.1f um, R %.3f",
-             c->S, c->rho, c->M, c->kappa_c, c->score.l_um, c->score.rbar);
+    static const char *const names[2] = {"profile.svg", "waveforms.svg"};
     codec_buf buf;
     codec_buf_init(&buf, NULL, NULL);
-    if (rc == CLI_EXIT_OK) {
-        render_fit_profiles fp = {.s_um = exp->s_um, .kappa_per_um = exp->kappa_per_um,
-                                  .n = exp->n, .sim_s_L = sL,
-                                  .sim_kappa_per_L = res.metrics.mean_abs_curvature,
-                                  .n_sim = n, .l_um = c->score.l_um, .label = label};
-        if (render_svg_fit_profile(&fp, &buf, &err) == ARCH_OK)
-            rc = cli_write_buf(a->dir, "profile.svg", &buf);
-        else
-            cli_message("fit: profile.svg: %s", err.message);
-    }
-    codec_buf_reset(&buf);
-    if (rc == CLI_EXIT_OK) {
-        render_fit_waveforms fw = {.sim = &res.samples, .sim_metrics = &res.metrics,
-                                   .l_um = c->score.l_um, .n_frames = sh->n_frames,
-                                   .start = sh->start, .x_um = sh->x_um, .y_um = sh->y_um};
-        if (render_svg_fit_waveforms(&fw, &buf, &err) == ARCH_OK)
-            rc = cli_write_buf(a->dir, "waveforms.svg", &buf);
-        else
-            cli_message("fit: waveforms.svg: %s", err.message);
+    int rc = CLI_EXIT_OK;
+    for (int k = 0; k < 2 && rc == CLI_EXIT_OK; ++k) {
+        arch_error err;
+        arch_error_clear(&err);
+        codec_buf_reset(&buf);
+        arch_status as = fit_draw(st, r, exp, sh, names[k], &buf, &err);
+        if (as == ARCH_OK) {
+            rc = cli_write_buf(a->dir, names[k], &buf);
+        } else {
+            cli_message("fit: %s: %s%s%s", names[k], err.field, err.field[0] ? ": " : "",
+                        as == ARCH_ENOMEM ? "out of memory" : err.message);
+            rc = as == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_FAILURE;
+        }
     }
     codec_buf_fini(&buf);
-    free(sL);
-    arch_result_fini(&res);
-    arch_scene_fini(&sc);
     return rc;
 }
 
@@ -544,7 +429,7 @@ int cli_cmd_fit(int argc, char **argv)
     fit_ranking r;
     fit_ranking_init(&r);
     r.include_no_beat = a.include_no_beat;
-    visited vs = {0};
+    fit_visited vs = {0};
     refine_report rep;
     memset(&rep, 0, sizeof rep);
     store *st = NULL;
@@ -573,7 +458,6 @@ int cli_cmd_fit(int argc, char **argv)
         rc = refine_round(&a, &exp, &st, &r, &vs, &rep, &ran);
         if (rc != CLI_EXIT_OK || ran == 0)
             break;
-        fit_candidates_sort(r.c, r.n, a.opts.rank);
         rep.rounds++;
     }
     if (rc == CLI_EXIT_OK && !a.quiet)
@@ -586,7 +470,7 @@ int cli_cmd_fit(int argc, char **argv)
         cli_message("fit: %zu refinement run%s (%zu failed); wrote %s/ranking.json", rep.runs,
                     rep.runs == 1 ? "" : "s", rep.failed, a.dir);
     store_close(st);
-    free(vs.v);
+    fit_visited_fini(&vs);
     fit_ranking_fini(&r);
     fit_shapes_fini(&sh);
     fit_profile_fini(&exp);

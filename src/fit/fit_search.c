@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "fit_search.h"
+#include "render.h"
 #include "store_codec.h"
 
 #define PAGE_ROWS 256 /* rows per store_result_list page (no waveforms: small) */
@@ -211,6 +212,143 @@ arch_status fit_refine_scene(const char *scene_text, fit_point p, char **canonic
     return rc;
 }
 
+void fit_visited_fini(fit_visited *vs)
+{
+    if (!vs)
+        return;
+    free(vs->v);
+    memset(vs, 0, sizeof *vs);
+}
+
+static int visited_add(fit_visited *vs, const fit_candidate *c)
+{
+    if (vs->n == vs->cap) {
+        size_t cap = vs->cap ? 2 * vs->cap : 64;
+        fit_candidate *v = realloc(vs->v, cap * sizeof *v);
+        if (!v)
+            return -1;
+        vs->v = v;
+        vs->cap = cap;
+    }
+    vs->v[vs->n++] = *c;
+    return 0;
+}
+
+void fit_round_fini(fit_round *rd)
+{
+    if (!rd)
+        return;
+    for (size_t i = 0; i < FIT_ROUND_MAX; ++i)
+        free(rd->scenes[i]);
+    memset(rd, 0, sizeof *rd);
+}
+
+static arch_status store_fail(arch_error *err, const store_error *se)
+{
+    if (err) {
+        arch_error_clear(err);
+        err->code = se->code == STORE_ENOMEM ? ARCH_ENOMEM : ARCH_EINTERNAL;
+        snprintf(err->message, sizeof err->message, "database: %s", se->message);
+    }
+    return se->code == STORE_ENOMEM ? ARCH_ENOMEM : ARCH_EINTERNAL;
+}
+
+arch_status fit_round_plan(store *st, const fit_ranking *r, fit_visited *vs, double step_M,
+                           double step_kappa, size_t budget, fit_round *rd, arch_error *err)
+{
+    memset(rd, 0, sizeof *rd);
+    if (r->n == 0) {
+        snprintf(rd->stopped, sizeof rd->stopped, "no candidate to refine around");
+        return ARCH_OK;
+    }
+    /* the step sizes see the ranking and every point visited so far */
+    fit_visited all = {0};
+    for (size_t i = 0; i < r->n; ++i)
+        if (visited_add(&all, &r->c[i]) != 0)
+            goto nomem;
+    for (size_t i = 0; i < vs->n; ++i)
+        if (visited_add(&all, &vs->v[i]) != 0)
+            goto nomem;
+    fit_point pts[8];
+    size_t np = 0;
+    fit_plan_neighbours(all.v, all.n, 0, step_M, step_kappa, pts, &np, &rd->dM, &rd->dk);
+    fit_visited_fini(&all);
+    store_result best;
+    store_error se;
+    if (store_result_get(st, r->c[0].key, 0, &best, &se) != STORE_OK)
+        return store_fail(err, &se);
+    arch_status rc = ARCH_OK;
+    for (size_t i = 0; rc == ARCH_OK && i < np && rd->n < budget; ++i) {
+        arch_error e;
+        arch_error_clear(&e);
+        arch_status as = fit_refine_scene(best.scene, pts[i], &rd->scenes[rd->n], rd->keys[rd->n],
+                                          rd->lineages[rd->n], &e);
+        if (as == ARCH_ENOMEM) {
+            rc = ARCH_ENOMEM;
+            break;
+        }
+        if (as != ARCH_OK) {
+            if (strcmp(e.field, "initial.parent") == 0) {
+                snprintf(rd->stopped, sizeof rd->stopped, "%.390s", e.message);
+                break;
+            }
+            rd->out_of_range++; /* that side of the grid ends at the field's range */
+            continue;
+        }
+        fit_candidate mark = r->c[0];
+        mark.M = pts[i].M;
+        mark.kappa_c = pts[i].kappa_c;
+        if (visited_add(vs, &mark) != 0) {
+            rc = ARCH_ENOMEM;
+            break;
+        }
+        store_result have;
+        store_status gs = store_result_get(st, rd->keys[rd->n], 0, &have, &se);
+        int stored_ok = gs == STORE_OK && have.status && strcmp(have.status, "ok") == 0;
+        if (gs == STORE_OK)
+            store_result_fini(&have);
+        else if (gs != STORE_ENOTFOUND)
+            rc = store_fail(err, &se);
+        if (stored_ok) { /* under another family's rows, or stored but not a candidate */
+            rd->cached++;
+            free(rd->scenes[rd->n]);
+            rd->scenes[rd->n] = NULL;
+            continue;
+        }
+        rd->pts[rd->n] = pts[i];
+        rd->n++;
+    }
+    store_result_fini(&best);
+    return rc;
+nomem:
+    fit_visited_fini(&all);
+    return ARCH_ENOMEM;
+}
+
+arch_status fit_round_collect(store *st, const fit_round *rd, const fit_profile *exp,
+                              const fit_opts *o, fit_ranking *r, size_t *n_missing)
+{
+    size_t missing = 0;
+    arch_status rc = ARCH_OK;
+    for (size_t i = 0; rc == ARCH_OK && i < rd->n; ++i) {
+        store_result row;
+        store_error se;
+        if (store_result_get(st, rd->keys[i], 0, &row, &se) != STORE_OK) {
+            missing++;
+            continue;
+        }
+        rc = fit_ranking_add_row(r, &row, exp, o);
+        size_t at = fit_ranking_find(r, rd->keys[i]);
+        if (at < r->n)
+            r->c[at].refined = 1;
+        store_result_fini(&row);
+    }
+    fit_candidates_sort(r->c, r->n, o->rank);
+    if (n_missing)
+        *n_missing = missing;
+    return rc;
+}
+
 json_t *fit_ranking_to_json(const fit_ranking *r, const fit_profile *exp, const fit_opts *o,
                             size_t top)
 {
@@ -253,4 +391,56 @@ arch_status fit_ranking_csv(const fit_ranking *r, size_t top, codec_buf *out)
                          c->score.rbar, c->score.n_used, c->refined, c->key);
     }
     return codec_buf_status(out);
+}
+
+arch_status fit_draw(store *st, const fit_ranking *r, const fit_profile *exp,
+                     const fit_shapes *sh, const char *name, codec_buf *out, arch_error *err)
+{
+    int profile = strcmp(name, "profile.svg") == 0;
+    if ((!profile && strcmp(name, "waveforms.svg") != 0) || r->n == 0) {
+        if (err) {
+            arch_error_clear(err);
+            err->code = ARCH_EINVAL;
+            snprintf(err->message, sizeof err->message, "%s",
+                     r->n ? "no such picture" : "no candidate to draw");
+        }
+        return ARCH_EINVAL;
+    }
+    const fit_candidate *c = &r->c[0];
+    store_result row;
+    store_error se;
+    if (store_result_get(st, c->key, 1, &row, &se) != STORE_OK)
+        return store_fail(err, &se);
+    arch_scene sc;
+    arch_result res;
+    arch_status rc = store_result_decode(&row, &sc, &res, err);
+    store_result_fini(&row);
+    if (rc != ARCH_OK)
+        return rc;
+    size_t n = res.metrics.n_curvature;
+    double *sL = malloc((n ? n : 1) * sizeof *sL);
+    for (size_t j = 0; sL && j < n; ++j)
+        sL[j] = (double)j / (double)(n - 1);
+    char label[200];
+    snprintf(label, sizeof label, "simulation S %g, rho %g, M %g, kappa_c %g, l %.1f um, R %.3f",
+             c->S, c->rho, c->M, c->kappa_c, c->score.l_um, c->score.rbar);
+    if (!sL) {
+        rc = ARCH_ENOMEM;
+    } else if (profile) {
+        render_fit_profiles fp = {.s_um = exp->s_um, .kappa_per_um = exp->kappa_per_um,
+                                  .n = exp->n, .sim_s_L = sL,
+                                  .sim_kappa_per_L = res.metrics.mean_abs_curvature, .n_sim = n,
+                                  .l_um = c->score.l_um, .label = label};
+        rc = render_svg_fit_profile(&fp, out, err);
+    } else {
+        render_fit_waveforms fw = {.sim = &res.samples, .sim_metrics = &res.metrics,
+                                   .l_um = c->score.l_um, .n_frames = sh ? sh->n_frames : 0,
+                                   .start = sh ? sh->start : NULL, .x_um = sh ? sh->x_um : NULL,
+                                   .y_um = sh ? sh->y_um : NULL};
+        rc = render_svg_fit_waveforms(&fw, out, err);
+    }
+    free(sL);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return rc;
 }

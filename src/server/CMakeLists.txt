@@ -14,12 +14,12 @@ add_custom_command(
   COMMENT "Embedding the dashboard assets" VERBATIM)
 add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c analysis.c stream.c
             reply.c query.c head.c gate.c limits.c
-            studies.c chains.c sweeps.c campaign.c slurm_exec.c dashboard.c
+            studies.c chains.c sweeps.c campaign.c slurm_exec.c fits.c dashboard.c
             ${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.c)
 target_include_directories(archsim_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(archsim_server PRIVATE ARCHSIM_BUILD="${ARCHSIM_GIT_DESCRIBE}")
 target_link_libraries(archsim_server
-  PUBLIC archsim_store archsim_codec archsim_render archsim_study archsim_campaign Threads::Threads
+  PUBLIC archsim_store archsim_codec archsim_render archsim_study archsim_campaign archsim_fit Threads::Threads
   PRIVATE archsim_warnings archsim_exec PkgConfig::MHD BLAS::BLAS m)
 
 add_executable(archsimd archsimd.c)

@@ -607,6 +607,10 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
         srv_api_sweeps(req, reply);
     } else if (has_prefix(p, "/v1/sweeps/", &rest)) {
         srv_api_sweep(req, reply, rest);
+    } else if (strcmp(p, "/v1/fits") == 0) {
+        srv_api_fits(req, reply);
+    } else if (has_prefix(p, "/v1/fits/", &rest)) {
+        srv_api_fit(req, reply, rest);
     } else if (strcmp(p, "/v1/studies") == 0) {
         srv_api_studies(req, reply);
     } else if (has_prefix(p, "/v1/studies/", &rest)) {

@@ -374,6 +374,10 @@ int srv_main(int argc, char **argv)
         goto done;
     }
     have_metrics = 1;
+    if (srv_fits_create(&ctx.fits) != 0) {
+        fprintf(stderr, "archsimd: out of memory\n");
+        goto done;
+    }
     store_error err;
     /* One daemon per database: before anything reads the queue (a second daemon would requeue
      * the first one's running jobs). Held until every connection is closed, below. */
@@ -463,6 +467,7 @@ done:
     atomic_store(&ctx.stopping, 1);
     srv_http_stop(http);    /* no request is in flight after this */
     srv_pool_destroy(pool); /* running jobs go back to QUEUED */
+    srv_fits_destroy(ctx.fits);
     if (have_db)
         srv_dbpool_fini(&db);
     if (have_metrics)

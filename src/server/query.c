@@ -12,6 +12,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "codec.h"
 #include "srv.h"
 
 const char *const srv_no_args[] = {NULL};

@@ -221,12 +221,18 @@ size_t srv_pool_size(const srv_pool *pool);
 /* ---------------------------------------------------------------------------------------------
  * HTTP.
  * ------------------------------------------------------------------------------------------- */
+/* The fits a daemon holds in memory (fits.c; its lock: fits.c "Locks"). */
+typedef struct srv_fits srv_fits;
+int srv_fits_create(srv_fits **out); /* 0, or -1 (out of memory) */
+void srv_fits_destroy(srv_fits *fs); /* accepts NULL */
+
 /* Shared state of a running daemon, read-only after start except through the locked members. */
 typedef struct {
     const srv_config *cfg;
     srv_pool *pool;
     srv_dbpool *db;
     srv_metrics *metrics;
+    srv_fits *fits;
     atomic_int stopping;
     atomic_size_t large_replies; /* waveform and plot replies in progress (stream.c) */
     atomic_size_t body_bytes; /* request body bytes reserved against cfg->body_budget */
@@ -337,6 +343,11 @@ typedef struct {
 } srv_campaign_target;
 int srv_campaign_route(const srv_request *req, const char *rest, const char *what,
                        const char *const *files, srv_campaign_target *t, srv_reply *reply);
+
+/* The fit endpoints (fits.c): POST and GET /v1/fits, GET /v1/fits/{id} and its files
+ * ranking.csv, profile.svg, waveforms.svg (rest = what follows "/v1/fits/"). */
+void srv_api_fits(const srv_request *req, srv_reply *reply);
+void srv_api_fit(const srv_request *req, srv_reply *reply, const char *rest);
 
 typedef struct srv_http srv_http;
 /* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */

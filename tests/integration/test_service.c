@@ -1044,6 +1044,33 @@ static void phase_malformed(void)
         {"GET", "/v1/chains/{id}", "/v1/chains/1?x=2", NULL, NULL, 400, "x"},
         {"POST", "/v1/chains/{id}:cancel", "/v1/chains/1x:cancel", NULL, NULL, 400, "id"},
         {"GET", NULL, "/v1/chains/1/steps", NULL, NULL, 404, "path"},
+        {"POST", "/v1/fits", "/v1/fits", J, "{", 400, "body"},
+        {"POST", "/v1/fits", "/v1/fits", J, "[]", 400, "body"},
+        {"POST", "/v1/fits", "/v1/fits", J, "{\"bogus\":1}", 400, "bogus"},
+        {"POST", "/v1/fits", "/v1/fits", J, "{}", 400, "profile_csv"},
+        {"POST", "/v1/fits", "/v1/fits", J,
+         "{\"profile_csv\":\"s_um,mean_abs_kappa_per_um\\n0,1\\n2,1\\n1,1\\n3,1\\n\"}", 400,
+         "profile_csv"},
+        {"POST", "/v1/fits", "/v1/fits", J,
+         "{\"profile_csv\":\"s_um,mean_abs_kappa_per_um\\n0,1\\n1,nan\\n2,1\\n3,1\\n\"}", 400,
+         "profile_csv"},
+        {"POST", "/v1/fits", "/v1/fits", J,
+         "{\"shapes_csv\":\"frame,point,x_um,y_um\\n0,1,0,0\\n\"}", 400, "shapes_csv"},
+        {"POST", "/v1/fits", "/v1/fits", J, "{\"profile_csv\":\"x\",\"refine\":65}", 400,
+         "refine"},
+        {"POST", "/v1/fits", "/v1/fits", J, "{\"profile_csv\":\"x\",\"rank\":\"l2\"}", 400,
+         "rank"},
+        {"POST", "/v1/fits", "/v1/fits", J,
+         "{\"profile_csv\":\"x\",\"l_min_um\":50,\"l_max_um\":40}", 400, "l_max_um"},
+        {"POST", "/v1/fits", "/v1/fits", "text/plain", "{}", 415, "Content-Type"},
+        {"POST", "/v1/fits", "/v1/fits?x=1", J, "{}", 400, "x"},
+        {"GET", "/v1/fits", "/v1/fits?x=1", NULL, NULL, 400, "x"},
+        {"GET", "/v1/fits/{id}", "/v1/fits/abc", NULL, NULL, 400, "id"},
+        {"GET", "/v1/fits/{id}/ranking.csv", "/v1/fits/0/ranking.csv", NULL, NULL, 400, "id"},
+        {"GET", "/v1/fits/{id}/profile.svg", "/v1/fits/x/profile.svg", NULL, NULL, 400, "id"},
+        {"GET", "/v1/fits/{id}/waveforms.svg", "/v1/fits/-1/waveforms.svg", NULL, NULL, 400,
+         "id"},
+        {"GET", NULL, "/v1/fits/1/table.txt", NULL, NULL, 404, "path"},
         /* Unknown paths. */
         {"GET", NULL, "/v2/jobs", NULL, NULL, 404, "path"},
         {"GET", NULL,
@@ -1143,6 +1170,12 @@ static void phase_auth(void)
         {"GET", "/v1/sweeps/{id}/table", "/v1/sweeps/1/table"},
         {"GET", "/v1/sweeps/{id}/table.csv", "/v1/sweeps/1/table.csv"},
         {"GET", "/v1/sweeps/{id}/phase.svg", "/v1/sweeps/1/phase.svg"},
+        {"GET", "/v1/fits", "/v1/fits"},
+        {"POST", "/v1/fits", "/v1/fits"},
+        {"GET", "/v1/fits/{id}", "/v1/fits/1"},
+        {"GET", "/v1/fits/{id}/ranking.csv", "/v1/fits/1/ranking.csv"},
+        {"GET", "/v1/fits/{id}/profile.svg", "/v1/fits/1/profile.svg"},
+        {"GET", "/v1/fits/{id}/waveforms.svg", "/v1/fits/1/waveforms.svg"},
     };
     const char *wrong[] = {"Authorization: Bearer not-the-token-at-all",
                            "Content-Type: application/json", NULL};
@@ -3142,6 +3175,128 @@ static void phase_budget(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+
+/* ---------------------------------------------------------------------------------------------
+ * fit: POST /v1/fits against two cached quick runs (M = 900 and 1300 at kappa_c = 1.5): the M =
+ * 900 run's own profile at l = 45 um, its distal 30 % cut, ranks it first with l = 45 and R ~ 0;
+ * two refinement jobs are queued as ordinary jobs, the fit COMPLETE once they ended, their
+ * results in the cache; the CSV and the two SVGs served; 404 for an unknown fit.
+ * ------------------------------------------------------------------------------------------- */
+#define FIT_SCENE "{\"params\":{\"M\":%d,\"kappa_c\":1.5},\"numerics\":{\"Q\":20,\"head_nf\":2," \
+                  "\"head_nq\":4},\"run\":{\"t_end\":80}}"
+
+static json_t *fit_get_json(const daemon_t *d, long long id)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/fits/%lld", id);
+    resp r;
+    CHECK_INT_EQ(get(d, "/v1/fits/{id}", path, &r), 200);
+    json_t *j = json_incref(r.json);
+    resp_fini(&r);
+    return j;
+}
+
+static void phase_fit(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", NULL};
+    if (daemon_start(&d, "fit.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char body[512];
+    long long ids[2];
+    const int Ms[2] = {900, 1300};
+    for (int i = 0; i < 2; ++i) {
+        snprintf(body, sizeof body, FIT_SCENE, Ms[i]);
+        ids[i] = submit(&d, body, 202);
+    }
+    for (int i = 0; i < 2; ++i)
+        CHECK_STR_EQ(wait_state(&d, ids[i], "COMPLETE", 120), "COMPLETE");
+    json_t *job = job_json(&d, ids[0]);
+    char path[160];
+    snprintf(path, sizeof path, "/v1/results/%s", jstr(job, "key") ? jstr(job, "key") : "");
+    json_decref(job);
+    resp r;
+    CHECK_INT_EQ(get(&d, "/v1/results/{key}", path, &r), 200);
+    json_t *prof = json_object_get(json_object_get(r.json, "metrics"), "mean_abs_curvature");
+    size_t n = json_array_size(prof);
+    CHECK_INT_EQ(n, 21);
+    char csv[4096] = "s_um,mean_abs_kappa_per_um\n";
+    size_t k = strlen(csv);
+    for (size_t j = 0; j < n && 10 * j <= 7 * (n - 1); ++j)
+        k += (size_t)snprintf(csv + k, sizeof csv - k, "%.17g,%.17g\n",
+                              45.0 * (double)j / (double)(n - 1),
+                              json_number_value(json_array_get(prof, j)) / 45.0);
+    resp_fini(&r);
+    json_t *spec = json_pack("{s:s,s:i,s:i,s:i}", "profile_csv", csv, "refine", 2, "rounds", 1,
+                             "top", 5);
+    char *text = json_dumps(spec, JSON_COMPACT);
+    json_decref(spec);
+    CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 202);
+    free(text);
+    long long fid = (long long)json_integer_value(json_object_get(r.json, "id"));
+    const json_t *c0 = json_array_get(json_object_get(r.json, "candidates"), 0);
+    CHECK_NEAR(json_number_value(json_object_get(c0, "M")), 900, 0);
+    CHECK_NEAR(json_number_value(json_object_get(c0, "l_um")), 45.0, 0.01);
+    CHECK_NEAR(json_number_value(json_object_get(c0, "rbar")), 0.0, 1e-6);
+    CHECK_INT_EQ(json_array_size(json_object_get(json_object_get(r.json, "refinement"), "jobs")),
+                 2);
+    resp_fini(&r);
+    /* poll until the refinement jobs have ended and the fit collected them */
+    const char *state = "";
+    json_t *j = NULL;
+    double t0 = now_s();
+    while (now_s() - t0 < 180) {
+        json_decref(j);
+        j = fit_get_json(&d, fid);
+        state = jstr(j, "state") ? jstr(j, "state") : "";
+        if (strcmp(state, "COMPLETE") == 0)
+            break;
+        sleep_s(0.2);
+    }
+    CHECK_STR_EQ(state, "COMPLETE");
+    const json_t *ref = json_object_get(j, "refinement");
+    CHECK_INT_EQ(json_integer_value(json_object_get(ref, "runs")), 2);
+    CHECK_INT_EQ(json_integer_value(json_object_get(ref, "failed")), 0);
+    size_t refined = 0;
+    json_t *cands = json_object_get(j, "candidates");
+    for (size_t i = 0; i < json_array_size(cands); ++i)
+        refined += json_is_true(json_object_get(json_array_get(cands, i), "refined"));
+    CHECK_INT_EQ(refined, 2);
+    json_decref(j);
+    /* the refinement runs are ordinary cached results */
+    CHECK_INT_EQ(get(&d, "/v1/results", "/v1/results?M=700", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "results")), 2);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/fits/%lld/ranking.csv", fid);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}/ranking.csv", path, &r), 200);
+    CHECK(r.body && strncmp(r.body, "rank,S,rho,M,kappa_c,l_um", 25) == 0);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/fits/%lld/profile.svg", fid);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}/profile.svg", path, &r), 200);
+    CHECK(r.body && strstr(r.body, "</svg>") && strstr(r.ctype, "image/svg+xml"));
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/fits/%lld/waveforms.svg", fid);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}/waveforms.svg", path, &r), 200);
+    CHECK(r.body && strstr(r.body, "</svg>"));
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits", "/v1/fits", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "fits")), 1);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}", "/v1/fits/99", &r), 404);
+    CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}/ranking.csv", "/v1/fits/99/ranking.csv", &r), 404);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}/profile.svg", "/v1/fits/99/profile.svg", &r), 404);
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}/waveforms.svg", "/v1/fits/99/waveforms.svg", &r), 404);
+    resp_fini(&r);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
 static int seen_has(char **lines, size_t n, const char *want)
 {
     for (size_t i = 0; i < n; ++i)
@@ -3154,7 +3309,7 @@ static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
                                          "kill9", "malformed", "auth",   "methods", "dbcli",
-                                         "study", "large", "chain", "sweep"};
+                                         "study", "large", "chain", "sweep", "fit"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -3303,6 +3458,7 @@ int main(int argc, char **argv)
         {"edges", phase_edges},         {"conns", phase_conns},     {"load", phase_load},
         {"budget", phase_budget},
         {"chain", phase_chain},         {"sweep", phase_sweep},
+        {"fit", phase_fit},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {

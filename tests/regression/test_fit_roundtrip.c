@@ -193,43 +193,29 @@ int main(int argc, char **argv)
     printf("coarse best: M=%g kappa_c=%g l=%.2f R=%.4f (of %zu candidates)\n", r.c[0].M,
            r.c[0].kappa_c, r.c[0].score.l_um, r.c[0].score.rbar, r.n);
     int round1_has_true = 0;
+    fit_visited vs = {0};
     for (int round = 0; round < 2; ++round) {
-        fit_point pts[8];
-        size_t np;
-        double dM, dk;
-        fit_plan_neighbours(r.c, r.n, 0, 100, 0.25, pts, &np, &dM, &dk);
-        res_M = dM;
-        res_k = dk;
-        store_result best;
-        CHECK_INT_EQ(store_result_get(st, r.c[0].key, 0, &best, &serr), STORE_OK);
-        printf("refinement round %d around M=%g kappa_c=%g, steps (%g, %g):\n", round + 1,
-               r.c[0].M, r.c[0].kappa_c, dM, dk);
-        for (size_t i = 0; i < np; ++i) {
-            char *canon = NULL, key[65], lin[72];
-            arch_error err;
-            if (fit_refine_scene(best.scene, pts[i], &canon, key, lin, &err) != ARCH_OK)
-                continue;
-            free(canon);
-            if (fit_ranking_find(&r, key) < r.n)
-                continue;
-            round1_has_true |= round == 0 && fabs(pts[i].M - M_TRUE) < 1e-9 &&
-                               fabs(pts[i].kappa_c - K_TRUE) < 1e-12;
-            char *t = scene_text(pts[i].M, pts[i].kappa_c);
-            CHECK_INT_EQ(run_and_store(st, t, NULL, NULL), 0);
-            free(t);
-            store_result row;
-            if (store_result_get(st, key, 0, &row, &serr) == STORE_OK) {
-                CHECK_INT_EQ(fit_ranking_add_row(&r, &row, &exp, &o), ARCH_OK);
-                store_result_fini(&row);
-            } else {
-                CHECK(0); /* the refinement scene's key must be the stored run's */
-            }
+        fit_round rd;
+        arch_error err;
+        CHECK_INT_EQ(fit_round_plan(st, &r, &vs, 100, 0.25, 8, &rd, &err), ARCH_OK);
+        res_M = rd.dM;
+        res_k = rd.dk;
+        printf("refinement round %d around M=%g kappa_c=%g, steps (%g, %g), %zu runs:\n",
+               round + 1, r.c[0].M, r.c[0].kappa_c, rd.dM, rd.dk, rd.n);
+        CHECK_INT_EQ(rd.n, 8);
+        for (size_t i = 0; i < rd.n; ++i) {
+            round1_has_true |= round == 0 && fabs(rd.pts[i].M - M_TRUE) < 1e-9 &&
+                               fabs(rd.pts[i].kappa_c - K_TRUE) < 1e-12;
+            CHECK_INT_EQ(run_and_store(st, rd.scenes[i], NULL, NULL), 0);
         }
-        store_result_fini(&best);
-        fit_candidates_sort(r.c, r.n, o.rank);
+        size_t missing = 1;
+        CHECK_INT_EQ(fit_round_collect(st, &rd, &exp, &o, &r, &missing), ARCH_OK);
+        CHECK_INT_EQ(missing, 0); /* each planned key is the key of the run it names */
+        fit_round_fini(&rd);
         printf("after round %d: best M=%g kappa_c=%g l=%.2f R=%.4f\n", round + 1, r.c[0].M,
                r.c[0].kappa_c, r.c[0].score.l_um, r.c[0].score.rbar);
     }
+    fit_visited_fini(&vs);
     CHECK(round1_has_true);
     CHECK(is_near(&r.c[0]));
     CHECK_NEAR(r.c[0].score.l_um, L_TRUE, 1.0);
