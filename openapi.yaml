@@ -1470,6 +1470,9 @@ components:
       in: path
       required: true
       description: A positive integer sweep id.
+      schema:
+        type: integer
+        minimum: 1
     FitId:
       name: id
       in: path
