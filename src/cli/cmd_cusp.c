@@ -63,7 +63,6 @@ static int on_progress(void *user, const arch_progress *p)
     return stop_requested ? 1 : 0;
 }
 
-
 static const char *const dir_names[] = {"up", "down", "fresh"};
 
 typedef struct {
@@ -594,6 +593,29 @@ static void markdown(FILE *md, const cusp_job *j, const cusp_rec *rs, size_t n)
     }
 }
 
+/* Per M: the fresh-start cells by the sheet they are on. */
+static void markdown_fresh(FILE *md, const cusp_job *j, const cusp_rec *rs, size_t n)
+{
+    static const int order[] = {ARCH_BRANCH_LOWER, ARCH_BRANCH_UPPER, CUSP_BRANCH_OTHER,
+                                ARCH_BRANCH_UNKNOWN};
+    fputs("\n| M | fresh starts on the lower sheet | on the upper sheet | equal to no "
+          "continuation beat | no sheet to compare with |\n|---|---|---|---|---|\n",
+          md);
+    for (size_t mi = 0; mi < j->ms.n; ++mi) {
+        fprintf(md, "| %s |", j->ms.values[mi]);
+        for (size_t o = 0; o < sizeof order / sizeof order[0]; ++o) {
+            int any = 0;
+            for (size_t i = 0; i < n; ++i)
+                if (rs[i].m == mi && rs[i].dir == CUSP_FRESH && rs[i].branch == order[o]) {
+                    fprintf(md, "%s%s", any ? ", " : " ", rs[i].kappa);
+                    any = 1;
+                }
+            fputs(any ? " |" : " — |", md);
+        }
+        fputc('\n', md);
+    }
+}
+
 /* Analyse every M, sort a copy of the records, write the tables and the picture. */
 static int write_outputs(cusp_job *j, FILE *md)
 {
@@ -613,6 +635,11 @@ static int write_outputs(cusp_job *j, FILE *md)
         rc = write_svg(j, rs, j->n);
     if (rc == CLI_EXIT_OK && md)
         markdown(md, j, rs, j->n);
+    int fresh = 0;
+    for (size_t i = 0; i < j->n; ++i)
+        fresh |= j->r[i].dir == CUSP_FRESH;
+    if (rc == CLI_EXIT_OK && md && fresh)
+        markdown_fresh(md, j, rs, j->n);
     free(rs);
     return rc;
 }
