@@ -464,21 +464,28 @@ static int write_csv(const cusp_job *j, const cusp_rec *rs, size_t n)
     if (rc != CLI_EXIT_OK)
         return rc;
     codec_buf_init(&b, NULL, NULL);
-    codec_buf_puts(&b, "params.M,two_beats,two_lo,two_hi,contiguous,reversed,up_fold_from,"
-                       "up_fold_to,down_fold_from,down_fold_to,refined_lo,refined_hi\n");
+    codec_buf_puts(&b, "params.M,two_beats,loops,two_lo,two_hi,reversed,up_fold_from,"
+                       "up_fold_to,down_fold_from,down_fold_to,other_loops,refined_lo,"
+                       "refined_hi\n");
     for (size_t mi = 0; mi < j->ms.n; ++mi) {
         const cusp_folds *f = &j->folds[mi];
-        codec_buf_printf(&b, "%s,%zu,", j->ms.values[mi], f->n_two);
+        codec_buf_printf(&b, "%s,%zu,%zu,", j->ms.values[mi], f->n_two, f->loops);
         campaign_csv_real(&b, f->two_lo);
         codec_buf_putc(&b, ',');
         campaign_csv_real(&b, f->two_hi);
-        codec_buf_printf(&b, ",%d,%d", f->n_two ? f->contiguous : 0, f->reversed);
-        const double v[] = {f->up_from, f->up_to,       f->down_from,
-                            f->down_to, j->fine_lo[mi], j->fine_hi[mi]};
+        codec_buf_printf(&b, ",%d", f->reversed);
+        const double v[] = {f->up_from, f->up_to, f->down_from, f->down_to};
         for (size_t k = 0; k < sizeof v / sizeof v[0]; ++k) {
             codec_buf_putc(&b, ',');
             campaign_csv_real(&b, v[k]);
         }
+        codec_buf_putc(&b, ',');
+        for (size_t k = 0; k < f->n_other; ++k)
+            codec_buf_printf(&b, "%s%.12g-%.12g", k ? ";" : "", f->other_lo[k], f->other_hi[k]);
+        codec_buf_putc(&b, ',');
+        campaign_csv_real(&b, j->fine_lo[mi]);
+        codec_buf_putc(&b, ',');
+        campaign_csv_real(&b, j->fine_hi[mi]);
         codec_buf_putc(&b, '\n');
     }
     return write_file(j, "folds.csv", &b);
@@ -556,7 +563,8 @@ static void fold_text(FILE *md, double from, double to)
 /* Per M: the folds, then the kappa with two beats and the two beats. */
 static void markdown(FILE *md, const cusp_job *j, const cusp_rec *rs, size_t n)
 {
-    fputs("| M | κ_c with two beats | the up branch jumps between (resolution) | the down branch "
+    fputs("| M | κ_c with two beats (the cusp's loop; others) | the up branch jumps between "
+          "(resolution) | the down branch "
           "drops between (resolution) |\n|---|---|---|---|\n",
           md);
     for (size_t mi = 0; mi < j->ms.n; ++mi) {
@@ -566,8 +574,10 @@ static void markdown(FILE *md, const cusp_job *j, const cusp_rec *rs, size_t n)
             fputs(" none | — | — |\n", md);
             continue;
         }
-        fprintf(md, " %zu: %g … %g%s%s |", f->n_two, f->two_lo, f->two_hi,
-                f->contiguous ? "" : " (not contiguous)", f->reversed ? " (reversed)" : "");
+        fprintf(md, " %g … %g%s", f->two_lo, f->two_hi, f->reversed ? " (reversed)" : "");
+        for (size_t k = 0; k < f->n_other; ++k)
+            fprintf(md, "%s%g … %g", k ? ", " : "; another loop: ", f->other_lo[k], f->other_hi[k]);
+        fputs(" |", md);
         fold_text(md, f->up_from, f->up_to);
         fold_text(md, f->down_from, f->down_to);
         fputc('\n', md);

@@ -3,6 +3,7 @@
  */
 #include <math.h>
 #include <stddef.h>
+#include <stdlib.h>
 
 #include "cusp.h"
 
@@ -73,41 +74,85 @@ static int match(const cusp_point *p, size_t n, const cusp_point *q, double tol)
     return compared ? CUSP_BRANCH_OTHER : ARCH_BRANCH_UNKNOWN;
 }
 
-void cusp_analyse(cusp_point *p, size_t n, double same_tol, cusp_folds *f)
+typedef struct {
+    double kappa, ratio; /* ratio: the faster beat's vsl over the slower's (two beats) */
+    int two, up_slower;
+} pair;
+
+static int pair_cmp(const void *a, const void *b)
 {
-    f->n_two = 0;
-    f->two_lo = f->two_hi = NAN;
-    f->contiguous = 1;
-    f->reversed = 0;
-    f->up_from = f->up_to = f->down_from = f->down_to = NAN;
-    for (size_t i = 0; i < n; ++i)
-        p[i].branch = ARCH_BRANCH_UNKNOWN;
-    /* Kappa values with two beats: each up point against the down point at its kappa. */
+    const pair *x = a, *y = b;
+    return x->kappa < y->kappa ? -1 : x->kappa > y->kappa;
+}
+
+/* The kappa visited both ways (by steps that ended ok with a period), ascending, into q (n
+ * entries at most); returns how many. */
+static size_t pairs(const cusp_point *p, size_t n, double tol, pair *q)
+{
+    size_t m = 0;
     for (size_t i = 0; i < n; ++i) {
         if (p[i].dir != CUSP_UP || !is_step(p, n, &p[i]))
             continue;
         const cusp_point *d = at(p, n, CUSP_DOWN, p[i].kappa);
-        if (!d || !cusp_distinct(p[i].period, d->period, same_tol))
+        if (!d)
             continue;
-        ++f->n_two;
-        if (isnan(f->two_lo) || p[i].kappa < f->two_lo)
-            f->two_lo = p[i].kappa;
-        if (isnan(f->two_hi) || p[i].kappa > f->two_hi)
-            f->two_hi = p[i].kappa;
-        if (!(p[i].vsl < d->vsl))
-            f->reversed = 1;
+        pair *e = &q[m++];
+        e->kappa = p[i].kappa;
+        e->two = cusp_distinct(p[i].period, d->period, tol);
+        e->up_slower = p[i].vsl < d->vsl;
+        double lo = fmin(p[i].vsl, d->vsl), hi = fmax(p[i].vsl, d->vsl);
+        e->ratio = lo > 0.0 ? hi / lo : INFINITY;
     }
-    if (f->n_two == 0)
+    qsort(q, m, sizeof *q, pair_cmp);
+    return m;
+}
+
+void cusp_analyse(cusp_point *p, size_t n, double same_tol, cusp_folds *f)
+{
+    f->n_two = f->loops = f->n_other = 0;
+    f->two_lo = f->two_hi = NAN;
+    f->reversed = 0;
+    f->up_from = f->up_to = f->down_from = f->down_to = NAN;
+    for (size_t i = 0; i < n; ++i)
+        p[i].branch = ARCH_BRANCH_UNKNOWN;
+    pair *q = malloc((n ? n : 1) * sizeof *q);
+    if (!q)
+        return; /* out of memory: nothing resolved, every branch unknown */
+    size_t m = pairs(p, n, same_tol, q);
+    /* Loops: maximal runs of kappa with two beats among the kappa visited both ways; the
+     * cusp's is the one with the largest velocity ratio. */
+    double best = -1.0;
+    for (size_t i = 0; i < m;) {
+        if (!q[i].two) {
+            ++i;
+            continue;
+        }
+        size_t e = i;
+        double r = 0.0;
+        while (e < m && q[e].two)
+            r = fmax(r, q[e++].ratio);
+        f->n_two += e - i;
+        f->loops++;
+        if (r > best) {
+            if (best >= 0.0 && f->n_other < CUSP_MAX_LOOPS) {
+                f->other_lo[f->n_other] = f->two_lo;
+                f->other_hi[f->n_other++] = f->two_hi;
+            }
+            best = r;
+            f->two_lo = q[i].kappa;
+            f->two_hi = q[e - 1].kappa;
+            f->reversed = 0;
+            for (size_t k = i; k < e; ++k)
+                f->reversed |= !q[k].up_slower;
+        } else if (f->n_other < CUSP_MAX_LOOPS) {
+            f->other_lo[f->n_other] = q[i].kappa;
+            f->other_hi[f->n_other++] = q[e - 1].kappa;
+        }
+        i = e;
+    }
+    free(q);
+    if (f->loops == 0)
         return;
-    /* Inside [two_lo, two_hi]: a kappa visited both ways with one beat breaks the interval. */
-    for (size_t i = 0; i < n; ++i) {
-        if (p[i].dir != CUSP_UP || !is_step(p, n, &p[i]) || p[i].kappa < f->two_lo ||
-            p[i].kappa > f->two_hi)
-            continue;
-        const cusp_point *d = at(p, n, CUSP_DOWN, p[i].kappa);
-        if (d && !cusp_distinct(p[i].period, d->period, same_tol))
-            f->contiguous = 0;
-    }
     f->up_from = f->two_hi;
     f->up_to = next_visited(p, n, CUSP_UP, f->two_hi, +1);
     f->down_from = f->two_lo;
@@ -115,18 +160,13 @@ void cusp_analyse(cusp_point *p, size_t n, double same_tol, cusp_folds *f)
     if (f->reversed)
         return;
     for (size_t i = 0; i < n; ++i) {
-        cusp_point *q = &p[i];
-        if (!is_step(p, n, q))
+        cusp_point *c = &p[i];
+        if (!is_step(p, n, c))
             continue;
-        if (q->kappa >= f->two_lo && q->kappa <= f->two_hi) {
-            const cusp_point *o = at(p, n, q->dir == CUSP_UP ? CUSP_DOWN : CUSP_UP, q->kappa);
-            if (o && !cusp_distinct(q->period, o->period, same_tol))
-                continue; /* one beat inside the interval: no sheet */
-        }
-        if (q->dir == CUSP_UP)
-            q->branch = q->kappa <= f->two_hi ? ARCH_BRANCH_LOWER : ARCH_BRANCH_UPPER;
+        if (c->dir == CUSP_UP)
+            c->branch = c->kappa <= f->two_hi ? ARCH_BRANCH_LOWER : ARCH_BRANCH_UPPER;
         else
-            q->branch = q->kappa >= f->two_lo ? ARCH_BRANCH_UPPER : ARCH_BRANCH_LOWER;
+            c->branch = c->kappa >= f->two_lo ? ARCH_BRANCH_UPPER : ARCH_BRANCH_LOWER;
     }
     for (size_t i = 0; i < n; ++i)
         if (!is_step(p, n, &p[i]))

@@ -12,17 +12,20 @@
  *     passes twice the scene's run.period_tol: each run's period is within its stop rule's
  *     tolerance of its limit cycle, so one cycle reached from two sides agrees to that);
  *   - at such a kappa the lower sheet is the beat with the smaller vsl per beat;
- *   - the fold of the up branch lies between two_hi (the largest kappa with two beats) and the
- *     next kappa the up path visited above it; the fold of the down branch between two_lo and
- *     the next kappa the down path visited below it;
- *   - branches, when two beats were found and the up beat is the lower one at each such kappa:
- *     an up step of the first up path (segment 0) is lower at kappa <= two_hi, upper above; a
- *     down step of segment 0 is upper at kappa >= two_lo, lower below; at a kappa inside
- *     [two_lo, two_hi] where up and down agree (one beat) neither is assigned. Any other point
- *     (a superseded coarse point, a fresh start: segment > 0 after a failed step, or a
- *     fresh-start map cell) is on the
- *     sheet of the continuation beat at its kappa that it equals (to same_tol), CUSP_OTHER when
- *     it equals none of them.
+ *   - a loop is a maximal run of kappa with two beats among the kappa visited both ways (a
+ *     kappa between them with one beat ends it); the cusp's loop (the penetrative-activated
+ *     fold) is the loop with the largest velocity ratio (faster over slower vsl), the others
+ *     are reported (other_lo/other_hi);
+ *   - two_lo and two_hi are the cusp's loop's ends; the fold of the up branch lies between
+ *     two_hi and the next kappa the up path visited above it; the fold of the down branch
+ *     between two_lo and the next kappa the down path visited below it;
+ *   - branches, when there is a loop and in the cusp's loop the up beat is the slower one at
+ *     each kappa (else reversed, no branch): an up step is lower at kappa <= two_hi and upper
+ *     above; a down step upper at kappa >= two_lo and lower below (so both beats of another
+ *     loop are on one side). Any other point (a coarse point superseded by the second pass, a
+ *     fresh start: segment > 0 after a failed step, or a fresh-start map cell) is on the sheet
+ *     of the continuation step at its kappa that it equals (to same_tol), CUSP_BRANCH_OTHER
+ *     when it equals none of them.
  */
 #ifndef ARCHSIM_CUSP_H
 #define ARCHSIM_CUSP_H
@@ -50,11 +53,15 @@ typedef struct {
     int branch;    /* out: arch_branch or CUSP_BRANCH_OTHER */
 } cusp_point;
 
+#define CUSP_MAX_LOOPS 8
+
 typedef struct {
-    size_t n_two;              /* kappa values with two beats */
-    double two_lo, two_hi;     /* the least and greatest of them (NaN when n_two = 0) */
-    int contiguous;            /* every kappa in [two_lo, two_hi] visited both ways has two beats */
-    int reversed;              /* at some such kappa the up beat is the faster one: no branches */
+    size_t n_two;          /* kappa values with two beats (all loops) */
+    size_t loops;          /* runs of them (see above) */
+    double two_lo, two_hi; /* the cusp's loop (NaN when there is none) */
+    int reversed;          /* in it the up beat is the faster one somewhere: no branches */
+    size_t n_other;        /* the other loops (at most CUSP_MAX_LOOPS kept) */
+    double other_lo[CUSP_MAX_LOOPS], other_hi[CUSP_MAX_LOOPS];
     double up_from, up_to;     /* the up branch's fold lies in (up_from, up_to); NaN unknown */
     double down_from, down_to; /* the down branch's fold in (down_to, down_from); NaN unknown */
 } cusp_folds;

@@ -9,8 +9,9 @@
  *     3.25 ... 3.75, the folds in (3.75, 4) and (3, 3.25), a superseded coarse step takes the
  *     sheet of the fine step it equals;
  *   - paths that jump at the same place (no kappa with two beats): no fold, no branch;
- *   - the up beat faster than the down beat: reversed, no branch; one agreeing kappa inside the
- *     interval: not contiguous, and that kappa's steps get no branch;
+ *   - the up beat faster than the down beat: reversed, no branch; two loops (two beats at 3 and
+ *     at 4, one at 3.5): the loop with the larger velocity ratio is the cusp's, the other is
+ *     listed, both beats of the other loop are on the side of the cusp's loop it lies on;
  *   - periods closer than the tolerance are one beat, NaN periods are never two;
  *   - the largest jump is the largest |log T ratio| over consecutive finite periods;
  *   - none and hyperactivated keep their class on any branch, lower is penetrative, upper
@@ -59,7 +60,8 @@ static void test_coarse(void)
     CHECK_INT_EQ(f.n_two, 1);
     CHECK_NEAR(f.two_lo, 3.5, 0);
     CHECK_NEAR(f.two_hi, 3.5, 0);
-    CHECK_INT_EQ(f.contiguous, 1);
+    CHECK_INT_EQ(f.loops, 1);
+    CHECK_INT_EQ(f.n_other, 0);
     CHECK_INT_EQ(f.reversed, 0);
     CHECK_NEAR(f.up_from, 3.5, 0);
     CHECK_NEAR(f.up_to, 4.0, 0);
@@ -128,23 +130,35 @@ static void test_reversed_and_gaps(void)
     CHECK_INT_EQ(f.reversed, 1);
     for (size_t i = 0; i < n; ++i)
         CHECK_INT_EQ(p[i].branch, ARCH_BRANCH_UNKNOWN);
-    /* Two beats at 3 and 4, one at 3.5 between them. */
+    /* Two loops: two beats at 3 (velocities 0.035, 0.06: ratio 1.7) and at 4 (0.04, 0.089:
+     * 2.2), one beat at 3.5 between them. The cusp's loop is the one at 4. */
     n = coarse(p);
     p[7].period = 16.3;
     p[8].period = 24.0;
     p[8].vsl = 0.06;
-    p[6].period = 29.2;
     p[3].period = 18.0; /* up 4.0 still on the slow beat */
     p[3].vsl = 0.04;
     cusp_analyse(p, n, TOL, &f);
     CHECK_INT_EQ(f.n_two, 2);
-    CHECK_INT_EQ(f.contiguous, 0);
-    CHECK_NEAR(f.two_lo, 3.0, 0);
+    CHECK_INT_EQ(f.loops, 2);
+    CHECK_INT_EQ(f.n_other, 1);
+    CHECK_NEAR(f.other_lo[0], 3.0, 0);
+    CHECK_NEAR(f.other_hi[0], 3.0, 0);
+    CHECK_NEAR(f.two_lo, 4.0, 0);
     CHECK_NEAR(f.two_hi, 4.0, 0);
-    CHECK_INT_EQ(p[2].branch, ARCH_BRANCH_UNKNOWN);
-    CHECK_INT_EQ(p[7].branch, ARCH_BRANCH_UNKNOWN);
-    CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_LOWER);
-    CHECK_INT_EQ(p[8].branch, ARCH_BRANCH_UPPER);
+    CHECK_NEAR(f.up_to, 4.5, 0);
+    CHECK_NEAR(f.down_to, 3.5, 0);
+    CHECK_INT_EQ(p[2].branch, ARCH_BRANCH_LOWER); /* up 3.5 */
+    CHECK_INT_EQ(p[7].branch, ARCH_BRANCH_LOWER); /* down 3.5: below the cusp's loop */
+    CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_LOWER); /* up 4 */
+    CHECK_INT_EQ(p[6].branch, ARCH_BRANCH_UPPER); /* down 4 */
+    CHECK_INT_EQ(p[8].branch, ARCH_BRANCH_LOWER); /* down 3: the other loop, below */
+    /* The same with the velocities of the loop at 3 larger: it becomes the cusp's loop. */
+    p[8].vsl = 0.2;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_NEAR(f.two_lo, 3.0, 0);
+    CHECK_NEAR(f.other_lo[0], 4.0, 0);
+    CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_UPPER); /* up 4: above the cusp's loop */
 }
 
 static void test_helpers(void)
