@@ -35,13 +35,47 @@ static arch_status step_scene(const json_t *base, const char *const *sets, size_
     return st;
 }
 
+/* The result file at path, parsed once: its row, and when it ended ok and next is not NULL
+ * its final state as the next step's parent. Returns 0, or -1 when the file is missing or not
+ * a result (row status "io", error says why). */
+static int load_step(const char *path, campaign_row *row, codec_parent *next, int *parent_rc)
+{
+    char *text = NULL;
+    size_t len = 0;
+    struct stat sb;
+    *parent_rc = CLI_EXIT_OK;
+    if (stat(path, &sb) != 0 || cli_read_file(path, &text, &len) != CLI_EXIT_OK) {
+        cli_copy_text(row->status, sizeof row->status, "io");
+        cli_copy_text(row->error, sizeof row->error, "no result file");
+        return -1;
+    }
+    arch_error err;
+    arch_error_clear(&err);
+    json_t *root = codec_json_parse(text, len, &err);
+    free(text);
+    if (!root) {
+        cli_copy_text(row->status, sizeof row->status, "io");
+        snprintf(row->error, sizeof row->error, "unreadable result file: %s", err.message);
+        return -1;
+    }
+    campaign_row_from_json(root, row);
+    if (next && strcmp(row->status, "ok") == 0) {
+        arch_status ac = codec_parent_from_result(root, next, &err);
+        if (ac != ARCH_OK) {
+            cli_message("%s: not a result: %s", path, err.message);
+            *parent_rc = ac == ARCH_ENOMEM ? CLI_EXIT_INTERNAL : CLI_EXIT_USAGE;
+        }
+    }
+    json_decref(root);
+    return 0;
+}
+
 /* A stored step worth reusing: read, and not ended by a cancel or a wall budget (neither is
  * deterministic). */
-static int stored_usable(const char *path, campaign_row *row)
+static int stored_usable(const char *path, campaign_row *row, codec_parent *next, int *parent_rc)
 {
-    struct stat sb;
-    return stat(path, &sb) == 0 && cli_row_read(path, row) == 0 &&
-           strcmp(row->status, "canceled") != 0 && strcmp(row->status, "wall_budget") != 0;
+    return load_step(path, row, next, parent_rc) == 0 && strcmp(row->status, "canceled") != 0 &&
+           strcmp(row->status, "wall_budget") != 0;
 }
 
 int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
@@ -68,8 +102,8 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
         cli_message("out of memory");
         return CLI_EXIT_INTERNAL;
     }
-    int rc = CLI_EXIT_OK;
-    if (stored_usable(path, &s->row)) {
+    int rc = CLI_EXIT_OK, prc = CLI_EXIT_OK;
+    if (stored_usable(path, &s->row, next, &prc)) {
         s->cached = 1;
     } else if (!may_run) {
         s->run = 0;
@@ -77,6 +111,11 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
         cli_copy_text(s->row.status, sizeof s->row.status, "not_run");
         rc = CLI_EXIT_FAILURE;
     } else {
+        if (next) { /* a canceled or wall_budget file may have filled it: start again */
+            codec_parent_fini(next);
+            codec_parent_init(next);
+        }
+        campaign_row_init(&s->row);
         arch_result res;
         arch_result_init(&res);
         arch_run(&sc, cb, &res);
@@ -86,15 +125,14 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
             cli_copy_text(s->row.error, sizeof s->row.error, "interrupted");
             rc = CLI_EXIT_CANCELED; /* nothing stored: the step runs again next time */
         } else if ((rc = cli_save_result(steps_dir, s->key, &sc, &res)) == CLI_EXIT_OK &&
-                   cli_row_read(path, &s->row) != 0) {
+                   load_step(path, &s->row, next, &prc) != 0) {
             rc = CLI_EXIT_IO;
         }
         arch_result_fini(&res);
     }
     arch_scene_fini(&sc);
     if (rc == CLI_EXIT_OK && strcmp(s->row.status, "ok") == 0) {
-        if (next) /* read back from the file like any stored result */
-            rc = cli_load_parent(path, NULL, next);
+        rc = prc;
     } else if (rc == CLI_EXIT_OK) {
         arch_status how = ARCH_EINTERNAL;
         for (int c = 0; c < ARCH_STATUS_COUNT; ++c)
