@@ -179,6 +179,7 @@ typedef struct {
     int cached;      /* 1: found in the steps directory, not run */
     int run;         /* reached: computed, found or refused (0: not_run) */
     campaign_row row;
+    double period_change; /* its metrics' period_change (NaN unknown) */
 } cli_step;
 
 void cli_step_init(cli_step *s);

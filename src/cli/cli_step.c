@@ -5,6 +5,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -15,6 +16,7 @@ void cli_step_init(cli_step *s)
 {
     memset(s, 0, sizeof *s);
     campaign_row_init(&s->row);
+    s->period_change = NAN;
 }
 
 /* The scene of the step (initialised here; the caller finis it on ARCH_OK). */
@@ -38,11 +40,12 @@ static arch_status step_scene(const json_t *base, const char *const *sets, size_
 /* The result file at path, parsed once: its row, and when it ended ok and next is not NULL
  * its final state as the next step's parent. Returns 0, or -1 when the file is missing or not
  * a result (row status "io", error says why). */
-static int load_step(const char *path, campaign_row *row, codec_parent *next, int *parent_rc)
+static int load_step(const char *path, cli_step *s, codec_parent *next, int *parent_rc)
 {
     char *text = NULL;
     size_t len = 0;
     struct stat sb;
+    campaign_row *row = &s->row;
     *parent_rc = CLI_EXIT_OK;
     if (stat(path, &sb) != 0 || cli_read_file(path, &text, &len) != CLI_EXIT_OK) {
         cli_copy_text(row->status, sizeof row->status, "io");
@@ -59,6 +62,8 @@ static int load_step(const char *path, campaign_row *row, codec_parent *next, in
         return -1;
     }
     campaign_row_from_json(root, row);
+    const json_t *pc = json_object_get(json_object_get(root, "metrics"), "period_change");
+    s->period_change = json_is_number(pc) ? json_number_value(pc) : NAN;
     if (next && strcmp(row->status, "ok") == 0) {
         arch_status ac = codec_parent_from_result(root, next, &err);
         if (ac != ARCH_OK) {
@@ -72,10 +77,10 @@ static int load_step(const char *path, campaign_row *row, codec_parent *next, in
 
 /* A stored step worth reusing: read, and not ended by a cancel or a wall budget (neither is
  * deterministic). */
-static int stored_usable(const char *path, campaign_row *row, codec_parent *next, int *parent_rc)
+static int stored_usable(const char *path, cli_step *s, codec_parent *next, int *parent_rc)
 {
-    return load_step(path, row, next, parent_rc) == 0 && strcmp(row->status, "canceled") != 0 &&
-           strcmp(row->status, "wall_budget") != 0;
+    return load_step(path, s, next, parent_rc) == 0 && strcmp(s->row.status, "canceled") != 0 &&
+           strcmp(s->row.status, "wall_budget") != 0;
 }
 
 int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
@@ -103,7 +108,7 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
         return CLI_EXIT_INTERNAL;
     }
     int rc = CLI_EXIT_OK, prc = CLI_EXIT_OK;
-    if (stored_usable(path, &s->row, next, &prc)) {
+    if (stored_usable(path, s, next, &prc)) {
         s->cached = 1;
     } else if (!may_run) {
         s->run = 0;
@@ -125,7 +130,7 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
             cli_copy_text(s->row.error, sizeof s->row.error, "interrupted");
             rc = CLI_EXIT_CANCELED; /* nothing stored: the step runs again next time */
         } else if ((rc = cli_save_result(steps_dir, s->key, &sc, &res)) == CLI_EXIT_OK &&
-                   load_step(path, &s->row, next, &prc) != 0) {
+                   load_step(path, s, next, &prc) != 0) {
             rc = CLI_EXIT_IO;
         }
         arch_result_fini(&res);

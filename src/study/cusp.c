@@ -58,6 +58,15 @@ static double next_visited(const cusp_point *p, size_t n, int dir, double k, int
 
 /* A point that is not on a segment-0 path: the sheet of a continuation beat at its kappa that
  * it equals; unknown when there is none to compare with or none has a sheet. */
+/* The tolerance two points' periods are compared to: tol, or the sum of the two runs' own
+ * period drift (period_change of a run that stopped before it was periodic) when larger. */
+static double pair_tol(const cusp_point *a, const cusp_point *b, double tol)
+{
+    double da = isfinite(a->period_change) ? a->period_change : 0.0;
+    double db = isfinite(b->period_change) ? b->period_change : 0.0;
+    return fmax(tol, da + db);
+}
+
 static int match(const cusp_point *p, size_t n, const cusp_point *q, double tol)
 {
     if (!usable(q))
@@ -68,7 +77,7 @@ static int match(const cusp_point *p, size_t n, const cusp_point *q, double tol)
         if (!c || c->branch == ARCH_BRANCH_UNKNOWN)
             continue;
         compared = 1;
-        if (!cusp_distinct(c->period, q->period, tol))
+        if (!cusp_distinct(c->period, q->period, pair_tol(c, q, tol)))
             return c->branch;
     }
     return compared ? CUSP_BRANCH_OTHER : ARCH_BRANCH_UNKNOWN;
@@ -98,7 +107,7 @@ static size_t pairs(const cusp_point *p, size_t n, double tol, pair *q)
             continue;
         pair *e = &q[m++];
         e->kappa = p[i].kappa;
-        e->two = cusp_distinct(p[i].period, d->period, tol);
+        e->two = cusp_distinct(p[i].period, d->period, pair_tol(&p[i], d, tol));
         e->up_slower = p[i].vsl < d->vsl;
         double lo = fmin(p[i].vsl, d->vsl), hi = fmax(p[i].vsl, d->vsl);
         e->ratio = lo > 0.0 ? hi / lo : INFINITY;

@@ -8,9 +8,11 @@
  *   - the step of a direction at kappa is its point of segment 0 of the highest pass there (the
  *     finer second pass supersedes the coarse path where both visited kappa);
  *   - two beats at kappa: the up step and the down step at that kappa both ended ok with a period,
- *     and their periods differ by more than same_tol relative to the smaller (archsim cusp
- *     passes twice the scene's run.period_tol: each run's period is within its stop rule's
- *     tolerance of its limit cycle, so one cycle reached from two sides agrees to that);
+ *     and their periods differ by more than a tolerance relative to the smaller: same_tol
+ *     (archsim cusp passes twice the scene's run.period_tol: each periodic run's period is
+ *     within its stop rule's tolerance of its limit cycle, so one cycle reached from two sides
+ *     agrees to that), or the sum of the two runs' own period_change when that is larger (a
+ *     run stopped at t_end, still drifting, is only as sure as its drift);
  *   - at such a kappa the lower sheet is the beat with the smaller vsl per beat;
  *   - a loop is a maximal run of kappa with two beats among the kappa visited both ways (a
  *     kappa between them with one beat ends it); the cusp's loop (the penetrative-activated
@@ -50,6 +52,8 @@ typedef struct {
     int ok;        /* ended ok (its metrics describe a beat or its absence) */
     double period; /* tau_d; NaN without a complete beat */
     double vsl;    /* vsl per beat (L) */
+    double period_change; /* the run's own period drift over its last beats (metrics
+                             period_change); NaN unknown, taken as 0 */
     int branch;    /* out: arch_branch or CUSP_BRANCH_OTHER */
 } cusp_point;
 

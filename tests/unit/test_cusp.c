@@ -12,7 +12,8 @@
  *   - the up beat faster than the down beat: reversed, no branch; two loops (two beats at 3 and
  *     at 4, one at 3.5): the loop with the larger velocity ratio is the cusp's, the other is
  *     listed, both beats of the other loop are on the side of the cusp's loop it lies on;
- *   - periods closer than the tolerance are one beat, NaN periods are never two;
+ *   - periods closer than the tolerance are one beat, NaN periods are never two; a run that
+ *     stopped still drifting (period_change 0.12) is one beat with a period 8 % away;
  *   - the largest jump is the largest |log T ratio| over consecutive finite periods;
  *   - none and hyperactivated keep their class on any branch, lower is penetrative, upper
  *     activated, unknown keeps the class.
@@ -161,6 +162,33 @@ static void test_reversed_and_gaps(void)
     CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_UPPER); /* up 4: above the cusp's loop */
 }
 
+/* M = 700's second pass: the up step at 3.25 stopped at t_end still drifting (period_change
+ * 0.12) at T 27.6 against the down step's periodic 30.0: one beat within its drift, so the
+ * loop stays at 3.0 and the up fold at (3.0, 3.25). */
+static void test_drift(void)
+{
+    cusp_point p[8];
+    size_t n = 0;
+    p[n++] = pt(2.75, CUSP_UP, 0, 17.06, 0.0377);
+    p[n++] = pt(3.0, CUSP_UP, 0, 18.2, 0.0397);
+    p[n++] = pt(3.25, CUSP_UP, 0, 27.59, 0.0601);
+    p[n++] = pt(3.25, CUSP_DOWN, 0, 29.96, 0.0699);
+    p[n++] = pt(3.0, CUSP_DOWN, 0, 27.26, 0.0612);
+    p[n++] = pt(2.75, CUSP_DOWN, 0, 17.07, 0.0377);
+    for (size_t i = 0; i < n; ++i)
+        p[i].period_change = 0.002;
+    p[2].period_change = 0.121;
+    cusp_folds f;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.n_two, 1);
+    CHECK_NEAR(f.two_hi, 3.0, 0);
+    CHECK_NEAR(f.up_to, 3.25, 0);
+    CHECK_INT_EQ(p[2].branch, ARCH_BRANCH_UPPER);
+    p[2].period_change = 0.01; /* as sure as a periodic run: two beats at 3.25 */
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_NEAR(f.two_hi, 3.25, 0);
+}
+
 static void test_helpers(void)
 {
     CHECK_INT_EQ(cusp_distinct(10.0, 10.19, TOL), 0);
@@ -196,6 +224,7 @@ int main(void)
     test_fine();
     test_no_fold();
     test_reversed_and_gaps();
+    test_drift();
     test_helpers();
     test_class_on_branch();
     return check_exit();
