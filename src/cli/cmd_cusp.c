@@ -358,7 +358,7 @@ static int analyse_m(cusp_job *j, size_t mi)
                               .pass = r->pass,
                               .ok = strcmp(r->step.row.status, "ok") == 0,
                               .period = r->step.row.period,
-                              .vsl = r->step.row.vsl};
+                              .vsl = r->step.row.vsl, .period_change = r->step.period_change};
     }
     cusp_analyse(p, n, j->same_tol, &j->folds[mi]);
     for (size_t k = 0; k < n; ++k)
