@@ -42,13 +42,13 @@ static int is_step(const cusp_point *p, size_t n, const cusp_point *q)
     return q->dir != CUSP_FRESH && at(p, n, q->dir, q->kappa) == q;
 }
 
-/* The nearest kappa direction dir (segment 0) visited beyond k: above (sign +1) or below (-1). */
+/* The nearest kappa direction dir (segment 0, a step that ended ok) visited beyond k: above (sign +1) or below (-1). */
 static double next_visited(const cusp_point *p, size_t n, int dir, double k, int sign)
 {
     double best = NAN;
     for (size_t i = 0; i < n; ++i) {
-        if (p[i].dir != dir || p[i].segment != 0)
-            continue;
+        if (p[i].dir != dir || p[i].segment != 0 || !usable(&p[i]))
+            continue; /* a step not run (or failed) does not bound a fold */
         double d = sign * (p[i].kappa - k);
         if (d > 1e-9 * fmax(1.0, fabs(k)) && (isnan(best) || d < sign * (best - k)))
             best = p[i].kappa;
