@@ -29,18 +29,17 @@
  *   Q =  80, rtol 1e-5: frequency 0.08286465297, vsl 0.02929112487
  *   Q = 120, rtol 1e-6: frequency 0.08275661792, vsl 0.02932878298
  *   Q = 160, rtol 1e-6: frequency 0.08272106353, vsl 0.02933083295
- * Head 6:16 -> 8:24 (at Q = 80) moves them by 0.0013 % and 0.0048 %; rtol 1e-5 -> 1e-6 by less
- * than 0.004 %. */
+ * Head 6:16 -> 8:24 (at Q = 80) moves them by 0.0013 % and 0.0048 %; rtol 1e-5 -> 1e-6 (at Q = 80,
+ * measured at model version 6) by -0.0013 % and +0.0121 %. */
 #define PRESET_REF_FREQUENCY 0.0826800694
 #define PRESET_REF_VSL 0.0293311516
 
 /* A bound on the error of those values: the extrapolation with order 2 instead of the observed
  * one moves them by 0.006 % and 0.008 %; head and rtol add < 0.01 %.
- * The three inputs mix tolerances (Q = 80 at rtol 1e-5, the others at 1e-6). Propagated through
- * the three-point fit f(Q) = L + C Q^-p, a change of the Q = 80 frequency by the 0.004 % that
- * rtol 1e-5 -> 1e-6 is bounded by moves the order by -0.09/+0.08 and the limit by -0.0028 % /
- * +0.0025 %: inside the bound (computed, not run). The run that removes the mixing: the Q = 80
- * input again at rtol 1e-6 (docs/accuracy.md, "The converged values", gives the command). */
+ * The three inputs mix tolerances (Q = 80 at rtol 1e-5). With the Q = 80 input run again at
+ * rtol 1e-6 (frequency 0.08286357855, vsl 0.02929466031) the fit gives orders 2.14 / 6.7 and limits
+ * 0.0826793570 / 0.0293311800: -0.0009 % / +0.0001 % from the values above, inside the bound, so
+ * they are kept (docs/accuracy.md, "The converged values", has the run). */
 #define PRESET_REF_ERROR 0.0002
 
 /* The measured errors (relative, |value / converged - 1|, over beats 7-9) and a drift band around
