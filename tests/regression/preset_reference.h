@@ -52,8 +52,8 @@
  * 0.11 %). A change that alters the numerics on purpose (a model version bump) re-measures these
  * with `test_presets fast default` / `test_presets accurate` and updates them here and in
  * docs/accuracy.md. fast and default: measured at model version 3, the same to the digits
- * stored at version 6; accurate: at model version 2 (its run, docs/accuracy.md, has not been
- * repeated since). */
+ * stored at version 6; accurate: at model version 2 (re-run at model version 6: 0.055 % /
+ * 0.005 %, inside its drift band; docs/accuracy.md). */
 #define PRESET_MEASURED_FAST_FREQUENCY 0.01229
 #define PRESET_MEASURED_FAST_VSL 0.00898
 #define PRESET_DRIFT_FAST 0.007
