@@ -148,6 +148,15 @@ int cli_load_child(const codec_parent *p, const cli_scene_source *src, arch_scen
 int cli_make_dir(const char *dir);
 /* arch_clock_fn: CLOCK_MONOTONIC in seconds (for the engine's wall budget and cost.wall). */
 double cli_monotonic_clock(void *user);
+
+/* SIGINT and SIGTERM while a command runs its steps in this process (chain, cusp): caught from
+ * cli_stop_catch until cli_stop_release (which puts back the handlers it found; not nested), and
+ * once one arrived cli_stop_requested() is true. cli_stop_progress is an arch_callbacks.progress
+ * that asks the running step to stop (the engine ends it ARCH_ECANCELED). */
+void cli_stop_catch(void);
+void cli_stop_release(void);
+int cli_stop_requested(void);
+int cli_stop_progress(void *user, const arch_progress *p);
 /* "DIR/KEY.json", malloc'ed (NULL when out of memory): where sweep and study keep one result. */
 char *cli_key_path(const char *dir, const char *key);
 /* Write the result JSON of sc and res atomically to "DIR/KEY.json" (cli_key_path). Returns

@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -367,6 +368,44 @@ int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
     }
     free(path);
     return rc;
+}
+
+static volatile sig_atomic_t stop_flag = 0;
+static struct sigaction stop_old_int, stop_old_term;
+
+static void on_stop_signal(int sig)
+{
+    (void)sig;
+    stop_flag = 1;
+}
+
+void cli_stop_catch(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    stop_flag = 0;
+    sigaction(SIGINT, &sa, &stop_old_int);
+    sigaction(SIGTERM, &sa, &stop_old_term);
+}
+
+void cli_stop_release(void)
+{
+    sigaction(SIGINT, &stop_old_int, NULL);
+    sigaction(SIGTERM, &stop_old_term, NULL);
+}
+
+int cli_stop_requested(void)
+{
+    return stop_flag != 0;
+}
+
+int cli_stop_progress(void *user, const arch_progress *p)
+{
+    (void)user;
+    (void)p;
+    return cli_stop_requested();
 }
 
 double cli_monotonic_clock(void *user)

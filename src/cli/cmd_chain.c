@@ -26,11 +26,9 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -50,28 +48,6 @@ static const char usage[] =
     "  step's values). Results go to DIR/steps/<cache key>.json (DIR defaults to\n"
     "  chain); a stored step is not run again. DIR/chain.csv: one row per step. The chain stops\n"
     "  at the first step that does not end ok; the exit code is that step's.\n";
-
-static volatile sig_atomic_t stop_requested = 0;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    stop_requested = 1;
-}
-
-static int on_progress(void *user, const arch_progress *p)
-{
-    (void)user;
-    (void)p;
-    return stop_requested ? 1 : 0;
-}
-
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 typedef cli_step chain_step;
 
@@ -163,8 +139,10 @@ static int chain_step_do(chain *ch, size_t i, const codec_parent *parent, codec_
     const char *sets[CHAIN_MAX_AXES + 1];
     size_t n = step_sets(ch, i, buf, sets);
     step_label(ch, i, label, sizeof label);
-    arch_callbacks cb = {.progress = on_progress, .user = NULL, .progress_interval = 0.2};
-    double t0 = now_seconds();
+    arch_callbacks cb = {.progress = cli_stop_progress,
+                         .progress_interval = 0.2,
+                         .clock = cli_monotonic_clock};
+    double t0 = cli_monotonic_clock(NULL);
     int rc = cli_step_do(ch->base, sets, n, parent, ch->steps_dir, 1, &cb, s, next);
     if (rc == CLI_EXIT_USAGE && strcmp(s->row.status, "invalid") == 0) {
         cli_message("chain: step %zu (%s) refused: %s", i, label, s->row.error);
@@ -179,7 +157,7 @@ static int chain_step_do(chain *ch, size_t i, const codec_parent *parent, codec_
     if (!ch->quiet)
         cli_message("chain step %zu/%zu %s: %s %s %s vsl %.4g, %.1f s%s", i + 1, ch->n_steps,
                     label, s->row.status, s->row.stop_reason, s->row.beat_class, s->row.vsl,
-                    now_seconds() - t0, s->cached ? " (stored)" : "");
+                    cli_monotonic_clock(NULL) - t0, s->cached ? " (stored)" : "");
     return rc;
 }
 
@@ -191,9 +169,9 @@ static int chain_execute(chain *ch, codec_parent *first)
     const codec_parent *parent = first;
     int rc = CLI_EXIT_OK;
     size_t stored = 0;
-    double t0 = now_seconds();
+    double t0 = cli_monotonic_clock(NULL);
     for (size_t i = 0; i < ch->n_steps && rc == CLI_EXIT_OK; ++i) {
-        if (stop_requested) {
+        if (cli_stop_requested()) {
             rc = CLI_EXIT_CANCELED;
             break;
         }
@@ -212,7 +190,7 @@ static int chain_execute(chain *ch, codec_parent *first)
     }
     if (!ch->quiet)
         cli_message("chain: %zu steps, %zu stored already, %.0f s", ch->n_steps, stored,
-                    now_seconds() - t0);
+                    cli_monotonic_clock(NULL) - t0);
     codec_parent_fini(&cur);
     codec_parent_fini(&next);
     return rc;
@@ -336,16 +314,9 @@ int cli_cmd_chain(int argc, char **argv)
     if (rc == CLI_EXIT_OK && (rc = cli_make_dir(ch.dir)) == CLI_EXIT_OK)
         rc = cli_make_dir(ch.steps_dir);
     if (rc == CLI_EXIT_OK) {
-        struct sigaction sa, old_int, old_term;
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = on_signal;
-        sigemptyset(&sa.sa_mask);
-        stop_requested = 0;
-        sigaction(SIGINT, &sa, &old_int);
-        sigaction(SIGTERM, &sa, &old_term);
+        cli_stop_catch();
         rc = chain_execute(&ch, from ? &first : NULL);
-        sigaction(SIGINT, &old_int, NULL);
-        sigaction(SIGTERM, &old_term, NULL);
+        cli_stop_release();
     }
     codec_parent_fini(&first);
     chain_fini(&ch);

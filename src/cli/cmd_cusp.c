@@ -26,7 +26,6 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,21 +46,6 @@ static const char usage[] =
     "  Writes DIR/cusp.csv (every step, its branch and class by branch), DIR/folds.csv (the two\n"
     "  folds per M) and DIR/cusp.svg. --fresh adds the cells of a sweep table.csv (fresh starts)\n"
     "  and the branch each is on. --markdown prints the folds and coexisting beats.\n";
-
-static volatile sig_atomic_t stop_requested = 0;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    stop_requested = 1;
-}
-
-static int on_progress(void *user, const arch_progress *p)
-{
-    (void)user;
-    (void)p;
-    return stop_requested ? 1 : 0;
-}
 
 static const char *const dir_names[] = {"up", "down", "fresh"};
 
@@ -144,7 +128,7 @@ static int run_path(cusp_job *j, size_t mi, int dir, int pass, char *const *vals
         r->pass = pass;
         r->order = i;
         r->segment = seg;
-        if (stuck || stop_requested) {
+        if (stuck || cli_stop_requested()) {
             cli_copy_text(r->step.row.status, sizeof r->step.row.status, "not_run");
             continue;
         }
@@ -159,7 +143,9 @@ static int run_path(cusp_job *j, size_t mi, int dir, int pass, char *const *vals
         }
         snprintf(kset, sizeof kset, "params.kappa_c=%s", vals[i]);
         const char *sets[3] = {mset, kset, j->budget_set};
-        arch_callbacks cb = {.progress = on_progress, .user = NULL, .progress_interval = 0.2};
+        arch_callbacks cb = {.progress = cli_stop_progress,
+                         .progress_interval = 0.2,
+                         .clock = cli_monotonic_clock};
         double t0 = cli_monotonic_clock(NULL);
         int src = cli_step_do(j->base, sets, j->budget_set[0] ? 3 : 2, from, j->steps_dir,
                               j->may_run, &cb, &r->step, &next);
@@ -681,7 +667,7 @@ static int execute(cusp_job *j, const char *fresh, FILE *md)
     if (rc == CLI_EXIT_OK && fresh)
         rc = add_fresh(j, fresh);
     int wrc = write_outputs(j, md);
-    if (stop_requested && rc == CLI_EXIT_OK)
+    if (cli_stop_requested() && rc == CLI_EXIT_OK)
         rc = CLI_EXIT_CANCELED;
     return rc != CLI_EXIT_OK ? rc : wrc;
 }
@@ -819,16 +805,9 @@ int cli_cmd_cusp(int argc, char **argv)
     if (rc == CLI_EXIT_OK && (rc = cli_make_dir(j.dir)) == CLI_EXIT_OK)
         rc = cli_make_dir(j.steps_dir);
     if (rc == CLI_EXIT_OK) {
-        struct sigaction sa, old_int, old_term;
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = on_signal;
-        sigemptyset(&sa.sa_mask);
-        stop_requested = 0;
-        sigaction(SIGINT, &sa, &old_int);
-        sigaction(SIGTERM, &sa, &old_term);
+        cli_stop_catch();
         rc = execute(&j, fresh, md ? stdout : NULL);
-        sigaction(SIGINT, &old_int, NULL);
-        sigaction(SIGTERM, &old_term, NULL);
+        cli_stop_release();
     }
     job_fini(&j);
     return rc;

@@ -14,6 +14,8 @@
 #     naming the field; a chain whose step ends on a budget stops there (exit 14) and names the
 #     step, later steps not_run; a chain step whose override changes numerics.Q is refused
 #     (exit 2) with numerics.Q in its row;
+#   - SIGTERM during a step cancels it: exit 15, nothing stored for the step, and the row says
+#     canceled (the handler is shared with archsim cusp: cli_stop_catch);
 #   - archsim hysteresis draws a chain table's up and down branches and lists the values
 #     visited both ways.
 set -u
@@ -129,6 +131,24 @@ grep -q '1 values visited both ways, 0 with two coexisting beats' "$T/out" ||
 expect 2 hysteresis "$T/h.svg" "$T/updown.csv" --y nope
 expect 2 hysteresis "$T/h.svg"
 expect 0 help hysteresis
+
+# SIGTERM mid-step: a step that cannot end by itself within the test (t_end 1e5, no periodic
+# stop) is cancelled; exit 15 and no step file.
+"$A" chain --defaults $QUICK --set run.t_end=1e5 --set run.stop_when_periodic=false \
+    --step params.kappa_c=1.5 --out "$T/term" --quiet 2>"$T/term.err" &
+pid=$!
+sleep 1
+kill -TERM $pid
+n=0
+while kill -0 $pid 2>/dev/null && [ $n -lt 40 ]; do sleep 0.5; n=$((n + 1)); done
+if kill -0 $pid 2>/dev/null; then
+    kill -KILL $pid
+    fail "chain after SIGTERM: still running 20 s later"
+fi
+wait $pid
+rc=$?
+[ "$rc" -eq 15 ] || fail "chain after SIGTERM: exit $rc, expected 15: $(cat "$T/term.err")"
+[ -z "$(ls "$T/term/steps" 2>/dev/null)" ] || fail "chain after SIGTERM: a step was stored: $(ls "$T/term/steps")"
 
 # Usage errors.
 expect 2 chain --defaults $QUICK --out "$T/none"
