@@ -450,6 +450,13 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
     if (grad)
         memset(dfs, 0, (3 * Q * Q + 3 * Q) * sizeof(double));
     int any = 0;
+    /* Whole-segment pre-screen, for "on" as for "auto": the parts of k and l that can interact
+     * lie inside the segments, so midpoints farther apart than cut + ds (one half-length each)
+     * leave them farther apart than cut. The relative margin 1e-9 (5e-11 in length, against
+     * rounding errors of 1e-16) makes the skip certain in floating point, so a skipped pair is one
+     * the closest-point test below would have dropped, and one the "auto" screen would have
+     * skipped: the result is the same bit for bit, and the count of examined pairs too. */
+    const double pre = (cut + ds) * (1.0 + 1e-9), pre2 = pre * pre;
     double *tc = mo->rep_t, *ts = mo->rep_t + Q; /* unit tangents, once per call */
     for (size_t k = 0; k < Q; ++k) {
         tc[k] = cos(mo->alpha[k]);
@@ -460,6 +467,11 @@ int arch_rep_quadrature(arch_model *mo, double *brep, double *B, size_t ldb)
         for (size_t l = k + 1; l < Q; ++l) {
             if ((double)(l - k + 1) * ds <= delta)
                 continue; /* every point pair inside the window */
+            const double pmx = mo->mx[k] - mo->mx[l], pmy = mo->my[k] - mo->my[l];
+            if (pmx * pmx + pmy * pmy >= pre2) {
+                mo->diag.rep_pairs += !screen;
+                continue;
+            }
             /* every contributing point pair lies on the parts sigma in [0, hk] of k and
              * tau in [tl, ds] of l (the window); nearer than cut, or nothing acts */
             const double tlx = tc[l], tly = ts[l];
