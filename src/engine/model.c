@@ -675,11 +675,20 @@ int arch_model_jac(arch_model *mo, const double *z, double *J, size_t ldj)
     return 0;
 }
 
+/* The square of a running minimum distance d, enlarged by a relative 1e-9: a candidate whose
+ * computed squared distance exceeds it has a distance (hypot or sqrt, within an ulp; the square
+ * within a few) certainly above d, so fmin would keep d and the candidate can be skipped without
+ * its square root. Infinite d (nothing seen yet) skips nothing; NaN squares are never skipped. */
+static double skip_above(double d)
+{
+    return d * d * (1.0 + 1e-9);
+}
+
 void arch_model_track_distances(arch_model *mo, const double *z, const double *x, const double *y)
 {
     const size_t Q = mo->Q, ex = mo->rep_excl;
     const double ds = mo->ds;
-    double dmin = mo->diag.min_dist_flag;
+    double dmin = mo->diag.min_dist_flag, lim = skip_above(dmin);
     for (size_t k = 0; k < Q; ++k) {
         const double mx = 0.5 * (x[k] + x[k + 1]), my = 0.5 * (y[k] + y[k + 1]);
         for (size_t l = 0; l < Q; ++l) {
@@ -688,7 +697,11 @@ void arch_model_track_distances(arch_model *mo, const double *z, const double *x
             const double tx = x[l + 1] - x[l], ty = y[l + 1] - y[l];
             double p = ((mx - x[l]) * tx + (my - y[l]) * ty) / (ds * ds);
             p = p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
-            dmin = fmin(dmin, hypot(mx - (x[l] + p * tx), my - (y[l] + p * ty)));
+            const double dx = mx - (x[l] + p * tx), dy = my - (y[l] + p * ty);
+            if (dx * dx + dy * dy > lim)
+                continue;
+            dmin = fmin(dmin, hypot(dx, dy));
+            lim = skip_above(dmin);
         }
     }
     mo->diag.min_dist_flag = dmin;
@@ -696,13 +709,17 @@ void arch_model_track_distances(arch_model *mo, const double *z, const double *x
         return;
     const double c = cos(z[2]), s = sin(z[2]);
     double hmin = mo->diag.min_dist_head;
+    lim = skip_above(hmin);
     for (size_t k = ex; k < Q; ++k) {
         const double mx = 0.5 * (x[k] + x[k + 1]) - x[0], my = 0.5 * (y[k] + y[k + 1]) - y[0];
         const double bx = c * mx + s * my, by = -s * mx + c * my; /* body frame */
         for (size_t q = 0; q < mo->head.nq; ++q) {
             const double *Y = mo->head.yq + 3 * q;
-            const double dx = bx - Y[0], dy = by - Y[1];
-            hmin = fmin(hmin, sqrt(dx * dx + dy * dy + Y[2] * Y[2]));
+            const double dx = bx - Y[0], dy = by - Y[1], d2 = dx * dx + dy * dy + Y[2] * Y[2];
+            if (d2 > lim)
+                continue;
+            hmin = fmin(hmin, sqrt(d2));
+            lim = skip_above(hmin);
         }
     }
     mo->diag.min_dist_head = hmin;
