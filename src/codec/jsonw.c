@@ -10,7 +10,9 @@
  * rounding interval), which lets full-precision values skip the p = 1..14 tries. The candidates
  * are cut from one %.17e conversion instead of one snprintf per precision (the C library's
  * conversion is the expensive part); where cutting could round differently from printf (the
- * dropped digits are exactly 5000...), the candidate comes from snprintf itself.
+ * dropped digits are exactly 5000...), the candidate comes from snprintf itself. Whether a
+ * candidate reads back is decided from its digits by Clinger's exact fast path where it applies
+ * (decimal_reads_back), by strtod elsewhere: the same answer, without the library's slow path.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -260,18 +262,50 @@ static size_t decimal_format_g(const decimal *r, int p, char *out)
     return (size_t)(o - out);
 }
 
-/* %.{p}g of v with a tidy exponent, from the digits in x where possible. 1 if it reads back
- * (not checked for p = 17, which always does). */
+/* Whether the decimal r (r->n digits) reads back as v, without strtod where Clinger's fast path
+ * applies: with the digits as an integer D <= 2^53 and the value D 10^E, |E| <= 22, both D and
+ * 10^|E| are doubles exactly, so one IEEE multiplication or division rounds D 10^E correctly,
+ * which is what strtod returns. Elsewhere (about one 16-digit candidate in ten, and extreme
+ * exponents) the text goes through strtod. 1 if it reads back. */
+static int decimal_reads_back(double v, const decimal *r, int p)
+{
+    static const double pow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                     1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                     1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    int k = r->n;
+    while (k > 1 && r->d[k - 1] == '0')
+        --k;
+    uint64_t D = 0;
+    for (int i = 0; i < k; ++i)
+        D = 10 * D + (uint64_t)(r->d[i] - '0');
+    const int E = r->exp - (k - 1);
+    if (D <= (UINT64_C(1) << 53) && E >= -22 && E <= 22) {
+        const double a = E >= 0 ? (double)D * pow10[E] : (double)D / pow10[-E];
+        return (r->neg ? -a : a) == v;
+    }
+    char text[CODEC_REAL_MAX];
+    decimal_format_g(r, p, text);
+    return strtod(text, NULL) == v;
+}
+
+/* %.{p}g of v with a tidy exponent, from the digits in x where possible, into out if it reads
+ * back (not checked for p = 17, which always does): 1 then, else 0 and out untouched. */
 static int candidate(double v, const decimal *x, int p, char out[CODEC_REAL_MAX])
 {
     decimal r;
     if (decimal_round(x, p, &r)) {
+        if (p < 17 && !decimal_reads_back(v, &r, p))
+            return 0;
         decimal_format_g(&r, p, out);
-    } else {
-        snprintf(out, CODEC_REAL_MAX, "%.*g", p, v);
-        tidy_exponent(out);
+        return 1;
     }
-    return p >= 17 || strtod(out, NULL) == v;
+    char text[CODEC_REAL_MAX];
+    snprintf(text, CODEC_REAL_MAX, "%.*g", p, v);
+    tidy_exponent(text);
+    if (p < 17 && strtod(text, NULL) != v)
+        return 0;
+    memcpy(out, text, CODEC_REAL_MAX);
+    return 1;
 }
 
 size_t codec_format_real(double v, char out[CODEC_REAL_MAX])
@@ -292,7 +326,6 @@ size_t codec_format_real(double v, char out[CODEC_REAL_MAX])
         for (int p = 1; p < 15; ++p)
             if (candidate(v, &x, p, out))
                 return strlen(out);
-        candidate(v, &x, 15, out);
     } else if (!candidate(v, &x, 16, out)) {
         candidate(v, &x, 17, out); /* 17 significant digits always read back */
     }
