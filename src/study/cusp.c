@@ -24,13 +24,14 @@ static int usable(const cusp_point *q)
     return q->ok && isfinite(q->period) && q->period > 0.0;
 }
 
-/* The step of direction dir at kappa: its usable point of segment 0 and the highest pass (the
- * first of them); NULL if none. */
+/* The step of direction dir at kappa: its usable point of the highest pass (the first of them),
+ * whatever its segment (a path restarted after a failed step goes on from its restart); NULL if
+ * none. */
 static const cusp_point *at(const cusp_point *p, size_t n, int dir, double kappa)
 {
     const cusp_point *best = NULL;
     for (size_t i = 0; i < n; ++i)
-        if (p[i].dir == dir && p[i].segment == 0 && same_kappa(p[i].kappa, kappa) &&
+        if (p[i].dir == dir && same_kappa(p[i].kappa, kappa) &&
             usable(&p[i]) && (!best || p[i].pass > best->pass))
             best = &p[i];
     return best;
@@ -42,12 +43,13 @@ static int is_step(const cusp_point *p, size_t n, const cusp_point *q)
     return q->dir != CUSP_FRESH && at(p, n, q->dir, q->kappa) == q;
 }
 
-/* The nearest kappa direction dir (segment 0, a step that ended ok) visited beyond k: above (sign +1) or below (-1). */
+/* The nearest kappa direction dir (a step that ended ok) visited beyond k: above (sign +1) or
+ * below (-1). */
 static double next_visited(const cusp_point *p, size_t n, int dir, double k, int sign)
 {
     double best = NAN;
     for (size_t i = 0; i < n; ++i) {
-        if (p[i].dir != dir || p[i].segment != 0 || !usable(&p[i]))
+        if (p[i].dir != dir || !usable(&p[i]))
             continue; /* a step not run (or failed) does not bound a fold */
         double d = sign * (p[i].kappa - k);
         if (d > 1e-9 * fmax(1.0, fabs(k)) && (isnan(best) || d < sign * (best - k)))
@@ -56,8 +58,6 @@ static double next_visited(const cusp_point *p, size_t n, int dir, double k, int
     return best;
 }
 
-/* A point that is not on a segment-0 path: the sheet of a continuation beat at its kappa that
- * it equals; unknown when there is none to compare with or none has a sheet. */
 /* The tolerance two points' periods are compared to: tol, or the sum of the two runs' own
  * period drift (period_change of a run that stopped before it was periodic) when larger. */
 static double pair_tol(const cusp_point *a, const cusp_point *b, double tol)
@@ -67,6 +67,8 @@ static double pair_tol(const cusp_point *a, const cusp_point *b, double tol)
     return fmax(tol, da + db);
 }
 
+/* A point that is not a path's step: the sheet of a continuation beat at its kappa that it
+ * equals; unknown when there is none to compare with or none has a sheet. */
 static int match(const cusp_point *p, size_t n, const cusp_point *q, double tol)
 {
     if (!usable(q))
@@ -84,7 +86,7 @@ static int match(const cusp_point *p, size_t n, const cusp_point *q, double tol)
 }
 
 typedef struct {
-    double kappa, ratio; /* ratio: the faster beat's vsl over the slower's (two beats) */
+    double kappa, ratio; /* ratio: the longer period over the shorter (two beats) */
     int two, up_slower;
 } pair;
 
@@ -109,8 +111,7 @@ static size_t pairs(const cusp_point *p, size_t n, double tol, pair *q)
         e->kappa = p[i].kappa;
         e->two = cusp_distinct(p[i].period, d->period, pair_tol(&p[i], d, tol));
         e->up_slower = p[i].vsl < d->vsl;
-        double lo = fmin(p[i].vsl, d->vsl), hi = fmax(p[i].vsl, d->vsl);
-        e->ratio = lo > 0.0 ? hi / lo : INFINITY;
+        e->ratio = fmax(p[i].period, d->period) / fmin(p[i].period, d->period);
     }
     qsort(q, m, sizeof *q, pair_cmp);
     return m;
@@ -129,7 +130,7 @@ void cusp_analyse(cusp_point *p, size_t n, double same_tol, cusp_folds *f)
         return; /* out of memory: nothing resolved, every branch unknown */
     size_t m = pairs(p, n, same_tol, q);
     /* Loops: maximal runs of kappa with two beats among the kappa visited both ways; the
-     * cusp's is the one with the largest velocity ratio. */
+     * cusp's is the one with the largest period ratio. */
     double best = -1.0;
     for (size_t i = 0; i < m;) {
         if (!q[i].two) {

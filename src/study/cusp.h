@@ -5,8 +5,9 @@
  * (docs/cusp.md); pure, no I/O.
  *
  * Definitions (docs/cusp.md, "Branches and folds"):
- *   - the step of a direction at kappa is its point of segment 0 of the highest pass there (the
- *     finer second pass supersedes the coarse path where both visited kappa);
+ *   - the step of a direction at kappa is its point of the highest pass there (the finer
+ *     second pass supersedes the coarse path where both visited kappa), whatever its segment:
+ *     a path restarted fresh after a failed step goes on from the restart;
  *   - two beats at kappa: the up step and the down step at that kappa both ended ok with a period,
  *     and their periods differ by more than a tolerance relative to the smaller: same_tol
  *     (archsim cusp passes twice the scene's run.period_tol: each periodic run's period is
@@ -16,7 +17,7 @@
  *   - at such a kappa the lower sheet is the beat with the smaller vsl per beat;
  *   - a loop is a maximal run of kappa with two beats among the kappa visited both ways (a
  *     kappa between them with one beat ends it); the cusp's loop (the penetrative-activated
- *     fold) is the loop with the largest velocity ratio (faster over slower vsl), the others
+ *     fold) is the loop with the largest period ratio (longer over shorter period), the others
  *     are reported (other_lo/other_hi);
  *   - two_lo and two_hi are the cusp's loop's ends; the fold of the up branch lies between
  *     two_hi and the next kappa the up path visited above it; the fold of the down branch
@@ -24,10 +25,9 @@
  *   - branches, when there is a loop and in the cusp's loop the up beat is the slower one at
  *     each kappa (else reversed, no branch): an up step is lower at kappa <= two_hi and upper
  *     above; a down step upper at kappa >= two_lo and lower below (so both beats of another
- *     loop are on one side). Any other point (a coarse point superseded by the second pass, a
- *     fresh start: segment > 0 after a failed step, or a fresh-start map cell) is on the sheet
- *     of the continuation step at its kappa that it equals (to same_tol), CUSP_BRANCH_OTHER
- *     when it equals none of them.
+ *     loop are on one side). Any other point (a coarse point superseded by the second pass, or
+ *     a fresh-start map cell) is on the sheet of the continuation step at its kappa that it
+ *     equals (to same_tol), CUSP_BRANCH_OTHER when it equals none of them.
  */
 #ifndef ARCHSIM_CUSP_H
 #define ARCHSIM_CUSP_H
@@ -38,8 +38,8 @@
 
 typedef enum { CUSP_UP = 0, CUSP_DOWN, CUSP_FRESH } cusp_dir;
 
-/* A fresh start (or a restarted segment) whose beat is none of the continuation beats at its
- * kappa; the other values are arch_branch. */
+/* A point that is not a path's step (a superseded coarse step, a fresh-start cell) whose beat is
+ * none of the continuation beats at its kappa; the other values are arch_branch. */
 #define CUSP_BRANCH_OTHER 3
 
 typedef struct {

@@ -10,8 +10,11 @@
  *     sheet of the fine step it equals;
  *   - paths that jump at the same place (no kappa with two beats): no fold, no branch;
  *   - the up beat faster than the down beat: reversed, no branch; two loops (two beats at 3 and
- *     at 4, one at 3.5): the loop with the larger velocity ratio is the cusp's, the other is
- *     listed, both beats of the other loop are on the side of the cusp's loop it lies on;
+ *     at 4, one at 3.5): the loop with the larger period ratio is the cusp's, whatever the
+ *     velocity ratios, the other is listed, both beats of the other loop are on the side of
+ *     the cusp's loop it lies on;
+ *   - a down path restarted fresh after failed steps at the top (segment 1) is the down path
+ *     from its restart: its two beats and its fold count;
  *   - periods closer than the tolerance are one beat, NaN periods are never two; a run that
  *     stopped still drifting (period_change 0.12) is one beat with a period 8 % away;
  *   - the largest jump is the largest |log T ratio| over consecutive finite periods;
@@ -131,12 +134,14 @@ static void test_reversed_and_gaps(void)
     CHECK_INT_EQ(f.reversed, 1);
     for (size_t i = 0; i < n; ++i)
         CHECK_INT_EQ(p[i].branch, ARCH_BRANCH_UNKNOWN);
-    /* Two loops: two beats at 3 (velocities 0.035, 0.06: ratio 1.7) and at 4 (0.04, 0.089:
-     * 2.2), one beat at 3.5 between them. The cusp's loop is the one at 4. */
+    /* Two loops: two beats at 3 (periods 14.7, 20.0: ratio 1.36; velocities 0.035, 0.1: 2.9)
+     * and at 4 (18.0, 29.2: 1.62; velocities 0.04, 0.089: 2.2), one beat at 3.5 between them.
+     * The cusp's loop is the one at 4, by its period ratio, though the loop at 3 has the larger
+     * velocity ratio (as the unconverged slow beats at kappa_c 9-10 do, docs/cusp.md). */
     n = coarse(p);
     p[7].period = 16.3;
-    p[8].period = 24.0;
-    p[8].vsl = 0.06;
+    p[8].period = 20.0;
+    p[8].vsl = 0.1;
     p[3].period = 18.0; /* up 4.0 still on the slow beat */
     p[3].vsl = 0.04;
     cusp_analyse(p, n, TOL, &f);
@@ -154,12 +159,49 @@ static void test_reversed_and_gaps(void)
     CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_LOWER); /* up 4 */
     CHECK_INT_EQ(p[6].branch, ARCH_BRANCH_UPPER); /* down 4 */
     CHECK_INT_EQ(p[8].branch, ARCH_BRANCH_LOWER); /* down 3: the other loop, below */
-    /* The same with the velocities of the loop at 3 larger: it becomes the cusp's loop. */
-    p[8].vsl = 0.2;
+    /* The same with the period ratio of the loop at 3 larger (14.7, 30.0: 2.04): it becomes
+     * the cusp's loop. */
+    p[8].period = 30.0;
     cusp_analyse(p, n, TOL, &f);
     CHECK_NEAR(f.two_lo, 3.0, 0);
     CHECK_NEAR(f.other_lo[0], 4.0, 0);
     CHECK_INT_EQ(p[3].branch, ARCH_BRANCH_UPPER); /* up 4: above the cusp's loop */
+}
+
+/* M = 1500's paths (rounded): the up path's last steps and the down path's first end in
+ * contact (not ok), so the down path restarts fresh at 4.0 (segment 1) and goes on down. Its
+ * steps are the down path's: two beats at 3.5 and 4.0, the down fold in (3.0, 3.5). */
+static void test_restart(void)
+{
+    cusp_point p[16];
+    size_t n = 0;
+    p[n++] = pt(3.0, CUSP_UP, 0, 10.5, 0.020);
+    p[n++] = pt(3.5, CUSP_UP, 0, 11.0, 0.019);
+    p[n++] = pt(4.0, CUSP_UP, 0, 11.5, 0.019);
+    p[n++] = pt(4.5, CUSP_UP, 0, 21.9, 0.085);
+    p[n] = pt(5.0, CUSP_UP, 0, NAN, NAN);
+    p[n++].ok = 0;
+    p[n] = pt(5.0, CUSP_DOWN, 0, NAN, NAN);
+    p[n++].ok = 0;
+    p[n] = pt(4.5, CUSP_DOWN, 0, NAN, NAN);
+    p[n++].ok = 0;
+    size_t first = n;
+    p[n++] = pt(4.0, CUSP_DOWN, 0, 21.1, 0.083);
+    p[n++] = pt(3.5, CUSP_DOWN, 0, 20.1, 0.077);
+    p[n++] = pt(3.0, CUSP_DOWN, 0, 10.6, 0.020);
+    for (size_t i = first; i < n; ++i)
+        p[i].segment = 1;
+    cusp_folds f;
+    cusp_analyse(p, n, TOL, &f);
+    CHECK_INT_EQ(f.n_two, 2);
+    CHECK_INT_EQ(f.loops, 1);
+    CHECK_NEAR(f.two_lo, 3.5, 0);
+    CHECK_NEAR(f.two_hi, 4.0, 0);
+    CHECK_NEAR(f.up_to, 4.5, 0);
+    CHECK_NEAR(f.down_from, 3.5, 0);
+    CHECK_NEAR(f.down_to, 3.0, 0);
+    CHECK_INT_EQ(p[first].branch, ARCH_BRANCH_UPPER);     /* down 4.0, restarted */
+    CHECK_INT_EQ(p[first + 2].branch, ARCH_BRANCH_LOWER); /* down 3.0 */
 }
 
 /* M = 700's second pass: the up step at 3.25 stopped at t_end still drifting (period_change
@@ -225,6 +267,7 @@ int main(void)
     test_no_fold();
     test_reversed_and_gaps();
     test_drift();
+    test_restart();
     test_helpers();
     test_class_on_branch();
     return check_exit();
