@@ -759,14 +759,16 @@ paths:
         ranked at once by the sum of squared differences of the two profiles over the tracked
         arclength only (or by R̄ with `rank: rbar`), with the flagellum length l in
         [`l_min_um`, `l_max_um`] minimised per result; then up to `refine` refinement runs
-        around the best match in (M, κ_c) are queued as ordinary jobs, a round at a time, and
-        the ranking is read again when a round's jobs have ended. A fit moves on when it is read
-        (`GET /v1/fits/{id}`). `400` names the member, or for a table the member with the line
-        and column in the message (`profile_csv`: "line 4: s_um must increase ..."). Fits live
-        in the daemon's memory: a restart forgets them, not their runs (cached like any job).
-        At most 64 are kept (the oldest COMPLETE one is dropped for a new one); with 64 running,
-        or while the daemon stops, the answer is `503 unavailable` with `Retry-After` (not
-        listed below: the contract test cannot hold 64 fits running).
+        around the best match in (M, κ_c) are queued as ordinary jobs, a round at a time (at
+        most 8 runs, and at most `--queue-max`). The fit is a campaign stored in the database
+        with its table, its options, its ranking and its runs: the daemon collects a round and
+        queues the next when the round's jobs have ended (nobody needs to read the fit), and a
+        restart — also after a kill — resumes it where it was. Each POST is a new fit (its runs
+        are deduplicated jobs: a repeated fit runs nothing twice). `200` when it completed at
+        once (nothing to refine), `202` otherwise. `400` names the member, or for a table the
+        member with the line and column in the message (`profile_csv`: "line 4: s_um must
+        increase ..."). `409` when 64 fits are open (QUEUED or RUNNING), the limit: cancel one
+        or wait.
       requestBody:
         required: true
         content:
@@ -778,8 +780,14 @@ paths:
               refine: 8
               rounds: 2
       responses:
+        '200':
+          description: The fit completed at once (no refinement run was needed or possible).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Fit'
         '202':
-          description: Accepted; the search is done, refinement jobs (if any) are queued.
+          description: Accepted; the search is done, the first refinement round is queued.
           content:
             application/json:
               schema:
@@ -788,6 +796,12 @@ paths:
           $ref: '#/components/responses/BadRequest'
         '401':
           $ref: '#/components/responses/Unauthorized'
+        '409':
+          description: 64 fits are open, the limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
         '415':
           description: The body is not sent as `application/json`.
           content:
@@ -799,34 +813,23 @@ paths:
     get:
       operationId: listFits
       tags: [fits]
-      summary: The fits this daemon holds
+      summary: Page of fits
+      description: Summaries with state and progress in runs (the ranking is in `GET /v1/fits/{id}`).
+      parameters:
+        - $ref: '#/components/parameters/Limit'
+        - name: cursor
+          in: query
+          description: The `next_cursor` of the previous page.
+          schema:
+            type: string
+            pattern: '^[1-9][0-9]{0,17}$'
       responses:
         '200':
-          description: Fits in ascending id order (at most 64; the oldest finished ones are dropped first).
+          description: Fits in ascending id order.
           content:
             application/json:
               schema:
-                type: object
-                required: [fits]
-                properties:
-                  fits:
-                    type: array
-                    items:
-                      type: object
-                      required: [id, state, created, candidates, runs]
-                      properties:
-                        id:
-                          type: integer
-                        state:
-                          type: string
-                          enum: [RUNNING, COMPLETE]
-                        created:
-                          type: string
-                          format: date-time
-                        candidates:
-                          type: integer
-                        runs:
-                          type: integer
+                $ref: '#/components/schemas/FitPage'
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -839,10 +842,11 @@ paths:
       tags: [fits]
       summary: One fit
       description: |
-        State (RUNNING while a refinement round's jobs are queued or running or a round remains,
-        then COMPLETE), progress in rounds and runs, the ranking so far, the refinement (each
-        round's steps and runs, the current round's jobs). Reading a fit collects a round whose
-        jobs have all ended and queues the next one.
+        State (QUEUED while its first round waits in the queue, RUNNING while a round's jobs
+        run or the next round is being queued, COMPLETE once the budget, the rounds or the
+        neighbours ran out, CANCELED), progress in rounds and runs, the ranking so far, the
+        refinement (each round's steps and runs, every refinement run with its job). A read
+        changes nothing.
       parameters:
         - $ref: '#/components/parameters/FitId'
       responses:
@@ -858,6 +862,46 @@ paths:
           $ref: '#/components/responses/Unauthorized'
         '404':
           $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/fits/{id}:cancel:
+    post:
+      operationId: cancelFit
+      tags: [fits]
+      summary: Cancel a fit
+      description: |
+        No further round is planned, and every QUEUED or RUNNING job of its refinement runs that
+        no other open fit, sweep, study or chain shares is canceled (as `POST
+        /v1/jobs/{id}:cancel` does). `200` when none was running, `202` when running jobs were
+        asked to stop (the fit is CANCELED once they have), `409` when the fit has already
+        ended. The ranking so far stays readable.
+      parameters:
+        - $ref: '#/components/parameters/FitId'
+      responses:
+        '200':
+          description: Canceled.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FitSummary'
+        '202':
+          description: Its running jobs will stop shortly.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FitSummary'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '404':
+          $ref: '#/components/responses/NotFound'
+        '409':
+          description: The fit has already ended.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Error'
         default:
           $ref: '#/components/responses/Unexpected'
   /v1/fits/{id}/ranking.csv:
@@ -2522,108 +2566,169 @@ components:
         refined:
           type: boolean
           description: The fit ran this result as a refinement run.
-    Fit:
+    FitSummary:
       type: object
-      required: [id, state, created, finished, progress, refinement, links, rank, l_range_um, tracked, searched, candidates]
+      required: [id, key, state, cancel_requested, created, finished, progress, links]
       properties:
         id:
           type: integer
+        key:
+          $ref: '#/components/schemas/Key'
         state:
-          type: string
-          enum: [RUNNING, COMPLETE]
+          $ref: '#/components/schemas/JobState'
+        cancel_requested:
+          type: boolean
         created:
-          type: string
-          format: date-time
+          $ref: '#/components/schemas/Timestamp'
         finished:
-          type: [string, 'null']
-          format: date-time
+          $ref: '#/components/schemas/Timestamp'
         progress:
           type: object
-          required: [round, rounds_max, runs, budget]
+          required: [runs_submitted, done, failed, queued, running, cached]
           properties:
-            round:
+            runs_submitted:
               type: integer
-            rounds_max:
+              description: Refinement runs queued so far (all rounds).
+            done:
               type: integer
-            runs:
-              type: integer
-              description: Refinement runs whose round has been collected.
-            budget:
-              type: integer
-        refinement:
-          type: object
-          required: [budget, runs, failed, cached, rounds, jobs, stopped]
-          properties:
-            budget:
-              type: integer
-            runs:
-              type: integer
+              description: Runs COMPLETE.
             failed:
+              type: integer
+              description: Runs ended NUMERICAL_ERROR, SYSTEM_ERROR or CANCELED.
+            queued:
+              type: integer
+            running:
               type: integer
             cached:
               type: integer
-            rounds:
-              type: array
-              items:
-                type: object
-                required: [round, step_M, step_kappa_c, runs]
-                properties:
-                  round:
-                    type: integer
-                  step_M:
-                    type: number
-                  step_kappa_c:
-                    type: number
-                  runs:
-                    type: integer
-            jobs:
-              type: array
-              description: The runs of the round in progress.
-              items:
-                type: object
-                required: [key, M, kappa_c, job, state]
-                properties:
-                  key:
-                    type: string
-                  M:
-                    type: number
-                  kappa_c:
-                    type: number
-                  job:
-                    type: [integer, 'null']
-                  state:
-                    type: string
-                    description: The job's state; WAITING while the queue had no room for it; COMPLETE for a cache hit.
-            stopped:
-              type: [string, 'null']
+              description: Runs answered from the cache when they were queued.
         links:
           type: object
-        rank:
-          type: string
-          enum: [ssd, rbar]
-        l_range_um:
-          type: array
-          items:
-            type: number
-        tracked:
-          type: object
           properties:
-            n:
-              type: integer
-            s_min_um:
-              type: number
-            s_max_um:
-              type: number
-        searched:
-          type: object
-          description: Rows read, candidates, and rows skipped by reason (another model version, not ok, no beat, no fit, bad rows).
-        candidates:
+            self:
+              type: string
+            cancel:
+              type: string
+            ranking_csv:
+              type: string
+            profile_svg:
+              type: string
+            waveforms_svg:
+              type: string
+    FitPage:
+      type: object
+      required: [fits, next_cursor]
+      properties:
+        fits:
           type: array
           items:
-            $ref: '#/components/schemas/FitCandidate'
-        curvature:
-          type: object
-          description: For a fit of shapes, how the curvature was computed.
+            $ref: '#/components/schemas/FitSummary'
+        next_cursor:
+          type: [string, 'null']
+    Fit:
+      allOf:
+        - $ref: '#/components/schemas/FitSummary'
+        - type: object
+          required: [progress, refinement, rank, l_range_um, tracked, searched, candidates]
+          properties:
+            progress:
+              type: object
+              required: [round, rounds_max, runs, budget]
+              properties:
+                round:
+                  type: integer
+                  description: Rounds planned so far.
+                rounds_max:
+                  type: integer
+                runs:
+                  type: integer
+                  description: Refinement runs whose round has been collected.
+                budget:
+                  type: integer
+            refinement:
+              type: object
+              required: [budget, runs, failed, cached, rounds, jobs, stopped]
+              properties:
+                budget:
+                  type: integer
+                runs:
+                  type: integer
+                failed:
+                  type: integer
+                  description: Collected runs without a stored result (failed or canceled).
+                cached:
+                  type: integer
+                  description: Neighbours the cache already held, not run again.
+                rounds:
+                  type: array
+                  items:
+                    type: object
+                    required: [round, step_M, step_kappa_c, runs]
+                    properties:
+                      round:
+                        type: integer
+                      step_M:
+                        type: number
+                      step_kappa_c:
+                        type: number
+                      runs:
+                        type: integer
+                jobs:
+                  type: array
+                  description: Every refinement run, in the order queued.
+                  items:
+                    type: object
+                    required: [round, M, kappa_c, label, key, job_id, state, error_code, result_status, result]
+                    properties:
+                      round:
+                        type: integer
+                      M:
+                        type: number
+                      kappa_c:
+                        type: number
+                      label:
+                        type: string
+                      key:
+                        $ref: '#/components/schemas/Key'
+                      job_id:
+                        type: [integer, 'null']
+                        description: Null when the result was cached when the run was queued.
+                      state:
+                        $ref: '#/components/schemas/JobState'
+                      error_code:
+                        type: [string, 'null']
+                      result_status:
+                        type: [string, 'null']
+                      result:
+                        type: [string, 'null']
+                stopped:
+                  type: [string, 'null']
+            rank:
+              type: string
+              enum: [ssd, rbar]
+            l_range_um:
+              type: array
+              items:
+                type: number
+            tracked:
+              type: object
+              properties:
+                n:
+                  type: integer
+                s_min_um:
+                  type: number
+                s_max_um:
+                  type: number
+            searched:
+              type: object
+              description: Rows read, candidates, and rows skipped by reason (another model version, not ok, no beat, no fit, bad rows).
+            candidates:
+              type: array
+              items:
+                $ref: '#/components/schemas/FitCandidate'
+            curvature:
+              type: object
+              description: For a fit of shapes, how the curvature was computed.
     ChainPage:
       type: object
       required: [chains, next_cursor]

@@ -1,8 +1,9 @@
 /*
- * campaign.c — what archsimd's campaign endpoints share (sweeps.c; studies.c and chains.c):
- * a campaign is a set of member jobs with a state, progress and cancel (architecture.md,
- * "campaign"), so its routes (/v1/KIND/{id}, {id}:cancel, {id}/FILE), its list page, a member
- * run's JSON and the stopping of the running members a cancel flagged are written once here.
+ * campaign.c — what archsimd's campaign endpoints share (sweeps.c, fits.c; studies.c and
+ * chains.c): a campaign is a set of member jobs with a state, progress and cancel
+ * (architecture.md, "campaign"), so its routes (/v1/KIND/{id}, {id}:cancel, {id}/FILE), its list
+ * page, a member run's JSON, the stopping of the running members a cancel flagged and the hook
+ * that moves chains and fits on after a job ended are written once here.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
@@ -110,4 +111,30 @@ int srv_campaign_route(const srv_request *req, const char *rest, const char *wha
         return -1;
     }
     return srv_method_ok(req, t->cancel ? SRV_M_POST : SRV_M_GET, reply) ? 0 : -1;
+}
+
+void srv_campaign_cancel(const srv_request *req, srv_reply *reply, store_campaign_kind kind,
+                         int64_t id, json_t *(*summary)(const store_campaign *c))
+{
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
+        return;
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    store_campaign c;
+    store_error err;
+    store_status rc = store_campaign_cancel(st, kind, id, &c, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    if (rc != STORE_OK) {
+        srv_reply_lookup_error(reply, rc, &err, store_campaign_kind_name(kind), id);
+        return;
+    }
+    unsigned status = srv_campaign_stop_running(req->ctx, c.runs, c.n_runs);
+    srv_reply_obj(reply, status, summary(&c));
+    store_campaign_fini(&c);
+}
+
+void srv_campaigns_job_ended(void *user, srv_pool *pool, store *st)
+{
+    srv_chains_job_ended(user, pool, st);
+    srv_fits_job_ended(user, pool, st);
 }

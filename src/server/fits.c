@@ -4,30 +4,34 @@
  *
  *   POST /v1/fits                    a tracked cell → a fit: the cache searched at once, the
  *                                    first refinement round queued as ordinary jobs
- *   GET  /v1/fits                    the fits this daemon holds (newest last)
- *   GET  /v1/fits/{id}               state, progress, the ranking (and each refinement job)
+ *   GET  /v1/fits?limit=&cursor=     page of fits
+ *   GET  /v1/fits/{id}               state, progress, the ranking, each refinement run
+ *   POST /v1/fits/{id}:cancel        cancel the fit and its queued or running runs
  *   GET  /v1/fits/{id}/ranking.csv, /profile.svg, /waveforms.svg    the CLI's outputs
  *
  * DESIGN
- *   A fit is a small campaign: a search of the cache, then rounds of refinement runs around
- *   the best match, each round waiting for its runs before the next is planned. Its runs are
- *   ordinary jobs (store_job_submit: a cache hit, a shared active job or a new one), so the
- *   workers, the queue bound, cancel and the cache behave for them as for any job. The fit
- *   itself is kept in the daemon's memory, not in the database (a restart forgets the fit, not
- *   its runs: the same POST after a restart finds them in the cache and queues nothing new);
- *   at most SRV_FITS_MAX are kept, the oldest finished one dropped first. A fit advances when
- *   it is read (POST and every GET): when all of its round's jobs have ended the round is
- *   collected (fit_round_collect) and the next one planned and submitted. A round whose jobs
- *   do not fit into the queue keeps the rest and submits them at a later GET.
+ *   A fit is a planned campaign (store.h, STORE_CAMPAIGN_FIT): a campaigns row holding the
+ *   request (spec: the table and every option, defaults filled in) and the fit's plan (the
+ *   ranking, the points visited, the rounds so far: plan_to_json), and one campaign_runs row per
+ *   refinement run, each an ordinary job (a cache hit, a shared active job or a new one). Its
+ *   runs are not known in advance — each round is planned around the best match after the
+ *   round before — so the daemon drives it: fit_drive() reads the fit, and when none of its
+ *   runs is queued or running collects the last round (fit_round_collect), plans the next
+ *   (fit_round_plan) and writes plan and runs in one store_campaign_advance transaction, or
+ *   finalises the fit COMPLETE. The drive runs at the POST, after every job a worker ends
+ *   (srv_fits_job_ended, on the worker's own connection, as chains advance) and at start-up,
+ *   never on a read: a fit nobody polls finishes, and a restart or kill -9 resumes it where the
+ *   last transaction left it (its queued jobs are in the queue, its running ones requeued, its
+ *   ranking in the plan). Two threads driving one fit plan the same round; the store accepts the
+ *   first write (the revision) and the other stops. A round whose new jobs do not fit under
+ *   --queue-max is not written; the next job's end tries again.
  *
- * Locks. fits.mu guards the list and every fit in it; it is taken after a store connection is
- * borrowed (never the other way round, so a thread holding fits.mu never waits for a
- * connection another thread holds while waiting for fits.mu), and is held while the fit reads
- * the database through that connection. It is never held while taking srv_pool.mu: job
- * notifications are sent after it is released.
+ * Limits: at most FIT_OPEN_MAX fits open at once (409 beyond: the drive after each job scans
+ * the open fits); stored fits are unlimited and paged like the other campaigns.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,71 +40,27 @@
 #include "fit_search.h"
 #include "srv.h"
 
-#define SRV_FITS_MAX 64
+#define FIT_OPEN_MAX 64 /* open fits (docs/service.md "Fits") */
 #define FIT_REFINE_MAX 64
 #define FIT_ROUNDS_MAX 10
 #define FIT_TOP_MAX 1000
+#define FIT_KEY_PREFIX "archsim-fit/1\n"
 
+/* The request, decoded: the tracked cell and the options. */
 typedef struct {
-    int64_t id;
-    int complete;
-    int64_t created, finished;
     fit_profile exp;
     fit_shapes sh;
     fit_opts o;
     fit_curvature_opts co;
     size_t refine, rounds_max, top;
     double step_M, step_kappa;
-    fit_ranking r;
-    fit_visited vs;
-    fit_round rd;               /* the round in progress (rd.n == 0: none) */
-    int64_t jobs[FIT_ROUND_MAX]; /* its jobs, 0 = not submitted yet (queue full) or cached */
-    int submitted[FIT_ROUND_MAX];
-    size_t runs, rounds, cached, failed;
-    double dM[FIT_ROUNDS_MAX], dk[FIT_ROUNDS_MAX];
-    size_t round_runs[FIT_ROUNDS_MAX];
-    char note[400];
-} srv_fit;
+    int include_no_beat;
+} fit_spec;
 
-struct srv_fits {
-    pthread_mutex_t mu;
-    srv_fit *f[SRV_FITS_MAX]; /* ascending id */
-    size_t n;
-    int64_t next_id;
-};
-
-int srv_fits_create(srv_fits **out)
+static void spec_fini(fit_spec *f)
 {
-    srv_fits *fs = calloc(1, sizeof *fs);
-    if (!fs || pthread_mutex_init(&fs->mu, NULL) != 0) {
-        free(fs);
-        return -1;
-    }
-    fs->next_id = 1;
-    *out = fs;
-    return 0;
-}
-
-static void fit_free(srv_fit *f)
-{
-    if (!f)
-        return;
     fit_profile_fini(&f->exp);
     fit_shapes_fini(&f->sh);
-    fit_ranking_fini(&f->r);
-    fit_visited_fini(&f->vs);
-    fit_round_fini(&f->rd);
-    free(f);
-}
-
-void srv_fits_destroy(srv_fits *fs)
-{
-    if (!fs)
-        return;
-    for (size_t i = 0; i < fs->n; ++i)
-        fit_free(fs->f[i]);
-    pthread_mutex_destroy(&fs->mu);
-    free(fs);
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -144,12 +104,13 @@ static int get_size(json_t *root, const char *name, size_t lo, size_t hi, size_t
 }
 
 /* Decode the request into f (zeroed, defaults set here). 0, or -1 after filling reply. */
-static int fit_from_json(json_t *root, srv_fit *f, srv_reply *reply)
+static int spec_from_json(json_t *root, fit_spec *f, srv_reply *reply)
 {
     static const char *const known[] = {"profile_csv", "shapes_csv", "refine",     "rounds",
                                         "top",         "l_min_um",   "l_max_um",   "rank",
                                         "window_um",   "ds_um",      "min_cover",  "step_M",
                                         "step_kappa_c", "include_no_beat", NULL};
+    memset(f, 0, sizeof *f);
     if (!json_is_object(root))
         return bad(reply, "body", "the fit must be a JSON object");
     const char *k;
@@ -189,7 +150,7 @@ static int fit_from_json(json_t *root, srv_fit *f, srv_reply *reply)
     json_t *inb = json_object_get(root, "include_no_beat");
     if (inb && !json_is_boolean(inb))
         return bad(reply, "include_no_beat", "include_no_beat must be true or false");
-    f->r.include_no_beat = inb && json_is_true(inb);
+    f->include_no_beat = inb && json_is_true(inb);
     json_t *rank = json_object_get(root, "rank");
     if (rank && (!json_is_string(rank) || fit_rank_parse(json_string_value(rank), &f->o.rank)))
         return bad(reply, "rank", "rank must be \"ssd\" or \"rbar\"");
@@ -229,146 +190,395 @@ static int fit_from_json(json_t *root, srv_fit *f, srv_reply *reply)
     return 0;
 }
 
-/* ---------------------------------------------------------------------------------------------
- * Advancing a fit (fits.mu held, st borrowed). Returns the number of new jobs queued.
- * ------------------------------------------------------------------------------------------- */
-static size_t submit_pending(srv_fit *f, store *st, const srv_config *cfg)
+/* The stored spec: the table as given and every option with its value (defaults filled in), so
+ * the stored text alone says what the fit is. NULL: out of memory. */
+static char *spec_text(json_t *root, const fit_spec *f)
 {
-    size_t fresh = 0;
-    for (size_t i = 0; i < f->rd.n; ++i) {
-        if (f->submitted[i])
-            continue;
-        store_submit_outcome oc;
-        store_job job;
-        memset(&job, 0, sizeof job);
-        store_error err;
-        store_status rc = store_job_submit(st, f->rd.keys[i], f->rd.scenes[i], f->rd.lineages[i],
-                                           cfg->queue_max, &oc, &job, &err);
-        if (rc == STORE_EFULL || rc == STORE_EBUSY)
-            break; /* tried again at the next read */
-        f->submitted[i] = 1;
-        if (rc != STORE_OK) {
-            f->failed++;
-            continue;
-        }
-        if (oc == STORE_SUBMIT_CACHED)
-            continue;
-        f->jobs[i] = job.id;
-        fresh += oc == STORE_SUBMIT_CREATED;
-        store_job_fini(&job);
-    }
-    return fresh;
+    int shapes = json_object_get(root, "shapes_csv") != NULL;
+    json_t *o = json_pack("{s:O,s:I,s:I,s:I,s:f,s:f,s:s,s:f,s:f,s:f,s:f,s:f,s:b}",
+                          shapes ? "shapes_csv" : "profile_csv",
+                          json_object_get(root, shapes ? "shapes_csv" : "profile_csv"), "refine",
+                          (json_int_t)f->refine, "rounds", (json_int_t)f->rounds_max, "top",
+                          (json_int_t)f->top, "l_min_um", f->o.l_min_um, "l_max_um",
+                          f->o.l_max_um, "rank", fit_rank_name(f->o.rank), "window_um",
+                          f->co.window_um, "ds_um", f->co.ds_um, "min_cover", f->co.min_cover,
+                          "step_M", f->step_M, "step_kappa_c", f->step_kappa, "include_no_beat",
+                          f->include_no_beat);
+    char *text = o ? json_dumps(o, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    json_decref(o);
+    return text;
 }
 
-/* 1 when every run of the round has been submitted and ended. */
-static int round_done(srv_fit *f, store *st)
+/* A stored spec back into f. 0, or -1 (it does not decode: the message on stderr). */
+static int spec_from_stored(const char *text, int64_t id, fit_spec *f)
 {
-    for (size_t i = 0; i < f->rd.n; ++i) {
-        if (!f->submitted[i])
-            return 0;
-        if (!f->jobs[i])
-            continue;
-        store_job job;
-        store_error err;
-        if (store_job_get(st, f->jobs[i], &job, &err) != STORE_OK)
-            continue; /* gone: counted as ended */
-        int end = store_job_state_is_terminal(job.state);
-        store_job_fini(&job);
-        if (!end)
-            return 0;
+    json_t *root = json_loads(text ? text : "", 0, NULL);
+    srv_reply r;
+    memset(&r, 0, sizeof r);
+    int rc = root ? spec_from_json(root, f, &r) : -1;
+    if (rc != 0) {
+        fprintf(stderr, "archsimd: fit %lld: its stored spec does not decode: %.200s\n",
+                (long long)id, r.body ? r.body : "not JSON");
+        spec_fini(f);
     }
-    return 1;
-}
-
-static size_t fit_advance(srv_fit *f, store *st, const srv_config *cfg)
-{
-    size_t fresh = 0;
-    while (!f->complete) {
-        if (f->rd.n > 0) {
-            fresh += submit_pending(f, st, cfg);
-            if (!round_done(f, st))
-                return fresh;
-            size_t missing = 0;
-            fit_round_collect(st, &f->rd, &f->exp, &f->o, &f->r, &missing);
-            f->failed += missing;
-            f->runs += f->rd.n;
-            f->round_runs[f->rounds] = f->rd.n;
-            f->rounds++;
-            fit_round_fini(&f->rd);
-            memset(f->jobs, 0, sizeof f->jobs);
-            memset(f->submitted, 0, sizeof f->submitted);
-        }
-        if (f->r.n == 0 || f->rounds >= f->rounds_max || f->runs >= f->refine || f->note[0]) {
-            f->complete = 1;
-            f->finished = store_now_ms();
-            break;
-        }
-        arch_error err;
-        arch_error_clear(&err);
-        if (fit_round_plan(st, &f->r, &f->vs, f->step_M, f->step_kappa, f->refine - f->runs,
-                           &f->rd, &err) != ARCH_OK) {
-            snprintf(f->note, sizeof f->note, "planning refinement: %.370s", err.message);
-            fit_round_fini(&f->rd);
-            continue;
-        }
-        f->dM[f->rounds] = f->rd.dM;
-        f->dk[f->rounds] = f->rd.dk;
-        f->cached += f->rd.cached;
-        if (f->rd.stopped[0])
-            snprintf(f->note, sizeof f->note, "%s", f->rd.stopped);
-        if (f->rd.n == 0) { /* nothing new around the best: done */
-            fit_round_fini(&f->rd);
-            f->complete = 1;
-            f->finished = store_now_ms();
-        }
-    }
-    return fresh;
+    free(r.body);
+    json_decref(root);
+    return rc;
 }
 
 /* ---------------------------------------------------------------------------------------------
- * Replies (fits.mu held).
+ * The plan: what the fit knows between rounds, stored with it.
  * ------------------------------------------------------------------------------------------- */
-static json_t *fit_json(const srv_fit *f, store *st)
+typedef struct {
+    fit_ranking r;
+    fit_visited vs;
+    size_t collected;          /* runs collected into r (the first run of an open round) */
+    size_t runs, cached, failed;
+    size_t n_rounds;           /* rounds planned */
+    double dM[FIT_ROUNDS_MAX], dk[FIT_ROUNDS_MAX];
+    size_t round_runs[FIT_ROUNDS_MAX];
+    size_t n_pts;              /* per campaign run: its point and round */
+    fit_point pts[FIT_REFINE_MAX];
+    size_t pt_round[FIT_REFINE_MAX];
+    char note[400];
+} fit_plan;
+
+static void plan_fini(fit_plan *p)
 {
-    json_t *o = fit_ranking_to_json(&f->r, &f->exp, &f->o, f->top);
+    fit_ranking_fini(&p->r);
+    fit_visited_fini(&p->vs);
+}
+
+static json_t *cand_json(const fit_candidate *c)
+{
+    return json_pack("[s,f,f,f,f,f,f,f,I,b,s]", c->key, c->S, c->rho, c->M, c->kappa_c,
+                     c->score.l_um, c->score.ssd, c->score.rbar, (json_int_t)c->score.n_used,
+                     c->refined, c->family);
+}
+
+static int cand_from_json(const json_t *a, fit_candidate *c)
+{
+    memset(c, 0, sizeof *c);
+    const char *key = json_string_value(json_array_get(a, 0));
+    const char *fam = json_string_value(json_array_get(a, 10));
+    if (!json_is_array(a) || json_array_size(a) != 11 || !key || !fam || strlen(key) != 64 ||
+        strlen(fam) != 64)
+        return -1;
+    memcpy(c->key, key, 65);
+    memcpy(c->family, fam, 65);
+    double *d[] = {&c->S, &c->rho, &c->M, &c->kappa_c, &c->score.l_um, &c->score.ssd,
+                   &c->score.rbar};
+    for (size_t i = 0; i < 7; ++i) {
+        const json_t *v = json_array_get(a, i + 1);
+        if (!json_is_number(v))
+            return -1;
+        *d[i] = json_number_value(v);
+    }
+    c->score.n_used = (size_t)json_integer_value(json_array_get(a, 8));
+    c->refined = json_is_true(json_array_get(a, 9));
+    return 0;
+}
+
+static json_t *cands_json(const fit_candidate *c, size_t n)
+{
+    json_t *arr = json_array();
+    for (size_t i = 0; arr && i < n; ++i)
+        if (json_array_append_new(arr, cand_json(&c[i])) != 0) {
+            json_decref(arr);
+            return NULL;
+        }
+    return arr;
+}
+
+static char *plan_to_text(const fit_plan *p)
+{
+    const fit_ranking *r = &p->r;
+    json_t *rounds = json_array(), *pts = json_array();
+    for (size_t i = 0; rounds && i < p->n_rounds; ++i)
+        json_array_append_new(rounds, json_pack("[f,f,I]", p->dM[i], p->dk[i],
+                                                (json_int_t)p->round_runs[i]));
+    for (size_t i = 0; pts && i < p->n_pts; ++i)
+        json_array_append_new(pts, json_pack("[f,f,I]", p->pts[i].M, p->pts[i].kappa_c,
+                                             (json_int_t)p->pt_round[i]));
+    json_t *o = json_pack("{s:[I,I,I,I,I,I],s:o,s:o,s:I,s:I,s:I,s:I,s:o,s:o,s:s?}", "searched",
+                          (json_int_t)r->rows, (json_int_t)r->skipped_model,
+                          (json_int_t)r->skipped_status, (json_int_t)r->skipped_beat,
+                          (json_int_t)r->skipped_fit, (json_int_t)r->bad_rows, "candidates",
+                          cands_json(r->c, r->n), "visited", cands_json(p->vs.v, p->vs.n),
+                          "collected", (json_int_t)p->collected, "runs", (json_int_t)p->runs,
+                          "cached", (json_int_t)p->cached, "failed", (json_int_t)p->failed,
+                          "rounds", rounds, "points", pts, "stopped",
+                          p->note[0] ? p->note : NULL);
+    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL; /* reals with 17 digits: exact */
+    json_decref(o);
+    return text;
+}
+
+static size_t jsize(const json_t *o, const char *name)
+{
+    return (size_t)json_integer_value(json_object_get(o, name));
+}
+
+static int cands_from_json(const json_t *arr, fit_candidate **out, size_t *n, size_t *cap)
+{
+    size_t m = json_array_size(arr);
+    *out = m ? malloc(m * sizeof **out) : NULL;
+    if (m && !*out)
+        return -1;
+    *n = *cap = m;
+    for (size_t i = 0; i < m; ++i)
+        if (cand_from_json(json_array_get(arr, i), &(*out)[i]) != 0)
+            return -1;
+    return 0;
+}
+
+/* The stored plan into p (zeroed here). 0, or -1 (p is plan_fini-able). */
+static int plan_from_text(const char *text, const fit_spec *f, fit_plan *p)
+{
+    memset(p, 0, sizeof *p);
+    fit_ranking_init(&p->r);
+    p->r.include_no_beat = f->include_no_beat;
+    json_t *o = json_loads(text ? text : "", 0, NULL);
+    const json_t *sr = json_object_get(o, "searched"), *rounds = json_object_get(o, "rounds"),
+                 *pts = json_object_get(o, "points");
+    int rc = o && json_array_size(sr) == 6 && json_array_size(rounds) <= FIT_ROUNDS_MAX &&
+                     json_array_size(pts) <= FIT_REFINE_MAX
+                 ? 0
+                 : -1;
+    if (rc == 0) {
+        size_t *cnt[] = {&p->r.rows, &p->r.skipped_model, &p->r.skipped_status,
+                         &p->r.skipped_beat, &p->r.skipped_fit, &p->r.bad_rows};
+        for (size_t i = 0; i < 6; ++i)
+            *cnt[i] = (size_t)json_integer_value(json_array_get(sr, i));
+        rc = cands_from_json(json_object_get(o, "candidates"), &p->r.c, &p->r.n, &p->r.cap);
+    }
+    if (rc == 0)
+        rc = cands_from_json(json_object_get(o, "visited"), &p->vs.v, &p->vs.n, &p->vs.cap);
+    if (rc == 0) {
+        p->collected = jsize(o, "collected");
+        p->runs = jsize(o, "runs");
+        p->cached = jsize(o, "cached");
+        p->failed = jsize(o, "failed");
+        p->n_rounds = json_array_size(rounds);
+        for (size_t i = 0; i < p->n_rounds; ++i) {
+            const json_t *e = json_array_get(rounds, i);
+            p->dM[i] = json_number_value(json_array_get(e, 0));
+            p->dk[i] = json_number_value(json_array_get(e, 1));
+            p->round_runs[i] = (size_t)json_integer_value(json_array_get(e, 2));
+        }
+        p->n_pts = json_array_size(pts);
+        for (size_t i = 0; i < p->n_pts; ++i) {
+            const json_t *e = json_array_get(pts, i);
+            p->pts[i].M = json_number_value(json_array_get(e, 0));
+            p->pts[i].kappa_c = json_number_value(json_array_get(e, 1));
+            p->pt_round[i] = (size_t)json_integer_value(json_array_get(e, 2));
+        }
+        const char *note = json_string_value(json_object_get(o, "stopped"));
+        snprintf(p->note, sizeof p->note, "%s", note ? note : "");
+        fit_candidates_sort(p->r.c, p->r.n, f->o.rank); /* the objective (stored order kept) */
+    }
+    json_decref(o);
+    return rc;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Driving a fit (any thread, its own store connection).
+ * ------------------------------------------------------------------------------------------- */
+/* Collect the round of runs [collected, n_runs) (none active) into the ranking. */
+static void collect_round(store *st, const store_campaign *c, const fit_spec *f, fit_plan *p)
+{
+    fit_round rd;
+    memset(&rd, 0, sizeof rd);
+    for (size_t i = p->collected; i < c->n_runs && rd.n < FIT_ROUND_MAX; ++i)
+        memcpy(rd.keys[rd.n++], c->runs[i].key, 65);
+    size_t missing = 0;
+    fit_round_collect(st, &rd, &f->exp, &f->o, &p->r, &missing);
+    p->failed += missing;
+    p->runs += c->n_runs - p->collected;
+    p->collected = c->n_runs;
+}
+
+/* Plan the next round into rd (zeroed) and p, or decide the fit is done (*done). */
+static void plan_round(store *st, const srv_config *cfg, const fit_spec *f, fit_plan *p,
+                       fit_round *rd, int *done)
+{
+    memset(rd, 0, sizeof *rd);
+    *done = p->r.n == 0 || p->n_rounds >= f->rounds_max || p->runs >= f->refine || p->note[0];
+    if (*done)
+        return;
+    size_t budget = f->refine - p->runs;
+    if (cfg->queue_max > 0 && budget > cfg->queue_max)
+        budget = cfg->queue_max; /* a round must fit into the queue on its own */
+    arch_error err;
+    arch_error_clear(&err);
+    if (fit_round_plan(st, &p->r, &p->vs, f->step_M, f->step_kappa, budget, rd, &err) !=
+        ARCH_OK) {
+        snprintf(p->note, sizeof p->note, "planning refinement: %.370s", err.message);
+        fit_round_fini(rd);
+        *done = 1;
+        return;
+    }
+    p->cached += rd->cached;
+    if (rd->stopped[0])
+        snprintf(p->note, sizeof p->note, "%s", rd->stopped);
+    if (rd->n == 0 || p->n_pts + rd->n > FIT_REFINE_MAX) {
+        fit_round_fini(rd);
+        *done = 1;
+        return;
+    }
+    p->dM[p->n_rounds] = rd->dM;
+    p->dk[p->n_rounds] = rd->dk;
+    p->round_runs[p->n_rounds] = rd->n;
+    p->n_rounds++;
+    for (size_t i = 0; i < rd->n; ++i) {
+        p->pts[p->n_pts] = rd->pts[i];
+        p->pt_round[p->n_pts++] = p->n_rounds;
+    }
+}
+
+/* One step of fit id: nothing while a run is active; else collect, plan, write. Returns 1 when
+ * it wrote (call again: the round may be answered from the cache at once), else 0. */
+static int drive_once(store *st, const srv_config *cfg, srv_pool *pool, int64_t id)
+{
+    store_campaign c;
+    store_error serr;
+    if (store_campaign_get_plan(st, STORE_CAMPAIGN_FIT, id, &c, &serr) != STORE_OK)
+        return 0;
+    int ready = !c.finalised && !c.cancel_requested && c.n_queued == 0 && c.n_running == 0;
+    fit_spec f;
+    fit_plan p;
+    memset(&p, 0, sizeof p);
+    int wrote = 0, spec_ok = 0;
+    if (ready)
+        spec_ok = spec_from_stored(c.spec, id, &f) == 0;
+    if (ready && !spec_ok) { /* cannot go on: end it, saying why in the log */
+        store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, c.revision, c.plan ? c.plan : "{}",
+                               NULL, 0, STORE_JOB_SYSTEM_ERROR, 0, NULL, &serr);
+        store_campaign_fini(&c);
+        return 0;
+    }
+    if (ready && plan_from_text(c.plan, &f, &p) != 0) {
+        fprintf(stderr, "archsimd: fit %lld: its stored plan does not decode\n", (long long)id);
+        store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, c.revision, c.plan ? c.plan : "{}",
+                               NULL, 0, STORE_JOB_SYSTEM_ERROR, 0, NULL, &serr);
+        ready = 0;
+    }
+    if (ready) {
+        if (p.collected < c.n_runs)
+            collect_round(st, &c, &f, &p);
+        fit_round rd;
+        int done = 0;
+        plan_round(st, cfg, &f, &p, &rd, &done);
+        store_study_run_in in[FIT_ROUND_MAX];
+        char labels[FIT_ROUND_MAX][96];
+        for (size_t i = 0; !done && i < rd.n; ++i) {
+            snprintf(labels[i], sizeof labels[i], "round=%zu M=%.10g kappa_c=%.10g", p.n_rounds,
+                     rd.pts[i].M, rd.pts[i].kappa_c);
+            in[i] = (store_study_run_in){rd.keys[i], rd.scenes[i], rd.lineages[i], labels[i]};
+        }
+        char *text = plan_to_text(&p);
+        size_t fresh = 0;
+        store_status rc = text ? store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, c.revision,
+                                                        text, in, done ? 0 : rd.n,
+                                                        done ? (int)STORE_JOB_COMPLETE : -1,
+                                                        cfg->queue_max, &fresh, &serr)
+                               : STORE_ENOMEM;
+        free(text);
+        fit_round_fini(&rd);
+        /* ECONFLICT: advanced or canceled elsewhere; EFULL: the next job's end retries */
+        wrote = rc == STORE_OK && !done;
+        for (size_t i = 0; rc == STORE_OK && pool && i < fresh; ++i)
+            srv_pool_notify(pool);
+    }
+    if (spec_ok)
+        spec_fini(&f);
+    plan_fini(&p);
+    store_campaign_fini(&c);
+    return wrote;
+}
+
+static void fit_drive(store *st, const srv_config *cfg, srv_pool *pool, int64_t id)
+{
+    /* each pass writes one round; a round answered wholly from the cache is collected at once */
+    for (size_t pass = 0; pass <= FIT_ROUNDS_MAX && drive_once(st, cfg, pool, id); ++pass) {
+    }
+}
+
+void srv_fits_job_ended(void *user, srv_pool *pool, store *st)
+{
+    const srv_config *cfg = user;
+    int64_t ids[FIT_OPEN_MAX];
+    size_t n = 0;
+    store_error err;
+    if (store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 1, ids, FIT_OPEN_MAX, &n, &err) !=
+        STORE_OK)
+        return;
+    for (size_t i = 0; i < n; ++i)
+        fit_drive(st, cfg, pool, ids[i]);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Replies.
+ * ------------------------------------------------------------------------------------------- */
+/* The summary of a fit (lists; the head of the detail). */
+static json_t *fit_summary(const store_campaign *c)
+{
+    char self[64], cancel[80], csv[96], prof[96], wave[96];
+    snprintf(self, sizeof self, "/v1/fits/%lld", (long long)c->id);
+    snprintf(cancel, sizeof cancel, "%s:cancel", self);
+    snprintf(csv, sizeof csv, "%s/ranking.csv", self);
+    snprintf(prof, sizeof prof, "%s/profile.svg", self);
+    snprintf(wave, sizeof wave, "%s/waveforms.svg", self);
+    return json_pack("{s:I,s:s,s:s,s:b,s:o,s:o,s:{s:I,s:I,s:I,s:I,s:I,s:I},"
+                     "s:{s:s,s:s,s:s,s:s,s:s}}",
+                     "id", (json_int_t)c->id, "key", c->key, "state",
+                     store_job_state_name(c->state), "cancel_requested", c->cancel_requested,
+                     "created", srv_time_json(c->created), "finished",
+                     srv_time_json(c->finished), "progress", "runs_submitted",
+                     (json_int_t)c->n_runs, "done", (json_int_t)c->n_complete, "failed",
+                     (json_int_t)c->n_failed, "queued", (json_int_t)c->n_queued, "running",
+                     (json_int_t)c->n_running, "cached", (json_int_t)c->n_cached, "links",
+                     "self", self, "cancel", cancel, "ranking_csv", csv, "profile_svg", prof,
+                     "waveforms_svg", wave);
+}
+
+/* The whole fit: the summary, its progress in rounds, the refinement and its runs, the
+ * ranking. NULL: out of memory. */
+static json_t *fit_json(const store_campaign *c, const fit_spec *f, const fit_plan *p)
+{
+    json_t *head = fit_summary(c);
+    json_t *o = fit_ranking_to_json(&p->r, &f->exp, &f->o, f->top);
     json_t *rounds = json_array(), *jobs = json_array();
-    for (size_t i = 0; rounds && i < f->rounds; ++i)
+    for (size_t i = 0; rounds && i < p->n_rounds; ++i)
         json_array_append_new(rounds, json_pack("{s:I,s:f,s:f,s:I}", "round", (json_int_t)(i + 1),
-                                                "step_M", f->dM[i], "step_kappa_c", f->dk[i],
-                                                "runs", (json_int_t)f->round_runs[i]));
-    for (size_t i = 0; jobs && i < f->rd.n; ++i) {
-        const char *state = f->submitted[i] ? "COMPLETE" : "WAITING";
-        store_job job;
-        store_error err;
-        int have = f->jobs[i] && store_job_get(st, f->jobs[i], &job, &err) == STORE_OK;
-        if (have)
-            state = store_job_state_name(job.state);
-        json_array_append_new(jobs, json_pack("{s:s,s:f,s:f,s:o,s:s}", "key", f->rd.keys[i], "M",
-                                              f->rd.pts[i].M, "kappa_c", f->rd.pts[i].kappa_c,
-                                              "job", f->jobs[i] ? json_integer(f->jobs[i])
-                                                                : json_null(),
-                                              "state", state));
-        if (have)
-            store_job_fini(&job);
+                                                "step_M", p->dM[i], "step_kappa_c", p->dk[i],
+                                                "runs", (json_int_t)p->round_runs[i]));
+    for (size_t i = 0; jobs && i < c->n_runs; ++i) {
+        json_t *e = srv_campaign_run_json(&c->runs[i]);
+        if (e && i < p->n_pts) {
+            json_object_set_new(e, "round", json_integer((json_int_t)p->pt_round[i]));
+            json_object_set_new(e, "M", json_real(p->pts[i].M));
+            json_object_set_new(e, "kappa_c", json_real(p->pts[i].kappa_c));
+        }
+        json_array_append_new(jobs, e);
     }
-    char self[64];
-    snprintf(self, sizeof self, "/v1/fits/%lld", (long long)f->id);
-    json_t *head = json_pack(
-        "{s:I,s:s,s:o,s:o,s:{s:I,s:I,s:I,s:I},s:{s:I,s:I,s:I,s:I,s:o,s:o,s:s?},s:{s:s,s:s,s:s,s:s}}",
-        "id", (json_int_t)f->id, "state", f->complete ? "COMPLETE" : "RUNNING", "created",
-        srv_time_json(f->created), "finished", srv_time_json(f->finished), "progress", "round",
-        (json_int_t)(f->rounds + (f->rd.n > 0)), "rounds_max", (json_int_t)f->rounds_max, "runs",
-        (json_int_t)f->runs, "budget", (json_int_t)f->refine, "refinement", "budget",
-        (json_int_t)f->refine, "runs", (json_int_t)f->runs, "failed", (json_int_t)f->failed,
-        "cached", (json_int_t)f->cached, "rounds", rounds ? rounds : json_null(), "jobs",
-        jobs ? jobs : json_null(), "stopped", f->note[0] ? f->note : NULL, "links", "self", self,
-        "ranking_csv", "ranking.csv", "profile_svg", "profile.svg", "waveforms_svg",
-        "waveforms.svg");
-    if (!o || !head) {
-        json_decref(o);
+    json_t *ref = json_pack("{s:I,s:I,s:I,s:I,s:o,s:o,s:s?}", "budget", (json_int_t)f->refine,
+                            "runs", (json_int_t)p->runs, "failed", (json_int_t)p->failed,
+                            "cached", (json_int_t)p->cached, "rounds",
+                            rounds ? rounds : json_null(), "jobs", jobs ? jobs : json_null(),
+                            "stopped", p->note[0] ? p->note : NULL);
+    json_t *prog = json_object_get(head, "progress");
+    if (!head || !o || !ref || !prog) {
         json_decref(head);
+        json_decref(o);
+        json_decref(ref);
         return NULL;
     }
+    json_object_set_new(prog, "round", json_integer((json_int_t)p->n_rounds));
+    json_object_set_new(prog, "rounds_max", json_integer((json_int_t)f->rounds_max));
+    json_object_set_new(prog, "runs", json_integer((json_int_t)p->runs));
+    json_object_set_new(prog, "budget", json_integer((json_int_t)f->refine));
+    json_object_set_new(head, "refinement", ref);
     json_object_update(head, o);
     json_decref(o);
     if (f->sh.n_frames)
@@ -380,41 +590,85 @@ static json_t *fit_json(const srv_fit *f, store *st)
     return head;
 }
 
-/* The fit's files: ranking.csv, profile.svg, waveforms.svg (of the best match so far). 0, 1
- * after filling reply with an answer of its own, or -1 (could not draw). */
-static int fit_file(const srv_fit *f, store *st, const char *name, codec_buf *b, srv_reply *reply)
+/* Fit id with its spec and plan decoded. 0, or -1 after filling reply. */
+static int fit_fetch(store *st, int64_t id, store_campaign *c, fit_spec *f, fit_plan *p,
+                     srv_reply *reply)
 {
-    if (strcmp(name, "ranking.csv") == 0)
-        return fit_ranking_csv(&f->r, f->top, b) == ARCH_OK ? 0 : -1;
-    if (f->r.n == 0) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "name", "the fit has no candidate to draw");
-        return 1;
+    store_error err;
+    memset(p, 0, sizeof *p);
+    memset(f, 0, sizeof *f);
+    store_status rc = store_campaign_get_plan(st, STORE_CAMPAIGN_FIT, id, c, &err);
+    if (rc != STORE_OK) {
+        srv_reply_lookup_error(reply, rc, &err, "fit", id);
+        return -1;
     }
+    if (spec_from_stored(c->spec, id, f) != 0 || plan_from_text(c->plan, f, p) != 0) {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "fit %lld: its stored record does not "
+                        "decode", (long long)id);
+        spec_fini(f);
+        plan_fini(p);
+        store_campaign_fini(c);
+        return -1;
+    }
+    return 0;
+}
+
+static void fetch_fini(store_campaign *c, fit_spec *f, fit_plan *p)
+{
+    spec_fini(f);
+    plan_fini(p);
+    store_campaign_fini(c);
+}
+
+/* The fit's files: ranking.csv, profile.svg, waveforms.svg (of the best match so far). */
+static void fit_file(store *st, const fit_spec *f, const fit_plan *p, const char *name,
+                     srv_reply *reply)
+{
+    codec_buf b;
+    codec_buf_init(&b, NULL, NULL);
+    arch_status as;
     arch_error err;
     arch_error_clear(&err);
-    arch_status as = fit_draw(st, &f->r, &f->exp, &f->sh, name, b, &err);
-    if (as == ARCH_EINVAL && err.field[0]) {
-        srv_reply_stored_error(reply, f->r.c[0].key, &err);
-        return 1;
+    if (strcmp(name, "ranking.csv") == 0) {
+        as = fit_ranking_csv(&p->r, f->top, &b);
+    } else if (p->r.n == 0) {
+        srv_reply_error(reply, SRV_E_NOT_FOUND, "name", "the fit has no candidate to draw");
+        codec_buf_fini(&b);
+        return;
+    } else {
+        as = fit_draw(st, &p->r, &f->exp, &f->sh, name, &b, &err);
+        if (as == ARCH_EINVAL && err.field[0]) {
+            srv_reply_stored_error(reply, p->r.c[0].key, &err);
+            codec_buf_fini(&b);
+            return;
+        }
     }
-    return as == ARCH_OK ? 0 : -1;
+    size_t n = b.len;
+    char *text = as == ARCH_OK ? codec_buf_take(&b) : NULL;
+    if (text) {
+        reply->status = 200;
+        reply->body = text;
+        reply->len = n;
+        reply->content_type = name[strlen(name) - 1] == 'v' ? "text/csv; charset=utf-8"
+                                                            : "image/svg+xml";
+    } else {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "could not make %s", name);
+    }
+    codec_buf_fini(&b);
 }
 
 /* ---------------------------------------------------------------------------------------------
  * Endpoints.
  * ------------------------------------------------------------------------------------------- */
-static srv_fit *find(srv_fits *fs, int64_t id)
+/* A key of its own for every POST (a fit is a search of the cache as it is now; its runs are
+ * deduplicated jobs, so a repeated fit costs no repeated run). */
+static void fit_key(const char *spec, char key[65])
 {
-    for (size_t i = 0; i < fs->n; ++i)
-        if (fs->f[i]->id == id)
-            return fs->f[i];
-    return NULL;
-}
-
-static void notify(srv_ctx *ctx, size_t fresh)
-{
-    for (size_t i = 0; i < fresh; ++i)
-        srv_pool_notify(ctx->pool);
+    static atomic_ullong seq;
+    char head[128];
+    snprintf(head, sizeof head, FIT_KEY_PREFIX "%d\n%lld.%llu\n", arch_model_version(),
+             (long long)store_now_ms(), (unsigned long long)atomic_fetch_add(&seq, 1));
+    codec_sha256_hex(head, spec, key);
 }
 
 static void fit_submit(const srv_request *req, srv_reply *reply)
@@ -423,146 +677,114 @@ static void fit_submit(const srv_request *req, srv_reply *reply)
     json_t *root = srv_campaign_body(req, "fit", reply);
     if (!root)
         return;
-    srv_fit *f = calloc(1, sizeof *f);
-    if (!f) {
-        json_decref(root);
+    fit_spec f;
+    fit_plan p;
+    memset(&p, 0, sizeof p);
+    fit_ranking_init(&p.r);
+    store_campaign c;
+    memset(&c, 0, sizeof c);
+    char *spec = NULL, *plan = NULL;
+    store *st = NULL;
+    if (spec_from_json(root, &f, reply) != 0)
+        goto done;
+    if (!(spec = spec_text(root, &f))) {
         srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
-        return;
+        goto done;
     }
-    int rc = fit_from_json(root, f, reply);
-    json_decref(root);
-    if (rc != 0) {
-        fit_free(f);
-        return;
-    }
-    store *st = srv_dbpool_borrow(ctx->db);
+    st = srv_dbpool_borrow(ctx->db);
     store_error serr;
-    if (fit_search_store(st, &f->exp, &f->o, &f->r, &serr) != STORE_OK) {
-        srv_dbpool_return(ctx->db, st);
+    int64_t open[FIT_OPEN_MAX];
+    size_t n_open = 0;
+    if (store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 0, open, FIT_OPEN_MAX, &n_open, &serr) !=
+        STORE_OK) {
         srv_reply_store_error(reply, &serr);
-        fit_free(f);
-        return;
+        goto done;
     }
-    srv_fits *fs = ctx->fits;
-    pthread_mutex_lock(&fs->mu);
-    if (fs->n == SRV_FITS_MAX) { /* drop the oldest finished fit */
-        size_t k = 0;
-        while (k < fs->n && !fs->f[k]->complete)
-            ++k;
-        if (k == fs->n) {
-            pthread_mutex_unlock(&fs->mu);
-            srv_dbpool_return(ctx->db, st);
-            fit_free(f);
-            srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL,
-                            "%d fits are running; wait for one to complete", SRV_FITS_MAX);
-            reply->retry_after = 5;
-            return;
-        }
-        fit_free(fs->f[k]);
-        memmove(fs->f + k, fs->f + k + 1, (fs->n - k - 1) * sizeof *fs->f);
-        fs->n--;
+    if (n_open >= FIT_OPEN_MAX) {
+        srv_reply_error(reply, SRV_E_CONFLICT, NULL,
+                        "%d fits are open, the limit; wait for one to end or cancel one "
+                        "(POST /v1/fits/{id}:cancel)", FIT_OPEN_MAX);
+        goto done;
     }
-    f->id = fs->next_id++;
-    f->created = store_now_ms();
-    fs->f[fs->n++] = f;
-    size_t fresh = fit_advance(f, st, ctx->cfg);
-    srv_reply_obj(reply, 202, fit_json(f, st));
-    pthread_mutex_unlock(&fs->mu);
-    srv_dbpool_return(ctx->db, st);
-    notify(ctx, fresh);
+    p.r.include_no_beat = f.include_no_beat;
+    if (fit_search_store(st, &f.exp, &f.o, &p.r, &serr) != STORE_OK) {
+        srv_reply_store_error(reply, &serr);
+        goto done;
+    }
+    char key[65];
+    fit_key(spec, key);
+    if (!(plan = plan_to_text(&p))) {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
+        goto done;
+    }
+    if (store_campaign_create(st, STORE_CAMPAIGN_FIT, key, spec, plan, &c, &serr) != STORE_OK) {
+        srv_reply_store_error(reply, &serr);
+        goto done;
+    }
+    int64_t id = c.id;
+    store_campaign_fini(&c);
+    fit_drive(st, ctx->cfg, ctx->pool, id); /* the first round, and any the cache answers */
+    plan_fini(&p);
+    spec_fini(&f);
+    if (fit_fetch(st, id, &c, &f, &p, reply) == 0) {
+        srv_reply_obj(reply, c.state == STORE_JOB_COMPLETE ? 200 : 202, fit_json(&c, &f, &p));
+        fetch_fini(&c, &f, &p);
+    }
+    memset(&f, 0, sizeof f);
+    memset(&p, 0, sizeof p);
+done:
+    if (st)
+        srv_dbpool_return(ctx->db, st);
+    json_decref(root);
+    free(spec);
+    free(plan);
+    spec_fini(&f);
+    plan_fini(&p);
 }
 
-static void fit_list(const srv_request *req, srv_reply *reply)
+static void fit_get(const srv_request *req, srv_reply *reply, int64_t id, const char *file)
 {
     srv_query q;
     if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
-    srv_fits *fs = req->ctx->fits;
-    json_t *arr = json_array();
-    pthread_mutex_lock(&fs->mu);
-    for (size_t i = 0; arr && i < fs->n; ++i) {
-        const srv_fit *f = fs->f[i];
-        json_t *e = json_pack("{s:I,s:s,s:o,s:I,s:I}", "id", (json_int_t)f->id, "state",
-                              f->complete ? "COMPLETE" : "RUNNING", "created",
-                              srv_time_json(f->created), "candidates", (json_int_t)f->r.n,
-                              "runs", (json_int_t)f->runs);
-        if (!e || json_array_append_new(arr, e) != 0) {
-            json_decref(arr);
-            arr = NULL;
-        }
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    store_campaign c;
+    fit_spec f;
+    fit_plan p;
+    if (fit_fetch(st, id, &c, &f, &p, reply) == 0) {
+        if (file)
+            fit_file(st, &f, &p, file, reply);
+        else
+            srv_reply_obj(reply, 200, fit_json(&c, &f, &p));
+        fetch_fini(&c, &f, &p);
     }
-    pthread_mutex_unlock(&fs->mu);
-    srv_reply_obj(reply, 200, arr ? json_pack("{s:o}", "fits", arr) : NULL);
+    srv_dbpool_return(req->ctx->db, st);
+}
+
+static int append_fit(void *user, const store_campaign *c)
+{
+    return json_array_append_new(user, fit_summary(c)) != 0;
+}
+
+static store_status list_fits(store *st, int64_t after, size_t limit, json_t *arr, size_t *n,
+                              store_error *err)
+{
+    return store_campaign_list(st, STORE_CAMPAIGN_FIT, after, limit, append_fit, arr, n, err);
 }
 
 void srv_api_fits(const srv_request *req, srv_reply *reply)
 {
-    if (!srv_method_ok(req, SRV_M_GET | SRV_M_POST, reply))
-        return;
-    if (req->method[0] == 'P')
-        fit_submit(req, reply);
-    else
-        fit_list(req, reply);
+    srv_campaign_collection(req, reply, fit_submit, "fits", list_fits);
 }
 
 void srv_api_fit(const srv_request *req, srv_reply *reply, const char *rest)
 {
     static const char *const files[] = {"ranking.csv", "profile.svg", "waveforms.svg", NULL};
-    size_t id_len = strcspn(rest, "/");
-    const char *tail = rest + id_len, *file = NULL;
-    if (tail[0] == '/')
-        for (const char *const *n = files; *n; ++n)
-            if (strcmp(tail + 1, *n) == 0)
-                file = *n;
-    if (tail[0] && !file) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "path", "no such resource");
+    srv_campaign_target t;
+    if (srv_campaign_route(req, rest, "fit", files, &t, reply) != 0)
         return;
-    }
-    int64_t id;
-    if (!srv_parse_id(rest, id_len, &id)) {
-        srv_reply_error(reply, SRV_E_BAD_REQUEST, "id", "fit id must be a positive integer");
-        return;
-    }
-    if (!srv_method_ok(req, SRV_M_GET, reply))
-        return;
-    srv_query q;
-    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
-        return;
-    srv_ctx *ctx = req->ctx;
-    store *st = srv_dbpool_borrow(ctx->db);
-    srv_fits *fs = ctx->fits;
-    pthread_mutex_lock(&fs->mu);
-    srv_fit *f = find(fs, id);
-    size_t fresh = 0;
-    if (!f) {
-        srv_reply_error(reply, SRV_E_NOT_FOUND, "id",
-                        "no fit %lld (fits live in the daemon's memory: a restart forgets them)",
-                        (long long)id);
-    } else if (!file) {
-        fresh = fit_advance(f, st, ctx->cfg);
-        srv_reply_obj(reply, 200, fit_json(f, st));
-    } else {
-        codec_buf b;
-        codec_buf_init(&b, NULL, NULL);
-        int fr = fit_file(f, st, file, &b, reply);
-        if (fr == 0) {
-            size_t n = b.len;
-            char *text = codec_buf_take(&b);
-            if (text) {
-                reply->status = 200;
-                reply->body = text;
-                reply->len = n;
-                reply->content_type = file[strlen(file) - 1] == 'v' ? "text/csv; charset=utf-8"
-                                                                    : "image/svg+xml";
-            } else {
-                srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
-            }
-        } else if (fr < 0) {
-            srv_reply_error(reply, SRV_E_INTERNAL, NULL, "could not draw %s", file);
-        }
-        codec_buf_fini(&b);
-    }
-    pthread_mutex_unlock(&fs->mu);
-    srv_dbpool_return(ctx->db, st);
-    notify(ctx, fresh);
+    if (t.cancel)
+        srv_campaign_cancel(req, reply, STORE_CAMPAIGN_FIT, t.id, fit_summary);
+    else
+        fit_get(req, reply, t.id, t.file);
 }

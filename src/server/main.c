@@ -374,10 +374,6 @@ int srv_main(int argc, char **argv)
         goto done;
     }
     have_metrics = 1;
-    if (srv_fits_create(&ctx.fits) != 0) {
-        fprintf(stderr, "archsimd: out of memory\n");
-        goto done;
-    }
     store_error err;
     /* One daemon per database: before anything reads the queue (a second daemon would requeue
      * the first one's running jobs). Held until every connection is closed, below. */
@@ -427,16 +423,16 @@ int srv_main(int argc, char **argv)
                             .progress_write_s = cfg.progress_write_s,
                             .poll_s = cfg.poll_s,
                             .metrics = &metrics,
-                            .on_job_end = srv_chains_job_ended,
+                            .on_job_end = srv_campaigns_job_ended,
                             .on_job_end_user = &cfg};
     if (srv_pool_create(&pcfg, &pool, errbuf, sizeof errbuf) != 0) {
         fprintf(stderr, "archsimd: %s\n", errbuf);
         goto done;
     }
     ctx.pool = pool;
-    /* Chains whose step ended while the daemon was down move on now. */
+    /* Chains and fits whose runs ended while the daemon was down move on now. */
     st = srv_dbpool_borrow(&db);
-    srv_chains_job_ended(&cfg, pool, st);
+    srv_campaigns_job_ended(&cfg, pool, st);
     srv_dbpool_return(&db, st);
     unsigned port = 0;
     if (srv_http_start(&ctx, &http, &port, errbuf, sizeof errbuf) != 0) {
@@ -467,7 +463,6 @@ done:
     atomic_store(&ctx.stopping, 1);
     srv_http_stop(http);    /* no request is in flight after this */
     srv_pool_destroy(pool); /* running jobs go back to QUEUED */
-    srv_fits_destroy(ctx.fits);
     if (have_db)
         srv_dbpool_fini(&db);
     if (have_metrics)

@@ -221,10 +221,6 @@ size_t srv_pool_size(const srv_pool *pool);
 /* ---------------------------------------------------------------------------------------------
  * HTTP.
  * ------------------------------------------------------------------------------------------- */
-/* The fits a daemon holds in memory (fits.c; its lock: fits.c "Locks"). */
-typedef struct srv_fits srv_fits;
-int srv_fits_create(srv_fits **out); /* 0, or -1 (out of memory) */
-void srv_fits_destroy(srv_fits *fs); /* accepts NULL */
 
 /* Shared state of a running daemon, read-only after start except through the locked members. */
 typedef struct {
@@ -232,7 +228,6 @@ typedef struct {
     srv_pool *pool;
     srv_dbpool *db;
     srv_metrics *metrics;
-    srv_fits *fits;
     atomic_int stopping;
     atomic_size_t large_replies; /* waveform and plot replies in progress (stream.c) */
     atomic_size_t body_bytes; /* request body bytes reserved against cfg->body_budget */
@@ -303,6 +298,11 @@ void srv_api_chain(const srv_request *req, srv_reply *reply, const char *rest);
 /* After a job ended (and at start-up): submit the next step of every chain waiting for one,
  * on the caller's store connection. user is the srv_config (its queue_max). */
 void srv_chains_job_ended(void *user, srv_pool *pool, store *st);
+/* The same for fits (fits.c): every open fit none of whose runs is active is driven (its round
+ * collected, the next one planned and queued, or the fit finalised). */
+void srv_fits_job_ended(void *user, srv_pool *pool, store *st);
+/* Both (campaign.c): the pool's on_job_end, and at start-up. user is the srv_config. */
+void srv_campaigns_job_ended(void *user, srv_pool *pool, store *st);
 
 /* The dashboard (dashboard.c): GET /, /dashboard.js, /dashboard.css and /favicon.svg, compiled in.
  * srv_dashboard_path: 1 if path is one of them (they need no token). */
@@ -341,11 +341,15 @@ typedef struct {
     int cancel;
     const char *file; /* one of files, or NULL */
 } srv_campaign_target;
+/* POST /v1/KIND/{id}:cancel for a campaign of kind (store_campaign_cancel; running members
+ * told to stop): 200 or 202 with summary(c), 404, 409 once it has ended. */
+void srv_campaign_cancel(const srv_request *req, srv_reply *reply, store_campaign_kind kind,
+                         int64_t id, json_t *(*summary)(const store_campaign *c));
 int srv_campaign_route(const srv_request *req, const char *rest, const char *what,
                        const char *const *files, srv_campaign_target *t, srv_reply *reply);
 
-/* The fit endpoints (fits.c): POST and GET /v1/fits, GET /v1/fits/{id} and its files
- * ranking.csv, profile.svg, waveforms.svg (rest = what follows "/v1/fits/"). */
+/* The fit endpoints (fits.c): POST and GET /v1/fits, GET /v1/fits/{id}, {id}:cancel and its
+ * files ranking.csv, profile.svg, waveforms.svg (rest = what follows "/v1/fits/"). */
 void srv_api_fits(const srv_request *req, srv_reply *reply);
 void srv_api_fit(const srv_request *req, srv_reply *reply, const char *rest);
 

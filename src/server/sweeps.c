@@ -867,23 +867,9 @@ done:
     plan_fini(&p);
 }
 
-static void sweep_cancel(const srv_request *req, srv_reply *reply, int64_t id)
+static json_t *sweep_summary(const store_campaign *c)
 {
-    srv_query q;
-    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
-        return;
-    store *st = srv_dbpool_borrow(req->ctx->db);
-    store_campaign c;
-    store_error err;
-    store_status rc = store_campaign_cancel(st, STORE_CAMPAIGN_SWEEP, id, &c, &err);
-    srv_dbpool_return(req->ctx->db, st);
-    if (rc != STORE_OK) {
-        srv_reply_lookup_error(reply, rc, &err, "sweep", id);
-        return;
-    }
-    unsigned status = srv_campaign_stop_running(req->ctx, c.runs, c.n_runs);
-    srv_reply_obj(reply, status, sweep_json(&c, NULL));
-    store_campaign_fini(&c);
+    return sweep_json(c, NULL);
 }
 
 static int append_sweep(void *user, const store_campaign *c)
@@ -912,7 +898,7 @@ void srv_api_sweep(const srv_request *req, srv_reply *reply, const char *rest)
     if (srv_campaign_route(req, rest, "sweep", files, &t, reply) != 0)
         return;
     if (t.cancel)
-        sweep_cancel(req, reply, t.id);
+        srv_campaign_cancel(req, reply, STORE_CAMPAIGN_SWEEP, t.id, sweep_summary);
     else
         sweep_get(req, reply, t.id, t.file);
 }

@@ -60,7 +60,7 @@ extern "C" {
 #endif
 
 /* Schema version this code writes (PRAGMA user_version after store_open). */
-#define STORE_SCHEMA_VERSION 5
+#define STORE_SCHEMA_VERSION 6
 
 /* Format tag of the waveform blob written by this code (docs/store.md). */
 #define STORE_WAVEFORM_JSON "samples-json/1"
@@ -408,7 +408,8 @@ store_status store_chain_cancel(store *st, int64_t id, store_chain *chain, store
  * campaigns (one row per kind and key) and campaign_runs (docs/store.md).
  * ------------------------------------------------------------------------------------------- */
 typedef enum {
-    STORE_CAMPAIGN_SWEEP = 0, /* "sweep" */
+    STORE_CAMPAIGN_SWEEP = 0, /* "sweep": every run submitted with the campaign */
+    STORE_CAMPAIGN_FIT,       /* "fit": planned, runs added round by round (below) */
     STORE_CAMPAIGN_KIND_COUNT
 } store_campaign_kind;
 
@@ -428,6 +429,10 @@ typedef struct {
     size_t n_failed;            /* runs ended otherwise: NUMERICAL_ERROR, SYSTEM_ERROR, CANCELED */
     size_t n_cached;            /* COMPLETE runs that needed no job */
     store_study_run *runs;      /* [n_runs] in submission order */
+    /* Planned kinds (fits) only: */
+    int64_t revision;           /* bumped by every store_campaign_advance */
+    int finalised;              /* the driver ended it: state is the final state */
+    char *plan;                 /* the driver's plan text (store_campaign_get_plan), else NULL */
 } store_campaign;
 
 void store_campaign_fini(store_campaign *c); /* accepts zeroed records, may be called twice */
@@ -455,6 +460,34 @@ typedef int (*store_campaign_fn)(void *user, const store_campaign *campaign);
 store_status store_campaign_list(store *st, store_campaign_kind kind, int64_t after_id,
                                  size_t limit, store_campaign_fn fn, void *user, size_t *n_seen,
                                  store_error *err);
+
+/* Planned campaigns (STORE_CAMPAIGN_FIT): the runs are not known in advance — the caller's
+ * driver plans each round from the results of the one before — so the campaign is created with
+ * no runs and a plan text (the driver's own state), and each change of the driver is one
+ * store_campaign_advance transaction: the plan rewritten, the round's runs added (submitted as
+ * store_job_submit does, all of its new jobs under queue_max or none: STORE_EFULL, nothing
+ * written), optionally the final state set. The write names the revision it was planned from:
+ * a campaign advanced meanwhile by another thread, canceled or finalised is STORE_ECONFLICT and
+ * nothing is written, so two drivers racing on one campaign advance it once. State of a planned
+ * campaign: its final state once finalised (finished: when); canceled, by the study rule (so
+ * CANCELED once its active runs ended); else QUEUED while it has no run or every run is QUEUED,
+ * RUNNING otherwise (also between rounds, all runs ended). store_campaign_submit refuses a
+ * planned kind (STORE_EINVAL); get, list and cancel are as for any kind. */
+store_status store_campaign_create(store *st, store_campaign_kind kind, const char *key,
+                                   const char *spec, const char *plan, store_campaign *campaign,
+                                   store_error *err);
+/* final_state: a terminal store_job_state, or -1 to leave the campaign open. */
+store_status store_campaign_advance(store *st, store_campaign_kind kind, int64_t id,
+                                    int64_t revision, const char *plan,
+                                    const store_study_run_in *runs, size_t n, int final_state,
+                                    size_t queue_max, size_t *n_new, store_error *err);
+/* store_campaign_get with the plan text read too. */
+store_status store_campaign_get_plan(store *st, store_campaign_kind kind, int64_t id,
+                                     store_campaign *campaign, store_error *err);
+/* Up to cap ids of open campaigns of a planned kind (not finalised, not canceled), ascending;
+ * with ready only those none of whose runs has a QUEUED or RUNNING job (the driver's turn). */
+store_status store_campaign_open_ids(store *st, store_campaign_kind kind, int ready,
+                                     int64_t *ids, size_t cap, size_t *n, store_error *err);
 
 /* Cancel an open campaign in one transaction: its flag set, and each of its runs' QUEUED or
  * RUNNING jobs canceled as by store_job_cancel unless another open study, chain or campaign

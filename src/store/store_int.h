@@ -159,10 +159,15 @@
     X(S_CHAIN_OPEN, "SELECT c.id FROM chains AS c WHERE c.cancel_requested = 0 AND c.n_steps > "  \
                     "(SELECT count(*) FROM chain_steps AS r WHERE r.chain_id = c.id) "            \
                     "ORDER BY c.id LIMIT ?1") \
-    X(S_CAMPAIGN_GET, "SELECT id, kind, key, spec, cancel_requested, created FROM campaigns "      \
+    X(S_CAMPAIGN_GET, "SELECT id, kind, key, spec, cancel_requested, created, revision, "          \
+                      "final_state, finished, CASE WHEN ?2 THEN plan END FROM campaigns "          \
                       "WHERE id = ?1")                                                             \
-    X(S_CAMPAIGN_INSERT, "INSERT INTO campaigns (kind, key, spec, created) "                       \
-                         "VALUES (?1, ?2, ?3, ?4) RETURNING id")                                   \
+    X(S_CAMPAIGN_ADVANCE, "UPDATE campaigns SET plan = ?3, revision = revision + 1, "              \
+                          "final_state = ?4, finished = ?5 "                                       \
+                          "WHERE id = ?1 AND revision = ?2 AND final_state IS NULL "               \
+                          "AND cancel_requested = 0")                                              \
+    X(S_CAMPAIGN_INSERT, "INSERT INTO campaigns (kind, key, spec, plan, created) "                 \
+                         "VALUES (?1, ?2, ?3, ?4, ?5) RETURNING id")                               \
     X(S_CAMPAIGN_RUNS,                                                                             \
       "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
       "j.finished FROM campaign_runs AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                \
@@ -177,7 +182,16 @@
       "SELECT " JOB_SHARED_CAMPAIGNS(1) " + " JOB_SHARED_STUDIES " + " JOB_SHARED_CHAINS(0))     \
     X(S_SWEEP_BY_KEY, "SELECT id FROM campaigns WHERE kind = 'sweep' AND key = ?1")                \
     X(S_SWEEP_LIST, "SELECT id FROM campaigns WHERE kind = 'sweep' AND id > ?1 "                  \
-                    "ORDER BY id LIMIT ?2")
+                    "ORDER BY id LIMIT ?2")                                                        \
+    X(S_FIT_BY_KEY, "SELECT id FROM campaigns WHERE kind = 'fit' AND key = ?1")                    \
+    X(S_FIT_LIST, "SELECT id FROM campaigns WHERE kind = 'fit' AND id > ?1 ORDER BY id LIMIT ?2")  \
+    X(S_FIT_OPEN, "SELECT id FROM campaigns WHERE kind = 'fit' AND final_state IS NULL "           \
+                  "AND cancel_requested = 0 ORDER BY id LIMIT ?1")                          \
+    X(S_FIT_READY, "SELECT c.id FROM campaigns AS c WHERE c.kind = 'fit' "                         \
+                   "AND c.final_state IS NULL AND c.cancel_requested = 0 AND NOT EXISTS "          \
+                   "(SELECT 1 FROM campaign_runs AS r JOIN jobs AS j ON j.id = r.job_id "          \
+                   " WHERE r.campaign_id = c.id AND j.state IN ('QUEUED','RUNNING')) "             \
+                   "ORDER BY c.id LIMIT ?1")
 
 /* The statement ids: S_BEGIN … (the SQL text is in store_open.c, which prepares them). */
 enum {

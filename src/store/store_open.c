@@ -128,6 +128,15 @@ static const char *const migrations[] = {
     "  job_id INTEGER REFERENCES jobs (id),"
     "  PRIMARY KEY (campaign_id, idx));"
     "CREATE INDEX campaign_runs_job ON campaign_runs (job_id);",
+    /* 5 → 6: campaigns that plan their runs as they go (fits, POST /v1/fits): the driver's
+     * plan, its revision (one writer wins), and the state the driver ended it with */
+    "ALTER TABLE campaigns ADD COLUMN plan TEXT;"
+    "ALTER TABLE campaigns ADD COLUMN revision INTEGER NOT NULL DEFAULT 0;"
+    "ALTER TABLE campaigns ADD COLUMN final_state TEXT CHECK (final_state IS NULL OR "
+    "  final_state IN ('COMPLETE','NUMERICAL_ERROR','SYSTEM_ERROR','CANCELED'));"
+    "ALTER TABLE campaigns ADD COLUMN finished INTEGER;"
+    "CREATE INDEX campaigns_open ON campaigns (kind, id) "
+    "  WHERE final_state IS NULL AND cancel_requested = 0;",
 };
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
 _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema version");

@@ -12,7 +12,8 @@
  * crafted rows that must not reach a reply undecoded), chain (POST /v1/chains: lineage, cache,
  * failed step, cancel), sweep (POST /v1/sweeps: a grid run as jobs, its table against the jobs
  * and the CLI's, an overlapping sweep running only its new tuples, bad input, cancel, a
- * restart); and contract, which
+ * restart), fit and fit_kill9 (POST /v1/fits: rounds queued by the daemon, cancel, the open
+ * limit, a kill -9 mid-fit; their header below); and contract, which
  * runs after all of them (a ctest fixture) and checks that every path, method and status in
  * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
  * STATUS" lines to OUT_DIR/PHASE.seen.
@@ -1066,6 +1067,9 @@ static void phase_malformed(void)
         {"POST", "/v1/fits", "/v1/fits?x=1", J, "{}", 400, "x"},
         {"GET", "/v1/fits", "/v1/fits?x=1", NULL, NULL, 400, "x"},
         {"GET", "/v1/fits/{id}", "/v1/fits/abc", NULL, NULL, 400, "id"},
+        {"GET", "/v1/fits", "/v1/fits?cursor=x", NULL, NULL, 400, "cursor"},
+        {"POST", "/v1/fits/{id}:cancel", "/v1/fits/0:cancel", NULL, NULL, 400, "id"},
+        {"POST", "/v1/fits/{id}:cancel", "/v1/fits/1:cancel?x=1", NULL, NULL, 400, "x"},
         {"GET", "/v1/fits/{id}/ranking.csv", "/v1/fits/0/ranking.csv", NULL, NULL, 400, "id"},
         {"GET", "/v1/fits/{id}/profile.svg", "/v1/fits/x/profile.svg", NULL, NULL, 400, "id"},
         {"GET", "/v1/fits/{id}/waveforms.svg", "/v1/fits/-1/waveforms.svg", NULL, NULL, 400,
@@ -1173,6 +1177,7 @@ static void phase_auth(void)
         {"GET", "/v1/fits", "/v1/fits"},
         {"POST", "/v1/fits", "/v1/fits"},
         {"GET", "/v1/fits/{id}", "/v1/fits/1"},
+        {"POST", "/v1/fits/{id}:cancel", "/v1/fits/1:cancel"},
         {"GET", "/v1/fits/{id}/ranking.csv", "/v1/fits/1/ranking.csv"},
         {"GET", "/v1/fits/{id}/profile.svg", "/v1/fits/1/profile.svg"},
         {"GET", "/v1/fits/{id}/waveforms.svg", "/v1/fits/1/waveforms.svg"},
@@ -3177,10 +3182,23 @@ static void phase_budget(void)
 
 
 /* ---------------------------------------------------------------------------------------------
- * fit: POST /v1/fits against two cached quick runs (M = 900 and 1300 at kappa_c = 1.5): the M =
- * 900 run's own profile at l = 45 um, its distal 30 % cut, ranks it first with l = 45 and R ~ 0;
- * two refinement jobs are queued as ordinary jobs, the fit COMPLETE once they ended, their
- * results in the cache; the CSV and the two SVGs served; 404 for an unknown fit.
+ * fit: POST /v1/fits against two cached quick runs (M = 900 and 1300 at kappa_c = 1.5), daemon
+ * with --queue-max 2 so that a round holds two runs. Expected: the M = 900 run's own profile at
+ * l = 45 um, its distal 30 % cut, ranks it first with l = 45 and R ~ 0 in the 202; the fit,
+ * only ever read (a GET never advances it), completes by itself: two rounds of two refinement
+ * jobs, each an ordinary job whose result is in the cache, the round-2 jobs queued by the
+ * daemon after the round-1 jobs ended; the CSV and the two SVGs served; the list pages; 404 for
+ * an unknown fit, 400 for a bad id, 409 for a cancel of a COMPLETE fit. Cancel: with the only
+ * worker busy, a fit's queued round is canceled with it (200, fit and jobs CANCELED; again:
+ * 409). The limit: 64 open fits are accepted, the 65th is 409 conflict; once the worker is
+ * free they all complete, sharing the same two jobs. A fit with nothing to refine is COMPLETE at
+ * once (200); canceled with a refinement job running: 202, then CANCELED.
+ *
+ * fit_kill9: the same cached runs in two databases; one fit runs uninterrupted in the first,
+ * the same fit in the second is killed (SIGKILL) with a refinement job running. Expected: after
+ * the restart the fit (same id) completes with the same ranking — every candidate's key, l, R
+ * and refined flag equal, in the same order — and the same refinement; no refinement key got a
+ * second job.
  * ------------------------------------------------------------------------------------------- */
 #define FIT_SCENE "{\"params\":{\"M\":%d,\"kappa_c\":1.5},\"numerics\":{\"Q\":20,\"head_nf\":2," \
                   "\"head_nq\":4},\"run\":{\"t_end\":80}}"
@@ -3196,43 +3214,84 @@ static json_t *fit_get_json(const daemon_t *d, long long id)
     return j;
 }
 
-static void phase_fit(void)
+/* Poll fit id (reads only) until it has ended; its state (static). */
+static const char *wait_fit(const daemon_t *d, long long id, const char *want, double timeout)
 {
-    daemon_t d;
-    const char *const flags[] = {"--workers", "1", NULL};
-    if (daemon_start(&d, "fit.db", flags) != 0) {
-        CHECK(0);
-        return;
-    }
+    return wait_campaign(d, "fits", id, want, timeout);
+}
+
+/* The two cached runs of the fit phases, and the tracked profile: the M = 900 run's mean |kappa|
+ * at l = 45 um, the distal 30 % cut. Returns the CSV (malloc'ed) or NULL. */
+static char *fit_base_runs(const daemon_t *d)
+{
     char body[512];
     long long ids[2];
     const int Ms[2] = {900, 1300};
     for (int i = 0; i < 2; ++i) {
         snprintf(body, sizeof body, FIT_SCENE, Ms[i]);
-        ids[i] = submit(&d, body, 202);
+        ids[i] = submit(d, body, 202);
     }
     for (int i = 0; i < 2; ++i)
-        CHECK_STR_EQ(wait_state(&d, ids[i], "COMPLETE", 120), "COMPLETE");
-    json_t *job = job_json(&d, ids[0]);
+        CHECK_STR_EQ(wait_state(d, ids[i], "COMPLETE", 120), "COMPLETE");
+    json_t *job = job_json(d, ids[0]);
     char path[160];
     snprintf(path, sizeof path, "/v1/results/%s", jstr(job, "key") ? jstr(job, "key") : "");
     json_decref(job);
     resp r;
-    CHECK_INT_EQ(get(&d, "/v1/results/{key}", path, &r), 200);
+    CHECK_INT_EQ(get(d, "/v1/results/{key}", path, &r), 200);
     json_t *prof = json_object_get(json_object_get(r.json, "metrics"), "mean_abs_curvature");
     size_t n = json_array_size(prof);
     CHECK_INT_EQ(n, 21);
-    char csv[4096] = "s_um,mean_abs_kappa_per_um\n";
-    size_t k = strlen(csv);
+    char *csv = malloc(4096);
+    if (!csv) {
+        resp_fini(&r);
+        return NULL;
+    }
+    size_t k = (size_t)snprintf(csv, 4096, "s_um,mean_abs_kappa_per_um\n");
     for (size_t j = 0; j < n && 10 * j <= 7 * (n - 1); ++j)
-        k += (size_t)snprintf(csv + k, sizeof csv - k, "%.17g,%.17g\n",
+        k += (size_t)snprintf(csv + k, 4096 - k, "%.17g,%.17g\n",
                               45.0 * (double)j / (double)(n - 1),
                               json_number_value(json_array_get(prof, j)) / 45.0);
     resp_fini(&r);
-    json_t *spec = json_pack("{s:s,s:i,s:i,s:i}", "profile_csv", csv, "refine", 2, "rounds", 1,
-                             "top", 5);
+    return csv;
+}
+
+static char *fit_body(const char *csv, int refine, int rounds, int top)
+{
+    json_t *spec = json_pack("{s:s,s:i,s:i,s:i}", "profile_csv", csv, "refine", refine, "rounds",
+                             rounds, "top", top);
     char *text = json_dumps(spec, JSON_COMPACT);
     json_decref(spec);
+    return text;
+}
+
+static const json_t *fit_runs(const json_t *fit)
+{
+    return json_object_get(json_object_get(fit, "refinement"), "jobs");
+}
+
+static long fit_cancel_post(const daemon_t *d, long long id, resp *r)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/fits/%lld:cancel", id);
+    return post_json(d, "/v1/fits/{id}:cancel", path, "", r);
+}
+
+static void phase_fit(void)
+{
+    daemon_t d;
+    const char *const flags[] = {"--workers", "1", "--queue-max", "2", NULL};
+    if (daemon_start(&d, "fit.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char *csv = fit_base_runs(&d);
+    if (!csv) {
+        CHECK(0);
+        return;
+    }
+    char *text = fit_body(csv, 4, 2, 0);
+    resp r;
     CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 202);
     free(text);
     long long fid = (long long)json_integer_value(json_object_get(r.json, "id"));
@@ -3240,35 +3299,38 @@ static void phase_fit(void)
     CHECK_NEAR(json_number_value(json_object_get(c0, "M")), 900, 0);
     CHECK_NEAR(json_number_value(json_object_get(c0, "l_um")), 45.0, 0.01);
     CHECK_NEAR(json_number_value(json_object_get(c0, "rbar")), 0.0, 1e-6);
-    CHECK_INT_EQ(json_array_size(json_object_get(json_object_get(r.json, "refinement"), "jobs")),
-                 2);
+    CHECK_INT_EQ(json_array_size(fit_runs(r.json)), 2); /* round 1: the queue holds two */
+    CHECK(strcmp(jstr(r.json, "state"), "QUEUED") == 0 ||
+          strcmp(jstr(r.json, "state"), "RUNNING") == 0);
     resp_fini(&r);
-    /* poll until the refinement jobs have ended and the fit collected them */
-    const char *state = "";
-    json_t *j = NULL;
-    double t0 = now_s();
-    while (now_s() - t0 < 180) {
-        json_decref(j);
-        j = fit_get_json(&d, fid);
-        state = jstr(j, "state") ? jstr(j, "state") : "";
-        if (strcmp(state, "COMPLETE") == 0)
-            break;
-        sleep_s(0.2);
-    }
-    CHECK_STR_EQ(state, "COMPLETE");
+    /* only read from here on: the daemon moves the fit on when its jobs end */
+    CHECK_STR_EQ(wait_fit(&d, fid, "COMPLETE", 120), "COMPLETE");
+    json_t *j = fit_get_json(&d, fid);
     const json_t *ref = json_object_get(j, "refinement");
-    CHECK_INT_EQ(json_integer_value(json_object_get(ref, "runs")), 2);
+    CHECK_INT_EQ(json_integer_value(json_object_get(ref, "runs")), 4);
     CHECK_INT_EQ(json_integer_value(json_object_get(ref, "failed")), 0);
+    CHECK_INT_EQ(json_array_size(json_object_get(ref, "rounds")), 2);
+    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "progress"), "round")), 2);
+    CHECK(json_object_get(j, "finished") && !json_is_null(json_object_get(j, "finished")));
+    const json_t *runs = fit_runs(j);
+    CHECK_INT_EQ(json_array_size(runs), 4);
+    for (size_t i = 0; i < json_array_size(runs); ++i) {
+        const json_t *e = json_array_get(runs, i);
+        CHECK_STR_EQ(jstr(e, "state"), "COMPLETE");
+        CHECK_INT_EQ(json_integer_value(json_object_get(e, "round")), (json_int_t)(1 + i / 2));
+        CHECK(json_integer_value(json_object_get(e, "job_id")) > 0);
+        char path[160];
+        snprintf(path, sizeof path, "/v1/results/%s", jstr(e, "key") ? jstr(e, "key") : "");
+        CHECK_INT_EQ(get(&d, "/v1/results/{key}", path, &r), 200); /* in the cache */
+        resp_fini(&r);
+    }
     size_t refined = 0;
     json_t *cands = json_object_get(j, "candidates");
     for (size_t i = 0; i < json_array_size(cands); ++i)
         refined += json_is_true(json_object_get(json_array_get(cands, i), "refined"));
-    CHECK_INT_EQ(refined, 2);
+    CHECK_INT_EQ(refined, 4);
     json_decref(j);
-    /* the refinement runs are ordinary cached results */
-    CHECK_INT_EQ(get(&d, "/v1/results", "/v1/results?M=700", &r), 200);
-    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "results")), 2);
-    resp_fini(&r);
+    char path[160];
     snprintf(path, sizeof path, "/v1/fits/%lld/ranking.csv", fid);
     CHECK_INT_EQ(get(&d, "/v1/fits/{id}/ranking.csv", path, &r), 200);
     CHECK(r.body && strncmp(r.body, "rank,S,rho,M,kappa_c,l_um", 25) == 0);
@@ -3283,9 +3345,17 @@ static void phase_fit(void)
     resp_fini(&r);
     CHECK_INT_EQ(get(&d, "/v1/fits", "/v1/fits", &r), 200);
     CHECK_INT_EQ(json_array_size(json_object_get(r.json, "fits")), 1);
+    CHECK_STR_EQ(jstr(json_array_get(json_object_get(r.json, "fits"), 0), "state"), "COMPLETE");
+    resp_fini(&r);
+    CHECK_INT_EQ(fit_cancel_post(&d, fid, &r), 409); /* it has ended */
     resp_fini(&r);
     CHECK_INT_EQ(get(&d, "/v1/fits/{id}", "/v1/fits/99", &r), 404);
     CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits/{id}", "/v1/fits/x1", &r), 400);
+    CHECK_STR_EQ(err_field(&r), "id");
+    resp_fini(&r);
+    CHECK_INT_EQ(fit_cancel_post(&d, 99, &r), 404);
     resp_fini(&r);
     CHECK_INT_EQ(get(&d, "/v1/fits/{id}/ranking.csv", "/v1/fits/99/ranking.csv", &r), 404);
     resp_fini(&r);
@@ -3293,8 +3363,185 @@ static void phase_fit(void)
     resp_fini(&r);
     CHECK_INT_EQ(get(&d, "/v1/fits/{id}/waveforms.svg", "/v1/fits/99/waveforms.svg", &r), 404);
     resp_fini(&r);
+
+    /* Cancel: the only worker busy with an endless job, a fit's round waits in the queue. */
+    char body[512];
+    endless_scene(body, sizeof body, "13.25");
+    long long endless = submit(&d, body, 202);
+    CHECK_STR_EQ(wait_state(&d, endless, "RUNNING", 60), "RUNNING");
+    text = fit_body(csv, 2, 1, 5);
+    CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 202);
+    long long f2 = (long long)json_integer_value(json_object_get(r.json, "id"));
+    CHECK_STR_EQ(jstr(r.json, "state"), "QUEUED");
+    CHECK_INT_EQ(json_array_size(fit_runs(r.json)), 2);
+    long long jobs2[2] = {0, 0};
+    for (size_t i = 0; i < 2; ++i)
+        jobs2[i] = (long long)json_integer_value(
+            json_object_get(json_array_get(fit_runs(r.json), i), "job_id"));
+    resp_fini(&r);
+    CHECK_INT_EQ(fit_cancel_post(&d, f2, &r), 200);
+    CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
+    CHECK(json_is_true(json_object_get(r.json, "cancel_requested")));
+    resp_fini(&r);
+    for (size_t i = 0; i < 2; ++i)
+        CHECK_STR_EQ(wait_state(&d, jobs2[i], "CANCELED", 10), "CANCELED");
+    CHECK_INT_EQ(fit_cancel_post(&d, f2, &r), 409);
+    resp_fini(&r);
+    j = fit_get_json(&d, f2);
+    CHECK_STR_EQ(jstr(j, "state"), "CANCELED");
+    json_decref(j);
+
+    /* The limit: 64 open fits (their rounds share two queued jobs), the 65th refused. */
+    long long first = 0, last = 0;
+    for (int i = 0; i < 64; ++i) {
+        CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 202);
+        last = (long long)json_integer_value(json_object_get(r.json, "id"));
+        if (!first)
+            first = last;
+        resp_fini(&r);
+    }
+    CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 409);
+    CHECK_STR_EQ(err_code(&r), "conflict");
+    CHECK(r.body && strstr(r.body, "64 fits are open"));
+    resp_fini(&r);
+    free(text);
+    CHECK_INT_EQ(get(&d, "/v1/fits", "/v1/fits?limit=10", &r), 200);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "fits")), 10);
+    CHECK(json_is_string(json_object_get(r.json, "next_cursor")));
+    resp_fini(&r);
+    CHECK_INT_EQ(get(&d, "/v1/fits", "/v1/fits?limit=0", &r), 400);
+    resp_fini(&r);
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", endless);
+    CHECK_INT_EQ(post_json(&d, "/v1/jobs/{id}:cancel", path, "", &r), 202);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_fit(&d, last, "COMPLETE", 120), "COMPLETE");
+    CHECK_STR_EQ(wait_fit(&d, first, "COMPLETE", 60), "COMPLETE");
+    j = fit_get_json(&d, first);
+    CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "refinement"), "runs")), 2);
+    json_decref(j);
+
+    /* Nothing to refine: COMPLETE at once (200). */
+    text = fit_body(csv, 0, 1, 3);
+    CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 200);
+    CHECK_STR_EQ(jstr(r.json, "state"), "COMPLETE");
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "candidates")), 3);
+    resp_fini(&r);
+    free(text);
+    /* Cancel with a refinement job running: 202, CANCELED once it has stopped. */
+    text = fit_body(csv, 6, 1, 3);
+    CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 202);
+    long long f4 = (long long)json_integer_value(json_object_get(r.json, "id"));
+    long long j4 = (long long)json_integer_value(
+        json_object_get(json_array_get(fit_runs(r.json), 0), "job_id"));
+    resp_fini(&r);
+    free(text);
+    CHECK_STR_EQ(wait_state(&d, j4, "RUNNING", 60), "RUNNING");
+    CHECK_INT_EQ(fit_cancel_post(&d, f4, &r), 202);
+    resp_fini(&r);
+    CHECK_STR_EQ(wait_fit(&d, f4, "CANCELED", 60), "CANCELED");
+    free(csv);
     check_healthy(&d);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
+}
+
+/* Every job's key of daemon d (at most 1000) into keys; their number. */
+static size_t job_keys(const daemon_t *d, char keys[][65], size_t cap)
+{
+    resp r;
+    size_t n = 0;
+    CHECK_INT_EQ(get(d, "/v1/jobs", "/v1/jobs?limit=1000", &r), 200);
+    const json_t *arr = json_object_get(r.json, "jobs");
+    for (size_t i = 0; i < json_array_size(arr) && n < cap; ++i) {
+        const char *k = jstr(json_array_get(arr, i), "key");
+        snprintf(keys[n++], 65, "%s", k ? k : "");
+    }
+    resp_fini(&r);
+    return n;
+}
+
+static void phase_fit_kill9(void)
+{
+    daemon_t a, b;
+    const char *const flags[] = {"--workers", "1", "--queue-max", "2", NULL};
+    if (daemon_start(&a, "fitu.db", flags) != 0) {
+        CHECK(0);
+        return;
+    }
+    char *csv = fit_base_runs(&a);
+    CHECK_INT_EQ(daemon_stop(&a, SIGTERM), 0);
+    char cmd[1400];
+    snprintf(cmd, sizeof cmd, "cp '%s/fitu.db' '%s/fitk.db'", tmp_dir, tmp_dir);
+    CHECK_INT_EQ(system(cmd), 0);
+    if (!csv || daemon_start(&a, "fitu.db", flags) != 0 ||
+        daemon_start(&b, "fitk.db", flags) != 0) {
+        CHECK(0);
+        free(csv);
+        return;
+    }
+    char *text = fit_body(csv, 4, 2, 0);
+    resp r;
+    CHECK_INT_EQ(post_json(&a, "/v1/fits", "/v1/fits", text, &r), 202);
+    long long fa = (long long)json_integer_value(json_object_get(r.json, "id"));
+    resp_fini(&r);
+    CHECK_INT_EQ(post_json(&b, "/v1/fits", "/v1/fits", text, &r), 202);
+    long long fb = (long long)json_integer_value(json_object_get(r.json, "id"));
+    resp_fini(&r);
+    free(text);
+    /* kill -9 while one of its refinement jobs runs */
+    int running = 0;
+    double t0 = now_s();
+    while (!running && now_s() - t0 < 120) {
+        json_t *j = fit_get_json(&b, fb);
+        const json_t *runs = fit_runs(j);
+        for (size_t i = 0; i < json_array_size(runs); ++i)
+            running |= strcmp(jstr(json_array_get(runs, i), "state"), "RUNNING") == 0;
+        json_decref(j);
+        if (!running)
+            sleep_s(0.02);
+    }
+    CHECK(running);
+    CHECK_INT_EQ(daemon_stop(&b, SIGKILL), 128 + SIGKILL);
+    if (daemon_start(&b, "fitk.db", flags) != 0) {
+        CHECK(0);
+        daemon_stop(&a, SIGTERM);
+        free(csv);
+        return;
+    }
+    CHECK_STR_EQ(wait_fit(&a, fa, "COMPLETE", 120), "COMPLETE");
+    CHECK_STR_EQ(wait_fit(&b, fb, "COMPLETE", 120), "COMPLETE");
+    json_t *ja = fit_get_json(&a, fa), *jb = fit_get_json(&b, fb);
+    const json_t *ca = json_object_get(ja, "candidates"), *cb = json_object_get(jb, "candidates");
+    CHECK_INT_EQ(json_array_size(ca), json_array_size(cb));
+    CHECK(json_array_size(ca) >= 6);
+    for (size_t i = 0; i < json_array_size(ca) && i < json_array_size(cb); ++i) {
+        const json_t *x = json_array_get(ca, i), *y = json_array_get(cb, i);
+        CHECK_STR_EQ(jstr(x, "key"), jstr(y, "key"));
+        CHECK(json_number_value(json_object_get(x, "l_um")) ==
+              json_number_value(json_object_get(y, "l_um")));
+        CHECK(json_number_value(json_object_get(x, "rbar")) ==
+              json_number_value(json_object_get(y, "rbar")));
+        CHECK_INT_EQ(json_is_true(json_object_get(x, "refined")),
+                     json_is_true(json_object_get(y, "refined")));
+    }
+    const json_t *ra = json_object_get(ja, "refinement"), *rb = json_object_get(jb, "refinement");
+    CHECK_INT_EQ(json_integer_value(json_object_get(ra, "runs")), 4);
+    CHECK_INT_EQ(json_integer_value(json_object_get(rb, "runs")), 4);
+    CHECK_INT_EQ(json_integer_value(json_object_get(rb, "failed")), 0);
+    CHECK_INT_EQ(json_array_size(json_object_get(rb, "rounds")), 2);
+    json_decref(ja);
+    json_decref(jb);
+    /* nothing run twice: one job per key, as many as uninterrupted */
+    static char ka[64][65], kb[64][65];
+    size_t na = job_keys(&a, ka, 64), nb = job_keys(&b, kb, 64);
+    CHECK_INT_EQ(na, 6);
+    CHECK_INT_EQ(nb, na);
+    for (size_t i = 0; i < nb; ++i)
+        for (size_t k = i + 1; k < nb; ++k)
+            CHECK(strcmp(kb[i], kb[k]) != 0);
+    check_healthy(&b);
+    free(csv);
+    CHECK_INT_EQ(daemon_stop(&a, SIGTERM), 0);
+    CHECK_INT_EQ(daemon_stop(&b, SIGTERM), 0);
 }
 
 static int seen_has(char **lines, size_t n, const char *want)
@@ -3309,7 +3556,8 @@ static void phase_contract(const char *yaml_path)
 {
     static const char *const phases[] = {"basic", "dedupe",    "cancel", "queue",   "restart",
                                          "kill9", "malformed", "auth",   "methods", "dbcli",
-                                         "study", "large", "chain", "sweep", "fit"};
+                                         "study", "large", "chain", "sweep", "fit",
+                                         "fit_kill9"};
     char **seen = NULL;
     size_t n_seen = 0, cap = 0;
     for (size_t p = 0; p < sizeof phases / sizeof phases[0]; ++p) {
@@ -3458,7 +3706,7 @@ int main(int argc, char **argv)
         {"edges", phase_edges},         {"conns", phase_conns},     {"load", phase_load},
         {"budget", phase_budget},
         {"chain", phase_chain},         {"sweep", phase_sweep},
-        {"fit", phase_fit},
+        {"fit", phase_fit},             {"fit_kill9", phase_fit_kill9},
     };
     int found = 0;
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i) {

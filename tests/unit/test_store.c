@@ -1,14 +1,17 @@
 /*
  * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
  * the current version keeps its jobs and gains the study, chain and campaign tables; a version 4
- * file keeps its study and gains the campaign tables), the job life cycle,
+ * file keeps its study and gains the campaign tables; a version 5 file keeps its sweep and gains
+ * the planned campaigns' columns), the job life cycle,
  * the transactional
  * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
  * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
  * derived states, finalise, reopen, cancel, list, a full queue), chains (steps only in order
  * and only after a COMPLETE one, a cached step without a job, the failed step, cancel, reopen),
  * campaigns (all runs or none against the queue bound, progress counts, cancel sparing a job
- * another open campaign or study shares, reopen, lists by kind),
+ * another open campaign or study shares, reopen, lists by kind), planned campaigns (fits:
+ * created without runs, advanced a round at a time with the plan, a stale revision refused, a
+ * round over the queue bound writing nothing, ready and open lists, cancel, the final state),
  * and many threads each with its
  * own connection (claims never doubled, concurrent identical submits never duplicated).
  * Every error class of store_status is provoked on purpose at least once (not found, conflict,
@@ -1222,11 +1225,23 @@ static void test_chains(void)
     store_close(st);
 }
 
+/* Turn the database name of the temp dir into an older schema by running sql on it. */
+static void make_older(const char *name, const char *sql)
+{
+    char path[512];
+    path_in_tmp(path, sizeof path, name);
+    sqlite3 *db = NULL;
+    CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
+    CHECK_INT_EQ(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(db);
+}
+
 /* A version 4 database (the campaign tables dropped, user_version 4), holding a study, is
- * migrated to version 5 on open: its jobs and study kept, the campaign tables new and empty. */
+ * migrated to the current version on open: its jobs and study kept, the campaign tables new and
+ * empty. */
 static void test_migration_v4(void)
 {
-    char key[65], skey[65], path[512];
+    char key[65], skey[65];
     make_key(key, 45);
     make_key(skey, 46);
     store *st = open_db("v4.db");
@@ -1238,14 +1253,8 @@ static void test_migration_v4(void)
     int64_t sid = sd.id, jid = sd.runs[0].job_id;
     store_study_fini(&sd);
     store_close(st);
-    path_in_tmp(path, sizeof path, "v4.db");
-    sqlite3 *db = NULL;
-    CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
-    CHECK_INT_EQ(sqlite3_exec(db, "DROP TABLE campaign_runs; DROP TABLE campaigns; "
-                                  "PRAGMA user_version = 4",
-                              NULL, NULL, NULL),
-                 SQLITE_OK);
-    sqlite3_close(db);
+    make_older("v4.db", "DROP TABLE campaign_runs; DROP TABLE campaigns; "
+                        "PRAGMA user_version = 4");
     st = open_db("v4.db");
     CHECK_INT_EQ(store_study_get(st, sid, 0, &sd, &err), STORE_OK);
     CHECK_INT_EQ(sd.n_runs, 1);
@@ -1256,7 +1265,205 @@ static void test_migration_v4(void)
     CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, 1, &c, &err), STORE_ENOTFOUND);
     store_stats stats;
     CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
-    CHECK_INT_EQ(stats.schema_version, 5);
+    CHECK_INT_EQ(stats.schema_version, STORE_SCHEMA_VERSION);
+    store_close(st);
+}
+
+/* A version 5 database (the planned campaigns' columns dropped, user_version 5) holding a sweep
+ * is migrated on open: the sweep and its run kept with their state, a fit can be created. */
+static void test_migration_v5(void)
+{
+    char k0[65], ck[65], fk[65];
+    make_key(k0, 61);
+    make_key(ck, 62);
+    make_key(fk, 63);
+    store *st = open_db("v5.db");
+    store_error err;
+    const store_study_run_in run = {k0, "{}", "parabola", "M=1"};
+    store_campaign c;
+    store_study_outcome so;
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_SWEEP, ck, "{}", &run, 1, 0, &so, &c,
+                                       NULL, &err),
+                 STORE_OK);
+    int64_t cid = c.id, jid = c.n_runs ? c.runs[0].job_id : 0;
+    store_campaign_fini(&c);
+    store_close(st);
+    make_older("v5.db", "DROP INDEX campaigns_open; "
+                        "ALTER TABLE campaigns DROP COLUMN plan; "
+                        "ALTER TABLE campaigns DROP COLUMN revision; "
+                        "ALTER TABLE campaigns DROP COLUMN final_state; "
+                        "ALTER TABLE campaigns DROP COLUMN finished; "
+                        "PRAGMA user_version = 5");
+    st = open_db("v5.db");
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, cid, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.n_runs, 1);
+    CHECK_INT_EQ(c.n_runs ? c.runs[0].job_id : 0, jid);
+    CHECK_INT_EQ(c.state, STORE_JOB_QUEUED);
+    CHECK_INT_EQ(c.finalised, 0);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_create(st, STORE_CAMPAIGN_FIT, fk, "{}", "{\"p\":0}", &c, &err),
+                 STORE_OK);
+    CHECK(c.id > cid);
+    store_campaign_fini(&c);
+    store_stats stats;
+    CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
+    CHECK_INT_EQ(stats.schema_version, 6);
+    store_close(st);
+}
+
+/* Planned campaigns (fits): created with no runs (QUEUED), advanced a round at a time (the plan
+ * rewritten and the round's runs submitted in one transaction, revision + 1); a write from a
+ * stale revision is ECONFLICT and writes nothing; a round whose new jobs pass the queue bound is
+ * EFULL and writes nothing; ready lists only fits with no active run, open every open one;
+ * between rounds (all runs ended) the fit is RUNNING, once finalised its final state; cancel
+ * flags it, cancels its queued job, and a canceled fit can no longer be advanced. */
+static void test_planned_campaigns(void)
+{
+    store *st = open_db("planned.db");
+    store_error err;
+    char k[5][65], fk[65], fk2[65];
+    for (unsigned i = 0; i < 5; ++i)
+        make_key(k[i], 700 + i);
+    make_key(fk, 801);
+    make_key(fk2, 802);
+    store_campaign c;
+    store_study_outcome so;
+    const store_study_run_in r1[2] = {{k[0], "{\"s\":0}", "parabola", "round=1 a"},
+                                      {k[1], "{\"s\":1}", "parabola", "round=1 b"}};
+    /* a planned kind is not submitted whole */
+    CHECK_INT_EQ(store_campaign_submit(st, STORE_CAMPAIGN_FIT, fk, "{}", r1, 2, 0, &so, &c, NULL,
+                                       &err),
+                 STORE_EINVAL);
+    CHECK_INT_EQ(store_campaign_create(st, STORE_CAMPAIGN_SWEEP, fk, "{}", "{}", &c, &err),
+                 STORE_EINVAL);
+    CHECK_INT_EQ(store_campaign_create(st, STORE_CAMPAIGN_FIT, fk, "{\"spec\":1}", "{\"plan\":0}",
+                                       &c, &err),
+                 STORE_OK);
+    int64_t id = c.id;
+    CHECK_INT_EQ(c.state, STORE_JOB_QUEUED);
+    CHECK_INT_EQ(c.n_runs, 0);
+    CHECK_INT_EQ(c.revision, 0);
+    CHECK(c.plan == NULL); /* only store_campaign_get_plan reads it */
+    store_campaign_fini(&c);
+    int64_t ids[8];
+    size_t n = 0;
+    CHECK_INT_EQ(store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 1, ids, 8, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 1);
+    /* a round over the bound (one job queued already, two new, bound 2): nothing written */
+    store_job job;
+    store_submit_outcome oc;
+    CHECK_INT_EQ(store_job_submit(st, k[3], "{\"s\":3}", "parabola", 0, &oc, &job, &err),
+                 STORE_OK);
+    int64_t other = job.id;
+    store_job_fini(&job);
+    size_t n_new = 0;
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 0, "{\"plan\":1}", r1, 2, -1,
+                                        2, &n_new, &err),
+                 STORE_EFULL);
+    CHECK_INT_EQ(n_new, 2);
+    CHECK_INT_EQ(store_campaign_get_plan(st, STORE_CAMPAIGN_FIT, id, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.n_runs, 0);
+    CHECK_INT_EQ(c.revision, 0);
+    CHECK_STR_EQ(c.plan ? c.plan : "", "{\"plan\":0}");
+    store_campaign_fini(&c);
+    /* round 1 written */
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 0, "{\"plan\":1}", r1, 2, -1,
+                                        0, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(n_new, 2);
+    /* the same revision again (a second driver): refused, nothing written */
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 0, "{\"plan\":9}", r1, 2, -1,
+                                        0, &n_new, &err),
+                 STORE_ECONFLICT);
+    CHECK_INT_EQ(store_campaign_get_plan(st, STORE_CAMPAIGN_FIT, id, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.n_runs, 2);
+    CHECK_INT_EQ(c.revision, 1);
+    CHECK_INT_EQ(c.n_queued, 2);
+    CHECK_INT_EQ(c.state, STORE_JOB_QUEUED);
+    CHECK_STR_EQ(c.plan ? c.plan : "", "{\"plan\":1}");
+    CHECK_STR_EQ(c.n_runs ? c.runs[1].label : "", "round=1 b");
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 1, ids, 8, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 0); /* its runs are queued: not the driver's turn */
+    CHECK_INT_EQ(store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 0, ids, 8, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 1);
+    /* run the two jobs (the other one first: the queue is in id order) */
+    for (int i = 0; i < 3; ++i) {
+        CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+        store_result res = sample_result(job.key, "ok", 14.385);
+        CHECK_INT_EQ(store_job_finish(st, job.id, STORE_JOB_COMPLETE, &res, NULL, NULL, NULL,
+                                      &err),
+                     STORE_OK);
+        store_job_fini(&job);
+    }
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_FIT, id, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_RUNNING); /* between rounds */
+    CHECK_INT_EQ(c.n_complete, 2);
+    CHECK_INT_EQ(c.finished, 0);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 1, ids, 8, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 1);
+    /* round 2: one run, then finalised COMPLETE */
+    const store_study_run_in r2 = {k[2], "{\"s\":2}", "parabola", "round=2 a"};
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 1, "{\"plan\":2}", &r2, 1, -1,
+                                        0, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+    CHECK_INT_EQ(store_job_finish(st, job.id, STORE_JOB_NUMERICAL_ERROR, NULL, "numerical", "x",
+                                  NULL, &err),
+                 STORE_OK);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 2, "{\"plan\":3}", NULL, 0,
+                                        STORE_JOB_RUNNING, 0, &n_new, &err),
+                 STORE_EINVAL); /* not a final state */
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 2, "{\"plan\":3}", NULL, 0,
+                                        STORE_JOB_COMPLETE, 0, &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(store_campaign_get_plan(st, STORE_CAMPAIGN_FIT, id, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_COMPLETE); /* the driver's state, not the failed run's */
+    CHECK_INT_EQ(c.finalised, 1);
+    CHECK(c.finished > 0);
+    CHECK_INT_EQ(c.n_failed, 1);
+    CHECK_STR_EQ(c.plan ? c.plan : "", "{\"plan\":3}");
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 0, ids, 8, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 0);
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id, 3, "{}", NULL, 0, -1, 0,
+                                        &n_new, &err),
+                 STORE_ECONFLICT); /* finalised */
+    CHECK_INT_EQ(store_campaign_cancel(st, STORE_CAMPAIGN_FIT, id, NULL, &err), STORE_ECONFLICT);
+    /* a second fit: canceled with its round queued */
+    const store_study_run_in r3 = {k[4], "{\"s\":4}", "parabola", "round=1 a"};
+    CHECK_INT_EQ(store_campaign_create(st, STORE_CAMPAIGN_FIT, fk2, "{}", "{}", &c, &err),
+                 STORE_OK);
+    int64_t id2 = c.id;
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_job_submit(st, k[4], "{\"s\":4}", "parabola", 0, &oc, &job, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(oc, STORE_SUBMIT_CREATED);
+    int64_t j3 = job.id;
+    store_job_fini(&job);
+    CHECK(j3 != other);
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id2, 0, "{}", &r3, 1, -1, 0,
+                                        &n_new, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(n_new, 0); /* the queued job is shared, not copied */
+    CHECK_INT_EQ(store_campaign_cancel(st, STORE_CAMPAIGN_FIT, id2, &c, &err), STORE_OK);
+    CHECK_INT_EQ(c.state, STORE_JOB_CANCELED);
+    CHECK_INT_EQ(c.finalised, 0);
+    CHECK(c.finished > 0);
+    store_campaign_fini(&c);
+    CHECK_INT_EQ(store_job_get(st, j3, &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_CANCELED);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_campaign_advance(st, STORE_CAMPAIGN_FIT, id2, 1, "{}", NULL, 0, -1, 0,
+                                        &n_new, &err),
+                 STORE_ECONFLICT);
+    CHECK_INT_EQ(store_campaign_open_ids(st, STORE_CAMPAIGN_FIT, 0, ids, 8, &n, &err), STORE_OK);
+    CHECK_INT_EQ(n, 0);
+    /* kinds do not mix */
+    CHECK_INT_EQ(store_campaign_get(st, STORE_CAMPAIGN_SWEEP, id, &c, &err), STORE_ENOTFOUND);
+    CHECK_STR_EQ(store_campaign_kind_name(STORE_CAMPAIGN_FIT), "fit");
     store_close(st);
 }
 
@@ -1446,9 +1653,11 @@ int main(void)
     test_busy_and_schema();
     test_migration_v1();
     test_migration_v4();
+    test_migration_v5();
     test_studies();
     test_chains();
     test_campaigns();
+    test_planned_campaigns();
     test_threads();
     store_result_fini(&valid_tmpl);
     char cmd[300];
