@@ -455,7 +455,7 @@ store_status store_campaign_get(store *st, store_campaign_kind kind, int64_t id,
                                 store_campaign *campaign, store_error *err);
 
 /* Campaigns of kind with id > after_id, ascending, at most limit (1..1000), in one read
- * snapshot; fn as for store_study_list. */
+ * snapshot; fn as for store_study_list. The records carry no spec (NULL) and no plan. */
 typedef int (*store_campaign_fn)(void *user, const store_campaign *campaign);
 store_status store_campaign_list(store *st, store_campaign_kind kind, int64_t after_id,
                                  size_t limit, store_campaign_fn fn, void *user, size_t *n_seen,

@@ -71,17 +71,22 @@ static store_status read_campaign(sqlite3_stmt *s, void *user, int *stop, store_
     return oom ? store_fail(err, STORE_ENOMEM, "out of memory reading a campaign") : STORE_OK;
 }
 
-/* Read campaign id of kind with its runs and derived state (and its plan when with_plan) inside
- * the caller's transaction or read. A campaign of another kind is STORE_ENOTFOUND. On failure
- * *c is fini'd. */
-static store_status campaign_get_full(store *st, int64_t id, store_campaign_kind kind,
-                                      int with_plan, store_campaign *c, store_error *err)
+/* What a read of a campaign includes besides its row, runs and state. */
+enum { WITH_SPEC = 1, WITH_PLAN = 2 };
+
+/* Read campaign id of kind with its runs and derived state (its spec and plan as with asks)
+ * inside the caller's transaction or read. A campaign of another kind is STORE_ENOTFOUND. On
+ * failure *c is fini'd. */
+static store_status campaign_get_full(store *st, int64_t id, store_campaign_kind kind, int with,
+                                      store_campaign *c, store_error *err)
 {
     memset(c, 0, sizeof *c);
     sqlite3_stmt *s = store_stmt(st, S_CAMPAIGN_GET);
     int rc = sqlite3_bind_int64(s, 1, id);
     if (rc == SQLITE_OK)
-        rc = sqlite3_bind_int(s, 2, with_plan);
+        rc = sqlite3_bind_int(s, 2, (with & WITH_PLAN) != 0);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_int(s, 3, (with & WITH_SPEC) != 0);
     if (rc != SQLITE_OK)
         return store_sql_fail(st->db, err, rc, "bind");
     campaign_read cr = {c, "", 0, STORE_JOB_QUEUED, 0};
@@ -121,7 +126,7 @@ static store_status campaign_get_full(store *st, int64_t id, store_campaign_kind
 static store_status campaign_get_locked(store *st, int64_t id, store_campaign_kind kind,
                                         store_campaign *c, store_error *err)
 {
-    return campaign_get_full(st, id, kind, 0, c, err);
+    return campaign_get_full(st, id, kind, WITH_SPEC, c, err);
 }
 
 /* Submit run i (as store_job_submit, unbounded: the queue is checked once for the whole
@@ -240,8 +245,8 @@ done:
     return code;
 }
 
-static store_status campaign_read_one(store *st, store_campaign_kind kind, int64_t id,
-                                      int with_plan, store_campaign *campaign, store_error *err)
+static store_status campaign_read_one(store *st, store_campaign_kind kind, int64_t id, int with,
+                                      store_campaign *campaign, store_error *err)
 {
     store_err_clear(err);
     if (!st || (unsigned)kind >= STORE_CAMPAIGN_KIND_COUNT || !campaign)
@@ -249,19 +254,19 @@ static store_status campaign_read_one(store *st, store_campaign_kind kind, int64
     store_status code = store_read_begin(st, err);
     if (code != STORE_OK)
         return code;
-    return store_read_end(st, campaign_get_full(st, id, kind, with_plan, campaign, err));
+    return store_read_end(st, campaign_get_full(st, id, kind, with, campaign, err));
 }
 
 store_status store_campaign_get(store *st, store_campaign_kind kind, int64_t id,
                                 store_campaign *campaign, store_error *err)
 {
-    return campaign_read_one(st, kind, id, 0, campaign, err);
+    return campaign_read_one(st, kind, id, WITH_SPEC, campaign, err);
 }
 
 store_status store_campaign_get_plan(store *st, store_campaign_kind kind, int64_t id,
                                      store_campaign *campaign, store_error *err)
 {
-    return campaign_read_one(st, kind, id, 1, campaign, err);
+    return campaign_read_one(st, kind, id, WITH_SPEC | WITH_PLAN, campaign, err);
 }
 
 store_status store_campaign_create(store *st, store_campaign_kind kind, const char *key,
@@ -372,7 +377,7 @@ static store_status campaign_visit(store *st, int64_t id, void *user, int *stop,
 {
     campaign_visit_ctx *v = user;
     store_campaign c;
-    store_status code = campaign_get_locked(st, id, v->kind, &c, err);
+    store_status code = campaign_get_full(st, id, v->kind, 0, &c, err); /* no spec in a list */
     if (code == STORE_OK) {
         *stop = v->fn(v->user, &c);
         store_campaign_fini(&c);

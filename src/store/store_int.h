@@ -159,9 +159,9 @@
     X(S_CHAIN_OPEN, "SELECT c.id FROM chains AS c WHERE c.cancel_requested = 0 AND c.n_steps > "  \
                     "(SELECT count(*) FROM chain_steps AS r WHERE r.chain_id = c.id) "            \
                     "ORDER BY c.id LIMIT ?1") \
-    X(S_CAMPAIGN_GET, "SELECT id, kind, key, spec, cancel_requested, created, revision, "          \
-                      "final_state, finished, CASE WHEN ?2 THEN plan END FROM campaigns "          \
-                      "WHERE id = ?1")                                                             \
+    X(S_CAMPAIGN_GET, "SELECT id, kind, key, CASE WHEN ?3 THEN spec END, cancel_requested, "       \
+                      "created, revision, final_state, finished, CASE WHEN ?2 THEN plan END "      \
+                      "FROM campaigns WHERE id = ?1")                                              \
     X(S_CAMPAIGN_ADVANCE, "UPDATE campaigns SET plan = ?3, revision = revision + 1, "              \
                           "final_state = ?4, finished = ?5 "                                       \
                           "WHERE id = ?1 AND revision = ?2 AND final_state IS NULL "               \

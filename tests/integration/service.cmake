@@ -17,8 +17,9 @@ if(TARGET archsimd)
       LABELS "integration;tsan" TIMEOUT 180 FIXTURES_SETUP service_phases
       ENVIRONMENT "OPENBLAS_NUM_THREADS=1;ARCHSIM_CLI=$<TARGET_FILE:archsim>")
   endforeach()
-  # The large phase moves ~30 MB of bodies through the daemon (slow under TSan).
-  set_tests_properties(service_large PROPERTIES TIMEOUT 600)
+  # The large phase moves ~30 MB of bodies through the daemon (slow under TSan); the fit phases
+  # run 6 to 8 quick simulations each one after another (30 s in release, minutes under TSan).
+  set_tests_properties(service_large service_fit service_fit_kill9 PROPERTIES TIMEOUT 600)
   add_test(NAME service_contract
            COMMAND test_service contract $<TARGET_FILE:archsimd> ${ARCHSIM_SERVICE_OUT}
                    ${CMAKE_SOURCE_DIR}/openapi.yaml)

@@ -3304,7 +3304,7 @@ static void phase_fit(void)
           strcmp(jstr(r.json, "state"), "RUNNING") == 0);
     resp_fini(&r);
     /* only read from here on: the daemon moves the fit on when its jobs end */
-    CHECK_STR_EQ(wait_fit(&d, fid, "COMPLETE", 120), "COMPLETE");
+    CHECK_STR_EQ(wait_fit(&d, fid, "COMPLETE", 400), "COMPLETE");
     json_t *j = fit_get_json(&d, fid);
     const json_t *ref = json_object_get(j, "refinement");
     CHECK_INT_EQ(json_integer_value(json_object_get(ref, "runs")), 4);
@@ -3414,7 +3414,7 @@ static void phase_fit(void)
     snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", endless);
     CHECK_INT_EQ(post_json(&d, "/v1/jobs/{id}:cancel", path, "", &r), 202);
     resp_fini(&r);
-    CHECK_STR_EQ(wait_fit(&d, last, "COMPLETE", 120), "COMPLETE");
+    CHECK_STR_EQ(wait_fit(&d, last, "COMPLETE", 400), "COMPLETE");
     CHECK_STR_EQ(wait_fit(&d, first, "COMPLETE", 60), "COMPLETE");
     j = fit_get_json(&d, first);
     CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(j, "refinement"), "runs")), 2);
@@ -3507,8 +3507,8 @@ static void phase_fit_kill9(void)
         free(csv);
         return;
     }
-    CHECK_STR_EQ(wait_fit(&a, fa, "COMPLETE", 120), "COMPLETE");
-    CHECK_STR_EQ(wait_fit(&b, fb, "COMPLETE", 120), "COMPLETE");
+    CHECK_STR_EQ(wait_fit(&a, fa, "COMPLETE", 400), "COMPLETE");
+    CHECK_STR_EQ(wait_fit(&b, fb, "COMPLETE", 400), "COMPLETE");
     json_t *ja = fit_get_json(&a, fa), *jb = fit_get_json(&b, fb);
     const json_t *ca = json_object_get(ja, "candidates"), *cb = json_object_get(jb, "candidates");
     CHECK_INT_EQ(json_array_size(ca), json_array_size(cb));
