@@ -129,8 +129,8 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
 
 /* ---- expected outcomes ----------------------------------------------------------------------
  * What the engine does now, measured by `test_stability CASE`: the quick cases at model version
- * 6 (they run in `ctest --preset release`), the 16 slow corners and the wrap case at Q = 40 at
- * model version 6 (the table in docs/engine.md "Hard-case suite"), the wrap case at Q = 80 and
+ * 6 (they run in `ctest --preset release`), the 16 slow corners and the wrap case at Q = 40
+ * and 80 at model version 6 (the table in docs/engine.md "Hard-case suite"),
  * slow_segment_repulsion_mixed at model version 2. Findings named here are described in
  * docs/engine.md "Findings and departures". When the physics changes on purpose (the repulsion rewrite, a new
  * model version), rerun the cases and update the rows; each row stands alone. */
