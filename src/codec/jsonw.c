@@ -182,9 +182,88 @@ typedef struct {
     int neg;
 } decimal;
 
+__extension__ typedef unsigned __int128 codec_u128;
+
+/* The 18 digits of |v| (1e-5 <= |v| < 1e17) as %.17e gives them, from exact integer arithmetic:
+ * |v| = m 2^e (m < 2^53), so |v| 10^q with q = 17 - exp <= 22 is m 10^q 2^e, m 10^q < 2^127,
+ * and the 18-digit integer is its quotient by 2^-e, rounded to nearest with ties to even as
+ * printf rounds in the default mode. The exponent estimate from log10 is checked against the
+ * quotient (it must have 18 digits) and moved by one when it is off. 0 outside that range (the
+ * caller then asks the C library). */
+static int decimal_of_exact(double v, decimal *x)
+{
+    const double a = fabs(v);
+    if (!(a >= 1e-5 && a < 1e17))
+        return 0;
+    static const uint64_t p10[20] = {1u,
+                                     10u,
+                                     100u,
+                                     1000u,
+                                     10000u,
+                                     100000u,
+                                     1000000u,
+                                     10000000u,
+                                     100000000u,
+                                     1000000000u,
+                                     10000000000u,
+                                     100000000000u,
+                                     1000000000000u,
+                                     10000000000000u,
+                                     100000000000000u,
+                                     1000000000000000u,
+                                     10000000000000000u,
+                                     100000000000000000u,
+                                     1000000000000000000u,
+                                     10000000000000000000u};
+    int E2;
+    const uint64_t m = (uint64_t)ldexp(frexp(a, &E2), 53); /* exact: a = m 2^(E2 - 53) */
+    const int e = E2 - 53;
+    int X = (int)floor(log10(a));
+    for (int tries = 0; tries < 3; ++tries) {
+        const int q = 17 - X;
+        if (q < 0 || q > 22)
+            return 0;
+        const codec_u128 p = q <= 19 ? (codec_u128)p10[q] : (codec_u128)p10[19] * p10[q - 19];
+        const codec_u128 num = (codec_u128)m * p;
+        codec_u128 F, rem = 0, half = 0;
+        if (e >= 0) {
+            F = num << e;
+        } else {
+            const int sh = -e;
+            F = num >> sh;
+            rem = num & ((((codec_u128)1) << sh) - 1);
+            half = ((codec_u128)1) << (sh - 1);
+        }
+        if (F >= p10[18]) {
+            ++X;
+            continue;
+        }
+        if (F < p10[17]) {
+            --X;
+            continue;
+        }
+        uint64_t N = (uint64_t)F + (rem > half || (rem == half && rem != 0 && (F & 1)));
+        if (N == p10[18]) {
+            N = p10[17];
+            ++X;
+        }
+        x->neg = v < 0.0;
+        for (int i = 17; i >= 0; --i) {
+            x->d[i] = (char)('0' + N % 10);
+            N /= 10;
+        }
+        x->n = 18;
+        x->exp = X;
+        return 1;
+    }
+    return 0;
+}
+
 /* The 18 significant digits of %.17e (correctly rounded by the C library). */
 static void decimal_of(double v, decimal *x)
 {
+    if (decimal_of_exact(v, x))
+        return;
     char tmp[40];
     snprintf(tmp, sizeof tmp, "%.17e", v);
     const char *p = tmp;
