@@ -49,14 +49,20 @@ static int ls_init(SUNLinearSolver S)
     return SUNLS_SUCCESS;
 }
 
-/* 1 if rows nt..nz-1 of the column-major M vanish off the diagonal and the diagonal does not. */
+/* 1 if rows nt..nz-1 of the column-major M vanish off the diagonal and the diagonal does not.
+ * Each column's test is a branch-free reduction (vectorised), its diagonal entry left out. */
 static int block_triangular(const double *M, size_t nz, size_t nt)
 {
     for (size_t c = 0; c < nz; ++c) {
         const double *col = M + c * nz;
-        for (size_t r = nt; r < nz; ++r)
-            if (r != c && col[r] != 0.0)
-                return 0;
+        const size_t d = c < nt ? nz : c; /* the diagonal's row, if in rows nt.. */
+        int nonzero = 0;
+        for (size_t r = nt; r < d; ++r)
+            nonzero |= col[r] != 0.0;
+        for (size_t r = d + 1; r < nz; ++r)
+            nonzero |= col[r] != 0.0;
+        if (nonzero)
+            return 0;
     }
     for (size_t r = nt; r < nz; ++r)
         if (M[r + r * nz] == 0.0)
@@ -129,6 +135,54 @@ static int ls_free(SUNLinearSolver S)
     }
     SUNLinSolFreeEmpty(S);
     return SUNLS_SUCCESS;
+}
+
+/* ---- the Newton matrix's operations -------------------------------------------------------
+ * CVODE forms M = I - gamma J at every set-up by SUNMatCopy (saved J into M, or a fresh J into
+ * the saved copy) and SUNMatScaleAddI. SUNDIALS' dense versions run element by element, the
+ * latter with the diagonal test inside its loop, which the compiler cannot vectorise (3 % of a
+ * run's instructions at the fast preset). These do the same operations on every entry (a copy;
+ * c a, then + 1 on the diagonal), so M is the same to the bit, in loops that vectorise. */
+static int mat_same_shape(SUNMatrix A, SUNMatrix B)
+{
+    return SUNMatGetID(A) == SUNMATRIX_DENSE && SUNMatGetID(B) == SUNMATRIX_DENSE &&
+           SUNDenseMatrix_Rows(A) == SUNDenseMatrix_Rows(B) &&
+           SUNDenseMatrix_Columns(A) == SUNDenseMatrix_Columns(B);
+}
+
+static int mat_copy(SUNMatrix A, SUNMatrix B)
+{
+    if (!mat_same_shape(A, B))
+        return SUNMAT_ILL_INPUT;
+    memcpy(SUNDenseMatrix_Data(B), SUNDenseMatrix_Data(A),
+           (size_t)SUNDenseMatrix_LData(A) * sizeof(double));
+    return SUNMAT_SUCCESS;
+}
+
+static int mat_scale_add_identity(sunrealtype c, SUNMatrix A)
+{
+    const size_t m = (size_t)SUNDenseMatrix_Rows(A), n = (size_t)SUNDenseMatrix_Columns(A);
+    double *a = SUNDenseMatrix_Data(A);
+    for (size_t i = 0; i < m * n; ++i)
+        a[i] *= c;
+    for (size_t j = 0; j < n && j < m; ++j)
+        a[j + j * m] += 1.0;
+    return SUNMAT_SUCCESS;
+}
+
+static SUNMatrix mat_clone(SUNMatrix A)
+{
+    SUNMatrix B = SUNDenseMatrix(SUNDenseMatrix_Rows(A), SUNDenseMatrix_Columns(A), A->sunctx);
+    if (B)
+        arch_lsolver_matrix_ops(B);
+    return B;
+}
+
+void arch_lsolver_matrix_ops(SUNMatrix A)
+{
+    A->ops->clone = mat_clone;
+    A->ops->copy = mat_copy;
+    A->ops->scaleaddi = mat_scale_add_identity;
 }
 
 SUNLinearSolver arch_lsolver_create(SUNContext ctx, size_t nz, size_t nt)

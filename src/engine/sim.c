@@ -216,6 +216,8 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
         arch_sim_destroy(sim);
         return set_err(err, ARCH_ENOMEM, 0, "cannot allocate the CVODE workspaces");
     }
+    if (sim->J)
+        arch_lsolver_matrix_ops(sim->J);
     sim->LS = arch_lsolver_create(sim->ctx, nz, 2 + Q);
     rc = arch_model_initial_state(&sim->model, &sim->scene, N_VGetArrayPointer(sim->y), err);
     if (rc != ARCH_OK || !sim->LS) {
