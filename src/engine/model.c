@@ -684,15 +684,32 @@ static double skip_above(double d)
     return d * d * (1.0 + 1e-9);
 }
 
+/* A running minimum distance d plus a reach r (a half-segment, the head's extent), squared and
+ * enlarged by 1e-9 relative: a midpoint farther than that from a segment's midpoint or the
+ * head's centre is farther than d from every point of it, by a margin far above rounding. */
+static double skip_beyond(double d, double r)
+{
+    const double b = (d + r) * (1.0 + 1e-9);
+    return b * b;
+}
+
 void arch_model_track_distances(arch_model *mo, const double *z, const double *x, const double *y)
 {
     const size_t Q = mo->Q, ex = mo->rep_excl;
     const double ds = mo->ds;
-    double dmin = mo->diag.min_dist_flag, lim = skip_above(dmin);
+    double *mxs = mo->work, *mys = mo->work + Q; /* the lab-frame midpoints (4n >= 2Q scratch) */
     for (size_t k = 0; k < Q; ++k) {
-        const double mx = 0.5 * (x[k] + x[k + 1]), my = 0.5 * (y[k] + y[k + 1]);
+        mxs[k] = 0.5 * (x[k] + x[k + 1]);
+        mys[k] = 0.5 * (y[k] + y[k + 1]);
+    }
+    double dmin = mo->diag.min_dist_flag, lim = skip_above(dmin), far = skip_beyond(dmin, 0.5 * ds);
+    for (size_t k = 0; k < Q; ++k) {
+        const double mx = mxs[k], my = mys[k];
         for (size_t l = 0; l < Q; ++l) {
             if ((k > l ? k - l : l - k) < ex)
+                continue;
+            const double gx = mx - mxs[l], gy = my - mys[l];
+            if (gx * gx + gy * gy > far)
                 continue;
             const double tx = x[l + 1] - x[l], ty = y[l + 1] - y[l];
             double p = ((mx - x[l]) * tx + (my - y[l]) * ty) / (ds * ds);
@@ -702,6 +719,7 @@ void arch_model_track_distances(arch_model *mo, const double *z, const double *x
                 continue;
             dmin = fmin(dmin, hypot(dx, dy));
             lim = skip_above(dmin);
+            far = skip_beyond(dmin, 0.5 * ds);
         }
     }
     mo->diag.min_dist_flag = dmin;
@@ -710,9 +728,14 @@ void arch_model_track_distances(arch_model *mo, const double *z, const double *x
     const double c = cos(z[2]), s = sin(z[2]);
     double hmin = mo->diag.min_dist_head;
     lim = skip_above(hmin);
+    far = skip_beyond(hmin, mo->head_reach);
     for (size_t k = ex; k < Q; ++k) {
-        const double mx = 0.5 * (x[k] + x[k + 1]) - x[0], my = 0.5 * (y[k] + y[k + 1]) - y[0];
+        const double mx = mxs[k] - x[0], my = mys[k] - y[0];
         const double bx = c * mx + s * my, by = -s * mx + c * my; /* body frame */
+        /* the head's points lie within head_reach of its centre */
+        const double gx = bx - mo->head_centre[0], gy = by - mo->head_centre[1];
+        if (gx * gx + gy * gy > far)
+            continue;
         for (size_t q = 0; q < mo->head.nq; ++q) {
             const double *Y = mo->head.yq + 3 * q;
             const double dx = bx - Y[0], dy = by - Y[1], d2 = dx * dx + dy * dy + Y[2] * Y[2];
@@ -720,6 +743,7 @@ void arch_model_track_distances(arch_model *mo, const double *z, const double *x
                 continue;
             hmin = fmin(hmin, sqrt(d2));
             lim = skip_above(hmin);
+            far = skip_beyond(hmin, mo->head_reach);
         }
     }
     mo->diag.min_dist_head = hmin;
