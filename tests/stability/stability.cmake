@@ -7,7 +7,7 @@
 set(ARCHSIM_STABILITY_FINDINGS corner_high corner_mixed wrap_towards_head segment_repulsion_high
     slow_corner_0010 slow_corner_0011 slow_corner_0110 slow_corner_0111 slow_corner_1010
     slow_corner_1011 slow_corner_1110 slow_corner_1111 slow_wrap_default
-    slow_segment_repulsion_mixed)
+    slow_segment_repulsion_mixed slow_segment_wrap)
 add_executable(test_stability stability/test_stability.c)
 target_include_directories(test_stability PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/src/engine)
 target_link_libraries(test_stability PRIVATE archsim_warnings archsim_engine archsim_codec BLAS::BLAS)

@@ -200,10 +200,11 @@ static const stab_expect expected[] = {
     {"slow_wrap_default", 80, "ok", "periodic", "activated", 6, NULL, 0, 0, F_WRAP},
     {"slow_segment_repulsion_mixed", 40, "step_budget", "numerical_failure", "none", 0,
      "step budget", 0, G_BALANCE, F_SEGREP_STEPS},
-    /* Not measured at model version 2 (each needs 1-2 CPU-hours: `test_stability CASE`); until a
-     * run fills them in they only require a classified result or a named failure. */
-    {"slow_fine_q160", 160, NULL, NULL, NULL, 0, NULL, 0, 0, NULL},
-    {"slow_segment_wrap", 40, NULL, NULL, NULL, 0, NULL, 0, 0, NULL},
+    /* Measured at model version 6 (`test_stability CASE`: 220 and 120 user-s for the two runs of
+     * each at load 8). */
+    {"slow_fine_q160", 160, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
+    {"slow_segment_wrap", 40, "self_contact", "self_contact", "none", 0, "enters the head", 0, 0,
+     F_REP_HEAD},
 
 };
 #define N_EXPECTED (sizeof expected / sizeof expected[0])
