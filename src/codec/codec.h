@@ -139,10 +139,6 @@ arch_status codec_scene_override(json_t *root, const char *assignment, arch_erro
  * samples.n > 0. New reference, or NULL (ENOMEM, or samples inconsistent with the scene). */
 json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res);
 
-/* The result's "metrics" member alone (the same writer: docs/metrics.md, metrics.casa included).
- * New reference, or NULL on ENOMEM. */
-json_t *codec_metrics_to_json(const arch_metrics *m);
-
 /* Sink for streamed text: return 0 on success, non-zero to stop the writer. */
 typedef int (*codec_write_fn)(void *user, const char *data, size_t len);
 
@@ -267,6 +263,13 @@ arch_status codec_error_from_json(const json_t *obj, arch_error *err);
  * "0"; exponents are written without '+' or leading zeros ("1e-6", "2.5e20"); non-finite values
  * give "null". Returns the length. */
 size_t codec_format_real(double v, char out[CODEC_REAL_MAX]);
+
+/* A job's progress object (docs/service.md, "progress"), compact, into out (cap bytes; 448 is
+ * enough): {"t","t_end","fraction","steps","wall","beats","max_beats","residual","wall_budget"}
+ * from p, with max_beats null when the run has no cap, residual null before two beats and
+ * wall_budget (the run's, after the daemon's cap) null when <= 0. Returns the length, or 0 when
+ * cap is too small. The daemon's workers and the Slurm tasks of archsimd write the same text. */
+size_t codec_progress_json(const arch_progress *p, double wall_budget, char *out, size_t cap);
 
 /* Serialise any JSON value with codec_format_real numbers: indent 0 = compact (no spaces),
  * otherwise that many spaces per level; sort_keys != 0 sorts object keys bytewise. malloc'ed,

@@ -411,6 +411,27 @@ size_t codec_format_real(double v, char out[CODEC_REAL_MAX])
     return strlen(out);
 }
 
+size_t codec_progress_json(const arch_progress *p, double wall_budget, char *out, size_t cap)
+{
+    char t[CODEC_REAL_MAX], t_end[CODEC_REAL_MAX], frac[CODEC_REAL_MAX], wall[CODEC_REAL_MAX];
+    char resid[CODEC_REAL_MAX], max_beats[24], budget[CODEC_REAL_MAX];
+    codec_format_real(p->t, t);
+    codec_format_real(p->t_end, t_end);
+    codec_format_real(p->t_end > 0 ? p->t / p->t_end : 0.0, frac);
+    codec_format_real(p->wall, wall);
+    codec_format_real(p->residual, resid); /* NaN before two beats: null */
+    codec_format_real(wall_budget > 0 ? wall_budget : NAN, budget);
+    if (p->max_beats > 0)
+        snprintf(max_beats, sizeof max_beats, "%zu", p->max_beats);
+    else
+        snprintf(max_beats, sizeof max_beats, "null");
+    int n = snprintf(out, cap,
+                     "{\"t\":%s,\"t_end\":%s,\"fraction\":%s,\"steps\":%ld,\"wall\":%s,"
+                     "\"beats\":%zu,\"max_beats\":%s,\"residual\":%s,\"wall_budget\":%s}",
+                     t, t_end, frac, p->steps, wall, p->beats, max_beats, resid, budget);
+    return n > 0 && (size_t)n < cap ? (size_t)n : 0;
+}
+
 void codec_buf_put_real(codec_buf *b, double v)
 {
     char tmp[CODEC_REAL_MAX];

@@ -380,18 +380,6 @@ static json_t *result_json(const arch_scene *sc, const arch_result *res, int wit
     return root;
 }
 
-json_t *codec_metrics_to_json(const arch_metrics *m)
-{
-    codec_buf b;
-    codec_buf_init(&b, NULL, NULL);
-    json_t *o = NULL;
-    put_metrics(&b, m);
-    if (b.status == ARCH_OK)
-        o = json_loadb(b.data, b.len, 0, NULL);
-    codec_buf_fini(&b);
-    return o;
-}
-
 json_t *codec_result_to_json(const arch_scene *sc, const arch_result *res)
 {
     return result_json(sc, res, 1);

@@ -105,8 +105,6 @@ double arch_lu_rcond(const double *LU, size_t n, size_t lda, double anorm, doubl
 void arch_gemm(int ta, int tb, size_t m, size_t n, size_t k, double alpha, const double *A,
                size_t lda, const double *B, size_t ldb, double beta, double *C, size_t ldc);
 
-#endif
-
 /* ---- model.c: the elastohydrodynamic system (model.md 2, 5, 7.3) -------------------------- */
 typedef struct {
     double max_force_imbalance;  /* max |total hydrodynamic force| seen at an RHS */
@@ -234,3 +232,5 @@ double arch_wall_clock(void);
 double arch_stiffness_at(const arch_scene *sc, double s);
 /* ARCH rate law at one node (model.md 1, 2.6): sgn(0) = 0, H(0) = 0. */
 double arch_law_rate(double m, double kappa, double kappa_c);
+
+#endif

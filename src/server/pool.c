@@ -52,18 +52,41 @@ struct srv_pool {
     srv_worker *workers;
 };
 
-static double mono_now(void)
+double srv_mono_now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+struct timespec srv_deadline_after(double seconds)
+{
+    struct timespec until;
+    clock_gettime(CLOCK_MONOTONIC, &until);
+    double d = seconds > 0 ? seconds : 1.0;
+    until.tv_sec += (time_t)d;
+    until.tv_nsec += (long)((d - floor(d)) * 1e9);
+    if (until.tv_nsec >= 1000000000L) {
+        until.tv_sec += 1;
+        until.tv_nsec -= 1000000000L;
+    }
+    return until;
+}
+
+void srv_cond_init_monotonic(pthread_cond_t *cv)
+{
+    pthread_condattr_t attr;
+    pthread_condattr_init(&attr);
+    pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
+    pthread_cond_init(cv, &attr);
+    pthread_condattr_destroy(&attr);
+}
+
 /* arch_clock_fn for the engine's wall budget and cost.wall. */
 static double monotonic_clock(void *user)
 {
     (void)user;
-    return mono_now();
+    return srv_mono_now();
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -82,30 +105,13 @@ static int progress_cb(void *user, const arch_progress *p)
     progress_ctx *c = user;
     if (atomic_load(&c->w->cancel) != CANCEL_NONE)
         return 1;
-    double now = mono_now();
+    double now = srv_mono_now();
     if (now - c->last_write < c->write_every)
         return 0;
     c->last_write = now;
-    char t[CODEC_REAL_MAX], t_end[CODEC_REAL_MAX], frac[CODEC_REAL_MAX], wall[CODEC_REAL_MAX];
-    char resid[CODEC_REAL_MAX], max_beats[24], budget[CODEC_REAL_MAX];
-    codec_format_real(p->t, t);
-    codec_format_real(p->t_end, t_end);
-    codec_format_real(p->t_end > 0 ? p->t / p->t_end : 0.0, frac);
-    codec_format_real(p->wall, wall);
-    codec_format_real(p->residual, resid); /* NaN before two beats: null */
-    if (c->wall_budget > 0)
-        codec_format_real(c->wall_budget, budget);
-    else
-        snprintf(budget, sizeof budget, "null");
-    if (p->max_beats > 0)
-        snprintf(max_beats, sizeof max_beats, "%zu", p->max_beats);
-    else
-        snprintf(max_beats, sizeof max_beats, "null");
     char json[448];
-    snprintf(json, sizeof json,
-             "{\"t\":%s,\"t_end\":%s,\"fraction\":%s,\"steps\":%ld,\"wall\":%s,\"beats\":%zu,"
-             "\"max_beats\":%s,\"residual\":%s,\"wall_budget\":%s}",
-             t, t_end, frac, p->steps, wall, p->beats, max_beats, resid, budget);
+    if (codec_progress_json(p, c->wall_budget, json, sizeof json) == 0)
+        return 0;
     int flagged = 0;
     store_error err;
     if (store_job_progress(c->w->st, c->job_id, json, &flagged, &err) == STORE_OK && flagged) {
@@ -163,7 +169,7 @@ static void finish(srv_worker *w, const store_job *job, store_job_state state,
 static void run_job(srv_worker *w, const store_job *job)
 {
     srv_pool *pool = w->pool;
-    double t0 = mono_now();
+    double t0 = srv_mono_now();
     arch_scene sc;
     arch_error aerr;
     arch_error_clear(&aerr);
@@ -171,7 +177,7 @@ static void run_job(srv_worker *w, const store_job *job)
         char msg[512];
         snprintf(msg, sizeof msg, "stored scene does not decode: %s", aerr.message);
         finish(w, job, STORE_JOB_SYSTEM_ERROR, NULL, arch_status_name(aerr.code), msg, aerr.field);
-        srv_metrics_job_done(pool->cfg.metrics, STORE_JOB_SYSTEM_ERROR, mono_now() - t0);
+        srv_metrics_job_done(pool->cfg.metrics, STORE_JOB_SYSTEM_ERROR, srv_mono_now() - t0);
         return;
     }
 
@@ -236,7 +242,7 @@ static void run_job(srv_worker *w, const store_job *job)
         store_result_fini(&row);
     /* The job's wall time: from the claim to the committed result, so encoding and storing a
      * large result count (the engine's own cost.wall covers arch_run only). */
-    double wall = mono_now() - t0;
+    double wall = srv_mono_now() - t0;
     srv_metrics_job_done(pool->cfg.metrics, state, wall);
     fprintf(stderr, "archsimd: job %lld %s in %.3f s\n", (long long)job->id,
             store_job_state_name(state), wall);
@@ -251,15 +257,7 @@ done:
 /* Wait for a wake-up, the stop flag or poll_s. Returns 1 if the pool is stopping. */
 static int wait_for_work(srv_pool *pool)
 {
-    struct timespec until;
-    clock_gettime(CLOCK_MONOTONIC, &until);
-    double s = pool->cfg.poll_s > 0 ? pool->cfg.poll_s : 1.0;
-    until.tv_sec += (time_t)s;
-    until.tv_nsec += (long)((s - floor(s)) * 1e9);
-    if (until.tv_nsec >= 1000000000L) {
-        until.tv_sec += 1;
-        until.tv_nsec -= 1000000000L;
-    }
+    struct timespec until = srv_deadline_after(pool->cfg.poll_s);
     pthread_mutex_lock(&pool->mu);
     while (!pool->stop && pool->pending == 0) {
         if (pthread_cond_timedwait(&pool->cv, &pool->mu, &until) == ETIMEDOUT)
@@ -303,15 +301,6 @@ static void *worker_main(void *arg)
     return NULL;
 }
 
-static void cond_init_monotonic(pthread_cond_t *cv)
-{
-    pthread_condattr_t attr;
-    pthread_condattr_init(&attr);
-    pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
-    pthread_cond_init(cv, &attr);
-    pthread_condattr_destroy(&attr);
-}
-
 int srv_pool_create(const srv_pool_config *cfg, srv_pool **out, char *errbuf, size_t errcap)
 {
     *out = NULL;
@@ -327,7 +316,7 @@ int srv_pool_create(const srv_pool_config *cfg, srv_pool **out, char *errbuf, si
     pool->cfg = *cfg;
     pool->n = cfg->workers;
     pthread_mutex_init(&pool->mu, NULL);
-    cond_init_monotonic(&pool->cv);
+    srv_cond_init_monotonic(&pool->cv);
     if (cfg->slurm) {
         pool->n = cfg->slurm->throttle;
         if (srv_slurm_create(cfg, cfg->slurm, pool, &pool->slurm, errbuf, errcap) != 0)

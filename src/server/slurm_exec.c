@@ -37,7 +37,6 @@
 #define _XOPEN_SOURCE 700 /* realpath */
 #include <errno.h>
 #include <limits.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -92,13 +91,6 @@ struct srv_slurm {
     double backoff_until;
 };
 
-static double mono_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 static int path_in(const srv_slurm *s, char *out, size_t cap, const char *fmt, long long a)
 {
     char tail[128];
@@ -146,7 +138,7 @@ static void finish_job(srv_slurm *s, inflight *f, store_job_state state, const s
     srv_job_finish(s->st, f->job_id, state, row, code, message, NULL);
     f->done = 1;
     if (state != STORE_JOB_QUEUED) {
-        srv_metrics_job_done(s->pcfg.metrics, state, mono_now() - f->claimed);
+        srv_metrics_job_done(s->pcfg.metrics, state, srv_mono_now() - f->claimed);
         fprintf(stderr, "archsimd: job %lld %s (Slurm)%s%s\n", (long long)f->job_id,
                 store_job_state_name(state), code ? ": " : "", code ? code : "");
         if (s->pcfg.on_job_end)
@@ -386,7 +378,7 @@ static int job_file(srv_slurm *s, const store_job *job, char *msg, size_t cap)
 
 static void submit(srv_slurm *s)
 {
-    if (mono_now() < s->backoff_until)
+    if (srv_mono_now() < s->backoff_until)
         return;
     size_t busy = count_inflight(s);
     if (busy >= s->cfg.throttle)
@@ -409,7 +401,7 @@ static void submit(srv_slurm *s)
             break;
         char msg[512];
         inflight *f = &s->jobs[first + k];
-        *f = (inflight){.job_id = job.id, .batch = s->n_batches, .task = k, .claimed = mono_now()};
+        *f = (inflight){.job_id = job.id, .batch = s->n_batches, .task = k, .claimed = srv_mono_now()};
         memcpy(f->key, job.key, sizeof f->key);
         if (job_file(s, &job, msg, sizeof msg) != 0) {
             finish_job(s, f, STORE_JOB_SYSTEM_ERROR, NULL, "slurm_submit", msg);
@@ -455,7 +447,7 @@ static void submit(srv_slurm *s)
                 finish_job(s, f, STORE_JOB_QUEUED, NULL, NULL, NULL);
         }
         s->n_jobs = first;
-        s->backoff_until = mono_now() + SUBMIT_BACKOFF_S;
+        s->backoff_until = srv_mono_now() + SUBMIT_BACKOFF_S;
         return;
     }
     s->n_jobs = first + k;
@@ -481,15 +473,7 @@ static void compact(srv_slurm *s)
  * ------------------------------------------------------------------------------------------- */
 static int wait_round(srv_slurm *s)
 {
-    struct timespec until;
-    clock_gettime(CLOCK_MONOTONIC, &until);
-    double d = s->pcfg.poll_s > 0 ? s->pcfg.poll_s : 1.0;
-    until.tv_sec += (time_t)d;
-    until.tv_nsec += (long)((d - floor(d)) * 1e9);
-    if (until.tv_nsec >= 1000000000L) {
-        until.tv_sec += 1;
-        until.tv_nsec -= 1000000000L;
-    }
+    struct timespec until = srv_deadline_after(s->pcfg.poll_s);
     pthread_mutex_lock(&s->mu);
     while (!s->stop && s->pending == 0)
         if (pthread_cond_timedwait(&s->cv, &s->mu, &until) == ETIMEDOUT)
@@ -542,15 +526,6 @@ static void *dispatcher_main(void *arg)
     return NULL;
 }
 
-static void cond_init_monotonic(pthread_cond_t *cv)
-{
-    pthread_condattr_t attr;
-    pthread_condattr_init(&attr);
-    pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
-    pthread_cond_init(cv, &attr);
-    pthread_condattr_destroy(&attr);
-}
-
 /* mkdir -p of one level under s->dir. */
 static int make_sub(const srv_slurm *s, const char *name, char *errbuf, size_t errcap)
 {
@@ -576,7 +551,7 @@ int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, 
     s->cfg = *scfg;
     s->pool = pool;
     pthread_mutex_init(&s->mu, NULL);
-    cond_init_monotonic(&s->cv);
+    srv_cond_init_monotonic(&s->cv);
     char err[1024];
     if (slurm_find("sbatch", s->sbatch, sizeof s->sbatch, err, sizeof err) != 0 ||
         slurm_find("scontrol", s->scontrol, sizeof s->scontrol, err, sizeof err) != 0 ||

@@ -33,6 +33,7 @@
 #include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <time.h>
 
 #include <jansson.h>
 
@@ -189,6 +190,13 @@ typedef struct {
     void *on_job_end_user;
     const srv_slurm_config *slurm; /* NULL: run jobs on the worker threads; else in Slurm */
 } srv_pool_config;
+
+/* The monotonic clock (seconds), the absolute CLOCK_MONOTONIC time `seconds` from now (<= 0:
+ * 1 s) for pthread_cond_timedwait, and a condition variable that waits on that clock: the pool's
+ * workers and the Slurm dispatcher wait for work with these. */
+double srv_mono_now(void);
+struct timespec srv_deadline_after(double seconds);
+void srv_cond_init_monotonic(pthread_cond_t *cv);
 
 typedef struct srv_slurm srv_slurm;
 /* Check that Slurm answers, write DIR/task.sh and start the dispatcher thread; -1 with errbuf

@@ -198,6 +198,11 @@ store_status store_job_claim(store *st, store_job *job, store_error *err);
  * *n_requeued and *n_failed (each may be NULL) count the requeued and the failed jobs. */
 store_status store_job_requeue_running(store *st, int max_attempts, size_t *n_requeued,
                                        size_t *n_failed, store_error *err);
+/* The same for every RUNNING job but keep[0..n_keep): jobs whose run is still alive elsewhere
+ * (archsimd --executor slurm adopts its Slurm tasks that outlived the daemon). */
+store_status store_job_requeue_running_except(store *st, int max_attempts, const int64_t *keep,
+                                              size_t n_keep, size_t *n_requeued, size_t *n_failed,
+                                              store_error *err);
 
 /* Cancel: QUEUED → CANCELED at once; RUNNING → cancel_requested = 1 (the worker ends it);
  * terminal → STORE_ECONFLICT. *job (may be NULL) receives the row after the change. */

@@ -74,12 +74,15 @@
       "UPDATE jobs SET state = 'SYSTEM_ERROR', finished = ?1, error_code = 'attempts', "           \
       "error_message = printf('the process running this job died %d times (the limit is %d "       \
       "attempts, --max-attempts); it is not retried', attempts, ?2) "                              \
-      "WHERE state = 'RUNNING' AND cancel_requested = 0 AND ?2 > 0 AND attempts >= ?2")            \
+      "WHERE state = 'RUNNING' AND cancel_requested = 0 AND ?2 > 0 AND attempts >= ?2 "           \
+      "AND id NOT IN (SELECT value FROM json_each(?3))")                                           \
     X(S_JOB_REQUEUE, "UPDATE jobs SET state = 'QUEUED' "                                           \
-                     "WHERE state = 'RUNNING' AND cancel_requested = 0")                           \
+                     "WHERE state = 'RUNNING' AND cancel_requested = 0 "                           \
+                     "AND id NOT IN (SELECT value FROM json_each(?3))")                            \
     X(S_JOB_REQUEUE_CANCELED, "UPDATE jobs SET state = 'CANCELED', finished = ?1, "                \
                               "error_code = 'canceled', error_message = 'canceled by request' "    \
-                              "WHERE state = 'RUNNING' AND cancel_requested = 1")                  \
+                              "WHERE state = 'RUNNING' AND cancel_requested = 1 "                  \
+                              "AND id NOT IN (SELECT value FROM json_each(?3))")                   \
     X(S_JOB_GET, "SELECT " JOB_COLS " FROM jobs WHERE id = ?1")                                    \
     X(S_JOB_CANCEL_QUEUED,                                                                         \
       "UPDATE jobs SET state = 'CANCELED', finished = ?2, cancel_requested = 1, "                  \

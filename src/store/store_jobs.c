@@ -178,15 +178,43 @@ done:
 store_status store_job_requeue_running(store *st, int max_attempts, size_t *n_requeued,
                                        size_t *n_failed, store_error *err)
 {
+    return store_job_requeue_running_except(st, max_attempts, NULL, 0, n_requeued, n_failed, err);
+}
+
+/* keep[0..n_keep) as a JSON array text ("[3,17]"; malloc'ed), for json_each(?3). */
+static char *id_list(const int64_t *keep, size_t n_keep)
+{
+    size_t cap = 3 + 21 * n_keep, used = 1;
+    char *t = malloc(cap);
+    if (!t)
+        return NULL;
+    t[0] = '[';
+    for (size_t k = 0; k < n_keep; ++k)
+        used += (size_t)snprintf(t + used, cap - used, "%s%lld", k ? "," : "", (long long)keep[k]);
+    snprintf(t + used, cap - used, "]");
+    return t;
+}
+
+store_status store_job_requeue_running_except(store *st, int max_attempts, const int64_t *keep,
+                                              size_t n_keep, size_t *n_requeued, size_t *n_failed,
+                                              store_error *err)
+{
     store_err_clear(err);
-    if (!st || max_attempts < 0)
+    if (!st || max_attempts < 0 || (n_keep > 0 && !keep))
         return store_fail(err, STORE_EINVAL, "store_job_requeue_running: bad argument");
+    char *kept = id_list(keep, n_keep);
+    if (!kept)
+        return store_fail(err, STORE_ENOMEM, "store_job_requeue_running: out of memory");
     store_status code = store_tx_begin(st, err);
-    if (code != STORE_OK)
+    if (code != STORE_OK) {
+        free(kept);
         return code;
+    }
     int64_t now = store_now_ms();
     sqlite3_stmt *s = store_stmt(st, S_JOB_REQUEUE_CANCELED);
     int rc = sqlite3_bind_int64(s, 1, now);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(s, 3, kept, -1, SQLITE_TRANSIENT);
     if (rc == SQLITE_OK)
         rc = store_step_done(s);
     if (rc != SQLITE_OK) {
@@ -198,13 +226,18 @@ store_status store_job_requeue_running(store *st, int max_attempts, size_t *n_re
     if (rc == SQLITE_OK)
         rc = sqlite3_bind_int(s, 2, max_attempts);
     if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(s, 3, kept, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
         rc = store_step_done(s);
     if (rc != SQLITE_OK) {
         code = store_sql_fail(st->db, err, rc, "fail exhausted jobs");
         goto done;
     }
     size_t failed = (size_t)sqlite3_changes(st->db);
-    rc = store_step_done(store_stmt(st, S_JOB_REQUEUE));
+    s = store_stmt(st, S_JOB_REQUEUE);
+    rc = sqlite3_bind_text(s, 3, kept, -1, SQLITE_TRANSIENT);
+    if (rc == SQLITE_OK)
+        rc = store_step_done(s);
     if (rc != SQLITE_OK) {
         code = store_sql_fail(st->db, err, rc, "requeue");
         goto done;
@@ -218,6 +251,7 @@ store_status store_job_requeue_running(store *st, int max_attempts, size_t *n_re
 done:
     if (code != STORE_OK)
         store_tx_rollback(st);
+    free(kept);
     return code;
 }
 

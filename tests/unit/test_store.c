@@ -2,7 +2,8 @@
  * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
  * the current version keeps its jobs and gains the study, chain and campaign tables; a version 4
  * file keeps its study and gains the campaign tables; a version 5 file keeps its sweep and gains
- * the planned campaigns' columns), the job life cycle,
+ * the planned campaigns' columns), the job life cycle (the start-up requeue, also sparing a kept
+ * list of jobs whose run outlived the process),
  * the transactional
  * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
  * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
@@ -405,6 +406,50 @@ static void test_requeue(void)
     CHECK_INT_EQ(job.id, ids[0]);
     CHECK_INT_EQ(job.attempts, 2);
     store_job_fini(&job);
+    store_close(st);
+}
+
+/* requeue_running_except: the kept RUNNING jobs (adopted Slurm tasks) stay RUNNING with their
+ * attempts, flagged or not, exhausted or not; the others are requeued, canceled or failed. */
+static void test_requeue_except(void)
+{
+    store *st = open_db("requeue_except.db");
+    store_error err;
+    store_job job;
+    store_submit_outcome oc;
+    int64_t ids[4];
+    for (unsigned i = 0; i < 4; ++i) {
+        char k[65];
+        make_key(k, 150 + i);
+        CHECK_INT_EQ(store_job_submit(st, k, "{}", "parabola", 0, &oc, &job, &err), STORE_OK);
+        ids[i] = job.id;
+        store_job_fini(&job);
+        CHECK_INT_EQ(store_job_claim(st, &job, &err), STORE_OK);
+        store_job_fini(&job);
+    }
+    CHECK_INT_EQ(store_job_cancel(st, ids[1], NULL, &err), STORE_OK); /* kept, flagged */
+    CHECK_INT_EQ(store_job_cancel(st, ids[3], NULL, &err), STORE_OK); /* not kept, flagged */
+    const int64_t keep[] = {ids[0], ids[1]};
+    size_t n = 99, failed = 99;
+    /* max_attempts 1: every job has been claimed once, so only the kept ones escape failing. */
+    CHECK_INT_EQ(store_job_requeue_running_except(st, 1, keep, 2, &n, &failed, &err), STORE_OK);
+    CHECK_INT_EQ(n, 0);
+    CHECK_INT_EQ(failed, 1);
+    const store_job_state want[] = {STORE_JOB_RUNNING, STORE_JOB_RUNNING, STORE_JOB_SYSTEM_ERROR,
+                                    STORE_JOB_CANCELED};
+    for (unsigned i = 0; i < 4; ++i) {
+        CHECK_INT_EQ(store_job_get(st, ids[i], &job, &err), STORE_OK);
+        CHECK_INT_EQ(job.state, want[i]);
+        CHECK_INT_EQ(job.attempts, 1);
+        store_job_fini(&job);
+    }
+    /* Without the keep list the kept ones go as well (the flagged one CANCELED). */
+    CHECK_INT_EQ(store_job_requeue_running_except(st, 0, NULL, 0, &n, &failed, &err), STORE_OK);
+    CHECK_INT_EQ(n, 1);
+    CHECK_INT_EQ(store_job_get(st, ids[1], &job, &err), STORE_OK);
+    CHECK_INT_EQ(job.state, STORE_JOB_CANCELED);
+    store_job_fini(&job);
+    CHECK_INT_EQ(store_job_requeue_running_except(st, 0, NULL, 2, &n, &failed, &err), STORE_EINVAL);
     store_close(st);
 }
 
@@ -1645,6 +1690,7 @@ int main(void)
     test_reopen_keeps_data();
     test_job_lifecycle();
     test_requeue();
+    test_requeue_except();
     test_attempt_limit();
     test_owner_lock();
     test_lists();
