@@ -664,10 +664,37 @@ done:
 /* ---------------------------------------------------------------------------------------------
  * One array task: `archsim _sweep-task RUN OFFSET` (task.sh).
  * ------------------------------------------------------------------------------------------- */
+/* The progress file of a daemon job (DIR/jobs/ID.progress), rewritten whole (tmp + rename) at
+ * most every TASK_PROGRESS_S of the run's wall time; NULL path: none (sweep tasks). */
+#define TASK_PROGRESS_S 1.0
+typedef struct {
+    const char *path;
+    double wall_budget; /* reported in the progress object */
+    double last;        /* p->wall of the last write, < 0 before the first */
+} task_progress_file;
+
+static void progress_write(task_progress_file *pf, const arch_progress *p)
+{
+    char json[448], tmp[PATH_MAX + 8];
+    if (codec_progress_json(p, pf->wall_budget, json, sizeof json) == 0 ||
+        (size_t)snprintf(tmp, sizeof tmp, "%s.tmp", pf->path) >= sizeof tmp)
+        return;
+    FILE *fp = fopen(tmp, "w");
+    if (!fp)
+        return; /* a progress file that cannot be written is not a reason to stop the run */
+    int bad = fputs(json, fp) < 0;
+    bad |= fclose(fp) != 0;
+    if (bad || rename(tmp, pf->path) != 0)
+        unlink(tmp);
+}
+
 static int task_progress(void *user, const arch_progress *p)
 {
-    (void)user;
-    (void)p;
+    task_progress_file *pf = user;
+    if (pf && pf->path && (pf->last < 0 || p->wall - pf->last >= TASK_PROGRESS_S)) {
+        pf->last = p->wall;
+        progress_write(pf, p);
+    }
     return task_stop ? 1 : 0; /* SIGTERM: scancel, or the time limit (Slurm sends it first) */
 }
 
@@ -760,15 +787,18 @@ done:
     return rc;
 }
 
-/* Run sc (SIGTERM cancels it), write its row into a shard on scratch and copy that to dst.
- * Returns the exit code of `archsim run` for the run's status, or CLI_EXIT_IO / _INTERNAL. */
+/* Run sc (SIGTERM cancels it; progress into the file progress names, if not NULL), write its
+ * row into a shard on scratch and copy that to dst. Returns the exit code of `archsim run` for
+ * the run's status, or CLI_EXIT_IO / _INTERNAL. */
 static int run_into_shard(arch_scene *sc, const char *key, const char *canon, const char *lineage,
-                          const char *what, size_t i, const char *dst)
+                          const char *what, size_t i, const char *dst, const char *progress)
 {
     char scratch[PATH_MAX];
     arch_result res;
     arch_result_init(&res);
+    task_progress_file pf = {.path = progress, .wall_budget = sc->run.wall_budget, .last = -1};
     arch_callbacks cb = {.progress = task_progress,
+                         .user = &pf,
                          .progress_interval = 0.5,
                          .clock = cli_monotonic_clock};
     arch_run(sc, &cb, &res);
@@ -845,7 +875,7 @@ int cli_cmd_sweep_task(int argc, char **argv)
         snprintf(name, sizeof name, "shards/%zu.db", i);
         char *dst = join(run, name);
         char *canon = codec_scene_canonical(&sc);
-        rc = dst && canon ? run_into_shard(&sc, key, canon, lineage, "task", i, dst)
+        rc = dst && canon ? run_into_shard(&sc, key, canon, lineage, "task", i, dst, NULL)
                           : CLI_EXIT_INTERNAL;
         free(canon);
         free(dst);
@@ -858,7 +888,8 @@ int cli_cmd_sweep_task(int argc, char **argv)
 
 /* One job of archsimd --executor slurm: `archsim _job-task DIR BATCH` (DIR/task.sh). Line
  * SLURM_ARRAY_TASK_ID of BATCH names the job; DIR/jobs/ID.json holds its key, canonical scene,
- * lineage and the daemon's wall-budget cap; the result goes to DIR/jobs/ID.db. */
+ * lineage and the daemon's wall-budget cap; the result goes to DIR/jobs/ID.db and the run's
+ * progress, every TASK_PROGRESS_S, to DIR/jobs/ID.progress (the daemon serves it). */
 int cli_cmd_job_task(int argc, char **argv)
 {
     const char *id_text = getenv("SLURM_ARRAY_TASK_ID");
@@ -906,8 +937,12 @@ int cli_cmd_job_task(int argc, char **argv)
         cli_message("job %lld: key %s", job, key);
         snprintf(name, sizeof name, "jobs/%lld.db", job);
         char *dst = join(argv[1], name);
-        rc = dst ? run_into_shard(&sc, key, scene, lineage, "job", (size_t)job, dst)
+        snprintf(name, sizeof name, "jobs/%lld.progress", job);
+        char *progress = join(argv[1], name);
+        rc = dst && progress
+                 ? run_into_shard(&sc, key, scene, lineage, "job", (size_t)job, dst, progress)
                  : CLI_EXIT_INTERNAL;
+        free(progress);
         free(dst);
         arch_scene_fini(&sc);
     }

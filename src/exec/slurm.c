@@ -373,3 +373,53 @@ int slurm_job_query(const char *scontrol, const char *job, slurm_job_fn fn, void
     free(text);
     return 0;
 }
+
+int slurm_acct_query(const char *sacct, const char *job, slurm_job_fn fn, void *user, size_t *n,
+                     char *err, size_t errcap)
+{
+    char *argv[] = {(char *)sacct, "-n", "-P", "-X", "-j", (char *)job,
+                    "-o", "JobID,State,ExitCode", NULL};
+    char *text = NULL;
+    *n = 0;
+    if (slurm_command(argv, &text, err, errcap) != 0)
+        return -1;
+    for (const char *line = text; *line;) {
+        size_t len = strcspn(line, "\n");
+        char id[SLURM_JOBID_MAX], state[64];
+        int code = -1, sig = -1;
+        slurm_job_info info = {.array_task = -1, .exit_code = -1, .exit_signal = -1};
+        /* JobID|State|ExitCode: "1234_5|CANCELLED by 0|0:15"; pending ranges "1234_[6-9]". */
+        if (len < 256 && sscanf(line, "%31[^|]|%63[^|]|%d:%d", id, state, &code, &sig) >= 2) {
+            char *us = strchr(id, '_');
+            if (us && us[1] && strspn(us + 1, "0123456789") == strlen(us + 1))
+                info.array_task = strtol(us + 1, NULL, 10);
+            snprintf(info.job_id, sizeof info.job_id, "%s", id);
+            info.state = slurm_state_parse(state);
+            info.exit_code = code;
+            info.exit_signal = sig;
+            fn(user, &info);
+            ++*n;
+        }
+        line += len + (line[len] == '\n');
+    }
+    free(text);
+    return 0;
+}
+
+int slurm_job_by_name(const char *squeue, const char *name, char id[SLURM_JOBID_MAX], char *err,
+                      size_t errcap)
+{
+    char *argv[] = {(char *)squeue, "-h", "-t", "all", "-n", (char *)name, "-o", "%F", NULL};
+    char *text = NULL;
+    if (slurm_command(argv, &text, err, errcap) != 0)
+        return -1;
+    size_t k = strspn(text, " \n");
+    size_t m = strspn(text + k, "0123456789");
+    int rc = m > 0 && m < SLURM_JOBID_MAX ? 0 : 1;
+    if (rc == 0) {
+        memcpy(id, text + k, m);
+        id[m] = '\0';
+    }
+    free(text);
+    return rc;
+}

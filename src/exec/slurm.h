@@ -107,4 +107,16 @@ typedef void (*slurm_job_fn)(void *user, const slurm_job_info *info);
 int slurm_job_query(const char *scontrol, const char *job, slurm_job_fn fn, void *user, size_t *n,
                     char *err, size_t errcap);
 
+/* The same from Slurm's accounting (`sacct -n -P -X -j JOB -o JobID,State,ExitCode`), for a job
+ * slurmctld no longer holds: fn once per task or job line (array_task -1 for a pending range);
+ * exit_code and exit_signal from ExitCode. -1 when sacct fails (accounting disabled: err says
+ * so); a job accounting does not know is *n = 0. */
+int slurm_acct_query(const char *sacct, const char *job, slurm_job_fn fn, void *user, size_t *n,
+                     char *err, size_t errcap);
+
+/* The job id (an array's ArrayJobId) of a job named name that slurmctld still holds, in any
+ * state (`squeue -h -t all -n NAME -o %F`, the first line): 0 found, 1 none, -1 squeue failed. */
+int slurm_job_by_name(const char *squeue, const char *name, char id[SLURM_JOBID_MAX], char *err,
+                      size_t errcap);
+
 #endif

@@ -341,6 +341,17 @@ static int write_port_file(const char *path, unsigned port)
     return ok && rename(tmp, path) == 0 ? 0 : -1; /* atomic: readers never see a partial file */
 }
 
+void srv_requeue_report(size_t requeued, size_t exhausted, int max_attempts)
+{
+    if (requeued)
+        fprintf(stderr, "archsimd: %zu interrupted job(s) back in the queue\n", requeued);
+    if (exhausted)
+        fprintf(stderr,
+                "archsimd: %zu interrupted job(s) ended SYSTEM_ERROR after %d attempts "
+                "(--max-attempts)\n",
+                exhausted, max_attempts);
+}
+
 int srv_main(int argc, char **argv)
 {
     srv_config cfg;
@@ -386,21 +397,20 @@ int srv_main(int argc, char **argv)
         goto done;
     }
     have_db = 1;
-    size_t requeued = 0, exhausted = 0;
-    store *st = srv_dbpool_borrow(&db);
-    store_status src = store_job_requeue_running(st, cfg.max_attempts, &requeued, &exhausted, &err);
-    srv_dbpool_return(&db, st);
-    if (src != STORE_OK) {
-        fprintf(stderr, "archsimd: requeue: %s\n", err.message);
-        goto done;
+    /* The jobs a dead daemon left RUNNING go back to the queue; the Slurm executor does this
+     * itself, after adopting those whose Slurm tasks outlived it (slurm_exec.c, reconcile). */
+    if (!cfg.executor_slurm) {
+        size_t requeued = 0, exhausted = 0;
+        store *st = srv_dbpool_borrow(&db);
+        store_status src =
+            store_job_requeue_running(st, cfg.max_attempts, &requeued, &exhausted, &err);
+        srv_dbpool_return(&db, st);
+        if (src != STORE_OK) {
+            fprintf(stderr, "archsimd: requeue: %s\n", err.message);
+            goto done;
+        }
+        srv_requeue_report(requeued, exhausted, cfg.max_attempts);
     }
-    if (requeued)
-        fprintf(stderr, "archsimd: %zu interrupted job(s) back in the queue\n", requeued);
-    if (exhausted)
-        fprintf(stderr,
-                "archsimd: %zu interrupted job(s) ended SYSTEM_ERROR after %d attempts "
-                "(--max-attempts)\n",
-                exhausted, cfg.max_attempts);
 
     char slurm_dir[PATH_MAX], slurm_archsim[PATH_MAX];
     if (cfg.executor_slurm && !cfg.slurm.dir) {
@@ -431,7 +441,7 @@ int srv_main(int argc, char **argv)
     }
     ctx.pool = pool;
     /* Chains and fits whose runs ended while the daemon was down move on now. */
-    st = srv_dbpool_borrow(&db);
+    store *st = srv_dbpool_borrow(&db);
     srv_campaigns_job_ended(&cfg, pool, st);
     srv_dbpool_return(&db, st);
     unsigned port = 0;

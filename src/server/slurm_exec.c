@@ -8,12 +8,20 @@
  * (or at once after srv_pool_notify):
  *   1. track: for every array in flight, `scontrol show job -o ARRAY`; a task in a final Slurm
  *      state is finished (below); an array Slurm no longer knows ends its remaining tasks.
- *   2. cancel: a job in flight whose cancel was requested (the DB flag that DELETE /v1/jobs
+ *   2. progress: each task's DIR/jobs/ID.progress (written by the task about every second),
+ *      when it changed, into the job's progress column (GET /v1/jobs/ID shows it).
+ *   3. cancel: a job in flight whose cancel was requested (the DB flag that DELETE /v1/jobs
  *      sets) gets `scancel ARRAY_TASK` once.
- *   3. submit: claim up to (throttle - in flight) QUEUED jobs (store_job_claim: RUNNING,
+ *   4. submit: claim up to (throttle - in flight) QUEUED jobs (store_job_claim: RUNNING,
  *      attempts + 1), write DIR/jobs/ID.json (key, canonical scene, lineage, the daemon's wall
- *      budget cap) and a batch file naming them, and `sbatch --array=0-(k-1) DIR/task.sh BATCH`.
- *      A failed sbatch puts the jobs back in the queue and waits SUBMIT_BACKOFF_S.
+ *      budget cap) and a batch file DIR/batches/SEQ.txt naming them, `sbatch --array=0-(k-1)
+ *      --job-name=archsimd-SEQ DIR/task.sh BATCH` and write the array id to SEQ.array (the
+ *      ledger: both files stay until every task of the batch has ended). A failed sbatch puts
+ *      the jobs back in the queue and waits SUBMIT_BACKOFF_S.
+ * Start-up (reconcile, before the thread starts and before anything reads the queue): every
+ * ledger entry's jobs still RUNNING in the database are adopted with their array task (the
+ * array found by SEQ.array, else by its job name), the other RUNNING jobs are requeued
+ * (store_job_requeue_running_except), and the first round ends the tasks that ended meanwhile.
  * A task (`archsim _job-task DIR BATCH`) runs its job's scene and writes DIR/jobs/ID.db (one
  * result row, written on node-local scratch and copied whole). Finishing a job reads that row
  * (store_result_check: decoded strictly, key and scene consistent) and ends the job in one
@@ -25,9 +33,10 @@
  *   no result: CANCELLED                    CANCELED
  *   no result: TIMEOUT, NODE_FAIL, FAILED,  SYSTEM_ERROR slurm_timeout, slurm_node_fail,
  *     OUT_OF_MEMORY, ...                      slurm_failed, ... (message: state, exit code, log)
- *   no result, Slurm forgot the task        SYSTEM_ERROR slurm_lost
+ *   no result, Slurm forgot the task        SYSTEM_ERROR slurm_lost (sacct is asked first)
  * Shutdown: every task in flight is scancel'ed and its job goes back to QUEUED (as the local
- * pool does), so the next start submits it again.
+ * pool does), so the next start submits it again; if scancel fails the jobs stay RUNNING with
+ * their ledger and the next start adopts them.
  *
  * Threads and locks: mu guards stop, pending and n_inflight (read by srv_pool_busy from HTTP
  * threads); leaf lock, never held across a Slurm command or SQLite. Everything else belongs to
@@ -40,6 +49,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -59,10 +69,12 @@ typedef struct {
     double claimed;
     int cancel_sent;
     int done;
+    struct timespec progress_mtime; /* of DIR/jobs/ID.progress when last read */
 } inflight;
 
 typedef struct {
     char array_id[SLURM_JOBID_MAX];
+    long long seq; /* DIR/batches/SEQ.txt and SEQ.array, job name archsimd-SEQ */
     size_t n_tasks;
     size_t remaining;
 } batch;
@@ -73,6 +85,7 @@ struct srv_slurm {
     srv_pool *pool; /* the facade handed to on_job_end */
     char dir[PATH_MAX];
     char sbatch[PATH_MAX], scontrol[PATH_MAX], scancel[PATH_MAX];
+    char squeue[PATH_MAX], sacct[PATH_MAX]; /* "" when not on PATH (optional) */
     size_t max_array;
     store *st;
     pthread_t thread;
@@ -188,7 +201,15 @@ static store_job_state state_of_status(const char *status)
     return STORE_JOB_SYSTEM_ERROR;
 }
 
-/* Task f ended in Slurm (info NULL: Slurm no longer knows it). */
+/* "slurm_" + Slurm's state name in lower case ("slurm_node_fail"): the job's error code. */
+static void slurm_code(char *code, size_t cap, const char *sname)
+{
+    snprintf(code, cap, "slurm_%s", sname);
+    for (char *c = code; *c; ++c)
+        *c = (char)(*c >= 'A' && *c <= 'Z' ? *c - 'A' + 'a' : *c);
+}
+
+/* Task f ended in Slurm (info NULL: neither slurmctld nor accounting knows it). */
 static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
 {
     char msg[640] = "", code[48];
@@ -217,10 +238,15 @@ static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
                 finish_job(s, f, STORE_JOB_CANCELED, NULL, "canceled",
                            cancel_requested ? "canceled by request"
                                             : "canceled in Slurm (scancel)");
+            } else if (!info) {
+                snprintf(msg, sizeof msg,
+                         "task %s_%zu was stopped (SIGTERM: scancel or the time limit) at t = "
+                         "%.6g tau_d and Slurm no longer knows which; the partial result is "
+                         "stored under the key",
+                         b->array_id, f->task, row.t_final);
+                finish_job(s, f, STORE_JOB_SYSTEM_ERROR, &row, "slurm_lost", msg);
             } else {
-                snprintf(code, sizeof code, "slurm_%s", sname);
-                for (char *c = code; *c; ++c)
-                    *c = (char)(*c >= 'A' && *c <= 'Z' ? *c - 'A' + 'a' : *c);
+                slurm_code(code, sizeof code, sname);
                 snprintf(msg, sizeof msg, "task %s_%zu stopped (SIGTERM) and ended %s", b->array_id,
                          f->task, sname);
                 finish_job(s, f, STORE_JOB_SYSTEM_ERROR, &row, code, msg);
@@ -239,11 +265,8 @@ static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
     }
     if (!info)
         snprintf(code, sizeof code, "slurm_lost");
-    else {
-        snprintf(code, sizeof code, "slurm_%s", sname);
-        for (char *c = code; *c; ++c)
-            *c = (char)(*c >= 'A' && *c <= 'Z' ? *c - 'A' + 'a' : *c);
-    }
+    else
+        slurm_code(code, sizeof code, sname);
     if (have == 0)
         snprintf(msg, sizeof msg,
                  "Slurm task %s_%zu ended %s (exit %d, signal %d) without a result; its log is "
@@ -254,12 +277,36 @@ static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
 }
 
 /* ---------------------------------------------------------------------------------------------
- * The three steps of a round.
+ * The ledger: DIR/batches/SEQ.txt (the batch's job ids, one per task; the task reads its line)
+ * and SEQ.array (the array's Slurm id, written once sbatch answered). Both stay while a task of
+ * the batch is in flight, so a daemon started after a crash finds its arrays again (reconcile).
+ * ------------------------------------------------------------------------------------------- */
+static void ledger_path(const srv_slurm *s, long long seq, const char *ext, char *out, size_t cap)
+{
+    snprintf(out, cap, "%s/batches/%lld.%s", s->dir, seq, ext);
+}
+
+static void ledger_drop(const srv_slurm *s, const batch *b)
+{
+    char path[PATH_MAX + 64];
+    ledger_path(s, b->seq, "array", path, sizeof path);
+    unlink(path);
+    ledger_path(s, b->seq, "txt", path, sizeof path);
+    unlink(path);
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * The steps of a round.
  * ------------------------------------------------------------------------------------------- */
 typedef struct {
     slurm_job_info *tasks; /* [n_tasks] */
     int *seen;
     size_t n_tasks;
+    /* The record of the tasks Slurm has not split off: a pending range ("ArrayTaskId=3-9"),
+     * or, once such a range was canceled before it ever ran, one record in a final state whose
+     * ArrayTaskId is no task (4294967294). It stands for every task not seen on its own. */
+    slurm_job_info rest;
+    int have_rest;
 } array_view;
 
 static void note_task(void *user, const slurm_job_info *info)
@@ -268,6 +315,9 @@ static void note_task(void *user, const slurm_job_info *info)
     if (info->array_task >= 0 && (size_t)info->array_task < v->n_tasks) {
         v->tasks[info->array_task] = *info;
         v->seen[info->array_task] = 1;
+    } else {
+        v->rest = *info;
+        v->have_rest = 1;
     }
 }
 
@@ -290,20 +340,65 @@ static void track(srv_slurm *s)
             free(v.seen);
             continue;
         }
+        /* The whole array has left slurmctld's memory (MinJobAge; a daemon that was down long):
+         * Slurm's accounting, where there is one, still says how each task ended. */
+        if (n == 0 && s->sacct[0] &&
+            slurm_acct_query(s->sacct, b->array_id, note_task, &v, &n, err, sizeof err) != 0) {
+            fprintf(stderr, "archsimd: Slurm array %s is no longer in slurmctld and sacct failed "
+                            "(%s): its tasks end by their shards\n", b->array_id, err);
+            n = 0;
+        }
         for (size_t k = 0; k < s->n_jobs; ++k) {
             inflight *f = &s->jobs[k];
             if (f->done || f->batch != bi)
                 continue;
-            if (n == 0) { /* the whole array has left Slurm's memory */
+            const slurm_job_info *info = v.seen[f->task] ? &v.tasks[f->task]
+                                         : v.have_rest     ? &v.rest
+                                                           : NULL;
+            if (n == 0) /* neither slurmctld nor accounting has the array */
                 task_ended(s, f, NULL);
-            } else if (v.seen[f->task] && slurm_state_is_final(v.tasks[f->task].state)) {
-                task_ended(s, f, &v.tasks[f->task]);
-            }
+            else if (info && slurm_state_is_final(info->state))
+                task_ended(s, f, info);
             if (f->done)
                 b->remaining--;
         }
+        if (b->remaining == 0)
+            ledger_drop(s, b);
         free(v.tasks);
         free(v.seen);
+    }
+}
+
+/* The progress each running task wrote (DIR/jobs/ID.progress, rewritten whole about every
+ * second by `archsim _job-task`) into its job's row, where GET /v1/jobs/ID serves it: read when
+ * the file changed, and only an object of sane size is stored. */
+static void progress(srv_slurm *s)
+{
+    for (size_t k = 0; k < s->n_jobs; ++k) {
+        inflight *f = &s->jobs[k];
+        char path[PATH_MAX], text[1024];
+        struct stat sb;
+        if (f->done ||
+            path_in(s, path, sizeof path, "jobs/%lld.progress", (long long)f->job_id) != 0 ||
+            stat(path, &sb) != 0 ||
+            (sb.st_mtim.tv_sec == f->progress_mtime.tv_sec &&
+             sb.st_mtim.tv_nsec == f->progress_mtime.tv_nsec))
+            continue;
+        f->progress_mtime = sb.st_mtim;
+        FILE *fp = fopen(path, "r");
+        size_t len = fp ? fread(text, 1, sizeof text - 1, fp) : 0;
+        if (fp)
+            fclose(fp);
+        text[len] = '\0';
+        json_t *o = len > 0 && len < sizeof text - 1 ? json_loadb(text, len, 0, NULL) : NULL;
+        if (json_is_object(o)) {
+            store_error err;
+            if (store_job_progress(s->st, f->job_id, text, NULL, &err) != STORE_OK &&
+                err.code != STORE_ENOTFOUND)
+                fprintf(stderr, "archsimd: job %lld: progress: %s\n", (long long)f->job_id,
+                        err.message);
+        }
+        json_decref(o);
     }
 }
 
@@ -357,15 +452,17 @@ static int job_file(srv_slurm *s, const store_job *job, char *msg, size_t cap)
     }
     double budget = srv_job_wall_budget(sc.run.wall_budget, s->pcfg.daemon);
     arch_scene_fini(&sc);
-    char path[PATH_MAX], shard[PATH_MAX];
+    char path[PATH_MAX], shard[PATH_MAX], prog[PATH_MAX];
     json_t *o = json_pack("{s:I,s:s,s:s,s:s,s:f}", "id", (json_int_t)job->id, "key", job->key,
                           "scene", job->scene, "lineage", job->lineage, "wall_budget", budget);
     char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
     json_decref(o);
     int rc = -1;
     if (text && path_in(s, path, sizeof path, "jobs/%lld.json", (long long)job->id) == 0 &&
-        path_in(s, shard, sizeof shard, "jobs/%lld.db", (long long)job->id) == 0) {
+        path_in(s, shard, sizeof shard, "jobs/%lld.db", (long long)job->id) == 0 &&
+        path_in(s, prog, sizeof prog, "jobs/%lld.progress", (long long)job->id) == 0) {
         unlink(shard); /* an earlier attempt's */
+        unlink(prog);
         rc = write_file(path, text, 0644);
         if (rc != 0)
             snprintf(msg, cap, "%.300s: %s", path, strerror(errno));
@@ -415,13 +512,13 @@ static void submit(srv_slurm *s)
         free(list);
         return;
     }
-    char bfile[PATH_MAX], out[PATH_MAX + 32], task[PATH_MAX + 16], err[1024];
+    char bfile[PATH_MAX + 64], out[PATH_MAX + 32], task[PATH_MAX + 16], err[1024], name[48];
     batch *b = &s->batches[s->n_batches];
-    *b = (batch){.n_tasks = k, .remaining = k};
     long long seq = (long long)time(NULL) * 1000 + (long long)(s->batch_seq++ % 1000);
-    int rc = path_in(s, bfile, sizeof bfile, "batches/%lld.txt", seq);
-    if (rc == 0)
-        rc = write_file(bfile, list, 0644);
+    *b = (batch){.seq = seq, .n_tasks = k, .remaining = k};
+    ledger_path(s, seq, "txt", bfile, sizeof bfile);
+    snprintf(name, sizeof name, "archsimd-%lld", seq); /* found by name after a crash */
+    int rc = write_file(bfile, list, 0644);
     snprintf(out, sizeof out, "%s/logs/%%A_%%a.out", s->dir);
     snprintf(task, sizeof task, "%s/task.sh", s->dir);
     slurm_submit_opts o = {.sbatch = s->sbatch,
@@ -430,13 +527,22 @@ static void submit(srv_slurm *s)
                            .array_n = k,
                            .partition = s->cfg.partition,
                            .time_limit = s->cfg.time_limit,
-                           .job_name = "archsimd-job",
+                           .job_name = name,
                            .output = out};
     if (rc == 0)
         rc = slurm_submit(&o, b->array_id, err, sizeof err);
     else
         snprintf(err, sizeof err, "%.300s: %s", bfile, strerror(errno));
     free(list);
+    if (rc == 0) {
+        char afile[PATH_MAX + 64], text[SLURM_JOBID_MAX + 2];
+        ledger_path(s, seq, "array", afile, sizeof afile);
+        snprintf(text, sizeof text, "%s\n", b->array_id);
+        if (write_file(afile, text, 0644) != 0) /* a restart finds the array by its name */
+            fprintf(stderr, "archsimd: %s: %s\n", afile, strerror(errno));
+    } else {
+        unlink(bfile);
+    }
     if (rc != 0) {
         fprintf(stderr, "archsimd: submitting %zu job(s) to Slurm failed: %s; back in the queue, "
                         "trying again in %.0f s\n",
@@ -489,6 +595,7 @@ static void *dispatcher_main(void *arg)
     srv_slurm *s = arg;
     for (;;) {
         track(s);
+        progress(s);
         cancels(s);
         pthread_mutex_lock(&s->mu);
         int stop = s->stop;
@@ -501,7 +608,9 @@ static void *dispatcher_main(void *arg)
         if (wait_round(s))
             break;
     }
-    /* Shutdown: what is in flight is canceled in Slurm and goes back to the queue. */
+    /* Shutdown: what is in flight is canceled in Slurm and goes back to the queue. When scancel
+     * fails the tasks may still run: their jobs stay RUNNING and the ledger stays, so that the
+     * next start adopts them (reconcile) instead of running them a second time. */
     size_t n = 0;
     char(*ids)[2 * SLURM_JOBID_MAX] = calloc(s->n_jobs ? s->n_jobs : 1, sizeof *ids);
     const char **list = calloc(s->n_jobs ? s->n_jobs : 1, sizeof *list);
@@ -512,18 +621,149 @@ static void *dispatcher_main(void *arg)
         snprintf(ids[n], sizeof ids[n], "%s_%zu", s->batches[f->batch].array_id, f->task);
         list[n] = ids[n];
         ++n;
-        finish_job(s, f, STORE_JOB_QUEUED, NULL, NULL, NULL);
     }
-    char err[512];
-    if (n > 0 && slurm_cancel(s->scancel, list, n, err, sizeof err) != 0)
-        fprintf(stderr, "archsimd: shutdown: %s\n", err);
-    if (n > 0)
-        fprintf(stderr, "archsimd: shutdown: %zu Slurm task(s) canceled, their jobs back to "
-                        "QUEUED\n", n);
+    char err[512] = "out of memory";
+    if (!ids || !list || (n > 0 && slurm_cancel(s->scancel, list, n, err, sizeof err) != 0)) {
+        fprintf(stderr, "archsimd: shutdown: %s; %zu job(s) left RUNNING with their Slurm tasks "
+                        "(the next start adopts them)\n", err, count_inflight(s));
+    } else {
+        for (size_t k = 0; k < s->n_jobs; ++k)
+            if (!s->jobs[k].done)
+                finish_job(s, &s->jobs[k], STORE_JOB_QUEUED, NULL, NULL, NULL);
+        for (size_t bi = 0; bi < s->n_batches; ++bi)
+            if (s->batches[bi].remaining > 0)
+                ledger_drop(s, &s->batches[bi]);
+        if (n > 0)
+            fprintf(stderr, "archsimd: shutdown: %zu Slurm task(s) canceled, their jobs back to "
+                            "QUEUED\n", n);
+    }
     free(ids);
     free(list);
     set_inflight(s, 0);
     return NULL;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Start-up: the arrays an earlier daemon submitted (its ledger), adopted before anything else
+ * reads the queue. A job of the ledger still RUNNING in the database is followed again as if
+ * this daemon had submitted it: its task, pending or running, goes on and its shard is
+ * collected when it ends; a task that ended while no daemon was there ends its job at the first
+ * round (track: slurmctld, else accounting, else the shard alone). Every other RUNNING job (its
+ * batch never reached Slurm) is requeued as after any crash (store_job_requeue_running_except:
+ * --max-attempts, a requested cancel).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    srv_slurm *s;
+    size_t batch;
+} adopt_ctx;
+
+/* Line i of a batch file names job id: adopt it if it is still RUNNING. */
+static int adopt_job(adopt_ctx *a, size_t i, int64_t id)
+{
+    srv_slurm *s = a->s;
+    store_job job;
+    store_error err;
+    if (store_job_get(s->st, id, &job, &err) != STORE_OK)
+        return 0;
+    int running = job.state == STORE_JOB_RUNNING;
+    if (running && grow((void **)&s->jobs, &s->cap_jobs, s->n_jobs + 1, sizeof *s->jobs) == 0) {
+        inflight *f = &s->jobs[s->n_jobs++];
+        *f = (inflight){.job_id = id, .batch = a->batch, .task = i, .claimed = srv_mono_now()};
+        memcpy(f->key, job.key, sizeof f->key);
+        s->batches[a->batch].remaining++;
+    }
+    store_job_fini(&job);
+    return running;
+}
+
+/* One ledger entry SEQ: its array id (SEQ.array, else by the job name: the daemon died between
+ * sbatch and writing SEQ.array) and the RUNNING jobs among its lines. */
+static void adopt_batch(srv_slurm *s, long long seq)
+{
+    char path[PATH_MAX + 64], name[48], err[512], line[64];
+    batch b = {.seq = seq};
+    ledger_path(s, seq, "array", path, sizeof path);
+    FILE *fp = fopen(path, "r");
+    if (fp && fgets(line, sizeof line, fp) && strspn(line, "0123456789") > 0)
+        snprintf(b.array_id, sizeof b.array_id, "%.*s", (int)strspn(line, "0123456789"), line);
+    if (fp)
+        fclose(fp);
+    snprintf(name, sizeof name, "archsimd-%lld", seq);
+    if (!b.array_id[0] && s->squeue[0]) {
+        int rc = slurm_job_by_name(s->squeue, name, b.array_id, err, sizeof err);
+        if (rc < 0)
+            fprintf(stderr, "archsimd: batch %lld: looking for job %s: %s\n", seq, name, err);
+        if (rc != 0)
+            b.array_id[0] = '\0';
+    }
+    if (!b.array_id[0]) { /* never reached Slurm: its jobs are requeued */
+        ledger_drop(s, &b);
+        return;
+    }
+    if (grow((void **)&s->batches, &s->cap_batches, s->n_batches + 1, sizeof *s->batches) != 0)
+        return;
+    ledger_path(s, seq, "txt", path, sizeof path);
+    fp = fopen(path, "r");
+    size_t bi = s->n_batches;
+    s->batches[bi] = b;
+    adopt_ctx a = {.s = s, .batch = bi};
+    size_t i = 0;
+    while (fp && fgets(line, sizeof line, fp)) {
+        long long id = strtoll(line, NULL, 10);
+        if (id > 0)
+            adopt_job(&a, i, id);
+        ++i;
+    }
+    if (fp)
+        fclose(fp);
+    s->batches[bi].n_tasks = i;
+    if (s->batches[bi].remaining == 0) {
+        ledger_drop(s, &s->batches[bi]);
+        return;
+    }
+    s->n_batches++;
+    fprintf(stderr, "archsimd: adopted %zu job(s) of Slurm array %s (%s), submitted before the "
+                    "last stop\n",
+            s->batches[bi].remaining, b.array_id, name);
+}
+
+static int reconcile(srv_slurm *s, char *errbuf, size_t errcap)
+{
+    char dir[PATH_MAX + 16];
+    snprintf(dir, sizeof dir, "%s/batches", s->dir);
+    DIR *d = opendir(dir);
+    if (!d) {
+        snprintf(errbuf, errcap, "--slurm-dir: %s: %s", dir, strerror(errno));
+        return -1;
+    }
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        char *end = NULL;
+        long long seq = strtoll(e->d_name, &end, 10);
+        if (end != e->d_name && seq > 0 && strcmp(end, ".txt") == 0)
+            adopt_batch(s, seq);
+    }
+    closedir(d);
+    int64_t *keep = calloc(s->n_jobs ? s->n_jobs : 1, sizeof *keep);
+    if (!keep) {
+        snprintf(errbuf, errcap, "Slurm executor: out of memory");
+        return -1;
+    }
+    for (size_t k = 0; k < s->n_jobs; ++k)
+        keep[k] = s->jobs[k].job_id;
+    size_t requeued = 0, exhausted = 0;
+    int max_attempts = s->pcfg.daemon ? s->pcfg.daemon->max_attempts : 0;
+    store_error err;
+    store_status rc = store_job_requeue_running_except(s->st, max_attempts, keep, s->n_jobs,
+                                                       &requeued, &exhausted, &err);
+    free(keep);
+    if (rc != STORE_OK) {
+        snprintf(errbuf, errcap, "requeue: %s", err.message);
+        return -1;
+    }
+    srv_requeue_report(requeued, exhausted, max_attempts);
+    set_inflight(s, count_inflight(s));
+    return 0;
 }
 
 /* mkdir -p of one level under s->dir. */
@@ -559,6 +799,11 @@ int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, 
         snprintf(errbuf, errcap, "--executor slurm: %s", err);
         goto fail;
     }
+    /* Optional: squeue finds an array by name after a crash, sacct one slurmctld forgot. */
+    if (slurm_find("squeue", s->squeue, sizeof s->squeue, err, sizeof err) != 0)
+        s->squeue[0] = '\0';
+    if (slurm_find("sacct", s->sacct, sizeof s->sacct, err, sizeof err) != 0)
+        s->sacct[0] = '\0';
     if (slurm_max_array_size(s->scontrol, &s->max_array, err, sizeof err) != 0) {
         snprintf(errbuf, errcap, "--executor slurm: Slurm is not reachable: %s", err);
         goto fail;
@@ -595,6 +840,8 @@ int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, 
         snprintf(errbuf, errcap, "Slurm executor: %s", serr.message);
         goto fail;
     }
+    if (reconcile(s, errbuf, errcap) != 0)
+        goto fail;
     int rc = pthread_create(&s->thread, NULL, dispatcher_main, s);
     if (rc != 0) {
         snprintf(errbuf, errcap, "Slurm executor: pthread_create: %s", strerror(rc));

@@ -198,10 +198,14 @@ double srv_mono_now(void);
 struct timespec srv_deadline_after(double seconds);
 void srv_cond_init_monotonic(pthread_cond_t *cv);
 
+/* The start-up requeue's counts on stderr (store_job_requeue_running: main.c, slurm_exec.c). */
+void srv_requeue_report(size_t requeued, size_t exhausted, int max_attempts);
+
 typedef struct srv_slurm srv_slurm;
-/* Check that Slurm answers, write DIR/task.sh and start the dispatcher thread; -1 with errbuf
- * when Slurm or the archsim program is missing (nothing left running). pool is the facade passed
- * to on_job_end. */
+/* Check that Slurm answers, write DIR/task.sh, adopt the Slurm tasks an earlier daemon left
+ * (DIR/batches) and requeue its other RUNNING jobs, and start the dispatcher thread; -1 with
+ * errbuf when Slurm or the archsim program is missing (nothing left running, nothing requeued).
+ * pool is the facade passed to on_job_end. */
 int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, srv_pool *pool,
                      srv_slurm **out, char *errbuf, size_t errcap);
 void srv_slurm_destroy(srv_slurm *s); /* tasks in flight are scancel'ed, their jobs QUEUED */

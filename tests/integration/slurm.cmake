@@ -16,6 +16,14 @@ if(TARGET archsim AND ARCHSIM_BUILD_SERVER)
                        SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
                        ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 endif()
+# archsimd --executor slurm: progress from the tasks; kill -9 and a restart that adopts them.
+if(TARGET archsim AND ARCHSIM_BUILD_SERVER)
+  add_test(NAME slurm_restart
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/test_slurm.sh $<TARGET_FILE:archsim> ${CMAKE_SOURCE_DIR} restart)
+  set_tests_properties(slurm_restart PROPERTIES LABELS "integration;slurm;tsan" TIMEOUT 400
+                       SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+                       ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endif()
 # A task past its time limit (label slow: Slurm's limits are whole minutes, ~100 s).
 if(TARGET archsim AND ARCHSIM_BUILD_SERVER)
   add_test(NAME slurm_timeout

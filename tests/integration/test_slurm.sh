@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# test_slurm.sh ARCHSIM SOURCE_DIR [sweep|daemon|timeout] — `archsim sweep --slurm` and
+# test_slurm.sh ARCHSIM SOURCE_DIR [sweep|daemon|restart|timeout] — `archsim sweep --slurm` and
 # `archsimd --executor slurm` (as `archsim serve`) against a real single-node Slurm
 # that this test starts itself (scripts/slurm-local.sh, MaxArraySize 3) and always stops.
 # Tiny scenes (Q = 20, a 4-point head, t_end = 2).
@@ -26,6 +26,17 @@
 #      and the same scene again is a cache hit (200, COMPLETE);
 #   9. a job whose task is killed with scancel ends CANCELED; a job canceled over HTTP
 #      (POST /v1/jobs/ID:cancel, 202) ends CANCELED and its Slurm task is CANCELLED.
+# With `restart` (ctest slurm_restart), instead:
+#  10. a running job's progress is served from its Slurm task (GET /v1/jobs/ID: progress.t > 0
+#      and growing);
+#  11. after `kill -9` of the daemon, a restart adopts what it had submitted: a job still running
+#      in Slurm stays RUNNING with the same task and attempts 1 (its progress moves on, and a
+#      cancel over HTTP then scancels that task), even when the daemon died before recording
+#      the array's id (DIR/batches/SEQ.array removed: found by its job name); a job whose task
+#      ended by itself while no daemon ran (its scene's 10 s wall budget) ends NUMERICAL_ERROR
+#      wall_budget with its partial result served; a task still PENDING at the kill and
+#      scancel'ed meanwhile ends CANCELED; every job ran as one Slurm task at most (the pending
+#      one never ran), attempts stayed 1 and nothing was requeued; no ledger file is left.
 # With `timeout` (ctest slurm_timeout, label slow: Slurm's time limits are whole minutes and it
 # looks at them every 30 s, so this takes 60-100 s), instead:
 #   6. a point that cannot end by itself under --slurm-time 1: Slurm ends it (TIMEOUT), its row is
@@ -141,6 +152,113 @@ if [[ $MODE == timeout ]]; then
     fail "no partial result for $DKEY: $(curl -s "$URL/v1/results/$DKEY" | head -c 300)"
   daemon_stop
   echo "time-limit cases in $(secs $t1 "$(date +%s.%N)") s"
+  [[ $fails -eq 0 ]] || { echo "$fails failure(s)"; exit 1; }
+  echo "ok"
+  exit 0
+fi
+
+job_num() { # ID FIELD: the number in "FIELD":N of GET /v1/jobs/ID
+  curl -s "$URL/v1/jobs/$1" | grep -o "\"$2\":[0-9.e+-]*" | head -n 1 | cut -d: -f2
+}
+task_of() { # JOB: the Slurm task (ARRAY_TASK) whose log names the job
+  basename "$(grep -ls "job $1: key" "$D"/slurm/logs/*_*.out | head -n 1)" .out
+}
+slurm_state() { # TASK: its JobState in slurmctld (a task canceled while still pending in its
+  # array's range has no record of its own: the array's)
+  local st
+  st=$(scontrol show job -o "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -n 1 | cut -d= -f2)
+  [[ -n $st ]] || st=$(scontrol show job -o "${1%_*}" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -n 1 | cut -d= -f2)
+  echo "$st"
+}
+wait_slurm_final() { # TASK: until Slurm says it has ended
+  local st=""
+  for _ in $(seq 1 600); do
+    st=$(slurm_state "$1")
+    case $st in PENDING | RUNNING | COMPLETING | CONFIGURING | "") sleep 0.25 ;; *) return 0 ;; esac
+  done
+  fail "Slurm task $1 still $st"
+  return 1
+}
+wait_progress_above() { # JOB T: until progress.t > T (prints it)
+  local t=""
+  for _ in $(seq 1 480); do
+    t=$(job_num "$1" t)
+    if [[ -n $t ]] && awk -v a="$t" -v b="$2" 'BEGIN { exit !(a > b) }'; then
+      echo "$t"
+      return 0
+    fi
+    sleep 0.25
+  done
+  fail "job $1: progress.t never above $2: $(curl -s "$URL/v1/jobs/$1")"
+  echo 0
+  return 1
+}
+
+if [[ $MODE == restart ]]; then
+  daemon_start || exit 1
+  # 10. Progress from the Slurm task.
+  post "{\"params\":{\"kappa_c\":3},$FOREVER}"
+  jA=$JOB
+  wait_log "$D/slurm/logs/*_*.out" "job $jA: key"
+  tA=$(wait_progress_above "$jA" 0)
+  wait_progress_above "$jA" "$tA" >/dev/null
+  curl -s "$URL/v1/jobs/$jA" | grep -q '"progress":{"t":[^}]*"fraction":[^}]*"steps":[0-9]*' ||
+    fail "job $jA progress: $(curl -s "$URL/v1/jobs/$jA")"
+  # 11. Two more jobs, each in its own array: one that stops by itself 10 s into its run (its
+  # scene's wall budget), and one left PENDING (the node's two CPUs are taken) to be scancel'ed
+  # while the daemon is down. Then kill -9.
+  post "{\"params\":{\"kappa_c\":3.5},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,\"stop_when_periodic\":false,\"max_beats\":0,\"wall_budget\":10}}"
+  jB=$JOB KB=$KEY
+  wait_log "$D/slurm/logs/*_*.out" "job $jB: key"
+  post "{\"params\":{\"kappa_c\":4},$FOREVER}"
+  jD=$JOB
+  taskD=""
+  for _ in $(seq 1 240); do
+    bD=$(grep -lx "$jD" "$D"/slurm/batches/*.txt 2>/dev/null)
+    [[ -n $bD && -s ${bD%.txt}.array ]] && { taskD=$(cat "${bD%.txt}.array")_0; break; }
+    sleep 0.25
+  done
+  [[ -n $taskD && $(slurm_state "$taskD") == PENDING ]] || fail "job $jD: task '$taskD' $(slurm_state "$taskD")"
+  taskA=$(task_of "$jA") taskB=$(task_of "$jB")
+  [[ ${taskA%_*} != "${taskB%_*}" && ${taskB%_*} != "${taskD%_*}" ]] ||
+    fail "expected three arrays: $taskA $taskB $taskD"
+  kill -9 "$DPID"
+  wait "$DPID" 2>/dev/null
+  [[ $(slurm_state "$taskB") == RUNNING ]] || fail "task $taskB of job $jB was not running at the kill: $(slurm_state "$taskB")"
+  scancel "$taskD" || fail "scancel $taskD"
+  wait_slurm_final "$taskB"
+  wait_slurm_final "$taskD"
+  [[ $(slurm_state "$taskA") == RUNNING ]] || fail "task $taskA: $(slurm_state "$taskA")"
+  # The daemon died between sbatch and writing the array's id, for jA's batch.
+  bA=$(grep -lx "$jA" "$D"/slurm/batches/*.txt)
+  [[ -n $bA && -f ${bA%.txt}.array ]] || fail "no ledger for job $jA: $(ls "$D/slurm/batches")"
+  rm -f "${bA%.txt}.array"
+  mv "$D/log" "$D/log.1"
+  rm -f "$D/port"
+  daemon_start || exit 1
+  grep -q "adopted 1 job(s) of Slurm array ${taskA%_*}" "$D/log" || fail "daemon log: $(cat "$D/log")"
+  ! grep -q "interrupted job(s)" "$D/log" || fail "jobs were requeued: $(cat "$D/log")"
+  wait_state "$jB" NUMERICAL_ERROR 120
+  [[ $(job_field "$jB" code) == wall_budget ]] || fail "job $jB: $(curl -s "$URL/v1/jobs/$jB")"
+  curl -s "$URL/v1/results/$KB" | grep -q '"status":"wall_budget"' ||
+    fail "no partial result for $KB: $(curl -s "$URL/v1/results/$KB" | head -c 300)"
+  wait_state "$jD" CANCELED 120
+  [[ $(job_field "$jA" state) == RUNNING ]] || fail "job $jA after the restart: $(curl -s "$URL/v1/jobs/$jA")"
+  t1A=$(job_num "$jA" t)
+  wait_progress_above "$jA" "$t1A" >/dev/null
+  for j in $jA $jB $jD; do
+    [[ $(job_num "$j" attempts) == 1 ]] || fail "job $j attempts: $(curl -s "$URL/v1/jobs/$j")"
+    n=$(grep -ls "job $j: key" "$D"/slurm/logs/*_*.out | wc -l)
+    [[ $n -eq $([[ $j == "$jD" ]] && echo 0 || echo 1) ]] || fail "job $j ran as $n Slurm tasks"
+  done
+  code=$(curl -s -o "$T/body" -w '%{http_code}' -X POST "$URL/v1/jobs/$jA:cancel")
+  [[ $code == 202 ]] || fail "cancel job $jA: $code $(cat "$T/body")"
+  wait_state "$jA" CANCELED 60
+  wait_slurm_final "$taskA"
+  [[ $(slurm_state "$taskA") == CANCELLED ]] || fail "task $taskA of the adopted job: $(slurm_state "$taskA")"
+  [[ -z $(ls "$D/slurm/batches") ]] || fail "ledger left: $(ls "$D/slurm/batches")"
+  daemon_stop
+  echo "progress, kill -9 and adoption in $(secs $t1 "$(date +%s.%N)") s"
   [[ $fails -eq 0 ]] || { echo "$fails failure(s)"; exit 1; }
   echo "ok"
   exit 0
