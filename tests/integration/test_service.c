@@ -800,6 +800,62 @@ static void phase_queue(void)
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* Cancel a job over HTTP (202, or 200 when it was still QUEUED). */
+static void cancel_job(const daemon_t *d, long long id)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", id);
+    resp r;
+    CHECK_INT_EQ(http(d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK(r.status == 200 || r.status == 202);
+    resp_fini(&r);
+}
+
+/* progress.t of job id as the database holds it (the daemon stopped), -1 when there is none. */
+static double stored_progress_t(const char *db, long long id)
+{
+    store *st = NULL;
+    store_config cfg = {.path = db};
+    store_error err;
+    store_job job;
+    double t = -1;
+    if (store_open(&cfg, &st, &err) == STORE_OK && store_job_get(st, id, &job, &err) == STORE_OK) {
+        json_t *p = job.progress ? json_loads(job.progress, 0, NULL) : NULL;
+        if (json_is_number(json_object_get(p, "t")))
+            t = json_number_value(json_object_get(p, "t"));
+        json_decref(p);
+        store_job_fini(&job);
+    }
+    store_close(st);
+    return t;
+}
+
+/* The job is RUNNING again in attempt `attempts` and its new run is moving: progress.t above 0
+ * and no longer t_stop, what the interrupted attempt left (the claim keeps the old progress).
+ * Polls states only: nothing here depends on how fast the run is. */
+static void check_resumed(const daemon_t *d, long long id, int attempts, double t_stop)
+{
+    CHECK_STR_EQ(wait_state(d, id, "RUNNING", 90), "RUNNING");
+    double t = t_stop;
+    long long seen_attempts = 0;
+    for (double t0 = now_s();
+         now_s() - t0 < 90 && !(t > 0 && t != t_stop && seen_attempts == attempts);) {
+        json_t *job = job_json(d, id);
+        seen_attempts = json_integer_value(json_object_get(job, "attempts"));
+        json_t *pt = json_object_get(json_object_get(job, "progress"), "t");
+        t = json_is_number(pt) ? json_number_value(pt) : t_stop;
+        json_decref(job);
+        sleep_s(0.05);
+    }
+    CHECK_INT_EQ(seen_attempts, attempts);
+    CHECK(t > 0 && t != t_stop);
+}
+
+/* restart: SIGTERM with job A mid-run (an endless scene: certainly still running) and B, C
+ * queued behind it (one worker). Expected: A back to QUEUED ("back to QUEUED (shutdown)" in the
+ * log), three QUEUED jobs in the database after the stop; after the start A runs again in its
+ * second attempt (RUNNING, attempts 2, progress moving), and once it is canceled B and C, which
+ * waited through the restart, COMPLETE. */
 static void phase_restart(void)
 {
     daemon_t d;
@@ -809,11 +865,11 @@ static void phase_restart(void)
         return;
     }
     char a[256], b[256], c[256];
-    scene(a, sizeof a, "17.125", "300"); /* seconds of work: running at the stop */
+    endless_scene(a, sizeof a, "17.125"); /* running at the stop, however fast the engine */
     scene(b, sizeof b, "17.375", "0.25");
     scene(c, sizeof c, "17.625", "0.25");
     long long ida = submit(&d, a, 202);
-    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 90), "RUNNING");
     long long idb = submit(&d, b, 202);
     long long idc = submit(&d, c, 202);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
@@ -828,19 +884,23 @@ static void phase_restart(void)
         CHECK_INT_EQ(stats.jobs[STORE_JOB_QUEUED], 3);
         store_close(st);
     }
+    double t_stop = stored_progress_t(d.db, ida);
     if (daemon_start(&d, "restart.db", flags) != 0) {
         CHECK(0);
         return;
     }
-    long long ids[3] = {ida, idb, idc};
-    for (int i = 0; i < 3; ++i)
-        CHECK_STR_EQ(wait_state(&d, ids[i], "COMPLETE", 90), "COMPLETE");
-    json_t *job = job_json(&d, ida);
-    CHECK_INT_EQ(json_integer_value(json_object_get(job, "attempts")), 2);
-    json_decref(job);
+    check_resumed(&d, ida, 2, t_stop);
+    cancel_job(&d, ida);
+    CHECK_STR_EQ(wait_state(&d, ida, "CANCELED", 90), "CANCELED");
+    CHECK_STR_EQ(wait_state(&d, idb, "COMPLETE", 90), "COMPLETE");
+    CHECK_STR_EQ(wait_state(&d, idc, "COMPLETE", 90), "COMPLETE");
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* kill9: SIGKILL with job A mid-run (endless scene) and B queued. Expected: the restart puts
+ * A back in the queue ("1 interrupted job(s) back in the queue"), A runs again (RUNNING,
+ * attempts 2, progress moving); once A is canceled, B COMPLETEs; the database passes
+ * store_check afterwards. */
 static void phase_kill9(void)
 {
     daemon_t d;
@@ -850,23 +910,22 @@ static void phase_kill9(void)
         return;
     }
     char a[256], b[256];
-    scene(a, sizeof a, "13.125", "300"); /* seconds of work: running at the kill */
+    endless_scene(a, sizeof a, "13.125"); /* running at the kill, however fast the engine */
     scene(b, sizeof b, "13.375", "0.25");
     long long ida = submit(&d, a, 202);
-    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 90), "RUNNING");
     long long idb = submit(&d, b, 202);
-    sleep_s(0.4);
     CHECK_INT_EQ(daemon_stop(&d, SIGKILL), 128 + SIGKILL);
+    double t_stop = stored_progress_t(d.db, ida);
     if (daemon_start(&d, "kill9.db", flags) != 0) {
         CHECK(0);
         return;
     }
     CHECK(log_contains(&d, "1 interrupted job(s) back in the queue"));
-    CHECK_STR_EQ(wait_state(&d, ida, "COMPLETE", 90), "COMPLETE");
+    check_resumed(&d, ida, 2, t_stop);
+    cancel_job(&d, ida);
+    CHECK_STR_EQ(wait_state(&d, ida, "CANCELED", 90), "CANCELED");
     CHECK_STR_EQ(wait_state(&d, idb, "COMPLETE", 90), "COMPLETE");
-    json_t *job = job_json(&d, ida);
-    CHECK_INT_EQ(json_integer_value(json_object_get(job, "attempts")), 2);
-    json_decref(job);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
     store *st = NULL;
     store_config cfg = {.path = d.db};
