@@ -22,7 +22,11 @@
 //   5. a chain (two steps) and a study (three runs) submitted through the API: the lists show
 //      the job, the chain and the study COMPLETE (and the campaigns' runs as jobs); the chain
 //      page lists its two steps, the study page its three runs and its work-precision SVG;
-//   6. no script error, no failed asset and no Content-Security-Policy violation on the page.
+//   6. no script error, no failed asset and no Content-Security-Policy violation on the page;
+//   7. times are shown in UTC as ISO 8601 to the second: with the browser in a zone that is
+//      not UTC (Asia/Kathmandu, +05:45, checked in the page), the job page's created, started
+//      and finished and the jobs list's created are the API's timestamps cut to the second
+//      ("2026-12-16T23:30:10Z").
 // Any step failing exits 1 naming it. Exit 77 (skipped) only when Chromium or puppeteer-core is
 // not installed (scripts/install-deps.sh installs both).
 import { spawn } from 'node:child_process';
@@ -112,6 +116,7 @@ async function main() {
   });
   try {
     const page = await browser.newPage();
+    await page.emulateTimezone('Asia/Kathmandu'); /* +05:45: a local rendering cannot pass */
     await page.setViewport({ width: 1280, height: 900 });
     const problems = [];
     page.on('pageerror', (e) => problems.push('script error: ' + e.message));
@@ -210,6 +215,18 @@ async function main() {
                               .catch(() => null);
     check(done && state === 'COMPLETE', `the job page follows the job to COMPLETE (${state})`);
     await page.screenshot({ path: path.join(outDir, 'job.png'), fullPage: true });
+    // 7. Times in UTC, ISO 8601, whatever the browser's zone.
+    const jobId = await page.evaluate(() => location.hash.split('/').pop());
+    const apiJob = await (await fetch(`${base}/v1/jobs/${jobId}`,
+                                      { headers: { Authorization: 'Bearer ' + TOKEN } })).json();
+    const iso = (t) => new Date(t).toISOString().replace(/\.\d{3}Z$/, 'Z');
+    const shown = await page.$$eval('#job-body table.kv tr', (rows) => Object.fromEntries(
+      rows.map((r) => [r.querySelector('th').textContent, r.querySelector('td').textContent])));
+    for (const f of ['created', 'started', 'finished'])
+      check(apiJob[f] && shown[f] === iso(apiJob[f]),
+            `the job page shows ${f} in UTC, ISO 8601 (${shown[f]}; the API says ${apiJob[f]})`);
+    check(await page.evaluate(() => new Date(2026, 0, 1, 12).getTimezoneOffset()) === -345,
+          'the browser runs in Asia/Kathmandu (else the check above proves nothing)');
     // Links are clicked inside the page (query and click in one step): the views re-render
     // on every refresh, so a handle taken a moment before could be a replaced node.
     const clickIn = (sel) => page.$eval(sel, (a) => { a.click(); return true; })
@@ -266,6 +283,10 @@ async function main() {
     check(await page.$$eval('#list-jobs tbody tr', (r) => r.length) >= 6,
           'the job list shows the chain\'s and the study\'s runs as jobs');
     await page.screenshot({ path: path.join(outDir, 'lists.png'), fullPage: true });
+    const listed = await page.$eval(`#list-jobs tbody tr[data-id="${jobId}"]`,
+                                    (r) => r.children[4].textContent).catch(() => null);
+    check(listed === iso(apiJob.created),
+          `the jobs list shows created in UTC, ISO 8601 (${listed}; the API says ${apiJob.created})`);
     check(await clickIn('#list-chains tbody tr a'), 'the chain list links the chain');
     check(await until(page, () => document.querySelectorAll('#members tbody tr').length === 2 &&
                                   /Chain #1/.test(document.querySelector('#campaign-title')

@@ -67,10 +67,12 @@
     return v.toPrecision(digits || 5).replace(/(\.\d*?)0+$/, '$1').replace(/\.$/, '');
   }
 
+  // Times in UTC, ISO 8601 to the second ("2026-12-16T23:30:10Z"), whatever the browser's
+  // zone and locale: the same text the API and the daemon's log use, for every viewer.
   function fmtTime(s) {
     if (!s) return '—';
     const d = new Date(s);
-    return isNaN(d) ? String(s) : d.toLocaleString();
+    return isNaN(d) ? String(s) : d.toISOString().replace(/\.\d{3}Z$/, 'Z');
   }
 
   function stateBadge(state) {
@@ -262,7 +264,7 @@
     return el('table', { class: 'list' },
               el('thead', {}, el('tr', {}, el('th', {}, 'id'), el('th', {}, 'state'),
                                  el('th', {}, 'progress'), el('th', {}, 'key'),
-                                 el('th', {}, 'created'), el('th', {}, ''))),
+                                 el('th', {}, 'created (UTC)'), el('th', {}, ''))),
               tbody);
   }
 
