@@ -340,7 +340,6 @@ static int analyse_m(cusp_job *j, size_t mi)
         idx[n] = i;
         p[n++] = (cusp_point){.kappa = r->k,
                               .dir = r->dir,
-                              .segment = r->segment,
                               .pass = r->pass,
                               .ok = strcmp(r->step.row.status, "ok") == 0,
                               .period = r->step.row.period,

@@ -6,8 +6,8 @@
  *
  * Definitions (docs/cusp.md, "Branches and folds"):
  *   - the step of a direction at kappa is its point of the highest pass there (the finer
- *     second pass supersedes the coarse path where both visited kappa), whatever its segment:
- *     a path restarted fresh after a failed step goes on from the restart;
+ *     second pass supersedes the coarse path where both visited kappa); a path restarted fresh
+ *     after a failed step goes on from the restart, so no point says which segment it is on;
  *   - two beats at kappa: the up step and the down step at that kappa both ended ok with a period,
  *     and their periods differ by more than a tolerance relative to the smaller: same_tol
  *     (archsim cusp passes twice the scene's run.period_tol: each periodic run's period is
@@ -45,8 +45,6 @@ typedef enum { CUSP_UP = 0, CUSP_DOWN, CUSP_FRESH } cusp_dir;
 typedef struct {
     double kappa;  /* the stepped parameter */
     int dir;       /* cusp_dir */
-    int segment;   /* within its direction: 0 continues from the first fresh start; each
-                      restart after a failed step begins the next segment */
     int pass;      /* 0 the coarse paths, 1 the finer second pass near the folds: at one
                       kappa and direction the highest pass is the path's step */
     int ok;        /* ended ok (its metrics describe a beat or its absence) */

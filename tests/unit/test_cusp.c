@@ -13,8 +13,8 @@
  *     at 4, one at 3.5): the loop with the larger period ratio is the cusp's, whatever the
  *     velocity ratios, the other is listed, both beats of the other loop are on the side of
  *     the cusp's loop it lies on;
- *   - a down path restarted fresh after failed steps at the top (segment 1) is the down path
- *     from its restart: its two beats and its fold count;
+ *   - a down path restarted fresh after failed steps at the top is the down path from its
+ *     restart: its two beats and its fold count;
  *   - periods closer than the tolerance are one beat, NaN periods are never two; a run that
  *     stopped still drifting (period_change 0.12) is one beat with a period 8 % away;
  *   - the largest jump is the largest |log T ratio| over consecutive finite periods;
@@ -32,7 +32,7 @@
 static cusp_point pt(double k, int dir, int pass, double T, double v)
 {
     return (cusp_point){
-        .kappa = k, .dir = dir, .segment = 0, .pass = pass, .ok = 1, .period = T, .vsl = v};
+        .kappa = k, .dir = dir, .pass = pass, .ok = 1, .period = T, .vsl = v};
 }
 
 /* The coarse paths of docs/hysteresis.md's M = 900 (periods and velocities rounded). */
@@ -169,7 +169,7 @@ static void test_reversed_and_gaps(void)
 }
 
 /* M = 1500's paths (rounded): the up path's last steps and the down path's first end in
- * contact (not ok), so the down path restarts fresh at 4.0 (segment 1) and goes on down. Its
+ * contact (not ok), so the down path restarts fresh at 4.0 and goes on down. Its
  * steps are the down path's: two beats at 3.5 and 4.0, the down fold in (3.0, 3.5). */
 static void test_restart(void)
 {
@@ -189,8 +189,6 @@ static void test_restart(void)
     p[n++] = pt(4.0, CUSP_DOWN, 0, 21.1, 0.083);
     p[n++] = pt(3.5, CUSP_DOWN, 0, 20.1, 0.077);
     p[n++] = pt(3.0, CUSP_DOWN, 0, 10.6, 0.020);
-    for (size_t i = first; i < n; ++i)
-        p[i].segment = 1;
     cusp_folds f;
     cusp_analyse(p, n, TOL, &f);
     CHECK_INT_EQ(f.n_two, 2);
