@@ -12,3 +12,5 @@ target_link_libraries(bench_effects PRIVATE archsim_warnings archsim_engine BLAS
 add_executable(bench_rhs bench_rhs.c)
 target_include_directories(bench_rhs PRIVATE ${CMAKE_SOURCE_DIR}/src/engine)
 target_link_libraries(bench_rhs PRIVATE archsim_warnings archsim_engine BLAS::BLAS)
+add_executable(bench_tolerance bench_tolerance.c)
+target_link_libraries(bench_tolerance PRIVATE archsim_warnings archsim_engine BLAS::BLAS)

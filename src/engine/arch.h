@@ -37,8 +37,12 @@ extern "C" {
  *    published hyperactivation criteria and the measured step (docs/metrics.md section 4).
  * 5: the repulsion by quadrature (docs/effects.md).
  * 6: numerics.switch_events runs restart with an output time ahead of t (they failed at their
- *    first located switch; other runs unchanged). */
-#define ARCH_MODEL_VERSION 6
+ *    first located switch; other runs unchanged).
+ * 7: numerics.m_scale: the active moments' tolerance in CVODE's error test is absolute,
+ *    rtol m_scale + atol with m_scale = 1, instead of relative (rtol |m| + atol, which shrinks
+ *    to atol wherever m crosses zero); results move within the integration tolerance
+ *    (docs/accuracy.md, docs/performance.md). */
+#define ARCH_MODEL_VERSION 7
 
 /* ---------------------------------------------------------------------------------------------
  * Errors: one table generates the enum and arch_strerror().
@@ -146,6 +150,8 @@ typedef struct {
     double eps_head;   /* regularisation length of head stokeslets */
     double rtol;       /* CVODE relative tolerance */
     double atol;       /* CVODE absolute tolerance (theta, m, X0) */
+    double m_scale;    /* scale of the active moments m in the error test: absolute tolerance
+                        * rtol m_scale + atol; 0: relative like theta, rtol min(|m|, 1) + atol */
     int jacobian;      /* arch_jacobian */
     size_t max_order;  /* BDF maximum order 1..5 */
     int head_symmetry; /* bool: solve for the upper half of the head only (mirror reduction) */

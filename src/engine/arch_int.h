@@ -230,6 +230,10 @@ double arch_model_rcond(arch_model *mo);
 double arch_wall_clock(void);
 /* Stiffness E(s) of the scene (model.md 1). */
 double arch_stiffness_at(const arch_scene *sc, double s);
+/* CVODE's error weights for the state y[nz] of a model with Q segments (model.md 0 D6, departed
+ * from for m when nu->m_scale > 0): X0 and theta 1/(rtol min(|y_i|, 1) + atol); the active
+ * moments 1/(rtol m_scale + atol), or like theta when m_scale is 0. */
+void arch_error_weights(const arch_numerics *nu, size_t Q, size_t nz, const double *y, double *w);
 /* ARCH rate law at one node (model.md 1, 2.6): sgn(0) = 0, H(0) = 0. */
 double arch_law_rate(double m, double kappa, double kappa_c);
 

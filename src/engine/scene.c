@@ -139,6 +139,10 @@ static const arch_field fields[] = {
          "CVODE relative tolerance."),
     REAL("numerics.atol", numerics.atol, 1.0e-5, 1.0e-14, 0.1, 0, "state units",
          "CVODE absolute tolerance on X0, theta and m."),
+    REAL("numerics.m_scale", numerics.m_scale, 1.0, 0.0, 100.0, 0, "active-moment units",
+         "Scale of the active moments m in CVODE's error test: their tolerance is rtol * m_scale "
+         "+ atol, absolute (|m| <= 2); 0: relative like theta, rtol * min(|m|, 1) + atol, which "
+         "shrinks to atol wherever m crosses zero (docs/accuracy.md)."),
     ENUM("numerics.jacobian", numerics.jacobian, names_jacobian,
          "structured: frozen-geometry Jacobian (model.md 7.3); fd: finite differences of the RHS."),
     COUNT("numerics.max_order", numerics.max_order, 5, 1, 5, "", "Maximum BDF order."),

@@ -91,15 +91,25 @@ static int cv_roots(sunrealtype t, N_Vector y, sunrealtype *g, void *ud)
     return 0;
 }
 
-/* Error weights w_i = 1/(rtol min(|y_i|, 1) + atol) (model.md 0 D6). */
+void arch_error_weights(const arch_numerics *nu, size_t Q, size_t nz, const double *y, double *w)
+{
+    const double rt = nu->rtol, at = nu->atol, ms = nu->m_scale;
+    /* X0 and theta: relative with a floor. m (from index 2 + Q) lives in [-2, 2] and crosses
+     * zero at every reversal, where a relative tolerance would shrink to atol: it is measured
+     * against its scale m_scale, unless m_scale is 0 (docs/accuracy.md, "The active moments'
+     * tolerance"). */
+    const size_t nm = ms > 0.0 ? 2 + Q : nz;
+    for (size_t i = 0; i < nm; ++i)
+        w[i] = 1.0 / (rt * fmin(fabs(y[i]), 1.0) + at);
+    for (size_t i = nm; i < nz; ++i)
+        w[i] = 1.0 / (rt * ms + at);
+}
+
 static int cv_ewt(N_Vector y, N_Vector w, void *ud)
 {
     arch_sim *sim = ud;
-    const double rt = sim->scene.numerics.rtol, at = sim->scene.numerics.atol;
-    const double *yy = N_VGetArrayPointer(y);
-    double *ww = N_VGetArrayPointer(w);
-    for (size_t i = 0; i < sim->model.nz; ++i)
-        ww[i] = 1.0 / (rt * fmin(fabs(yy[i]), 1.0) + at);
+    arch_error_weights(&sim->scene.numerics, sim->model.Q, sim->model.nz, N_VGetArrayPointer(y),
+                       N_VGetArrayPointer(w));
     return 0;
 }
 

@@ -44,22 +44,22 @@
 
 /* The measured errors (relative, |value / converged - 1|, over beats 7-9) and a drift band around
  * each: a run must stay within the band of its measured error as well as within its target, so a
- * regression far smaller than the target is caught. The bands are about 1.5x the largest drift
- * the integration noise has produced, in units of the relative error (docs/accuracy.md, "What it
- * shows": three perturbations of the first CVODE step moved fast by up to 0.27 % in frequency
- * and 0.46 % in vsl, default by up to 0.01 % and 0.06 %, accurate by 0.001 % and 0.002 %; the
- * model version 3 linear-solver change moved fast by 0.06 % / 0.24 % and default by 0.07 % /
- * 0.11 %). A change that alters the numerics on purpose (a model version bump) re-measures these
- * with `test_presets fast default` / `test_presets accurate` and updates them here and in
- * docs/accuracy.md. fast and default: measured at model version 3, the same to the digits
- * stored at version 6; accurate: at model version 2 (re-run at model version 6: 0.055 % /
- * 0.005 %, inside its drift band; docs/accuracy.md). */
-#define PRESET_MEASURED_FAST_FREQUENCY 0.01229
-#define PRESET_MEASURED_FAST_VSL 0.00898
-#define PRESET_DRIFT_FAST 0.007
-#define PRESET_MEASURED_DEFAULT_FREQUENCY 0.00455
-#define PRESET_MEASURED_DEFAULT_VSL 0.00143
-#define PRESET_DRIFT_DEFAULT 0.0016
+ * regression far smaller than the target is caught. The bands are 1.5x the largest drift that
+ * four perturbations of the run produced, in units of the relative error (docs/accuracy.md,
+ * "Presets": run.output_dt 0.05 and 0.2, which change CVODE's first step, and run.parabola_a
+ * 0.1 +- 1e-7): at model version 7 they moved fast by up to 0.14 % in frequency and 0.34 % in
+ * vsl, default by up to 0.26 % and 0.17 % (the same perturbations at version 6: fast 0.19 % /
+ * 0.17 %, default 0.21 % / 0.14 %). fast and default: measured at model version 7 (numerics.
+ * m_scale); accurate: at model version 2 (re-run at model version 6: 0.055 % / 0.005 %, inside
+ * its drift band; docs/accuracy.md). A change that alters the numerics on purpose (a model
+ * version bump) re-measures these with `test_presets fast default` / `test_presets accurate` and
+ * updates them here and in docs/accuracy.md. */
+#define PRESET_MEASURED_FAST_FREQUENCY 0.01166
+#define PRESET_MEASURED_FAST_VSL 0.00785
+#define PRESET_DRIFT_FAST 0.0052
+#define PRESET_MEASURED_DEFAULT_FREQUENCY 0.00648
+#define PRESET_MEASURED_DEFAULT_VSL 0.00284
+#define PRESET_DRIFT_DEFAULT 0.0039
 #define PRESET_MEASURED_ACCURATE_FREQUENCY 0.00053
 #define PRESET_MEASURED_ACCURATE_VSL 0.00004
 #define PRESET_DRIFT_ACCURATE 0.0001

@@ -15,6 +15,8 @@
  * Version 4 (CASA kinematics and the new beat class in the metrics) changes no state: the table
  * stands. Version 5 (the repulsion by quadrature, params.rep_distance = quadrature) changes only
  * runs in which something comes within the cut-off 4 eps; this run never does: the table stands.
+ * Version 7 (numerics.m_scale: m's error weight absolute, 1e-10 here, instead of 1e-10 |m| +
+ * 1e-12) changes its largest deviation from the table from 3.2e-8 to 3.4e-8: the table stands.
  */
 #include "arch_int.h"
 #include "check.h"
@@ -33,7 +35,7 @@ static const double ref_m[19] = {
 
 int main(void)
 {
-    CHECK_INT_EQ(ARCH_MODEL_VERSION, 6);
+    CHECK_INT_EQ(ARCH_MODEL_VERSION, 7);
     arch_scene sc;
     arch_scene_init(&sc);
     sc.numerics.Q = 20;

@@ -3,9 +3,13 @@
  * purpose through arch_run on cheap scenes, with the metrics each one implies.
  *
  * The cheap swimmer is the Fig. 1 scene (S, rho, M, kappa_c) = (18, 36.4, 900, 1.5) on a coarse
- * grid: Q = 20, head 24 force / 216 quadrature points (head_nf = 2, head_nq = 6). At the default
- * stop rules (3 beats, 1 % period, 0.05 rad shape, 1 % amplitude) it becomes periodic at
- * t ≈ 113 after 9 beats in ≈ 3 s of CPU, so no tolerance had to be loosened.
+ * grid: Q = 20, head 24 force / 216 quadrature points (head_nf = 2, head_nq = 6), integrated at
+ * rtol 2e-4 (atol 2e-6). At the default stop rules (3 beats, 1 % period, 0.05 rad shape, 1 %
+ * amplitude) it becomes periodic at t ≈ 113 after 9 beats (residual 0.027 rad) in ≈ 0.5 s of
+ * CPU, so no stop-rule tolerance had to be loosened. The tighter rtol is needed because at the
+ * default rtol 1e-3 this coarse swimmer's beat-to-beat jitter sits at the 0.05 rad shape
+ * tolerance: at model version 7 it ends at t_end = 200 with a residual of 0.080 (0.037 with
+ * numerics.m_scale = 0, the version-6 error weights); docs/accuracy.md.
  *
  *   periodic          the cheap swimmer as it is;
  *   max_beats         run.max_beats = 2 with run.periodicity_tol = 1e-9 (no two beats repeat to
@@ -44,6 +48,8 @@ static void cheap_scene(arch_scene *sc)
     sc->numerics.Q = 20;
     sc->numerics.head_nf = 2;
     sc->numerics.head_nq = 6;
+    sc->numerics.rtol = 2e-4;
+    sc->numerics.atol = 2e-6;
     sc->run.t_end = 200.0;
 }
 

@@ -1,7 +1,11 @@
 /*
  * test_arch_law.c — the ARCH rate law on its own (model.md 1, 2.6): the point conventions
  * (sgn 0 = 0, H(0) = 0), and the trajectory at fixed curvature against its closed form, through
- * the switch of sign of m, integrated with small-step RK4 (error O(h) from the switch).
+ * the switch of sign of m, integrated with small-step RK4 (error O(h) from the switch); and
+ * CVODE's error weights for the law's state m (arch_error_weights): expected, with m_scale > 0,
+ * the absolute weight 1/(rtol m_scale + atol) for every m, also where m = 0 (the relative
+ * weight there would be 1/atol), the relative weights of X0 and theta unchanged; with
+ * m_scale = 0 the relative weight for every component (model.md 0 D6).
  */
 #include "arch_int.h"
 #include "check.h"
@@ -47,5 +51,25 @@ int main(void)
     for (int i = 0; i < 5; ++i)
         for (int j = 0; j < 5; ++j)
             CHECK_NEAR(arch_law_rate(-ms[i], -ks[j], kc), -arch_law_rate(ms[i], ks[j], kc), 0.0);
+
+    /* Error weights: Q = 3 (X0, theta_1..3), then three m; rtol 1e-3, atol 1e-5. */
+    arch_numerics nu = {.rtol = 1e-3, .atol = 1e-5, .m_scale = 1.0};
+    const double y[8] = {5.0, -0.02, 0.0, 0.5, -2.0, 0.0, -0.4, 1.7};
+    double w[8];
+    arch_error_weights(&nu, 3, 8, y, w);
+    const double rel[5] = {1.0 / (1e-3 + 1e-5), 1.0 / (2e-5 + 1e-5), 1.0 / 1e-5,
+                           1.0 / (5e-4 + 1e-5), 1.0 / (1e-3 + 1e-5)};
+    for (int i = 0; i < 5; ++i)
+        CHECK_NEAR(w[i], rel[i], 1e-9 * rel[i]);
+    for (int i = 5; i < 8; ++i)
+        CHECK_NEAR(w[i], 1.0 / (1e-3 + 1e-5), 1e-9 * w[i]);
+    nu.m_scale = 0.5;
+    arch_error_weights(&nu, 3, 8, y, w);
+    CHECK_NEAR(w[5], 1.0 / (5e-4 + 1e-5), 1e-6);
+    nu.m_scale = 0.0; /* relative, like theta: 1/atol at m = 0 */
+    arch_error_weights(&nu, 3, 8, y, w);
+    CHECK_NEAR(w[5], 1.0 / 1e-5, 1e-9 / 1e-5);
+    CHECK_NEAR(w[6], 1.0 / (4e-4 + 1e-5), 1e-9 * w[6]);
+    CHECK_NEAR(w[7], 1.0 / (1e-3 + 1e-5), 1e-9 * w[7]);
     return check_exit();
 }

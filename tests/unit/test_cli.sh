@@ -132,9 +132,12 @@ if [ "$st" != internal ]; then
     [ "$rc" -eq 13 ] && [ "$st" = step_budget ] || fail "max_steps=5: exit $rc, status '$st'"
 fi
 
-# SIGINT cancels through the progress callback and still writes the partial result.
+# SIGINT cancels through the progress callback and still writes the partial result. The run is
+# made endless (no periodic stop, no beat limit, t_end 1e5) so that the signal, sent after 2 s,
+# always lands while it runs, however fast the engine is.
+ENDLESS="--set run.stop_when_periodic=false --set run.max_beats=0 --set run.t_end=100000"
 checks=$((checks + 1))
-"$A" run "$SRC/examples/progressive.json" --out "$T/c.json" --quiet 2>"$T/err" &
+"$A" run "$SRC/examples/progressive.json" $ENDLESS --out "$T/c.json" --quiet 2>"$T/err" &
 pid=$!
 sleep 2
 kill -INT "$pid" 2>/dev/null
@@ -147,7 +150,7 @@ fi
 
 # SIGTERM (kill, scancel, a batch time limit) does the same.
 checks=$((checks + 1))
-"$A" run "$SRC/examples/progressive.json" --out "$T/t.json" --quiet 2>"$T/err" &
+"$A" run "$SRC/examples/progressive.json" $ENDLESS --out "$T/t.json" --quiet 2>"$T/err" &
 pid=$!
 sleep 2
 kill -TERM "$pid" 2>/dev/null

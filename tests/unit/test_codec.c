@@ -427,9 +427,9 @@ static void perturb(arch_scene *sc, const arch_field *f)
  * number format). Then update all three here in the same commit, together with the example in
  * docs/cache.md; every cached result of the old key is orphaned (docs/cache.md, "What is, and is
  * not, in the key"). */
-#define GOLDEN_MODEL_VERSION 6
-#define GOLDEN_CANONICAL_SHA256 "cff64b2261422c2826a581c6ed44c698f2a6bd2237ee7acc037c510349172dd0"
-#define GOLDEN_KEY "dee6be9fc0aad2a5f76d5db3912799c1707d2a52491e0bc4d5cad8f1203d9f90"
+#define GOLDEN_MODEL_VERSION 7
+#define GOLDEN_CANONICAL_SHA256 "52a2439bf591a59f2666d9206748d29869ba8567e83f8817ec7b8ba6684e4a15"
+#define GOLDEN_KEY "6238e50c9e9d5c17c75de313703860e398381cbd173990aab05cae51fe815bd5"
 
 static void test_golden_key(void)
 {
