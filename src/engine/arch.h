@@ -39,9 +39,9 @@ extern "C" {
  * 6: numerics.switch_events runs restart with an output time ahead of t (they failed at their
  *    first located switch; other runs unchanged).
  * 7: numerics.m_scale: the active moments' tolerance in CVODE's error test is absolute,
- *    rtol m_scale + atol with m_scale = 1, instead of relative (rtol |m| + atol, which shrinks
- *    to atol wherever m crosses zero); results move within the integration tolerance
- *    (docs/accuracy.md, docs/performance.md). */
+ *    rtol m_scale + atol with m_scale = 1 (fast, default), instead of relative (rtol |m| + atol,
+ *    which shrinks to atol wherever m crosses zero; accurate keeps it, m_scale 0); results move
+ *    within the integration tolerance (docs/accuracy.md, docs/performance.md). */
 #define ARCH_MODEL_VERSION 7
 
 /* ---------------------------------------------------------------------------------------------

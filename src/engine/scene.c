@@ -37,15 +37,18 @@ static const char *const names_accuracy[] = {"default", "fast", "accurate", "cus
  *   accurate (<= 0.1 %): measured 0.053 %, 0.004 % */
 typedef struct {
     size_t Q, head_nf, head_nq;
-    double rtol, atol;
+    double rtol, atol, m_scale;
 } accuracy_preset;
+/* m_scale: 1 at the rtol-1e-3 presets; 0 at accurate, where the absolute weight raised the vsl
+ * error from 0.005 % to 0.074 % of its 0.1 % target (docs/accuracy.md). */
 static const accuracy_preset presets[3] = {
-    [ARCH_ACCURACY_DEFAULT] = {60, 2, 6, 1e-3, 1e-5},
-    [ARCH_ACCURACY_FAST] = {40, 2, 6, 1e-3, 1e-5},
-    [ARCH_ACCURACY_ACCURATE] = {160, 4, 10, 1e-5, 1e-7},
+    [ARCH_ACCURACY_DEFAULT] = {60, 2, 6, 1e-3, 1e-5, 1.0},
+    [ARCH_ACCURACY_FAST] = {40, 2, 6, 1e-3, 1e-5, 1.0},
+    [ARCH_ACCURACY_ACCURATE] = {160, 4, 10, 1e-5, 1e-7, 0.0},
 };
-static const char *const preset_paths[] = {"numerics.Q", "numerics.head_nf", "numerics.head_nq",
-                                           "numerics.rtol", "numerics.atol", NULL};
+static const char *const preset_paths[] = {"numerics.Q",    "numerics.head_nf", "numerics.head_nq",
+                                           "numerics.rtol", "numerics.atol",    "numerics.m_scale",
+                                           NULL};
 
 #define OFF(member) offsetof(arch_scene, member)
 #define REAL(path, member, def, lo, hi, open, unit, doc)                                          \
@@ -122,7 +125,7 @@ static const arch_field fields[] = {
          "Switch the active moment off on the distal end piece s > ell."),
 
     ENUM("numerics.accuracy", numerics.accuracy, names_accuracy,
-         "Accuracy preset fixing Q, head_nf, head_nq, rtol and atol, chosen from the measured "
+         "Accuracy preset fixing Q, head_nf, head_nq, rtol, atol and m_scale, chosen from the measured "
          "accuracy study (docs/accuracy.md); custom: set them yourself. Giving one of those fields "
          "with a different value makes the scene custom, or is an error next to a named preset."),
     COUNT("numerics.Q", numerics.Q, 60, 4, 400, "segments",
@@ -232,6 +235,7 @@ arch_status arch_accuracy_apply(arch_scene *sc, int preset)
     sc->numerics.head_nq = p->head_nq;
     sc->numerics.rtol = p->rtol;
     sc->numerics.atol = p->atol;
+    sc->numerics.m_scale = p->m_scale;
     return ARCH_OK;
 }
 
@@ -240,7 +244,7 @@ static int preset_matches(const arch_scene *sc, int a)
     const accuracy_preset *p = &presets[a];
     return sc->numerics.Q == p->Q && sc->numerics.head_nf == p->head_nf &&
            sc->numerics.head_nq == p->head_nq && sc->numerics.rtol == p->rtol &&
-           sc->numerics.atol == p->atol;
+           sc->numerics.atol == p->atol && sc->numerics.m_scale == p->m_scale;
 }
 
 int arch_accuracy_of(const arch_scene *sc)
