@@ -50,8 +50,8 @@
  * 0.1 +- 1e-7): at model version 7 they moved fast by up to 0.14 % in frequency and 0.34 % in
  * vsl, default by up to 0.26 % and 0.17 % (the same perturbations at version 6: fast 0.19 % /
  * 0.17 %, default 0.21 % / 0.14 %). fast and default: measured at model version 7 (numerics.
- * m_scale); accurate: at model version 2 (re-run at model version 6: 0.055 % / 0.005 %, inside
- * its drift band; docs/accuracy.md). A change that alters the numerics on purpose (a model
+ * m_scale 1); accurate: at model version 2 (re-run at model version 6: 0.055 % / 0.005 %, inside
+ * its drift band; docs/accuracy.md), and it keeps m_scale 0, so version 7 does not change it. A change that alters the numerics on purpose (a model
  * version bump) re-measures these with `test_presets fast default` / `test_presets accurate` and
  * updates them here and in docs/accuracy.md. */
 #define PRESET_MEASURED_FAST_FREQUENCY 0.01166
