@@ -32,9 +32,9 @@ static const char *const names_accuracy[] = {"default", "fast", "accurate", "cus
  * (docs/accuracy.md): the cheapest measured combination whose frequency and vsl_per_beat errors
  * against the converged values (Richardson in Q, compared over the same beats) meet the target.
  * Index = arch_accuracy.
- *   fast     (<= 5 %):   measured 1.29 %, 1.14 %  (rtol 1e-3: +-0.3 % integration noise)
- *   default  (<= 1 %):   measured 0.53 %, 0.04 %
- *   accurate (<= 0.1 %): measured 0.053 %, 0.004 % */
+ *   fast     (<= 5 %):   measured 1.166 %, 0.785 % (rtol 1e-3: +-0.3 % integration noise)
+ *   default  (<= 1 %):   measured 0.648 %, 0.284 %
+ *   accurate (<= 0.1 %): measured 0.055 %, 0.005 % (test_presets; preset_reference.h) */
 typedef struct {
     size_t Q, head_nf, head_nq;
     double rtol, atol, m_scale;
