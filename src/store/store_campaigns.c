@@ -292,6 +292,22 @@ store_status store_campaign_create(store *st, store_campaign_kind kind, const ch
     return code;
 }
 
+/* Begin a transaction and read campaign id of kind into cur (zeroed first). On failure nothing
+ * is left open: the transaction is rolled back and cur released. */
+static store_status campaign_begin_get(store *st, int64_t id, store_campaign_kind kind,
+                                       store_campaign *cur, store_error *err)
+{
+    memset(cur, 0, sizeof *cur);
+    store_status code = store_tx_begin(st, err);
+    if (code != STORE_OK)
+        return code;
+    if ((code = campaign_get_locked(st, id, kind, cur, err)) != STORE_OK) {
+        store_campaign_fini(cur);
+        store_tx_rollback(st);
+    }
+    return code;
+}
+
 store_status store_campaign_advance(store *st, store_campaign_kind kind, int64_t id,
                                     int64_t revision, const char *plan,
                                     const store_study_run_in *runs, size_t n, int final_state,
@@ -306,12 +322,9 @@ store_status store_campaign_advance(store *st, store_campaign_kind kind, int64_t
         (final_state >= 0 && !store_job_state_is_terminal((store_job_state)final_state)))
         return store_fail(err, STORE_EINVAL, "store_campaign_advance: bad argument");
     store_campaign cur;
-    memset(&cur, 0, sizeof cur);
-    store_status code = store_tx_begin(st, err);
+    store_status code = campaign_begin_get(st, id, kind, &cur, err);
     if (code != STORE_OK)
         return code;
-    if ((code = campaign_get_locked(st, id, kind, &cur, err)) != STORE_OK)
-        goto done;
     size_t first = cur.n_runs;
     sqlite3_stmt *s = store_stmt(st, S_CAMPAIGN_ADVANCE);
     int rc = sqlite3_bind_int64(s, 1, id);
@@ -403,12 +416,9 @@ store_status store_campaign_cancel(store *st, store_campaign_kind kind, int64_t 
     if (!st || (unsigned)kind >= STORE_CAMPAIGN_KIND_COUNT)
         return store_fail(err, STORE_EINVAL, "store_campaign_cancel: bad argument");
     store_campaign cur;
-    memset(&cur, 0, sizeof cur);
-    store_status code = store_tx_begin(st, err);
+    store_status code = campaign_begin_get(st, id, kind, &cur, err);
     if (code != STORE_OK)
         return code;
-    if ((code = campaign_get_locked(st, id, kind, &cur, err)) != STORE_OK)
-        goto done;
     if (store_job_state_is_terminal(cur.state)) {
         code = store_fail_ended(err, kinds[kind].name, id, cur.state);
         goto done;
