@@ -1763,6 +1763,7 @@ components:
           type: integer
         lineage:
           type: string
+          description: What the key was made from (docs/cache.md), "parabola", "user:<sha256 of the initial arrays>" or "result:<parent key>".
         params:
           type: object
           properties:

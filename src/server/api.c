@@ -150,11 +150,11 @@ static void api_submit(const srv_request *req, srv_reply *reply)
         arch_scene_fini(&sc);
         return;
     }
-    char key[65];
+    char key[65], lineage[72]; /* the lineage column: what the key was made from (docs/cache.md) */
     char *canonical = codec_scene_canonical(&sc);
     ac = canonical ? codec_cache_key(&sc, NULL, key) : ARCH_ENOMEM;
-    /* The lineage column records what the key was made from (docs/cache.md). */
-    const char *lineage = sc.run.initial == ARCH_INITIAL_USER ? "user" : "parabola";
+    if (ac == ARCH_OK)
+        ac = codec_scene_lineage(&sc, lineage);
     arch_scene_fini(&sc);
     if (ac != ARCH_OK) {
         free(canonical);

@@ -94,18 +94,18 @@ static void reply_fault(srv_reply *reply, const study_fault *f)
     }
 }
 
-/* The runs of plan as the store takes them: texts[] own the canonical scenes. */
-static int runs_in(const study *plan, store_study_run_in *in, char **texts)
+/* The runs of plan as the store takes them: texts[] own the canonical scenes, lineages[] hold
+ * the lineage each key was made from (docs/cache.md). */
+static int runs_in(const study *plan, store_study_run_in *in, char **texts, char (*lineages)[72])
 {
     for (size_t i = 0; i < plan->n_runs; ++i) {
         const study_run *r = &plan->runs[i];
         texts[i] = codec_scene_canonical(&r->sc);
-        if (!texts[i])
+        if (!texts[i] || codec_scene_lineage(&r->sc, lineages[i]) != ARCH_OK)
             return -1;
         in[i].key = r->key;
         in[i].scene = texts[i];
-        /* The lineage column records what the key was made from (docs/cache.md). */
-        in[i].lineage = r->sc.run.initial == ARCH_INITIAL_USER ? "user" : "parabola";
+        in[i].lineage = lineages[i];
         in[i].label = r->label;
     }
     return 0;
@@ -123,6 +123,7 @@ static void study_submit(const srv_request *req, srv_reply *reply)
     study *plan = NULL;
     store_study_run_in *in = NULL;
     char **texts = NULL;
+    char (*lineages)[72] = NULL;
     char *canonical = NULL;
     char key[65];
     arch_status ac = study_spec_from_json(root, &sp, &aerr);
@@ -149,8 +150,9 @@ static void study_submit(const srv_request *req, srv_reply *reply)
     canonical = study_spec_canonical(&sp);
     in = calloc(plan->n_runs ? plan->n_runs : 1, sizeof *in);
     texts = calloc(plan->n_runs ? plan->n_runs : 1, sizeof *texts);
-    if (!canonical || !in || !texts || study_spec_key(&sp, key) != ARCH_OK ||
-        runs_in(plan, in, texts) != 0) {
+    lineages = calloc(plan->n_runs ? plan->n_runs : 1, sizeof *lineages);
+    if (!canonical || !in || !texts || !lineages || study_spec_key(&sp, key) != ARCH_OK ||
+        runs_in(plan, in, texts, lineages) != 0) {
         srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory encoding the study");
         goto done;
     }
@@ -188,6 +190,7 @@ done:
     for (size_t i = 0; texts && plan && i < plan->n_runs; ++i)
         free(texts[i]);
     free(texts);
+    free(lineages);
     free(in);
     free(canonical);
     study_destroy(plan);

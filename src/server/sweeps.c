@@ -368,6 +368,7 @@ typedef struct {
     char **texts;           /* [n_points] canonical scenes */
     char **labels;          /* [n_points] */
     char (*keys)[65];       /* [n_points] */
+    char (*lineages)[72];   /* [n_points] what each key was made from (docs/cache.md) */
     size_t n;
 } sweep_runs;
 
@@ -381,6 +382,7 @@ static void runs_fini(sweep_runs *r)
     free(r->texts);
     free(r->labels);
     free(r->keys);
+    free(r->lineages);
     memset(r, 0, sizeof *r);
 }
 
@@ -393,7 +395,8 @@ static int plan_runs(const sweep_plan *p, const srv_config *cfg, sweep_runs *r, 
     r->texts = calloc(n, sizeof *r->texts);
     r->labels = calloc(n, sizeof *r->labels);
     r->keys = calloc(n, sizeof *r->keys);
-    if (!r->in || !r->texts || !r->labels || !r->keys) {
+    r->lineages = calloc(n, sizeof *r->lineages);
+    if (!r->in || !r->texts || !r->labels || !r->keys || !r->lineages) {
         srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory planning the sweep");
         return -1;
     }
@@ -439,14 +442,14 @@ static int plan_runs(const sweep_plan *p, const srv_config *cfg, sweep_runs *r, 
             break;
         }
         r->texts[i] = codec_scene_canonical(&sc);
-        if (!r->texts[i] || codec_cache_key(&sc, NULL, r->keys[i]) != ARCH_OK) {
+        if (!r->texts[i] || codec_cache_key(&sc, NULL, r->keys[i]) != ARCH_OK ||
+            codec_scene_lineage(&sc, r->lineages[i]) != ARCH_OK) {
             srv_reply_error(reply, SRV_E_INTERNAL, NULL, "could not make the cache key");
             out = -1;
         }
         r->in[i].key = r->keys[i];
         r->in[i].scene = r->texts[i];
-        /* The lineage column records what the key was made from (docs/cache.md). */
-        r->in[i].lineage = sc.run.initial == ARCH_INITIAL_USER ? "user" : "parabola";
+        r->in[i].lineage = r->lineages[i];
         r->in[i].label = r->labels[i];
         arch_scene_fini(&sc);
     }

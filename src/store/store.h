@@ -60,7 +60,7 @@ extern "C" {
 #endif
 
 /* Schema version this code writes (PRAGMA user_version after store_open). */
-#define STORE_SCHEMA_VERSION 6
+#define STORE_SCHEMA_VERSION 7
 
 /* Format tag of the waveform blob written by this code (docs/store.md). */
 #define STORE_WAVEFORM_JSON "samples-json/1"

@@ -163,3 +163,15 @@ arch_status store_result_check(const store_result *row, arch_error *err)
     arch_scene_fini(&sc);
     return rc;
 }
+
+arch_status store_scene_lineage(const char *scene, char out[72])
+{
+    arch_scene sc;
+    arch_error err;
+    arch_status rc = codec_scene_from_text(scene, strlen(scene), &sc, &err);
+    if (rc != ARCH_OK)
+        return rc;
+    rc = codec_scene_lineage(&sc, out);
+    arch_scene_fini(&sc);
+    return rc;
+}

@@ -33,4 +33,10 @@ arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_re
  * ARCH_ENOMEM with err naming the field ("key", "params.S", "extra.status", "samples.Q"). */
 arch_status store_result_check(const store_result *row, arch_error *err);
 
+/* The lineage the cache key of a stored canonical scene text was made from
+ * (codec_scene_lineage of the decoded scene) into out. ARCH_OK, ARCH_ENOMEM, or ARCH_EINVAL
+ * when the text does not decode. The schema 6 -> 7 migration rewrites the bare "user" that
+ * the daemon once stored with it. */
+arch_status store_scene_lineage(const char *scene, char out[72]);
+
 #endif

@@ -11,6 +11,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "store_int.h"
+#include "store_codec.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -137,6 +138,11 @@ static const char *const migrations[] = {
     "ALTER TABLE campaigns ADD COLUMN finished INTEGER;"
     "CREATE INDEX campaigns_open ON campaigns (kind, id) "
     "  WHERE final_state IS NULL AND cancel_requested = 0;",
+    /* 6 → 7: the lineage the key was made from, where the daemon stored a bare "user" for a
+     * run.initial "user" scene (its key was always made from "user:<sha256>" or
+     * "result:<key>", so the key stays); archsim_lineage is lineage_sql below */
+    "UPDATE results SET lineage = archsim_lineage(scene, lineage) WHERE lineage = 'user';"
+    "UPDATE jobs SET lineage = archsim_lineage(scene, lineage) WHERE lineage = 'user';",
 };
 #define N_MIGRATIONS (sizeof migrations / sizeof migrations[0])
 _Static_assert(N_MIGRATIONS == STORE_SCHEMA_VERSION, "one migration per schema version");
@@ -147,11 +153,32 @@ static const char *const stmt_sql[] = {
 #undef STMT_X_SQL
 };
 
+/* archsim_lineage(scene, old): the lineage of the canonical scene text (store_scene_lineage),
+ * or old where the text does not decode (such a row never merges anyway). */
+static void lineage_sql(sqlite3_context *ctx, int argc, sqlite3_value **argv)
+{
+    (void)argc;
+    const unsigned char *scene = sqlite3_value_text(argv[0]);
+    char lineage[72];
+    arch_status rc = scene ? store_scene_lineage((const char *)scene, lineage) : ARCH_EINVAL;
+    if (rc == ARCH_ENOMEM)
+        sqlite3_result_error_nomem(ctx);
+    else if (rc != ARCH_OK)
+        sqlite3_result_value(ctx, argv[1]);
+    else
+        sqlite3_result_text(ctx, lineage, -1, SQLITE_TRANSIENT);
+}
+
 /* Bring the schema to STORE_SCHEMA_VERSION in one transaction. */
 static store_status migrate(sqlite3 *db, int read_only, store_error *err)
 {
     char buf[32];
-    int rc = sqlite3_exec(db, read_only ? "BEGIN" : "BEGIN IMMEDIATE", NULL, NULL, NULL);
+    int rc = sqlite3_create_function(db, "archsim_lineage", 2,
+                                     SQLITE_UTF8 | SQLITE_DETERMINISTIC | SQLITE_DIRECTONLY, NULL,
+                                     lineage_sql, NULL, NULL);
+    if (rc != SQLITE_OK)
+        return store_sql_fail(db, err, rc, "migration function");
+    rc = sqlite3_exec(db, read_only ? "BEGIN" : "BEGIN IMMEDIATE", NULL, NULL, NULL);
     if (rc != SQLITE_OK)
         return store_sql_fail(db, err, rc, "begin migration");
     store_status out = STORE_OK;

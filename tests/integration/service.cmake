@@ -9,7 +9,7 @@ if(TARGET archsimd)
   target_link_libraries(test_service PRIVATE archsim_warnings archsim_store PkgConfig::CURL
                         PkgConfig::JANSSON Threads::Threads)
   set(ARCHSIM_SERVICE_OUT ${CMAKE_BINARY_DIR}/service-contract)
-  foreach(phase basic dedupe cancel queue restart kill9 malformed auth methods dbcli study large
+  foreach(phase basic dedupe cancel queue restart kill9 malformed auth methods dbcli lineage study large
                 owner attempts edges conns budget chain sweep fit fit_kill9)
     add_test(NAME service_${phase}
              COMMAND test_service ${phase} $<TARGET_FILE:archsimd> ${ARCHSIM_SERVICE_OUT})

@@ -2,7 +2,8 @@
  * test_store.c — unit tests of src/store: schema and migrations (a version 1 file migrated to
  * the current version keeps its jobs and gains the study, chain and campaign tables; a version 4
  * file keeps its study and gains the campaign tables; a version 5 file keeps its sweep and gains
- * the planned campaigns' columns), the job life cycle (the start-up requeue, also sparing a kept
+ * the planned campaigns' columns; a version 6 file gets the lineage its run.initial "user" keys
+ * were made from), the job life cycle (the start-up requeue, also sparing a kept
  * list of jobs whose run outlived the process),
  * the transactional
  * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
@@ -102,27 +103,36 @@ static store_result sample_result(const char *key, const char *status, double S)
  * after the current one, so that merge does not compare the fixed key with the scene's). */
 static store_result valid_tmpl;
 
+/* Run scene_text and build its row (keyed by codec_cache_key) with the lineage given, or the
+ * derived one when lineage is NULL; the derived lineage into derived (may be NULL). */
+static void run_row(const char *scene_text, const char *lineage, store_result *row,
+                    char derived[72])
+{
+    arch_scene sc;
+    arch_result res;
+    arch_error err;
+    CHECK_INT_EQ(codec_scene_from_text(scene_text, strlen(scene_text), &sc, &err), ARCH_OK);
+    arch_result_init(&res);
+    CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_OK);
+    char *canonical = codec_scene_canonical(&sc);
+    char k[65], own[72];
+    CHECK_INT_EQ(codec_cache_key(&sc, NULL, k), ARCH_OK);
+    CHECK_INT_EQ(codec_scene_lineage(&sc, own), ARCH_OK);
+    CHECK_INT_EQ(store_result_build(k, canonical, lineage ? lineage : own, &sc, &res, row),
+                 ARCH_OK);
+    if (derived)
+        snprintf(derived, 72, "%s", own);
+    free(canonical);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+}
+
 static store_result valid_result(const char *key, const char *status)
 {
-    if (!valid_tmpl.scene) {
-        static const char scene_text[] =
-            "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
-            "\"run\":{\"t_end\":0.2,\"output_dt\":0.1}}";
-        arch_scene sc;
-        arch_result res;
-        arch_error err;
-        CHECK_INT_EQ(codec_scene_from_text(scene_text, strlen(scene_text), &sc, &err), ARCH_OK);
-        arch_result_init(&res);
-        CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_OK);
-        char *canonical = codec_scene_canonical(&sc);
-        char k[65];
-        CHECK_INT_EQ(codec_cache_key(&sc, NULL, k), ARCH_OK);
-        CHECK_INT_EQ(store_result_build(k, canonical, "parabola", &sc, &res, &valid_tmpl),
-                     ARCH_OK);
-        free(canonical);
-        arch_result_fini(&res);
-        arch_scene_fini(&sc);
-    }
+    if (!valid_tmpl.scene)
+        run_row("{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+                "\"run\":{\"t_end\":0.2,\"output_dt\":0.1}}",
+                NULL, &valid_tmpl, NULL);
     store_result r = valid_tmpl;
     snprintf(r.key, sizeof r.key, "%s", key);
     r.status = (char *)status;
@@ -1352,8 +1362,59 @@ static void test_migration_v5(void)
     store_campaign_fini(&c);
     store_stats stats;
     CHECK_INT_EQ(store_get_stats(st, &stats, &err), STORE_OK);
-    CHECK_INT_EQ(stats.schema_version, 6);
+    CHECK_INT_EQ(stats.schema_version, STORE_SCHEMA_VERSION);
     store_close(st);
+}
+
+/* A version 6 database holding what the daemon wrote for a run.initial "user" scene before the
+ * lineage was derived (a result row and a job with the bare lineage "user", keyed by the derived
+ * lineage as always) is migrated on open: both lineages become the one the key was made from,
+ * the key stays, the row passes store_result_check and the file merges into another. */
+static void test_migration_v6(void)
+{
+    static const char scene_text[] =
+        "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+        "\"run\":{\"t_end\":0.2,\"output_dt\":0.1,\"initial\":\"user\"},"
+        "\"initial\":{\"theta\":[0,0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08,0.09,0.1,0.11,"
+        "0.12,0.13,0.14,0.15,0.16,0.17,0.18,0.19]}}";
+    char key[65], lineage[72];
+    store_result row;
+    run_row(scene_text, "user", &row, lineage);
+    CHECK(strncmp(lineage, "user:", 5) == 0);
+    snprintf(key, sizeof key, "%s", row.key);
+    char *canonical = strdup(row.scene);
+    store *st = open_db("v6.db");
+    store_error err;
+    CHECK_INT_EQ(store_result_put(st, &row, &err), STORE_OK);
+    store_result_fini(&row);
+    char jkey[65];
+    make_key(jkey, 66);
+    store_submit_outcome oc;
+    store_job job;
+    CHECK_INT_EQ(store_job_submit(st, jkey, canonical, "user", 0, &oc, &job, &err), STORE_OK);
+    int64_t jid = job.id;
+    store_job_fini(&job);
+    store_close(st);
+    make_older("v6.db", "PRAGMA user_version = 6");
+    st = open_db("v6.db");
+    CHECK_INT_EQ(store_result_get(st, key, 1, &row, &err), STORE_OK);
+    CHECK_STR_EQ(row.lineage, lineage);
+    arch_error cerr;
+    arch_error_clear(&cerr);
+    CHECK_INT_EQ(store_result_check(&row, &cerr), ARCH_OK);
+    store_result_fini(&row);
+    CHECK_INT_EQ(store_job_get(st, jid, &job, &err), STORE_OK);
+    CHECK_STR_EQ(job.lineage, lineage);
+    store_job_fini(&job);
+    store_close(st);
+    store *dst = open_db("v6_merged.db");
+    char path[512];
+    path_in_tmp(path, sizeof path, "v6.db");
+    store_merge_stats ms;
+    CHECK_INT_EQ(store_merge(dst, path, &ms, &err), STORE_OK);
+    CHECK_INT_EQ(ms.inserted, 1);
+    store_close(dst);
+    free(canonical);
 }
 
 /* Planned campaigns (fits): created with no runs (QUEUED), advanced a round at a time (the plan
@@ -1700,6 +1761,7 @@ int main(void)
     test_migration_v1();
     test_migration_v4();
     test_migration_v5();
+    test_migration_v6();
     test_studies();
     test_chains();
     test_campaigns();
