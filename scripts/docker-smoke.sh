@@ -4,7 +4,7 @@
 #
 #   1. podman, buildah, debootstrap and runc (apt-get, when missing);
 #   2. a private containers.conf (CONTAINERS_CONF): runc, cgroupfs, file events, the ulimits this
-#      machine allows (shared/design/environment.md);
+#      machine allows (docs/docker.md, "The smoke test", says why);
 #   3. no registry: the base image debian:bookworm is a minbase debootstrap of bookworm from the
 #      mirror in /etc/apt/sources.list.d/debian.sources, imported and tagged
 #      docker.io/library/debian:bookworm (skipped when that image exists);

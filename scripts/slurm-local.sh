@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # slurm-local.sh start|stop|env DIR [--max-array-size N] — a private single-node Slurm cluster
 # (munged + slurmctld + slurmd) living entirely in DIR, started by hand, without systemd
-# (shared/design/environment.md, "Slurm and MPI on one machine"). For the tests of
+# (docs/slurm.md, "A Slurm on one machine", says why it is set up so). For the tests of
 # `archsim sweep --slurm` and for trying the Slurm executor on one machine (docs/slurm.md).
 #
 #   start DIR   create DIR if needed, write DIR/slurm.conf and a fresh munge key, start the three

@@ -1,5 +1,5 @@
 # src/campaign: what every campaign (a planned set of ordinary cached runs: sweeps, chains,
-# studies, fits) shares above the codec (architecture.md): the grid axes of `archsim sweep
+# studies, fits) shares above the codec (docs/architecture.md): the grid axes of `archsim sweep
 # --grid` / POST /v1/sweeps, the sweep table's row producer and its lines. Contract in
 # campaign.h. Used by the CLI and the daemon alike.
 add_library(archsim_campaign STATIC campaign_axis.c campaign_row.c)

@@ -1,6 +1,6 @@
 /*
- * campaign.h — the parts of a campaign (architecture.md, "campaign": a planned set of runs, each
- * an ordinary cached job, and a table made from their results) that the CLI (`archsim sweep`,
+ * campaign.h — the parts of a campaign (docs/architecture.md, "Layers": a planned set of runs,
+ * each an ordinary cached job, and a table made from their results) that the CLI (`archsim sweep`,
  * `archsim chain`) and the daemon (POST /v1/sweeps) share, so that a sweep planned by either is
  * the same set of scenes with the same keys and its table has the same columns:
  *

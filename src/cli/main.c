@@ -13,7 +13,8 @@
 #define ARCHSIM_GIT_DESCRIBE "unknown"
 #endif
 
-/* OpenBLAS is limited to one thread: parallelism is across runs (architecture.md). */
+/* OpenBLAS is limited to one thread: parallelism is across runs (docs/architecture.md, "Threads
+ * and processes"). */
 void openblas_set_num_threads(int num_threads);
 
 static int cmd_help(int argc, char **argv);

@@ -1,5 +1,5 @@
 /*
- * exec.h — who runs the CLI's jobs (architecture.md, "exec"): a pool of forked worker
+ * exec.h — who runs the CLI's jobs (docs/architecture.md, "Layers"): a pool of forked worker
  * processes, one task each, at most `jobs` at a time. `archsim sweep` and `archsim study`
  * both run their points and rungs through it, so they behave alike on failure and signals.
  *

@@ -1,7 +1,7 @@
 /*
- * slurm.h — the Slurm client side of the exec layer (architecture.md, "exec"): find the Slurm
- * commands, ask the cluster for its limits, submit batch scripts and job arrays, cancel them and
- * read their states. Everything goes through Slurm's own commands (sbatch, scontrol, squeue,
+ * slurm.h — the Slurm client side of the exec layer (docs/architecture.md, "Layers"): find the
+ * Slurm commands, ask the cluster for its limits, submit batch scripts and job arrays, cancel them
+ * and read their states. Everything goes through Slurm's own commands (sbatch, scontrol, squeue,
  * scancel) found on PATH, with SLURM_CONF and the rest of the environment as the caller's, so
  * it works against any cluster the user's shell can reach; nothing links against libslurm.
  *

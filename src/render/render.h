@@ -1,7 +1,7 @@
 /*
- * render.h — every picture and table of a run, once (architecture.md, "render"): the four SVG
- * pictures, the CSV tables and the one waveform CSV format, used by `archsim plot` / `export`
- * / `run --plot --csv`, by archsimd's plot and waveform endpoints and by the campaigns.
+ * render.h — every picture and table of a run, once (docs/architecture.md, "Layers"): the four
+ * SVG pictures, the CSV tables and the one waveform CSV format, used by `archsim plot` /
+ * `export` / `run --plot --csv`, by archsimd's plot and waveform endpoints and by the campaigns.
  *
  * Output goes into a caller-owned codec_buf (codec.h): kept in memory (sink NULL) or handed to a
  * sink every CODEC_BUF_FLUSH bytes, so that a table of 10^6 rows never needs to exist in memory

@@ -1,8 +1,8 @@
 /*
  * campaign.c — what archsimd's campaign endpoints share (sweeps.c, fits.c; studies.c and
  * chains.c): a campaign is a set of member jobs with a state, progress and cancel
- * (architecture.md, "campaign"), so its routes (/v1/KIND/{id}, {id}:cancel, {id}/FILE), its list
- * page, a member run's JSON, the stopping of the running members a cancel flagged and the hook
+ * (docs/architecture.md, "Layers"), so its routes (/v1/KIND/{id}, {id}:cancel, {id}/FILE), its
+ * list page, a member run's JSON, the stopping of the running members a cancel flagged and the hook
  * that moves chains and fits on after a job ended are written once here.
  */
 #define _POSIX_C_SOURCE 200809L

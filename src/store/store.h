@@ -405,7 +405,7 @@ store_status store_chain_cancel(store *st, int64_t id, store_chain *chain, store
 
 /* ---------------------------------------------------------------------------------------------
  * Campaigns: a set of member runs of one kind (sweeps: POST /v1/sweeps) submitted in one
- * transaction, followed and canceled together (architecture.md, "campaign"). A run is as in a
+ * transaction, followed and canceled together (docs/architecture.md, "Layers"). A run is as in a
  * study (a cache hit without a job, a shared active job, or a new one) and its state follows the
  * study-run rule; the campaign's state follows the study rule (never finalised: always derived
  * from its runs). Progress counts the runs by state; n_cached counts the COMPLETE ones answered

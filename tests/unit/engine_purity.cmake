@@ -1,6 +1,7 @@
 # The engine is a pure library: its archive must not call I/O, environment, process-exit or
-# thread functions (fortified _chk forms included) and must hold no writable data (style.md
-# rule 1). nm lists the undefined symbols, objdump the sections of the data objects.
+# thread functions (fortified _chk forms included) and must hold no writable data
+# (docs/architecture.md, "What each module promises"). nm lists the undefined symbols, objdump
+# the sections of the data objects.
 add_test(NAME engine_purity
          COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:archsim_engine> -P ${CMAKE_CURRENT_LIST_DIR}/scripts/engine_purity_check.cmake)
 set_tests_properties(engine_purity PROPERTIES LABELS unit)

@@ -1,4 +1,5 @@
-# The engine archive (LIB) must be a pure library (style.md rule 1). Two checks:
+# The engine archive (LIB) must be a pure library (docs/architecture.md, "What each module
+# promises"). Two checks:
 #  1. no undefined reference to an I/O, environment, process or thread function, including the
 #     _FORTIFY_SOURCE variants (__fprintf_chk, ...) and the standard streams stdin/stdout/stderr;
 #  2. no writable data object: every object symbol lives in a read-only section (.rodata,
