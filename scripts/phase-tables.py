@@ -23,8 +23,8 @@ Usage:
       Coarse grid: per (rho, M, S) the penetrative kappa_c and the number of self_contact
       cells.
 
-Expected outcome: on the model version 6 tables (/work/data/map-coarse/table.csv) the
-`coarse` output is the table that docs/phase-diagram.md showed at version 6.
+Expected outcome: `coarse docs/phase-diagram-coarse.csv` prints, row for row, the coarse-grid
+table of docs/phase-diagram.md (both are of the same model version).
 """
 import csv
 import statistics
