@@ -64,7 +64,7 @@ static int load_step(const char *path, cli_step *s, codec_parent *next, int *par
     campaign_row_from_json(root, row);
     const json_t *pc = json_object_get(json_object_get(root, "metrics"), "period_change");
     s->period_change = json_is_number(pc) ? json_number_value(pc) : NAN;
-    if (next && strcmp(row->status, "ok") == 0) {
+    if (next && arch_status_named(row->status) == ARCH_OK) {
         arch_status ac = codec_parent_from_result(root, next, &err);
         if (ac != ARCH_OK) {
             cli_message("%s: not a result: %s", path, err.message);
@@ -75,12 +75,12 @@ static int load_step(const char *path, cli_step *s, codec_parent *next, int *par
     return 0;
 }
 
-/* A stored step worth reusing: read, and not ended by a cancel or a wall budget (neither is
- * deterministic). */
+/* A stored step worth reusing: read, and not cut short by a cancel or a wall budget (neither
+ * is deterministic: arch_status_cut). */
 static int stored_usable(const char *path, cli_step *s, codec_parent *next, int *parent_rc)
 {
-    return load_step(path, s, next, parent_rc) == 0 && strcmp(s->row.status, "canceled") != 0 &&
-           strcmp(s->row.status, "wall_budget") != 0;
+    return load_step(path, s, next, parent_rc) == 0 &&
+           !arch_status_cut(arch_status_named(s->row.status));
 }
 
 int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
@@ -136,14 +136,11 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
         arch_result_fini(&res);
     }
     arch_scene_fini(&sc);
-    if (rc == CLI_EXIT_OK && strcmp(s->row.status, "ok") == 0) {
+    arch_status how = arch_status_named(s->row.status);
+    if (rc == CLI_EXIT_OK && how == ARCH_OK) {
         rc = prc;
     } else if (rc == CLI_EXIT_OK) {
-        arch_status how = ARCH_EINTERNAL;
-        for (int c = 0; c < ARCH_STATUS_COUNT; ++c)
-            if (strcmp(arch_status_name((arch_status)c), s->row.status) == 0)
-                how = (arch_status)c;
-        rc = cli_exit_code(how);
+        rc = cli_exit_code(how == ARCH_STATUS_COUNT ? ARCH_EINTERNAL : how);
         if (rc == CLI_EXIT_OK)
             rc = CLI_EXIT_INTERNAL;
     }

@@ -144,7 +144,7 @@ static int chain_step_do(chain *ch, size_t i, const codec_parent *parent, codec_
                          .clock = cli_monotonic_clock};
     double t0 = cli_monotonic_clock(NULL);
     int rc = cli_step_do(ch->base, sets, n, parent, ch->steps_dir, 1, &cb, s, next);
-    if (rc == CLI_EXIT_USAGE && strcmp(s->row.status, "invalid") == 0) {
+    if (rc == CLI_EXIT_USAGE && arch_status_named(s->row.status) == ARCH_EINVAL) {
         cli_message("chain: step %zu (%s) refused: %s", i, label, s->row.error);
         return rc;
     }

@@ -199,7 +199,7 @@ static int jump_interval(cusp_job *j, size_t mi, int dir, double *lo, double *hi
         const cusp_rec *r = &j->r[i];
         if (r->m != mi || r->dir != dir || r->pass != 0)
             continue;
-        T[n] = strcmp(r->step.row.status, "ok") == 0 ? r->step.row.period : NAN;
+        T[n] = arch_status_named(r->step.row.status) == ARCH_OK ? r->step.row.period : NAN;
         K[n++] = r->k;
     }
     size_t at = cusp_largest_jump(T, n);
@@ -241,7 +241,7 @@ static int refine_m(cusp_job *j, size_t mi)
         rev[i] = up.values[up.n - 1 - i];
     for (int dir = CUSP_UP; dir <= CUSP_DOWN && rc == CLI_EXIT_OK; ++dir) {
         cusp_rec *from = find_rec(j, mi, dir, dir == CUSP_UP ? lo : hi);
-        if (!from || strcmp(from->step.row.status, "ok") != 0)
+        if (!from || arch_status_named(from->step.row.status) != ARCH_OK)
             continue;
         char *path = cli_key_path(j->steps_dir, from->step.key);
         codec_parent p;
@@ -341,7 +341,7 @@ static int analyse_m(cusp_job *j, size_t mi)
         p[n++] = (cusp_point){.kappa = r->k,
                               .dir = r->dir,
                               .pass = r->pass,
-                              .ok = strcmp(r->step.row.status, "ok") == 0,
+                              .ok = arch_status_named(r->step.row.status) == ARCH_OK,
                               .period = r->step.row.period,
                               .vsl = r->step.row.vsl, .period_change = r->step.period_change};
     }
@@ -490,14 +490,14 @@ static int write_svg(const cusp_job *j, const cusp_rec *rs, size_t n)
     size_t np = 0;
     for (size_t i = 0; i < n; ++i) {
         const cusp_rec *r = &rs[i];
-        if (strcmp(r->step.row.status, "ok") != 0 || !isfinite(r->step.row.vsl))
+        if (arch_status_named(r->step.row.status) != ARCH_OK || !isfinite(r->step.row.vsl))
             continue;
         int two = 0;
         if (r->dir == CUSP_UP && r->pass == 0)
             for (size_t k = 0; k < n; ++k)
                 if (rs[k].m == r->m && rs[k].dir == CUSP_DOWN && rs[k].pass == 0 &&
                     fabs(rs[k].k - r->k) <= 1e-9 * fmax(1.0, fabs(r->k)) &&
-                    strcmp(rs[k].step.row.status, "ok") == 0)
+                    arch_status_named(rs[k].step.row.status) == ARCH_OK)
                     two = cusp_distinct(r->step.row.period, rs[k].step.row.period, j->same_tol);
         pts[np++] = (render_cusp_point){.m = j->mv[r->m],
                                         .kappa = r->k,
@@ -571,12 +571,13 @@ static void markdown(FILE *md, const cusp_job *j, const cusp_rec *rs, size_t n)
           md);
     for (size_t i = 0; i < n; ++i) {
         const cusp_rec *u = &rs[i];
-        if (u->dir != CUSP_UP || strcmp(u->step.row.status, "ok") != 0)
+        if (u->dir != CUSP_UP || arch_status_named(u->step.row.status) != ARCH_OK)
             continue;
         for (size_t k = 0; k < n; ++k) {
             const cusp_rec *d = &rs[k];
             if (d->m != u->m || d->dir != CUSP_DOWN || d->pass != u->pass ||
-                fabs(d->k - u->k) > 1e-9 * fmax(1.0, u->k) || strcmp(d->step.row.status, "ok"))
+                fabs(d->k - u->k) > 1e-9 * fmax(1.0, u->k) ||
+                arch_status_named(d->step.row.status) != ARCH_OK)
                 continue;
             if (!cusp_distinct(u->step.row.period, d->step.row.period, j->same_tol))
                 continue;

@@ -104,7 +104,7 @@ static int import_one(store *st, const char *path, int *inserted)
         store_error serr;
         int had_ok = 0;
         if (store_result_get(st, key, 0, &have, &serr) == STORE_OK) {
-            had_ok = have.status && strcmp(have.status, "ok") == 0;
+            had_ok = arch_status_named(have.status) == ARCH_OK;
             store_result_fini(&have);
         }
         if (store_result_put(st, &row, &serr) != STORE_OK) {

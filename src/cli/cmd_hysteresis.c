@@ -79,7 +79,8 @@ static int table_load(hyst_table *t, const char *xcol, const char *ycol)
             t->turn = r;
     for (size_t r = 1; r <= n; ++r) {
         double x = num(render_table_cell(&t->csv, r, xc)), y = num(render_table_cell(&t->csv, r, yc));
-        if (strcmp(render_table_cell(&t->csv, r, sc), "ok") != 0 || !isfinite(x) || !isfinite(y))
+        if (arch_status_named(render_table_cell(&t->csv, r, sc)) != ARCH_OK || !isfinite(x) ||
+            !isfinite(y))
             continue;
         if (r <= t->turn)
             t->up[t->n_up++] = (render_hyst_point){x, y};
@@ -103,7 +104,7 @@ static void beat_cell(FILE *md, const hyst_table *t, size_t r, const char *ycol)
 {
     const render_table *c = &t->csv;
     const char *status = render_table_cell(c, r, render_table_column(c, "status"));
-    if (strcmp(status, "ok") != 0) {
+    if (arch_status_named(status) != ARCH_OK) {
         fprintf(md, " %s |", status[0] ? status : "—");
         return;
     }
@@ -111,9 +112,10 @@ static void beat_cell(FILE *md, const hyst_table *t, size_t r, const char *ycol)
     double T = num(render_table_cell(c, r, render_table_column(c, "period_tau_d")));
     double k = num(render_table_cell(c, r, render_table_column(c, "wavenumber_per_L")));
     const char *stop = render_table_cell(c, r, render_table_column(c, "stop_reason"));
+    int periodic = strcmp(stop, arch_stop_reason_name(ARCH_STOP_PERIODIC)) == 0;
     if (isfinite(T))
-        fprintf(md, " %.4g (T %.3g, k %.3g%s%s) |", y, T, k, strcmp(stop, "periodic") ? ", " : "",
-                strcmp(stop, "periodic") ? stop : "");
+        fprintf(md, " %.4g (T %.3g, k %.3g%s%s) |", y, T, k, periodic ? "" : ", ",
+                periodic ? "" : stop);
     else
         fprintf(md, " %.4g (no complete beat, %s) |", y, stop);
 }

@@ -315,7 +315,7 @@ static void progress_line(const sweep *sw, size_t last, double t0)
             continue;
         ++done;
         skipped += pt->skipped;
-        failed += strcmp(pt->row.status, "ok") != 0;
+        failed += arch_status_named(pt->row.status) != ARCH_OK;
     }
     if (sw->quiet)
         return;
@@ -550,7 +550,7 @@ static int sweep_prepare(sweep *sw)
         }
         struct stat stbuf;
         if (stat(path, &stbuf) == 0 && point_read(sw, pt) == 0 &&
-            strcmp(pt->row.status, "canceled") != 0) {
+            arch_status_named(pt->row.status) != ARCH_ECANCELED) {
             pt->state = POINT_DONE;
             pt->skipped = 1;
         } else {

@@ -213,7 +213,7 @@ static int points_prepare(sweep *sw, store *st)
         int found = row_from_db(st, pt->key, &pt->row);
         if (found < 0)
             return CLI_EXIT_IO;
-        if (found && strcmp(pt->row.status, "canceled") != 0) {
+        if (found && arch_status_named(pt->row.status) != ARCH_ECANCELED) {
             pt->state = POINT_DONE;
             pt->skipped = 1;
         } else {

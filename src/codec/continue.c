@@ -89,7 +89,7 @@ arch_status codec_continue(const codec_parent *p, const json_t *base, const char
                            size_t n_sets, arch_scene *child, arch_error *err)
 {
     arch_scene_init(child);
-    if (strcmp(p->status, "ok") != 0)
+    if (arch_status_named(p->status) != ARCH_OK)
         return codec_fail(err, ARCH_EINVAL, "from",
                           "from: the parent run %.16s... ended with %s; a continuation starts "
                           "only from a run that ended without a failure",

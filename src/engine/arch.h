@@ -45,23 +45,40 @@ extern "C" {
 #define ARCH_MODEL_VERSION 7
 
 /* ---------------------------------------------------------------------------------------------
- * Errors: one table generates the enum and arch_strerror().
+ * Errors: one table generates the enum, arch_strerror() and each status's class.
  * ------------------------------------------------------------------------------------------- */
+/* What kind of end a status is: a run that succeeded, a refused scene or argument, a failure of
+ * the process (memory, a bug), a numerical failure of the run (a job ends NUMERICAL_ERROR), a
+ * run canceled by its caller. ARCH_KIND_UNKNOWN is the kind of no status (ARCH_STATUS_COUNT). */
+typedef enum {
+    ARCH_KIND_OK = 0,
+    ARCH_KIND_CALLER,
+    ARCH_KIND_SYSTEM,
+    ARCH_KIND_NUMERICAL,
+    ARCH_KIND_CANCELED,
+    ARCH_KIND_UNKNOWN
+} arch_status_kind;
+
+/* X(name, slug, kind, cut, message). cut: the run was cut short from outside its scene, by the
+ * wall clock (the machine's speed) or by its caller, so the same scene need not end the same
+ * way and a stored result that ended so is never served again (docs/cache.md); every other
+ * end, numerical failures included, is the scene's own. */
 #define ARCH_STATUS_TABLE(X)                                                                      \
-    X(ARCH_OK, "ok", "success")                                                                         \
-    X(ARCH_EINVAL, "invalid", "invalid scene or argument")                                                   \
-    X(ARCH_ENOMEM, "nomem", "out of memory")                                                               \
-    X(ARCH_ECVODE, "cvode", "CVODE integrator failure")                                                    \
-    X(ARCH_ESINGULAR, "singular", "singular elastohydrodynamic system")                                       \
-    X(ARCH_ENONFINITE, "nonfinite", "non-finite value in the state")                                           \
-    X(ARCH_ESTEPS, "step_budget", "step budget exhausted")                                                       \
-    X(ARCH_EWALL, "wall_budget", "wall-clock budget exhausted")                                                  \
-    X(ARCH_ECANCELED, "canceled", "canceled by the caller")                                                   \
-    X(ARCH_ECONTACT, "self_contact", "self-contact: repulsion could not keep the flagellum apart")                \
-    X(ARCH_EINTERNAL, "internal", "internal error")
+    X(ARCH_OK, "ok", ARCH_KIND_OK, 0, "success")                                                  \
+    X(ARCH_EINVAL, "invalid", ARCH_KIND_CALLER, 0, "invalid scene or argument")                   \
+    X(ARCH_ENOMEM, "nomem", ARCH_KIND_SYSTEM, 0, "out of memory")                                 \
+    X(ARCH_ECVODE, "cvode", ARCH_KIND_NUMERICAL, 0, "CVODE integrator failure")                   \
+    X(ARCH_ESINGULAR, "singular", ARCH_KIND_NUMERICAL, 0, "singular elastohydrodynamic system")   \
+    X(ARCH_ENONFINITE, "nonfinite", ARCH_KIND_NUMERICAL, 0, "non-finite value in the state")      \
+    X(ARCH_ESTEPS, "step_budget", ARCH_KIND_NUMERICAL, 0, "step budget exhausted")                \
+    X(ARCH_EWALL, "wall_budget", ARCH_KIND_NUMERICAL, 1, "wall-clock budget exhausted")           \
+    X(ARCH_ECANCELED, "canceled", ARCH_KIND_CANCELED, 1, "canceled by the caller")                \
+    X(ARCH_ECONTACT, "self_contact", ARCH_KIND_NUMERICAL, 0,                                      \
+      "self-contact: repulsion could not keep the flagellum apart")                               \
+    X(ARCH_EINTERNAL, "internal", ARCH_KIND_SYSTEM, 0, "internal error")
 
 typedef enum {
-#define ARCH_X_ENUM(name, slug, msg) name,
+#define ARCH_X_ENUM(name, slug, kind, cut, msg) name,
     ARCH_STATUS_TABLE(ARCH_X_ENUM)
 #undef ARCH_X_ENUM
         ARCH_STATUS_COUNT
@@ -71,6 +88,14 @@ typedef enum {
 const char *arch_strerror(arch_status code);
 /* Stable lower-case slug of a status ("cvode"), for JSON and job error codes. Never changes. */
 const char *arch_status_name(arch_status code);
+/* The status whose slug is name (stored and result-file statuses are slugs); ARCH_STATUS_COUNT
+ * for NULL or a name not in the table. */
+arch_status arch_status_named(const char *name);
+/* The status's kind from the table; ARCH_KIND_UNKNOWN out of range. */
+arch_status_kind arch_status_kind_of(arch_status code);
+/* 1 if a run that ended with code was cut short from outside its scene (the table's column);
+ * 0 out of range. */
+int arch_status_cut(arch_status code);
 
 /* Caller-owned error record. */
 typedef struct {

@@ -1,4 +1,5 @@
-/* errors.c — the engine's error vocabulary, generated from ARCH_STATUS_TABLE in arch.h. */
+/* errors.c — the engine's error vocabulary (slugs, messages, kinds), generated from
+ * ARCH_STATUS_TABLE in arch.h. */
 #include <math.h>
 #include <string.h>
 #include <time.h>
@@ -7,15 +8,27 @@
 #include "arch_int.h"
 
 static const char *const messages[] = {
-#define ARCH_X_MSG(name, slug, msg) msg,
+#define ARCH_X_MSG(name, slug, kind, cut, msg) msg,
     ARCH_STATUS_TABLE(ARCH_X_MSG)
 #undef ARCH_X_MSG
 };
 
 static const char *const slugs[] = {
-#define ARCH_X_SLUG(name, slug, msg) slug,
+#define ARCH_X_SLUG(name, slug, kind, cut, msg) slug,
     ARCH_STATUS_TABLE(ARCH_X_SLUG)
 #undef ARCH_X_SLUG
+};
+
+static const arch_status_kind kinds[] = {
+#define ARCH_X_KIND(name, slug, kind, cut, msg) kind,
+    ARCH_STATUS_TABLE(ARCH_X_KIND)
+#undef ARCH_X_KIND
+};
+
+static const unsigned char cuts[] = {
+#define ARCH_X_CUT(name, slug, kind, cut, msg) cut,
+    ARCH_STATUS_TABLE(ARCH_X_CUT)
+#undef ARCH_X_CUT
 };
 
 const char *arch_strerror(arch_status code)
@@ -30,6 +43,28 @@ const char *arch_status_name(arch_status code)
     if ((int)code < 0 || code >= ARCH_STATUS_COUNT)
         return "unknown";
     return slugs[code];
+}
+
+arch_status arch_status_named(const char *name)
+{
+    for (int k = 0; name && k < ARCH_STATUS_COUNT; ++k)
+        if (strcmp(name, slugs[k]) == 0)
+            return (arch_status)k;
+    return ARCH_STATUS_COUNT;
+}
+
+arch_status_kind arch_status_kind_of(arch_status code)
+{
+    if ((int)code < 0 || code >= ARCH_STATUS_COUNT)
+        return ARCH_KIND_UNKNOWN;
+    return kinds[code];
+}
+
+int arch_status_cut(arch_status code)
+{
+    if ((int)code < 0 || code >= ARCH_STATUS_COUNT)
+        return 0;
+    return cuts[code];
 }
 
 void arch_error_clear(arch_error *err)

@@ -62,7 +62,7 @@ arch_status fit_ranking_add_row(fit_ranking *r, const store_result *row, const f
         r->skipped_model++;
         return ARCH_OK;
     }
-    if (!row->status || strcmp(row->status, "ok") != 0) {
+    if (arch_status_named(row->status) != ARCH_OK) {
         r->skipped_status++;
         return ARCH_OK;
     }
@@ -304,7 +304,7 @@ arch_status fit_round_plan(store *st, const fit_ranking *r, fit_visited *vs, dou
         }
         store_result have;
         store_status gs = store_result_get(st, rd->keys[rd->n], 0, &have, &se);
-        int stored_ok = gs == STORE_OK && have.status && strcmp(have.status, "ok") == 0;
+        int stored_ok = gs == STORE_OK && arch_status_named(have.status) == ARCH_OK;
         if (gs == STORE_OK)
             store_result_fini(&have);
         else if (gs != STORE_ENOTFOUND)

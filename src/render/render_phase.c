@@ -99,7 +99,7 @@ static void cell_lines(const render_table *c, size_t r, const int cols[4], char 
 {
     const char *cls = render_table_cell(c, r, cols[0]), *vsl = render_table_cell(c, r, cols[1]);
     const char *status = render_table_cell(c, r, cols[2]), *stop = render_table_cell(c, r, cols[3]);
-    int ok = strcmp(status, "ok") == 0 || cols[2] < 0;
+    int ok = arch_status_named(status) == ARCH_OK || cols[2] < 0;
     char *end;
     double v = strtod(vsl, &end);
     num[0] = '\0';
@@ -107,7 +107,9 @@ static void cell_lines(const render_table *c, size_t r, const int cols[4], char 
         snprintf(num, 32, "%.3f", v);
     lines[0] = num[0] ? num : "—";
     lines[1] = cls[0] ? cls : status;
-    lines[2] = !ok && cls[0] ? status : stop[0] && strcmp(stop, "periodic") ? stop : "";
+    lines[2] = !ok && cls[0] ? status
+               : stop[0] && strcmp(stop, arch_stop_reason_name(ARCH_STOP_PERIODIC)) ? stop
+                                                                                     : "";
 }
 
 /* One cell: the class colour, vsl_per_beat, the class, and on a third line what makes the cell
@@ -117,7 +119,7 @@ static void draw_cell(codec_buf *b, const render_table *c, size_t r, double x, d
                       const int cols[4])
 {
     const char *cls = render_table_cell(c, r, cols[0]), *status = render_table_cell(c, r, cols[2]);
-    int ok = strcmp(status, "ok") == 0;
+    int ok = arch_status_named(status) == ARCH_OK;
     if (status[0] == '\0' && cols[2] >= 0) {
         render_svg_el(b, "rect", NULL,
                       "x=\"%.1f\" y=\"%.1f\" width=\"%d\" height=\"%d\" fill=\"none\" "

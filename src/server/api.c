@@ -319,7 +319,7 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
         srv_reply_store_error(reply, &err);
         return -1;
     }
-    if (!res->status || strcmp(res->status, "ok") != 0)
+    if (arch_status_named(res->status) != ARCH_OK)
         return 0; /* may still be replaced by a successful run: no ETag */
     snprintf(reply->etag_buf, sizeof reply->etag_buf, "\"%s%s%s\"", key, suffix[0] ? "-" : "",
              suffix);

@@ -122,25 +122,6 @@ static int progress_cb(void *user, const arch_progress *p)
     return 0; /* a failed progress write is not a reason to stop the run */
 }
 
-static store_job_state state_of(arch_status st)
-{
-    switch (st) {
-    case ARCH_OK:
-        return STORE_JOB_COMPLETE;
-    case ARCH_ECVODE:
-    case ARCH_ESINGULAR:
-    case ARCH_ENONFINITE:
-    case ARCH_ESTEPS:
-    case ARCH_EWALL:
-    case ARCH_ECONTACT:
-        return STORE_JOB_NUMERICAL_ERROR;
-    case ARCH_ECANCELED:
-        return STORE_JOB_CANCELED;
-    default:
-        return STORE_JOB_SYSTEM_ERROR;
-    }
-}
-
 void srv_job_finish(store *st, int64_t id, store_job_state state, const store_result *row,
                     const char *code, const char *message, const char *field)
 {
@@ -221,7 +202,7 @@ static void run_job(srv_worker *w, const store_job *job)
         fprintf(stderr, "archsimd: job %lld back to QUEUED (shutdown)\n", (long long)job->id);
         goto done;
     }
-    store_job_state state = state_of(st);
+    store_job_state state = store_job_state_of(st);
     const char *message = res.error.message[0] ? res.error.message : arch_strerror(st);
     if (st == ARCH_ECANCELED)
         message = "canceled by request";

@@ -189,18 +189,6 @@ static int shard_row(srv_slurm *s, const inflight *f, store_result *row, char *m
     return rc;
 }
 
-static store_job_state state_of_status(const char *status)
-{
-    if (strcmp(status, "ok") == 0)
-        return STORE_JOB_COMPLETE;
-    static const char *const numerical[] = {"cvode",       "singular",    "nonfinite",
-                                            "step_budget", "wall_budget", "self_contact"};
-    for (size_t k = 0; k < sizeof numerical / sizeof numerical[0]; ++k)
-        if (strcmp(status, numerical[k]) == 0)
-            return STORE_JOB_NUMERICAL_ERROR;
-    return STORE_JOB_SYSTEM_ERROR;
-}
-
 /* "slurm_" + Slurm's state name in lower case ("slurm_node_fail"): the job's error code. */
 static void slurm_code(char *code, size_t cap, const char *sname)
 {
@@ -226,8 +214,9 @@ static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
         store_job_fini(&job);
     }
     if (have == 1) {
-        store_job_state state = state_of_status(row.status);
-        if (strcmp(row.status, "canceled") == 0) {
+        arch_status ended = arch_status_named(row.status);
+        store_job_state state = store_job_state_of(ended);
+        if (ended == ARCH_ECANCELED) {
             if (sst == SLURM_TIMEOUT) {
                 snprintf(msg, sizeof msg,
                          "Slurm's time limit ended task %s_%zu at t = %.6g tau_d; the partial "

@@ -5,6 +5,7 @@
  * from its steps. Contracts and the state rules in store.h.
  */
 #define _POSIX_C_SOURCE 200809L
+#include "arch.h"
 #include "store_int.h"
 
 #include <stdio.h>
@@ -117,10 +118,11 @@ store_status store_chain_submit(store *st, const char *key, const char *spec, si
         store_chain cur;
         if ((code = chain_get_locked(st, id, &cur, err)) != STORE_OK)
             goto done;
-        /* A wall-budget end is not deterministic either (docs/cache.md): run it again. */
+        /* A run cut short (a wall-budget end) is not deterministic either (docs/cache.md): run
+         * it again. */
         const char *why = cur.failed_step >= 0 ? cur.runs[cur.failed_step].result_status : NULL;
         int reopen = cur.state == STORE_JOB_CANCELED || cur.state == STORE_JOB_SYSTEM_ERROR ||
-                     (why && strcmp(why, "wall_budget") == 0);
+                     arch_status_cut(arch_status_named(why));
         size_t from = cur.failed_step >= 0 ? (size_t)cur.failed_step : cur.n_runs;
         store_chain_fini(&cur);
         *outcome = STORE_STUDY_EXISTING;

@@ -175,3 +175,17 @@ arch_status store_scene_lineage(const char *scene, char out[72])
     arch_scene_fini(&sc);
     return rc;
 }
+
+store_job_state store_job_state_of(arch_status st)
+{
+    switch (arch_status_kind_of(st)) {
+    case ARCH_KIND_OK:
+        return STORE_JOB_COMPLETE;
+    case ARCH_KIND_NUMERICAL:
+        return STORE_JOB_NUMERICAL_ERROR;
+    case ARCH_KIND_CANCELED:
+        return STORE_JOB_CANCELED;
+    default:
+        return STORE_JOB_SYSTEM_ERROR;
+    }
+}

@@ -9,6 +9,7 @@
  *                        of its scene and lineage (for the current model version), its query
  *                        columns S, rho, M, kappa_c are the scene's (store_merge runs it on every
  *                        row it folds in)
+ *   store_job_state_of   the state a job ends in when its run ended with a status
  *
  * Reentrant; no SQL and no I/O here. Errors: arch_error with the column and JSON path in field.
  */
@@ -32,6 +33,11 @@ arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_re
 /* store_result_decode of the whole row and its claims (above). ARCH_OK or ARCH_EINVAL /
  * ARCH_ENOMEM with err naming the field ("key", "params.S", "extra.status", "samples.Q"). */
 arch_status store_result_check(const store_result *row, arch_error *err);
+
+/* The terminal state of a job whose run ended with st, by the status's kind
+ * (arch_status_kind_of): COMPLETE, NUMERICAL_ERROR, CANCELED, SYSTEM_ERROR for the rest (a
+ * refused scene, a process failure, a status out of range). */
+store_job_state store_job_state_of(arch_status st);
 
 /* The lineage the cache key of a stored canonical scene text was made from
  * (codec_scene_lineage of the decoded scene) into out. ARCH_OK, ARCH_ENOMEM, or ARCH_EINVAL

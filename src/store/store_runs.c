@@ -6,6 +6,7 @@
  * of them, walked in one read snapshot. Declared in store_int.h; the state rules are store.h's.
  */
 #define _POSIX_C_SOURCE 200809L
+#include "arch.h"
 #include "store_int.h"
 
 #include <stdlib.h>
@@ -15,7 +16,7 @@
 static store_job_state run_state(const store_study_run *r, int has_job_state,
                                  store_job_state job_state)
 {
-    if (r->result_status && strcmp(r->result_status, "ok") == 0)
+    if (arch_status_named(r->result_status) == ARCH_OK)
         return STORE_JOB_COMPLETE;
     return r->job_id && has_job_state ? job_state : STORE_JOB_SYSTEM_ERROR;
 }

@@ -82,14 +82,17 @@ int main(void)
     arch_result_fini(&res);
     arch_scene_fini(&sc);
 
-    /* Wall-clock budget. */
+    /* Wall-clock budget, on a run that cannot end by itself before it (no periodic stop, no
+     * beat cap, t_end 1e5), however fast the engine is. */
     quick_scene(&sc);
-    sc.run.t_end = 5000.0;
+    sc.run.t_end = 1e5;
+    sc.run.stop_when_periodic = 0;
+    sc.run.max_beats = 0;
     sc.run.wall_budget = 0.05;
     arch_result_init(&res);
     CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_EWALL);
     check_partial(&res, ARCH_EWALL, "wall budget");
-    CHECK(res.t_final < 5000.0);
+    CHECK(res.t_final < 1e5);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
 
@@ -216,11 +219,38 @@ int main(void)
         CHECK(sim == NULL);
         arch_scene_fini(&d);
     }
-    /* Every status has a message and a distinct slug. */
+    /* Every status has a message and a distinct slug, and is named back by it. */
     for (int i = 0; i < ARCH_STATUS_COUNT; ++i) {
         CHECK(strlen(arch_strerror((arch_status)i)) > 0);
         for (int j = 0; j < i; ++j)
             CHECK(strcmp(arch_status_name((arch_status)i), arch_status_name((arch_status)j)) != 0);
+        CHECK_INT_EQ(arch_status_named(arch_status_name((arch_status)i)), i);
     }
+    CHECK_INT_EQ(arch_status_named("OK"), ARCH_STATUS_COUNT);
+    CHECK_INT_EQ(arch_status_named(NULL), ARCH_STATUS_COUNT);
+    /* The kinds (a job's end state) and the cut ends that are never served again, as
+     * docs/cache.md and docs/service.md list them. */
+    static const struct {
+        arch_status st;
+        arch_status_kind kind;
+        int cut;
+    } kinds[] = {{ARCH_OK, ARCH_KIND_OK, 0},
+                 {ARCH_EINVAL, ARCH_KIND_CALLER, 0},
+                 {ARCH_ENOMEM, ARCH_KIND_SYSTEM, 0},
+                 {ARCH_ECVODE, ARCH_KIND_NUMERICAL, 0},
+                 {ARCH_ESINGULAR, ARCH_KIND_NUMERICAL, 0},
+                 {ARCH_ENONFINITE, ARCH_KIND_NUMERICAL, 0},
+                 {ARCH_ESTEPS, ARCH_KIND_NUMERICAL, 0},
+                 {ARCH_EWALL, ARCH_KIND_NUMERICAL, 1},
+                 {ARCH_ECANCELED, ARCH_KIND_CANCELED, 1},
+                 {ARCH_ECONTACT, ARCH_KIND_NUMERICAL, 0},
+                 {ARCH_EINTERNAL, ARCH_KIND_SYSTEM, 0}};
+    CHECK_INT_EQ(sizeof kinds / sizeof kinds[0], ARCH_STATUS_COUNT);
+    for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; ++k) {
+        CHECK_INT_EQ(arch_status_kind_of(kinds[k].st), kinds[k].kind);
+        CHECK_INT_EQ(arch_status_cut(kinds[k].st), kinds[k].cut);
+    }
+    CHECK_INT_EQ(arch_status_kind_of(ARCH_STATUS_COUNT), ARCH_KIND_UNKNOWN);
+    CHECK_INT_EQ(arch_status_cut(ARCH_STATUS_COUNT), 0);
     return check_exit();
 }
