@@ -1,7 +1,7 @@
 # src/campaign: what every campaign (a planned set of ordinary cached runs: sweeps, chains,
-# studies, fits) shares above the codec (docs/architecture.md): the grid axes of `archsim sweep
+# studies, fits) shares above the codec and the store (docs/architecture.md): the grid axes of `archsim sweep
 # --grid` / POST /v1/sweeps, the sweep table's row producer and its lines. Contract in
 # campaign.h. Used by the CLI and the daemon alike.
 add_library(archsim_campaign STATIC campaign_axis.c campaign_row.c)
 target_include_directories(archsim_campaign PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(archsim_campaign PUBLIC archsim_codec PRIVATE archsim_warnings m)
+target_link_libraries(archsim_campaign PUBLIC archsim_store archsim_codec PRIVATE archsim_warnings m)

@@ -7,9 +7,9 @@
  *   campaign_axis   a field path with a list of values, "path=v1,a:step:b,...": one --grid axis
  *                   of a sweep (the daemon's "grid" members), the --step list of a chain
  *   campaign_grid_* the cartesian product of axes (the last axis varies fastest)
- *   campaign_row    one table row read from a result (its JSON: a result file, or the summary
- *                   the daemon decodes from the store): how the run ended, its metrics and its
- *                   CASA kinematics
+ *   campaign_row    one table row read from a result (its JSON: a result file, or a stored
+ *                   result decoded strictly): how the run ended, its metrics and its CASA
+ *                   kinematics
  *   campaign_table_* the sweep table's header and lines (`DIR/table.csv`, GET
  *                   /v1/sweeps/{id}/table.csv): the swept paths, the row's cells, status, key,
  *                   error — columns in docs/cli.md "sweep"
@@ -27,6 +27,7 @@
 
 #include "arch.h"
 #include "codec.h"
+#include "store.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -108,6 +109,12 @@ void campaign_row_init(campaign_row *row); /* every cell unknown */
  * stop_reason, metrics with metrics.casa, cost, error; root borrowed). Members that are absent
  * stay unknown (a result written before metrics.casa existed has empty CASA cells). */
 void campaign_row_from_json(const json_t *root, campaign_row *row);
+/* Fill row from a stored result (r borrowed, read with or without its waveform), decoded as
+ * strictly as everything the store serves (store_result_decode, then campaign_row_from_json of
+ * its summary): ARCH_OK; ARCH_EINVAL, the row "unreadable" with error "field: message", when a
+ * column does not decode; ARCH_ENOMEM. The daemon's sweep table and `archsim sweep --slurm`'s
+ * reading of the lab database both come through here. */
+arch_status campaign_row_from_store(const store_result *r, campaign_row *row);
 /* A scene that did not decode: status "invalid", error "field: message". */
 void campaign_row_invalid(campaign_row *row, const arch_error *err);
 /* The CAMPAIGN_ROW_HEADER cells of row (no leading or trailing comma). */

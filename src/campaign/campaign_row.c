@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "campaign.h"
+#include "store_codec.h"
 
 static void copy_text(char *dst, size_t cap, const char *src)
 {
@@ -78,6 +79,28 @@ void campaign_row_from_json(const json_t *root, campaign_row *row)
               json_string_value(json_object_get(c, "motility")));
     row->wall = round(1e3 * member_real(json_object_get(root, "cost"), "wall")) / 1e3;
     copy_text(row->error, sizeof row->error, json_string_value(json_object_get(e, "message")));
+}
+
+arch_status campaign_row_from_store(const store_result *r, campaign_row *row)
+{
+    campaign_row_init(row);
+    arch_scene sc;
+    arch_result res;
+    arch_error err;
+    arch_error_clear(&err);
+    arch_status rc = store_result_decode(r, &sc, &res, &err);
+    if (rc != ARCH_OK) {
+        copy_text(row->status, sizeof row->status, "unreadable");
+        snprintf(row->error, sizeof row->error, "%s: %s", err.field, err.message);
+        return rc;
+    }
+    json_t *j = codec_result_summary_json(&sc, &res);
+    campaign_row_from_json(j, row);
+    rc = j ? ARCH_OK : ARCH_ENOMEM;
+    json_decref(j);
+    arch_result_fini(&res);
+    arch_scene_fini(&sc);
+    return rc;
 }
 
 void campaign_csv_text(codec_buf *b, const char *s)

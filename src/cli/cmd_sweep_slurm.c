@@ -179,23 +179,13 @@ static int row_from_db(store *st, const char *key, campaign_row *row)
         cli_message("%s: %s", key, err.message);
         return -1;
     }
-    json_t *root = r.extra ? json_loads(r.extra, 0, NULL) : NULL;
-    if (!json_is_object(root)) {
-        json_decref(root);
-        root = json_object();
-    }
-    json_object_set_new(root, "status", json_string(r.status ? r.status : ""));
-    if (r.metrics)
-        json_object_set_new(root, "metrics", json_loads(r.metrics, 0, NULL));
-    if (r.cost)
-        json_object_set_new(root, "cost", json_loads(r.cost, 0, NULL));
-    if (r.error)
-        json_object_set_new(root, "error", json_loads(r.error, 0, NULL));
-    campaign_row_init(row);
-    campaign_row_from_json(root, row);
-    json_decref(root);
+    arch_status rc = campaign_row_from_store(&r, row);
     store_result_fini(&r);
-    return 1;
+    if (rc == ARCH_ENOMEM) {
+        cli_message("%s: out of memory", key);
+        return -1;
+    }
+    return 1; /* a row that does not decode is shown "unreadable", as the daemon does */
 }
 
 /* Decode every point once: its key, or an `invalid` row. With st (the lab database, may be

@@ -217,21 +217,31 @@ arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_resu
                                    arch_error *err);
 
 /* A result as the store keeps it (docs/store.md): the members of the result JSON in separate
- * texts. Every pointer is borrowed; NULL means the column is empty (SQL NULL). */
+ * texts, the one mapping between the two (codec_result_to_row cuts a result into them,
+ * codec_result_from_row reads them back). NULL means the column is empty (SQL NULL). */
 typedef struct {
-    const char *scene;       /* canonical scene text */
-    const char *status;      /* arch_status slug */
-    const char *error;       /* JSON error object, or NULL */
-    const char *metrics;     /* JSON metrics object, or NULL */
-    const char *cost;        /* JSON cost object */
-    const char *extra;       /* JSON object of the other members (stop_reason, diagnostics), or NULL */
-    const char *final_state; /* JSON array of the last state, or NULL */
-    const char *samples;     /* JSON samples object (samples_len bytes), or NULL: read without it */
+    char *scene;       /* canonical scene text */
+    char *status;      /* arch_status slug */
+    char *error;       /* JSON error object, or NULL */
+    char *metrics;     /* JSON metrics object, or NULL */
+    char *cost;        /* JSON cost object */
+    char *extra;       /* JSON object of the other members (stop_reason, diagnostics), or NULL */
+    char *final_state; /* JSON array of the last state ("z_final"), or NULL */
+    char *samples;     /* JSON samples object (samples_len bytes), or NULL: read without it */
     size_t samples_len;
     double t_final;
 } codec_result_row;
 
-/* Decode a stored row as strictly as a result file (codec_result_from_json): every column is
+/* The columns of the result of a run of sc (codec_result_to_json cut up): every text new
+ * (codec_result_row_fini releases them), t_final 0 when not finite; scene is left NULL, since
+ * the store keeps the job's own canonical text. ARCH_OK, or ARCH_ENOMEM with row released. */
+arch_status codec_result_to_row(const arch_scene *sc, const arch_result *res,
+                                codec_result_row *row);
+/* Free the texts of a row codec_result_to_row filled (scene too, if the caller set one) and
+ * zero it; accepts NULL. */
+void codec_result_row_fini(codec_result_row *row);
+
+/* Decode a stored row (its texts borrowed) as strictly as a result file (codec_result_from_json): every column is
  * parsed by codec_json_parse, the scene strictly, the samples checked against the scene (Q,
  * n_m, array sizes), extra must not repeat a member that has its own column. Without samples
  * the result has none (n = 0) and no final state. sc and res as in codec_result_from_json.

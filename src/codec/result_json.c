@@ -716,6 +716,79 @@ static const char *const row_columns[] = {"model_version", "scene",   "status", 
                                           "t_final",       "cost",    "samples", "z_final",
                                           "metrics",       NULL};
 
+static int is_column(const char *member)
+{
+    for (const char *const *c = row_columns; *c; ++c)
+        if (strcmp(*c, member) == 0)
+            return 1;
+    return 0;
+}
+
+/* Serialise one member of the result JSON (NULL if absent or null). */
+static char *member_text(const json_t *obj, const char *name, int *oom)
+{
+    const json_t *v = json_object_get(obj, name);
+    if (!v || json_is_null(v))
+        return NULL;
+    char *text = codec_dumps(v, 0, 0);
+    if (!text)
+        *oom = 1;
+    return text;
+}
+
+arch_status codec_result_to_row(const arch_scene *sc, const arch_result *res,
+                                codec_result_row *row)
+{
+    memset(row, 0, sizeof *row);
+    json_t *rj = codec_result_to_json(sc, res);
+    if (!rj)
+        return ARCH_ENOMEM;
+    int oom = 0;
+    const char *slug = arch_status_name(res->status);
+    row->status = malloc(strlen(slug) + 1);
+    if (row->status)
+        memcpy(row->status, slug, strlen(slug) + 1);
+    oom |= row->status == NULL;
+    row->error = member_text(rj, "error", &oom);
+    row->metrics = member_text(rj, "metrics", &oom);
+    row->cost = member_text(rj, "cost", &oom);
+    row->final_state = member_text(rj, "z_final", &oom);
+    json_t *extra = json_object();
+    const char *k;
+    json_t *v;
+    json_object_foreach(rj, k, v)
+    {
+        if (!is_column(k) && extra)
+            json_object_set(extra, k, v);
+    }
+    if (extra && json_object_size(extra) > 0) {
+        row->extra = codec_dumps(extra, 0, 0);
+        oom |= row->extra == NULL;
+    }
+    oom |= extra == NULL;
+    json_decref(extra);
+    row->samples = member_text(rj, "samples", &oom);
+    row->samples_len = row->samples ? strlen(row->samples) : 0;
+    row->t_final = isfinite(res->t_final) ? res->t_final : 0.0;
+    json_decref(rj);
+    if (oom) {
+        codec_result_row_fini(row);
+        return ARCH_ENOMEM;
+    }
+    return ARCH_OK;
+}
+
+void codec_result_row_fini(codec_result_row *row)
+{
+    if (!row)
+        return;
+    char *texts[] = {row->scene, row->status, row->error, row->metrics,
+                     row->cost,  row->extra,  row->final_state, row->samples};
+    for (size_t k = 0; k < sizeof texts / sizeof texts[0]; ++k)
+        free(texts[k]);
+    memset(row, 0, sizeof *row);
+}
+
 /* Parse column text (len bytes) into *out; errors are prefixed with the column's name. */
 static arch_status parse_column(const char *name, const char *text, size_t len, json_t **out,
                                 arch_error *err)
@@ -783,13 +856,12 @@ static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_e
     json_t *v;
     json_object_foreach(extra, k, v)
     {
-        for (const char *const *c = row_columns; *c && rc == ARCH_OK; ++c)
-            if (strcmp(*c, k) == 0) {
-                char path[PATH_MAX_LEN];
-                codec_path_key(path, sizeof path, "extra", k);
-                rc = codec_fail(err, ARCH_EINVAL, path,
-                                "%s: \"%s\" is a column of its own, not an extra member", path, k);
-            }
+        if (is_column(k)) {
+            char path[PATH_MAX_LEN];
+            codec_path_key(path, sizeof path, "extra", k);
+            rc = codec_fail(err, ARCH_EINVAL, path,
+                            "%s: \"%s\" is a column of its own, not an extra member", path, k);
+        }
         if (rc == ARCH_OK && json_object_set(root, k, v) != 0)
             rc = codec_fail(err, ARCH_ENOMEM, "", "out of memory");
         if (rc != ARCH_OK)

@@ -648,19 +648,7 @@ static const char *point_row(store *st, const store_study_run *r, campaign_row *
         store_result res;
         store_error err;
         if (store_result_get(st, r->key, 0, &res, &err) == STORE_OK) {
-            arch_scene sc;
-            arch_result ar;
-            arch_error aerr;
-            if (store_result_decode(&res, &sc, &ar, &aerr) == ARCH_OK) {
-                json_t *j = codec_result_summary_json(&sc, &ar);
-                campaign_row_from_json(j, row);
-                json_decref(j);
-                arch_result_fini(&ar);
-                arch_scene_fini(&sc);
-            } else {
-                snprintf(row->status, sizeof row->status, "unreadable");
-                snprintf(row->error, sizeof row->error, "%s: %s", aerr.field, aerr.message);
-            }
+            (void)campaign_row_from_store(&res, row);
             store_result_fini(&res);
             return row->status;
         }

@@ -1,11 +1,12 @@
 /*
  * store_codec.c — results rows to and from the codec's result (contract in store_codec.h).
  *
- * DESIGN. The row is the result JSON of codec_result_to_json cut into columns: scene (the job's
- * canonical text), status, error, metrics, cost, t_final, z_final as final_state, samples as the
- * waveform blob, and whatever else the codec writes (stop_reason, diagnostics, future members)
- * as one "extra" object. Reading goes back through codec_result_from_row, which parses every
- * column strictly, so that no stored text reaches a reply without having been decoded.
+ * DESIGN. The row is the result JSON cut into columns by the codec (codec_result_to_row: status,
+ * error, metrics, cost, t_final, z_final as final_state, samples as the waveform blob, and
+ * whatever else the codec writes, stop_reason, diagnostics, future members, as one "extra"
+ * object), plus what the store adds: the job's canonical scene text, its lineage, the model
+ * version and the query columns. Reading goes back through codec_result_from_row, which parses
+ * every column strictly, so that no stored text reaches a reply without having been decoded.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -16,74 +17,26 @@
 #include "codec.h"
 #include "store_codec.h"
 
-/* Serialise one member of the result JSON (NULL if absent or null). */
-static char *member_text(const json_t *obj, const char *name, int *oom)
-{
-    const json_t *v = json_object_get(obj, name);
-    if (!v || json_is_null(v))
-        return NULL;
-    char *text = codec_dumps(v, 0, 0);
-    if (!text)
-        *oom = 1;
-    return text;
-}
-
-/* Members with a column of their own; everything else goes into extra. */
-static int has_column(const char *k)
-{
-    static const char *const stored[] = {"model_version", "scene",   "status",  "error",
-                                         "t_final",       "cost",    "samples", "z_final",
-                                         "metrics",       NULL};
-    for (const char *const *p = stored; *p; ++p)
-        if (strcmp(*p, k) == 0)
-            return 1;
-    return 0;
-}
-
 arch_status store_result_build(const char *key, const char *scene, const char *lineage,
                                const arch_scene *sc, const arch_result *res, store_result *row)
 {
     memset(row, 0, sizeof *row);
-    json_t *rj = codec_result_to_json(sc, res);
-    if (!rj)
+    codec_result_row cr;
+    if (codec_result_to_row(sc, res, &cr) != ARCH_OK)
         return ARCH_ENOMEM;
-    int oom = 0;
+    /* The codec's columns (ownership moves), then what the store adds. */
+    *row = (store_result){.status = cr.status, .error = cr.error, .metrics = cr.metrics,
+                          .cost = cr.cost, .extra = cr.extra, .final_state = cr.final_state,
+                          .waveform = (unsigned char *)cr.samples,
+                          .waveform_len = cr.samples_len, .t_final = cr.t_final,
+                          .model_version = arch_model_version(), .S = sc->params.S,
+                          .rho = sc->params.rho, .M = sc->params.M,
+                          .kappa_c = sc->params.kappa_c};
     snprintf(row->key, sizeof row->key, "%s", key);
-    row->model_version = arch_model_version();
-    row->status = strdup(arch_status_name(res->status));
     row->waveform_format = strdup(STORE_WAVEFORM_JSON);
     row->scene = strdup(scene);
     row->lineage = strdup(lineage);
-    if (!row->status || !row->waveform_format || !row->scene || !row->lineage)
-        oom = 1;
-    row->error = member_text(rj, "error", &oom);
-    row->metrics = member_text(rj, "metrics", &oom);
-    row->cost = member_text(rj, "cost", &oom);
-    row->final_state = member_text(rj, "z_final", &oom);
-    json_t *extra = json_object();
-    const char *k;
-    json_t *v;
-    json_object_foreach(rj, k, v)
-    {
-        if (!has_column(k) && extra)
-            json_object_set(extra, k, v);
-    }
-    if (extra && json_object_size(extra) > 0) {
-        row->extra = codec_dumps(extra, 0, 0);
-        oom |= row->extra == NULL;
-    }
-    oom |= extra == NULL;
-    json_decref(extra);
-    char *samples = member_text(rj, "samples", &oom);
-    row->waveform = (unsigned char *)samples;
-    row->waveform_len = samples ? strlen(samples) : 0;
-    row->S = sc->params.S;
-    row->rho = sc->params.rho;
-    row->M = sc->params.M;
-    row->kappa_c = sc->params.kappa_c;
-    row->t_final = isfinite(res->t_final) ? res->t_final : 0.0;
-    json_decref(rj);
-    if (oom) {
+    if (!row->waveform_format || !row->scene || !row->lineage) {
         store_result_fini(row);
         return ARCH_ENOMEM;
     }
@@ -118,7 +71,7 @@ arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_re
                            .cost = row->cost,
                            .extra = row->extra,
                            .final_state = row->final_state,
-                           .samples = (const char *)row->waveform,
+                           .samples = (char *)row->waveform,
                            .samples_len = row->waveform_len,
                            .t_final = row->t_final};
     return codec_result_from_row(&cr, sc, res, err);

@@ -35,6 +35,7 @@
 #include "codec.h"
 #include "store.h"
 #include "store_codec.h"
+#include "tiny_run.h"
 
 static char tmpdir[256];
 
@@ -110,10 +111,7 @@ static void run_row(const char *scene_text, const char *lineage, store_result *r
 {
     arch_scene sc;
     arch_result res;
-    arch_error err;
-    CHECK_INT_EQ(codec_scene_from_text(scene_text, strlen(scene_text), &sc, &err), ARCH_OK);
-    arch_result_init(&res);
-    CHECK_INT_EQ(arch_run(&sc, NULL, &res), ARCH_OK);
+    tiny_run(scene_text, &sc, &res);
     char *canonical = codec_scene_canonical(&sc);
     char k[65], own[72];
     CHECK_INT_EQ(codec_cache_key(&sc, NULL, k), ARCH_OK);
