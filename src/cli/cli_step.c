@@ -19,24 +19,6 @@ void cli_step_init(cli_step *s)
     s->period_change = NAN;
 }
 
-/* The scene of the step (initialised here; the caller finis it on ARCH_OK). */
-static arch_status step_scene(const json_t *base, const char *const *sets, size_t n,
-                              const codec_parent *parent, arch_scene *sc, arch_error *err)
-{
-    if (parent)
-        return codec_continue(parent, base, sets, n, sc, err);
-    json_t *root = json_deep_copy(base);
-    arch_status st = root ? ARCH_OK : ARCH_ENOMEM;
-    for (size_t k = 0; k < n && st == ARCH_OK; ++k)
-        st = codec_scene_override(root, sets[k], err);
-    if (st == ARCH_OK)
-        st = codec_scene_from_json(root, sc, err);
-    else
-        arch_scene_init(sc);
-    json_decref(root);
-    return st;
-}
-
 /* The result file at path, parsed once: its row, and when it ended ok and next is not NULL
  * its final state as the next step's parent. Returns 0, or -1 when the file is missing or not
  * a result (row status "io", error says why). */
@@ -93,7 +75,7 @@ int cli_step_do(const json_t *base, const char *const *sets, size_t n_sets,
     s->run = 1;
     if (parent)
         cli_copy_text(s->parent, sizeof s->parent, parent->key);
-    arch_status st = step_scene(base, sets, n_sets, parent, &sc, &err);
+    arch_status st = codec_step_scene(parent, base, sets, n_sets, &sc, &err);
     if (st == ARCH_OK && (st = codec_cache_key(&sc, NULL, s->key)) != ARCH_OK)
         snprintf(err.message, sizeof err.message, "the cache key could not be made");
     if (st != ARCH_OK) {

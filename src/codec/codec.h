@@ -113,6 +113,14 @@ arch_status codec_parent_from_stored(const char *key, const char *scene, const c
  * or the field that changes the state's size (numerics.Q, ...); ARCH_ENOMEM. */
 arch_status codec_continue(const codec_parent *p, const json_t *base, const char *const *sets,
                            size_t n_sets, arch_scene *child, arch_error *err);
+/* The scene of one step of a continuation path (`archsim chain` and `archsim cusp`, POST
+ * /v1/chains), which decides its cache key: with a parent, codec_continue(p, base, sets);
+ * without one (the path's first step), a fresh start: base (a scene object, borrowed, required)
+ * with the overrides sets[0..n_sets) applied in order, decoded. sc is initialised here and owned
+ * by the caller on ARCH_OK. ARCH_EINVAL (a bad override or scene, a parent that cannot be
+ * continued) or ARCH_ENOMEM. */
+arch_status codec_step_scene(const codec_parent *p, const json_t *base, const char *const *sets,
+                             size_t n_sets, arch_scene *sc, arch_error *err);
 
 /* Apply one "path=value" override to a scene JSON object before decoding (CLI --set, sweeps).
  * path is a scalar field path from arch_scene_fields() or initial.theta / initial.m /

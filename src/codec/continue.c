@@ -123,3 +123,23 @@ arch_status codec_continue(const codec_parent *p, const json_t *base, const char
     }
     return rc;
 }
+
+arch_status codec_step_scene(const codec_parent *p, const json_t *base, const char *const *sets,
+                             size_t n_sets, arch_scene *sc, arch_error *err)
+{
+    if (p)
+        return codec_continue(p, base, sets, n_sets, sc, err);
+    arch_scene_init(sc);
+    if (!base)
+        return codec_fail(err, ARCH_EINVAL, "", "a first step needs a base scene");
+    json_t *root = json_deep_copy(base);
+    arch_status rc = root ? ARCH_OK : codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    for (size_t k = 0; k < n_sets && rc == ARCH_OK; ++k)
+        rc = codec_scene_override(root, sets[k], err);
+    if (rc == ARCH_OK) {
+        arch_scene_fini(sc);
+        rc = codec_scene_from_json(root, sc, err);
+    }
+    json_decref(root);
+    return rc;
+}

@@ -262,24 +262,13 @@ static int parent_from_store(store *st, const char *key, codec_parent *p, arch_e
     return ac == ARCH_OK ? 0 : -1;
 }
 
-/* Step i's scene: a fresh start from the base (i == 0 without a parent) or a continuation of
- * parent. sc initialised here; owned by the caller on ARCH_OK. */
+/* Step i's scene (codec_step_scene): a fresh start from the base (i == 0 without a parent) or a
+ * continuation of parent, as `archsim chain` makes it. */
 static arch_status step_scene(const chain_spec *sp, size_t i, const codec_parent *parent,
                               arch_scene *sc, arch_error *err)
 {
-    const char *const *sets = (const char *const *)sp->sets[i];
-    if (parent)
-        return codec_continue(parent, sp->scene, sets, sp->n_sets[i], sc, err);
-    json_t *root = json_deep_copy(sp->scene);
-    arch_status rc = root ? ARCH_OK : ARCH_ENOMEM;
-    for (size_t k = 0; k < sp->n_sets[i] && rc == ARCH_OK; ++k)
-        rc = codec_scene_override(root, sets[k], err);
-    if (rc == ARCH_OK)
-        rc = codec_scene_from_json(root, sc, err);
-    else
-        arch_scene_init(sc);
-    json_decref(root);
-    return rc;
+    return codec_step_scene(parent, sp->scene, (const char *const *)sp->sets[i], sp->n_sets[i],
+                            sc, err);
 }
 
 /* Submit the next step of chain id while the one before it is COMPLETE (cached steps follow

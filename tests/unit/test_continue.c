@@ -13,7 +13,10 @@
  *   - a parent with another Q, another end piece or a passive law, a state of the wrong length,
  *     a parent that ended in a failure or has no state, and a malformed initial.parent are
  *     ARCH_EINVAL naming the field (numerics.Q, effects.end_piece, effects.active, z_final, from,
- *     initial.parent).
+ *     initial.parent);
+ *   - a path's step scene (codec_step_scene, what `archsim chain` and POST /v1/chains key by):
+ *     the first step is the base with the overrides in order, a later one the continuation of
+ *     its parent; a bad override names its field.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -246,6 +249,48 @@ static void test_stored_parent(void)
     arch_scene_fini(&sc);
 }
 
+static void test_step_scene(void)
+{
+    json_t *base = json_pack("{s:{s:f},s:{s:s,s:i}}", "params", "M", 1300.0, "numerics",
+                             "accuracy", "custom", "Q", 40);
+    const char *const sets[] = {"params.kappa_c=2.5", "params.kappa_c=3.5", "params.S=14"};
+    arch_scene first, want, child, again;
+    arch_error err;
+    CHECK_INT_EQ(codec_step_scene(NULL, base, sets, 3, &first, &err), ARCH_OK);
+    CHECK(first.params.kappa_c == 3.5 && first.params.S == 14.0 && first.params.M == 1300.0);
+    CHECK_INT_EQ(first.numerics.Q, 40);
+    CHECK_INT_EQ(first.run.initial, ARCH_INITIAL_PARABOLA);
+    json_t *by_hand = json_pack("{s:{s:f,s:f,s:f},s:{s:s,s:i}}", "params", "M", 1300.0,
+                                "kappa_c", 3.5, "S", 14.0, "numerics", "accuracy", "custom", "Q",
+                                40);
+    CHECK_INT_EQ(codec_scene_from_json(by_hand, &want, &err), ARCH_OK);
+    char k1[65], k2[65];
+    CHECK(codec_cache_key(&first, NULL, k1) == ARCH_OK && codec_cache_key(&want, NULL, k2) == 0);
+    CHECK_STR_EQ(k1, k2);
+    /* The base is borrowed, not changed. */
+    CHECK(json_object_get(json_object_get(base, "params"), "kappa_c") == NULL);
+    /* A later step continues its parent. */
+    codec_parent p;
+    make_parent(&p, 3.5, 40, 0.0);
+    CHECK_INT_EQ(codec_step_scene(&p, base, step3, 1, &child, &err), ARCH_OK);
+    CHECK_INT_EQ(codec_continue(&p, base, step3, 1, &again, &err), ARCH_OK);
+    CHECK(codec_cache_key(&child, NULL, k1) == ARCH_OK && codec_cache_key(&again, NULL, k2) == 0);
+    CHECK_STR_EQ(k1, k2);
+    CHECK_STR_EQ(child.initial.parent, p.key);
+    arch_scene bad;
+    const char *const wrong[] = {"params.kappa_c=2", "params.nope=1"};
+    CHECK_INT_EQ(codec_step_scene(NULL, base, wrong, 2, &bad, &err), ARCH_EINVAL);
+    CHECK_STR_EQ(err.field, "params.nope");
+    CHECK_INT_EQ(codec_step_scene(NULL, NULL, NULL, 0, &bad, &err), ARCH_EINVAL);
+    arch_scene_fini(&again);
+    arch_scene_fini(&child);
+    arch_scene_fini(&want);
+    arch_scene_fini(&first);
+    codec_parent_fini(&p);
+    json_decref(by_hand);
+    json_decref(base);
+}
+
 int main(void)
 {
     codec_global_init();
@@ -253,5 +298,6 @@ int main(void)
     test_default_untouched();
     test_refusals();
     test_stored_parent();
+    test_step_scene();
     return check_exit();
 }
