@@ -373,7 +373,7 @@ void srv_http_stop(srv_http *http);
 
 
 /* ---------------------------------------------------------------------------------------------
- * Analysis (analysis.c): the engine's metrics and SVG pictures for stored results. Reentrant.
+ * Plots (plots.c): the SVG pictures of stored results, drawn by src/render. Reentrant.
  * ------------------------------------------------------------------------------------------- */
 typedef enum {
     SRV_PLOT_OK = 0,  /* *svg is malloc'ed SVG text (caller frees) */

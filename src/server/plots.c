@@ -1,5 +1,5 @@
 /*
- * analysis.c — the SVG plots archsimd serves from a stored result.
+ * plots.c — the SVG plots archsimd serves from a stored result.
  *
  * DESIGN
  *   Metrics are computed once, by the engine when a run ends, and stored with the result (the
