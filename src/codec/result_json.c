@@ -62,6 +62,8 @@ static const record_field effect_fields[] = {
 static const record_field diag_fields[] = {
     {"max_force_imbalance", offsetof(arch_diagnostics, max_force_imbalance), K_REAL, 0},
     {"max_moment_imbalance", offsetof(arch_diagnostics, max_moment_imbalance), K_REAL, 0},
+    {"accepted_force_imbalance", offsetof(arch_diagnostics, accepted_force_imbalance), K_REAL, 1},
+    {"accepted_moment_imbalance", offsetof(arch_diagnostics, accepted_moment_imbalance), K_REAL, 1},
     {"min_dist_flag", offsetof(arch_diagnostics, min_dist_flag), K_REAL, 0},
     {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), K_REAL, 0},
     {"rcond", offsetof(arch_diagnostics, rcond), K_REAL, 0},

@@ -378,6 +378,12 @@ typedef struct {
 typedef struct {
     double max_force_imbalance;  /* max over RHS evaluations of |total hydrodynamic force| */
     double max_moment_imbalance; /* max of |total z-moment about X0| */
+    /* The same at accepted steps only: the balance at the last RHS of each accepted step (the
+     * corrector's last iterate, within the error test's tolerance of the accepted state). Trial
+     * states (Newton iterates of failed steps) may be far from balanced where the system is
+     * nearly singular; an accepted state never may. NaN for a clamped base. */
+    double accepted_force_imbalance;
+    double accepted_moment_imbalance;
     double min_dist_flag;        /* min distance between non-neighbouring flagellum points */
     double min_dist_head;        /* min distance of a flagellum midpoint (s > delta) to the head */
     double rcond;                /* LAPACK dgecon reciprocal condition of the reduced system, last RHS */

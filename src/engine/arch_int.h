@@ -113,6 +113,8 @@ typedef struct {
     double min_dist_head;        /* min distance from a flagellum midpoint (s > delta) to the head */
     double last_force_imbalance; /* the same at the last RHS */
     double last_moment_imbalance;
+    double acc_force_imbalance;  /* max of last_force_imbalance read after each accepted step */
+    double acc_moment_imbalance;
     double anorm;                /* 1-norm of the reduced system (set by arch_model_rcond) */
     int contact;                 /* 1 if repulsion acted at the last RHS */
     long rep_pairs;              /* repulsion pair distances evaluated (cost of the effect) */

@@ -188,7 +188,8 @@ arch_status arch_model_init(arch_model *mo, const arch_scene *sc, arch_cost *cos
     }
     mo->diag.min_dist_flag = mo->diag.min_dist_head = INFINITY;
     if (mo->clamped) /* the clamp's reaction balances the swimmer: no balance to report */
-        mo->diag.max_force_imbalance = mo->diag.max_moment_imbalance = NAN;
+        mo->diag.max_force_imbalance = mo->diag.max_moment_imbalance =
+            mo->diag.acc_force_imbalance = mo->diag.acc_moment_imbalance = NAN;
 
     int ok = arch_repulsion_init(mo, sc) == ARCH_OK;
     const size_t n = mo->n, P = mo->P;

@@ -374,6 +374,8 @@ static void collect_stats(arch_sim *sim, arch_result *res)
     const arch_model_diag *d = &sim->model.diag;
     res->diag.max_force_imbalance = d->max_force_imbalance;
     res->diag.max_moment_imbalance = d->max_moment_imbalance;
+    res->diag.accepted_force_imbalance = d->acc_force_imbalance;
+    res->diag.accepted_moment_imbalance = d->acc_moment_imbalance;
     res->diag.min_dist_flag = d->min_dist_flag;
     res->diag.min_dist_head = sim->model.has_head ? d->min_dist_head : INFINITY;
     res->diag.rcond = arch_model_rcond(&sim->model);
@@ -446,6 +448,14 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
                 e->t = t;
                 break;
             }
+        }
+        /* The balance of the accepted step: its last RHS was the corrector's final iterate (a
+         * root return or the stop time evaluates no RHS after it). A clamped base keeps NaN:
+         * its reaction balances the swimmer. */
+        arch_model_diag *md = &sim->model.diag;
+        if (!sim->model.clamped) {
+            md->acc_force_imbalance = fmax(md->acc_force_imbalance, md->last_force_imbalance);
+            md->acc_moment_imbalance = fmax(md->acc_moment_imbalance, md->last_moment_imbalance);
         }
         if (!finite_vec(z, nz)) {
             rc = set_err(e, ARCH_ENONFINITE, 0, "non-finite state after an accepted step");

@@ -19,7 +19,10 @@
  *     wall budget: its recorded wall time stays within 10 % + 5 s of it (read after each step);
  *   - nothing non-finite stored: every sample and the final state finite, and the result JSON
  *     free of NaN/Infinity tokens (undefined metrics are null);
- *   - the swimmer force- and moment-free at every RHS to 1e-9 (free anchor);
+ *   - the swimmer force- and moment-free to 1e-9 (free anchor) at every accepted step, always,
+ *     and at every RHS (Newton iterates of rejected steps included) unless the row marks the
+ *     balance group: where the system is nearly singular at a trial state (deep contact) its
+ *     solve may be O(1) off there, which CVODE's convergence test rejects;
  *   - the record consistent with the integrated state: the stored positions x(s), y(s) equal this
  *     test's own reconstruction from the stored X0 and theta (every segment ds long, ds = 1/Q,
  *     to 1e-12 per unit length), the stored curvature equals the differences of the stored theta,
@@ -87,8 +90,8 @@ static const stab_case cases[] = {
     {"slow_corner_1110", 18, 36.4, 2000, 1, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 20000},
     {"slow_corner_1111", 18, 36.4, 2000, 10, DEFAULT, 1e-4, 200, 1800, 0, 0, 0, 62000},
     {"slow_wrap_default", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 3600, 0, 1, 0, 31000},
-    {"slow_segment_repulsion_mixed", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 20, 3000, 0, 0, 1, 100000},
-    {"slow_segment_wrap", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 1800, 0, 0, 1, 0},
+    {"slow_segment_repulsion_mixed", 12, 18.2, 2000, 1, DEFAULT, 1e-4, 20, 3000, 0, 0, 1, 56000},
+    {"slow_segment_wrap", 18, 36.4, 1900, 5, DEFAULT, 1e-4, 200, 3600, 0, 0, 1, 315000},
     {"slow_fine_q160", 18, 36.4, 900, 1.5, 160, 4, 10, 1e-6, 20, 3600, 0, 0, 0, 0},
 };
 #define N_CASES (sizeof cases / sizeof cases[0])
@@ -143,11 +146,11 @@ static void make_scene(const stab_case *c, size_t Q, arch_scene *sc)
 #define F_WRAP                                                                                    \
     "wrap-around (1900, 5) is not continuous under refinement: self_contact at Q = 40, periodic " \
     "at Q = 80 (docs/engine.md, 'Wrap-around at (M, kappa_c) = (1900, 5)')"
-#define F_SEGREP_STEPS                                                                            \
-    "segment repulsion at (12, 18.2, 2000, 1), Q = 40: deep contact, one convergence failure "    \
-    "every two steps, still short of t = 6.5 after 150 000 steps, so it ends on its step "       \
-    "budget; the absolute 1e-9 balance bound may be exceeded at trial states there "             \
-    "(docs/engine.md, Hard-case suite)"
+#define F_SEGREP_HEAD                                                                             \
+    "segment repulsion at M = 2000 (docs/engine.md, 'The repulsion can be stepped around'): deep "  \
+    "contact, one convergence failure every two steps, then the flagellum enters the head; on the " \
+    "way Newton iterates of rejected steps meet a nearly singular system (force and moment "        \
+    "imbalance O(1) at such trial states, below 1e-13 at every accepted step)"
 
 enum { G_REFINE = 1u << 0, G_BALANCE = 1u << 1 }; /* check groups a row may mark */
 
@@ -198,13 +201,16 @@ static const stab_expect expected[] = {
     {"slow_wrap_default", 40, "self_contact", "self_contact", "none", 0, "cross", G_REFINE, 0,
      F_WRAP},
     {"slow_wrap_default", 80, "ok", "periodic", "activated", 6, NULL, 0, 0, F_WRAP},
-    {"slow_segment_repulsion_mixed", 40, "step_budget", "numerical_failure", "none", 0,
-     "step budget", 0, G_BALANCE, F_SEGREP_STEPS},
+    /* The two segment-repulsion rows measured at model version 7 (`test_stability CASE`): mixed
+     * 28 149 steps to t = 2.8, 90 s per run at load 3; wrap 157 619 steps to t = 37.0, 634 s per
+     * run at load 6. */
+    {"slow_segment_repulsion_mixed", 40, "self_contact", "self_contact", "none", 0,
+     "enters the head", G_BALANCE, 0, F_SEGREP_HEAD},
     /* Measured at model version 6 (`test_stability CASE`: 220 and 120 user-s for the two runs of
      * each at load 8). */
     {"slow_fine_q160", 160, "ok", "t_end", "none", 0, NULL, 0, 0, NULL},
-    {"slow_segment_wrap", 40, "self_contact", "self_contact", "none", 0, "enters the head", 0, 0,
-     F_REP_HEAD},
+    {"slow_segment_wrap", 40, "self_contact", "self_contact", "none", 1, "enters the head",
+     G_BALANCE, 0, F_SEGREP_HEAD},
 
 };
 #define N_EXPECTED (sizeof expected / sizeof expected[0])
@@ -338,7 +344,14 @@ static void check_result(const stab_case *c, const arch_scene *sc, const arch_re
         json_decref(j);
     }
     free(text);
-    /* force- and moment-free at every RHS */
+    /* force- and moment-free at every accepted step, always; at every RHS, trial states
+     * included, unless the row says the system is nearly singular at some trial state */
+    CHECK(r->diag.accepted_force_imbalance < 1e-9);
+    CHECK(r->diag.accepted_moment_imbalance < 1e-9);
+    printf("|   | imbalance: accepted steps force %.3g, moment %.3g; every RHS force %.3g, moment "
+           "%.3g |\n",
+           r->diag.accepted_force_imbalance, r->diag.accepted_moment_imbalance,
+           r->diag.max_force_imbalance, r->diag.max_moment_imbalance);
     const int mark = check_group_begin();
     CHECK(r->diag.max_force_imbalance < 1e-9);
     CHECK(r->diag.max_moment_imbalance < 1e-9);

@@ -269,6 +269,7 @@ static void clamped(void)
     CHECK_NEAR(dev, 0.0, 0.0);
     CHECK(crossings >= 4); /* a tethered beat */
     CHECK(isnan(r.diag.max_force_imbalance));
+    CHECK(isnan(r.diag.accepted_force_imbalance) && isnan(r.diag.accepted_moment_imbalance));
     arch_result_fini(&r);
     sc.effects.head = ARCH_HEAD_NONE;
     CHECK_INT_EQ(arch_scene_validate(&sc, &err), ARCH_EINVAL);
@@ -288,6 +289,8 @@ static void local_run(void)
     run_ok(&sc, &r);
     CHECK(r.diag.max_force_imbalance < 1e-10);
     CHECK(r.diag.max_moment_imbalance < 1e-10);
+    CHECK(r.diag.accepted_force_imbalance <= r.diag.max_force_imbalance);
+    CHECK(r.diag.accepted_moment_imbalance <= r.diag.max_moment_imbalance);
     CHECK(r.cost.wall_head_hydro == 0.0);
     fprintf(stderr, "local run: %ld steps, balance F %.1e M %.1e\n", r.cost.steps,
             r.diag.max_force_imbalance, r.diag.max_moment_imbalance);
