@@ -37,6 +37,10 @@ extern "C" {
  * Axes.
  * ------------------------------------------------------------------------------------------- */
 #define CAMPAIGN_AXIS_MAX_VALUES 100000
+/* A sweep's bounds, the same for `archsim sweep --grid` and POST /v1/sweeps: at most this many
+ * grid axes, and this many points (tuples) in the grid or in a list of points. */
+#define CAMPAIGN_SWEEP_MAX_AXES 8
+#define CAMPAIGN_SWEEP_MAX_POINTS 100000
 
 typedef struct {
     const char *path; /* borrowed from the spec text (the text before '='), path_len long */

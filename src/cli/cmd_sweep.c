@@ -44,7 +44,6 @@
 #include "exec.h"
 #include "sweep.h"
 
-#define SWEEP_MAX_POINTS 100000
 #define SWEEP_HANG_GRACE 60.0     /* seconds beyond twice the wall budget before a kill */
 #define SWEEP_EXIT_ELSEWHERE 64   /* a worker's exit: the point is claimed by another sweep */
 #define SWEEP_EXIT_STORED 65      /* a worker's exit: another sweep has stored the point */
@@ -91,8 +90,8 @@ size_t sweep_point_index(const sweep *sw, size_t p, size_t a)
 /* Decode the scene of point p into *sc (initialised here; fini'd by the caller on ARCH_OK). */
 arch_status sweep_point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_error *err)
 {
-    const char *paths[SWEEP_MAX_AXES], *values[SWEEP_MAX_AXES];
-    size_t lens[SWEEP_MAX_AXES];
+    const char *paths[CAMPAIGN_SWEEP_MAX_AXES], *values[CAMPAIGN_SWEEP_MAX_AXES];
+    size_t lens[CAMPAIGN_SWEEP_MAX_AXES];
     for (size_t a = 0; a < sw->n_axes; ++a) {
         paths[a] = sw->axes[a].path;
         lens[a] = sw->axes[a].path_len;
@@ -263,8 +262,8 @@ int sweep_table_write(const sweep *sw)
     if (rc != CLI_EXIT_OK)
         return rc;
     FILE *fp = out.fp;
-    const char *paths[SWEEP_MAX_AXES], *values[SWEEP_MAX_AXES];
-    size_t lens[SWEEP_MAX_AXES];
+    const char *paths[CAMPAIGN_SWEEP_MAX_AXES], *values[CAMPAIGN_SWEEP_MAX_AXES];
+    size_t lens[CAMPAIGN_SWEEP_MAX_AXES];
     for (size_t a = 0; a < sw->n_axes; ++a) {
         paths[a] = sw->axes[a].path;
         lens[a] = sw->axes[a].path_len;
@@ -631,8 +630,8 @@ int cli_cmd_sweep(int argc, char **argv)
         } else if ((m = cli_option(argc, argv, &i, "--grid", &value)) != 0) {
             if (m < 0)
                 rc = CLI_EXIT_USAGE;
-            else if (sw.n_axes == SWEEP_MAX_AXES) {
-                cli_message("sweep: at most %d --grid axes", SWEEP_MAX_AXES);
+            else if (sw.n_axes == CAMPAIGN_SWEEP_MAX_AXES) {
+                cli_message("sweep: at most %d --grid axes", CAMPAIGN_SWEEP_MAX_AXES);
                 rc = CLI_EXIT_USAGE;
             } else
                 rc = cli_axis_parse(&sw.axes[sw.n_axes++], value, "sweep: --grid");
@@ -658,7 +657,7 @@ int cli_cmd_sweep(int argc, char **argv)
         } else if ((m = cli_option(argc, argv, &i, "--slurm-throttle", &value)) != 0) {
             char *end;
             long t = m > 0 ? strtol(value, &end, 10) : 0;
-            if (m < 0 || *value == '\0' || *end != '\0' || t < 1 || t > SWEEP_MAX_POINTS) {
+            if (m < 0 || *value == '\0' || *end != '\0' || t < 1 || t > CAMPAIGN_SWEEP_MAX_POINTS) {
                 cli_message("sweep: --slurm-throttle takes a number of array tasks at once >= 1");
                 rc = CLI_EXIT_USAGE;
             } else
@@ -717,9 +716,9 @@ int cli_cmd_sweep(int argc, char **argv)
         cli_message("sweep: the scene must be a file or --defaults (it is read twice)");
         rc = CLI_EXIT_USAGE;
     }
-    if (rc == CLI_EXIT_OK &&
-        campaign_grid_size(sw.axes, sw.n_axes, SWEEP_MAX_POINTS, &sw.n_points) != ARCH_OK) {
-        cli_message("sweep: more than %d points", SWEEP_MAX_POINTS);
+    if (rc == CLI_EXIT_OK && campaign_grid_size(sw.axes, sw.n_axes, CAMPAIGN_SWEEP_MAX_POINTS,
+                                                &sw.n_points) != ARCH_OK) {
+        cli_message("sweep: more than %d points", CAMPAIGN_SWEEP_MAX_POINTS);
         rc = CLI_EXIT_USAGE;
     }
     if (rc == CLI_EXIT_OK)

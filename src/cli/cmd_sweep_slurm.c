@@ -255,7 +255,7 @@ static int plan_load(const char *run, sweep *sw)
     sw->dir = json_string_value(json_object_get(plan, "out"));
     sw->base = json_incref(json_object_get(plan, "base"));
     if (!format || strcmp(format, PLAN_FORMAT) != 0 || !json_is_array(axes) ||
-        json_array_size(axes) == 0 || json_array_size(axes) > SWEEP_MAX_AXES || !sw->dir ||
+        json_array_size(axes) == 0 || json_array_size(axes) > CAMPAIGN_SWEEP_MAX_AXES || !sw->dir ||
         !json_is_object(sw->base) || !budget || strlen(budget) >= sizeof sw->budget_set ||
         !json_is_array(json_object_get(plan, "tasks")) ||
         !json_string_value(json_object_get(plan, "db"))) {

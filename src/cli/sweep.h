@@ -10,8 +10,6 @@
 
 #include "cli.h"
 
-#define SWEEP_MAX_AXES 8
-
 /* ELSEWHERE: another sweep over the same DIR holds the point's claim; looked at again later. */
 typedef enum { POINT_PENDING = 0, POINT_RUNNING, POINT_DONE, POINT_ELSEWHERE } point_state;
 
@@ -36,7 +34,7 @@ typedef struct {
 } sweep_slurm_opts;
 
 typedef struct {
-    campaign_axis axes[SWEEP_MAX_AXES];
+    campaign_axis axes[CAMPAIGN_SWEEP_MAX_AXES];
     size_t n_axes;
     size_t n_points;
     sweep_point *points; /* [n_points] */

@@ -107,33 +107,29 @@ static const record_field casa_fields[] = {
 #undef CASA
 #define N_CASA (sizeof casa_fields / sizeof casa_fields[0])
 
-/* Row width of a sample array, relative to Q. */
-typedef enum { W_ONE, W_Q, W_QM1, W_QP1 } row_width;
-
+/* A sample array (ARCH_SAMPLE_ARRAY_TABLE): its JSON name, where it is, its row a Q + b. */
 typedef struct {
     const char *name;
     size_t offset; /* of the double * in arch_samples */
-    row_width width;
+    int a, b;
 } sample_array;
 
 static const sample_array sample_arrays[] = {
-    {"t", offsetof(arch_samples, t), W_ONE},         {"x0", offsetof(arch_samples, x0), W_ONE},
-    {"y0", offsetof(arch_samples, y0), W_ONE},       {"phi", offsetof(arch_samples, phi), W_ONE},
-    {"theta", offsetof(arch_samples, theta), W_Q},   {"m", offsetof(arch_samples, m), W_QM1},
-    {"kappa", offsetof(arch_samples, kappa), W_QM1}, {"x", offsetof(arch_samples, x), W_QP1},
-    {"y", offsetof(arch_samples, y), W_QP1},
+#define SAMPLE_X(member, a, b) {#member, offsetof(arch_samples, member), a, b},
+    ARCH_SAMPLE_ARRAY_TABLE(SAMPLE_X)
+#undef SAMPLE_X
 };
 #define N_ARRAYS (sizeof sample_arrays / sizeof sample_arrays[0])
 
-static size_t width_of(row_width w, size_t Q)
+static size_t width_of(const sample_array *a, size_t Q)
 {
-    switch (w) {
-    case W_ONE: return 1;
-    case W_Q: return Q;
-    case W_QM1: return Q - 1;
-    case W_QP1: return Q + 1;
-    }
-    return 1;
+    return ARCH_SAMPLE_ROW(a->a, a->b, Q);
+}
+
+/* One number per sample (t, x0, y0, phi), written as a flat array, not as rows. */
+static int is_scalar(const sample_array *a)
+{
+    return a->a == 0;
 }
 
 static double **array_slot(arch_samples *s, const sample_array *a)
@@ -281,10 +277,10 @@ int codec_samples_next(codec_samples_cursor *c, codec_buf *b, size_t bytes)
             const double *v = array_of(s, a);
             if (c->row)
                 codec_buf_putc(b, ',');
-            if (a->width == W_ONE) {
+            if (is_scalar(a)) {
                 codec_buf_put_real(b, v[c->row]);
             } else {
-                size_t w = width_of(a->width, Q);
+                size_t w = width_of(a, Q);
                 codec_buf_put_reals(b, v + c->row * w, w);
             }
             ++c->row;
@@ -559,10 +555,10 @@ static arch_status read_sample_array(const json_t *samples, const sample_array *
     if (!v)
         return ARCH_EINVAL;
     codec_path_key(path, sizeof path, "samples", a->name);
-    size_t w = width_of(a->width, Q);
+    size_t w = width_of(a, Q);
     if (!json_is_array(v) || json_array_size(v) != n)
         return codec_fail(err, ARCH_EINVAL, path, "%s must be an array of %zu %s (got %s of %zu)",
-                          path, n, a->width == W_ONE ? "numbers" : "rows",
+                          path, n, is_scalar(a) ? "numbers" : "rows",
                           codec_json_type_name(v), json_array_size(v));
     if (n == 0)
         return ARCH_OK;
@@ -570,7 +566,7 @@ static arch_status read_sample_array(const json_t *samples, const sample_array *
     if (!data)
         return codec_fail(err, ARCH_ENOMEM, path, "%s: out of memory", path);
     *array_slot(s, a) = data; /* owned by s from here on */
-    if (a->width == W_ONE)
+    if (is_scalar(a))
         return read_row(v, path, n, data, err);
     for (size_t r = 0; r < n; ++r) {
         codec_path_index(row, sizeof row, path, r);

@@ -132,9 +132,15 @@ typedef enum { ARCH_REP_HEAD_PER_POINT = 0, ARCH_REP_HEAD_AREA } arch_rep_head_w
 typedef enum { ARCH_REP_DIST_QUADRATURE = 0, ARCH_REP_DIST_MIDPOINT, ARCH_REP_DIST_SEGMENT } arch_rep_distance;
 typedef enum { ARCH_INITIAL_PARABOLA = 0, ARCH_INITIAL_PARABOLA_SECTION, ARCH_INITIAL_USER } arch_initial;
 typedef enum { ARCH_JACOBIAN_STRUCTURED = 0, ARCH_JACOBIAN_FD } arch_jacobian;
-/* numerics.accuracy: a named preset fixes Q, head_nf, head_nq, rtol and atol (docs/accuracy.md);
- * custom leaves them to the scene. */
+/* numerics.accuracy: a named preset fixes the numerics fields of ARCH_PRESET_FIELDS
+ * (docs/accuracy.md); custom leaves them to the scene. */
 typedef enum { ARCH_ACCURACY_DEFAULT = 0, ARCH_ACCURACY_FAST, ARCH_ACCURACY_ACCURATE, ARCH_ACCURACY_CUSTOM } arch_accuracy;
+/* The six fields a named preset fixes, X(member of arch_numerics, its C type): the one list
+ * behind the presets' values, arch_accuracy_apply, arch_accuracy_of and
+ * arch_accuracy_controls ("numerics.<member>"). */
+#define ARCH_PRESET_FIELDS(X)                                                                     \
+    X(Q, size_t) X(head_nf, size_t) X(head_nq, size_t) X(rtol, double) X(atol, double)            \
+    X(m_scale, double)
 
 typedef struct {
     double S;         /* swimming parameter (dimensionless), paper range 12..18 */
@@ -254,10 +260,10 @@ arch_status arch_scene_copy(arch_scene *dst, const arch_scene *src);
 /* Check every range and every cross-field rule; err->field names the first offending field. */
 arch_status arch_scene_validate(const arch_scene *sc, arch_error *err);
 
-/* Set the fields a named accuracy preset fixes (Q, head_nf, head_nq, rtol, atol) and
- * numerics.accuracy itself. ARCH_EINVAL for ARCH_ACCURACY_CUSTOM or an unknown value. */
+/* Set the fields a named accuracy preset fixes (ARCH_PRESET_FIELDS) and numerics.accuracy
+ * itself. ARCH_EINVAL for ARCH_ACCURACY_CUSTOM or an unknown value. */
 arch_status arch_accuracy_apply(arch_scene *sc, int preset);
-/* The effective accuracy label: numerics.accuracy if the five fields hold that preset's values,
+/* The effective accuracy label: numerics.accuracy if the preset fields hold that preset's values,
  * else the preset whose values they hold, else ARCH_ACCURACY_CUSTOM. One set of values has one
  * label, so it has one canonical text and one cache key. */
 int arch_accuracy_of(const arch_scene *sc);
@@ -373,6 +379,17 @@ typedef struct {
     double *x;         /* [n*(Q+1)] joint positions, lab frame */
     double *y;         /* [n*(Q+1)] */
 } arch_samples;
+
+/* The arrays of a sample in arch_samples' order, X(member, a, b), each with a row of a Q + b
+ * values: the one definition behind the engine's storage, the result JSON's "samples" and the
+ * daemon's estimate of a result's size. */
+#define ARCH_SAMPLE_ARRAY_TABLE(X)                                                                \
+    X(t, 0, 1) X(x0, 0, 1) X(y0, 0, 1) X(phi, 0, 1) X(theta, 1, 0) X(m, 1, -1) X(kappa, 1, -1)    \
+    X(x, 1, 1) X(y, 1, 1)
+/* The row width a Q + b of a table entry (Q >= 1). */
+#define ARCH_SAMPLE_ROW(a, b, Q) ((size_t)((long long)(a) * (long long)(Q) + (long long)(b)))
+/* Values in one sample of a Q-segment flagellum: the table's rows summed (5 Q + 4). */
+size_t arch_sample_width(size_t Q);
 
 /* Numerical health of a run (issue 5): balance residuals, proximity, conditioning. */
 typedef struct {

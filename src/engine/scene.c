@@ -36,8 +36,9 @@ static const char *const names_accuracy[] = {"default", "fast", "accurate", "cus
  *   default  (<= 1 %):   measured 0.648 %, 0.284 %
  *   accurate (<= 0.1 %): measured 0.055 %, 0.005 % (test_presets; preset_reference.h) */
 typedef struct {
-    size_t Q, head_nf, head_nq;
-    double rtol, atol, m_scale;
+#define PRESET_MEMBER(name, type) type name;
+    ARCH_PRESET_FIELDS(PRESET_MEMBER)
+#undef PRESET_MEMBER
 } accuracy_preset;
 /* m_scale: 1 at the rtol-1e-3 presets; 0 at accurate, where the absolute weight raised the vsl
  * error from 0.005 % to 0.074 % of its 0.1 % target (docs/accuracy.md). */
@@ -46,9 +47,11 @@ static const accuracy_preset presets[3] = {
     [ARCH_ACCURACY_FAST] = {40, 2, 6, 1e-3, 1e-5, 1.0},
     [ARCH_ACCURACY_ACCURATE] = {160, 4, 10, 1e-5, 1e-7, 0.0},
 };
-static const char *const preset_paths[] = {"numerics.Q",    "numerics.head_nf", "numerics.head_nq",
-                                           "numerics.rtol", "numerics.atol",    "numerics.m_scale",
-                                           NULL};
+static const char *const preset_paths[] = {
+#define PRESET_PATH(name, type) "numerics." #name,
+    ARCH_PRESET_FIELDS(PRESET_PATH)
+#undef PRESET_PATH
+    NULL};
 
 #define OFF(member) offsetof(arch_scene, member)
 #define REAL(path, member, def, lo, hi, open, unit, doc)                                          \
@@ -230,21 +233,20 @@ arch_status arch_accuracy_apply(arch_scene *sc, int preset)
         return ARCH_EINVAL;
     const accuracy_preset *p = &presets[preset];
     sc->numerics.accuracy = preset;
-    sc->numerics.Q = p->Q;
-    sc->numerics.head_nf = p->head_nf;
-    sc->numerics.head_nq = p->head_nq;
-    sc->numerics.rtol = p->rtol;
-    sc->numerics.atol = p->atol;
-    sc->numerics.m_scale = p->m_scale;
+#define PRESET_SET(name, type) sc->numerics.name = p->name;
+    ARCH_PRESET_FIELDS(PRESET_SET)
+#undef PRESET_SET
     return ARCH_OK;
 }
 
 static int preset_matches(const arch_scene *sc, int a)
 {
     const accuracy_preset *p = &presets[a];
-    return sc->numerics.Q == p->Q && sc->numerics.head_nf == p->head_nf &&
-           sc->numerics.head_nq == p->head_nq && sc->numerics.rtol == p->rtol &&
-           sc->numerics.atol == p->atol && sc->numerics.m_scale == p->m_scale;
+    int same = 1;
+#define PRESET_SAME(name, type) same &= sc->numerics.name == p->name;
+    ARCH_PRESET_FIELDS(PRESET_SAME)
+#undef PRESET_SAME
+    return same;
 }
 
 int arch_accuracy_of(const arch_scene *sc)

@@ -265,13 +265,23 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
 }
 
 /* ---- samples ---------------------------------------------------------------------------- */
+size_t arch_sample_width(size_t Q)
+{
+    size_t w = 0;
+#define SAMPLE_X(name, a, b) w += ARCH_SAMPLE_ROW(a, b, Q);
+    ARCH_SAMPLE_ARRAY_TABLE(SAMPLE_X)
+#undef SAMPLE_X
+    return w;
+}
+
 static arch_status samples_reserve(arch_samples *s, size_t Q, size_t cap)
 {
     if (cap <= s->cap)
         return ARCH_OK;
     struct { double **p; size_t per; } arr[] = {
-        {&s->t, 1},     {&s->x0, 1},        {&s->y0, 1},        {&s->phi, 1},    {&s->theta, Q},
-        {&s->m, Q - 1}, {&s->kappa, Q - 1}, {&s->x, Q + 1},     {&s->y, Q + 1},
+#define SAMPLE_X(name, a, b) {&s->name, ARCH_SAMPLE_ROW(a, b, Q)},
+        ARCH_SAMPLE_ARRAY_TABLE(SAMPLE_X)
+#undef SAMPLE_X
     };
     for (size_t i = 0; i < sizeof arr / sizeof arr[0]; ++i) {
         double *p = realloc(*arr[i].p, cap * arr[i].per * sizeof(double));

@@ -23,9 +23,7 @@ double srv_scene_samples(const arch_scene *sc)
 
 double srv_scene_values(const arch_scene *sc)
 {
-    const double Q = (double)sc->numerics.Q;
-    /* One sample: t, x0, y0, phi, theta[Q], m[Q-1], kappa[Q-1], x[Q+1], y[Q+1]. */
-    return srv_scene_samples(sc) * (5.0 * Q + 4.0);
+    return srv_scene_samples(sc) * (double)arch_sample_width(sc->numerics.Q);
 }
 
 double srv_scene_work(const arch_scene *sc)
@@ -47,7 +45,8 @@ int srv_scene_check_limits(const arch_scene *sc, const srv_config *cfg, const ch
                         "the run would store %.0f samples of %zu values (up to %.0f bytes as "
                         "JSON), more than the daemon's result limit of %zu bytes "
                         "(--result-max): raise run.output_dt, or lower run.t_end or numerics.Q",
-                        srv_scene_samples(sc), 5 * sc->numerics.Q + 4, bytes, cfg->result_max);
+                        srv_scene_samples(sc), arch_sample_width(sc->numerics.Q), bytes,
+                        cfg->result_max);
         return -1;
     }
     const double work = srv_scene_work(sc);

@@ -36,8 +36,6 @@
 #include "srv.h"
 #include "store_codec.h"
 
-#define SWEEP_MAX_AXES 8          /* as `archsim sweep` */
-#define SWEEP_MAX_POINTS 100000   /* as `archsim sweep` */
 #define SWEEP_KEY_PREFIX "archsim-sweep/1\n"
 
 /* ---------------------------------------------------------------------------------------------
@@ -120,11 +118,11 @@ static char *dup_n(const char *s, size_t n)
 static arch_status plan_grid(const json_t *grid, sweep_plan *p, arch_error *err)
 {
     size_t n_axes = json_array_size(grid);
-    if (!json_is_array(grid) || n_axes == 0 || n_axes > SWEEP_MAX_AXES)
+    if (!json_is_array(grid) || n_axes == 0 || n_axes > CAMPAIGN_SWEEP_MAX_AXES)
         return fail(err, "grid", "grid must be an array of 1 to %d axes \"path=SPEC\" (SPEC: "
                                  "values and ranges a:step:b, as archsim sweep --grid)",
-                    SWEEP_MAX_AXES);
-    campaign_axis axes[SWEEP_MAX_AXES];
+                    CAMPAIGN_SWEEP_MAX_AXES);
+    campaign_axis axes[CAMPAIGN_SWEEP_MAX_AXES];
     memset(axes, 0, sizeof axes);
     arch_status rc = ARCH_OK;
     for (size_t a = 0; a < n_axes && rc == ARCH_OK; ++a) {
@@ -148,8 +146,9 @@ static arch_status plan_grid(const json_t *grid, sweep_plan *p, arch_error *err)
                           (int)axes[a].path_len, axes[a].path, b);
     }
     size_t n_points = 0;
-    if (rc == ARCH_OK && campaign_grid_size(axes, n_axes, SWEEP_MAX_POINTS, &n_points) != ARCH_OK)
-        rc = fail(err, "grid", "the grid has more than %d points", SWEEP_MAX_POINTS);
+    if (rc == ARCH_OK &&
+        campaign_grid_size(axes, n_axes, CAMPAIGN_SWEEP_MAX_POINTS, &n_points) != ARCH_OK)
+        rc = fail(err, "grid", "the grid has more than %d points", CAMPAIGN_SWEEP_MAX_POINTS);
     if (rc == ARCH_OK)
         rc = plan_alloc(p, n_axes, n_points, err);
     for (size_t a = 0; rc == ARCH_OK && a < n_axes; ++a) {
@@ -177,9 +176,9 @@ static int cmp_str(const void *a, const void *b)
 static arch_status plan_points(const json_t *points, sweep_plan *p, arch_error *err)
 {
     size_t n = json_array_size(points);
-    if (!json_is_array(points) || n == 0 || n > SWEEP_MAX_POINTS)
+    if (!json_is_array(points) || n == 0 || n > CAMPAIGN_SWEEP_MAX_POINTS)
         return fail(err, "points", "points must be an array of 1 to %d objects "
-                                   "{\"path\": value, ...}", SWEEP_MAX_POINTS);
+                                   "{\"path\": value, ...}", CAMPAIGN_SWEEP_MAX_POINTS);
     json_t *names = json_object(); /* the set of paths */
     if (!names)
         return oom(err);

@@ -757,6 +757,17 @@ static void test_result_round_trip(void)
     CHECK_INT_EQ(json_array_size(json_object_get(smp, "t")), 7);
     CHECK_INT_EQ(json_array_size(json_array_get(json_object_get(smp, "m"), 6)), 19);
     CHECK_INT_EQ(json_array_size(json_array_get(json_object_get(smp, "y"), 6)), 21);
+    /* One sample's values, counted over the arrays written: the width the daemon's size limit
+     * estimates with (arch_sample_width, 5 Q + 4). */
+    static const char *const arrays[] = {"t",     "x0",    "y0", "phi", "theta",
+                                         "m",     "kappa", "x",  "y"};
+    size_t one = 0;
+    for (size_t k = 0; k < sizeof arrays / sizeof arrays[0]; ++k) {
+        const json_t *col = json_array_get(json_object_get(smp, arrays[k]), 0);
+        one += json_is_array(col) ? json_array_size(col) : 1;
+    }
+    CHECK_INT_EQ(one, arch_sample_width(Q));
+    CHECK_INT_EQ(arch_sample_width(Q), 5 * Q + 4);
     CHECK_INT_EQ(json_integer_value(json_object_get(json_object_get(parsed, "cost"), "steps")), 137);
     CHECK_INT_EQ(json_integer_value(json_object_get(parsed, "model_version")), ARCH_MODEL_VERSION);
 
@@ -1089,8 +1100,9 @@ static void test_mutations(void)
     fprintf(stderr, "mutations: %d of 6000 accepted\n", accepted);
 }
 
-/* numerics.accuracy: presets fix five fields; conflicts name the field; one set of values has
- * one label and one key. */
+/* numerics.accuracy: presets fix six fields (each of them, changed, makes the scene custom, and
+ * no other field is one); conflicts name the field; one set of values has one label and one
+ * key. */
 static void test_accuracy_presets(void)
 {
     arch_scene a, b;
@@ -1135,6 +1147,30 @@ static void test_accuracy_presets(void)
     CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(j, "numerics"), "accuracy")), "custom");
     json_decref(j);
     arch_scene_fini(&b);
+    /* the six fields: each one off its preset value makes the scene custom */
+    static const char *const fixed[] = {"numerics.Q",    "numerics.head_nf", "numerics.head_nq",
+                                        "numerics.rtol", "numerics.atol",    "numerics.m_scale"};
+    size_t n_fields = 0, n_controlled = 0;
+    const arch_field *fields = arch_scene_fields(&n_fields);
+    for (size_t i = 0; i < n_fields; ++i)
+        n_controlled += (size_t)arch_accuracy_controls(fields[i].path);
+    CHECK_INT_EQ(n_controlled, 6);
+    for (size_t k = 0; k < 6; ++k) {
+        CHECK(arch_accuracy_controls(fixed[k]));
+        arch_scene c;
+        arch_scene_init(&c);
+        arch_accuracy_apply(&c, ARCH_ACCURACY_FAST);
+        switch (k) {
+        case 0: c.numerics.Q += 40; break; /* 60 would be the default preset */
+        case 1: c.numerics.head_nf += 1; break;
+        case 2: c.numerics.head_nq += 2; break;
+        case 3: c.numerics.rtol *= 2; break;
+        case 4: c.numerics.atol *= 2; break;
+        default: c.numerics.m_scale = 0.5; break;
+        }
+        CHECK_INT_EQ(arch_accuracy_of(&c), ARCH_ACCURACY_CUSTOM);
+        arch_scene_fini(&c);
+    }
     /* custom keeps explicit values */
     CHECK_INT_EQ(decode("{\"numerics\":{\"accuracy\":\"custom\",\"Q\":60}}", &b, &err), ARCH_OK);
     CHECK_INT_EQ(b.numerics.Q, 60);
