@@ -659,6 +659,20 @@ typedef struct {
     int motility;            /* arch_motility */
 } arch_casa;
 
+/* Progression of a rotating or irregular track over a window of whole beats (docs/metrics.md
+ * section 3.2): the rotation of the swimming direction and the net displacement over whole
+ * turns, so that a circle or a star reads about 0 and a straight beat its vsl_per_beat. NaN
+ * without beats. */
+typedef struct {
+    size_t beats;             /* beats in the progress window (the last ones of the window given) */
+    double rotation_per_beat; /* mean head-angle change per beat over the window given (rad) */
+    double chord_per_beat;    /* mean |X0(c_{b+1}) - X0(c_b)| (L) */
+    double track_curvature;   /* 2 sin(|rotation|/2) / chord: 1/radius of the track (1/L) */
+    double progress_per_beat; /* net X0 displacement over the progress window, per beat (L) */
+    double straightness;      /* progress_per_beat / chord_per_beat (dimensionless) */
+    double turns;             /* rotation over the progress window / 2 pi (signed) */
+} arch_progression;
+
 /* Metrics of the final stable beats (docs/metrics.md). Caller-owned: arch_metrics_init, then
  * arch_metrics_compute (any number of times), then arch_metrics_fini. Quantities that do not
  * exist for the run (no complete beat) are NaN. */

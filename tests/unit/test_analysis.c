@@ -6,6 +6,7 @@
  *   - a decaying wave and a non-oscillating relaxation that must end as NO_BEAT;
  *   - a wave whose period changes part-way: no PERIODIC until the new period has repeated, and
  *     the metrics report the new period;
+ *   - circle, star and straight head tracks: their progression over whole turns (track.c);
  *   - every documented error return, the SVG structure and the CSV shapes of src/render (render.h),
  *     and that the waveform table written a chunk at a time by its cursor is the whole table.
  */
@@ -961,6 +962,121 @@ static void test_metrics_at_beat(void)
     samples_free(&S);
 }
 
+/* ---- progression of rotating and irregular tracks (track.c, docs/metrics.md 3.2) ---------- */
+
+typedef enum { TR_STRAIGHT, TR_CIRCLE, TR_STAR } track_kind;
+
+/* A head track with a beat of period T: samples every T/50 over N beats; crossings at b T.
+ *   straight: X0 = (v t, b sin(2 pi t/T)), phi = 0.2 sin(2 pi t/T);
+ *   circle:   the cell turns at omega = Omega / T about a centre R from the start, with the same
+ *             sway and head wobble in its own frame;
+ *   star:     each beat a chord of length ell along the current direction, which turns over the
+ *             beat by Omega_b = 0.8 pi + 0.2 sin(2.3 b + 0.4) (an irregular pentagram). */
+static void track_make(arch_samples *S, track_kind kind, size_t N, double T, double *c)
+{
+    const size_t per = 50, n = N * per + 1;
+    memset(S, 0, sizeof *S);
+    S->n = n;
+    S->t = calloc(n, sizeof(double));
+    S->x0 = calloc(n, sizeof(double));
+    S->y0 = calloc(n, sizeof(double));
+    S->phi = calloc(n, sizeof(double));
+    const double v = 0.0625, sway = 0.0125, R = 0.375, Omega = 0.7, ell = 0.1875;
+    double px = 0.0, py = 0.0, alpha = 0.0; /* star: start of the current chord, its direction */
+    for (size_t i = 0; i < n; ++i) {
+        const double t = (double)i * T / (double)per, w = sin(2.0 * PI * t / T);
+        S->t[i] = t;
+        if (kind == TR_STRAIGHT) {
+            S->x0[i] = v * t;
+            S->y0[i] = sway * w;
+            S->phi[i] = 0.2 * w;
+        } else if (kind == TR_CIRCLE) {
+            const double a = Omega * t / T, r = R - sway * w;
+            S->x0[i] = r * sin(a);
+            S->y0[i] = R - r * cos(a);
+            S->phi[i] = a + 0.2 * w;
+        } else {
+            const size_t b = i / per, j = i % per;
+            if (j == 0 && i > 0) { /* a beat ended: the chord is complete, the turn done */
+                px += ell * cos(alpha);
+                py += ell * sin(alpha);
+                alpha += 0.8 * PI + 0.2 * sin(2.3 * (double)(b - 1) + 0.4);
+            }
+            const double f = (double)j / (double)per;
+            const double turn = 0.8 * PI + 0.2 * sin(2.3 * (double)b + 0.4);
+            S->x0[i] = px + f * ell * cos(alpha);
+            S->y0[i] = py + f * ell * sin(alpha);
+            S->phi[i] = alpha + f * turn;
+        }
+    }
+    for (size_t b = 0; b <= N; ++b)
+        c[b] = (double)b * T;
+}
+
+/* The straight-line velocity the metrics report, over the last 3 beats (docs/metrics.md 3). */
+static double chord_of_last3(const arch_samples *S, const double *c, size_t N)
+{
+    const size_t a = (N - 3) * 50, b = N * 50;
+    return hypot(S->x0[b] - S->x0[a], S->y0[b] - S->y0[a]) / 3.0;
+}
+
+/* Expected: a straight beat keeps its vsl per beat (progress = chord = v T, straightness 1, no
+ * rotation, curvature 0, all N beats); a circle over 30 beats of 0.7 rad reads its radius back
+ * (curvature 1/R exactly, the chord being 2 R sin(Omega/2)) and progress below 1 % of its chord
+ * over whole turns, where the last 3 beats' chord is 83 % of it; an irregular star reads a
+ * straightness below 0.1 where the last 3 beats' chord is over 10 % of its chord and over 50
+ * times its progress (measured: 0.1 % against 17 %). */
+static void test_progression(void)
+{
+    const size_t N = 30;
+    double c[41];
+    arch_samples S;
+    arch_progression p;
+    arch_error e;
+
+    track_make(&S, TR_STRAIGHT, N, 2.5, c);
+    CHECK_INT_EQ(arch_an_progression(&S, c, N, &p, &e), ARCH_OK);
+    CHECK_INT_EQ(p.beats, N);
+    CHECK_NEAR(p.progress_per_beat, 0.0625 * 2.5, 1e-12);
+    CHECK_NEAR(p.chord_per_beat, 0.0625 * 2.5, 1e-12);
+    CHECK_NEAR(p.straightness, 1.0, 1e-12);
+    CHECK_NEAR(p.rotation_per_beat, 0.0, 1e-12);
+    CHECK_NEAR(p.track_curvature, 0.0, 1e-12);
+    CHECK_NEAR(p.progress_per_beat, chord_of_last3(&S, c, N), 1e-12); /* unchanged */
+    samples_free(&S);
+
+    track_make(&S, TR_CIRCLE, N, 2.5, c);
+    CHECK_INT_EQ(arch_an_progression(&S, c, N, &p, &e), ARCH_OK);
+    const double naive = chord_of_last3(&S, c, N);
+    fprintf(stderr, "circle: %zu beats, %.3f turns, progress %.3g, chord %.4f, last-3 chord %.4f, "
+            "curvature %.6f\n", p.beats, p.turns, p.progress_per_beat, p.chord_per_beat, naive,
+            p.track_curvature);
+    CHECK_NEAR(p.rotation_per_beat, 0.7, 1e-12);
+    CHECK_NEAR(p.track_curvature, 1.0 / 0.375, 1e-9);
+    CHECK(p.progress_per_beat < 0.01 * p.chord_per_beat);
+    CHECK(naive > 0.8 * p.chord_per_beat);
+    CHECK(fabs(p.turns - floor(p.turns + 0.5)) < 0.01 && p.turns >= 1.0);
+    samples_free(&S);
+
+    track_make(&S, TR_STAR, 40, 2.5, c);
+    CHECK_INT_EQ(arch_an_progression(&S, c, 40, &p, &e), ARCH_OK);
+    const double naive_star = chord_of_last3(&S, c, 40);
+    fprintf(stderr, "star: %zu beats, %.3f turns, straightness %.3g, chord %.4f, last-3 chord "
+            "%.4f\n", p.beats, p.turns, p.straightness, p.chord_per_beat, naive_star);
+    CHECK(p.straightness < 0.1);
+    CHECK(naive_star > 0.1 * p.chord_per_beat && naive_star > 50.0 * p.progress_per_beat);
+    CHECK_NEAR(p.chord_per_beat, 0.1875, 1e-12);
+
+    /* no beats: NaN, ARCH_OK; missing samples: EINVAL */
+    CHECK_INT_EQ(arch_an_progression(&S, c, 0, &p, &e), ARCH_OK);
+    CHECK(isnan(p.progress_per_beat) && p.beats == 0);
+    arch_samples bare = S;
+    bare.phi = NULL;
+    CHECK_INT_EQ(arch_an_progression(&bare, c, 40, &p, &e), ARCH_EINVAL);
+    CHECK_INT_EQ(arch_an_progression(&S, c, 40, NULL, &e), ARCH_EINVAL);
+    samples_free(&S);
+}
+
 int main(void)
 {
     test_profile();
@@ -973,5 +1089,6 @@ int main(void)
     test_hysteresis();
     test_pictures_and_tables();
     test_errors();
+    test_progression();
     return check_exit();
 }
