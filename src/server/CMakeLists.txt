@@ -14,7 +14,7 @@ add_custom_command(
   COMMENT "Embedding the dashboard assets" VERBATIM)
 add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c plots.c stream.c
             reply.c query.c head.c gate.c limits.c
-            studies.c chains.c sweeps.c campaign.c slurm_exec.c fits.c dashboard.c
+            studies.c chains.c sweeps.c fits.c campaign.c kinds.c slurm_exec.c dashboard.c
             ${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.c)
 target_include_directories(archsim_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(archsim_server PRIVATE ARCHSIM_BUILD="${ARCHSIM_GIT_DESCRIBE}")

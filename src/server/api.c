@@ -599,22 +599,8 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
             api_result_list(req, reply);
     } else if (has_prefix(p, "/v1/results/", &rest)) {
         route_result(req, reply, rest);
-    } else if (strcmp(p, "/v1/chains") == 0) {
-        srv_api_chains(req, reply);
-    } else if (has_prefix(p, "/v1/chains/", &rest)) {
-        srv_api_chain(req, reply, rest);
-    } else if (strcmp(p, "/v1/sweeps") == 0) {
-        srv_api_sweeps(req, reply);
-    } else if (has_prefix(p, "/v1/sweeps/", &rest)) {
-        srv_api_sweep(req, reply, rest);
-    } else if (strcmp(p, "/v1/fits") == 0) {
-        srv_api_fits(req, reply);
-    } else if (has_prefix(p, "/v1/fits/", &rest)) {
-        srv_api_fit(req, reply, rest);
-    } else if (strcmp(p, "/v1/studies") == 0) {
-        srv_api_studies(req, reply);
-    } else if (has_prefix(p, "/v1/studies/", &rest)) {
-        srv_api_study(req, reply, rest);
+    } else if (srv_campaign_dispatch(req, reply)) {
+        /* /v1/chains, /v1/sweeps, /v1/fits, /v1/studies and what lies below them (kinds.c) */
     } else if (srv_dashboard_path(p)) {
         srv_api_dashboard(req, reply);
     } else {

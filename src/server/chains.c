@@ -12,7 +12,7 @@
  *   holds step i-1's final state, so it can only be made once step i-1 has a result. The store
  *   keeps the steps submitted so far; chain_advance() makes and submits the next one whenever
  *   the last is COMPLETE — at the POST (step 0, and every following step the cache already
- *   holds), after every job a worker finishes (srv_chains_job_ended, on the worker's own
+ *   holds), after every job a worker finishes (chains_job_ended, on the worker's own
  *   connection), at start-up and on each GET (so a chain whose step was finished by another
  *   process moves on). Two threads advancing one chain build the same step with the same key;
  *   the store accepts the first (store_chain_step_submit refuses a step that is not the next)
@@ -336,7 +336,7 @@ static void chain_advance(store *st, size_t queue_max, srv_pool *pool, int64_t i
         spec_fini(&sp);
 }
 
-void srv_chains_job_ended(void *user, srv_pool *pool, store *st)
+static void chains_job_ended(void *user, srv_pool *pool, store *st)
 {
     const srv_config *cfg = user;
     int64_t ids[CHAIN_OPEN_SCAN];
@@ -555,8 +555,9 @@ done:
 /* ---------------------------------------------------------------------------------------------
  * Get, list, cancel.
  * ------------------------------------------------------------------------------------------- */
-static void chain_get(const srv_request *req, srv_reply *reply, int64_t id)
+static void chain_get(const srv_request *req, srv_reply *reply, int64_t id, const char *file)
 {
+    (void)file; /* a chain has no files */
     srv_query q;
     if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
         return;
@@ -606,20 +607,15 @@ static store_status list_chains(store *st, int64_t after, size_t limit, json_t *
 }
 
 /* ---------------------------------------------------------------------------------------------
- * Routing.
+ * The kind (routed by kinds.c).
  * ------------------------------------------------------------------------------------------- */
-void srv_api_chains(const srv_request *req, srv_reply *reply)
-{
-    srv_campaign_collection(req, reply, chain_submit, "chains", list_chains);
-}
-
-void srv_api_chain(const srv_request *req, srv_reply *reply, const char *rest)
-{
-    srv_campaign_target t;
-    if (srv_campaign_route(req, rest, "chain", NULL, &t, reply) != 0)
-        return;
-    if (t.cancel)
-        chain_cancel(req, reply, t.id);
-    else
-        chain_get(req, reply, t.id);
-}
+const srv_campaign_kind srv_kind_chains = {
+    .name = "chains",
+    .what = "chain",
+    .files = NULL,
+    .submit = chain_submit,
+    .list = list_chains,
+    .get = chain_get,
+    .cancel = chain_cancel,
+    .job_ended = chains_job_ended,
+};

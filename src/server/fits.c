@@ -19,7 +19,7 @@
  *   runs is queued or running collects the last round (fit_round_collect), plans the next
  *   (fit_round_plan) and writes plan and runs in one store_campaign_advance transaction, or
  *   finalises the fit COMPLETE. The drive runs at the POST, after every job a worker ends
- *   (srv_fits_job_ended, on the worker's own connection, as chains advance) and at start-up,
+ *   (fits_job_ended, on the worker's own connection, as chains advance) and at start-up,
  *   never on a read: a fit nobody polls finishes, and a restart or kill -9 resumes it where the
  *   last transaction left it (its queued jobs are in the queue, its running ones requeued, its
  *   ranking in the plan). Two threads driving one fit plan the same round; the store accepts the
@@ -504,7 +504,7 @@ static void fit_drive(store *st, const srv_config *cfg, srv_pool *pool, int64_t 
     }
 }
 
-void srv_fits_job_ended(void *user, srv_pool *pool, store *st)
+static void fits_job_ended(void *user, srv_pool *pool, store *st)
 {
     const srv_config *cfg = user;
     int64_t ids[FIT_OPEN_MAX];
@@ -772,19 +772,23 @@ static store_status list_fits(store *st, int64_t after, size_t limit, json_t *ar
     return store_campaign_list(st, STORE_CAMPAIGN_FIT, after, limit, append_fit, arr, n, err);
 }
 
-void srv_api_fits(const srv_request *req, srv_reply *reply)
+static void fit_cancel(const srv_request *req, srv_reply *reply, int64_t id)
 {
-    srv_campaign_collection(req, reply, fit_submit, "fits", list_fits);
+    srv_campaign_cancel(req, reply, STORE_CAMPAIGN_FIT, id, fit_summary);
 }
 
-void srv_api_fit(const srv_request *req, srv_reply *reply, const char *rest)
-{
-    static const char *const files[] = {"ranking.csv", "profile.svg", "waveforms.svg", NULL};
-    srv_campaign_target t;
-    if (srv_campaign_route(req, rest, "fit", files, &t, reply) != 0)
-        return;
-    if (t.cancel)
-        srv_campaign_cancel(req, reply, STORE_CAMPAIGN_FIT, t.id, fit_summary);
-    else
-        fit_get(req, reply, t.id, t.file);
-}
+/* ---------------------------------------------------------------------------------------------
+ * The kind (routed by kinds.c).
+ * ------------------------------------------------------------------------------------------- */
+static const char *const fit_files[] = {"ranking.csv", "profile.svg", "waveforms.svg", NULL};
+
+const srv_campaign_kind srv_kind_fits = {
+    .name = "fits",
+    .what = "fit",
+    .files = fit_files,
+    .submit = fit_submit,
+    .list = list_fits,
+    .get = fit_get,
+    .cancel = fit_cancel,
+    .job_ended = fits_job_ended,
+};

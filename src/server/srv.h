@@ -9,7 +9,8 @@
  *   srv_dbpool   a fixed set of store connections lent to the HTTP threads (dbpool.c).
  *   srv_metrics  counters for GET /metrics (metrics.c).
  *   srv_http     libmicrohttpd glue: per-request state, body cap, auth, sending replies
- *                (http.c); routing and the endpoint handlers are in api.c and studies.c.
+ *                (http.c); routing and the endpoint handlers are in api.c, which hands the
+ *                campaign paths to the campaign kinds (kinds.c; below).
  *   srv_reply    the reply type, the error table and reply helpers (reply.c, srv_reply.h) and
  *                the request-reading helpers (query.c, below): leaves that the endpoint files
  *                and http.c call, never the other way round.
@@ -258,8 +259,8 @@ typedef struct {
 /* Route and answer one complete request (api.c). Never fails: errors are replies. */
 void srv_api_dispatch(const srv_request *req, srv_reply *reply);
 
-/* Helpers of the endpoint handlers (api.c), shared with studies.c. Each "returns 0, or -1
- * after filling reply" where it can fail. */
+/* Helpers of the endpoint handlers (api.c), shared with the campaign kinds. Each "returns 0,
+ * or -1 after filling reply" where it can fail. */
 #define SRV_LIST_LIMIT_DEFAULT 100
 #define SRV_LIST_LIMIT_MAX 1000
 #define SRV_MAX_QUERY_ARGS 16
@@ -297,73 +298,64 @@ int srv_submit_check(const srv_request *req, const char *what, srv_reply *reply)
 /* Content type application/json, parameters allowed (charset). */
 int srv_is_json_type(const char *ct);
 
-/* The study endpoints (studies.c): POST and GET /v1/studies (path "/v1/studies"), and
- * /v1/studies/{id}, /v1/studies/{id}:cancel, /v1/studies/{id}/{accuracy.csv, orders.csv,
- * work_precision.svg} (rest = what follows "/v1/studies/"). */
-void srv_api_studies(const srv_request *req, srv_reply *reply);
-void srv_api_study(const srv_request *req, srv_reply *reply, const char *rest);
-
-/* The chain endpoints (chains.c): POST and GET /v1/chains, /v1/chains/{id} and
- * /v1/chains/{id}:cancel (rest = what follows "/v1/chains/"). */
-void srv_api_chains(const srv_request *req, srv_reply *reply);
-void srv_api_chain(const srv_request *req, srv_reply *reply, const char *rest);
-/* After a job ended (and at start-up): submit the next step of every chain waiting for one,
- * on the caller's store connection. user is the srv_config (its queue_max). */
-void srv_chains_job_ended(void *user, srv_pool *pool, store *st);
-/* The same for fits (fits.c): every open fit none of whose runs is active is driven (its round
- * collected, the next one planned and queued, or the fit finalised). */
-void srv_fits_job_ended(void *user, srv_pool *pool, store *st);
-/* Both (campaign.c): the pool's on_job_end, and at start-up. user is the srv_config. */
-void srv_campaigns_job_ended(void *user, srv_pool *pool, store *st);
-
 /* The dashboard (dashboard.c): GET /, /dashboard.js, /dashboard.css and /favicon.svg, compiled in.
  * srv_dashboard_path: 1 if path is one of them (they need no token). */
 int srv_dashboard_path(const char *path);
 void srv_api_dashboard(const srv_request *req, srv_reply *reply);
-/* The sweep endpoints (sweeps.c): POST and GET /v1/sweeps, /v1/sweeps/{id}, {id}:cancel and
- * {id}/{table, table.csv, phase.svg} (rest = what follows "/v1/sweeps/"). */
-void srv_api_sweeps(const srv_request *req, srv_reply *reply);
-void srv_api_sweep(const srv_request *req, srv_reply *reply, const char *rest);
 
-/* What the campaign endpoints share (campaign.c). */
+/* ---------------------------------------------------------------------------------------------
+ * Campaign kinds. A campaign (study, chain, sweep, fit) is a set of member jobs with a state,
+ * progress and cancel. Each kind is one file (studies.c, chains.c, sweeps.c, fits.c) that fills
+ * one srv_campaign_kind and uses the helpers of campaign.c; kinds.c holds the table of kinds and
+ * is the only file that names them: the router (srv_campaign_dispatch, called by api.c) and the
+ * job-end hook (srv_campaigns_job_ended, the pool's on_job_end) reach a kind only through it.
+ * A new kind is a new file and its row in that table.
+ * ------------------------------------------------------------------------------------------- */
+/* GET /v1/NAME?limit=&cursor=: list(st, after, limit, arr, &n, err) appends up to limit
+ * summaries to arr; the reply is the page {NAME: [...], next_cursor}. */
+typedef store_status (*srv_campaign_list_fn)(store *st, int64_t after, size_t limit, json_t *arr,
+                                             size_t *n, store_error *err);
+
+typedef struct {
+    const char *name;         /* "chains": the collection /v1/NAME and its list page's member */
+    const char *what;         /* "chain": one of them, in messages ("chain id must be ...") */
+    const char *const *files; /* FILE of GET /v1/NAME/{id}/FILE, NULL-terminated; NULL: none */
+    /* POST /v1/NAME (the body unread: srv_campaign_body). */
+    void (*submit)(const srv_request *req, srv_reply *reply);
+    srv_campaign_list_fn list; /* GET /v1/NAME */
+    /* GET /v1/NAME/{id} (file NULL) or /v1/NAME/{id}/FILE (file one of files), no query
+     * parameters allowed: the handler checks them (srv_query_parse with srv_no_args). */
+    void (*get)(const srv_request *req, srv_reply *reply, int64_t id, const char *file);
+    /* POST /v1/NAME/{id}:cancel (srv_campaign_cancel for a kind of the campaigns table). */
+    void (*cancel)(const srv_request *req, srv_reply *reply, int64_t id);
+    /* After a job ended, on the caller's store connection, and at start-up: move on every open
+     * campaign of the kind that waits for one (submit a chain's next step, a fit's next round).
+     * user is the srv_config (its queue_max). NULL: the kind's runs are all submitted with it. */
+    void (*job_ended)(void *user, srv_pool *pool, store *st);
+} srv_campaign_kind;
+
+/* The router's part (kinds.c): if req->path is /v1/NAME or /v1/NAME/... of a kind, answer it
+ * and return 1 (the id and the method checked: POST for {id}:cancel, GET otherwise; 404 for a
+ * FILE the kind does not have); else 0 with reply untouched. */
+int srv_campaign_dispatch(const srv_request *req, srv_reply *reply);
+/* The pool's on_job_end, and at start-up: every kind's job_ended, in the table's order. user is
+ * the srv_config. */
+void srv_campaigns_job_ended(void *user, srv_pool *pool, store *st);
+
+/* What the kinds share (campaign.c). */
 /* A member run as JSON: label, key, job_id (null: answered from the cache), state, error_code,
  * result_status, result (link, null without a result). New reference or NULL. */
 json_t *srv_campaign_run_json(const store_study_run *r);
 /* After a store cancel: tell the workers running the members whose cancel was requested.
  * Returns 202 when one was told (they stop within a second), else 200. */
 unsigned srv_campaign_stop_running(srv_ctx *ctx, const store_study_run *runs, size_t n);
-/* GET /v1/KIND?limit=&cursor=: list(st, after, limit, arr, &n, err) appends up to limit
- * summaries to arr; the reply is the page {name: [...], next_cursor}. */
-typedef store_status (*srv_campaign_list_fn)(store *st, int64_t after, size_t limit, json_t *arr,
-                                             size_t *n, store_error *err);
-void srv_campaign_list(const srv_request *req, srv_reply *reply, const char *name,
-                       srv_campaign_list_fn list);
 /* The body of a campaign POST as JSON (srv_submit_check first, what naming the body for a 415):
  * a new reference, or NULL with reply filled (400 body, 415, 503). */
 json_t *srv_campaign_body(const srv_request *req, const char *what, srv_reply *reply);
-/* POST /v1/KIND → submit, GET /v1/KIND → the list page (405 otherwise). */
-void srv_campaign_collection(const srv_request *req, srv_reply *reply,
-                             void (*submit)(const srv_request *req, srv_reply *reply),
-                             const char *name, srv_campaign_list_fn list);
-/* rest (what follows "/v1/KIND/") as {id}, {id}:cancel or {id}/FILE with FILE in files
- * (NULL-terminated, may be NULL), the method checked (POST for cancel, else GET). 0 with *t, or
- * -1 with reply filled (404 path, 400 id naming what, 405). */
-typedef struct {
-    int64_t id;
-    int cancel;
-    const char *file; /* one of files, or NULL */
-} srv_campaign_target;
 /* POST /v1/KIND/{id}:cancel for a campaign of kind (store_campaign_cancel; running members
  * told to stop): 200 or 202 with summary(c), 404, 409 once it has ended. */
 void srv_campaign_cancel(const srv_request *req, srv_reply *reply, store_campaign_kind kind,
                          int64_t id, json_t *(*summary)(const store_campaign *c));
-int srv_campaign_route(const srv_request *req, const char *rest, const char *what,
-                       const char *const *files, srv_campaign_target *t, srv_reply *reply);
-
-/* The fit endpoints (fits.c): POST and GET /v1/fits, GET /v1/fits/{id}, {id}:cancel and its
- * files ranking.csv, profile.svg, waveforms.svg (rest = what follows "/v1/fits/"). */
-void srv_api_fits(const srv_request *req, srv_reply *reply);
-void srv_api_fit(const srv_request *req, srv_reply *reply, const char *rest);
 
 typedef struct srv_http srv_http;
 /* Bind and start serving. Returns 0 and the bound port, or -1 with errbuf. */

@@ -385,23 +385,27 @@ static store_status list_studies(store *st, int64_t after, size_t limit, json_t 
 }
 
 /* ---------------------------------------------------------------------------------------------
- * Routing.
+ * The kind (routed by kinds.c).
  * ------------------------------------------------------------------------------------------- */
-void srv_api_studies(const srv_request *req, srv_reply *reply)
+static const char *const study_files[] = {"accuracy.csv", "orders.csv", "work_precision.svg",
+                                          NULL};
+
+/* GET /v1/studies/{id} and {id}/FILE. */
+static void study_read(const srv_request *req, srv_reply *reply, int64_t id, const char *file)
 {
-    srv_campaign_collection(req, reply, study_submit, "studies", list_studies);
+    if (file)
+        study_file(req, reply, id, file);
+    else
+        study_get(req, reply, id);
 }
 
-void srv_api_study(const srv_request *req, srv_reply *reply, const char *rest)
-{
-    static const char *const files[] = {"accuracy.csv", "orders.csv", "work_precision.svg", NULL};
-    srv_campaign_target t;
-    if (srv_campaign_route(req, rest, "study", files, &t, reply) != 0)
-        return;
-    if (t.cancel)
-        study_cancel(req, reply, t.id);
-    else if (t.file)
-        study_file(req, reply, t.id, t.file);
-    else
-        study_get(req, reply, t.id);
-}
+const srv_campaign_kind srv_kind_studies = {
+    .name = "studies",
+    .what = "study",
+    .files = study_files,
+    .submit = study_submit,
+    .list = list_studies,
+    .get = study_read,
+    .cancel = study_cancel,
+    .job_ended = NULL,
+};

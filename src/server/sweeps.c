@@ -873,22 +873,23 @@ static store_status list_sweeps(store *st, int64_t after, size_t limit, json_t *
     return store_campaign_list(st, STORE_CAMPAIGN_SWEEP, after, limit, append_sweep, arr, n, err);
 }
 
-/* ---------------------------------------------------------------------------------------------
- * Routing.
- * ------------------------------------------------------------------------------------------- */
-void srv_api_sweeps(const srv_request *req, srv_reply *reply)
+static void sweep_cancel(const srv_request *req, srv_reply *reply, int64_t id)
 {
-    srv_campaign_collection(req, reply, sweep_submit, "sweeps", list_sweeps);
+    srv_campaign_cancel(req, reply, STORE_CAMPAIGN_SWEEP, id, sweep_summary);
 }
 
-void srv_api_sweep(const srv_request *req, srv_reply *reply, const char *rest)
-{
-    static const char *const files[] = {"table", "table.csv", "phase.svg", NULL};
-    srv_campaign_target t;
-    if (srv_campaign_route(req, rest, "sweep", files, &t, reply) != 0)
-        return;
-    if (t.cancel)
-        srv_campaign_cancel(req, reply, STORE_CAMPAIGN_SWEEP, t.id, sweep_summary);
-    else
-        sweep_get(req, reply, t.id, t.file);
-}
+/* ---------------------------------------------------------------------------------------------
+ * The kind (routed by kinds.c).
+ * ------------------------------------------------------------------------------------------- */
+static const char *const sweep_files[] = {"table", "table.csv", "phase.svg", NULL};
+
+const srv_campaign_kind srv_kind_sweeps = {
+    .name = "sweeps",
+    .what = "sweep",
+    .files = sweep_files,
+    .submit = sweep_submit,
+    .list = list_sweeps,
+    .get = sweep_get,
+    .cancel = sweep_cancel,
+    .job_ended = NULL,
+};
