@@ -12,8 +12,8 @@ add_custom_command(
           "-DINPUTS=${ARCHSIM_DASHBOARD_ASSETS}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
   DEPENDS ${ARCHSIM_DASHBOARD_ASSETS} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
   COMMENT "Embedding the dashboard assets" VERBATIM)
-add_library(archsim_server STATIC main.c pool.c dbpool.c metrics.c http.c api.c plots.c stream.c
-            reply.c query.c head.c gate.c limits.c
+add_library(archsim_server STATIC main.c pool.c job.c dbpool.c metrics.c http.c api.c plots.c
+            stream.c reply.c query.c head.c gate.c limits.c
             studies.c chains.c sweeps.c fits.c campaign.c kinds.c slurm_exec.c dashboard.c
             ${CMAKE_CURRENT_BINARY_DIR}/dashboard_assets.c)
 target_include_directories(archsim_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -341,17 +341,6 @@ static int write_port_file(const char *path, unsigned port)
     return ok && rename(tmp, path) == 0 ? 0 : -1; /* atomic: readers never see a partial file */
 }
 
-void srv_requeue_report(size_t requeued, size_t exhausted, int max_attempts)
-{
-    if (requeued)
-        fprintf(stderr, "archsimd: %zu interrupted job(s) back in the queue\n", requeued);
-    if (exhausted)
-        fprintf(stderr,
-                "archsimd: %zu interrupted job(s) ended SYSTEM_ERROR after %d attempts "
-                "(--max-attempts)\n",
-                exhausted, max_attempts);
-}
-
 int srv_main(int argc, char **argv)
 {
     srv_config cfg;

@@ -15,7 +15,6 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -51,36 +50,6 @@ struct srv_pool {
     size_t n;
     srv_worker *workers;
 };
-
-double srv_mono_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-struct timespec srv_deadline_after(double seconds)
-{
-    struct timespec until;
-    clock_gettime(CLOCK_MONOTONIC, &until);
-    double d = seconds > 0 ? seconds : 1.0;
-    until.tv_sec += (time_t)d;
-    until.tv_nsec += (long)((d - floor(d)) * 1e9);
-    if (until.tv_nsec >= 1000000000L) {
-        until.tv_sec += 1;
-        until.tv_nsec -= 1000000000L;
-    }
-    return until;
-}
-
-void srv_cond_init_monotonic(pthread_cond_t *cv)
-{
-    pthread_condattr_t attr;
-    pthread_condattr_init(&attr);
-    pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
-    pthread_cond_init(cv, &attr);
-    pthread_condattr_destroy(&attr);
-}
 
 /* arch_clock_fn for the engine's wall budget and cost.wall. */
 static double monotonic_clock(void *user)
@@ -120,24 +89,6 @@ static int progress_cb(void *user, const arch_progress *p)
         return 1;
     }
     return 0; /* a failed progress write is not a reason to stop the run */
-}
-
-void srv_job_finish(store *st, int64_t id, store_job_state state, const store_result *row,
-                    const char *code, const char *message, const char *field)
-{
-    store_error err;
-    store_status rc = store_job_finish(st, id, state, row, code, message,
-                                       field && field[0] ? field : NULL, &err);
-    if (rc != STORE_OK && row) {
-        /* The result could not be written (disk full, ...): the job must still end. */
-        fprintf(stderr, "archsimd: job %lld: storing the result failed: %s\n", (long long)id,
-                err.message);
-        rc = store_job_finish(st, id, STORE_JOB_SYSTEM_ERROR, NULL, "store",
-                              "the result could not be stored", NULL, &err);
-    }
-    if (rc != STORE_OK)
-        fprintf(stderr, "archsimd: job %lld: finishing failed: %s\n", (long long)id,
-                err.message);
 }
 
 static void finish(srv_worker *w, const store_job *job, store_job_state state,

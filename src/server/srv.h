@@ -192,13 +192,17 @@ typedef struct {
     const srv_slurm_config *slurm; /* NULL: run jobs on the worker threads; else in Slurm */
 } srv_pool_config;
 
+/* What the two executors (the worker threads, the Slurm dispatcher) share (job.c). */
 /* The monotonic clock (seconds), the absolute CLOCK_MONOTONIC time `seconds` from now (<= 0:
  * 1 s) for pthread_cond_timedwait, and a condition variable that waits on that clock: the pool's
  * workers and the Slurm dispatcher wait for work with these. */
 double srv_mono_now(void);
 struct timespec srv_deadline_after(double seconds);
 void srv_cond_init_monotonic(pthread_cond_t *cv);
-
+/* End a RUNNING job (store_job_finish) with row (may be NULL); when the row cannot be stored the
+ * job still ends, SYSTEM_ERROR "store". Failures are reported on stderr. */
+void srv_job_finish(store *st, int64_t id, store_job_state state, const store_result *row,
+                    const char *code, const char *message, const char *field);
 /* The start-up requeue's counts on stderr (store_job_requeue_running: main.c, slurm_exec.c). */
 void srv_requeue_report(size_t requeued, size_t exhausted, int max_attempts);
 
@@ -212,11 +216,6 @@ int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, 
 void srv_slurm_destroy(srv_slurm *s); /* tasks in flight are scancel'ed, their jobs QUEUED */
 void srv_slurm_notify(srv_slurm *s);
 size_t srv_slurm_busy(srv_slurm *s); /* tasks in flight */
-
-/* End a RUNNING job (store_job_finish) with row (may be NULL); when the row cannot be stored the
- * job still ends, SYSTEM_ERROR "store". Failures are reported on stderr. */
-void srv_job_finish(store *st, int64_t id, store_job_state state, const store_result *row,
-                    const char *code, const char *message, const char *field);
 
 /* Start the workers (each opens its own store connection first). Returns 0, or -1 with a
  * message in errbuf (nothing left running). */
