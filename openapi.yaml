@@ -1852,6 +1852,24 @@ components:
           type: [number, 'null']
         t_end:
           type: [number, 'null']
+        per_beat:
+          type: object
+          description: |
+            Every complete beat of the record (docs/metrics.md section 3.3), each array of
+            beats_simulated entries: beat b from crossing t[b] for period[b] (tau_d); residual
+            (rad), period_change and amplitude_change against beat b - 1 by the stop test's
+            comparisons (null for the first beat); rotation (rad) of the swimming direction and
+            chord (L) of the joint over the beat. Absent when there is no complete beat.
+          required: [t, period, residual, period_change, amplitude_change, rotation, chord]
+          additionalProperties: false
+          properties:
+            t: {type: array, items: {type: number}}
+            period: {type: array, items: {type: number}}
+            residual: {type: array, items: {type: [number, 'null']}}
+            period_change: {type: array, items: {type: [number, 'null']}}
+            amplitude_change: {type: array, items: {type: [number, 'null']}}
+            rotation: {type: array, items: {type: number}}
+            chord: {type: array, items: {type: number}}
         casa:
           type: object
           description: |

@@ -201,6 +201,22 @@ static void put_record(codec_buf *b, const void *rec, const record_field *fields
     codec_buf_putc(b, '}');
 }
 
+/* metrics.per_beat: its arrays by name, in the block's order (arch.h ARCH_BEAT_SERIES_ARRAYS),
+ * each of metrics.beats_simulated entries. Written when there is a complete beat; absent without
+ * one and in results written before it existed: then n stays 0. */
+static const char *const per_beat_names[ARCH_BEAT_SERIES_ARRAYS] = {
+    "t", "period", "residual", "period_change", "amplitude_change", "rotation", "chord"};
+
+static void put_per_beat(codec_buf *b, const arch_beat_series *p)
+{
+    codec_buf_putc(b, '{');
+    for (size_t k = 0; k < ARCH_BEAT_SERIES_ARRAYS; ++k) {
+        put_key(b, per_beat_names[k], k == 0);
+        codec_buf_put_reals(b, p->t ? p->t + k * p->n : NULL, p->t ? p->n : 0);
+    }
+    codec_buf_putc(b, '}');
+}
+
 static void put_metrics(codec_buf *b, const arch_metrics *m)
 {
     codec_buf_putc(b, '{');
@@ -217,6 +233,10 @@ static void put_metrics(codec_buf *b, const arch_metrics *m)
     codec_buf_putc(b, '}');
     put_key(b, "mean_abs_curvature", 0);
     codec_buf_put_reals(b, m->mean_abs_curvature, m->mean_abs_curvature ? m->n_curvature : 0);
+    if (m->per_beat.t && m->per_beat.n) {
+        put_key(b, "per_beat", 0);
+        put_per_beat(b, &m->per_beat);
+    }
     codec_buf_putc(b, '}');
 }
 
@@ -515,6 +535,44 @@ static arch_status motility_from_name(const char *name, int *out)
     return rc;
 }
 
+static arch_status read_per_beat(const json_t *obj, size_t beats, arch_beat_series *p,
+                                 arch_error *err)
+{
+    char path[PATH_MAX_LEN];
+    if (!json_is_object(obj))
+        return codec_fail(err, ARCH_EINVAL, "metrics.per_beat",
+                          "metrics.per_beat must be an object (got %s)", codec_json_type_name(obj));
+    if (json_object_size(obj) != ARCH_BEAT_SERIES_ARRAYS)
+        return codec_fail(err, ARCH_EINVAL, "metrics.per_beat",
+                          "metrics.per_beat must have exactly the %d arrays t, period, residual, "
+                          "period_change, amplitude_change, rotation, chord",
+                          ARCH_BEAT_SERIES_ARRAYS);
+    if (beats == 0)
+        return ARCH_OK;
+    double *block = malloc(ARCH_BEAT_SERIES_ARRAYS * beats * sizeof *block);
+    if (!block)
+        return codec_fail(err, ARCH_ENOMEM, "metrics.per_beat", "metrics.per_beat: out of memory");
+    arch_status rc = ARCH_OK;
+    for (size_t k = 0; k < ARCH_BEAT_SERIES_ARRAYS && rc == ARCH_OK; ++k) {
+        const json_t *a = member(obj, "metrics.per_beat", per_beat_names[k], err);
+        codec_path_key(path, sizeof path, "metrics.per_beat", per_beat_names[k]);
+        rc = a ? read_row(a, path, beats, block + k * beats, err) : ARCH_EINVAL;
+    }
+    if (rc != ARCH_OK) {
+        free(block);
+        return rc;
+    }
+    p->n = beats;
+    p->t = block;
+    p->period = block + beats;
+    p->residual = block + 2 * beats;
+    p->period_change = block + 3 * beats;
+    p->amplitude_change = block + 4 * beats;
+    p->rotation = block + 5 * beats;
+    p->chord = block + 6 * beats;
+    return ARCH_OK;
+}
+
 static arch_status read_metrics(const json_t *obj, arch_metrics *m, arch_error *err)
 {
     arch_status rc = read_record(obj, "metrics", m, metric_fields, N_METRIC, err);
@@ -528,6 +586,9 @@ static arch_status read_metrics(const json_t *obj, arch_metrics *m, arch_error *
     if (rc == ARCH_OK && casa)
         rc = read_slug(casa, "metrics.casa", "motility", motility_from_name, &m->casa.motility,
                        err);
+    const json_t *pb = json_object_get(obj, "per_beat");
+    if (rc == ARCH_OK && pb)
+        rc = read_per_beat(pb, m->beats_simulated, &m->per_beat, err);
     if (rc != ARCH_OK)
         return rc;
     const json_t *c = member(obj, "metrics", "mean_abs_curvature", err);

@@ -564,6 +564,7 @@ void arch_metrics_fini(arch_metrics *m)
     if (!m)
         return;
     free(m->mean_abs_curvature);
+    free(m->per_beat.t);
     arch_metrics_init(m);
 }
 
@@ -714,6 +715,58 @@ static double wavenumber(const arch_samples *s, const double *w, double ta, doub
     return (sw * ssp - ss * sp) / den / TWO_PI;
 }
 
+/* The beat-by-beat series of the nc crossings cross[] of the signal sig (docs/metrics.md 3.3):
+ * the tracker's three comparisons of each beat with the one before, and each beat's rotation and
+ * chord. ARCH_OK or ARCH_ENOMEM. */
+static arch_status beat_series(const arch_samples *s, const double *sig, const double *cross,
+                               size_t nc, arch_beat_series *out)
+{
+    const size_t nb = nc >= 2 ? nc - 1 : 0, n = s->n;
+    memset(out, 0, sizeof *out);
+    if (nb == 0)
+        return ARCH_OK;
+    double *block = malloc(ARCH_BEAT_SERIES_ARRAYS * nb * sizeof *block);
+    if (!block)
+        return ARCH_ENOMEM;
+    double *const arrays[ARCH_BEAT_SERIES_ARRAYS] = {block,          block + nb,     block + 2 * nb,
+                                                     block + 3 * nb, block + 4 * nb, block + 5 * nb,
+                                                     block + 6 * nb};
+    out->n = nb;
+    out->t = arrays[0];
+    out->period = arrays[1];
+    out->residual = arrays[2];
+    out->period_change = arrays[3];
+    out->amplitude_change = arrays[4];
+    out->rotation = arrays[5];
+    out->chord = arrays[6];
+    double rms_prev = NAN;
+    for (size_t b = 0; b < nb; ++b) {
+        const double c1 = cross[b], c2 = cross[b + 1], T = c2 - c1;
+        /* RMS of the signal over the beat, split at the crossings (where it is 0), as the tracker */
+        const size_t i0 = arch_an_interval(s->t, n, c1) + 1, i1 = arch_an_interval(s->t, n, c2);
+        double sq = 0.5 * sig[i0] * sig[i0] * (s->t[i0] - c1) +
+                    0.5 * sig[i1] * sig[i1] * (c2 - s->t[i1]);
+        for (size_t i = i0 + 1; i <= i1; ++i)
+            sq += 0.5 * (sig[i - 1] * sig[i - 1] + sig[i] * sig[i]) * (s->t[i] - s->t[i - 1]);
+        const double rms = sqrt(sq / T);
+        out->t[b] = c1;
+        out->period[b] = T;
+        out->residual[b] = out->period_change[b] = out->amplitude_change[b] = NAN;
+        if (b > 0) {
+            const double Tp = c1 - cross[b - 1];
+            size_t j1 = i1 + 2;
+            out->residual[b] = shape_residual(s, n, cross[b - 1], c1, c2, i0, j1 < n ? j1 : n);
+            out->period_change[b] = fabs(T - Tp) / T;
+            out->amplitude_change[b] = fabs(rms - rms_prev) / rms;
+        }
+        rms_prev = rms;
+        out->rotation[b] = interp(s, s->phi, 1, c2) - interp(s, s->phi, 1, c1);
+        out->chord[b] = hypot(interp(s, s->x0, 1, c2) - interp(s, s->x0, 1, c1),
+                              interp(s, s->y0, 1, c2) - interp(s, s->y0, 1, c1));
+    }
+    return ARCH_OK;
+}
+
 /* docs/metrics.md section 4: the CASA hyperactivation criteria first, then the cusp branch when
  * a continuation has established it, else the provisional rule from the measured step. */
 static int classify(const arch_metrics *m, const arch_beat_opts *o)
@@ -812,6 +865,10 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
     size_t N = found < o.stable_beats ? found : o.stable_beats;
     out->beats_simulated = found;
     out->beats_averaged = N;
+    if (beat_series(s, sig, cross, nc, &out->per_beat) != ARCH_OK) {
+        rc = arch_an_fail(err, ARCH_ENOMEM, "", "out of memory in arch_metrics_compute");
+        goto cleanup;
+    }
 
     if (N == 0) { /* no complete beat: the profile of the last sample */
         const double *kr = s->kappa + (n - 1) * (Q - 1);

@@ -673,6 +673,22 @@ typedef struct {
     double turns;             /* rotation over the progress window / 2 pi (signed) */
 } arch_progression;
 
+/* Beat by beat, every complete beat of the record (docs/metrics.md section 3.3): the evidence
+ * behind a stop. Beat b runs from crossing c_b to c_{b+1}; its comparisons are with beat b - 1,
+ * by the tracker's tests (NaN for b = 0). n arrays of n entries in one block that t owns. */
+typedef struct {
+    size_t n;                 /* complete beats (= beats_simulated) */
+    double *t;                /* c_b, the beat's first crossing (tau_d); owns the block */
+    double *period;           /* c_{b+1} - c_b (tau_d) */
+    double *residual;         /* body-frame shape against beat b - 1 at equal phase (rad) */
+    double *period_change;    /* |T_b - T_{b-1}| / T_b */
+    double *amplitude_change; /* |A_b - A_{b-1}| / A_b, A the RMS of the phase signal over a beat */
+    double *rotation;         /* phi(c_{b+1}) - phi(c_b): turn of the swimming direction (rad) */
+    double *chord;            /* |X0(c_{b+1}) - X0(c_b)| (L) */
+} arch_beat_series;
+
+#define ARCH_BEAT_SERIES_ARRAYS 7 /* t .. chord, in this order in the block */
+
 /* Metrics of the final stable beats (docs/metrics.md). Caller-owned: arch_metrics_init, then
  * arch_metrics_compute (any number of times), then arch_metrics_fini. Quantities that do not
  * exist for the run (no complete beat) are NaN. */
@@ -698,6 +714,7 @@ typedef struct {
     int stop_reason;          /* arch_stop_reason, as passed in */
     double t_begin, t_end;    /* the averaged window [first, last crossing] (tau_d); NaN if none */
     arch_casa casa;           /* CASA kinematics of the head track */
+    arch_beat_series per_beat; /* every complete beat (owned) */
 } arch_metrics;
 
 void arch_metrics_init(arch_metrics *m);

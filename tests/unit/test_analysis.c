@@ -230,6 +230,26 @@ static void test_travelling_wave(void)
     CHECK_NEAR(m.mean_abs_curvature[0], m.mean_abs_curvature[1], 0.0); /* D10 */
     CHECK_NEAR(m.mean_abs_curvature[Q], 0.0, 0.0);
     CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED); /* progressive, yaw 0.6 rad */
+    /* Beat by beat: every complete beat, the first with nothing to compare; a periodic wave
+     * repeats its period, shape and amplitude, turns by nothing and moves v T a beat; the
+     * window's residual is the largest of its beats' (the same comparisons). */
+    const arch_beat_series *pb = &m.per_beat;
+    CHECK_INT_EQ(pb->n, m.beats_simulated);
+    CHECK(isnan(pb->residual[0]) && isnan(pb->period_change[0]) && isnan(pb->amplitude_change[0]));
+    double wmax = 0.0;
+    for (size_t b = 0; b < pb->n; ++b) {
+        CHECK_REL(pb->period[b], p.T1, 1e-6);
+        CHECK_NEAR(pb->rotation[b], 0.0, 1e-6);
+        CHECK_REL(pb->chord[b], p.v * p.T1, 1e-6);
+        if (b > 0) {
+            CHECK(pb->residual[b] < 1e-3 && pb->period_change[b] < 1e-6);
+            CHECK(pb->amplitude_change[b] < 1e-4);
+        }
+        if (b + 2 >= pb->n) /* the averaged window (3 beats): its two comparisons */
+            wmax = fmax(wmax, pb->residual[b]);
+    }
+    CHECK_NEAR(pb->t[pb->n - 1] + pb->period[pb->n - 1], m.t_end, 1e-12);
+    CHECK(wmax == m.periodicity_residual);
 
     /* The phase can be read from m as well: the same period. */
     o.phase_signal = ARCH_PHASE_M;

@@ -685,6 +685,10 @@ static void fake_result(const arch_scene *sc, size_t n, arch_result *res)
     res->metrics.stop_reason = ARCH_STOP_MAX_BEATS;
     res->metrics.n_curvature = sc->numerics.Q + 1;
     res->metrics.mean_abs_curvature = filled(res->metrics.n_curvature, 1.3);
+    res->metrics.per_beat.n = 11;
+    res->metrics.per_beat.t = filled(ARCH_BEAT_SERIES_ARRAYS * 11, 2.385);
+    res->metrics.per_beat.t[2 * 11] = NAN; /* the first beat's residual: nothing before it */
+    res->metrics.per_beat.rotation = res->metrics.per_beat.t + 5 * 11;
     res->metrics.casa.vcl = 0.34375;
     res->metrics.casa.alh_um = 7.25;
     res->metrics.casa.points = 181;
@@ -800,6 +804,12 @@ static void test_result_round_trip(void)
     CHECK_INT_EQ(back.metrics.n_curvature, Q + 1);
     CHECK(arrays_same(back.metrics.mean_abs_curvature, res.metrics.mean_abs_curvature, Q + 1,
                       "mean_abs_curvature"));
+    CHECK_INT_EQ(back.metrics.per_beat.n, 11);
+    CHECK(back.metrics.per_beat.t &&
+          arrays_same(back.metrics.per_beat.t, res.metrics.per_beat.t, ARCH_BEAT_SERIES_ARRAYS * 11,
+                      "per_beat"));
+    CHECK(back.metrics.per_beat.rotation == back.metrics.per_beat.t + 5 * 11);
+    CHECK(isnan(back.metrics.per_beat.residual[0]));
     CHECK_STR_EQ(json_string_value(json_object_get(parsed, "stop_reason")), "max_beats");
     CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(parsed, "metrics"), "beat_class")),
                  "hyperactivated");
@@ -840,7 +850,8 @@ static void test_result_round_trip(void)
         {"diag", "diagnostics.rcond"},     {"missing", "samples"},
         {"class", "metrics.beat_class"},   {"stop", "stop_reason"},
         {"beats", "metrics.beats_simulated"}, {"casa", "metrics.casa.alh"},
-        {"motility", "metrics.casa.motility"},
+        {"motility", "metrics.casa.motility"}, {"per_beat_short", "metrics.per_beat.rotation"},
+        {"per_beat_extra", "metrics.per_beat"},
     };
     for (size_t i = 0; i < sizeof breaks / sizeof breaks[0]; ++i) {
         json_t *c = json_deep_copy(parsed);
@@ -871,6 +882,14 @@ static void test_result_round_trip(void)
         else if (strcmp(w, "motility") == 0)
             json_object_set_new(json_object_get(json_object_get(c, "metrics"), "casa"), "motility",
                                 json_string("fast"));
+        else if (strcmp(w, "per_beat_short") == 0)
+            json_array_remove(
+                json_object_get(json_object_get(json_object_get(c, "metrics"), "per_beat"),
+                                "rotation"),
+                3);
+        else if (strcmp(w, "per_beat_extra") == 0)
+            json_object_set_new(json_object_get(json_object_get(c, "metrics"), "per_beat"), "spin",
+                                json_array());
         else if (strcmp(w, "diag") == 0)
             json_object_set_new(json_object_get(c, "diagnostics"), "rcond", json_string("1"));
         else
