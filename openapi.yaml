@@ -60,7 +60,7 @@ tags:
   - name: fits
     description: Fitting a tracked cell's mean |κ| profile against the cache, refined by ordinary jobs (docs/fit.md).
   - name: service
-    description: Health, version and metrics.
+    description: Health, version, the scene's fields and metrics.
   - name: dashboard
     description: The web page served at `/` (docs/dashboard.md) and its assets, compiled into archsimd.
 paths:
@@ -94,6 +94,31 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Version'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        default:
+          $ref: '#/components/responses/Unexpected'
+  /v1/fields:
+    get:
+      operationId: getFields
+      tags: [service]
+      summary: The scene's fields with defaults, ranges, units and meaning
+      description: |
+        The engine's field table (what `archsim fields` prints and docs/scene.md lists), in its
+        order: every scalar scene field with its type, the default a scene that leaves it out
+        gets (as `GET /v1/results/{key}` would show it in the scene as used), its valid range
+        (`min`, `max`, `min_open` for real and count fields) or its names (`values`, enum
+        fields), its unit and one sentence of meaning. The dashboard's form is made from it.
+        Takes no query parameters.
+      responses:
+        '200':
+          description: The field table.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Fields'
         '401':
           $ref: '#/components/responses/Unauthorized'
         '400':
@@ -2773,6 +2798,49 @@ components:
           type: integer
         queue_max:
           type: integer
+    Fields:
+      type: object
+      required: [fields]
+      properties:
+        fields:
+          type: array
+          items:
+            $ref: '#/components/schemas/Field'
+    Field:
+      type: object
+      description: One scalar scene field (docs/scene.md).
+      required: [path, type, default, unit, doc]
+      properties:
+        path:
+          type: string
+          description: The field's JSON path in a scene, "params.S".
+          examples: [params.S]
+        type:
+          type: string
+          enum: [real, count, enum, bool]
+        default:
+          description: The value a scene that leaves the field out is given (a number, an enum name or a boolean, by type).
+          type: [number, string, boolean]
+        min:
+          type: number
+          description: Lower end of the valid range (real and count fields).
+        max:
+          type: number
+          description: Upper end of the valid range, included (real and count fields).
+        min_open:
+          type: boolean
+          description: Whether min itself is excluded (real and count fields).
+        values:
+          type: array
+          description: The accepted names, in order (enum fields).
+          items:
+            type: string
+        unit:
+          type: string
+          description: The unit ("dimensionless", "tau_d", "s", ...), or "" for an enum or boolean.
+        doc:
+          type: string
+          description: One sentence of meaning.
     Version:
       type: object
       required: [version, model_version, build, schema_version, api]

@@ -80,17 +80,6 @@ int cli_cmd_scene(int argc, char **argv)
     return rc;
 }
 
-static const char *type_name(arch_field_type t)
-{
-    switch (t) {
-    case ARCH_FIELD_REAL: return "real";
-    case ARCH_FIELD_COUNT: return "count";
-    case ARCH_FIELD_ENUM: return "enum";
-    case ARCH_FIELD_BOOL: return "bool";
-    }
-    return "?";
-}
-
 /* Default and range of a field as text: 18 and (0, 100]; "nonlocal" and nonlocal, local. */
 static void describe(const arch_field *f, char *def, size_t dcap, char *range, size_t rcap,
                      int markdown)
@@ -158,7 +147,7 @@ int cli_cmd_fields(int argc, char **argv)
     for (size_t i = 0; i < n; ++i) {
         describe(&f[i], def, sizeof def, range, sizeof range, markdown);
         if (markdown) {
-            printf("| `%s` | %s | %s | ", f[i].path, type_name(f[i].type), def);
+            printf("| `%s` | %s | %s | ", f[i].path, codec_field_type_name(f[i].type), def);
             put_cell(range);
             fputs(" | ", stdout);
             put_cell(f[i].unit[0] ? f[i].unit : "-");
@@ -166,7 +155,7 @@ int cli_cmd_fields(int argc, char **argv)
             put_cell(f[i].doc);
             fputs(" |\n", stdout);
         } else {
-            printf("%-26s %-5s %-10s %-28s %s\n    %s\n", f[i].path, type_name(f[i].type), def,
+            printf("%-26s %-5s %-10s %-28s %s\n    %s\n", f[i].path, codec_field_type_name(f[i].type), def,
                    range, f[i].unit, f[i].doc);
         }
     }

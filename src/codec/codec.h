@@ -59,6 +59,15 @@ arch_status codec_scene_from_text(const char *text, size_t len, arch_scene *sc, 
 /* The full scene as used: every field present, defaults filled. New reference or NULL (ENOMEM). */
 json_t *codec_scene_to_json(const arch_scene *sc);
 
+/* "real", "count", "enum" or "bool"; "?" out of range. */
+const char *codec_field_type_name(arch_field_type t);
+/* The engine's field table (arch_scene_fields) as JSON, for GET /v1/fields and the dashboard's
+ * form: {"fields": [{"path", "type", "default", "unit", "doc"} plus "min", "max", "min_open"
+ * (real, count) or "values" (enum), ...]} in the table's order; each default as a scene that
+ * leaves the field out is given it (arch_scene_init, as codec_scene_to_json writes it). New
+ * reference or NULL (ENOMEM). */
+json_t *codec_fields_json(void);
+
 /* Canonical scene text: codec_scene_to_json with keys sorted, compact, numbers in shortest
  * round-trip form (so 1.5, 1.50 and 15e-1 give the same text). malloc'ed, NUL-terminated. */
 char *codec_scene_canonical(const arch_scene *sc);

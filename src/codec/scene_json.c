@@ -453,6 +453,64 @@ fail:
     return NULL;
 }
 
+const char *codec_field_type_name(arch_field_type t)
+{
+    switch (t) {
+    case ARCH_FIELD_REAL: return "real";
+    case ARCH_FIELD_COUNT: return "count";
+    case ARCH_FIELD_ENUM: return "enum";
+    case ARCH_FIELD_BOOL: return "bool";
+    }
+    return "?";
+}
+
+/* One field's entry of codec_fields_json; def is the default scene. */
+static json_t *field_to_json(const arch_field *f, const arch_scene *def)
+{
+    json_t *o = json_pack("{s:s,s:s,s:o,s:s,s:s}", "path", f->path, "type",
+                          codec_field_type_name(f->type), "default", scalar_to_json(def, f),
+                          "unit", f->unit, "doc", f->doc);
+    int bad = o == NULL;
+    if (!bad && f->type == ARCH_FIELD_REAL)
+        bad = json_object_set_new(o, "min", real_or_null(f->min)) != 0 ||
+              json_object_set_new(o, "max", real_or_null(f->max)) != 0 ||
+              json_object_set_new(o, "min_open", json_boolean(f->min_open)) != 0;
+    else if (!bad && f->type == ARCH_FIELD_COUNT)
+        bad = json_object_set_new(o, "min", json_integer((json_int_t)f->min)) != 0 ||
+              json_object_set_new(o, "max", json_integer((json_int_t)f->max)) != 0 ||
+              json_object_set_new(o, "min_open", json_boolean(f->min_open)) != 0;
+    else if (!bad && f->type == ARCH_FIELD_ENUM) {
+        json_t *values = json_array();
+        bad = json_object_set_new(o, "values", values) != 0;
+        for (size_t k = 0; !bad && f->names[k]; ++k)
+            bad = json_array_append_new(values, json_string(f->names[k])) != 0;
+    }
+    if (bad) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
+json_t *codec_fields_json(void)
+{
+    arch_scene def;
+    arch_scene_init(&def);
+    size_t n;
+    const arch_field *f = arch_scene_fields(&n);
+    json_t *arr = json_array();
+    json_t *root = json_pack("{s:o}", "fields", arr);
+    int bad = root == NULL;
+    for (size_t i = 0; !bad && i < n; ++i)
+        bad = json_array_append_new(arr, field_to_json(&f[i], &def)) != 0;
+    arch_scene_fini(&def);
+    if (bad) {
+        json_decref(root);
+        return NULL;
+    }
+    return root;
+}
+
 /* ---------------------------------------------------------------------------------------------
  * Overrides.
  * ------------------------------------------------------------------------------------------- */

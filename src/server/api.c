@@ -102,6 +102,20 @@ static void api_version(const srv_request *req, srv_reply *reply)
                         STORE_SCHEMA_VERSION, "api", "v1"));
 }
 
+/* The scene's field table (codec_fields_json): what the dashboard's form is made from. */
+static void api_fields(const srv_request *req, srv_reply *reply)
+{
+    srv_query q;
+    if (srv_query_parse(req, srv_no_args, &q, reply) != 0)
+        return;
+    json_t *o = codec_fields_json();
+    if (!o) {
+        srv_reply_error(reply, SRV_E_INTERNAL, NULL, "out of memory");
+        return;
+    }
+    srv_reply_obj(reply, 200, o);
+}
+
 static void api_metrics(const srv_request *req, srv_reply *reply)
 {
     srv_ctx *ctx = req->ctx;
@@ -582,6 +596,9 @@ void srv_api_dispatch(const srv_request *req, srv_reply *reply)
     } else if (strcmp(p, "/v1/version") == 0) {
         if (srv_method_ok(req, SRV_M_GET, reply))
             api_version(req, reply);
+    } else if (strcmp(p, "/v1/fields") == 0) {
+        if (srv_method_ok(req, SRV_M_GET, reply))
+            api_fields(req, reply);
     } else if (strcmp(p, "/metrics") == 0) {
         if (srv_method_ok(req, SRV_M_GET, reply))
             api_metrics(req, reply);

@@ -11,7 +11,8 @@
 //   1. the page loads without the token; the lists show the API's 401 with its field
 //      (Authorization) and message;
 //   2. with the token typed in, the lists load ("none yet");
-//   3. the form refuses a field that is not a number naming it (params.S) without a request;
+//   3. the form's controls show the defaults and choices GET /v1/fields gives (none is written
+//      in the page); it refuses a field that is not a number naming it (params.S) without a request;
 //      a value the API refuses (S = 500) shows the API's field (params.S) and message; an
 //      unknown key spelt as HTML markup is shown as text (no element is made from it);
 //   4. the form submits a tiny scene (fast preset, t_end T_END): the page follows the job to
@@ -169,6 +170,28 @@ async function main() {
     };
     await setField('#f-S', 'abc');
     await page.click('#submit-scene');
+    // The form's defaults and choices are the field table's (GET /v1/fields), none the page's.
+    check(await until(page, () => document.querySelector('#f-head').options.length > 0,
+                      WAIT_MS) &&
+          await page.evaluate(async (tok) => {
+            const r = await fetch('/v1/fields', { headers: { Authorization: 'Bearer ' + tok } });
+            const by = new Map((await r.json()).fields.map((f) => [f.path, f]));
+            let n = 0;
+            for (const c of document.querySelectorAll('#scene-form [name]')) {
+              const f = by.get(c.name);
+              if (!f) continue;
+              ++n;
+              if (c.tagName === 'SELECT') {
+                if (c.value !== f.default ||
+                    [...c.options].map((o) => o.value).join() !== f.values.join()) return false;
+              } else if (c.type === 'checkbox') {
+                if (c.checked !== f.default) return false;
+              } else if (c.placeholder !== String(f.default) || c.value !== '') {
+                return false;
+              }
+            }
+            return n >= 13;
+          }, TOKEN), 'the form shows the defaults and choices of GET /v1/fields');
     check(await until(page, () => !document.querySelector('#banner').hidden, 5000) &&
           await text(page, '#banner-field') === 'params.S' &&
           /must be a number/.test(await text(page, '#banner-message') || ''),

@@ -424,6 +424,52 @@ static void check_healthy(const daemon_t *d)
     resp_fini(&r);
 }
 
+/* GET /v1/fields is the engine's field table, entry by entry: path, type, the default a scene
+ * that leaves the field out gets (codec_scene_to_json of the default scene), range, unit, doc. */
+static void check_fields(const daemon_t *d)
+{
+    resp r;
+    CHECK_INT_EQ(get(d, "/v1/fields", "/v1/fields", &r), 200);
+    const json_t *got = json_object_get(r.json, "fields");
+    size_t n = 0;
+    const arch_field *f = arch_scene_fields(&n);
+    CHECK_INT_EQ(json_array_size(got), n);
+    arch_scene def;
+    arch_scene_init(&def);
+    json_t *scene = codec_scene_to_json(&def);
+    for (size_t i = 0; i < n && i < json_array_size(got); ++i) {
+        const json_t *g = json_array_get(got, i);
+        CHECK_STR_EQ(jstr(g, "path"), f[i].path);
+        CHECK_STR_EQ(jstr(g, "unit"), f[i].unit);
+        CHECK_STR_EQ(jstr(g, "doc"), f[i].doc);
+        const char *dot = strchr(f[i].path, '.');
+        char section[32];
+        snprintf(section, sizeof section, "%.*s", (int)(dot - f[i].path), f[i].path);
+        const json_t *want = json_object_get(json_object_get(scene, section), dot + 1);
+        const json_t *have = json_object_get(g, "default");
+        int same = json_is_number(want) ? json_is_number(have) && json_number_value(have) ==
+                                                                      json_number_value(want)
+                                        : json_equal(have, want);
+        if (!same) {
+            fprintf(stderr, "fields: %s: default differs from the default scene's\n", f[i].path);
+            CHECK(0);
+        }
+        if (f[i].type == ARCH_FIELD_REAL || f[i].type == ARCH_FIELD_COUNT) {
+            CHECK(json_number_value(json_object_get(g, "min")) == f[i].min);
+            CHECK(json_number_value(json_object_get(g, "max")) == f[i].max);
+            CHECK_INT_EQ(json_is_true(json_object_get(g, "min_open")), f[i].min_open);
+        }
+        if (f[i].type == ARCH_FIELD_ENUM) {
+            const json_t *v = json_object_get(g, "values");
+            for (size_t k = 0; f[i].names[k]; ++k)
+                CHECK_STR_EQ(json_string_value(json_array_get(v, k)), f[i].names[k]);
+        }
+    }
+    json_decref(scene);
+    arch_scene_fini(&def);
+    resp_fini(&r);
+}
+
 /* ---------------------------------------------------------------------------------------------
  * Phases.
  * ------------------------------------------------------------------------------------------- */
@@ -440,6 +486,7 @@ static void phase_basic(void)
     CHECK_INT_EQ(get(&d, "/v1/version", "/v1/version", &r), 200);
     CHECK(json_integer_value(json_object_get(r.json, "model_version")) >= 1);
     resp_fini(&r);
+    check_fields(&d);
     CHECK_INT_EQ(get(&d, "/metrics", "/metrics", &r), 200);
     CHECK(r.body && strstr(r.body, "archsim_jobs{state=\"QUEUED\"}") != NULL);
     CHECK(strncmp(r.ctype, "text/plain", 10) == 0);
@@ -1041,6 +1088,7 @@ static void phase_malformed(void)
         {"GET", "/v1/results", "/v1/results?cursor=zz", NULL, NULL, 400, "cursor"},
         {"GET", "/v1/health", "/v1/health?verbose=1", NULL, NULL, 400, "verbose"},
         {"GET", "/v1/version", "/v1/version?format=xml", NULL, NULL, 400, "format"},
+        {"GET", "/v1/fields", "/v1/fields?path=params.S", NULL, NULL, 400, "path"},
         {"GET", "/metrics", "/metrics?name[]=x", NULL, NULL, 400, "name[]"},
         {"GET", "/v1/results/{key}/waveform",
          "/v1/results/0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef/"
@@ -1206,6 +1254,7 @@ static void phase_auth(void)
         const char *method, *tmpl, *path;
     } ops[] = {
         {"GET", "/v1/version", "/v1/version"},
+        {"GET", "/v1/fields", "/v1/fields"},
         {"GET", "/metrics", "/metrics"},
         {"GET", "/v1/jobs", "/v1/jobs"},
         {"POST", "/v1/jobs", "/v1/jobs"},

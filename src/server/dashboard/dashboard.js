@@ -322,6 +322,43 @@
     return into;
   }
 
+  /* The form from GET /v1/fields, the engine's field table, once: each named control gets its
+   * field's default (the placeholder of a number, the selected option of an enum, the state of
+   * a checkbox), its choices and, as its title, its meaning, range and unit. The page itself
+   * holds no scene value. */
+  let formFill = null; /* the one fill, in flight or done */
+  function rangeText(f) {
+    if (f.type === 'enum') return f.values.join(', ');
+    if (f.type === 'bool') return 'true, false';
+    return (f.min_open ? '(' : '[') + f.min + ', ' + f.max + ']';
+  }
+  function fillForm() {
+    if (!formFill) formFill = fillFormOnce().catch((e) => {
+      formFill = null; /* tried again on the next visit or submit */
+      throw e;
+    });
+    return formFill;
+  }
+  async function fillFormOnce() {
+    const fields = (await api('/v1/fields')).json.fields;
+    const byPath = new Map(fields.map((f) => [f.path, f]));
+    for (const input of $('scene-form').querySelectorAll('input[name], select[name]')) {
+      const f = byPath.get(input.name);
+      if (!f) continue;
+      input.title = f.doc + ' Default ' + f.default + '; ' + rangeText(f) +
+                    (f.unit ? ' (' + f.unit + ')' : '') + '.';
+      if (input.tagName === 'SELECT') {
+        clear(input);
+        for (const v of f.values) input.append(el('option', { value: v }, v));
+        input.value = f.default;
+      } else if (input.type === 'checkbox') {
+        input.checked = f.default === true;
+      } else {
+        input.placeholder = String(f.default);
+      }
+    }
+  }
+
   /* The scene from the form; a field that is not a number throws naming its path. */
   function sceneFromForm(form) {
     const scene = {};
@@ -360,6 +397,7 @@
     banner(null);
     let scene;
     try {
+      await fillForm(); /* the form holds no value of its own before it */
       scene = sceneFromForm(ev.target);
     } catch (e) {
       banner(e);
@@ -676,6 +714,7 @@
     let m;
     if (h === '/submit') {
       $('view-submit').hidden = false;
+      fillForm().catch(banner);
     } else if ((m = /^\/jobs\/(\d{1,15})$/.exec(h))) {
       $('view-job').hidden = false;
       showJob(Number(m[1]));
