@@ -98,10 +98,10 @@ static void finish(srv_worker *w, const store_job *job, store_job_state state,
     srv_job_finish(w->st, job->id, state, row, code, message, field);
 }
 
-static void run_job(srv_worker *w, const store_job *job)
+/* Run a claimed job; t0 is when its claim began (srv_mono_now before store_job_claim). */
+static void run_job(srv_worker *w, const store_job *job, double t0)
 {
     srv_pool *pool = w->pool;
-    double t0 = srv_mono_now();
     arch_scene sc;
     arch_error aerr;
     arch_error_clear(&aerr);
@@ -172,8 +172,10 @@ static void run_job(srv_worker *w, const store_job *job)
            st == ARCH_OK ? NULL : message, st == ARCH_OK ? NULL : res.error.field);
     if (have_row)
         store_result_fini(&row);
-    /* The job's wall time: from the claim to the committed result, so encoding and storing a
-     * large result count (the engine's own cost.wall covers arch_run only). */
+    /* The job's wall time: from the claim (t0 is taken before it, so the time spans the row's
+     * started -> finished whatever the claim's commit costs) to the committed result, so
+     * encoding and storing a large result count (the engine's own cost.wall covers arch_run
+     * only). */
     double wall = srv_mono_now() - t0;
     srv_metrics_job_done(pool->cfg.metrics, state, wall);
     fprintf(stderr, "archsimd: job %lld %s in %.3f s\n", (long long)job->id,
@@ -217,9 +219,10 @@ static void *worker_main(void *arg)
     while (!pool_stopping(pool)) {
         store_job job;
         store_error err;
+        double t_claim = srv_mono_now();
         store_status rc = store_job_claim(w->st, &job, &err);
         if (rc == STORE_OK) {
-            run_job(w, &job);
+            run_job(w, &job, t_claim);
             store_job_fini(&job);
             if (pool->cfg.on_job_end)
                 pool->cfg.on_job_end(pool->cfg.on_job_end_user, pool, w->st);
