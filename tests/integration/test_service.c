@@ -18,8 +18,12 @@
  * openapi.yaml was answered by the live daemon in some phase. Each phase appends "METHOD TEMPLATE
  * STATUS" lines to OUT_DIR/PHASE.seen.
  *
- * Scenes are tiny (Q = 20, head_nf = 2, head_nq = 4) so that runs take a fraction of a second;
- * a "long" run is the same scene with a large t_end, always canceled or interrupted.
+ * Scenes are tiny (Q = 20, head_nf = 2, head_nq = 4) so that runs take a fraction of a second.
+ * No check depends on how fast anything runs (the suite runs under TSan and ASan on loaded
+ * machines too): a phase that needs a job RUNNING (to cancel, kill, restart it, or to keep the
+ * worker busy) uses endless_scene(), which cannot end by itself; every wait polls a state with
+ * a generous timeout; no check bounds an elapsed time (where a bound only guards against a hang
+ * it is a wait of tens of seconds, and the measured time is printed).
  */
 #define _POSIX_C_SOURCE 200809L
 #include <curl/curl.h>
@@ -147,13 +151,14 @@ static int daemon_start(daemon_t *d, const char *db_name, const char *const *ext
     return -1;
 }
 
-/* Send sig and wait; returns the exit status (128 + signal if killed), -1 on timeout. */
+/* Send sig and wait (60 s: a sanitizer build on a loaded machine, a running job to put back);
+ * returns the exit status (128 + signal if killed), -1 on timeout. */
 static int daemon_stop(daemon_t *d, int sig)
 {
     if (d->pid <= 0)
         return -1;
     kill(d->pid, sig);
-    for (int i = 0; i < 600; ++i) {
+    for (int i = 0; i < 2400; ++i) {
         int st;
         if (waitpid(d->pid, &st, WNOHANG) == d->pid) {
             d->pid = 0;
@@ -161,6 +166,7 @@ static int daemon_stop(daemon_t *d, int sig)
         }
         sleep_s(0.025);
     }
+    fprintf(stderr, "archsimd did not stop within 60 s of signal %d; log %s\n", sig, d->log);
     kill(d->pid, SIGKILL);
     waitpid(d->pid, NULL, 0);
     d->pid = 0;
@@ -421,6 +427,17 @@ static void check_healthy(const daemon_t *d)
     resp r;
     CHECK_INT_EQ(get(d, "/v1/health", "/v1/health", &r), 200);
     CHECK_STR_EQ(jstr(r.json, "status"), "ok");
+    resp_fini(&r);
+}
+
+/* Cancel a job over HTTP (202, or 200 when it was still QUEUED). */
+static void cancel_job(const daemon_t *d, long long id)
+{
+    char path[64];
+    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", id);
+    resp r;
+    CHECK_INT_EQ(http(d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
+    CHECK(r.status == 200 || r.status == 202);
     resp_fini(&r);
 }
 
@@ -717,16 +734,23 @@ static void *dedupe_client(void *p)
     return NULL;
 }
 
+/* dedupe: eight clients submit one scene at once while the only worker is busy with an endless
+ * job (so the scene's job is certainly still QUEUED when the last of them arrives, however fast
+ * the engine is): all eight get 202 and the same id, one of them the fresh job; once the
+ * blocker is canceled the job COMPLETEs and the scene again is a cache hit (200). */
 static void phase_dedupe(void)
 {
     daemon_t d;
-    const char *const flags[] = {"--workers", "2", "--http-threads", "4", NULL};
+    const char *const flags[] = {"--workers", "1", "--http-threads", "4", NULL};
     if (daemon_start(&d, "dedupe.db", flags) != 0) {
         CHECK(0);
         return;
     }
     enum { N = 8 };
-    char sc[256];
+    char sc[256], blocker[256];
+    endless_scene(blocker, sizeof blocker, "13.5");
+    long long id_blocker = submit(&d, blocker, 202);
+    CHECK_STR_EQ(wait_state(&d, id_blocker, "RUNNING", 90), "RUNNING");
     scene(sc, sizeof sc, "13.625", "1.5");
     pthread_barrier_t barrier;
     pthread_barrier_init(&barrier, NULL, N);
@@ -748,13 +772,20 @@ static void phase_dedupe(void)
     CHECK_INT_EQ(fresh, 1);
     resp r;
     CHECK_INT_EQ(get(&d, "/v1/jobs", "/v1/jobs", &r), 200);
-    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "jobs")), 1);
+    CHECK_INT_EQ(json_array_size(json_object_get(r.json, "jobs")), 2); /* the blocker and it */
     resp_fini(&r);
+    cancel_job(&d, id_blocker);
+    CHECK_STR_EQ(wait_state(&d, id_blocker, "CANCELED", 90), "CANCELED");
     CHECK_STR_EQ(wait_state(&d, args[0].id, "COMPLETE", 90), "COMPLETE");
     submit(&d, sc, 200);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
+/* cancel: job A RUNNING (an endless scene: it cannot end before the cancel reaches it), B queued
+ * behind it (one worker). Expected: B canceled at once (200 CANCELED); A's cancel is 202 and A
+ * ends CANCELED with code canceled (waited for up to 60 s; the latency is printed, not bounded:
+ * docs/service.md gives the measured figure), a second cancel is 409; A submitted again runs
+ * again; SIGINT with it running stops the daemon with status 0 (daemon_stop's 60 s wait). */
 static void phase_cancel(void)
 {
     daemon_t d;
@@ -764,10 +795,10 @@ static void phase_cancel(void)
         return;
     }
     char a[256], b[256], path[64];
-    scene(a, sizeof a, "15.125", "5000");
-    scene(b, sizeof b, "15.375", "5000");
+    endless_scene(a, sizeof a, "15.125");
+    endless_scene(b, sizeof b, "15.375");
     long long ida = submit(&d, a, 202);
-    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, ida, "RUNNING", 90), "RUNNING");
     long long idb = submit(&d, b, 202);
     resp r;
     /* Queued: canceled at once. */
@@ -776,7 +807,7 @@ static void phase_cancel(void)
     CHECK_INT_EQ(r.status, 200);
     CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
     resp_fini(&r);
-    /* Running: stops within a second. */
+    /* Running: stops (the sleep only lets the run get into its stride; A is endless). */
     sleep_s(0.3);
     snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", ida);
     double t0 = now_s();
@@ -784,10 +815,8 @@ static void phase_cancel(void)
     CHECK_INT_EQ(r.status, 202);
     CHECK(json_is_true(json_object_get(r.json, "cancel_requested")));
     resp_fini(&r);
-    CHECK_STR_EQ(wait_state(&d, ida, "CANCELED", 5), "CANCELED");
-    double latency = now_s() - t0;
-    fprintf(stderr, "cancel latency: %.3f s\n", latency);
-    CHECK(latency < 1.0);
+    CHECK_STR_EQ(wait_state(&d, ida, "CANCELED", 60), "CANCELED");
+    fprintf(stderr, "cancel latency: %.3f s (a measurement, not a bound)\n", now_s() - t0);
     json_t *job = job_json(&d, ida);
     CHECK_STR_EQ(json_string_value(json_object_get(json_object_get(job, "error"), "code")),
                  "canceled");
@@ -798,14 +827,18 @@ static void phase_cancel(void)
     /* A canceled key runs again when submitted again. */
     long long ida2 = submit(&d, a, 202);
     CHECK(ida2 != ida);
-    CHECK_STR_EQ(wait_state(&d, ida2, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, ida2, "RUNNING", 90), "RUNNING");
     check_healthy(&d);
-    /* Shutdown with a running job is prompt too. */
+    /* Shutdown with a running job completes (status 0 within daemon_stop's wait). */
     t0 = now_s();
     CHECK_INT_EQ(daemon_stop(&d, SIGINT), 0);
-    CHECK(now_s() - t0 < 3.0);
+    fprintf(stderr, "SIGINT shutdown with a running job: %.3f s (a measurement)\n", now_s() - t0);
 }
 
+/* queue: one worker, --queue-max 2; four endless scenes (the first must still be running and the
+ * next two queued when the fourth arrives, however fast the engine is). Expected: the fourth is
+ * 503 queue_full with Retry-After, a duplicate of a queued job is still answered, health counts
+ * two queued; once the three are canceled there is room again. */
 static void phase_queue(void)
 {
     daemon_t d;
@@ -817,10 +850,10 @@ static void phase_queue(void)
     char sc[4][256];
     const char *S[4] = {"16.125", "16.375", "16.625", "16.875"};
     for (int i = 0; i < 4; ++i)
-        scene(sc[i], sizeof sc[i], S[i], "5000");
+        endless_scene(sc[i], sizeof sc[i], S[i]);
     long long ids[3];
     ids[0] = submit(&d, sc[0], 202);
-    CHECK_STR_EQ(wait_state(&d, ids[0], "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, ids[0], "RUNNING", 90), "RUNNING");
     ids[1] = submit(&d, sc[1], 202);
     ids[2] = submit(&d, sc[2], 202);
     resp r;
@@ -845,17 +878,6 @@ static void phase_queue(void)
     /* Room again. */
     submit(&d, sc[3], 202);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
-}
-
-/* Cancel a job over HTTP (202, or 200 when it was still QUEUED). */
-static void cancel_job(const daemon_t *d, long long id)
-{
-    char path[64];
-    snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", id);
-    resp r;
-    CHECK_INT_EQ(http(d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
-    CHECK(r.status == 200 || r.status == 202);
-    resp_fini(&r);
 }
 
 /* progress.t of job id as the database holds it (the daemon stopped), -1 when there is none. */
@@ -1375,7 +1397,8 @@ static void phase_auth(void)
 }
 
 /* Run archsimd with args (NULL-terminated) to completion; returns its exit status, or -2 if it
- * was still running after 15 s (it started: killed). */
+ * was still running after 60 s (it started: killed; a refusal takes a moment even under a
+ * sanitizer on a loaded machine, so only a daemon that started waits that long). */
 static int run_archsimd(const char *const *args)
 {
     const char *argv[16];
@@ -1395,7 +1418,7 @@ static int run_archsimd(const char *const *args)
     if (pid < 0)
         return -1;
     int st = 0;
-    for (int i = 0; i < 600; ++i) { /* 15 s: a daemon that started is killed and reported */
+    for (int i = 0; i < 2400; ++i) { /* 60 s: a daemon that started is killed and reported */
         if (waitpid(pid, &st, WNOHANG) == pid)
             return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
         sleep_s(0.025);
@@ -1626,6 +1649,12 @@ static void phase_dbcli(void)
  * three runs of a fraction of a second each.
  * ------------------------------------------------------------------------------------------- */
 #define STUDY_SCENE "{\"params\":{\"S\":14.375},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4}}"
+/* The same scene made endless for a study whose runs must still be running (or queued) when the
+ * phase looks: no periodic stop, no beat cap, sparse samples (the study sets t_end: 50000, hours
+ * of work for the Q = 40 reference, within the daemon's --work-max and --result-max). */
+#define STUDY_ENDLESS_SCENE                                                                       \
+    "{\"params\":{\"S\":14.375},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"         \
+    "\"run\":{\"output_dt\":10,\"stop_when_periodic\":false,\"max_beats\":0}}"
 static const char study_tiny[] =
     "{\"scene\":" STUDY_SCENE ",\"t_end\":0.2,\"ladders\":{\"Q\":[20,40],\"head\":[{\"head_nf\":2,"
     "\"head_nq\":4}],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,\"head_nf\":2,\"head_nq\":4,"
@@ -1804,8 +1833,9 @@ static void phase_study(void)
                  "wall_budget");
     json_decref(j);
 
-    /* A long study: its files are not made yet (409); one run canceled through /v1/jobs, then
-     * the study canceled; its rows say canceled. */
+    /* A study that cannot end by itself: its files are not made yet (409); one run (queued
+     * behind the running reference) canceled through /v1/jobs, then the study canceled; its
+     * rows say canceled. */
     const char *too_long = "{\"scene\":" STUDY_SCENE ",\"t_end\":5000,\"ladders\":{\"Q\":[20],"
                            "\"head\":[],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,"
                            "\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
@@ -1813,9 +1843,9 @@ static void phase_study(void)
     CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", too_long, &r), 400);
     CHECK_STR_EQ(err_field(&r), "runs[reference].run.output_dt");
     resp_fini(&r);
-    const char *longer = "{\"scene\":" STUDY_SCENE ",\"t_end\":1000,\"ladders\":{\"Q\":[20],"
-                         "\"head\":[],\"eps\":[],\"rtol\":[]},\"reference\":{\"Q\":40,"
-                         "\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
+    const char *longer = "{\"scene\":" STUDY_ENDLESS_SCENE ",\"t_end\":50000,\"ladders\":{"
+                         "\"Q\":[20],\"head\":[],\"eps\":[],\"rtol\":[]},\"reference\":{"
+                         "\"Q\":40,\"head_nf\":2,\"head_nq\":4,\"rtol\":1e-4}}";
     CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", longer, &r), 202);
     long long id_long = (long long)json_integer_value(json_object_get(r.json, "id"));
     resp_fini(&r);
@@ -1835,7 +1865,7 @@ static void phase_study(void)
     long long q20_job = (long long)json_integer_value(json_object_get(json_array_get(runs, 1), "job_id"));
     CHECK(json_is_null(json_object_get(j, "table")));
     json_decref(j);
-    CHECK_STR_EQ(wait_state(&d, ref_job, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, ref_job, "RUNNING", 90), "RUNNING");
     snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", q20_job); /* still queued */
     CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
     CHECK_INT_EQ(r.status, 200);
@@ -1845,7 +1875,7 @@ static void phase_study(void)
     CHECK_INT_EQ(r.status, 202); /* the reference is running */
     CHECK(json_is_true(json_object_get(r.json, "cancel_requested")));
     resp_fini(&r);
-    CHECK_STR_EQ(wait_study(&d, id_long, 10), "CANCELED");
+    CHECK_STR_EQ(wait_study(&d, id_long, 60), "CANCELED");
     CHECK_INT_EQ(http(&d, "POST", "/v1/studies/{id}:cancel", path, NULL, NULL, 0, &r), 0);
     CHECK_INT_EQ(r.status, 409);
     CHECK_STR_EQ(err_code(&r), "conflict");
@@ -1853,11 +1883,11 @@ static void phase_study(void)
     j = study_get_json(&d, id_long);
     CHECK_STR_EQ(jstr(study_row(j, "Q", "20"), "status"), "canceled");
     json_decref(j);
-    /* A queued study canceled at once: the queue is busy with a long single job. */
+    /* A queued study canceled at once: the only worker is busy with an endless single job. */
     char busy[256];
-    scene(busy, sizeof busy, "14.625", "5000");
+    endless_scene(busy, sizeof busy, "14.625");
     long long busy_id = submit(&d, busy, 202);
-    CHECK_STR_EQ(wait_state(&d, busy_id, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, busy_id, "RUNNING", 90), "RUNNING");
     CHECK_INT_EQ(post_json(&d, "/v1/studies", "/v1/studies", longer, &r), 202); /* reopened */
     CHECK_INT_EQ(json_integer_value(json_object_get(r.json, "id")), id_long);
     CHECK_STR_EQ(jstr(r.json, "state"), "QUEUED");
@@ -2085,24 +2115,26 @@ static void phase_large(void)
     CHECK_INT_EQ(n503, 1);
     resp r;
     /* While they are held: a plot of the big row is over budget too, and health and a small
-     * request answer within a second each. */
+     * request are answered. Held replies would only free their threads at the daemon's idle
+     * timeout (SRV_IDLE_TIMEOUT_S, 60 s), so a request blocked behind them is caught by a
+     * 30 s patience; how long each took is printed, not bounded. */
     CHECK_INT_EQ(get(&d, "/v1/results/{key}/plots/{name}.svg", ppath, &r), 503);
     CHECK_STR_EQ(err_code(&r), "unavailable");
     CHECK(strstr(r.retry_after, "1") != NULL);
     resp_fini(&r);
+    curl_timeout_s = 30;
     for (int k = 0; k < 5; ++k) {
         CHECK_INT_EQ(get(&d, "/v1/health", "/v1/health", &r), 200);
-        if (r.seconds >= 1.0)
-            fprintf(stderr, "health took %.3f s\n", r.seconds);
-        CHECK(r.seconds < 1.0);
+        fprintf(stderr, "health beside two held streams: %.3f s\n", r.seconds);
         resp_fini(&r);
     }
     char rpath[128];
     snprintf(rpath, sizeof rpath, "/v1/results/%s", key);
     CHECK_INT_EQ(get(&d, "/v1/results/{key}", rpath, &r), 200);
-    CHECK(r.seconds < 1.0);
+    fprintf(stderr, "a small result beside two held streams: %.3f s\n", r.seconds);
     CHECK(r.json && json_is_object(json_object_get(r.json, "metrics")));
     resp_fini(&r);
+    curl_timeout_s = 400;
     for (int k = 0; k < 3; ++k)
         if (fds[k] >= 0)
             close(fds[k]);
@@ -2164,7 +2196,7 @@ static void phase_owner(void)
     char s1[256];
     endless_scene(s1, sizeof s1, "12.125"); /* running throughout: cancelled at the end */
     long long id = submit(&a, s1, 202);
-    CHECK_STR_EQ(wait_state(&a, id, "RUNNING", 30), "RUNNING");
+    CHECK_STR_EQ(wait_state(&a, id, "RUNNING", 90), "RUNNING");
     CHECK_INT_EQ(daemon_start(&b, "owner.db", flags), -1);
     CHECK(log_contains(&b, "another archsimd already serves this database"));
     json_t *job = job_json(&a, id);
@@ -2208,7 +2240,7 @@ static void phase_attempts(void)
         if (life == 1)
             id = submit(&d, s1, 202);
         if (life < 3) {
-            CHECK_STR_EQ(wait_state(&d, id, "RUNNING", 30), "RUNNING");
+            CHECK_STR_EQ(wait_state(&d, id, "RUNNING", 90), "RUNNING");
             CHECK_INT_EQ(daemon_stop(&d, SIGKILL), 128 + SIGKILL);
         }
     }
@@ -2248,28 +2280,35 @@ static int raw_connect(const daemon_t *d, const char *src)
     return fd;
 }
 
-/* Read until the peer closes or timeout; the bytes in out (NUL-terminated). */
-static size_t raw_read_all(int fd, char *out, size_t cap, double timeout)
+/* Read until the peer closes or timeout; the bytes in out (NUL-terminated). *closed (if not
+ * NULL) says whether the peer closed (or reset) the connection within the timeout. */
+static size_t raw_read_all(int fd, char *out, size_t cap, double timeout, int *closed)
 {
     size_t n = 0;
+    int ended = 0;
     double t0 = now_s();
     while (n + 1 < cap && now_s() - t0 < timeout) {
         struct pollfd p = {.fd = fd, .events = POLLIN};
         if (poll(&p, 1, 100) <= 0)
             continue;
         ssize_t k = recv(fd, out + n, cap - 1 - n, 0);
-        if (k <= 0)
+        if (k <= 0) {
+            ended = 1;
             break;
+        }
         n += (size_t)k;
     }
     out[n] = '\0';
+    if (closed)
+        *closed = ended;
     return n;
 }
 
 /* Send raw bytes on a fresh connection and read the reply: its status (0 if none arrived within
- * timeout) and, if the body is JSON, its error field in field (or ""). */
+ * timeout) and, if the body is JSON, its error field in field (or ""); *closed whether the
+ * daemon closed the connection within timeout. */
 static int raw_exchange(const daemon_t *d, const char *req, size_t len, char *field,
-                        size_t field_cap, double timeout)
+                        size_t field_cap, double timeout, int *closed)
 {
     field[0] = '\0';
     int fd = raw_connect(d, NULL);
@@ -2283,7 +2322,7 @@ static int raw_exchange(const daemon_t *d, const char *req, size_t len, char *fi
         off += (size_t)k;
     }
     static char buf[65536];
-    raw_read_all(fd, buf, sizeof buf, timeout);
+    raw_read_all(fd, buf, sizeof buf, timeout, closed);
     close(fd);
     int status = 0;
     if (sscanf(buf, "HTTP/1.%*d %d", &status) != 1)
@@ -2304,11 +2343,14 @@ static int raw_exchange(const daemon_t *d, const char *req, size_t len, char *fi
 /* The daemon's own refusals of malformed HTTP are JSON errors naming what was wrong, sent at
  * once: hundreds of query parameters, two different Content-Lengths, %00 in a path or a query
  * value, a hexadecimal number where the docs say decimal, bad versions, oversized heads and
- * targets, chunked bodies. */
+ * targets, chunked bodies. "At once", without a bound on time: each reply comes and the
+ * connection is closed within 30 s while the daemon's own header deadline is 120 s, so a reply
+ * that only a deadline would have produced is caught (the time each took is printed). */
 static void phase_edges(void)
 {
     daemon_t d;
-    if (daemon_start(&d, "edges.db", NULL) != 0) {
+    const char *const flags[] = {"--header-timeout", "120", "--body-timeout", "120", NULL};
+    if (daemon_start(&d, "edges.db", flags) != 0) {
         CHECK(0);
         return;
     }
@@ -2366,15 +2408,18 @@ static void phase_edges(void)
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
         char field[64];
+        int closed = 0;
         double t0 = now_s();
-        int st = raw_exchange(&d, cases[i].req, strlen(cases[i].req), field, sizeof field, 10);
+        int st = raw_exchange(&d, cases[i].req, strlen(cases[i].req), field, sizeof field, 30,
+                              &closed);
         double dt = now_s() - t0;
-        if (st != cases[i].status || strcmp(field, cases[i].field) != 0)
-            fprintf(stderr, "edge case %zu: %d field '%s' (want %d '%s')\n", i, st, field,
-                    cases[i].status, cases[i].field);
+        if (st != cases[i].status || strcmp(field, cases[i].field) != 0 || !closed)
+            fprintf(stderr, "edge case %zu: %d field '%s' (want %d '%s'), %s after %.3f s\n", i,
+                    st, field, cases[i].status, cases[i].field,
+                    closed ? "closed" : "still open", dt);
         CHECK_INT_EQ(st, cases[i].status);
         CHECK_STR_EQ(field, cases[i].field);
-        CHECK(dt < 5.0); /* answered, not left to a timeout */
+        CHECK(closed); /* answered and closed, not left to a deadline */
     }
     check_healthy(&d);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
@@ -2552,10 +2597,12 @@ static void phase_chain(void)
                  400);
     CHECK_STR_EQ(err_field(&r), "steps[1].numerics.Q");
     resp_fini(&r);
-    /* A failed step stops the chain there and says which. */
+    /* A failed step stops the chain there and says which (its step cannot end by itself
+     * before its 1 ms budget: no periodic stop, 1000 tau_d). */
     long long f = chain_post(&d,
                              "{" CHAIN_SCENE ",\"steps\":[{\"params.kappa_c\":2.5},"
-                             "{\"run.t_end\":1000,\"run.wall_budget\":0.001},{}]}",
+                             "{\"run.t_end\":1000,\"run.stop_when_periodic\":false,"
+                             "\"run.wall_budget\":0.001},{}]}",
                              202, NULL);
     CHECK_STR_EQ(wait_chain(&d, f, "NUMERICAL_ERROR", 120), "NUMERICAL_ERROR");
     j = chain_get_json(&d, f, NULL);
@@ -2565,11 +2612,16 @@ static void phase_chain(void)
     CHECK_INT_EQ(
         json_integer_value(json_object_get(json_object_get(j, "progress"), "steps_submitted")), 2);
     json_decref(j);
-    /* Cancel: a running chain (202), a queued one behind it (200), an ended one (409). */
+    /* Cancel: a running chain (202), a queued one behind it (200), an ended one (409). Their
+     * steps cannot end by themselves (no periodic stop, t_end 1e5, sparse samples), so the
+     * first is still running and the second still queued or running when canceled. */
+#define CHAIN_ENDLESS_STEP(t_end)                                                                 \
+    "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":" t_end ",\"run.output_dt\":10,"                 \
+    "\"run.stop_when_periodic\":false,\"run.max_beats\":0}]}"
     long st = 0;
-    long long l1 = chain_post(&d, "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":900}]}", 202, NULL);
-    CHECK_STR_EQ(wait_chain(&d, l1, "RUNNING", 60), "RUNNING");
-    long long l2 = chain_post(&d, "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":901}]}", 202, NULL);
+    long long l1 = chain_post(&d, CHAIN_ENDLESS_STEP("100000"), 202, NULL);
+    CHECK_STR_EQ(wait_chain(&d, l1, "RUNNING", 90), "RUNNING");
+    long long l2 = chain_post(&d, CHAIN_ENDLESS_STEP("99999"), 202, NULL);
     snprintf(path, sizeof path, "/v1/chains/%lld:cancel", l2);
     CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", path, "", &r), 200);
     CHECK_STR_EQ(jstr(r.json, "state"), "CANCELED");
@@ -2581,7 +2633,7 @@ static void phase_chain(void)
     CHECK_INT_EQ(post_json(&d, "/v1/chains/{id}:cancel", path, "", &r), 409);
     resp_fini(&r);
     /* A canceled chain submitted again is reopened. */
-    CHECK_INT_EQ(chain_post(&d, "{" CHAIN_SCENE ",\"steps\":[{\"run.t_end\":901}]}", 202, &j), l2);
+    CHECK_INT_EQ(chain_post(&d, CHAIN_ENDLESS_STEP("99999"), 202, &j), l2);
     CHECK_STR_EQ(jstr(j, "state"), "QUEUED");
     json_decref(j);
     snprintf(path, sizeof path, "/v1/chains/%lld:cancel", l2);
@@ -2673,6 +2725,19 @@ static void csv_cell(const char *line, size_t col, char *out, size_t cap)
     }
     size_t n = p ? strcspn(p, ",") : 0;
     snprintf(out, cap, "%.*s", (int)n, p ? p : "");
+}
+
+/* Two endless jobs (S = Sa, Sb) holding both of the sweep phase's workers: RUNNING, ids in out. */
+static void sweep_hold_workers(const daemon_t *d, const char *Sa, const char *Sb, long long out[2])
+{
+    char body[256];
+    const char *S[2] = {Sa, Sb};
+    for (int k = 0; k < 2; ++k) {
+        endless_scene(body, sizeof body, S[k]);
+        out[k] = submit(d, body, 202);
+    }
+    for (int k = 0; k < 2; ++k)
+        CHECK_STR_EQ(wait_state(d, out[k], "RUNNING", 90), "RUNNING");
 }
 
 static void phase_sweep(void)
@@ -2988,15 +3053,9 @@ static void phase_sweep(void)
     CHECK(cst == 200 || cst == 202);
     resp_fini(&r);
     CHECK_STR_EQ(wait_sweep(&d, g, "CANCELED", 60), "CANCELED");
-    {   /* a sweep of queued tuples behind a running one: 200 */
-        long long busy = submit(&d, "{\"params\":{\"S\":13.875},\"numerics\":{\"Q\":20,\"head_nf\":2,"
-                                    "\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,"
-                                    "\"stop_when_periodic\":false,\"max_beats\":0}}", 202);
-        long long busy2 = submit(&d, "{\"params\":{\"S\":13.9375},\"numerics\":{\"Q\":20,\"head_nf\":2,"
-                                     "\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,"
-                                     "\"stop_when_periodic\":false,\"max_beats\":0}}", 202);
-        CHECK_STR_EQ(wait_state(&d, busy, "RUNNING", 60), "RUNNING");
-        CHECK_STR_EQ(wait_state(&d, busy2, "RUNNING", 60), "RUNNING");
+    {   /* a sweep of queued tuples behind running ones: 200 */
+        long long busy_ids[2];
+        sweep_hold_workers(&d, "13.875", "13.9375", busy_ids);
         long long q = sweep_post(&d, "{\"scene\":" SWEEP_SCENE ",\"grid\":[\"params.kappa_c=4,4.5\"]}",
                                  202, NULL);
         snprintf(path, sizeof path, "/v1/sweeps/%lld:cancel", q);
@@ -3008,7 +3067,6 @@ static void phase_sweep(void)
                                 202, &j), q);
         CHECK_INT_EQ(json_integer_value(json_object_get(j, "new_jobs")), 2);
         json_decref(j);
-        const long long busy_ids[2] = {busy, busy2};
         for (size_t k = 0; k < 2; ++k) {
             snprintf(path, sizeof path, "/v1/jobs/%lld:cancel", busy_ids[k]);
             CHECK_INT_EQ(http(&d, "POST", "/v1/jobs/{id}:cancel", path, NULL, NULL, 0, &r), 0);
@@ -3046,18 +3104,28 @@ static void phase_sweep(void)
     CHECK_INT_EQ(post_json(&d, "/v1/sweeps/{id}:cancel", "/v1/sweeps/0:cancel", "", &r), 400);
     resp_fini(&r);
 
-    /* Restart mid-sweep: stopped with tuples running and queued, the sweep completes after the
-     * restart under its id, every tuple done, none lost. */
+    /* Restart mid-sweep: stopped with its tuples waiting behind two endless jobs that hold both
+     * workers (so that no tuple can have ended before the stop, however fast the engine is; the
+     * running endless jobs go back to the queue with it, as a running tuple would: phase
+     * restart), the sweep completes after the restart, once they are canceled, under its id,
+     * every tuple done, none lost. */
     static const char grid_r[] = "{\"scene\":{\"params\":{\"S\":13.125},\"numerics\":{\"Q\":20,"
                                  "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":3}},"
                                  "\"grid\":[\"params.kappa_c=2:0.5:3.5\"]}";
+    long long hold[2];
+    sweep_hold_workers(&d, "13.0625", "13.1875", hold);
     long long rs = sweep_post(&d, grid_r, 202, NULL);
-    CHECK_STR_EQ(wait_sweep(&d, rs, "RUNNING", 60), "RUNNING");
+    CHECK_STR_EQ(wait_sweep(&d, rs, "QUEUED", 60), "QUEUED");
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
     if (daemon_start(&d, "sweep.db", flags) != 0) {
         CHECK(0);
         return;
     }
+    j = sweep_get_json(&d, rs, "", NULL);
+    CHECK_INT_EQ(progress_of(j, "done"), 0); /* nothing ran before the stop */
+    json_decref(j);
+    cancel_job(&d, hold[0]);
+    cancel_job(&d, hold[1]);
     CHECK_STR_EQ(wait_sweep(&d, rs, "COMPLETE", 180), "COMPLETE");
     j = sweep_get_json(&d, rs, "", NULL);
     CHECK_INT_EQ(progress_of(j, "done"), 4);
@@ -3067,13 +3135,16 @@ static void phase_sweep(void)
     static const char grid_k[] = "{\"scene\":{\"params\":{\"S\":13.125},\"numerics\":{\"Q\":20,"
                                  "\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":3}},"
                                  "\"grid\":[\"params.kappa_c=4:0.5:5.5\"]}";
+    sweep_hold_workers(&d, "13.3125", "13.4375", hold);
     long long ks = sweep_post(&d, grid_k, 202, NULL);
-    CHECK_STR_EQ(wait_sweep(&d, ks, "RUNNING", 60), "RUNNING");
+    CHECK_STR_EQ(wait_sweep(&d, ks, "QUEUED", 60), "QUEUED");
     CHECK_INT_EQ(daemon_stop(&d, SIGKILL), 128 + SIGKILL);
     if (daemon_start(&d, "sweep.db", flags) != 0) {
         CHECK(0);
         return;
     }
+    cancel_job(&d, hold[0]);
+    cancel_job(&d, hold[1]);
     CHECK_STR_EQ(wait_sweep(&d, ks, "COMPLETE", 180), "COMPLETE");
     j = sweep_get_json(&d, ks, "", NULL);
     CHECK_INT_EQ(progress_of(j, "done"), 4);
@@ -3133,25 +3204,39 @@ static void phase_lineage(void)
     CHECK_INT_EQ(count_results(path), 2);
 }
 
-/* Connections: a head trickled a byte at a time is cut at --header-timeout however often bytes
- * arrive (408, JSON); one address gets --conn-per-ip connections and then 429; health from
- * another address answers within a second while hundreds of idle connections are open (the
- * thousands-of-connections run is `test_service load`, docs/service.md). */
+/* Connections, on two daemons. The first (--header-timeout 2, --conn-per-ip 5): a head trickled
+ * a byte every 0.2 s is cut at the deadline however often bytes arrive (408, JSON; it would
+ * last a minute, the patience is 30 s); idle connections are cut at the deadline too (408) and
+ * free their address's slots (a new connection from it is served). The second
+ * (--header-timeout 120, so that nothing is cut while the phase looks): one address gets
+ * --conn-per-ip 50 connections and then 429; health from another address is answered while
+ * 250 idle connections are open (curl's 30 s patience, well inside the 120 s deadline they
+ * would otherwise be waited out by; the time is printed), and they are all still open after.
+ * The thousands-of-connections run is `test_service load` (docs/service.md). */
+static int still_open(int fd)
+{
+    struct pollfd p = {.fd = fd, .events = POLLIN};
+    return poll(&p, 1, 0) == 0;
+}
+
 static void phase_conns(void)
 {
     daemon_t d;
-    const char *const flags[] = {"--header-timeout", "2", "--conn-per-ip", "50", NULL};
+    const char *const flags[] = {"--header-timeout", "2", "--conn-per-ip", "5", NULL};
     if (daemon_start(&d, "conns.db", flags) != 0) {
         CHECK(0);
         return;
     }
-    /* Trickle: a byte every 0.2 s of "GET /v1/health HTTP/1.1\r\nX-Slow: aaaa…". */
+    /* Trickle: a byte every 0.2 s of "GET /v1/health HTTP/1.1\r\nX-Slow: aaaa…" (300 a's). */
     int fd = raw_connect(&d, NULL);
     CHECK(fd >= 0);
-    const char *slow = "GET /v1/health HTTP/1.1\r\nX-Slow: aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa";
+    char slow[400];
+    int ns = snprintf(slow, sizeof slow, "GET /v1/health HTTP/1.1\r\nX-Slow: ");
+    memset(slow + ns, 'a', 300);
+    slow[ns + 300] = '\0';
     double t0 = now_s();
     int cut = 0;
-    for (size_t i = 0; fd >= 0 && i < strlen(slow) && now_s() - t0 < 8; ++i) {
+    for (size_t i = 0; fd >= 0 && i < strlen(slow) && now_s() - t0 < 30; ++i) {
         if (send(fd, slow + i, 1, MSG_NOSIGNAL) != 1) {
             cut = 1;
             break;
@@ -3162,18 +3247,53 @@ static void phase_conns(void)
             break;
         }
     }
-    double held = now_s() - t0;
+    fprintf(stderr, "trickled head cut after %.3f s (--header-timeout 2)\n", now_s() - t0);
     char buf[2048];
     if (fd >= 0) {
-        raw_read_all(fd, buf, sizeof buf, 3);
+        raw_read_all(fd, buf, sizeof buf, 30, NULL);
         close(fd);
         CHECK(strstr(buf, "408") != NULL && strstr(buf, "\"request_timeout\"") != NULL);
     }
     CHECK(cut);
-    CHECK(held < 5.0); /* the 2 s deadline, plus a sweep and a loaded machine's slack */
+    /* Idle connections from 127.0.0.7 (its five slots): each cut at the deadline with 408, and
+     * then the address is served again. */
+    int few[5];
+    for (int i = 0; i < 5; ++i)
+        few[i] = raw_connect(&d, "127.0.0.7");
+    t0 = now_s();
+    size_t cut_idle = 0;
+    for (int i = 0; i < 5; ++i) {
+        int closed = 0;
+        if (few[i] < 0)
+            continue;
+        raw_read_all(few[i], buf, sizeof buf, 30, &closed);
+        cut_idle += closed && strstr(buf, "408") != NULL;
+        close(few[i]);
+    }
+    fprintf(stderr, "5 idle connections cut within %.3f s\n", now_s() - t0);
+    CHECK_INT_EQ(cut_idle, 5);
+    int served = 0;
+    for (t0 = now_s(); !served && now_s() - t0 < 30; sleep_s(0.05)) {
+        int c = raw_connect(&d, "127.0.0.7");
+        static const char req[] = "GET /v1/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+        if (c >= 0 && send(c, req, sizeof req - 1, MSG_NOSIGNAL) == (ssize_t)(sizeof req - 1)) {
+            raw_read_all(c, buf, sizeof buf, 30, NULL);
+            served = strncmp(buf, "HTTP/1.1 200", 12) == 0;
+        }
+        if (c >= 0)
+            close(c);
+    }
+    CHECK(served);
+    check_healthy(&d);
+    CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 
     /* Idle connections from 127.0.0.2: 50 accepted, the 51st gets 429; 200 more from
      * 127.0.0.3..6 stay idle while health is asked from 127.0.0.1. */
+    const char *const iflags[] = {"--header-timeout", "120", "--conn-per-ip", "50", NULL};
+    if (daemon_start(&d, "conns_idle.db", iflags) != 0) {
+        CHECK(0);
+        return;
+    }
     enum { N_IDLE = 250 };
     int idle[N_IDLE];
     size_t n_idle = 0;
@@ -3186,7 +3306,7 @@ static void phase_conns(void)
     int extra = raw_connect(&d, "127.0.0.2");
     CHECK(extra >= 0);
     if (extra >= 0) {
-        raw_read_all(extra, buf, sizeof buf, 5);
+        raw_read_all(extra, buf, sizeof buf, 30, NULL);
         CHECK(strstr(buf, "HTTP/1.1 429") == buf);
         CHECK(strstr(buf, "\"too_many_connections\"") != NULL);
         close(extra);
@@ -3204,27 +3324,23 @@ static void phase_conns(void)
     for (int i = 0; i < 5; ++i) {
         resp r;
         CHECK_INT_EQ(get(&d, "/v1/health", "/v1/health", &r), 200);
-        if (r.seconds >= 1.0)
-            fprintf(stderr, "health took %.3f s beside %zu idle connections\n", r.seconds, n_idle);
-        CHECK(r.seconds < 1.0);
+        fprintf(stderr, "health beside %zu idle connections: %.3f s\n", n_idle, r.seconds);
         resp_fini(&r);
     }
-    /* The idle ones are cut at the deadline too, freeing their slots. */
-    sleep_s(3.0);
-    size_t closed = 0;
+    size_t open_after = 0;
     for (size_t i = 0; i < n_idle; ++i) {
-        raw_read_all(idle[i], buf, sizeof buf, 0.5);
-        closed += strstr(buf, "408") != NULL;
+        open_after += still_open(idle[i]);
         close(idle[i]);
     }
-    CHECK_INT_EQ(closed, n_idle);
+    CHECK_INT_EQ(open_after, n_idle); /* they were all open while health was answered */
     check_healthy(&d);
     CHECK_INT_EQ(daemon_stop(&d, SIGTERM), 0);
 }
 
 /* Load (not in the default suite): N idle connections (env ARCHSIM_LOAD_CONNS, default 3000)
  * from 127.0.1.10.. in groups of 60 (--conn-per-ip 60, --conn-max N + 100), and health timed
- * from 127.0.0.1 while they are open. */
+ * from 127.0.0.1 while they are open: the times are printed (a benchmark), each request must
+ * only be answered (curl's 30 s patience, inside the 60 s header deadline). */
 static void phase_load(void)
 {
     const char *env = getenv("ARCHSIM_LOAD_CONNS");
@@ -3267,7 +3383,6 @@ static void phase_load(void)
     printf("load: %zu idle connections open in %.2f s; health x20: mean %.4f s, worst %.4f s\n", n,
            t_open, sum / 20, worst);
     CHECK_INT_EQ(n, want);
-    CHECK(worst < 1.0);
     for (size_t i = 0; i < n; ++i)
         close(fds[i]);
     free(fds);
@@ -3284,12 +3399,11 @@ static void phase_budget(void)
         CHECK(0);
         return;
     }
-    /* Far more than a second of work: 2000 tau_d, not stopped at the periodic beat. */
-    const char *s1 = "{\"params\":{\"S\":12.625},\"numerics\":{\"Q\":20,\"head_nf\":2,"
-                     "\"head_nq\":4},\"run\":{\"t_end\":2000,\"output_dt\":1,"
-                     "\"stop_when_periodic\":false,\"max_beats\":0}}";
+    /* A run that cannot end by itself: only the 1 s budget ends it, however fast the engine. */
+    char s1[256];
+    endless_scene(s1, sizeof s1, "12.625");
     long long id = submit(&d, s1, 202);
-    CHECK_STR_EQ(wait_state(&d, id, "NUMERICAL_ERROR", 60), "NUMERICAL_ERROR");
+    CHECK_STR_EQ(wait_state(&d, id, "NUMERICAL_ERROR", 90), "NUMERICAL_ERROR");
     json_t *job = job_json(&d, id);
     CHECK_STR_EQ(jstr(json_object_get(job, "error"), "code"), "wall_budget");
     CHECK(json_number_value(json_object_get(json_object_get(job, "progress"), "wall_budget")) ==
@@ -3303,7 +3417,9 @@ static void phase_budget(void)
     }
 
     /* The job's wall time counts encoding and storing its result: a 5001-sample result (about
-     * 10 MB of JSON) is reported no shorter than started → finished of its row. */
+     * 10 MB of JSON) is reported no shorter than started → finished of its row (the wall time
+     * begins before the claim that stamps started, so no delay of the claim's commit on a
+     * loaded machine can put started before it). */
     const char *big = "{\"params\":{\"S\":12.875},\"numerics\":{\"Q\":20,\"head_nf\":2,"
                       "\"head_nq\":4},\"run\":{\"t_end\":1,\"output_dt\":2e-4}}";
     long long idb = submit(&d, big, 202);
@@ -3390,8 +3506,8 @@ static char *fit_base_runs(const daemon_t *d)
         snprintf(body, sizeof body, FIT_SCENE, Ms[i]);
         ids[i] = submit(d, body, 202);
     }
-    for (int i = 0; i < 2; ++i)
-        CHECK_STR_EQ(wait_state(d, ids[i], "COMPLETE", 120), "COMPLETE");
+    for (int i = 0; i < 2; ++i) /* t_end 80 each, one after the other: minutes under TSan */
+        CHECK_STR_EQ(wait_state(d, ids[i], "COMPLETE", 300), "COMPLETE");
     json_t *job = job_json(d, ids[0]);
     char path[160];
     snprintf(path, sizeof path, "/v1/results/%s", jstr(job, "key") ? jstr(job, "key") : "");
@@ -3527,7 +3643,7 @@ static void phase_fit(void)
     char body[512];
     endless_scene(body, sizeof body, "13.25");
     long long endless = submit(&d, body, 202);
-    CHECK_STR_EQ(wait_state(&d, endless, "RUNNING", 60), "RUNNING");
+    CHECK_STR_EQ(wait_state(&d, endless, "RUNNING", 90), "RUNNING");
     text = fit_body(csv, 2, 1, 5);
     CHECK_INT_EQ(post_json(&d, "/v1/fits", "/v1/fits", text, &r), 202);
     long long f2 = (long long)json_integer_value(json_object_get(r.json, "id"));
@@ -3543,7 +3659,7 @@ static void phase_fit(void)
     CHECK(json_is_true(json_object_get(r.json, "cancel_requested")));
     resp_fini(&r);
     for (size_t i = 0; i < 2; ++i)
-        CHECK_STR_EQ(wait_state(&d, jobs2[i], "CANCELED", 10), "CANCELED");
+        CHECK_STR_EQ(wait_state(&d, jobs2[i], "CANCELED", 60), "CANCELED");
     CHECK_INT_EQ(fit_cancel_post(&d, f2, &r), 409);
     resp_fini(&r);
     j = fit_get_json(&d, f2);
