@@ -43,7 +43,9 @@ sed -n 2p "$T/ccsv/waveform.csv" | grep -q '^0,0,0,0,' || fail "run --from: X0 n
 # Refusals: another Q (exit 2 naming numerics.Q), a failed parent, missing parents.
 expect 2 run --from "$T/p.json" --set numerics.Q=40 --quiet
 grep -q 'numerics.Q' "$T/err" || fail "run --from, other Q: $(cat "$T/err")"
-expect 14 run --defaults $QUICK --set run.t_end=1000 --set run.wall_budget=0.01 --quiet --out "$T/w.json"
+# (no periodic stop: 1000 tau_d cannot end by itself before the 0.01 s budget)
+expect 14 run --defaults $QUICK --set run.t_end=1000 --set run.stop_when_periodic=false \
+    --set run.wall_budget=0.01 --quiet --out "$T/w.json"
 expect 2 run --from "$T/w.json" --quiet
 grep -q 'from: .*wall_budget' "$T/err" || fail "run --from a wall_budget parent: $(cat "$T/err")"
 K=0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef
@@ -102,9 +104,11 @@ k=$(sed -n 2p "$C/chain.csv" | awk -F, '{print $(NF - 2)}')
 [ "$k" = "$k2" ] || fail "chain --from step 1: key $k, expected step 2's $k2"
 expect 2 chain --from $K --db "$T/none.db" --step params.kappa_c=2.5 --out "$T/x" --quiet
 
-# A failed step stops the chain and says which.
+# A failed step stops the chain and says which (step 1, 1000 tau_d without a periodic stop,
+# cannot end by itself before its 0.01 s budget).
 F="$T/fail"
-expect 14 chain --defaults $QUICK --set run.t_end=1000 --step run.wall_budget=0,0.01,0 \
+expect 14 chain --defaults $QUICK --set run.t_end=1000 --set run.stop_when_periodic=false \
+    --step run.wall_budget=0,0.01,0 \
     --step run.t_end=2,1000,2 --out "$F"
 grep -q 'step 1 (wall_budget=0.01 t_end=1000) ended with wall_budget.*1 of 3 steps not run' "$T/err" ||
     fail "chain failure message: $(cat "$T/err")"
@@ -133,18 +137,17 @@ expect 2 hysteresis "$T/h.svg"
 expect 0 help hysteresis
 
 # SIGTERM mid-step: a step that cannot end by itself within the test (t_end 1e5, no periodic
-# stop) is cancelled; exit 15 and no step file.
+# stop) is cancelled; exit 15 and no step file. The signal goes once archsim chain has its
+# handlers installed (catching), however slowly it starts; the chain must then stop (60 s, a
+# hang guard; the time it took is printed).
 "$A" chain --defaults $QUICK --set run.t_end=1e5 --set run.stop_when_periodic=false \
     --step params.kappa_c=1.5 --out "$T/term" --quiet 2>"$T/term.err" &
 pid=$!
-sleep 1
+catching $pid || fail "chain: SIGTERM never caught: $(cat "$T/term.err")"
+sleep 1 # lets the step get under way; nothing below depends on it
 kill -TERM $pid
-n=0
-while kill -0 $pid 2>/dev/null && [ $n -lt 40 ]; do sleep 0.5; n=$((n + 1)); done
-if kill -0 $pid 2>/dev/null; then
-    kill -KILL $pid
-    fail "chain after SIGTERM: still running 20 s later"
-fi
+ended $pid 60 || fail "chain after SIGTERM: still running 60 s later"
+echo "chain stopped about $waited s after SIGTERM" >&2
 wait $pid
 rc=$?
 [ "$rc" -eq 15 ] || fail "chain after SIGTERM: exit $rc, expected 15: $(cat "$T/term.err")"

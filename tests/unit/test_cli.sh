@@ -4,15 +4,9 @@
 set -u
 A=$1
 SRC=$2
-T=$(mktemp -d "${TMPDIR:-/tmp}/archsim-cli.XXXXXX")
-trap 'rm -rf "$T"' EXIT
-fails=0
+NAME=cli
+. "$(dirname "$0")/cli_testlib.sh" # $T, fail, catching, ended (its expect is replaced below)
 checks=0
-
-fail() {
-    fails=$((fails + 1))
-    echo "FAIL: $*" >&2
-}
 
 # expect CODE STDERR_SUBSTRING [STDIN_TEXT] -- ARGS...: run archsim, check exit code and stderr.
 expect() {
@@ -133,29 +127,31 @@ if [ "$st" != internal ]; then
 fi
 
 # SIGINT cancels through the progress callback and still writes the partial result. The run is
-# made endless (no periodic stop, no beat limit, t_end 1e5) so that the signal, sent after 2 s,
-# always lands while it runs, however fast the engine is.
+# made endless (no periodic stop, no beat limit, t_end 1e5) so that it cannot end before the
+# signal, however fast the engine is; the signal goes once archsim has its handlers installed
+# (catching), however slowly it starts, and the run must then stop (ended: 60 s, a hang guard).
 ENDLESS="--set run.stop_when_periodic=false --set run.max_beats=0 --set run.t_end=100000"
-checks=$((checks + 1))
-"$A" run "$SRC/examples/progressive.json" $ENDLESS --out "$T/c.json" --quiet 2>"$T/err" &
-pid=$!
-sleep 2
-kill -INT "$pid" 2>/dev/null
-wait "$pid"
-rc=$?
+# signal_run SIG OUT: run the endless scene into OUT, send SIG once caught; sets rc.
+signal_run() {
+    checks=$((checks + 1))
+    "$A" run "$SRC/examples/progressive.json" $ENDLESS --out "$2" --quiet 2>"$T/err" &
+    pid=$!
+    catching "$pid" || fail "$1: archsim run never caught SIGINT and SIGTERM: $(cat "$T/err")"
+    sleep 0.5 # lets the run get under way; nothing below depends on it
+    kill -"$1" "$pid" 2>/dev/null
+    ended "$pid" 60 || fail "$1: archsim run still running 60 s after the signal"
+    wait "$pid"
+    rc=$?
+    echo "$1: archsim run stopped after about $waited s" >&2
+}
+signal_run INT "$T/c.json"
 st=$(status_of "$T/c.json")
 if [ "$st" != internal ]; then
     [ "$rc" -eq 15 ] && [ "$st" = canceled ] || fail "SIGINT: exit $rc, status '$st': $(cat "$T/err")"
 fi
 
 # SIGTERM (kill, scancel, a batch time limit) does the same.
-checks=$((checks + 1))
-"$A" run "$SRC/examples/progressive.json" $ENDLESS --out "$T/t.json" --quiet 2>"$T/err" &
-pid=$!
-sleep 2
-kill -TERM "$pid" 2>/dev/null
-wait "$pid"
-rc=$?
+signal_run TERM "$T/t.json"
 st=$(status_of "$T/t.json")
 if [ "$st" != internal ]; then
     [ "$rc" -eq 15 ] && [ "$st" = canceled ] || fail "SIGTERM: exit $rc, status '$st': $(cat "$T/err")"
