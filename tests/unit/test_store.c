@@ -44,12 +44,15 @@ static void path_in_tmp(char *out, size_t cap, const char *name)
     snprintf(out, cap, "%s/%s", tmpdir, name);
 }
 
-/* Open without CHECK (for worker threads: the check counters are not thread-safe). */
+/* Open without CHECK (for worker threads: the check counters are not thread-safe). The threads
+ * contend for the write lock in tight loops; a busy timeout of a minute, not the default 5 s,
+ * so that one starved under TSan on a loaded machine waits instead of failing EBUSY (what is
+ * checked is that each job is claimed once, not how long a lock is waited for). */
 static store *open_db_quiet(const char *name)
 {
     char path[512];
     path_in_tmp(path, sizeof path, name);
-    store_config cfg = {.path = path};
+    store_config cfg = {.path = path, .busy_timeout_ms = 60000};
     store *st = NULL;
     store_error err;
     return store_open(&cfg, &st, &err) == STORE_OK ? st : NULL;
