@@ -15,9 +15,9 @@
 #      extended by one M value and one invalid kappa_c submits only the three new valid points.
 #   3. a task killed by scancel: its row is `canceled` (its partial result stored) and names
 #      Slurm's CANCELLED; the other point of that array is `ok`.
-#   4. a failed second sbatch (injected by a wrapper in front of the real sbatch, 4 s late so
-#      that the first array's tasks have run): exit 1, the first array canceled in Slurm, the
-#      run directory removed with the tasks' logs and shards.
+#   4. a failed second sbatch (injected by a wrapper in front of the real sbatch, once a task of
+#      the first array has written its shard): exit 1, the first array canceled in Slurm (gone
+#      from the queue), the run directory removed with the tasks' logs and shards.
 #   5. no sbatch on PATH, and a cluster that is down: exit 1, a message saying which, nothing
 #      written.
 # With `daemon` (ctest slurm_daemon), instead:
@@ -33,7 +33,7 @@
 #      in Slurm stays RUNNING with the same task and attempts 1 (its progress moves on, and a
 #      cancel over HTTP then scancels that task), even when the daemon died before recording
 #      the array's id (DIR/batches/SEQ.array removed: found by its job name); a job whose task
-#      ended by itself while no daemon ran (its scene's 10 s wall budget) ends NUMERICAL_ERROR
+#      ended by itself while no daemon ran (its scene's 30 s wall budget) ends NUMERICAL_ERROR
 #      wall_budget with its partial result served; a task still PENDING at the kill and
 #      scancel'ed meanwhile ends CANCELED; every job ran as one Slurm task at most (the pending
 #      one never ran), attempts stayed 1 and nothing was requeued; no ledger file is left.
@@ -45,6 +45,8 @@
 #      result (status canceled) is served under its key.
 # SKIP (exit 77) when not root or when the Slurm or munge binaries are missing
 # (scripts/install-deps.sh installs them).
+# Nothing here assumes a speed (the daemon runs under TSan in ctest's tsan preset): every wait
+# polls a state (a job's, a task's, a file's) with a generous timeout.
 set -u
 A=$1
 SRC=$2
@@ -85,7 +87,7 @@ daemon_start() { # extra flags...
   "$A" serve --listen 127.0.0.1:0 --port-file "$D/port" --db "$D/jobs.db" --executor slurm \
     --slurm-dir "$D/slurm" "$@" 2>"$D/log" &
   DPID=$!
-  for _ in $(seq 1 100); do [[ -s $D/port ]] && break; sleep 0.1; done
+  for _ in $(seq 1 600); do [[ -s $D/port ]] && break; sleep 0.1; done # 60 s
   [[ -s $D/port ]] || { fail "daemon did not start: $(cat "$D/log")"; return 1; }
   URL=http://127.0.0.1:$(cat "$D/port")
 }
@@ -117,8 +119,8 @@ wait_state() { # ID STATE SECONDS
   fail "job $1 is $st, expected $2: $(curl -s "$URL/v1/jobs/$1")"
   return 1
 }
-wait_log() { # FILE-GLOB TEXT: until a task log holds TEXT
-  for _ in $(seq 1 240); do
+wait_log() { # FILE-GLOB TEXT: until a task log holds TEXT (120 s)
+  for _ in $(seq 1 480); do
     grep -qs "$2" $1 && return 0
     sleep 0.25
   done
@@ -204,10 +206,11 @@ if [[ $MODE == restart ]]; then
   wait_progress_above "$jA" "$tA" >/dev/null
   curl -s "$URL/v1/jobs/$jA" | grep -q '"progress":{"t":[^}]*"fraction":[^}]*"steps":[0-9]*' ||
     fail "job $jA progress: $(curl -s "$URL/v1/jobs/$jA")"
-  # 11. Two more jobs, each in its own array: one that stops by itself 10 s into its run (its
-  # scene's wall budget), and one left PENDING (the node's two CPUs are taken) to be scancel'ed
-  # while the daemon is down. Then kill -9.
-  post "{\"params\":{\"kappa_c\":3.5},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,\"stop_when_periodic\":false,\"max_beats\":0,\"wall_budget\":10}}"
+  # 11. Two more jobs, each in its own array: one that stops by itself 30 s into its run (its
+  # scene's wall budget: time enough for the steps up to the kill on a loaded machine, checked
+  # below by its task's state at the kill), and one left PENDING (the node's two CPUs are
+  # taken) to be scancel'ed while the daemon is down. Then kill -9.
+  post "{\"params\":{\"kappa_c\":3.5},\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":100000,\"output_dt\":10,\"stop_when_periodic\":false,\"max_beats\":0,\"wall_budget\":30}}"
   jB=$JOB KB=$KEY
   wait_log "$D/slurm/logs/*_*.out" "job $jB: key"
   post "{\"params\":{\"kappa_c\":4},$FOREVER}"
@@ -253,7 +256,7 @@ if [[ $MODE == restart ]]; then
   done
   code=$(curl -s -o "$T/body" -w '%{http_code}' -X POST "$URL/v1/jobs/$jA:cancel")
   [[ $code == 202 ]] || fail "cancel job $jA: $code $(cat "$T/body")"
-  wait_state "$jA" CANCELED 60
+  wait_state "$jA" CANCELED 120
   wait_slurm_final "$taskA"
   [[ $(slurm_state "$taskA") == CANCELLED ]] || fail "task $taskA of the adopted job: $(slurm_state "$taskA")"
   [[ -z $(ls "$D/slurm/batches") ]] || fail "ledger left: $(ls "$D/slurm/batches")"
@@ -275,7 +278,7 @@ if [[ $MODE == daemon ]]; then
     jobs+=("$JOB") keys+=("$KEY")
   done
   for i in 0 1 2; do
-    wait_state "${jobs[$i]}" COMPLETE 60
+    wait_state "${jobs[$i]}" COMPLETE 120
     grep -qs "job ${jobs[$i]}: key ${keys[$i]}" "$D"/slurm/logs/*_*.out ||
       fail "job ${jobs[$i]} did not run as a Slurm task: $(ls "$D/slurm/logs")"
     code=$(curl -s -o "$T/res" -w '%{http_code}' "$URL/v1/results/${keys[$i]}")
@@ -297,10 +300,10 @@ if [[ $MODE == daemon ]]; then
   task=$(grep -ls "job $j1: key" "$D"/slurm/logs/*_*.out | head -n 1)
   task=$(basename "$task" .out)
   scancel "$task" || fail "scancel $task"
-  wait_state "$j1" CANCELED 60
+  wait_state "$j1" CANCELED 120
   code=$(curl -s -o "$T/body" -w '%{http_code}' -X POST "$URL/v1/jobs/$j2:cancel")
   [[ $code == 202 ]] || fail "cancel job $j2: $code $(cat "$T/body")"
-  wait_state "$j2" CANCELED 60
+  wait_state "$j2" CANCELED 120
   task2=$(basename "$(grep -ls "job $j2: key" "$D"/slurm/logs/*_*.out | head -n 1)" .out)
   st=$(scontrol show job -o "$task2" | grep -o 'JobState=[A-Z_]*')
   [[ $st == JobState=CANCELLED ]] || fail "Slurm task $task2 of the canceled job: $st"
@@ -376,12 +379,14 @@ expect 0 sweep --defaults $ENDLESS --grid run.t_end=20,100000 --slurm --out "$K"
 merge=$(cat "$T/out")
 krun=$(ls -d "$K"/slurm/run-* | head -n 1)
 arr=$(awk '$1 == "array" {print $2; exit}' "$krun/jobs.txt")
-for _ in $(seq 1 120); do # until task 1 is simulating
-  grep -q "task 1: point 1" "$krun/logs/${arr}_1.out" 2>/dev/null && break
+simulating=0
+for _ in $(seq 1 480); do # until task 1 is simulating (120 s)
+  grep -q "task 1: point 1" "$krun/logs/${arr}_1.out" 2>/dev/null && { simulating=1; break; }
   sleep 0.25
 done
+[[ $simulating == 1 ]] || fail "task ${arr}_1 never started its point: $(cat "$krun/logs/${arr}_1.out" 2>&1)"
 scancel "${arr}_1" || fail "scancel ${arr}_1"
-for _ in $(seq 1 240); do
+for _ in $(seq 1 480); do # until the merge job has run (120 s)
   st=$(scontrol show job -o "$merge" 2>/dev/null | grep -o 'JobState=[A-Z_]*')
   [[ $st == JobState=PENDING || $st == JobState=RUNNING || $st == JobState=COMPLETING ]] || break
   sleep 0.25
@@ -396,19 +401,26 @@ sed -n 2p "$K/table.csv" | grep -q '^20,t_end,.*,ok,' || fail "ok row: $(sed -n 
 t4=$(date +%s.%N)
 echo "scancel case in $(secs $t3 $t4) s"
 
-# 4. The second sbatch fails (after 4 s, so that the first array's tasks have started and
-# written their logs and shards): the first array is canceled and nothing is left.
+# 4. The second sbatch fails once a task of the first array has written its shard (so that there
+# are logs and shards to remove; the wrapper waits up to 30 s for it, inside the 60 s archsim
+# gives a Slurm command, and says whether it saw one): the first array is canceled and nothing
+# is left.
 W=$T/wrap
 mkdir -p "$W"
 real_sbatch=$(command -v sbatch)
+F=$T/inject
 cat >"$W/sbatch" <<EOF
 #!/bin/sh
 n=\$(cat "$W/count" 2>/dev/null || echo 0); n=\$((n + 1)); echo \$n >"$W/count"
-[ \$n -eq 2 ] && { sleep 4; echo "sbatch: error: injected failure" >&2; exit 1; }
+if [ \$n -eq 2 ]; then
+  i=0
+  while [ \$i -lt 120 ] && ! ls "$F"/slurm/run-*/shards/*.db >/dev/null 2>&1; do sleep 0.25; i=\$((i + 1)); done
+  ls "$F"/slurm/run-*/shards/*.db >/dev/null 2>&1 && touch "$W/saw_shard"
+  echo "sbatch: error: injected failure" >&2; exit 1
+fi
 exec "$real_sbatch" "\$@"
 EOF
 chmod +x "$W/sbatch"
-F=$T/inject
 PATH=$W:$PATH expect 1 sweep --defaults $QUICK --grid params.kappa_c=1.1,1.2,1.3,1.4 \
   --slurm --out "$F" --db "$LAB"
 grep -q "submitting array 2 of 2: sbatch failed (exit 1): sbatch: error: injected failure" "$T/err" ||
@@ -416,8 +428,12 @@ grep -q "submitting array 2 of 2: sbatch failed (exit 1): sbatch: error: injecte
 grep -q "canceled the 1 array(s) already submitted" "$T/err" || fail "injected: no cancel: $(cat "$T/err")"
 [[ -z $(ls -A "$F/slurm" 2>/dev/null) ]] || fail "injected: left $(ls -R "$F/slurm")"
 [[ ! -e $F/table.csv ]] || fail "injected: a table was written"
-sleep 1
-left=$(squeue -h -n archsim-sweep -o %i)
+[[ -e $W/saw_shard ]] || fail "injected: no task of the first array wrote its shard within 30 s"
+for _ in $(seq 1 240); do # until the canceled array has left the queue (60 s)
+  left=$(squeue -h -n archsim-sweep -o %i)
+  [[ -z $left ]] && break
+  sleep 0.25
+done
 [[ -z $left ]] || fail "injected: still in the queue: $left"
 
 # 5. No sbatch on PATH; the cluster down. Nothing written either way.
