@@ -75,6 +75,11 @@ function check(ok, what) {
 }
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+// How long a check waits for the page (every wait polls a state and returns as soon as it holds;
+// the suite runs this under ASan on loaded machines too, so the bounds only catch a hang), and
+// for a run to COMPLETE.
+const WAIT_MS = 30000;
+const RUN_WAIT_MS = 120000;
 
 async function startDaemon() {
   const log = fs.openSync(path.join(tmp, 'archsimd.log'), 'w');
@@ -83,7 +88,7 @@ async function startDaemon() {
                                  '--workers', '1', '--http-threads', '4'],
                       { stdio: ['ignore', log, log],
                         env: Object.assign({}, process.env, { OPENBLAS_NUM_THREADS: '1' }) });
-  for (let i = 0; i < 300; ++i) {
+  for (let i = 0; i < 600; ++i) { // 60 s
     if (fs.existsSync(portFile)) {
       const port = Number(fs.readFileSync(portFile, 'utf8').trim());
       if (port > 0) return { child, base: `http://127.0.0.1:${port}` };
@@ -147,7 +152,7 @@ async function main() {
     check(await until(page, () => {
       const e = document.querySelector('#list-jobs .error-field');
       return e && e.textContent === 'Authorization';
-    }, 10000), 'without the token the job list shows the 401 naming Authorization');
+    }, WAIT_MS), 'without the token the job list shows the 401 naming Authorization');
     check(/bearer token/.test(await text(page, '#list-jobs .error-message') || ''),
           'the 401 message is shown');
 
@@ -157,19 +162,14 @@ async function main() {
     check(await until(page, () => {
       const b = document.querySelector('#list-jobs .list-body');
       return b && /none yet/.test(b.textContent);
-    }, 10000), 'with the token the job list loads (none yet)');
+    }, WAIT_MS), 'with the token the job list loads (none yet)');
     check(await until(page, () => /model \d+/.test(document.querySelector('#daemon-info')
-                                                           .textContent), 10000),
+                                                           .textContent), WAIT_MS),
           'the header shows the daemon and model version');
 
     // 3. The form and its errors.
     await page.click('#nav-submit');
     await page.waitForSelector('#scene-form', { visible: true });
-    const setField = async (sel, value) => {
-      await page.$eval(sel, (e, v) => { e.value = v; }, value);
-    };
-    await setField('#f-S', 'abc');
-    await page.click('#submit-scene');
     // The form's defaults and choices are the field table's (GET /v1/fields), none the page's.
     check(await until(page, () => document.querySelector('#f-head').options.length > 0,
                       WAIT_MS) &&
@@ -192,14 +192,19 @@ async function main() {
             }
             return n >= 13;
           }, TOKEN), 'the form shows the defaults and choices of GET /v1/fields');
-    check(await until(page, () => !document.querySelector('#banner').hidden, 5000) &&
+    const setField = async (sel, value) => {
+      await page.$eval(sel, (e, v) => { e.value = v; }, value);
+    };
+    await setField('#f-S', 'abc');
+    await page.click('#submit-scene');
+    check(await until(page, () => !document.querySelector('#banner').hidden, WAIT_MS) &&
           await text(page, '#banner-field') === 'params.S' &&
           /must be a number/.test(await text(page, '#banner-message') || ''),
           'a field that is not a number is refused naming params.S');
     await setField('#f-S', '500');
     await page.click('#submit-scene');
     check(await until(page, () => /400/.test(document.querySelector('#banner-title').textContent),
-                      10000) && await text(page, '#banner-field') === 'params.S',
+                      WAIT_MS) && await text(page, '#banner-field') === 'params.S',
           'S = 500: the API\'s 400 is shown with field params.S');
     console.log('  banner: ' + await text(page, '#banner'));
     await setField('#f-S', '18');
@@ -207,7 +212,7 @@ async function main() {
     await page.click('#submit-scene');
     check(await until(page, () => /400/.test(document.querySelector('#banner-title').textContent) &&
                                   /<img/.test(document.querySelector('#banner').textContent),
-                      10000), 'markup in an error message is shown as text');
+                      WAIT_MS), 'markup in an error message is shown as text');
     check(await page.$('#injected') === null && await page.$('#banner img') === null,
           'no element is made from markup in an error message');
     // 1000 samples (output_dt = t_end / 1000): the stored waveform passes 1 MiB, so its plots
@@ -221,7 +226,7 @@ async function main() {
 
     // 4. Submit, follow, result.
     await page.click('#submit-scene');
-    check(await until(page, () => /^#\/jobs\/\d+$/.test(location.hash), 10000),
+    check(await until(page, () => /^#\/jobs\/\d+$/.test(location.hash), WAIT_MS),
           'the submit goes to the job page');
     // A picture of the job while it runs, when it runs long enough to be seen (not a check).
     if (await until(page, () => {
@@ -233,7 +238,7 @@ async function main() {
     const done = await until(page, () => {
       const s = document.querySelector('#job-state [data-state]');
       return s && !['QUEUED', 'RUNNING'].includes(s.dataset.state);
-    }, 120000);
+    }, RUN_WAIT_MS);
     const state = await page.$eval('#job-state [data-state]', (e) => e.dataset.state)
                               .catch(() => null);
     check(done && state === 'COMPLETE', `the job page follows the job to COMPLETE (${state})`);
@@ -255,10 +260,10 @@ async function main() {
     const clickIn = (sel) => page.$eval(sel, (a) => { a.click(); return true; })
                                  .catch(() => false);
     if (check(await clickIn('#job-result'), 'the job page links its result')) {
-      check(await until(page, () => /^#\/results\/[0-9a-f]{64}$/.test(location.hash), 5000),
+      check(await until(page, () => /^#\/results\/[0-9a-f]{64}$/.test(location.hash), WAIT_MS),
             'the link opens the result page');
       check(await until(page, () => document.querySelector('#metrics [data-metric=beat_class]'),
-                        10000), 'the result page shows the metrics');
+                        WAIT_MS), 'the result page shows the metrics');
       const stop = await text(page, '#metrics [data-metric=stop_reason]');
       check(stop === 't_end' || stop === 'periodic' || stop === 'no_beat',
             `the stop reason is shown (${stop})`);
@@ -270,7 +275,7 @@ async function main() {
           const img = document.querySelector(`img[data-plot=${n}]`);
           return img && img.complete && img.naturalWidth > 0 && img.src.startsWith('blob:');
         });
-      }, 30000), 'the four SVG plots are shown as loaded images');
+      }, WAIT_MS), 'the four SVG plots are shown as loaded images');
       const plotErrors = await page.$$eval('figure.plot .error', (e) => e.map((x) => x.textContent));
       check(plotErrors.length === 0, 'no plot shows an error' +
             (plotErrors.length ? ': ' + plotErrors.join('; ') : ''));
@@ -302,7 +307,7 @@ async function main() {
         return rows.length > 0 && [...rows].every((s) => s.dataset.state === 'COMPLETE');
       };
       return ok('jobs') && ok('chains') && ok('studies');
-    }, 120000), 'the lists show the job, the chain and the study COMPLETE');
+    }, RUN_WAIT_MS), 'the lists show the job, the chain and the study COMPLETE');
     check(await page.$$eval('#list-jobs tbody tr', (r) => r.length) >= 6,
           'the job list shows the chain\'s and the study\'s runs as jobs');
     await page.screenshot({ path: path.join(outDir, 'lists.png'), fullPage: true });
@@ -313,14 +318,14 @@ async function main() {
     check(await clickIn('#list-chains tbody tr a'), 'the chain list links the chain');
     check(await until(page, () => document.querySelectorAll('#members tbody tr').length === 2 &&
                                   /Chain #1/.test(document.querySelector('#campaign-title')
-                                                          .textContent), 10000),
+                                                          .textContent), WAIT_MS),
           'the chain page lists its two steps');
     await page.goto(base + '/#/studies/1', { waitUntil: 'load' });
     check(await until(page, () => {
       const img = document.querySelector('img[data-plot=work_precision_svg]');
       return img && img.complete && img.naturalWidth > 0 &&
              document.querySelectorAll('#members tbody tr').length === 3;
-    }, 20000), 'the study page lists its three runs and shows its work-precision SVG');
+    }, WAIT_MS), 'the study page lists its three runs and shows its work-precision SVG');
     await page.screenshot({ path: path.join(outDir, 'study.png'), fullPage: true });
 
     // 5. Nothing went wrong on the page.
