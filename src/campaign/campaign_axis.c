@@ -7,7 +7,6 @@
 
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -67,26 +66,12 @@ static int axis_range(campaign_axis *ax, const char *item)
     return 0;
 }
 
-#if defined(__GNUC__)
-__attribute__((format(printf, 2, 3)))
-#endif
-static arch_status axis_fail(arch_error *err, const char *fmt, ...)
-{
-    va_list ap;
-    arch_error_clear(err);
-    err->code = ARCH_EINVAL;
-    va_start(ap, fmt);
-    vsnprintf(err->message, sizeof err->message, fmt, ap);
-    va_end(ap);
-    return ARCH_EINVAL;
-}
-
 arch_status campaign_axis_parse(campaign_axis *ax, const char *spec, arch_error *err)
 {
     const char *eq = strchr(spec, '=');
     memset(ax, 0, sizeof *ax);
     if (!eq || eq == spec || eq[1] == '\0')
-        return axis_fail(err, "%.300s: expected path=values", spec);
+        return arch_error_set(err, ARCH_EINVAL, NULL, "%.300s: expected path=values", spec);
     ax->path = spec;
     ax->path_len = (size_t)(eq - spec);
     for (const char *item = eq + 1; *item;) {
@@ -94,28 +79,25 @@ arch_status campaign_axis_parse(campaign_axis *ax, const char *spec, arch_error 
         size_t len = comma ? (size_t)(comma - item) : strlen(item);
         char one[128];
         if (len == 0 || len >= sizeof one)
-            return axis_fail(err, "%.300s: empty or overlong value", spec);
+            return arch_error_set(err, ARCH_EINVAL, NULL, "%.300s: empty or overlong value", spec);
         memcpy(one, item, len);
         one[len] = '\0';
         int r = strchr(one, ':') ? axis_range(ax, one)
                 : ax->n >= CAMPAIGN_AXIS_MAX_VALUES ? -3
                                                    : axis_push(ax, one, len);
         if (r == -1)
-            return axis_fail(err, "%.200s: '%s' is not a range a:step:b with b reachable from a",
-                             spec, one);
+            return arch_error_set(err, ARCH_EINVAL, NULL,
+                                  "%.200s: '%s' is not a range a:step:b with b reachable from a",
+                                  spec, one);
         if (r == -3) {
-            return axis_fail(err, "%.300s: more than %d values", spec,
-                             CAMPAIGN_AXIS_MAX_VALUES);
+            return arch_error_set(err, ARCH_EINVAL, NULL, "%.300s: more than %d values", spec,
+                                  CAMPAIGN_AXIS_MAX_VALUES);
         }
-        if (r != 0) {
-            arch_error_clear(err);
-            err->code = ARCH_ENOMEM;
-            snprintf(err->message, sizeof err->message, "out of memory");
-            return ARCH_ENOMEM;
-        }
+        if (r != 0)
+            return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
         item += len + (comma ? 1 : 0);
         if (comma && *item == '\0')
-            return axis_fail(err, "%.300s: trailing comma", spec);
+            return arch_error_set(err, ARCH_EINVAL, NULL, "%.300s: trailing comma", spec);
     }
     return ARCH_OK;
 }

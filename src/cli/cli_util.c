@@ -5,7 +5,6 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <errno.h>
-#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,6 +14,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "exec.h"
 
 int cli_exit_code(arch_status status)
 {
@@ -370,35 +370,20 @@ int cli_save_result(const char *dir, const char *key, const arch_scene *sc,
     return rc;
 }
 
-static volatile sig_atomic_t stop_flag = 0;
-static struct sigaction stop_old_int, stop_old_term;
-
-static void on_stop_signal(int sig)
-{
-    (void)sig;
-    stop_flag = 1;
-}
-
+/* The CLI's names for the process's one stop flag (exec.h). */
 void cli_stop_catch(void)
 {
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    stop_flag = 0;
-    sigaction(SIGINT, &sa, &stop_old_int);
-    sigaction(SIGTERM, &sa, &stop_old_term);
+    exec_stop_catch(0);
 }
 
 void cli_stop_release(void)
 {
-    sigaction(SIGINT, &stop_old_int, NULL);
-    sigaction(SIGTERM, &stop_old_term, NULL);
+    exec_stop_release();
 }
 
 int cli_stop_requested(void)
 {
-    return stop_flag != 0;
+    return exec_stop_requested();
 }
 
 int cli_stop_progress(void *user, const arch_progress *p)

@@ -10,13 +10,13 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <math.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "cli.h"
+#include "exec.h"
 #include "plotout.h"
 
 #define BAR_WIDTH 30
@@ -34,15 +34,6 @@ static const char usage[] =
     "  --plot DIR / --csv DIR also write the SVG pictures / CSV tables of the run into DIR (as\n"
     "  `archsim plot` / `archsim export` would from the saved result).\n"
     "  Exit codes: see `archsim help`.\n";
-
-/* Set by the SIGINT/SIGTERM handler, read by the progress callback: the only process-wide state. */
-static volatile sig_atomic_t interrupted = 0;
-
-static void on_sigint(int sig)
-{
-    (void)sig;
-    interrupted = 1;
-}
 
 typedef struct {
     int draw;  /* stderr is a terminal and --quiet was not given */
@@ -68,7 +59,7 @@ static int on_progress(void *user, const arch_progress *p)
         fflush(stderr);
         ps->drawn = 1;
     }
-    return interrupted ? 1 : 0;
+    return exec_stop_requested() ? 1 : 0; /* SIGINT or SIGTERM: the run ends canceled */
 }
 
 static void report(const arch_result *res, int quiet)
@@ -172,17 +163,9 @@ int cli_cmd_run(int argc, char **argv)
                          .user = &ps,
                          .progress_interval = 0.2,
                          .clock = cli_monotonic_clock};
-    struct sigaction sa, old_int, old_term;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_sigint;
-    sa.sa_flags = SA_RESETHAND; /* the second signal is not caught */
-    sigemptyset(&sa.sa_mask);
-    interrupted = 0;
-    sigaction(SIGINT, &sa, &old_int);
-    sigaction(SIGTERM, &sa, &old_term);
+    exec_stop_catch(1); /* the second signal is not caught */
     arch_run(&sc, &cb, &res);
-    sigaction(SIGINT, &old_int, NULL);
-    sigaction(SIGTERM, &old_term, NULL);
+    exec_stop_release();
     if (ps.drawn)
         fputc('\n', stderr);
 

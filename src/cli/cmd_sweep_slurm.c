@@ -38,7 +38,6 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,6 +46,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "exec.h"
 #include "slurm.h"
 #include "sweep.h"
 
@@ -56,14 +56,6 @@
 
 #define PLAN_FORMAT "archsim-sweep-slurm/1"
 #define WAIT_POLL_S 1
-
-static volatile sig_atomic_t task_stop = 0;
-
-static void on_stop(int sig)
-{
-    (void)sig;
-    task_stop = 1;
-}
 
 /* ---------------------------------------------------------------------------------------------
  * Small helpers.
@@ -685,7 +677,7 @@ static int task_progress(void *user, const arch_progress *p)
         pf->last = p->wall;
         progress_write(pf, p);
     }
-    return task_stop ? 1 : 0; /* SIGTERM: scancel, or the time limit (Slurm sends it first) */
+    return exec_stop_requested() ? 1 : 0; /* SIGTERM: scancel, or the time limit (Slurm first) */
 }
 
 /* Copy the closed file src into dst whole: dst.part written, synced, renamed. */
@@ -808,16 +800,6 @@ static int run_into_shard(arch_scene *sc, const char *key, const char *canon, co
     return rc;
 }
 
-static void install_stop_handlers(void)
-{
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_stop;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGTERM, &sa, NULL);
-    sigaction(SIGINT, &sa, NULL);
-}
-
 int cli_cmd_sweep_task(int argc, char **argv)
 {
     const char *id_text = getenv("SLURM_ARRAY_TASK_ID");
@@ -829,7 +811,7 @@ int cli_cmd_sweep_task(int argc, char **argv)
                     "script with SLURM_ARRAY_TASK_ID set");
         return CLI_EXIT_USAGE;
     }
-    install_stop_handlers();
+    exec_stop_catch(0);
     const char *run = argv[1];
     size_t i = (size_t)offset + (size_t)id;
     sweep sw;
@@ -889,7 +871,7 @@ int cli_cmd_job_task(int argc, char **argv)
                     "script with SLURM_ARRAY_TASK_ID set");
         return CLI_EXIT_USAGE;
     }
-    install_stop_handlers();
+    exec_stop_catch(0);
     FILE *fp = fopen(argv[2], "r");
     char line[64] = "";
     for (long k = 0; fp && k <= task; ++k)

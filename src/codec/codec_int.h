@@ -18,13 +18,6 @@ void codec_buf_put_json(codec_buf *b, const json_t *v, int indent, int sort_keys
 void codec_path_key(char *out, size_t cap, const char *parent, const char *key);
 void codec_path_index(char *out, size_t cap, const char *parent, size_t i);
 
-/* Fill err (if non-NULL) with code, field = path and the formatted message; returns code. */
-arch_status codec_fail(arch_error *err, arch_status code, const char *path, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
 /* "integer", "real", "string", "object", "array", "true", "false", "null". */
 const char *codec_json_type_name(const json_t *v);
 

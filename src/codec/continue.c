@@ -49,7 +49,7 @@ arch_status codec_parent_from_result(const json_t *root, codec_parent *p, arch_e
     arch_result_fini(&res);
     rc = codec_cache_key(&p->sc, NULL, p->key);
     if (rc != ARCH_OK)
-        return codec_fail(err, rc, "scene", "the parent's cache key could not be made");
+        return arch_error_set(err, rc, "scene", "the parent's cache key could not be made");
     return ARCH_OK;
 }
 
@@ -57,7 +57,8 @@ arch_status codec_parent_from_stored(const char *key, const char *scene, const c
                                      const char *final_state, codec_parent *p, arch_error *err)
 {
     if (!key || strlen(key) != 64 || !scene || !status)
-        return codec_fail(err, ARCH_EINVAL, "from", "from: the stored parent row is incomplete");
+        return arch_error_set(err, ARCH_EINVAL, "from",
+                              "from: the stored parent row is incomplete");
     arch_scene_fini(&p->sc);
     arch_status rc = codec_scene_from_text(scene, strlen(scene), &p->sc, err);
     if (rc != ARCH_OK) {
@@ -78,7 +79,7 @@ arch_status codec_parent_from_stored(const char *key, const char *scene, const c
     if (n) {
         p->z = malloc(n * sizeof *p->z);
         rc = p->z ? codec_get_reals(a, "z_final", 0, p->z, n, err)
-                  : codec_fail(err, ARCH_ENOMEM, "z_final", "z_final: out of memory");
+                  : arch_error_set(err, ARCH_ENOMEM, "z_final", "z_final: out of memory");
         p->n = rc == ARCH_OK ? n : 0;
     }
     json_decref(a);
@@ -90,16 +91,16 @@ arch_status codec_continue(const codec_parent *p, const json_t *base, const char
 {
     arch_scene_init(child);
     if (arch_status_named(p->status) != ARCH_OK)
-        return codec_fail(err, ARCH_EINVAL, "from",
-                          "from: the parent run %.16s... ended with %s; a continuation starts "
-                          "only from a run that ended without a failure",
-                          p->key, p->status);
+        return arch_error_set(err, ARCH_EINVAL, "from",
+                              "from: the parent run %.16s... ended with %s; a continuation starts "
+                              "only from a run that ended without a failure",
+                              p->key, p->status);
     if (!p->z || p->n == 0)
-        return codec_fail(err, ARCH_EINVAL, "from",
-                          "from: the parent run %.16s... has no final state", p->key);
+        return arch_error_set(err, ARCH_EINVAL, "from",
+                              "from: the parent run %.16s... has no final state", p->key);
     json_t *root = base ? json_deep_copy(base) : codec_scene_to_json(&p->sc);
     if (!root)
-        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     /* The parent's own initial shape is not the child's: the state comes from p->z. */
     json_object_del(root, "initial");
     json_t *run = json_object_get(root, "run");
@@ -131,9 +132,9 @@ arch_status codec_step_scene(const codec_parent *p, const json_t *base, const ch
         return codec_continue(p, base, sets, n_sets, sc, err);
     arch_scene_init(sc);
     if (!base)
-        return codec_fail(err, ARCH_EINVAL, "", "a first step needs a base scene");
+        return arch_error_set(err, ARCH_EINVAL, "", "a first step needs a base scene");
     json_t *root = json_deep_copy(base);
-    arch_status rc = root ? ARCH_OK : codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+    arch_status rc = root ? ARCH_OK : arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     for (size_t k = 0; k < n_sets && rc == ARCH_OK; ++k)
         rc = codec_scene_override(root, sets[k], err);
     if (rc == ARCH_OK) {

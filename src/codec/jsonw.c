@@ -636,21 +636,6 @@ void codec_path_index(char *out, size_t cap, const char *parent, size_t i)
     snprintf(out, cap, "%s[%zu]", parent, i);
 }
 
-arch_status codec_fail(arch_error *err, arch_status code, const char *path, const char *fmt, ...)
-{
-    if (err) {
-        va_list ap;
-        err->code = code;
-        err->foreign = 0;
-        err->t = NAN;
-        snprintf(err->field, sizeof err->field, "%s", path ? path : "");
-        va_start(ap, fmt);
-        vsnprintf(err->message, sizeof err->message, fmt, ap);
-        va_end(ap);
-    }
-    return code;
-}
-
 const char *codec_json_type_name(const json_t *v)
 {
     switch (json_typeof(v)) {
@@ -677,8 +662,8 @@ arch_status codec_get_real(const json_t *v, const char *path, int allow_null, do
         *out = NAN;
         return ARCH_OK;
     }
-    return codec_fail(err, ARCH_EINVAL, path, "%s must be a number%s (got %s)", path,
-                      allow_null ? " or null" : "", v ? codec_json_type_name(v) : "nothing");
+    return arch_error_set(err, ARCH_EINVAL, path, "%s must be a number%s (got %s)", path,
+                          allow_null ? " or null" : "", v ? codec_json_type_name(v) : "nothing");
 }
 
 arch_status codec_get_reals(const json_t *a, const char *path, int allow_null, double *v, size_t n,

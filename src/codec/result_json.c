@@ -436,7 +436,7 @@ static const json_t *member(const json_t *obj, const char *parent, const char *k
     const json_t *v = json_object_get(obj, key);
     if (!v) {
         codec_path_key(path, sizeof path, parent, key);
-        codec_fail(err, ARCH_EINVAL, path, "%s is missing", path);
+        arch_error_set(err, ARCH_EINVAL, path, "%s is missing", path);
     }
     return v;
 }
@@ -445,8 +445,9 @@ static const json_t *member(const json_t *obj, const char *parent, const char *k
 static arch_status read_row(const json_t *a, const char *path, size_t n, double *v, arch_error *err)
 {
     if (!json_is_array(a) || json_array_size(a) != n)
-        return codec_fail(err, ARCH_EINVAL, path, "%s must be an array of %zu numbers (got %s of %zu)",
-                          path, n, codec_json_type_name(a), json_array_size(a));
+        return arch_error_set(err, ARCH_EINVAL, path,
+                              "%s must be an array of %zu numbers (got %s of %zu)", path, n,
+                              codec_json_type_name(a), json_array_size(a));
     return codec_get_reals(a, path, 1, v, n, err);
 }
 
@@ -455,8 +456,8 @@ static arch_status read_record(const json_t *obj, const char *name, void *rec,
 {
     char path[PATH_MAX_LEN];
     if (!json_is_object(obj))
-        return codec_fail(err, ARCH_EINVAL, name, "%s must be an object (got %s)", name,
-                          codec_json_type_name(obj));
+        return arch_error_set(err, ARCH_EINVAL, name, "%s must be an object (got %s)", name,
+                              codec_json_type_name(obj));
     for (size_t i = 0; i < n; ++i) {
         char *p = (char *)rec + fields[i].offset;
         if (fields[i].optional && !json_object_get(obj, fields[i].name))
@@ -475,9 +476,9 @@ static arch_status read_record(const json_t *obj, const char *name, void *rec,
         case K_LONG:
         case K_SIZE:
             if (!json_is_integer(v) || (fields[i].kind == K_SIZE && json_integer_value(v) < 0))
-                return codec_fail(err, ARCH_EINVAL, path, "%s must be %s integer (got %s)", path,
-                                  fields[i].kind == K_SIZE ? "a non-negative" : "an",
-                                  codec_json_type_name(v));
+                return arch_error_set(err, ARCH_EINVAL, path, "%s must be %s integer (got %s)",
+                                      path, fields[i].kind == K_SIZE ? "a non-negative" : "an",
+                                      codec_json_type_name(v));
             if (fields[i].kind == K_LONG)
                 *(long *)p = (long)json_integer_value(v);
             else
@@ -485,8 +486,8 @@ static arch_status read_record(const json_t *obj, const char *name, void *rec,
             break;
         case K_BOOL:
             if (!json_is_boolean(v))
-                return codec_fail(err, ARCH_EINVAL, path, "%s must be true or false (got %s)", path,
-                                  codec_json_type_name(v));
+                return arch_error_set(err, ARCH_EINVAL, path, "%s must be true or false (got %s)",
+                                      path, codec_json_type_name(v));
             *(int *)p = json_is_true(v);
             break;
         }
@@ -505,9 +506,10 @@ static arch_status read_slug(const json_t *obj, const char *parent, const char *
         return ARCH_EINVAL;
     codec_path_key(path, sizeof path, parent, key);
     if (!json_is_string(v) || from_name(json_string_value(v), out) != ARCH_OK)
-        return codec_fail(err, ARCH_EINVAL, path, "%s: unknown name (got %s%.64s%s)", path,
-                          json_is_string(v) ? "\"" : codec_json_type_name(v),
-                          json_is_string(v) ? json_string_value(v) : "", json_is_string(v) ? "\"" : "");
+        return arch_error_set(err, ARCH_EINVAL, path, "%s: unknown name (got %s%.64s%s)", path,
+                              json_is_string(v) ? "\"" : codec_json_type_name(v),
+                              json_is_string(v) ? json_string_value(v) : "",
+                              json_is_string(v) ? "\"" : "");
     return ARCH_OK;
 }
 
@@ -540,18 +542,21 @@ static arch_status read_per_beat(const json_t *obj, size_t beats, arch_beat_seri
 {
     char path[PATH_MAX_LEN];
     if (!json_is_object(obj))
-        return codec_fail(err, ARCH_EINVAL, "metrics.per_beat",
-                          "metrics.per_beat must be an object (got %s)", codec_json_type_name(obj));
+        return arch_error_set(err, ARCH_EINVAL, "metrics.per_beat",
+                              "metrics.per_beat must be an object (got %s)",
+                              codec_json_type_name(obj));
     if (json_object_size(obj) != ARCH_BEAT_SERIES_ARRAYS)
-        return codec_fail(err, ARCH_EINVAL, "metrics.per_beat",
-                          "metrics.per_beat must have exactly the %d arrays t, period, residual, "
-                          "period_change, amplitude_change, rotation, chord",
-                          ARCH_BEAT_SERIES_ARRAYS);
+        return arch_error_set(
+            err, ARCH_EINVAL, "metrics.per_beat",
+            "metrics.per_beat must have exactly the %d arrays t, period, residual, "
+            "period_change, amplitude_change, rotation, chord",
+            ARCH_BEAT_SERIES_ARRAYS);
     if (beats == 0)
         return ARCH_OK;
     double *block = malloc(ARCH_BEAT_SERIES_ARRAYS * beats * sizeof *block);
     if (!block)
-        return codec_fail(err, ARCH_ENOMEM, "metrics.per_beat", "metrics.per_beat: out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "metrics.per_beat",
+                              "metrics.per_beat: out of memory");
     arch_status rc = ARCH_OK;
     for (size_t k = 0; k < ARCH_BEAT_SERIES_ARRAYS && rc == ARCH_OK; ++k) {
         const json_t *a = member(obj, "metrics.per_beat", per_beat_names[k], err);
@@ -596,14 +601,14 @@ static arch_status read_metrics(const json_t *obj, arch_metrics *m, arch_error *
         return ARCH_EINVAL;
     size_t n = json_array_size(c);
     if (!json_is_array(c))
-        return codec_fail(err, ARCH_EINVAL, "metrics.mean_abs_curvature",
-                          "metrics.mean_abs_curvature must be an array (got %s)",
-                          codec_json_type_name(c));
+        return arch_error_set(err, ARCH_EINVAL, "metrics.mean_abs_curvature",
+                              "metrics.mean_abs_curvature must be an array (got %s)",
+                              codec_json_type_name(c));
     if (n == 0)
         return ARCH_OK;
     m->mean_abs_curvature = malloc(n * sizeof *m->mean_abs_curvature);
     if (!m->mean_abs_curvature)
-        return codec_fail(err, ARCH_ENOMEM, "metrics", "metrics: out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "metrics", "metrics: out of memory");
     m->n_curvature = n;
     return read_row(c, "metrics.mean_abs_curvature", n, m->mean_abs_curvature, err);
 }
@@ -618,14 +623,14 @@ static arch_status read_sample_array(const json_t *samples, const sample_array *
     codec_path_key(path, sizeof path, "samples", a->name);
     size_t w = width_of(a, Q);
     if (!json_is_array(v) || json_array_size(v) != n)
-        return codec_fail(err, ARCH_EINVAL, path, "%s must be an array of %zu %s (got %s of %zu)",
-                          path, n, is_scalar(a) ? "numbers" : "rows",
-                          codec_json_type_name(v), json_array_size(v));
+        return arch_error_set(
+            err, ARCH_EINVAL, path, "%s must be an array of %zu %s (got %s of %zu)", path, n,
+            is_scalar(a) ? "numbers" : "rows", codec_json_type_name(v), json_array_size(v));
     if (n == 0)
         return ARCH_OK;
     double *data = malloc(n * w * sizeof *data);
     if (!data)
-        return codec_fail(err, ARCH_ENOMEM, path, "%s: out of memory", path);
+        return arch_error_set(err, ARCH_ENOMEM, path, "%s: out of memory", path);
     *array_slot(s, a) = data; /* owned by s from here on */
     if (is_scalar(a))
         return read_row(v, path, n, data, err);
@@ -642,24 +647,25 @@ static arch_status read_samples(const json_t *obj, const arch_scene *sc, arch_sa
                                 arch_error *err)
 {
     if (!json_is_object(obj))
-        return codec_fail(err, ARCH_EINVAL, "samples", "samples must be an object (got %s)",
-                          codec_json_type_name(obj));
+        return arch_error_set(err, ARCH_EINVAL, "samples", "samples must be an object (got %s)",
+                              codec_json_type_name(obj));
     const size_t Q = sc->numerics.Q;
     const json_t *q = member(obj, "samples", "Q", err), *nm = member(obj, "samples", "n_m", err);
     if (!q || !nm)
         return ARCH_EINVAL;
     if (!json_is_integer(q) || (size_t)json_integer_value(q) != Q)
-        return codec_fail(err, ARCH_EINVAL, "samples.Q", "samples.Q must equal scene numerics.Q = %zu",
-                          Q);
+        return arch_error_set(err, ARCH_EINVAL, "samples.Q",
+                              "samples.Q must equal scene numerics.Q = %zu", Q);
     if (!json_is_integer(nm) || (size_t)json_integer_value(nm) != arch_scene_n_m(sc))
-        return codec_fail(err, ARCH_EINVAL, "samples.n_m",
-                          "samples.n_m must equal %zu, the m nodes of the scene", arch_scene_n_m(sc));
+        return arch_error_set(err, ARCH_EINVAL, "samples.n_m",
+                              "samples.n_m must equal %zu, the m nodes of the scene",
+                              arch_scene_n_m(sc));
     const json_t *t = member(obj, "samples", "t", err);
     if (!t)
         return ARCH_EINVAL;
     if (!json_is_array(t))
-        return codec_fail(err, ARCH_EINVAL, "samples.t", "samples.t must be an array (got %s)",
-                          codec_json_type_name(t));
+        return arch_error_set(err, ARCH_EINVAL, "samples.t", "samples.t must be an array (got %s)",
+                              codec_json_type_name(t));
     size_t n = json_array_size(t);
     s->Q = Q;
     s->n_m = arch_scene_n_m(sc);
@@ -681,8 +687,10 @@ static arch_status read_status(const json_t *v, arch_status *out, arch_error *er
             return ARCH_OK;
         }
     }
-    return codec_fail(err, ARCH_EINVAL, "status", "status must be a status name such as \"ok\" or "
-                      "\"cvode\" (got %s)", slug ? slug : codec_json_type_name(v));
+    return arch_error_set(err, ARCH_EINVAL, "status",
+                          "status must be a status name such as \"ok\" or "
+                          "\"cvode\" (got %s)",
+                          slug ? slug : codec_json_type_name(v));
 }
 
 /* need_samples: "samples" must be present (a result file); otherwise it is read when present. */
@@ -690,8 +698,8 @@ static arch_status read_result(const json_t *root, int need_samples, arch_scene 
                                arch_result *res, arch_error *err)
 {
     if (!json_is_object(root))
-        return codec_fail(err, ARCH_EINVAL, "", "a result must be a JSON object (got %s)",
-                          root ? codec_json_type_name(root) : "nothing");
+        return arch_error_set(err, ARCH_EINVAL, "", "a result must be a JSON object (got %s)",
+                              root ? codec_json_type_name(root) : "nothing");
     const json_t *scene = member(root, "", "scene", err);
     if (!scene)
         return ARCH_EINVAL;
@@ -741,13 +749,13 @@ static arch_status read_result(const json_t *root, int need_samples, arch_scene 
     if (z && json_array_size(z) > 0) {
         res->z_final = malloc(json_array_size(z) * sizeof *res->z_final);
         if (!res->z_final)
-            return codec_fail(err, ARCH_ENOMEM, "z_final", "z_final: out of memory");
+            return arch_error_set(err, ARCH_ENOMEM, "z_final", "z_final: out of memory");
         res->n_state = json_array_size(z);
         return read_row(z, "z_final", res->n_state, res->z_final, err);
     }
     if (z && !json_is_array(z))
-        return codec_fail(err, ARCH_EINVAL, "z_final", "z_final must be an array (got %s)",
-                          codec_json_type_name(z));
+        return arch_error_set(err, ARCH_EINVAL, "z_final", "z_final must be an array (got %s)",
+                              codec_json_type_name(z));
     return ARCH_OK;
 }
 
@@ -863,11 +871,11 @@ static arch_status parse_column(const char *name, const char *text, size_t len, 
 static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_error *err)
 {
     if (!row->scene)
-        return codec_fail(err, ARCH_EINVAL, "scene", "scene is missing");
+        return arch_error_set(err, ARCH_EINVAL, "scene", "scene is missing");
     if (!row->status)
-        return codec_fail(err, ARCH_EINVAL, "status", "status is missing");
+        return arch_error_set(err, ARCH_EINVAL, "status", "status is missing");
     if (!row->cost)
-        return codec_fail(err, ARCH_EINVAL, "cost", "cost is missing");
+        return arch_error_set(err, ARCH_EINVAL, "cost", "cost is missing");
     struct {
         const char *member, *text;
         size_t len;
@@ -887,20 +895,20 @@ static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_e
         if (rc != ARCH_OK)
             return rc;
         if (json_object_set_new(root, cols[k].member, v) != 0)
-            return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+            return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     }
     if (!row->error && json_object_set_new(root, "error", json_null()) != 0)
-        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     /* status first: json_string refuses text that is not UTF-8, and nothing may be made before
      * that refusal that it would leave unowned (fuzz_row found t_final leaking there). */
     json_t *status = json_string(row->status);
     if (!status)
-        return codec_fail(err, ARCH_EINVAL, "status", "status must be a UTF-8 status name");
+        return arch_error_set(err, ARCH_EINVAL, "status", "status must be a UTF-8 status name");
     if (json_object_set_new(root, "status", status) != 0)
-        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     json_t *t_final = json_real(row->t_final);
     if (json_object_set_new(root, "t_final", t_final ? t_final : json_null()) != 0)
-        return codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     if (!row->extra)
         return ARCH_OK;
     json_t *extra = NULL;
@@ -909,7 +917,7 @@ static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_e
         return rc;
     if (!json_is_object(extra)) {
         json_decref(extra);
-        return codec_fail(err, ARCH_EINVAL, "extra", "extra must be an object");
+        return arch_error_set(err, ARCH_EINVAL, "extra", "extra must be an object");
     }
     const char *k;
     json_t *v;
@@ -918,11 +926,11 @@ static arch_status row_to_json(const codec_result_row *row, json_t *root, arch_e
         if (is_column(k)) {
             char path[PATH_MAX_LEN];
             codec_path_key(path, sizeof path, "extra", k);
-            rc = codec_fail(err, ARCH_EINVAL, path,
-                            "%s: \"%s\" is a column of its own, not an extra member", path, k);
+            rc = arch_error_set(err, ARCH_EINVAL, path,
+                                "%s: \"%s\" is a column of its own, not an extra member", path, k);
         }
         if (rc == ARCH_OK && json_object_set(root, k, v) != 0)
-            rc = codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+            rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
         if (rc != ARCH_OK)
             break;
     }
@@ -936,9 +944,9 @@ arch_status codec_result_from_row(const codec_result_row *row, arch_scene *sc, a
     arch_result_init(res);
     arch_scene_init(sc);
     json_t *root = json_object();
-    arch_status rc = !row ? codec_fail(err, ARCH_EINVAL, "", "no row")
+    arch_status rc = !row ? arch_error_set(err, ARCH_EINVAL, "", "no row")
                      : root ? row_to_json(row, root, err)
-                            : codec_fail(err, ARCH_ENOMEM, "", "out of memory");
+                            : arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     if (rc == ARCH_OK)
         rc = read_result(root, 0, sc, res, err);
     json_decref(root);

@@ -81,8 +81,8 @@ static arch_status fail_unknown(arch_error *err, const char *path, const char *s
 {
     char allowed[300];
     allowed_keys(allowed, sizeof allowed, section);
-    return codec_fail(err, ARCH_EINVAL, path, "%s: unknown %s; allowed: %s", path,
-                      section ? "key" : "section", allowed);
+    return arch_error_set(err, ARCH_EINVAL, path, "%s: unknown %s; allowed: %s", path,
+                          section ? "key" : "section", allowed);
 }
 
 /* "\"a\", \"b\"": the names of an enum field. */
@@ -107,16 +107,17 @@ static arch_status decode_count(const arch_field *f, const json_t *v, const char
     } else if (json_is_real(v)) {
         d = json_real_value(v);
         if (d != floor(d))
-            return codec_fail(err, ARCH_EINVAL, path, "%s must be an integer (got %.17g)", path, d);
+            return arch_error_set(err, ARCH_EINVAL, path, "%s must be an integer (got %.17g)", path,
+                                  d);
     } else {
-        return codec_fail(err, ARCH_EINVAL, path, "%s must be an integer (got %s)", path,
-                          codec_json_type_name(v));
+        return arch_error_set(err, ARCH_EINVAL, path, "%s must be an integer (got %s)", path,
+                              codec_json_type_name(v));
     }
     /* A value outside the table's range could not be stored in a size_t faithfully; say the
      * same as arch_scene_validate would. */
     if (d < f->min || d > f->max)
-        return codec_fail(err, ARCH_EINVAL, path, "%s must be an integer in [%g, %g]", path,
-                          f->min, f->max);
+        return arch_error_set(err, ARCH_EINVAL, path, "%s must be an integer in [%g, %g]", path,
+                              f->min, f->max);
     *out = (size_t)d;
     return ARCH_OK;
 }
@@ -127,8 +128,8 @@ static arch_status decode_enum(const arch_field *f, const json_t *v, const char 
     char names[256];
     enum_names(names, sizeof names, f);
     if (!json_is_string(v))
-        return codec_fail(err, ARCH_EINVAL, path, "%s must be a string, one of %s (got %s)", path,
-                          names, codec_json_type_name(v));
+        return arch_error_set(err, ARCH_EINVAL, path, "%s must be a string, one of %s (got %s)",
+                              path, names, codec_json_type_name(v));
     const char *s = json_string_value(v);
     for (int i = 0; f->names[i]; ++i) {
         if (strcmp(f->names[i], s) == 0) {
@@ -136,8 +137,8 @@ static arch_status decode_enum(const arch_field *f, const json_t *v, const char 
             return ARCH_OK;
         }
     }
-    return codec_fail(err, ARCH_EINVAL, path, "%s must be one of %s (got \"%.64s\")", path, names,
-                      s);
+    return arch_error_set(err, ARCH_EINVAL, path, "%s must be one of %s (got \"%.64s\")", path,
+                          names, s);
 }
 
 static arch_status decode_scalar(const arch_field *f, const json_t *v, const char *path,
@@ -147,8 +148,8 @@ static arch_status decode_scalar(const arch_field *f, const json_t *v, const cha
     switch (f->type) {
     case ARCH_FIELD_REAL:
         if (!json_is_number(v))
-            return codec_fail(err, ARCH_EINVAL, path, "%s must be a number (got %s)", path,
-                              codec_json_type_name(v));
+            return arch_error_set(err, ARCH_EINVAL, path, "%s must be a number (got %s)", path,
+                                  codec_json_type_name(v));
         *(double *)p = json_number_value(v);
         return ARCH_OK;
     case ARCH_FIELD_COUNT:
@@ -157,12 +158,12 @@ static arch_status decode_scalar(const arch_field *f, const json_t *v, const cha
         return decode_enum(f, v, path, (int *)p, err);
     case ARCH_FIELD_BOOL:
         if (!json_is_boolean(v))
-            return codec_fail(err, ARCH_EINVAL, path, "%s must be true or false (got %s)", path,
-                              codec_json_type_name(v));
+            return arch_error_set(err, ARCH_EINVAL, path, "%s must be true or false (got %s)", path,
+                                  codec_json_type_name(v));
         *(int *)p = json_is_true(v) ? 1 : 0;
         return ARCH_OK;
     }
-    return codec_fail(err, ARCH_EINTERNAL, path, "%s: unknown field type", path);
+    return arch_error_set(err, ARCH_EINTERNAL, path, "%s: unknown field type", path);
 }
 
 static arch_status decode_section(const char *name, const json_t *obj, arch_scene *sc,
@@ -170,8 +171,8 @@ static arch_status decode_section(const char *name, const json_t *obj, arch_scen
 {
     char path[PATH_MAX_LEN];
     if (!json_is_object(obj))
-        return codec_fail(err, ARCH_EINVAL, name, "%s must be an object (got %s)", name,
-                          codec_json_type_name(obj));
+        return arch_error_set(err, ARCH_EINVAL, name, "%s must be an object (got %s)", name,
+                              codec_json_type_name(obj));
     const char *key;
     json_t *v;
     json_object_foreach((json_t *)obj, key, v) {
@@ -198,14 +199,14 @@ static arch_status decode_numbers(const json_t *v, const char *path, size_t want
         else
             snprintf(got, sizeof got, "%s", codec_json_type_name(v));
         if (want)
-            return codec_fail(err, ARCH_EINVAL, path, "%s must be an array of %zu numbers (got %s)",
-                              path, want, got);
-        return codec_fail(err, ARCH_EINVAL, path,
-                          "%s must be a non-empty array of numbers (got %s)", path, got);
+            return arch_error_set(err, ARCH_EINVAL, path,
+                                  "%s must be an array of %zu numbers (got %s)", path, want, got);
+        return arch_error_set(err, ARCH_EINVAL, path,
+                              "%s must be a non-empty array of numbers (got %s)", path, got);
     }
     double *a = malloc(n * sizeof *a);
     if (!a)
-        return codec_fail(err, ARCH_ENOMEM, path, "%s: out of memory", path);
+        return arch_error_set(err, ARCH_ENOMEM, path, "%s: out of memory", path);
     arch_status rc = codec_get_reals(v, path, 0, a, n, err);
     if (rc != ARCH_OK) {
         free(a);
@@ -220,8 +221,8 @@ static arch_status decode_initial(const json_t *obj, arch_scene *sc, arch_error 
 {
     char path[PATH_MAX_LEN];
     if (!json_is_object(obj))
-        return codec_fail(err, ARCH_EINVAL, "initial", "initial must be an object (got %s)",
-                          codec_json_type_name(obj));
+        return arch_error_set(err, ARCH_EINVAL, "initial", "initial must be an object (got %s)",
+                              codec_json_type_name(obj));
     const char *key;
     json_t *v;
     json_object_foreach((json_t *)obj, key, v) {
@@ -243,9 +244,9 @@ static arch_status decode_initial(const json_t *obj, arch_scene *sc, arch_error 
         } else if (strcmp(key, "parent") == 0) {
             const char *text = json_string_value(v);
             if (!text || strlen(text) >= sizeof sc->initial.parent)
-                return codec_fail(err, ARCH_EINVAL, path,
-                                  "%s must be a cache key: a string of 64 lower-case hex digits",
-                                  path);
+                return arch_error_set(
+                    err, ARCH_EINVAL, path,
+                    "%s must be a cache key: a string of 64 lower-case hex digits", path);
             snprintf(sc->initial.parent, sizeof sc->initial.parent, "%s", text);
             rc = ARCH_OK;
         } else {
@@ -284,10 +285,11 @@ static arch_status resolve_accuracy(const json_t *root, arch_scene *sc, arch_err
         const int differs = f->type == ARCH_FIELD_REAL ? *(const double *)a != *(const double *)b
                                                        : *(const size_t *)a != *(const size_t *)b;
         if (differs)
-            return codec_fail(err, ARCH_EINVAL, path,
-                              "%s conflicts with numerics.accuracy = \"%s\", which fixes it; drop "
-                              "one of them, or use numerics.accuracy = \"custom\"",
-                              path, json_string_value(acc));
+            return arch_error_set(
+                err, ARCH_EINVAL, path,
+                "%s conflicts with numerics.accuracy = \"%s\", which fixes it; drop "
+                "one of them, or use numerics.accuracy = \"custom\"",
+                path, json_string_value(acc));
     }
     arch_accuracy_apply(sc, sc->numerics.accuracy);
     return ARCH_OK;
@@ -299,8 +301,8 @@ arch_status codec_scene_from_json(const json_t *root, arch_scene *sc, arch_error
     arch_status rc = ARCH_OK;
     arch_scene_init(sc);
     if (!json_is_object(root)) {
-        rc = codec_fail(err, ARCH_EINVAL, "", "a scene must be a JSON object (got %s)",
-                        root ? codec_json_type_name(root) : "nothing");
+        rc = arch_error_set(err, ARCH_EINVAL, "", "a scene must be a JSON object (got %s)",
+                            root ? codec_json_type_name(root) : "nothing");
         goto done;
     }
     const char *key;
@@ -336,12 +338,12 @@ json_t *codec_json_parse(const char *text, size_t len, arch_error *err)
     case json_error_duplicate_key: what = "duplicate key"; break;
     case json_error_invalid_utf8: what = "invalid UTF-8"; break;
     case json_error_out_of_memory:
-        codec_fail(err, ARCH_ENOMEM, "", "out of memory while parsing JSON");
+        arch_error_set(err, ARCH_ENOMEM, "", "out of memory while parsing JSON");
         return NULL;
     default: break;
     }
-    codec_fail(err, ARCH_EINVAL, "", "%s at line %d, column %d: %s", what, jerr.line, jerr.column,
-               jerr.text);
+    arch_error_set(err, ARCH_EINVAL, "", "%s at line %d, column %d: %s", what, jerr.line,
+                   jerr.column, jerr.text);
     return NULL;
 }
 
@@ -519,8 +521,9 @@ arch_status codec_scene_override(json_t *root, const char *assignment, arch_erro
     char section[PATH_MAX_LEN], path[PATH_MAX_LEN];
     const char *eq = assignment ? strchr(assignment, '=') : NULL;
     if (!eq || eq == assignment)
-        return codec_fail(err, ARCH_EINVAL, "", "expected path=value, e.g. params.kappa_c=2.5 (got \"%.200s\")",
-                          assignment ? assignment : "");
+        return arch_error_set(err, ARCH_EINVAL, "",
+                              "expected path=value, e.g. params.kappa_c=2.5 (got \"%.200s\")",
+                              assignment ? assignment : "");
     snprintf(path, sizeof path, "%.*s", (int)(eq - assignment), assignment);
     const char *dot = strchr(path, '.');
     if (!dot)
@@ -542,36 +545,37 @@ arch_status codec_scene_override(json_t *root, const char *assignment, arch_erro
         return fail_unknown(err, section, NULL);
     }
     if (!json_is_object(root))
-        return codec_fail(err, ARCH_EINVAL, "", "a scene must be a JSON object (got %s)",
-                          root ? codec_json_type_name(root) : "nothing");
+        return arch_error_set(err, ARCH_EINVAL, "", "a scene must be a JSON object (got %s)",
+                              root ? codec_json_type_name(root) : "nothing");
 
     const char *text = eq + 1;
     json_t *value;
     if (f && f->type == ARCH_FIELD_ENUM && text[0] != '"') {
         value = json_string(text);
         if (!value)
-            return codec_fail(err, ARCH_EINVAL, path, "%s: the value must be valid UTF-8", path);
+            return arch_error_set(err, ARCH_EINVAL, path, "%s: the value must be valid UTF-8",
+                                  path);
     } else {
         json_error_t jerr;
         value = json_loads(text, JSON_DECODE_ANY | JSON_REJECT_DUPLICATES, &jerr);
         if (!value)
-            return codec_fail(err, ARCH_EINVAL, path, "%s: value \"%.100s\" is not JSON (%s)", path,
-                              text, jerr.text);
+            return arch_error_set(err, ARCH_EINVAL, path, "%s: value \"%.100s\" is not JSON (%s)",
+                                  path, text, jerr.text);
     }
     json_t *obj = json_object_get(root, section);
     if (!obj) {
         obj = json_object();
         if (!obj || json_object_set_new(root, section, obj) != 0) {
             json_decref(value);
-            return codec_fail(err, ARCH_ENOMEM, path, "%s: out of memory", path);
+            return arch_error_set(err, ARCH_ENOMEM, path, "%s: out of memory", path);
         }
     } else if (!json_is_object(obj)) {
         json_decref(value);
-        return codec_fail(err, ARCH_EINVAL, section, "%s must be an object (got %s)", section,
-                          codec_json_type_name(obj));
+        return arch_error_set(err, ARCH_EINVAL, section, "%s must be an object (got %s)", section,
+                              codec_json_type_name(obj));
     }
     if (json_object_set_new(obj, key, value) != 0)
-        return codec_fail(err, ARCH_ENOMEM, path, "%s: out of memory", path);
+        return arch_error_set(err, ARCH_ENOMEM, path, "%s: out of memory", path);
     return ARCH_OK;
 }
 
@@ -602,7 +606,7 @@ arch_status codec_error_from_json(const json_t *obj, arch_error *err)
     arch_error_clear(err);
     if (json_unpack_ex((json_t *)obj, &jerr, 0, "{s:s, s:s, s?o, s?o, s?i}", "code", &code,
                        "message", &message, "field", &field, "t", &t, "foreign", &foreign) != 0)
-        return codec_fail(err, ARCH_EINVAL, "", "malformed error object: %s", jerr.text);
+        return arch_error_set(err, ARCH_EINVAL, "", "malformed error object: %s", jerr.text);
     int found = 0;
     for (int c = 0; c < ARCH_STATUS_COUNT; ++c) {
         if (strcmp(arch_status_name((arch_status)c), code) == 0) {
@@ -611,13 +615,13 @@ arch_status codec_error_from_json(const json_t *obj, arch_error *err)
         }
     }
     if (!found)
-        return codec_fail(err, ARCH_EINVAL, "code", "code: unknown status \"%.64s\"", code);
+        return arch_error_set(err, ARCH_EINVAL, "code", "code: unknown status \"%.64s\"", code);
     if (field && !json_is_null(field) && !json_is_string(field))
-        return codec_fail(err, ARCH_EINVAL, "field", "field must be a string or null (got %s)",
-                          codec_json_type_name(field));
+        return arch_error_set(err, ARCH_EINVAL, "field", "field must be a string or null (got %s)",
+                              codec_json_type_name(field));
     if (t && !json_is_null(t) && !json_is_number(t))
-        return codec_fail(err, ARCH_EINVAL, "t", "t must be a number or null (got %s)",
-                          codec_json_type_name(t));
+        return arch_error_set(err, ARCH_EINVAL, "t", "t must be a number or null (got %s)",
+                              codec_json_type_name(t));
     err->foreign = foreign;
     err->t = t && json_is_number(t) ? json_number_value(t) : NAN;
     snprintf(err->message, sizeof err->message, "%s", message);

@@ -20,17 +20,6 @@
 
 /* ---- small shared helpers ----------------------------------------------------------------- */
 
-arch_status arch_an_fail(arch_error *err, arch_status code, const char *field, const char *msg)
-{
-    if (err) {
-        arch_error_clear(err);
-        err->code = code;
-        snprintf(err->field, sizeof err->field, "%s", field ? field : "");
-        snprintf(err->message, sizeof err->message, "%s", msg);
-    }
-    return code;
-}
-
 size_t arch_an_interval(const double *t, size_t n, double tq)
 {
     size_t lo = 0, hi = n - 1; /* invariant: answer in [lo, hi) */
@@ -188,43 +177,44 @@ static int positive(double v)
 arch_status arch_beat_opts_validate(const arch_beat_opts *o, arch_error *err)
 {
     if (!o)
-        return arch_an_fail(err, ARCH_EINVAL, "", "options are NULL");
+        return arch_error_set(err, ARCH_EINVAL, "", "options are NULL");
     if (o->phase_signal != ARCH_PHASE_KAPPA && o->phase_signal != ARCH_PHASE_M)
-        return arch_an_fail(err, ARCH_EINVAL, "phase_signal", "phase_signal must be kappa or m");
+        return arch_error_set(err, ARCH_EINVAL, "phase_signal", "phase_signal must be kappa or m");
     if (!(o->phase_s >= 0.0 && o->phase_s <= 1.0))
-        return arch_an_fail(err, ARCH_EINVAL, "phase_s", "phase_s must lie in [0, 1]");
+        return arch_error_set(err, ARCH_EINVAL, "phase_s", "phase_s must lie in [0, 1]");
     if (!(isfinite(o->phase_hysteresis) && o->phase_hysteresis >= 0.0))
-        return arch_an_fail(err, ARCH_EINVAL, "phase_hysteresis", "phase_hysteresis must be >= 0");
+        return arch_error_set(err, ARCH_EINVAL, "phase_hysteresis",
+                              "phase_hysteresis must be >= 0");
     if (o->stable_beats < 2 || o->stable_beats > ARCH_BEAT_MAX_WINDOW)
-        return arch_an_fail(err, ARCH_EINVAL, "stable_beats", "stable_beats must lie in [2, 16]");
+        return arch_error_set(err, ARCH_EINVAL, "stable_beats", "stable_beats must lie in [2, 16]");
     if (!positive(o->period_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "period_tol", "period_tol must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "period_tol", "period_tol must be > 0");
     if (!positive(o->periodicity_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "periodicity_tol", "periodicity_tol must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "periodicity_tol", "periodicity_tol must be > 0");
     if (!positive(o->amplitude_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "amplitude_tol", "amplitude_tol must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "amplitude_tol", "amplitude_tol must be > 0");
     if (!positive(o->still_window))
-        return arch_an_fail(err, ARCH_EINVAL, "still_window", "still_window must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "still_window", "still_window must be > 0");
     if (!positive(o->still_psi_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "still_psi_tol", "still_psi_tol must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "still_psi_tol", "still_psi_tol must be > 0");
     if (!positive(o->still_m_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "still_m_tol", "still_m_tol must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "still_m_tol", "still_m_tol must be > 0");
     if (!positive(o->still_x0_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "still_x0_tol", "still_x0_tol must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "still_x0_tol", "still_x0_tol must be > 0");
     if (o->still_windows < 1)
-        return arch_an_fail(err, ARCH_EINVAL, "still_windows", "still_windows must be >= 1");
+        return arch_error_set(err, ARCH_EINVAL, "still_windows", "still_windows must be >= 1");
     if (!positive(o->sustain_periods))
-        return arch_an_fail(err, ARCH_EINVAL, "sustain_periods", "sustain_periods must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "sustain_periods", "sustain_periods must be > 0");
     if (!nonneg(o->head_offset))
-        return arch_an_fail(err, ARCH_EINVAL, "head_offset", "head_offset must be >= 0");
+        return arch_error_set(err, ARCH_EINVAL, "head_offset", "head_offset must be >= 0");
     if (!positive(o->length_um))
-        return arch_an_fail(err, ARCH_EINVAL, "length_um", "length_um must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "length_um", "length_um must be > 0");
     if (!positive(o->tau_d))
-        return arch_an_fail(err, ARCH_EINVAL, "tau_d", "tau_d must be > 0");
+        return arch_error_set(err, ARCH_EINVAL, "tau_d", "tau_d must be > 0");
     if (!nonneg(o->frame_rate))
-        return arch_an_fail(err, ARCH_EINVAL, "frame_rate", "frame_rate must be >= 0");
+        return arch_error_set(err, ARCH_EINVAL, "frame_rate", "frame_rate must be >= 0");
     if (!nonneg(o->casa_cross_tol))
-        return arch_an_fail(err, ARCH_EINVAL, "casa_cross_tol", "casa_cross_tol must be >= 0");
+        return arch_error_set(err, ARCH_EINVAL, "casa_cross_tol", "casa_cross_tol must be >= 0");
     const struct {
         const char *name;
         double v;
@@ -236,17 +226,15 @@ arch_status arch_beat_opts_validate(const arch_beat_opts *o, arch_error *err)
                       {"class_penetrative_wavenumber", o->class_penetrative_wavenumber},
                       {"class_penetrative_yaw", o->class_penetrative_yaw}};
     for (size_t k = 0; k < sizeof thresholds / sizeof thresholds[0]; ++k)
-        if (!positive(thresholds[k].v)) {
-            char msg[96];
-            snprintf(msg, sizeof msg, "%s must be > 0", thresholds[k].name);
-            return arch_an_fail(err, ARCH_EINVAL, thresholds[k].name, msg);
-        }
+        if (!positive(thresholds[k].v))
+            return arch_error_set(err, ARCH_EINVAL, thresholds[k].name, "%s must be > 0",
+                                  thresholds[k].name);
     if (o->class_progressive_vap > o->class_rapid_vap)
-        return arch_an_fail(err, ARCH_EINVAL, "class_progressive_vap",
-                            "class_progressive_vap must not exceed class_rapid_vap");
+        return arch_error_set(err, ARCH_EINVAL, "class_progressive_vap",
+                              "class_progressive_vap must not exceed class_rapid_vap");
     if (o->branch != ARCH_BRANCH_UNKNOWN && o->branch != ARCH_BRANCH_LOWER &&
         o->branch != ARCH_BRANCH_UPPER)
-        return arch_an_fail(err, ARCH_EINVAL, "branch", "branch must be unknown, lower or upper");
+        return arch_error_set(err, ARCH_EINVAL, "branch", "branch must be unknown, lower or upper");
     return ARCH_OK;
 }
 
@@ -349,7 +337,7 @@ arch_status arch_beat_tracker_init(arch_beat_tracker *tr, const arch_beat_opts *
                                    arch_error *err)
 {
     if (!tr)
-        return arch_an_fail(err, ARCH_EINVAL, "", "tracker is NULL");
+        return arch_error_set(err, ARCH_EINVAL, "", "tracker is NULL");
     memset(tr, 0, sizeof *tr);
     if (opts)
         tr->opts = *opts;
@@ -493,14 +481,14 @@ arch_status arch_beat_tracker_push(arch_beat_tracker *tr, const arch_samples *s,
                                    arch_error *err)
 {
     if (!tr || !s || !s->t || !s->theta || !s->kappa || !s->x0 || !s->y0)
-        return arch_an_fail(err, ARCH_EINVAL, "", "tracker or samples missing");
+        return arch_error_set(err, ARCH_EINVAL, "", "tracker or samples missing");
     if (s->Q < 2 || i >= s->n || i != tr->next)
-        return arch_an_fail(err, ARCH_EINVAL, "", "samples must be pushed in order, once each");
+        return arch_error_set(err, ARCH_EINVAL, "", "samples must be pushed in order, once each");
     if (tr->opts.phase_signal == ARCH_PHASE_M && !s->m)
-        return arch_an_fail(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
+        return arch_error_set(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
     double sig = phase_signal(s, i, &tr->opts);
     if (!isfinite(sig))
-        return arch_an_fail(err, ARCH_ENONFINITE, "", "non-finite phase signal");
+        return arch_error_set(err, ARCH_ENONFINITE, "", "non-finite phase signal");
     double h = tr->opts.phase_hysteresis;
     if (i == 0) {
         tr->sig_prev = sig;
@@ -510,7 +498,7 @@ arch_status arch_beat_tracker_push(arch_beat_tracker *tr, const arch_samples *s,
     }
     const double *t = s->t;
     if (!(t[i] > t[i - 1]))
-        return arch_an_fail(err, ARCH_EINVAL, "", "sample times must increase strictly");
+        return arch_error_set(err, ARCH_EINVAL, "", "sample times must increase strictly");
 
     double tc;
     if (crossing_step(&tr->armed, h, t[i - 1], tr->sig_prev, t[i], sig, &tc))
@@ -817,12 +805,12 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
     double *sig = NULL, *cross = NULL, *work = NULL, *w = NULL, *Cx = NULL, *Cy = NULL;
     arch_status rc = ARCH_OK;
     if (!out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "metrics output is NULL");
+        return arch_error_set(err, ARCH_EINVAL, "", "metrics output is NULL");
     arch_metrics_fini(out);
     out->stop_reason = (int)stop;
     if (!s || s->n < 2 || s->Q < 2 || !s->t || !s->theta || !s->kappa || !s->x0 || !s->y0 ||
         !s->phi)
-        return arch_an_fail(err, ARCH_EINVAL, "", "metrics need at least 2 samples with Q >= 2");
+        return arch_error_set(err, ARCH_EINVAL, "", "metrics need at least 2 samples with Q >= 2");
     if (opts)
         o = *opts;
     else
@@ -831,7 +819,7 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
     if (rc != ARCH_OK)
         return rc;
     if (o.phase_signal == ARCH_PHASE_M && !s->m)
-        return arch_an_fail(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
+        return arch_error_set(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
 
     size_t n = s->n, Q = s->Q;
     sig = malloc(n * sizeof *sig);
@@ -842,7 +830,7 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
     Cy = malloc(n * sizeof *Cy);
     out->mean_abs_curvature = calloc(Q + 1, sizeof(double));
     if (!sig || !cross || !work || !w || !Cx || !Cy || !out->mean_abs_curvature) {
-        rc = arch_an_fail(err, ARCH_ENOMEM, "", "out of memory in arch_metrics_compute");
+        rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory in arch_metrics_compute");
         goto cleanup;
     }
     out->n_curvature = Q + 1;
@@ -866,7 +854,7 @@ arch_status arch_metrics_compute(const arch_samples *s, const arch_beat_opts *op
     out->beats_simulated = found;
     out->beats_averaged = N;
     if (beat_series(s, sig, cross, nc, &out->per_beat) != ARCH_OK) {
-        rc = arch_an_fail(err, ARCH_ENOMEM, "", "out of memory in arch_metrics_compute");
+        rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory in arch_metrics_compute");
         goto cleanup;
     }
 
@@ -967,11 +955,12 @@ arch_status arch_metrics_at_beat(const arch_samples *s, const arch_beat_opts *op
                                  arch_stop_reason stop, arch_metrics *out, arch_error *err)
 {
     if (!out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "metrics output is NULL");
+        return arch_error_set(err, ARCH_EINVAL, "", "metrics output is NULL");
     if (!s || s->n < 2 || s->Q < 2 || !s->t || !s->kappa)
-        return arch_an_fail(err, ARCH_EINVAL, "", "metrics need at least 2 samples with Q >= 2");
+        return arch_error_set(err, ARCH_EINVAL, "", "metrics need at least 2 samples with Q >= 2");
     if (beats == 0)
-        return arch_an_fail(err, ARCH_EINVAL, "beats", "the window must end after beat 1 or later");
+        return arch_error_set(err, ARCH_EINVAL, "beats",
+                              "the window must end after beat 1 or later");
     arch_beat_opts o;
     if (opts)
         o = *opts;
@@ -981,7 +970,7 @@ arch_status arch_metrics_at_beat(const arch_samples *s, const arch_beat_opts *op
     if (rc != ARCH_OK)
         return rc;
     if (o.phase_signal == ARCH_PHASE_M && !s->m)
-        return arch_an_fail(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
+        return arch_error_set(err, ARCH_EINVAL, "phase_signal", "phase signal m but no m samples");
     /* Beat b is complete at crossing b + 1, detected at the first sample after it: the record
      * up to that sample is a valid sample set whose last complete beat is b. */
     size_t nc = 0;
@@ -999,5 +988,5 @@ arch_status arch_metrics_at_beat(const arch_samples *s, const arch_beat_opts *op
     }
     arch_metrics_fini(out);
     out->stop_reason = (int)stop;
-    return arch_an_fail(err, ARCH_EINVAL, "beats", "the record has fewer complete beats");
+    return arch_error_set(err, ARCH_EINVAL, "beats", "the record has fewer complete beats");
 }

@@ -7,9 +7,6 @@
 
 #include "arch.h"
 
-/* Fill an arch_error (when non-NULL) with code and message; returns code. */
-arch_status arch_an_fail(arch_error *err, arch_status code, const char *field, const char *msg);
-
 /* CASA kinematics (casa.c): *out set to NaN (undetermined motility), then filled from the head
  * track over the N beats between the crossings cross[0..N] (docs/metrics.md section 3.1); the
  * motility category is left to the caller. ARCH_OK or ARCH_ENOMEM. */

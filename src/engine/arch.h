@@ -107,6 +107,15 @@ typedef struct {
 } arch_error;
 
 void arch_error_clear(arch_error *err);
+/* Report one failure: err (may be NULL) cleared, then code, field (the JSON path, NULL for "")
+ * and the message from the printf format fmt. Returns code, so a function reports and returns
+ * in one statement. The one filler of an arch_error for every module. */
+arch_status arch_error_set(arch_error *err, arch_status code, const char *field, const char *fmt,
+                           ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
 
 /* ---------------------------------------------------------------------------------------------
  * The scene: what to simulate and how accurately. Every field has a default, a unit and a valid

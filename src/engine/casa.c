@@ -105,7 +105,7 @@ arch_status arch_an_casa(const arch_samples *s, const arch_beat_opts *o, const d
 
     double *hx = malloc(4 * n * sizeof *hx);
     if (!hx)
-        return arch_an_fail(err, ARCH_ENOMEM, "", "out of memory in the CASA kinematics");
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory in the CASA kinematics");
     double *hy = hx + n, *Cx = hy + n, *Cy = Cx + n;
     for (size_t i = 0; i < n; ++i) {
         hx[i] = s->x0[i] - o->head_offset * cos(s->phi[i]);

@@ -1,6 +1,8 @@
 /* errors.c — the engine's error vocabulary (slugs, messages, kinds), generated from
  * ARCH_STATUS_TABLE in arch.h. */
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
 #include <time.h>
 
@@ -74,6 +76,21 @@ void arch_error_clear(arch_error *err)
     memset(err, 0, sizeof *err);
     err->code = ARCH_OK;
     err->t = NAN;
+}
+
+arch_status arch_error_set(arch_error *err, arch_status code, const char *field, const char *fmt,
+                           ...)
+{
+    if (!err)
+        return code;
+    arch_error_clear(err);
+    err->code = code;
+    snprintf(err->field, sizeof err->field, "%s", field ? field : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    va_end(ap);
+    return code;
 }
 
 const char *arch_version(void)

@@ -368,19 +368,14 @@ int arch_key_form_valid(const char *s)
  * conversions take the variadic arguments. */
 static arch_status fail_field(arch_error *err, const char *path, const char *fmt, ...)
 {
-    if (err) {
-        char rest[sizeof err->message];
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(rest, sizeof rest, strncmp(fmt, "%s", 2) == 0 ? fmt + 2 : fmt, ap);
-        va_end(ap);
-        err->code = ARCH_EINVAL;
-        err->foreign = 0;
-        err->t = NAN;
-        snprintf(err->field, sizeof err->field, "%s", path);
-        snprintf(err->message, sizeof err->message, "%s%s", path, rest);
-    }
-    return ARCH_EINVAL;
+    if (!err)
+        return ARCH_EINVAL;
+    char rest[sizeof err->message];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(rest, sizeof rest, strncmp(fmt, "%s", 2) == 0 ? fmt + 2 : fmt, ap);
+    va_end(ap);
+    return arch_error_set(err, ARCH_EINVAL, path, "%s%s", path, rest);
 }
 
 static arch_status check_table_field(const arch_scene *sc, const arch_field *f, arch_error *err)

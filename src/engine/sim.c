@@ -145,16 +145,6 @@ void arch_sim_destroy(arch_sim *sim)
     free(sim);
 }
 
-static arch_status set_err(arch_error *err, arch_status code, int foreign, const char *msg)
-{
-    if (err) {
-        err->code = code;
-        err->foreign = foreign;
-        snprintf(err->message, sizeof err->message, "%s", msg);
-    }
-    return code;
-}
-
 arch_status arch_result_analyse(const arch_scene *sc, arch_result *res, arch_error *err)
 {
     arch_beat_opts bo;
@@ -187,12 +177,12 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
         return rc;
     arch_sim *sim = calloc(1, sizeof *sim);
     if (!sim)
-        return set_err(err, ARCH_ENOMEM, 0, "cannot allocate the simulation");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "cannot allocate the simulation");
     arch_error_clear(&sim->cb_err);
     rc = arch_scene_copy(&sim->scene, sc);
     if (rc != ARCH_OK) {
         free(sim);
-        return set_err(err, rc, 0, "cannot copy the scene");
+        return arch_error_set(err, rc, NULL, "cannot copy the scene");
     }
     const double t0 = arch_wall_clock();
     rc = arch_model_init(&sim->model, &sim->scene, &sim->cost, &sim->cb_err);
@@ -216,7 +206,7 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     sim->ybuf = malloc((Q + 1) * sizeof(double));
     if (!sim->xbuf || !sim->ybuf || SUNContext_Create(NULL, &sim->ctx) != 0) {
         arch_sim_destroy(sim);
-        return set_err(err, ARCH_ENOMEM, 0, "cannot create the SUNDIALS context");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "cannot create the SUNDIALS context");
     }
     sim->y = N_VNew_Serial((sunindextype)nz, sim->ctx);
     sim->ytmp = N_VNew_Serial((sunindextype)nz, sim->ctx);
@@ -224,7 +214,7 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     sim->cvode = CVodeCreate(CV_BDF, sim->ctx);
     if (!sim->y || !sim->ytmp || !sim->J || !sim->cvode) {
         arch_sim_destroy(sim);
-        return set_err(err, ARCH_ENOMEM, 0, "cannot allocate the CVODE workspaces");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "cannot allocate the CVODE workspaces");
     }
     if (sim->J)
         arch_lsolver_matrix_ops(sim->J);
@@ -232,7 +222,9 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     rc = arch_model_initial_state(&sim->model, &sim->scene, N_VGetArrayPointer(sim->y), err);
     if (rc != ARCH_OK || !sim->LS) {
         arch_sim_destroy(sim);
-        return rc != ARCH_OK ? rc : set_err(err, ARCH_ENOMEM, 0, "cannot create the linear solver");
+        return rc != ARCH_OK
+                   ? rc
+                   : arch_error_set(err, ARCH_ENOMEM, NULL, "cannot create the linear solver");
     }
     void *cv = sim->cvode;
     int flag = CVodeSetErrHandlerFn(cv, cv_err_handler, sim);
@@ -255,10 +247,13 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     if (!flag && sim->events)
         flag = CVodeRootInit(cv, (int)(2 * sim->model.P), cv_roots);
     if (flag) {
-        char msg[160], nb[32];
-        snprintf(msg, sizeof msg, "CVODE set-up failed: %s", flag_name(flag, nb, sizeof nb));
+        char nb[32];
         arch_sim_destroy(sim);
-        return set_err(err, ARCH_ECVODE, flag, msg);
+        arch_error_set(err, ARCH_ECVODE, NULL, "CVODE set-up failed: %s",
+                       flag_name(flag, nb, sizeof nb));
+        if (err)
+            err->foreign = flag;
+        return ARCH_ECVODE;
     }
     *out = sim;
     return ARCH_OK;
@@ -404,7 +399,8 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
     arch_error *e = &res->error;
     arch_error_clear(e);
     if (sim->ran) {
-        res->status = set_err(e, ARCH_EINVAL, 0, "arch_sim_run: a simulation runs only once");
+        res->status =
+            arch_error_set(e, ARCH_EINVAL, NULL, "arch_sim_run: a simulation runs only once");
         return res->status;
     }
     sim->ran = 1;
@@ -421,7 +417,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
     if (rc == ARCH_OK)
         rc = store_sample(sim, s, 0.0, z);
     if (rc != ARCH_OK) {
-        res->status = set_err(e, rc, 0, "cannot allocate the sample buffers");
+        res->status = arch_error_set(e, rc, NULL, "cannot allocate the sample buffers");
         return rc;
     }
     arch_beat_state beat = ARCH_BEAT_CONTINUE;
@@ -454,7 +450,8 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             if (CVodeGetNumJacEvals(sim->cvode, &nje) == CV_SUCCESS)
                 sim->base_jac += nje;
             if (CVodeReInit(sim->cvode, t, sim->y) != CV_SUCCESS) {
-                rc = set_err(e, ARCH_ECVODE, 0, "CVodeReInit failed at a switching event");
+                rc =
+                    arch_error_set(e, ARCH_ECVODE, NULL, "CVodeReInit failed at a switching event");
                 e->t = t;
                 break;
             }
@@ -468,7 +465,8 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             md->acc_moment_imbalance = fmax(md->acc_moment_imbalance, md->last_moment_imbalance);
         }
         if (!finite_vec(z, nz)) {
-            rc = set_err(e, ARCH_ENONFINITE, 0, "non-finite state after an accepted step");
+            rc =
+                arch_error_set(e, ARCH_ENONFINITE, NULL, "non-finite state after an accepted step");
             e->t = t;
             break;
         }
@@ -476,7 +474,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             char msg[200];
             arch_model_positions(&sim->model, z, sim->xbuf, sim->ybuf);
             if (arch_model_contact(&sim->model, z, sim->xbuf, sim->ybuf, msg, sizeof msg)) {
-                rc = set_err(e, ARCH_ECONTACT, 0, msg);
+                rc = arch_error_set(e, ARCH_ECONTACT, NULL, "%s", msg);
                 e->t = t;
                 break;
             }
@@ -488,13 +486,14 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             if (CVodeGetDky(sim->cvode, tout, 0, sim->ytmp) != CV_SUCCESS)
                 memcpy(zo, z, nz * sizeof(double));
             if (!finite_vec(zo, nz)) {
-                rc = set_err(e, ARCH_ENONFINITE, 0, "non-finite interpolated state at an output time");
+                rc = arch_error_set(e, ARCH_ENONFINITE, NULL,
+                                    "non-finite interpolated state at an output time");
                 e->t = tout;
                 break;
             }
             rc = store_sample(sim, s, tout, zo);
             if (rc != ARCH_OK) {
-                set_err(e, rc, 0, "cannot grow the sample buffers");
+                arch_error_set(e, rc, NULL, "cannot grow the sample buffers");
                 break;
             }
             ++next;
@@ -521,14 +520,14 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         if (ro->wall_budget > 0.0 && wall - wall0 > ro->wall_budget) {
             char msg[128];
             snprintf(msg, sizeof msg, "wall-clock budget of %g s spent at t = %.6g", ro->wall_budget, t);
-            rc = set_err(e, ARCH_EWALL, 0, msg);
+            rc = arch_error_set(e, ARCH_EWALL, NULL, "%s", msg);
             e->t = t;
             break;
         }
         if (ro->max_steps > 0 && (size_t)nst >= ro->max_steps && t < ro->t_end) {
             char msg[128];
             snprintf(msg, sizeof msg, "step budget of %zu steps spent at t = %.6g", ro->max_steps, t);
-            rc = set_err(e, ARCH_ESTEPS, 0, msg);
+            rc = arch_error_set(e, ARCH_ESTEPS, NULL, "%s", msg);
             e->t = t;
             break;
         }
@@ -537,7 +536,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             const arch_progress p = {t,           ro->t_end, nst, wall - wall0, info.beats,
                                      ro->max_beats, info.residual};
             if (cb->progress(cb->user, &p) != 0) {
-                rc = set_err(e, ARCH_ECANCELED, 0, "canceled by the caller");
+                rc = arch_error_set(e, ARCH_ECANCELED, NULL, "canceled by the caller");
                 e->t = t;
                 break;
             }
@@ -559,7 +558,7 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
         arch_metrics_compute(s, &sim->beat_opts, (arch_stop_reason)res->stop_reason, &res->metrics,
                              &merr) == ARCH_ENOMEM &&
         rc == ARCH_OK) {
-        rc = set_err(e, ARCH_ENOMEM, 0, "cannot allocate the metrics");
+        rc = arch_error_set(e, ARCH_ENOMEM, NULL, "cannot allocate the metrics");
     }
     res->metrics.stop_reason = res->stop_reason;
     res->cost.wall = run_clock(cb) - wall0 + sim->cost.wall_setup;

@@ -53,10 +53,10 @@ arch_status arch_an_progression(const arch_samples *s, const double *c, size_t N
                                 arch_progression *out, arch_error *err)
 {
     if (!out)
-        return arch_an_fail(err, ARCH_EINVAL, "", "progression output is NULL");
+        return arch_error_set(err, ARCH_EINVAL, "", "progression output is NULL");
     arch_an_progression_init(out);
     if (!s || !c || s->n < 2 || !s->t || !s->x0 || !s->y0 || !s->phi)
-        return arch_an_fail(err, ARCH_EINVAL, "", "progression needs samples with t, X0 and phi");
+        return arch_error_set(err, ARCH_EINVAL, "", "progression needs samples with t, X0 and phi");
     if (N == 0)
         return ARCH_OK;
     double chord = 0.0;

@@ -22,11 +22,30 @@
 #define EXEC_POLL_NS 50000000L /* 50 ms between looks at the workers */
 
 static volatile sig_atomic_t stop_flag = 0;
+static struct sigaction stop_old_int, stop_old_term;
 
 static void on_signal(int sig)
 {
     (void)sig;
     stop_flag = 1;
+}
+
+void exec_stop_catch(int once)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sa.sa_flags = once ? SA_RESETHAND : 0;
+    sigemptyset(&sa.sa_mask);
+    stop_flag = 0;
+    sigaction(SIGINT, &sa, &stop_old_int);
+    sigaction(SIGTERM, &sa, &stop_old_term);
+}
+
+void exec_stop_release(void)
+{
+    sigaction(SIGINT, &stop_old_int, NULL);
+    sigaction(SIGTERM, &stop_old_term, NULL);
 }
 
 int exec_stop_requested(void)
@@ -59,13 +78,7 @@ exec_status exec_pool_run(const exec_pool_config *cfg, const size_t *tasks, size
         }
         return EXEC_OK;
     }
-    struct sigaction sa, old_int, old_term;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    stop_flag = 0;
-    sigaction(SIGINT, &sa, &old_int);
-    sigaction(SIGTERM, &sa, &old_term);
+    exec_stop_catch(0);
 
     size_t next = 0, running = 0;
     for (;;) {
@@ -129,8 +142,7 @@ exec_status exec_pool_run(const exec_pool_config *cfg, const size_t *tasks, size
         struct timespec nap = {0, EXEC_POLL_NS};
         nanosleep(&nap, NULL);
     }
-    sigaction(SIGINT, &old_int, NULL);
-    sigaction(SIGTERM, &old_term, NULL);
+    exec_stop_release();
     free(slots);
     return stop_flag ? EXEC_CANCELED : EXEC_OK;
 }

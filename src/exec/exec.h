@@ -11,7 +11,7 @@
  *   - SIGINT or SIGTERM during exec_pool_run: no new task starts, every running worker gets
  *     SIGTERM (a worker cancels through exec_stop_requested(), which is also true in the child),
  *     the pool waits for them and returns EXEC_CANCELED. The handlers are the pool's only for
- *     the duration of the call.
+ *     the duration of the call (exec_stop_catch / exec_stop_release around it).
  *   - done is called in the parent once per task, in the order tasks end; tick (optional) after
  *     each round in which at least one ended, with the last one.
  * Single-threaded, like the CLI; not reentrant (one pool at a time: the signal flag is global).
@@ -47,7 +47,13 @@ typedef struct {
  * EXEC_CANCELED after a signal (see above). */
 exec_status exec_pool_run(const exec_pool_config *cfg, const size_t *tasks, size_t n);
 
-/* Non-zero once SIGINT or SIGTERM arrived during exec_pool_run (in the parent and in workers). */
+/* The process's one stop flag, for everything the command line runs (a pool, `archsim run`, a
+ * chain, a Slurm task): exec_stop_catch clears it and installs SIGINT and SIGTERM handlers that
+ * set it, keeping the ones it found for exec_stop_release (not nested; once: the handlers are
+ * reset by their first signal, so a second one is not caught). exec_stop_requested is non-zero
+ * once a signal arrived, in the parent and in workers forked after it. */
+void exec_stop_catch(int once);
+void exec_stop_release(void);
 int exec_stop_requested(void);
 
 #endif

@@ -8,34 +8,11 @@
  */
 #include <errno.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fit.h"
-
-static arch_status fail(arch_error *err, arch_status code, const char *field, const char *fmt,
-                        ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
-static arch_status fail(arch_error *err, arch_status code, const char *field, const char *fmt,
-                        ...)
-{
-    if (err) {
-        arch_error_clear(err);
-        err->code = code;
-        snprintf(err->field, sizeof err->field, "%s", field ? field : "");
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(err->message, sizeof err->message, fmt, ap);
-        va_end(ap);
-    }
-    return code;
-}
 
 /* A cursor over the lines of a text. */
 typedef struct {
@@ -126,8 +103,10 @@ static arch_status read_header(lines *ls, const char *want, const char *kind, ar
 {
     const char *b, *e;
     if (!next_line(ls, &b, &e) || blank(b, e))
-        return fail(err, ARCH_EINVAL, "header", "line 1: the %s table is empty; its first line "
-                    "must be the header %s", kind, want);
+        return arch_error_set(err, ARCH_EINVAL, "header",
+                              "line 1: the %s table is empty; its first line "
+                              "must be the header %s",
+                              kind, want);
     /* The cells trimmed and joined again; compared whole with want. */
     const char *cb[8], *ce[8];
     size_t n = split(b, e, cb, ce, 8);
@@ -155,11 +134,13 @@ static arch_status read_header(lines *ls, const char *want, const char *kind, ar
     if (same)
         return ARCH_OK;
     if (strstr(got, "_L") && strcmp(kind, "profile") == 0)
-        return fail(err, ARCH_EINVAL, "units",
-                    "line 1: header '%s' is in flagellum lengths (a simulation's curvature.csv); "
-                    "a tracked profile is in um: the header must be %s", got, want);
-    return fail(err, ARCH_EINVAL, "header", "line 1: header '%s'; the %s table's header must be %s",
-                got, kind, want);
+        return arch_error_set(
+            err, ARCH_EINVAL, "units",
+            "line 1: header '%s' is in flagellum lengths (a simulation's curvature.csv); "
+            "a tracked profile is in um: the header must be %s",
+            got, want);
+    return arch_error_set(err, ARCH_EINVAL, "header",
+                          "line 1: header '%s'; the %s table's header must be %s", got, kind, want);
 }
 
 /* Growable arrays of doubles (and frames). */
@@ -204,18 +185,18 @@ static int read_row(lines *ls, const char *b, const char *e, const char *const *
     const char *cb[8], *ce[8];
     size_t n = split(b, e, cb, ce, ncol);
     if (n != ncol) {
-        fail(err, ARCH_EINVAL, cols[n < ncol ? n : ncol - 1],
-             "line %zu: %s cells; every row needs %zu (%s)", ls->line,
-             n > ncol ? "more than the header's" : "fewer than the header's", ncol,
-             ncol == 2 ? FIT_PROFILE_HEADER : FIT_SHAPES_HEADER);
+        arch_error_set(err, ARCH_EINVAL, cols[n < ncol ? n : ncol - 1],
+                       "line %zu: %s cells; every row needs %zu (%s)", ls->line,
+                       n > ncol ? "more than the header's" : "fewer than the header's", ncol,
+                       ncol == 2 ? FIT_PROFILE_HEADER : FIT_SHAPES_HEADER);
         return ARCH_EINVAL;
     }
     for (size_t i = 0; i < ncol; ++i) {
         if (cell_real(cb[i], ce[i], &v[i]) != 0) {
             char t[32];
             cell_text(cb[i], ce[i], t);
-            fail(err, ARCH_EINVAL, cols[i], "line %zu: %s must be a finite number (got '%s')",
-                 ls->line, cols[i], t);
+            arch_error_set(err, ARCH_EINVAL, cols[i],
+                           "line %zu: %s must be a finite number (got '%s')", ls->line, cols[i], t);
             return ARCH_EINVAL;
         }
     }
@@ -229,8 +210,10 @@ static arch_status rest_blank(lines *ls, const char *field, arch_error *err)
     size_t blank_line = ls->line;
     while (next_line(ls, &b, &e))
         if (!blank(b, e))
-            return fail(err, ARCH_EINVAL, field, "line %zu: a blank line (line %zu) inside the "
-                        "table; blank lines are allowed only at the end", ls->line, blank_line);
+            return arch_error_set(err, ARCH_EINVAL, field,
+                                  "line %zu: a blank line (line %zu) inside the "
+                                  "table; blank lines are allowed only at the end",
+                                  ls->line, blank_line);
     return ARCH_OK;
 }
 
@@ -239,7 +222,7 @@ arch_status fit_profile_parse_csv(const char *text, size_t len, fit_profile *p, 
     static const char *const cols[2] = {"s_um", "mean_abs_kappa_per_um"};
     fit_profile_init(p);
     if (!text)
-        return fail(err, ARCH_EINVAL, "header", "line 1: no profile table");
+        return arch_error_set(err, ARCH_EINVAL, "header", "line 1: no profile table");
     lines ls = {.p = text, .end = text + len, .line = 0};
     arch_status rc = read_header(&ls, FIT_PROFILE_HEADER, "profile", err);
     reals s = {0}, k = {0};
@@ -250,8 +233,8 @@ arch_status fit_profile_parse_csv(const char *text, size_t len, fit_profile *p, 
             break;
         }
         if (s.n >= FIT_MAX_ROWS) {
-            rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: more than %d rows", ls.line,
-                      FIT_MAX_ROWS);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[0], "line %zu: more than %d rows", ls.line,
+                                FIT_MAX_ROWS);
             break;
         }
         double v[2];
@@ -259,22 +242,26 @@ arch_status fit_profile_parse_csv(const char *text, size_t len, fit_profile *p, 
         if (rc != ARCH_OK)
             break;
         if (v[0] < 0.0)
-            rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: s_um must be >= 0 (got %g)", ls.line,
-                      v[0]);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[0], "line %zu: s_um must be >= 0 (got %g)",
+                                ls.line, v[0]);
         else if (s.n > 0 && !(v[0] > s.v[s.n - 1]))
-            rc = fail(err, ARCH_EINVAL, cols[0],
-                      "line %zu: s_um must increase from row to row (got %g after %g)", ls.line,
-                      v[0], s.v[s.n - 1]);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[0],
+                                "line %zu: s_um must increase from row to row (got %g after %g)",
+                                ls.line, v[0], s.v[s.n - 1]);
         else if (v[1] < 0.0)
-            rc = fail(err, ARCH_EINVAL, cols[1],
-                      "line %zu: mean_abs_kappa_per_um is a mean of |kappa| and must be >= 0 "
-                      "(got %g)", ls.line, v[1]);
+            rc = arch_error_set(
+                err, ARCH_EINVAL, cols[1],
+                "line %zu: mean_abs_kappa_per_um is a mean of |kappa| and must be >= 0 "
+                "(got %g)",
+                ls.line, v[1]);
         else if (reals_push(&s, v[0]) || reals_push(&k, v[1]))
-            rc = fail(err, ARCH_ENOMEM, "", "out of memory");
+            rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     }
     if (rc == ARCH_OK && s.n < FIT_MIN_POINTS)
-        rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: the profile has %zu rows; it needs at "
-                  "least %d", ls.line, s.n, FIT_MIN_POINTS);
+        rc = arch_error_set(err, ARCH_EINVAL, cols[0],
+                            "line %zu: the profile has %zu rows; it needs at "
+                            "least %d",
+                            ls.line, s.n, FIT_MIN_POINTS);
     if (rc != ARCH_OK) {
         free(s.v);
         free(k.v);
@@ -313,7 +300,7 @@ arch_status fit_shapes_parse_csv(const char *text, size_t len, fit_shapes *sh, a
     static const char *const cols[4] = {"frame", "point", "x_um", "y_um"};
     fit_shapes_init(sh);
     if (!text)
-        return fail(err, ARCH_EINVAL, "header", "line 1: no shapes table");
+        return arch_error_set(err, ARCH_EINVAL, "header", "line 1: no shapes table");
     lines ls = {.p = text, .end = text + len, .line = 0};
     arch_status rc = read_header(&ls, FIT_SHAPES_HEADER, "shapes", err);
     reals x = {0}, y = {0}, starts = {0}, ids = {0};
@@ -327,8 +314,8 @@ arch_status fit_shapes_parse_csv(const char *text, size_t len, fit_shapes *sh, a
             break;
         }
         if (x.n >= FIT_MAX_ROWS) {
-            rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: more than %d rows", ls.line,
-                      FIT_MAX_ROWS);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[0], "line %zu: more than %d rows", ls.line,
+                                FIT_MAX_ROWS);
             break;
         }
         double v[4];
@@ -336,30 +323,34 @@ arch_status fit_shapes_parse_csv(const char *text, size_t len, fit_shapes *sh, a
         if (rc != ARCH_OK)
             break;
         if (!integral(v[0], 0.0)) {
-            rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: frame must be an integer >= 0 (got %g)",
-                      ls.line, v[0]);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[0],
+                                "line %zu: frame must be an integer >= 0 (got %g)", ls.line, v[0]);
             break;
         }
         if (!integral(v[1], 0.0)) {
-            rc = fail(err, ARCH_EINVAL, cols[1], "line %zu: point must be an integer >= 0 (got %g)",
-                      ls.line, v[1]);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[1],
+                                "line %zu: point must be an integer >= 0 (got %g)", ls.line, v[1]);
             break;
         }
         long f = (long)v[0];
         if (f != cur) {
             if (f < cur) {
-                rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: frames must be in increasing "
-                          "order (frame %ld after frame %ld)", ls.line, f, cur);
+                rc = arch_error_set(err, ARCH_EINVAL, cols[0],
+                                    "line %zu: frames must be in increasing "
+                                    "order (frame %ld after frame %ld)",
+                                    ls.line, f, cur);
                 break;
             }
             if (cur >= 0 && x.n - (size_t)starts.v[starts.n - 1] < FIT_MIN_POINTS) {
-                rc = fail(err, ARCH_EINVAL, cols[1], "line %zu: frame %ld has %zu points; a frame "
-                          "needs at least %d", frame_line, cur,
-                          x.n - (size_t)starts.v[starts.n - 1], FIT_MIN_POINTS);
+                rc = arch_error_set(err, ARCH_EINVAL, cols[1],
+                                    "line %zu: frame %ld has %zu points; a frame "
+                                    "needs at least %d",
+                                    frame_line, cur, x.n - (size_t)starts.v[starts.n - 1],
+                                    FIT_MIN_POINTS);
                 break;
             }
             if (reals_push(&starts, (double)x.n) || reals_push(&ids, (double)f)) {
-                rc = fail(err, ARCH_ENOMEM, "", "out of memory");
+                rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
                 break;
             }
             cur = f;
@@ -367,31 +358,36 @@ arch_status fit_shapes_parse_csv(const char *text, size_t len, fit_shapes *sh, a
             frame_line = ls.line;
         }
         if (v[1] != last_point + 1.0) {
-            rc = fail(err, ARCH_EINVAL, cols[1], "line %zu: point %g of frame %ld; points of a "
-                      "frame must be numbered 0, 1, 2, ... in order (expected %g)", ls.line, v[1],
-                      f, last_point + 1.0);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[1],
+                                "line %zu: point %g of frame %ld; points of a "
+                                "frame must be numbered 0, 1, 2, ... in order (expected %g)",
+                                ls.line, v[1], f, last_point + 1.0);
             break;
         }
         if (last_point >= 0.0 && v[2] == x.v[x.n - 1] && v[3] == y.v[y.n - 1]) {
-            rc = fail(err, ARCH_EINVAL, cols[2], "line %zu: point %g of frame %ld repeats the "
-                      "previous point (a zero-length step has no tangent)", ls.line, v[1], f);
+            rc = arch_error_set(err, ARCH_EINVAL, cols[2],
+                                "line %zu: point %g of frame %ld repeats the "
+                                "previous point (a zero-length step has no tangent)",
+                                ls.line, v[1], f);
             break;
         }
         last_point = v[1];
         if (reals_push(&x, v[2]) || reals_push(&y, v[3]))
-            rc = fail(err, ARCH_ENOMEM, "", "out of memory");
+            rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     }
     if (rc == ARCH_OK && starts.n == 0)
-        rc = fail(err, ARCH_EINVAL, cols[0], "line %zu: the shapes table has no rows", ls.line);
+        rc = arch_error_set(err, ARCH_EINVAL, cols[0], "line %zu: the shapes table has no rows",
+                            ls.line);
     if (rc == ARCH_OK && x.n - (size_t)starts.v[starts.n - 1] < FIT_MIN_POINTS)
-        rc = fail(err, ARCH_EINVAL, cols[1], "line %zu: frame %ld has %zu points; a frame needs "
-                  "at least %d", frame_line, cur, x.n - (size_t)starts.v[starts.n - 1],
-                  FIT_MIN_POINTS);
+        rc = arch_error_set(err, ARCH_EINVAL, cols[1],
+                            "line %zu: frame %ld has %zu points; a frame needs "
+                            "at least %d",
+                            frame_line, cur, x.n - (size_t)starts.v[starts.n - 1], FIT_MIN_POINTS);
     if (rc == ARCH_OK) {
         sh->start = malloc((starts.n + 1) * sizeof *sh->start);
         sh->frame_id = malloc(starts.n * sizeof *sh->frame_id);
         if (!sh->start || !sh->frame_id)
-            rc = fail(err, ARCH_ENOMEM, "", "out of memory");
+            rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     }
     if (rc != ARCH_OK) {
         fit_shapes_fini(sh);

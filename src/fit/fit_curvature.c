@@ -22,17 +22,6 @@
 #define MIN_CHORDS 3 /* a line through fewer chord angles has no meaningful slope */
 #define FIT_PI 3.14159265358979323846
 
-static arch_status fail(arch_error *err, arch_status code, const char *field, const char *msg)
-{
-    if (err) {
-        arch_error_clear(err);
-        err->code = code;
-        strncpy(err->field, field, sizeof err->field - 1);
-        strncpy(err->message, msg, sizeof err->message - 1);
-    }
-    return code;
-}
-
 void fit_curvature_opts_default(fit_curvature_opts *o)
 {
     o->window_um = 5.0;
@@ -52,22 +41,22 @@ arch_status fit_curve_curvature(const double *x, const double *y, size_t n, doub
                                 const double *s, size_t m, double *kappa, arch_error *err)
 {
     if (n < 3)
-        return fail(err, ARCH_EINVAL, "point", "a curve needs at least 3 points");
+        return arch_error_set(err, ARCH_EINVAL, "point", "a curve needs at least 3 points");
     if (!(window_um > 0.0) || !isfinite(window_um))
-        return fail(err, ARCH_EINVAL, "window_um", "window_um must be a positive length");
+        return arch_error_set(err, ARCH_EINVAL, "window_um", "window_um must be a positive length");
     size_t nc = n - 1;
     double *sm = malloc(nc * sizeof *sm), *ph = malloc(nc * sizeof *ph);
     if (!sm || !ph) {
         free(sm);
         free(ph);
-        return fail(err, ARCH_ENOMEM, "", "out of memory");
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     }
     double acc = 0.0;
     arch_status rc = ARCH_OK;
     for (size_t i = 0; i < nc; ++i) {
         double dx = x[i + 1] - x[i], dy = y[i + 1] - y[i], d = hypot(dx, dy);
         if (!(d > 0.0)) {
-            rc = fail(err, ARCH_EINVAL, "point", "two consecutive points coincide");
+            rc = arch_error_set(err, ARCH_EINVAL, "point", "two consecutive points coincide");
             break;
         }
         sm[i] = acc + 0.5 * d;
@@ -114,13 +103,13 @@ arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o
 {
     fit_profile_init(out);
     if (!(o->window_um > 0.0 && o->window_um <= 1000.0))
-        return fail(err, ARCH_EINVAL, "window_um", "window_um must be in (0, 1000] um");
+        return arch_error_set(err, ARCH_EINVAL, "window_um", "window_um must be in (0, 1000] um");
     if (!(o->ds_um > 0.0 && o->ds_um <= 100.0))
-        return fail(err, ARCH_EINVAL, "ds_um", "ds_um must be in (0, 100] um");
+        return arch_error_set(err, ARCH_EINVAL, "ds_um", "ds_um must be in (0, 100] um");
     if (!(o->min_cover > 0.0 && o->min_cover <= 1.0))
-        return fail(err, ARCH_EINVAL, "min_cover", "min_cover must be in (0, 1]");
+        return arch_error_set(err, ARCH_EINVAL, "min_cover", "min_cover must be in (0, 1]");
     if (!sh || sh->n_frames == 0)
-        return fail(err, ARCH_EINVAL, "frame", "no frames");
+        return arch_error_set(err, ARCH_EINVAL, "frame", "no frames");
     double Lmax = 0.0;
     for (size_t f = 0; f < sh->n_frames; ++f) {
         size_t a = sh->start[f], n = sh->start[f + 1] - a;
@@ -129,10 +118,12 @@ arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o
     }
     size_t m = (size_t)floor(Lmax / o->ds_um) + 1;
     if (m > FIT_MAX_ROWS)
-        return fail(err, ARCH_EINVAL, "ds_um", "ds_um gives more than 2000000 grid points");
+        return arch_error_set(err, ARCH_EINVAL, "ds_um",
+                              "ds_um gives more than 2000000 grid points");
     double *s = malloc(m * sizeof *s), *k = malloc(m * sizeof *k), *sum = calloc(m, sizeof *sum);
     size_t *cnt = calloc(m, sizeof *cnt);
-    arch_status rc = (s && k && sum && cnt) ? ARCH_OK : fail(err, ARCH_ENOMEM, "", "out of memory");
+    arch_status rc =
+        (s && k && sum && cnt) ? ARCH_OK : arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
     for (size_t j = 0; rc == ARCH_OK && j < m; ++j)
         s[j] = (double)j * o->ds_um;
     for (size_t f = 0; rc == ARCH_OK && f < sh->n_frames; ++f) {
@@ -159,7 +150,7 @@ arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o
         ++used;
 #undef COVERED
     if (rc == ARCH_OK && used < FIT_MIN_POINTS)
-        rc = fail(err, ARCH_EINVAL, "frame",
+        rc = arch_error_set(err, ARCH_EINVAL, "frame",
                   "the frames cover fewer than 4 points of the arclength grid (shorter than "
                   "3 ds_um, or fewer points than the window needs)");
     if (rc == ARCH_OK) {
@@ -167,7 +158,7 @@ arch_status fit_shapes_profile(const fit_shapes *sh, const fit_curvature_opts *o
         out->kappa_per_um = malloc(used * sizeof *out->kappa_per_um);
         if (!out->s_um || !out->kappa_per_um) {
             fit_profile_fini(out);
-            rc = fail(err, ARCH_ENOMEM, "", "out of memory");
+            rc = arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
         }
     }
     if (rc == ARCH_OK) {

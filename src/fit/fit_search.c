@@ -186,15 +186,9 @@ arch_status fit_refine_scene(const char *scene_text, fit_point p, char **canonic
         return rc;
     if (sc.initial.parent[0]) {
         arch_scene_fini(&sc);
-        if (err) {
-            arch_error_clear(err);
-            err->code = ARCH_EINVAL;
-            snprintf(err->field, sizeof err->field, "initial.parent");
-            snprintf(err->message, sizeof err->message,
-                     "the best match is a continuation run; its neighbours would need their own "
-                     "parents, so it is not refined");
-        }
-        return ARCH_EINVAL;
+        return arch_error_set(err, ARCH_EINVAL, "initial.parent",
+                              "the best match is a continuation run; its neighbours would need "
+                              "their own parents, so it is not refined");
     }
     sc.params.M = p.M;
     sc.params.kappa_c = p.kappa_c;
@@ -243,14 +237,11 @@ void fit_round_fini(fit_round *rd)
     memset(rd, 0, sizeof *rd);
 }
 
+/* A store failure as the fit reports it. */
 static arch_status store_fail(arch_error *err, const store_error *se)
 {
-    if (err) {
-        arch_error_clear(err);
-        err->code = se->code == STORE_ENOMEM ? ARCH_ENOMEM : ARCH_EINTERNAL;
-        snprintf(err->message, sizeof err->message, "database: %s", se->message);
-    }
-    return se->code == STORE_ENOMEM ? ARCH_ENOMEM : ARCH_EINTERNAL;
+    return arch_error_set(err, se->code == STORE_ENOMEM ? ARCH_ENOMEM : ARCH_EINTERNAL, NULL,
+                          "database: %s", se->message);
 }
 
 arch_status fit_round_plan(store *st, const fit_ranking *r, fit_visited *vs, double step_M,
@@ -397,15 +388,9 @@ arch_status fit_draw(store *st, const fit_ranking *r, const fit_profile *exp,
                      const fit_shapes *sh, const char *name, codec_buf *out, arch_error *err)
 {
     int profile = strcmp(name, "profile.svg") == 0;
-    if ((!profile && strcmp(name, "waveforms.svg") != 0) || r->n == 0) {
-        if (err) {
-            arch_error_clear(err);
-            err->code = ARCH_EINVAL;
-            snprintf(err->message, sizeof err->message, "%s",
-                     r->n ? "no such picture" : "no candidate to draw");
-        }
-        return ARCH_EINVAL;
-    }
+    if ((!profile && strcmp(name, "waveforms.svg") != 0) || r->n == 0)
+        return arch_error_set(err, ARCH_EINVAL, NULL, "%s",
+                              r->n ? "no such picture" : "no candidate to draw");
     const fit_candidate *c = &r->c[0];
     store_result row;
     store_error se;

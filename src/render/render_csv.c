@@ -13,17 +13,6 @@
 #include <string.h>
 
 #include "render.h"
-#include "render_int.h"
-
-arch_status render_fail(arch_error *err, arch_status code, const char *msg)
-{
-    if (err) {
-        arch_error_clear(err);
-        err->code = code;
-        snprintf(err->message, sizeof err->message, "%s", msg);
-    }
-    return code;
-}
 
 /* A number or an empty cell, followed by sep. */
 static void cell(codec_buf *b, double v, char sep)
@@ -44,7 +33,7 @@ arch_status render_csv_waveform_begin(render_csv_cursor *c, const arch_samples *
 {
     memset(c, 0, sizeof *c);
     if (!waveform_ok(s))
-        return render_fail(err, ARCH_EINVAL, "no samples to export");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples to export");
     c->s = s;
     return ARCH_OK;
 }
@@ -93,7 +82,7 @@ int render_csv_waveform_next(render_csv_cursor *c, codec_buf *out, size_t bytes)
 arch_status render_csv_waveform(const arch_samples *s, codec_buf *out, arch_error *err)
 {
     if (!out)
-        return render_fail(err, ARCH_EINVAL, "no samples to export");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples to export");
     render_csv_cursor c;
     arch_status rc = render_csv_waveform_begin(&c, s, err);
     if (rc != ARCH_OK)
@@ -102,14 +91,14 @@ arch_status render_csv_waveform(const arch_samples *s, codec_buf *out, arch_erro
     while ((more = render_csv_waveform_next(&c, out, CODEC_BUF_FLUSH)) > 0)
         ;
     if (more < 0)
-        return render_fail(err, codec_buf_status(out), "could not write the waveform CSV");
+        return arch_error_set(err, codec_buf_status(out), NULL, "could not write the waveform CSV");
     return ARCH_OK;
 }
 
 arch_status render_csv_curvature(const arch_metrics *m, codec_buf *out, arch_error *err)
 {
     if (!m || !out || !m->mean_abs_curvature || m->n_curvature < 2)
-        return render_fail(err, ARCH_EINVAL, "no curvature profile to export");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no curvature profile to export");
     size_t Q = m->n_curvature - 1;
     codec_buf_puts(out, "s_L,mean_abs_kappa_per_L\n");
     for (size_t j = 0; j <= Q; ++j) {
@@ -117,14 +106,15 @@ arch_status render_csv_curvature(const arch_metrics *m, codec_buf *out, arch_err
         cell(out, m->mean_abs_curvature[j], '\n');
     }
     if (codec_buf_status(out) != ARCH_OK)
-        return render_fail(err, codec_buf_status(out), "could not write the curvature CSV");
+        return arch_error_set(err, codec_buf_status(out), NULL,
+                              "could not write the curvature CSV");
     return ARCH_OK;
 }
 
 arch_status render_csv_metrics(const arch_metrics *m, codec_buf *out, arch_error *err)
 {
     if (!m || !out)
-        return render_fail(err, ARCH_EINVAL, "no metrics to export");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no metrics to export");
     codec_buf_puts(out, "beating,beat_class,stop_reason,period_tau_d,frequency_per_tau_d,"
                         "vsl_per_beat_L,vap_per_beat_L,yaw_rad,lateral_amplitude_L,amplitude_L,"
                         "wavenumber_per_L,periodicity_residual_rad,period_change,beats_simulated,"
@@ -153,7 +143,7 @@ arch_status render_csv_metrics(const arch_metrics *m, codec_buf *out, arch_error
         cell(out, casa[k], ',');
     codec_buf_printf(out, "%s\n", arch_motility_name((arch_motility)c->motility));
     if (codec_buf_status(out) != ARCH_OK)
-        return render_fail(err, codec_buf_status(out), "could not write the metrics CSV");
+        return arch_error_set(err, codec_buf_status(out), NULL, "could not write the metrics CSV");
     return ARCH_OK;
 }
 
@@ -161,7 +151,7 @@ arch_status render_csv_beats(const arch_samples *s, const arch_beat_opts *opts, 
                              arch_error *err)
 {
     if (!s || !out || s->n < 2 || s->Q < 2)
-        return render_fail(err, ARCH_EINVAL, "no samples to export");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples to export");
     arch_metrics all, w;
     arch_metrics_init(&all);
     arch_metrics_init(&w);
@@ -191,6 +181,6 @@ arch_status render_csv_beats(const arch_samples *s, const arch_beat_opts *opts, 
     if (rc == ARCH_OK && codec_buf_status(out) != ARCH_OK)
         rc = codec_buf_status(out);
     if (rc != ARCH_OK)
-        return render_fail(err, rc, "could not write the beats CSV");
+        return arch_error_set(err, rc, NULL, "could not write the beats CSV");
     return ARCH_OK;
 }

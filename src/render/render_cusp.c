@@ -15,7 +15,6 @@
 #include <string.h>
 
 #include "render.h"
-#include "render_int.h"
 #include "render_svg.h"
 
 #define CW 1000.0
@@ -318,11 +317,11 @@ arch_status render_cusp_svg(const render_cusp_point *p, size_t n, const render_c
                             size_t n_m, const char *title, codec_buf *out, arch_error *err)
 {
     if (n == 0 || n_m == 0)
-        return render_fail(err, ARCH_EINVAL, "no point to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no point to draw");
     scales s = {INFINITY, -INFINITY, 0.0};
     for (size_t i = 0; i < n; ++i) {
         if (!isfinite(p[i].kappa) || !isfinite(p[i].vsl))
-            return render_fail(err, ARCH_EINVAL, "a point without kappa_c or vsl");
+            return arch_error_set(err, ARCH_EINVAL, NULL, "a point without kappa_c or vsl");
         s.k0 = fmin(s.k0, p[i].kappa);
         s.k1 = fmax(s.k1, p[i].kappa);
         s.v1 = fmax(s.v1, p[i].vsl);
@@ -352,5 +351,5 @@ arch_status render_cusp_svg(const render_cusp_point *p, size_t n, const render_c
     }
     render_svg_end(out);
     arch_status rc = codec_buf_status(out);
-    return rc == ARCH_OK ? ARCH_OK : render_fail(err, rc, "could not write the SVG");
+    return rc == ARCH_OK ? ARCH_OK : arch_error_set(err, rc, NULL, "could not write the SVG");
 }

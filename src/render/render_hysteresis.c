@@ -8,7 +8,6 @@
 #include <string.h>
 
 #include "render.h"
-#include "render_int.h"
 #include "render_svg.h"
 
 #define W 780.0
@@ -91,7 +90,7 @@ arch_status render_hysteresis_svg(const render_hyst_series *s, size_t n, const c
                 f.y0 = fmin(f.y0, p->y);
             }
     if (!(f.x1 >= f.x0) || !(f.y1 >= f.y0))
-        return render_fail(err, ARCH_EINVAL, "no point to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no point to draw");
     double xs = nice_step(f.x1 - f.x0 > 0 ? f.x1 - f.x0 : 1.0, 6);
     double ys = nice_step(f.y1 - f.y0 > 0 ? f.y1 - f.y0 : 1.0, 6);
     f.x0 = floor(f.x0 / xs) * xs - 0.25 * xs;
@@ -165,5 +164,5 @@ arch_status render_hysteresis_svg(const render_hyst_series *s, size_t n, const c
     }
     codec_buf_puts(b, "</svg>\n");
     arch_status rc = codec_buf_status(b);
-    return rc == ARCH_OK ? ARCH_OK : render_fail(err, rc, "could not write the SVG");
+    return rc == ARCH_OK ? ARCH_OK : arch_error_set(err, rc, NULL, "could not write the SVG");
 }

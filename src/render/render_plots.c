@@ -13,7 +13,6 @@
 #include <string.h>
 
 #include "render.h"
-#include "render_int.h"
 #include "render_svg.h"
 
 #define CANVAS_W 640.0
@@ -163,7 +162,7 @@ static arch_status pic_end(pic *p, arch_error *err)
     render_svg_end(p->b);
     arch_status rc = codec_buf_status(p->b);
     if (rc != ARCH_OK)
-        return render_fail(err, rc, "could not write the SVG");
+        return arch_error_set(err, rc, NULL, "could not write the SVG");
     return ARCH_OK;
 }
 
@@ -268,7 +267,7 @@ arch_status render_svg_waveform(const arch_samples *s, const arch_metrics *m, co
                               arch_error *err)
 {
     if (!samples_ok(s) || !out)
-        return render_fail(err, ARCH_EINVAL, "no samples to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples to draw");
     size_t Q = s->Q, np = Q + 1;
     double ta = 0.0, tb = 0.0;
     int beat = final_beat(s, m, &ta, &tb);
@@ -278,7 +277,7 @@ arch_status render_svg_waveform(const arch_samples *s, const arch_metrics *m, co
     if (!th || !xy) {
         free(th);
         free(xy);
-        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the waveform");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory drawing the waveform");
     }
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     for (size_t q = 0; q < nshape; ++q) {
@@ -334,7 +333,7 @@ arch_status render_svg_fit_profile(const render_fit_profiles *f, codec_buf *out,
 {
     if (!f || !out || f->n < 2 || f->n_sim < 2 || !(f->l_um > 0.0) || !f->s_um ||
         !f->kappa_per_um || !f->sim_s_L || !f->sim_kappa_per_L)
-        return render_fail(err, ARCH_EINVAL, "no profiles to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no profiles to draw");
     double x1 = f->sim_s_L[f->n_sim - 1] * f->l_um, y1 = 0.0;
     for (size_t i = 0; i < f->n; ++i) {
         x1 = fmax(x1, f->s_um[i]);
@@ -349,7 +348,7 @@ arch_status render_svg_fit_profile(const render_fit_profiles *f, codec_buf *out,
     pic_axes(&p, "arclength s / &#181;m", "mean |&#954;| / (1/&#181;m)");
     double *xy = malloc(2 * (f->n_sim > f->n ? f->n_sim : f->n) * sizeof *xy);
     if (!xy)
-        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the profiles");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory drawing the profiles");
     /* the simulation: solid over the tracked arclength, dashed beyond it */
     double s_end = f->s_um[f->n - 1];
     size_t n_in = 0;
@@ -383,7 +382,7 @@ arch_status render_svg_fit_waveforms(const render_fit_waveforms *w, codec_buf *o
     int have_sim = w && w->sim && samples_ok(w->sim) && w->l_um > 0.0;
     int have_exp = w && w->n_frames > 0 && w->start && w->x_um && w->y_um;
     if (!out || (!have_sim && !have_exp))
-        return render_fail(err, ARCH_EINVAL, "no shapes to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no shapes to draw");
     size_t Q = have_sim ? w->sim->Q : 0, np = Q + 1;
     double ta = 0.0, tb = 0.0;
     int beat = have_sim && final_beat(w->sim, w->sim_metrics, &ta, &tb);
@@ -398,7 +397,7 @@ arch_status render_svg_fit_waveforms(const render_fit_waveforms *w, codec_buf *o
     if (!th || !xy) {
         free(th);
         free(xy);
-        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the waveforms");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory drawing the waveforms");
     }
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     double *at = xy;
@@ -460,7 +459,7 @@ arch_status render_svg_track(const arch_samples *s, const arch_metrics *m, codec
                            arch_error *err)
 {
     if (!samples_ok(s) || !out)
-        return render_fail(err, ARCH_EINVAL, "no samples to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples to draw");
     size_t Q = s->Q, n = s->n, np = Q + 1;
     size_t stride = (n + MAX_TRACK_POINTS - 1) / MAX_TRACK_POINTS;
     size_t nt = (n - 1) / stride + 2; /* thinned points plus the last */
@@ -468,7 +467,7 @@ arch_status render_svg_track(const arch_samples *s, const arch_metrics *m, codec
     if (!tr || !fl) {
         free(tr);
         free(fl);
-        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the track");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory drawing the track");
     }
     size_t k = 0;
     for (size_t i = 0; i < n; i += stride, ++k) {
@@ -524,7 +523,7 @@ arch_status render_svg_limit_cycle(const arch_samples *s, const arch_metrics *m,
                                  arch_error *err)
 {
     if (!samples_ok(s) || !s->m || !out)
-        return render_fail(err, ARCH_EINVAL, "no samples (with m) to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples (with m) to draw");
     size_t Q = s->Q, n = s->n;
     double ta = s->t[0], tb = s->t[n - 1];
     int beat = final_beat(s, m, &ta, &tb);
@@ -542,7 +541,7 @@ arch_status render_svg_limit_cycle(const arch_samples *s, const arch_metrics *m,
     }
     double *xy = malloc(2 * (i1 - i0) * sizeof *xy);
     if (!xy)
-        return render_fail(err, ARCH_ENOMEM, "out of memory drawing the limit cycles");
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory drawing the limit cycles");
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     for (size_t c = 0; c < N_CYCLE_CURVES; ++c)
         for (size_t i = i0; i < i1; ++i) {
@@ -575,7 +574,7 @@ arch_status render_svg_kymograph(const arch_samples *s, const arch_metrics *m, c
                                arch_error *err)
 {
     if (!samples_ok(s) || !out)
-        return render_fail(err, ARCH_EINVAL, "no samples to draw");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "no samples to draw");
     size_t Q = s->Q, n = s->n;
     size_t i0 = 0;
     if (m && isfinite(m->period) && m->period > 0.0) /* the last six periods at most */

@@ -64,14 +64,6 @@ static char *csv_field(const char **p, int *end_of_row)
     return out;
 }
 
-static arch_status table_fail(arch_error *err, arch_status code, const char *msg)
-{
-    arch_error_clear(err);
-    err->code = code;
-    snprintf(err->message, sizeof err->message, "%s", msg);
-    return code;
-}
-
 arch_status render_table_parse(const char *text, render_table *t, arch_error *err)
 {
     size_t cap = 0, col = 0;
@@ -80,13 +72,13 @@ arch_status render_table_parse(const char *text, render_table *t, arch_error *er
         int eor = 0;
         char *v = csv_field(&p, &eor);
         if (!v)
-            return table_fail(err, ARCH_ENOMEM, "out of memory");
+            return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
         if (t->n_cells == cap) {
             size_t ncap = cap ? 2 * cap : 1024;
             char **grown = realloc(t->cells, ncap * sizeof *grown);
             if (!grown) {
                 free(v);
-                return table_fail(err, ARCH_ENOMEM, "out of memory");
+                return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
             }
             t->cells = grown;
             cap = ncap;
@@ -97,17 +89,14 @@ arch_status render_table_parse(const char *text, render_table *t, arch_error *er
             continue;
         if (t->n_rows == 0)
             t->n_cols = col;
-        if (col != t->n_cols) {
-            char msg[128];
-            snprintf(msg, sizeof msg, "line %zu has %zu cells, the header %zu", t->n_rows + 1,
-                     col, t->n_cols);
-            return table_fail(err, ARCH_EINVAL, msg);
-        }
+        if (col != t->n_cols)
+            return arch_error_set(err, ARCH_EINVAL, NULL, "line %zu has %zu cells, the header %zu",
+                                  t->n_rows + 1, col, t->n_cols);
         t->n_rows++;
         col = 0;
     }
     if (col != 0 || t->n_rows < 2)
-        return table_fail(err, ARCH_EINVAL, "empty or truncated table");
+        return arch_error_set(err, ARCH_EINVAL, NULL, "empty or truncated table");
     return ARCH_OK;
 }
 

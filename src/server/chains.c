@@ -61,22 +61,14 @@ static void spec_fini(chain_spec *sp)
     memset(sp, 0, sizeof *sp);
 }
 
-static arch_status fail(arch_error *err, const char *field, const char *msg)
-{
-    arch_error_clear(err);
-    err->code = ARCH_EINVAL;
-    snprintf(err->field, sizeof err->field, "%s", field);
-    snprintf(err->message, sizeof err->message, "%s", msg);
-    return ARCH_EINVAL;
-}
-
 /* One step object into "path=value" strings (keys sorted, so one step has one spelling). */
 static arch_status step_from_json(const json_t *o, size_t i, chain_spec *sp, arch_error *err)
 {
     char field[64];
     snprintf(field, sizeof field, "steps[%zu]", i);
     if (!json_is_object(o))
-        return fail(err, field, "each step must be an object {\"path\": value, ...}");
+        return arch_error_set(err, ARCH_EINVAL, field,
+                              "each step must be an object {\"path\": value, ...}");
     size_t n = json_object_size(o), k = 0;
     const char **keys = calloc(n ? n : 1, sizeof *keys);
     sp->sets[i] = calloc(n ? n : 1, sizeof **sp->sets);
@@ -127,28 +119,27 @@ static arch_status spec_from_json(const json_t *root, chain_spec *sp, arch_error
 {
     memset(sp, 0, sizeof *sp);
     if (!json_is_object(root))
-        return fail(err, "body", "a chain must be a JSON object {\"scene\", \"steps\", \"from\"}");
+        return arch_error_set(err, ARCH_EINVAL, "body",
+                              "a chain must be a JSON object {\"scene\", \"steps\", \"from\"}");
     const char *name;
     json_t *v;
     json_object_foreach((json_t *)root, name, v)
     {
-        if (strcmp(name, "scene") && strcmp(name, "steps") && strcmp(name, "from")) {
-            char msg[160];
-            snprintf(msg, sizeof msg, "unknown member \"%.80s\"; allowed: scene, steps, from",
-                     name);
-            return fail(err, name, msg);
-        }
+        if (strcmp(name, "scene") && strcmp(name, "steps") && strcmp(name, "from"))
+            return arch_error_set(err, ARCH_EINVAL, name,
+                                  "unknown member \"%.80s\"; allowed: scene, steps, from", name);
     }
     const json_t *from = json_object_get(root, "from");
     if (from && !json_is_null(from)) {
         const char *k = json_string_value(from);
         if (!k || !arch_key_form_valid(k))
-            return fail(err, "from", "from must be a result key: 64 lower-case hex digits");
+            return arch_error_set(err, ARCH_EINVAL, "from",
+                                  "from must be a result key: 64 lower-case hex digits");
         snprintf(sp->from, sizeof sp->from, "%s", k);
     }
     const json_t *scene = json_object_get(root, "scene");
     if (scene && !json_is_object(scene))
-        return fail(err, "scene", "scene must be a scene object");
+        return arch_error_set(err, ARCH_EINVAL, "scene", "scene must be a scene object");
     if (scene)
         sp->scene = json_deep_copy(scene);
     else if (!sp->from[0])
@@ -157,12 +148,9 @@ static arch_status spec_from_json(const json_t *root, chain_spec *sp, arch_error
         return ARCH_ENOMEM;
     const json_t *steps = json_object_get(root, "steps");
     size_t n = json_array_size(steps);
-    if (!json_is_array(steps) || n == 0 || n > CHAIN_MAX_STEPS) {
-        char msg[128];
-        snprintf(msg, sizeof msg, "steps must be an array of 1 to %d step objects",
-                 CHAIN_MAX_STEPS);
-        return fail(err, "steps", msg);
-    }
+    if (!json_is_array(steps) || n == 0 || n > CHAIN_MAX_STEPS)
+        return arch_error_set(err, ARCH_EINVAL, "steps",
+                              "steps must be an array of 1 to %d step objects", CHAIN_MAX_STEPS);
     sp->n_steps = n;
     sp->sets = calloc(n, sizeof *sp->sets);
     sp->n_sets = calloc(n, sizeof *sp->n_sets);
@@ -249,11 +237,9 @@ static int parent_from_store(store *st, const char *key, codec_parent *p, arch_e
     store_error serr;
     store_status rc = store_result_get(st, key, 0, &row, &serr);
     if (rc != STORE_OK) {
-        char msg[200];
-        snprintf(msg, sizeof msg, "from: no result with key %s in the cache%s", key,
-                 rc == STORE_ENOTFOUND ? "" : " (the store could not be read)");
-        fail(err, "from", msg);
-        err->code = rc == STORE_ENOTFOUND ? ARCH_EINVAL : ARCH_EINTERNAL;
+        arch_error_set(err, rc == STORE_ENOTFOUND ? ARCH_EINVAL : ARCH_EINTERNAL, "from",
+                       "from: no result with key %s in the cache%s", key,
+                       rc == STORE_ENOTFOUND ? "" : " (the store could not be read)");
         return -1;
     }
     arch_status ac = codec_parent_from_stored(row.key, row.scene, row.status, row.final_state, p,

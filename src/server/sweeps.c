@@ -25,7 +25,6 @@
  *   like the plots: it reads and never simulates.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -71,28 +70,6 @@ static const char *cell(const sweep_plan *p, size_t i, size_t c)
     return p->cells[i * p->n_cols + c];
 }
 
-static arch_status fail(arch_error *err, const char *field, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static arch_status fail(arch_error *err, const char *field, const char *fmt, ...)
-{
-    va_list ap;
-    arch_error_clear(err);
-    err->code = ARCH_EINVAL;
-    snprintf(err->field, sizeof err->field, "%s", field);
-    va_start(ap, fmt);
-    vsnprintf(err->message, sizeof err->message, fmt, ap);
-    va_end(ap);
-    return ARCH_EINVAL;
-}
-
-static arch_status oom(arch_error *err)
-{
-    arch_error_clear(err);
-    err->code = ARCH_ENOMEM;
-    snprintf(err->message, sizeof err->message, "out of memory");
-    return ARCH_ENOMEM;
-}
-
 static arch_status plan_alloc(sweep_plan *p, size_t n_cols, size_t n_points, arch_error *err)
 {
     p->n_cols = n_cols;
@@ -101,7 +78,9 @@ static arch_status plan_alloc(sweep_plan *p, size_t n_cols, size_t n_points, arc
     p->col_len = calloc(n_cols ? n_cols : 1, sizeof *p->col_len);
     size_t n_cells = n_points * n_cols;
     p->cells = calloc(n_cells ? n_cells : 1, sizeof *p->cells);
-    return p->cols && p->col_len && p->cells ? ARCH_OK : oom(err);
+    return p->cols && p->col_len && p->cells
+               ? ARCH_OK
+               : arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
 }
 
 static char *dup_n(const char *s, size_t n)
@@ -119,9 +98,10 @@ static arch_status plan_grid(const json_t *grid, sweep_plan *p, arch_error *err)
 {
     size_t n_axes = json_array_size(grid);
     if (!json_is_array(grid) || n_axes == 0 || n_axes > CAMPAIGN_SWEEP_MAX_AXES)
-        return fail(err, "grid", "grid must be an array of 1 to %d axes \"path=SPEC\" (SPEC: "
-                                 "values and ranges a:step:b, as archsim sweep --grid)",
-                    CAMPAIGN_SWEEP_MAX_AXES);
+        return arch_error_set(err, ARCH_EINVAL, "grid",
+                              "grid must be an array of 1 to %d axes \"path=SPEC\" (SPEC: "
+                              "values and ranges a:step:b, as archsim sweep --grid)",
+                              CAMPAIGN_SWEEP_MAX_AXES);
     campaign_axis axes[CAMPAIGN_SWEEP_MAX_AXES];
     memset(axes, 0, sizeof axes);
     arch_status rc = ARCH_OK;
@@ -130,37 +110,40 @@ static arch_status plan_grid(const json_t *grid, sweep_plan *p, arch_error *err)
         snprintf(field, sizeof field, "grid[%zu]", a);
         const char *spec = json_string_value(json_array_get(grid, a));
         if (!spec) {
-            rc = fail(err, field, "%s: each axis is a string \"path=SPEC\"", field);
+            rc = arch_error_set(err, ARCH_EINVAL, field, "%s: each axis is a string \"path=SPEC\"",
+                                field);
             break;
         }
         rc = campaign_axis_parse(&axes[a], spec, err);
         if (rc == ARCH_EINVAL) {
             char msg[sizeof err->message];
             snprintf(msg, sizeof msg, "%s", err->message);
-            rc = fail(err, field, "%s: %s", field, msg);
+            rc = arch_error_set(err, ARCH_EINVAL, field, "%s: %s", field, msg);
         }
         for (size_t b = 0; rc == ARCH_OK && b < a; ++b)
             if (axes[b].path_len == axes[a].path_len &&
                 memcmp(axes[b].path, axes[a].path, axes[a].path_len) == 0)
-                rc = fail(err, field, "%s: %.*s is swept by grid[%zu] already", field,
-                          (int)axes[a].path_len, axes[a].path, b);
+                rc = arch_error_set(err, ARCH_EINVAL, field,
+                                    "%s: %.*s is swept by grid[%zu] already", field,
+                                    (int)axes[a].path_len, axes[a].path, b);
     }
     size_t n_points = 0;
     if (rc == ARCH_OK &&
         campaign_grid_size(axes, n_axes, CAMPAIGN_SWEEP_MAX_POINTS, &n_points) != ARCH_OK)
-        rc = fail(err, "grid", "the grid has more than %d points", CAMPAIGN_SWEEP_MAX_POINTS);
+        rc = arch_error_set(err, ARCH_EINVAL, "grid", "the grid has more than %d points",
+                            CAMPAIGN_SWEEP_MAX_POINTS);
     if (rc == ARCH_OK)
         rc = plan_alloc(p, n_axes, n_points, err);
     for (size_t a = 0; rc == ARCH_OK && a < n_axes; ++a) {
         p->col_len[a] = axes[a].path_len;
         if (!(p->cols[a] = dup_n(axes[a].path, axes[a].path_len)))
-            rc = oom(err);
+            rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
     }
     for (size_t i = 0; rc == ARCH_OK && i < n_points; ++i)
         for (size_t a = 0; rc == ARCH_OK && a < n_axes; ++a) {
             const char *v = axes[a].values[campaign_grid_index(axes, n_axes, i, a)];
             if (!(p->cells[i * n_axes + a] = dup_n(v, strlen(v))))
-                rc = oom(err);
+                rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
         }
     for (size_t a = 0; a < n_axes; ++a)
         campaign_axis_fini(&axes[a]);
@@ -177,18 +160,21 @@ static arch_status plan_points(const json_t *points, sweep_plan *p, arch_error *
 {
     size_t n = json_array_size(points);
     if (!json_is_array(points) || n == 0 || n > CAMPAIGN_SWEEP_MAX_POINTS)
-        return fail(err, "points", "points must be an array of 1 to %d objects "
-                                   "{\"path\": value, ...}", CAMPAIGN_SWEEP_MAX_POINTS);
+        return arch_error_set(err, ARCH_EINVAL, "points",
+                              "points must be an array of 1 to %d objects "
+                              "{\"path\": value, ...}",
+                              CAMPAIGN_SWEEP_MAX_POINTS);
     json_t *names = json_object(); /* the set of paths */
     if (!names)
-        return oom(err);
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
     arch_status rc = ARCH_OK;
     for (size_t i = 0; i < n && rc == ARCH_OK; ++i) {
         const json_t *o = json_array_get(points, i);
         if (!json_is_object(o)) {
             char field[32];
             snprintf(field, sizeof field, "points[%zu]", i);
-            rc = fail(err, field, "%s: each point is an object {\"path\": value, ...}", field);
+            rc = arch_error_set(err, ARCH_EINVAL, field,
+                                "%s: each point is an object {\"path\": value, ...}", field);
             break;
         }
         const char *k;
@@ -196,12 +182,13 @@ static arch_status plan_points(const json_t *points, sweep_plan *p, arch_error *
         json_object_foreach((json_t *)o, k, v)
         {
             if (json_object_set_new(names, k, json_true()) != 0)
-                rc = oom(err);
+                rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
         }
     }
     size_t n_cols = json_object_size(names);
     if (rc == ARCH_OK && n_cols > 64)
-        rc = fail(err, "points", "the points name %zu paths, more than 64", n_cols);
+        rc = arch_error_set(err, ARCH_EINVAL, "points", "the points name %zu paths, more than 64",
+                            n_cols);
     if (rc == ARCH_OK)
         rc = plan_alloc(p, n_cols, n, err);
     size_t c = 0;
@@ -210,7 +197,7 @@ static arch_status plan_points(const json_t *points, sweep_plan *p, arch_error *
     json_object_foreach(names, k, v)
     {
         if (rc == ARCH_OK && !(p->cols[c++] = dup_n(k, strlen(k))))
-            rc = oom(err);
+            rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
     }
     if (rc == ARCH_OK)
         qsort(p->cols, n_cols, sizeof *p->cols, cmp_str);
@@ -220,7 +207,7 @@ static arch_status plan_points(const json_t *points, sweep_plan *p, arch_error *
         for (c = 0; rc == ARCH_OK && c < n_cols; ++c) {
             const json_t *val = json_object_get(json_array_get(points, i), p->cols[c]);
             if (val && !(p->cells[i * n_cols + c] = codec_dumps(val, 0, 1)))
-                rc = oom(err);
+                rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
         }
     json_decref(names);
     return rc;
@@ -231,30 +218,32 @@ static arch_status plan_from_json(const json_t *root, sweep_plan *p, arch_error 
 {
     memset(p, 0, sizeof *p);
     if (!json_is_object(root))
-        return fail(err, "body", "a sweep must be a JSON object {\"scene\", \"grid\" or "
-                                 "\"points\"}");
+        return arch_error_set(err, ARCH_EINVAL, "body",
+                              "a sweep must be a JSON object {\"scene\", \"grid\" or "
+                              "\"points\"}");
     const char *name;
     json_t *v;
     json_object_foreach((json_t *)root, name, v)
     {
         if (strcmp(name, "scene") && strcmp(name, "grid") && strcmp(name, "points"))
-            return fail(err, name, "unknown member \"%.80s\"; allowed: scene, grid, points", name);
+            return arch_error_set(err, ARCH_EINVAL, name,
+                                  "unknown member \"%.80s\"; allowed: scene, grid, points", name);
     }
     const json_t *scene = json_object_get(root, "scene");
     const json_t *grid = json_object_get(root, "grid");
     const json_t *points = json_object_get(root, "points");
     if (scene && !json_is_object(scene))
-        return fail(err, "scene", "scene must be a scene object");
+        return arch_error_set(err, ARCH_EINVAL, "scene", "scene must be a scene object");
     if (!grid == !points)
-        return fail(err, grid ? "points" : "grid",
-                    "a sweep takes either grid (axes \"path=SPEC\") or points (a list of "
-                    "{\"path\": value} objects), %s",
-                    grid ? "not both" : "and has neither");
+        return arch_error_set(err, ARCH_EINVAL, grid ? "points" : "grid",
+                              "a sweep takes either grid (axes \"path=SPEC\") or points (a list of "
+                              "{\"path\": value} objects), %s",
+                              grid ? "not both" : "and has neither");
     p->scene = scene ? json_deep_copy(scene) : json_object();
     if (!p->scene)
-        return oom(err);
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
     if (grid && !(p->grid = json_deep_copy(grid)))
-        return oom(err);
+        return arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
     return grid ? plan_grid(grid, p, err) : plan_points(points, p, err);
 }
 
@@ -292,20 +281,21 @@ static arch_status plan_from_spec(const char *text, sweep_plan *p, arch_error *e
     json_t *root = text ? json_loads(text, 0, NULL) : NULL;
     const json_t *cols = json_object_get(root, "columns");
     const json_t *pts = json_object_get(root, "points");
-    arch_status rc = json_is_array(cols) && json_is_array(pts)
-                         ? plan_alloc(p, json_array_size(cols), json_array_size(pts), err)
-                         : fail(err, "spec", "the stored sweep spec does not decode");
+    arch_status rc =
+        json_is_array(cols) && json_is_array(pts)
+            ? plan_alloc(p, json_array_size(cols), json_array_size(pts), err)
+            : arch_error_set(err, ARCH_EINVAL, "spec", "the stored sweep spec does not decode");
     for (size_t c = 0; rc == ARCH_OK && c < p->n_cols; ++c) {
         const char *s = json_string_value(json_array_get(cols, c));
         p->col_len[c] = s ? strlen(s) : 0;
         if (!(p->cols[c] = dup_n(s ? s : "", p->col_len[c])))
-            rc = oom(err);
+            rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
     }
     for (size_t i = 0; rc == ARCH_OK && i < p->n_points; ++i)
         for (size_t c = 0; rc == ARCH_OK && c < p->n_cols; ++c) {
             const char *s = json_string_value(json_array_get(json_array_get(pts, i), c));
             if (s && !(p->cells[i * p->n_cols + c] = dup_n(s, strlen(s))))
-                rc = oom(err);
+                rc = arch_error_set(err, ARCH_ENOMEM, NULL, "out of memory");
         }
     json_decref(root);
     return rc;

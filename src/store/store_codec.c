@@ -43,17 +43,6 @@ arch_status store_result_build(const char *key, const char *scene, const char *l
     return ARCH_OK;
 }
 
-static arch_status fail(arch_error *err, const char *field, const char *msg)
-{
-    if (err) {
-        arch_error_clear(err);
-        err->code = ARCH_EINVAL;
-        snprintf(err->field, sizeof err->field, "%s", field);
-        snprintf(err->message, sizeof err->message, "%s", msg);
-    }
-    return ARCH_EINVAL;
-}
-
 arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_result *res,
                                 arch_error *err)
 {
@@ -62,7 +51,8 @@ arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_re
         arch_result_init(res);
         arch_scene_init(sc);
         arch_scene_fini(sc);
-        return fail(err, "waveform_format", "waveform_format must be \"" STORE_WAVEFORM_JSON "\"");
+        return arch_error_set(err, ARCH_EINVAL, "waveform_format",
+                              "waveform_format must be \"" STORE_WAVEFORM_JSON "\"");
     }
     codec_result_row cr = {.scene = row->scene,
                            .status = row->status,
@@ -88,7 +78,7 @@ arch_status store_result_check(const store_result *row, arch_error *err)
     arch_scene sc;
     arch_result res;
     if (!row->waveform)
-        return fail(err, "waveform", "waveform is missing");
+        return arch_error_set(err, ARCH_EINVAL, "waveform", "waveform is missing");
     arch_status rc = store_result_decode(row, &sc, &res, err);
     if (rc != ARCH_OK)
         return rc;
@@ -101,16 +91,19 @@ arch_status store_result_check(const store_result *row, arch_error *err)
              {"params.kappa_c", row->kappa_c, sc.params.kappa_c}};
     for (size_t k = 0; k < sizeof q / sizeof q[0] && rc == ARCH_OK; ++k)
         if (!same(q[k].column, q[k].scene))
-            rc = fail(err, q[k].name, "the query column differs from the scene's value");
+            rc = arch_error_set(err, ARCH_EINVAL, q[k].name,
+                                "the query column differs from the scene's value");
     if (rc == ARCH_OK && row->model_version == arch_model_version()) {
         char key[65];
         arch_status kr = codec_cache_key(&sc, row->lineage, key);
         if (kr == ARCH_ENOMEM)
             rc = kr;
         else if (kr != ARCH_OK)
-            rc = fail(err, "lineage", "lineage is not parabola, user:<sha256> or result:<key>");
+            rc = arch_error_set(err, ARCH_EINVAL, "lineage",
+                                "lineage is not parabola, user:<sha256> or result:<key>");
         else if (strcmp(key, row->key) != 0)
-            rc = fail(err, "key", "the key is not the cache key of the row's scene and lineage");
+            rc = arch_error_set(err, ARCH_EINVAL, "key",
+                                "the key is not the cache key of the row's scene and lineage");
     }
     arch_result_fini(&res);
     arch_scene_fini(&sc);

@@ -43,18 +43,14 @@ static const char *type_name(const json_t *v)
     }
 }
 
-static arch_status fail(arch_error *err, const char *path, const char *fmt, const char *what,
-                        const json_t *got)
+/* "PATH must be WHAT (got TYPE)": fmt has one %s, for what. */
+static arch_status wrong_type(arch_error *err, const char *path, const char *fmt, const char *what,
+                              const json_t *got)
 {
-    if (err) {
-        err->code = ARCH_EINVAL;
-        snprintf(err->field, sizeof err->field, "%s", path);
-        char detail[256];
-        snprintf(detail, sizeof detail, fmt, what);
-        snprintf(err->message, sizeof err->message, "%s %s (got %s)", path, detail,
-                 got ? type_name(got) : "nothing");
-    }
-    return ARCH_EINVAL;
+    char detail[256];
+    snprintf(detail, sizeof detail, fmt, what);
+    return arch_error_set(err, ARCH_EINVAL, path, "%s %s (got %s)", path, detail,
+                          got ? type_name(got) : "nothing");
 }
 
 /* Every key of obj must be in allowed (NULL-terminated). parent "" is the root. */
@@ -70,18 +66,14 @@ static arch_status check_keys(const json_t *obj, const char *parent, const char 
             ++a;
         if (*a)
             continue;
-        if (err) {
-            err->code = ARCH_EINVAL;
-            char list[160] = "";
-            for (a = allowed; *a; ++a) {
-                size_t n = strlen(list);
-                snprintf(list + n, sizeof list - n, "%s%s", a == allowed ? "" : ", ", *a);
-            }
-            snprintf(err->field, sizeof err->field, "%s%s%.64s", parent, parent[0] ? "." : "", k);
-            snprintf(err->message, sizeof err->message, "%s: unknown key; allowed keys are %s",
-                     err->field, list);
+        char list[160] = "", field[128];
+        for (a = allowed; *a; ++a) {
+            size_t n = strlen(list);
+            snprintf(list + n, sizeof list - n, "%s%s", a == allowed ? "" : ", ", *a);
         }
-        return ARCH_EINVAL;
+        snprintf(field, sizeof field, "%s%s%.64s", parent, parent[0] ? "." : "", k);
+        return arch_error_set(err, ARCH_EINVAL, field, "%s: unknown key; allowed keys are %s",
+                              field, list);
     }
     return ARCH_OK;
 }
@@ -90,7 +82,7 @@ static arch_status check_keys(const json_t *obj, const char *parent, const char 
 static arch_status get_count(const json_t *v, const char *path, size_t *out, arch_error *err)
 {
     if (!json_is_integer(v) || json_integer_value(v) < 1 || json_integer_value(v) > COUNT_MAX)
-        return fail(err, path, "must be an integer in 1..%s", "1000000", v);
+        return wrong_type(err, path, "must be an integer in 1..%s", "1000000", v);
     *out = (size_t)json_integer_value(v);
     return ARCH_OK;
 }
@@ -101,7 +93,7 @@ static arch_status get_positive(const json_t *v, const char *path, int min_zero,
 {
     double d = json_is_number(v) ? json_number_value(v) : NAN;
     if (!isfinite(d) || (min_zero ? d < 0.0 : !(d > 0.0)))
-        return fail(err, path, "must be a finite number %s", min_zero ? ">= 0" : "> 0", v);
+        return wrong_type(err, path, "must be a finite number %s", min_zero ? ">= 0" : "> 0", v);
     *out = d;
     return ARCH_OK;
 }
@@ -113,7 +105,7 @@ static arch_status get_head(const json_t *v, const char *path, size_t *nf, size_
     static const char *const keys[] = {"head_nf", "head_nq", NULL};
     char p[96];
     if (!json_is_object(v))
-        return fail(err, path, "must be %s", "an object {\"head_nf\": n, \"head_nq\": n}", v);
+        return wrong_type(err, path, "must be %s", "an object {\"head_nf\": n, \"head_nq\": n}", v);
     arch_status rc = check_keys(v, path, keys, err);
     for (int i = 0; rc == ARCH_OK && i < 2; ++i) {
         snprintf(p, sizeof p, "%s.%s", path, keys[i]);
@@ -128,16 +120,10 @@ static arch_status get_ladder(const json_t *a, int k, study_spec *sp, arch_error
     char path[32], item[64];
     snprintf(path, sizeof path, "ladders.%s", member[k]);
     if (!json_is_array(a))
-        return fail(err, path, "must be %s", "an array", a);
-    if (json_array_size(a) > STUDY_MAX_RUNGS) {
-        if (err) {
-            err->code = ARCH_EINVAL;
-            snprintf(err->field, sizeof err->field, "%s", path);
-            snprintf(err->message, sizeof err->message, "%s has %zu rungs; at most %d", path,
-                     json_array_size(a), STUDY_MAX_RUNGS);
-        }
-        return ARCH_EINVAL;
-    }
+        return wrong_type(err, path, "must be %s", "an array", a);
+    if (json_array_size(a) > STUDY_MAX_RUNGS)
+        return arch_error_set(err, ARCH_EINVAL, path, "%s has %zu rungs; at most %d", path,
+                              json_array_size(a), STUDY_MAX_RUNGS);
     size_t i;
     const json_t *v;
     json_array_foreach(a, i, v)
@@ -169,7 +155,7 @@ static arch_status get_ladders(const json_t *obj, study_spec *sp, arch_error *er
 {
     static const char *const keys[] = {"Q", "head", "eps", "rtol", NULL};
     if (!json_is_object(obj))
-        return fail(err, "ladders", "must be %s", "an object", obj);
+        return wrong_type(err, "ladders", "must be %s", "an object", obj);
     arch_status rc = check_keys(obj, "ladders", keys, err);
     for (int k = 0; rc == ARCH_OK && k < STUDY_KNOB_COUNT; ++k) {
         const json_t *a = json_object_get(obj, keys[k]);
@@ -185,7 +171,7 @@ static arch_status get_reference(const json_t *obj, study_spec *sp, arch_error *
     size_t *counts[] = {&sp->ref_q, &sp->ref_nf, &sp->ref_nq};
     char path[48];
     if (!json_is_object(obj))
-        return fail(err, "reference", "must be %s", "an object", obj);
+        return wrong_type(err, "reference", "must be %s", "an object", obj);
     arch_status rc = check_keys(obj, "reference", keys, err);
     for (int i = 0; rc == ARCH_OK && i < 4; ++i) {
         const json_t *v = json_object_get(obj, keys[i]);
@@ -220,13 +206,13 @@ static arch_status spec_decode(const json_t *root, study_spec *sp, arch_error *e
     static const char *const keys[] = {"scene",   "quick",     "t_end", "wall_budget",
                                        "ladders", "reference", NULL};
     if (!json_is_object(root))
-        return fail(err, "", "a study must be %s", "a JSON object", root);
+        return wrong_type(err, "", "a study must be %s", "a JSON object", root);
     arch_status rc = check_keys(root, "", keys, err);
     if (rc != ARCH_OK)
         return rc;
     const json_t *quick = json_object_get(root, "quick");
     if (quick && !json_is_boolean(quick))
-        return fail(err, "quick", "must be %s", "true or false", quick);
+        return wrong_type(err, "quick", "must be %s", "true or false", quick);
     study_spec_fini(sp);
     study_spec_init(sp, json_is_true(quick));
     const json_t *scene = json_object_get(root, "scene");

@@ -252,5 +252,24 @@ int main(void)
     }
     CHECK_INT_EQ(arch_status_kind_of(ARCH_STATUS_COUNT), ARCH_KIND_UNKNOWN);
     CHECK_INT_EQ(arch_status_cut(ARCH_STATUS_COUNT), 0);
+    /* The one filler of an arch_error: a fresh report (what an earlier one left is gone), the
+     * formatted message, the field, and the code returned; NULL err and field are allowed. */
+    {
+        arch_error e;
+        arch_error_clear(&e);
+        e.foreign = 7;
+        e.t = 1.5;
+        snprintf(e.field, sizeof e.field, "numerics.Q");
+        CHECK_INT_EQ(arch_error_set(&e, ARCH_ESTEPS, "run.max_steps", "%d of %s", 40, "steps"),
+                     ARCH_ESTEPS);
+        CHECK_INT_EQ(e.code, ARCH_ESTEPS);
+        CHECK_STR_EQ(e.field, "run.max_steps");
+        CHECK_STR_EQ(e.message, "40 of steps");
+        CHECK_INT_EQ(e.foreign, 0);
+        CHECK(isnan(e.t));
+        CHECK_INT_EQ(arch_error_set(&e, ARCH_ENOMEM, NULL, "out of memory"), ARCH_ENOMEM);
+        CHECK_STR_EQ(e.field, "");
+        CHECK_INT_EQ(arch_error_set(NULL, ARCH_EINVAL, "x", "y"), ARCH_EINVAL);
+    }
     return check_exit();
 }
