@@ -13,6 +13,10 @@
  *   campaign_table_* the sweep table's header and lines (`DIR/table.csv`, GET
  *                   /v1/sweeps/{id}/table.csv): the swept paths, the row's cells, status, key,
  *                   error — columns in docs/cli.md "sweep"
+ *   campaign_step   how one continuation step ended (`archsim chain`, the cusp surface): its
+ *                   key, its parent's key, whether it was found stored, its row
+ *
+ * The cusp surface, a campaign of continuation paths, has its own header (cusp.h).
  *
  * Pure functions of their arguments, reentrant, no I/O: text goes into a caller-owned codec_buf
  * (codec.h; its failure is sticky, check codec_buf_status once). Errors: arch_status with an
@@ -127,6 +131,21 @@ void campaign_row_csv(codec_buf *b, const campaign_row *row);
 void campaign_csv_text(codec_buf *b, const char *s);
 /* A number in shortest round-trip form; nothing for a non-finite value. */
 void campaign_csv_real(codec_buf *b, double v);
+
+/* ---------------------------------------------------------------------------------------------
+ * A continuation step: each step of a path starts from the previous step's final state, so its
+ * key carries its parent's (the lineage result:<parent key>).
+ * ------------------------------------------------------------------------------------------- */
+typedef struct {
+    char key[65];    /* its cache key ("" before the scene was made) */
+    char parent[65]; /* the parent's key, "" for a fresh start */
+    int cached;      /* 1: found stored, not run */
+    int run;         /* reached: computed, found or refused (0: not_run) */
+    campaign_row row;
+    double period_change; /* its metrics' period_change (NaN unknown) */
+} campaign_step;
+
+void campaign_step_init(campaign_step *s); /* nothing known: every cell unknown */
 
 /* ---------------------------------------------------------------------------------------------
  * The sweep table: one column per swept path, CAMPAIGN_ROW_HEADER, status, key, error.

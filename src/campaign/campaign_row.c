@@ -1,7 +1,7 @@
 /*
  * campaign_row.c — one row of the sweep and chain tables, read from a result as JSON (the
- * metrics and metrics.casa members, named in the table as in metrics.csv), and the sweep
- * table's lines.
+ * metrics and metrics.casa members, named in the table as in metrics.csv), the sweep
+ * table's lines, and a continuation step's record.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -26,6 +26,13 @@ void campaign_row_init(campaign_row *row)
     row->vcl = row->casa_vap = row->casa_vsl = row->lin = row->str = row->wob = NAN;
     row->alh = row->bcf = row->beat_frequency_hz = row->vcl_um_s = row->vap_um_s = NAN;
     row->vsl_um_s = row->alh_um = row->bcf_hz = NAN;
+}
+
+void campaign_step_init(campaign_step *s)
+{
+    memset(s, 0, sizeof *s);
+    campaign_row_init(&s->row);
+    s->period_change = NAN;
 }
 
 void campaign_row_invalid(campaign_row *row, const arch_error *err)

@@ -181,17 +181,9 @@ void cli_csv_text(FILE *fp, const char *s);
 /* snprintf(dst, cap, "%s", src), "" for NULL. */
 void cli_copy_text(char *dst, size_t cap, const char *src);
 
-/* One continuation step (cli_step.c; `archsim chain`, `archsim cusp`). */
-typedef struct {
-    char key[65];    /* its cache key ("" before the scene was made) */
-    char parent[65]; /* the parent's key, "" for a fresh start */
-    int cached;      /* 1: found in the steps directory, not run */
-    int run;         /* reached: computed, found or refused (0: not_run) */
-    campaign_row row;
-    double period_change; /* its metrics' period_change (NaN unknown) */
-} cli_step;
-
-void cli_step_init(cli_step *s);
+/* One continuation step (cli_step.c; `archsim chain`, `archsim cusp`): a campaign_step
+ * (campaign.h, campaign_step_init), cached meaning found in the steps directory. */
+typedef campaign_step cli_step;
 /* The step whose scene is base (a scene object, borrowed; NULL only with a parent: the parent's
  * scene) with the overrides sets[0..n_sets), started from parent's final state (NULL: a fresh
  * start from the scene's initial shape). Its result is steps_dir/<key>.json: read when stored

@@ -12,13 +12,6 @@
 
 #include "cli.h"
 
-void cli_step_init(cli_step *s)
-{
-    memset(s, 0, sizeof *s);
-    campaign_row_init(&s->row);
-    s->period_change = NAN;
-}
-
 /* The result file at path, parsed once: its row, and when it ended ok and next is not NULL
  * its final state as the next step's parent. Returns 0, or -1 when the file is missing or not
  * a result (row status "io", error says why). */

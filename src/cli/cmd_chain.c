@@ -308,7 +308,7 @@ int cli_cmd_chain(int argc, char **argv)
         } else {
             snprintf(ch.steps_dir, n, "%s/steps", ch.dir);
             for (size_t i = 0; i < ch.n_steps; ++i)
-                cli_step_init(&ch.steps[i]);
+                campaign_step_init(&ch.steps[i]);
         }
     }
     if (rc == CLI_EXIT_OK && (rc = cli_make_dir(ch.dir)) == CLI_EXIT_OK)

@@ -5,5 +5,3 @@ archsim_add_test(test_study_num SOURCES unit/test_study_num.c LIBS archsim_study
 # without data.
 archsim_add_test(test_study_lib SOURCES unit/test_study.c LIBS archsim_study LABELS unit
                  TIMEOUT 60)
-# archsim cusp: branches and folds of continuation paths on constructed tables (issue 10).
-archsim_add_test(test_cusp SOURCES unit/test_cusp.c LIBS archsim_study LABELS unit TIMEOUT 60)

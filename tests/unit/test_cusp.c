@@ -1,5 +1,5 @@
 /*
- * test_cusp.c — the branches and folds of continuation paths (src/study/cusp.h, docs/cusp.md)
+ * test_cusp.c — the branches and folds of continuation paths (src/campaign/cusp.h, docs/cusp.md)
  * on constructed tables, and the class by branch (arch_beat_class_on_branch).
  * Expected outcome: every check passes —
  *   - one coexisting kappa (3.5) on a 0.5 path: the up fold in (3.5, 4), the down fold in
