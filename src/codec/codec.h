@@ -81,6 +81,13 @@ char *codec_scene_canonical(const arch_scene *sc);
  * lineage is not one of those forms (the hex parts must be 64 lower-case hex digits). */
 arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[65]);
 
+/* The same recipe over a stored row's own fields: model_version, lineage (one of the forms
+ * above, else ARCH_EINVAL) and a canonical scene text as stored. codec_cache_key is this with
+ * the current model version and codec_scene_canonical(sc); the store re-derives the key of a
+ * row of any model version with it (store_result_check). ARCH_OK or ARCH_EINVAL. */
+arch_status codec_cache_key_text(int model_version, const char *lineage, const char *canonical,
+                                 char out[65]);
+
 /* The lineage codec_cache_key(sc, NULL, ...) derives, into out (NUL-terminated): "parabola",
  * "user:<hex>" or, for a continuation (initial.parent set), "result:<parent key>". For the
  * store's lineage column. Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL (malformed parent). */

@@ -100,9 +100,19 @@ arch_status codec_cache_key(const arch_scene *sc, const char *lineage, char out[
     char *canonical = codec_scene_canonical(sc);
     if (!canonical)
         return ARCH_ENOMEM;
-    char head[128];
-    snprintf(head, sizeof head, KEY_PREFIX "%d\n%s\n", arch_model_version(), lineage);
-    codec_sha256_hex(head, canonical, out);
+    arch_status rc = codec_cache_key_text(arch_model_version(), lineage, canonical, out);
     free(canonical);
+    return rc;
+}
+
+arch_status codec_cache_key_text(int model_version, const char *lineage, const char *canonical,
+                                 char out[65])
+{
+    out[0] = '\0';
+    if (!lineage || !canonical || !lineage_valid(lineage))
+        return ARCH_EINVAL;
+    char head[128];
+    snprintf(head, sizeof head, KEY_PREFIX "%d\n%s\n", model_version, lineage);
+    codec_sha256_hex(head, canonical, out);
     return ARCH_OK;
 }

@@ -177,7 +177,8 @@ void store_close(store *st);
 typedef enum {
     STORE_SUBMIT_CREATED = 0, /* a new QUEUED job; *job is it */
     STORE_SUBMIT_DUPLICATE,   /* a QUEUED or RUNNING job with this key existed; *job is it */
-    STORE_SUBMIT_CACHED       /* results holds this key with status "ok"; *job untouched (id 0) */
+    STORE_SUBMIT_CACHED       /* results holds this key with status "ok" and the current model
+                                 version (rows of other versions never answer); *job untouched */
 } store_submit_outcome;
 
 /* In one transaction: a cache hit, or the active job with this key, or a new QUEUED job.
@@ -529,9 +530,11 @@ typedef struct {
  * other one is. Jobs and studies are not merged (the queue is local to each database). The
  * other file (path taken as a file name: '?', '#', '%' are part of it) is opened read-only; it
  * must have this schema version (else STORE_ESCHEMA). Every row of the other file is decoded
- * through the codec first (store_result_check, store_codec.h): if any fails, nothing is merged
- * and the result is STORE_EINVAL with a message naming the first bad row's key and field and
- * the number of bad rows. */
+ * through the codec first (store_result_check, store_codec.h: among the rest, its key is
+ * re-derived from its own scene, model version and lineage, whatever the version): if any fails,
+ * nothing is merged and the result is STORE_EINVAL with a message naming the first bad row's key
+ * and field and the number of bad rows. Rows of other model versions are kept for the record
+ * and never answer a submit (docs/store.md). */
 store_status store_merge(store *st, const char *other_path, store_merge_stats *ms,
                          store_error *err);
 

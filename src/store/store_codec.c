@@ -93,17 +93,30 @@ arch_status store_result_check(const store_result *row, arch_error *err)
         if (!same(q[k].column, q[k].scene))
             rc = arch_error_set(err, ARCH_EINVAL, q[k].name,
                                 "the query column differs from the scene's value");
+    /* The key, re-derived from the row's own scene text, model version and lineage (whatever
+     * the version: a row answers only the key it was made under), and for the current version
+     * also from the decoded scene (the stored text is the canonical one, so that the key the
+     * daemon derives for a submit of that scene is this one). */
+    char key[65];
+    if (rc == ARCH_OK && row->model_version < 1)
+        rc = arch_error_set(err, ARCH_EINVAL, "model_version",
+                            "model_version %d is not a model version (1, 2, ...)",
+                            row->model_version);
+    if (rc == ARCH_OK &&
+        codec_cache_key_text(row->model_version, row->lineage, row->scene, key) != ARCH_OK)
+        rc = arch_error_set(err, ARCH_EINVAL, "lineage",
+                            "lineage is not parabola, user:<sha256> or result:<key>");
+    if (rc == ARCH_OK && strcmp(key, row->key) != 0)
+        rc = arch_error_set(err, ARCH_EINVAL, "key",
+                            "the key is not the cache key of the row's scene, model version and "
+                            "lineage");
     if (rc == ARCH_OK && row->model_version == arch_model_version()) {
-        char key[65];
         arch_status kr = codec_cache_key(&sc, row->lineage, key);
         if (kr == ARCH_ENOMEM)
             rc = kr;
-        else if (kr != ARCH_OK)
-            rc = arch_error_set(err, ARCH_EINVAL, "lineage",
-                                "lineage is not parabola, user:<sha256> or result:<key>");
-        else if (strcmp(key, row->key) != 0)
-            rc = arch_error_set(err, ARCH_EINVAL, "key",
-                                "the key is not the cache key of the row's scene and lineage");
+        else if (kr != ARCH_OK || strcmp(key, row->key) != 0)
+            rc = arch_error_set(err, ARCH_EINVAL, "scene",
+                                "the scene text is not the canonical text of its scene");
     }
     arch_result_fini(&res);
     arch_scene_fini(&sc);

@@ -6,7 +6,8 @@
  *   store_result_decode  a row read back -> scene and result, decoded strictly (everyone who
  *                        serves or analyses a stored result: plots, waveforms, replies, studies)
  *   store_result_check   decode plus what the row claims about itself: its key is the cache key
- *                        of its scene and lineage (for the current model version), its query
+ *                        of its own scene text, model version (>= 1) and lineage, whatever the
+ *                        version (for the current one also of the decoded scene), its query
  *                        columns S, rho, M, kappa_c are the scene's (store_merge runs it on every
  *                        row it folds in)
  *   store_job_state_of   the state a job ends in when its run ended with a status

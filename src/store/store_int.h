@@ -25,6 +25,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "arch.h"
 #include "store.h"
 
 #define LIST_PAGE_MAX 1000 /* the largest page store_study_list / store_chain_list read */
@@ -39,6 +40,12 @@
 #define RES_COLS                                                                                   \
     "key, scene, model_version, lineage, status, error, S, rho, M, kappa_c, metrics, cost, "       \
     "waveform_format, created, t_final, final_state, extra"
+
+/* A results row of the current model version: the only rows that answer a submit or make a
+ * member run COMPLETE (rows of other versions, merged for the record, answer neither; store.md). */
+#define STORE_STR_(x) #x
+#define STORE_STR(x) STORE_STR_(x)
+#define RES_CURRENT(alias) alias "model_version = " STORE_STR(ARCH_MODEL_VERSION)
 
 /* Whether job ?1 is a member of another open campaign: each statement below asking it counts
  * the members of every kind (studies not finalised, chains and campaigns not canceled; a
@@ -61,7 +68,8 @@
     X(S_BEGIN, "BEGIN IMMEDIATE")                                                                  \
     X(S_COMMIT, "COMMIT")                                                                          \
     X(S_ROLLBACK, "ROLLBACK")                                                                      \
-    X(S_RES_HIT, "SELECT 1 FROM results WHERE key = ?1 AND status = 'ok'")                         \
+    X(S_RES_HIT,                                                                                   \
+      "SELECT 1 FROM results WHERE key = ?1 AND status = 'ok' AND " RES_CURRENT(""))               \
     X(S_JOB_ACTIVE,                                                                                \
       "SELECT " JOB_COLS " FROM jobs WHERE key = ?1 AND state IN ('QUEUED','RUNNING')")            \
     X(S_JOB_NQUEUED, "SELECT queued FROM queue_count")                                             \
@@ -108,7 +116,7 @@
       "waveform_format = excluded.waveform_format, waveform = excluded.waveform, "                 \
       "created = excluded.created, t_final = excluded.t_final, "                                   \
       "final_state = excluded.final_state, extra = excluded.extra "                                \
-      "WHERE results.status <> 'ok'")                                                              \
+      "WHERE results.status <> 'ok' OR NOT " RES_CURRENT("results."))                              \
     X(S_RES_GET,                                                                                   \
       "SELECT " RES_COLS ", CASE WHEN ?2 THEN waveform END FROM results WHERE key = ?1")           \
     X(S_RES_LIST, "SELECT " RES_COLS ", CASE WHEN ?7 THEN waveform END FROM results "              \
@@ -126,7 +134,8 @@
     X(S_STUDY_RUNS,                                                                                \
       "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
       "j.finished FROM study_runs AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                   \
-      "LEFT JOIN results AS res ON res.key = r.key WHERE r.study_id = ?1 ORDER BY r.idx")         \
+      "LEFT JOIN results AS res ON res.key = r.key AND " RES_CURRENT("res.")                       \
+      " WHERE r.study_id = ?1 ORDER BY r.idx")                                                     \
     X(S_STUDY_RUN_INSERT, "INSERT INTO study_runs (study_id, idx, key, label, job_id) "           \
                           "VALUES (?1, ?2, ?3, ?4, ?5)")                                           \
     X(S_STUDY_RUN_SET_JOB, "UPDATE study_runs SET job_id = ?3 WHERE study_id = ?1 AND idx = ?2")  \
@@ -150,7 +159,8 @@
     X(S_CHAIN_STEPS,                                                                               \
       "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
       "j.finished FROM chain_steps AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                  \
-      "LEFT JOIN results AS res ON res.key = r.key WHERE r.chain_id = ?1 ORDER BY r.idx")         \
+      "LEFT JOIN results AS res ON res.key = r.key AND " RES_CURRENT("res.")                       \
+      " WHERE r.chain_id = ?1 ORDER BY r.idx")                                                     \
     X(S_CHAIN_STEP_INSERT, "INSERT INTO chain_steps (chain_id, idx, key, label, job_id) "         \
                            "VALUES (?1, ?2, ?3, ?4, ?5)")                                          \
     X(S_CHAIN_REOPEN, "UPDATE chains SET cancel_requested = 0 WHERE id = ?1")                      \
@@ -174,7 +184,8 @@
     X(S_CAMPAIGN_RUNS,                                                                             \
       "SELECT r.key, r.label, r.job_id, j.state, j.cancel_requested, j.error_code, res.status, "  \
       "j.finished FROM campaign_runs AS r LEFT JOIN jobs AS j ON j.id = r.job_id "                \
-      "LEFT JOIN results AS res ON res.key = r.key WHERE r.campaign_id = ?1 ORDER BY r.idx")      \
+      "LEFT JOIN results AS res ON res.key = r.key AND " RES_CURRENT("res.")                       \
+      " WHERE r.campaign_id = ?1 ORDER BY r.idx")                                                  \
     X(S_CAMPAIGN_RUN_INSERT, "INSERT INTO campaign_runs (campaign_id, idx, key, label, job_id) "  \
                              "VALUES (?1, ?2, ?3, ?4, ?5)")                                        \
     X(S_CAMPAIGN_RUN_SET_JOB,                                                                      \

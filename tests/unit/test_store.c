@@ -7,6 +7,7 @@
  * list of jobs whose run outlived the process),
  * the transactional
  * finish, cache rules, merge (crafted rows refused with their key named, nothing half-merged;
+ * a relabelled row refused whatever its model version, rows of other versions never a hit;
  * file names with '?', '%', '#'), maintenance, studies (submit with cached, shared and new runs,
  * derived states, finalise, reopen, cancel, list, a full queue), chains (steps only in order
  * and only after a COMPLETE one, a cached step without a job, the failed step, cancel, reopen),
@@ -87,7 +88,7 @@ static store_result sample_result(const char *key, const char *status, double S)
     memset(&r, 0, sizeof r);
     snprintf(r.key, sizeof r.key, "%s", key);
     r.scene = (char *)"{\"params\":{\"S\":14.385}}";
-    r.model_version = 3;
+    r.model_version = arch_model_version(); /* a hit only at the current version */
     r.lineage = (char *)"parabola";
     r.status = (char *)status;
     r.S = S;
@@ -103,8 +104,9 @@ static store_result sample_result(const char *key, const char *status, double S)
 }
 
 /* A row the codec decodes: a real tiny run (Q = 20, head 2:4, 0.2 tau_d), built once by
- * store_result_build; copies share its strings (key and status set per copy; the model version
- * after the current one, so that merge does not compare the fixed key with the scene's). */
+ * store_result_build; copies share its strings. valid_result(n, ...) is that row recorded as of
+ * model version current + 1 + n, under its true key at that version (codec_cache_key_text), so
+ * that distinct n give distinct keys of one scene, as merge requires of every row. */
 static store_result valid_tmpl;
 
 /* Run scene_text and build its row (keyed by codec_cache_key) with the lineage given, or the
@@ -128,16 +130,16 @@ static void run_row(const char *scene_text, const char *lineage, store_result *r
     arch_scene_fini(&sc);
 }
 
-static store_result valid_result(const char *key, const char *status)
+static store_result valid_result(unsigned n, const char *status)
 {
     if (!valid_tmpl.scene)
         run_row("{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
                 "\"run\":{\"t_end\":0.2,\"output_dt\":0.1}}",
                 NULL, &valid_tmpl, NULL);
     store_result r = valid_tmpl;
-    snprintf(r.key, sizeof r.key, "%s", key);
     r.status = (char *)status;
-    r.model_version = arch_model_version() + 1;
+    r.model_version = arch_model_version() + 1 + (int)n;
+    CHECK_INT_EQ(codec_cache_key_text(r.model_version, r.lineage, r.scene, r.key), ARCH_OK);
     return r;
 }
 
@@ -332,7 +334,7 @@ static void test_job_lifecycle(void)
     CHECK_STR_EQ(got.status, "ok");
     CHECK_STR_EQ(got.metrics, "{\"period\":1.733}");
     CHECK_NEAR(got.rho, 2.385, 0);
-    CHECK_INT_EQ(got.model_version, 3);
+    CHECK_INT_EQ(got.model_version, arch_model_version());
     store_result_fini(&got);
     CHECK_INT_EQ(store_result_get(st, k1, 1, &got, &err), STORE_OK);
     CHECK_INT_EQ(got.waveform_len, r.waveform_len);
@@ -648,18 +650,18 @@ static void test_merge_and_maintenance(void)
     store_error err;
     char k[4][65];
     for (unsigned i = 0; i < 4; ++i)
-        make_key(k[i], 400 + i);
+        snprintf(k[i], sizeof k[i], "%s", valid_result(i, "ok").key);
     /* a: k0 ok, k1 failed.  b: k1 ok, k2 ok, k0 failed (must not replace a's ok). */
     store_result r;
-    r = valid_result(k[0], "ok");
+    r = valid_result(0, "ok");
     CHECK_INT_EQ(store_result_put(a, &r, &err), STORE_OK);
-    r = valid_result(k[1], "cvode");
+    r = valid_result(1, "cvode");
     CHECK_INT_EQ(store_result_put(a, &r, &err), STORE_OK);
-    r = valid_result(k[1], "ok");
+    r = valid_result(1, "ok");
     CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
-    r = valid_result(k[2], "ok");
+    r = valid_result(2, "ok");
     CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
-    r = valid_result(k[0], "nonfinite");
+    r = valid_result(0, "nonfinite");
     CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK);
     store_close(b);
 
@@ -730,10 +732,9 @@ static void test_merge_rejects_crafted_rows(void)
 {
     store *a = open_db("crafted_a.db");
     store_error err;
-    char good[65], bad[65];
-    make_key(good, 700);
-    make_key(bad, 701);
-    store_result r = valid_result(good, "ok");
+    char bad[65];
+    snprintf(bad, sizeof bad, "%s", valid_result(1, "ok").key);
+    store_result r = valid_result(0, "ok");
     struct {
         const char *name, *extra, *waveform, *field;
         double S;
@@ -750,7 +751,7 @@ static void test_merge_rejects_crafted_rows(void)
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
         store *b = open_db(cases[c].name);
         CHECK_INT_EQ(store_result_put(b, &r, &err), STORE_OK); /* a good row beside the bad */
-        store_result x = valid_result(bad, "ok");
+        store_result x = valid_result(1, "ok");
         if (cases[c].extra)
             x.extra = (char *)cases[c].extra;
         if (cases[c].waveform) {
@@ -779,9 +780,7 @@ static void test_merge_rejects_crafted_rows(void)
     /* Odd file names: '?', '%' and '#' belong to the name. */
     static const char *const odd[] = {"odd?mode=rw.db", "odd%41.db", "hash#1.db"};
     for (size_t k = 0; k < sizeof odd / sizeof odd[0]; ++k) {
-        char key[65];
-        make_key(key, 710 + (unsigned)k);
-        store_result g = valid_result(key, "ok");
+        store_result g = valid_result(10 + (unsigned)k, "ok");
         db_with_row(odd[k], &g);
         char pb[512];
         path_in_tmp(pb, sizeof pb, odd[k]);
@@ -799,6 +798,107 @@ static void test_merge_rejects_crafted_rows(void)
     }
     store_close(a);
 }
+
+/* Run sql on the file name (in the test directory) as a hand with sqlite3 would. */
+static void tamper(const char *name, const char *sql)
+{
+    char path[512];
+    path_in_tmp(path, sizeof path, name);
+    sqlite3 *db = NULL;
+    CHECK_INT_EQ(sqlite3_open(path, &db), SQLITE_OK);
+    char *msg = NULL;
+    int rc = sqlite3_exec(db, sql, NULL, NULL, &msg);
+    if (rc != SQLITE_OK)
+        fprintf(stderr, "tamper %s: %s\n", name, msg ? msg : "?");
+    CHECK_INT_EQ(rc, SQLITE_OK);
+    sqlite3_free(msg);
+    sqlite3_close(db);
+}
+
+/* Issue 23 item 1, a merge can poison the cache: the row of a kappa_c 2.5 run relabelled with
+ * the current key of a kappa_c 2.7 scene and another model version (-1, current + 1) is refused
+ * by merge, and a submit of the 2.7 scene is then not a cache hit. A row of another model
+ * version under its own true key merges (kept for the record) but never answers a submit, nor
+ * does a row here whose model version was changed in place. */
+static void test_merge_cannot_poison(void)
+{
+    static const char *const base = "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},"
+                                    "\"run\":{\"t_end\":0.2,\"output_dt\":0.1},"
+                                    "\"params\":{\"kappa_c\":%s}}";
+    char text[256];
+    snprintf(text, sizeof text, base, "2.5");
+    store_result r25;
+    run_row(text, NULL, &r25, NULL);
+    snprintf(text, sizeof text, base, "2.7");
+    arch_scene sc27;
+    arch_error aerr;
+    CHECK_INT_EQ(codec_scene_from_text(text, strlen(text), &sc27, &aerr), ARCH_OK);
+    char k27[65];
+    CHECK_INT_EQ(codec_cache_key(&sc27, NULL, k27), ARCH_OK);
+    char *scene27 = codec_scene_canonical(&sc27);
+    arch_scene_fini(&sc27);
+
+    store *a = open_db("poison_a.db");
+    store_error err;
+    const int versions[] = {-1, 0, arch_model_version() + 1};
+    for (size_t v = 0; v < sizeof versions / sizeof versions[0]; ++v) {
+        char name[64], sql[512];
+        snprintf(name, sizeof name, "poison_b%zu.db", v);
+        db_with_row(name, &r25);
+        snprintf(sql, sizeof sql, "UPDATE results SET key = '%s', model_version = %d", k27,
+                 versions[v]);
+        tamper(name, sql);
+        char pb[512];
+        path_in_tmp(pb, sizeof pb, name);
+        store_merge_stats ms;
+        CHECK_INT_EQ(store_merge(a, pb, &ms, &err), STORE_EINVAL);
+        CHECK(strstr(err.message, k27) != NULL);
+        CHECK_INT_EQ(result_count(a), 0);
+        store_submit_outcome out;
+        store_job job;
+        memset(&job, 0, sizeof job);
+        CHECK_INT_EQ(store_job_submit(a, k27, scene27, "parabola", 100, &out, &job, &err),
+                     STORE_OK);
+        CHECK(out != STORE_SUBMIT_CACHED);
+        store_job_fini(&job);
+    }
+
+    /* Another version's row under its own key: merged for the record, never a hit. */
+    store_result other = valid_result(3, "ok");
+    db_with_row("poison_other.db", &other);
+    char po[512];
+    path_in_tmp(po, sizeof po, "poison_other.db");
+    store_merge_stats ms;
+    CHECK_INT_EQ(store_merge(a, po, &ms, &err), STORE_OK);
+    CHECK_INT_EQ(ms.inserted, 1);
+    store_submit_outcome out;
+    store_job job;
+    memset(&job, 0, sizeof job);
+    CHECK_INT_EQ(store_job_submit(a, other.key, other.scene, other.lineage, 100, &out, &job, &err),
+                 STORE_OK);
+    CHECK(out != STORE_SUBMIT_CACHED);
+    store_job_fini(&job);
+
+    /* The current row, then its model version changed in place: no longer a hit. */
+    db_with_row("poison_c.db", &r25);
+    store *c = open_db("poison_c.db");
+    memset(&job, 0, sizeof job);
+    CHECK_INT_EQ(store_job_submit(c, r25.key, r25.scene, r25.lineage, 100, &out, &job, &err),
+                 STORE_OK);
+    CHECK_INT_EQ(out, STORE_SUBMIT_CACHED);
+    store_close(c);
+    tamper("poison_c.db", "UPDATE results SET model_version = model_version + 1");
+    c = open_db("poison_c.db");
+    CHECK_INT_EQ(store_job_submit(c, r25.key, r25.scene, r25.lineage, 100, &out, &job, &err),
+                 STORE_OK);
+    CHECK(out != STORE_SUBMIT_CACHED);
+    store_job_fini(&job);
+    store_close(c);
+    store_close(a);
+    free(scene27);
+    store_result_fini(&r25);
+}
+
 
 static void test_busy_and_schema(void)
 {
@@ -1758,6 +1858,7 @@ int main(void)
     test_lists();
     test_merge_and_maintenance();
     test_merge_rejects_crafted_rows();
+    test_merge_cannot_poison();
     test_busy_and_schema();
     test_migration_v1();
     test_migration_v4();
