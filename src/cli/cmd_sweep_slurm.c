@@ -36,7 +36,6 @@
 
 #include <dirent.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,8 +50,8 @@
 #include "sweep.h"
 
 #ifdef ARCHSIM_HAVE_STORE
+#include "slurm_task.h"
 #include "store.h"
-#include "store_codec.h"
 
 #define PLAN_FORMAT "archsim-sweep-slurm/1"
 #define WAIT_POLL_S 1
@@ -646,158 +645,25 @@ done:
 /* ---------------------------------------------------------------------------------------------
  * One array task: `archsim _sweep-task RUN OFFSET` (task.sh).
  * ------------------------------------------------------------------------------------------- */
-/* The progress file of a daemon job (DIR/jobs/ID.progress), rewritten whole (tmp + rename) at
- * most every TASK_PROGRESS_S of the run's wall time; NULL path: none (sweep tasks). */
-#define TASK_PROGRESS_S 1.0
-typedef struct {
-    const char *path;
-    double wall_budget; /* reported in the progress object */
-    double last;        /* p->wall of the last write, < 0 before the first */
-} task_progress_file;
-
-static void progress_write(task_progress_file *pf, const arch_progress *p)
-{
-    char json[448], tmp[PATH_MAX + 8];
-    if (codec_progress_json(p, pf->wall_budget, json, sizeof json) == 0 ||
-        (size_t)snprintf(tmp, sizeof tmp, "%s.tmp", pf->path) >= sizeof tmp)
-        return;
-    FILE *fp = fopen(tmp, "w");
-    if (!fp)
-        return; /* a progress file that cannot be written is not a reason to stop the run */
-    int bad = fputs(json, fp) < 0;
-    bad |= fclose(fp) != 0;
-    if (bad || rename(tmp, pf->path) != 0)
-        unlink(tmp);
-}
-
-static int task_progress(void *user, const arch_progress *p)
-{
-    task_progress_file *pf = user;
-    if (pf && pf->path && (pf->last < 0 || p->wall - pf->last >= TASK_PROGRESS_S)) {
-        pf->last = p->wall;
-        progress_write(pf, p);
-    }
-    return exec_stop_requested() ? 1 : 0; /* SIGTERM: scancel, or the time limit (Slurm first) */
-}
-
-/* Copy the closed file src into dst whole: dst.part written, synced, renamed. */
-static int copy_file(const char *src, const char *dst)
-{
-    size_t n = strlen(dst) + sizeof ".part";
-    char *part = malloc(n);
-    int in = open(src, O_RDONLY), out = -1, rc = CLI_EXIT_IO;
-    if (!part || in < 0)
-        goto done;
-    snprintf(part, n, "%s.part", dst);
-    out = open(part, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (out < 0)
-        goto done;
-    char buf[65536];
-    ssize_t r;
-    while ((r = read(in, buf, sizeof buf)) > 0 || (r < 0 && errno == EINTR)) {
-        for (ssize_t off = 0; r > 0 && off < r;) {
-            ssize_t w = write(out, buf + off, (size_t)(r - off));
-            if (w < 0 && errno == EINTR)
-                continue;
-            if (w <= 0)
-                goto done;
-            off += w;
-        }
-    }
-    if (r == 0 && fsync(out) == 0 && close(out) == 0) {
-        out = -1;
-        if (rename(part, dst) == 0)
-            rc = CLI_EXIT_OK;
-    }
-done:
-    if (rc != CLI_EXIT_OK)
-        cli_message("copying %s to %s: %s", src, dst, strerror(errno ? errno : EIO));
-    if (out >= 0)
-        close(out);
-    if (in >= 0)
-        close(in);
-    if (rc != CLI_EXIT_OK && part)
-        unlink(part);
-    free(part);
-    return rc;
-}
-
-/* A database file on node-local scratch ($TMPDIR, else /tmp) for what (shard, merge) i. */
-static void scratch_path(char *out, size_t cap, const char *what, size_t i)
-{
-    const char *tmp = getenv("TMPDIR");
-    const char *job = getenv("SLURM_JOB_ID");
-    snprintf(out, cap, "%s/archsim-%s-%s-%ld-%zu.db", tmp && *tmp ? tmp : "/tmp", what,
-             job ? job : "nojob", (long)getpid(), i);
-}
-
-static void scratch_remove(const char *path)
-{
-    static const char *const tails[] = {"", "-wal", "-shm", "-journal"};
-    for (size_t k = 0; k < sizeof tails / sizeof tails[0]; ++k) {
-        char p[PATH_MAX + 16];
-        snprintf(p, sizeof p, "%s%s", path, tails[k]);
-        unlink(p);
-    }
-}
-
-/* The result row of the run (key, canonical scene text and lineage as the store keeps them)
- * into a fresh database at scratch. */
-static int shard_write(const char *scratch, const char *key, const char *canon,
-                       const char *lineage, const arch_scene *sc, const arch_result *res)
-{
-    store_result row;
-    store *st = NULL;
-    store_error serr;
-    int rc = CLI_EXIT_INTERNAL;
-    memset(&row, 0, sizeof row);
-    if (store_result_build(key, canon, lineage, sc, res, &row) != ARCH_OK) {
-        cli_message("the result could not be encoded");
-        goto done;
-    }
-    scratch_remove(scratch);
-    store_config cfg = {.path = scratch};
-    if (store_open(&cfg, &st, &serr) != STORE_OK || store_result_put(st, &row, &serr) != STORE_OK) {
-        cli_message("%s: %s", scratch, serr.message);
-        rc = CLI_EXIT_IO;
-        goto done;
-    }
-    rc = CLI_EXIT_OK;
-done:
-    store_close(st); /* checkpoints the WAL: one file left */
-    store_result_fini(&row);
-    return rc;
-}
-
-/* Run sc (SIGTERM cancels it; progress into the file progress names, if not NULL), write its
- * row into a shard on scratch and copy that to dst. Returns the exit code of `archsim run` for
- * the run's status, or CLI_EXIT_IO / _INTERNAL. */
+/* Run sc into the shard dst (slurm_task.h: progress into the file progress names, if not
+ * NULL) and say how it ended. Returns the exit code of `archsim run` for the run's status, or
+ * CLI_EXIT_IO / _INTERNAL. */
 static int run_into_shard(arch_scene *sc, const char *key, const char *canon, const char *lineage,
                           const char *what, size_t i, const char *dst, const char *progress)
 {
-    char scratch[PATH_MAX];
-    arch_result res;
-    arch_result_init(&res);
-    task_progress_file pf = {.path = progress, .wall_budget = sc->run.wall_budget, .last = -1};
-    arch_callbacks cb = {.progress = task_progress,
-                         .user = &pf,
-                         .progress_interval = 0.5,
-                         .clock = cli_monotonic_clock};
-    arch_run(sc, &cb, &res);
-    scratch_path(scratch, sizeof scratch, what, i);
-    int rc = shard_write(scratch, key, canon, lineage, sc, &res);
-    if (rc == CLI_EXIT_OK)
-        rc = copy_file(scratch, dst);
-    scratch_remove(scratch);
-    if (rc == CLI_EXIT_OK) {
-        cli_message("%s %zu: %s (%s) after %.3g tau_d, shard %s", what, i,
-                    arch_status_name(res.status),
-                    res.status == ARCH_ECANCELED ? "SIGTERM: scancel or the time limit" : "ended",
-                    res.t_final, dst);
-        rc = cli_exit_code(res.status);
+    char err[1024];
+    arch_status st = ARCH_OK;
+    double t_final = 0;
+    slurm_task_status rc = slurm_task_run_into_shard(sc, key, canon, lineage, what, i, dst,
+                                                     progress, &st, &t_final, err, sizeof err);
+    if (rc != SLURM_TASK_OK) {
+        cli_message("%s", err);
+        return rc == SLURM_TASK_EIO ? CLI_EXIT_IO : CLI_EXIT_INTERNAL;
     }
-    arch_result_fini(&res);
-    return rc;
+    cli_message("%s %zu: %s (%s) after %.3g tau_d, shard %s", what, i, arch_status_name(st),
+                st == ARCH_ECANCELED ? "SIGTERM: scancel or the time limit" : "ended", t_final,
+                dst);
+    return cli_exit_code(st);
 }
 
 int cli_cmd_sweep_task(int argc, char **argv)
@@ -861,7 +727,8 @@ int cli_cmd_sweep_task(int argc, char **argv)
 /* One job of archsimd --executor slurm: `archsim _job-task DIR BATCH` (DIR/task.sh). Line
  * SLURM_ARRAY_TASK_ID of BATCH names the job; DIR/jobs/ID.json holds its key, canonical scene,
  * lineage and the daemon's wall-budget cap; the result goes to DIR/jobs/ID.db and the run's
- * progress, every TASK_PROGRESS_S, to DIR/jobs/ID.progress (the daemon serves it). */
+ * progress, every SLURM_TASK_PROGRESS_S, to DIR/jobs/ID.progress (the daemon serves it): the
+ * files of the Slurm task protocol (slurm_task.h). */
 int cli_cmd_job_task(int argc, char **argv)
 {
     const char *id_text = getenv("SLURM_ARRAY_TASK_ID");
@@ -872,54 +739,35 @@ int cli_cmd_job_task(int argc, char **argv)
         return CLI_EXIT_USAGE;
     }
     exec_stop_catch(0);
-    FILE *fp = fopen(argv[2], "r");
-    char line[64] = "";
-    for (long k = 0; fp && k <= task; ++k)
-        if (!fgets(line, sizeof line, fp))
-            line[0] = '\0';
-    if (fp)
-        fclose(fp);
-    long long job = strtoll(line, NULL, 10);
+    long long job = slurm_task_batch_job(argv[2], task);
     if (job <= 0) {
         cli_message("_job-task: %s has no line %ld", argv[2], task + 1);
         return CLI_EXIT_USAGE;
     }
-    char name[96];
-    snprintf(name, sizeof name, "jobs/%lld.json", job);
-    char *spec_path = join(argv[1], name);
-    json_error_t jerr;
-    json_t *spec = spec_path ? json_load_file(spec_path, 0, &jerr) : NULL;
-    const char *key = json_string_value(json_object_get(spec, "key"));
-    const char *scene = json_string_value(json_object_get(spec, "scene"));
-    const char *lineage = json_string_value(json_object_get(spec, "lineage"));
-    json_t *budget = json_object_get(spec, "wall_budget");
+    slurm_task_spec spec;
+    char msg[1024], dst[PATH_MAX], progress[PATH_MAX];
     int rc = CLI_EXIT_OK;
     arch_scene sc;
     arch_error err;
     arch_error_clear(&err);
-    if (!key || !scene || !lineage || !json_is_number(budget)) {
-        cli_message("%s: %s", spec_path ? spec_path : "out of memory",
-                    spec ? "not a job of archsimd --executor slurm" : jerr.text);
+    if (slurm_task_spec_read(argv[1], job, &spec, msg, sizeof msg) != 0) {
+        cli_message("%s", msg);
         rc = CLI_EXIT_IO;
-    } else if (codec_scene_from_text(scene, strlen(scene), &sc, &err) != ARCH_OK) {
+    } else if (codec_scene_from_text(spec.scene, strlen(spec.scene), &sc, &err) != ARCH_OK) {
         cli_print_error(&err);
         rc = CLI_EXIT_USAGE;
     } else {
-        sc.run.wall_budget = json_number_value(budget); /* the daemon's cap, not in the key */
-        cli_message("job %lld: key %s", job, key);
-        snprintf(name, sizeof name, "jobs/%lld.db", job);
-        char *dst = join(argv[1], name);
-        snprintf(name, sizeof name, "jobs/%lld.progress", job);
-        char *progress = join(argv[1], name);
-        rc = dst && progress
-                 ? run_into_shard(&sc, key, scene, lineage, "job", (size_t)job, dst, progress)
-                 : CLI_EXIT_INTERNAL;
-        free(progress);
-        free(dst);
+        sc.run.wall_budget = spec.wall_budget; /* the daemon's cap, not in the key */
+        cli_message("job %lld: key %s", job, spec.key);
+        if (slurm_task_path(argv[1], job, SLURM_TASK_SHARD, dst, sizeof dst) != 0 ||
+            slurm_task_path(argv[1], job, SLURM_TASK_PROGRESS, progress, sizeof progress) != 0)
+            rc = CLI_EXIT_INTERNAL;
+        else
+            rc = run_into_shard(&sc, spec.key, spec.scene, spec.lineage, "job", (size_t)job,
+                                dst, progress);
         arch_scene_fini(&sc);
     }
-    json_decref(spec);
-    free(spec_path);
+    slurm_task_spec_fini(&spec);
     return rc;
 }
 
@@ -1009,8 +857,8 @@ int cli_cmd_sweep_collect(int argc, char **argv)
         rc = CLI_EXIT_IO;
         goto done;
     }
-    char scratch[PATH_MAX];
-    scratch_path(scratch, sizeof scratch, "merge", 0);
+    char scratch[PATH_MAX], msg[1024];
+    slurm_task_scratch_path(scratch, sizeof scratch, "merge", 0);
     /* Every shard, one transaction each: a bad one is named and the others still merge. */
     for (size_t i = 0; i < n_tasks; ++i) {
         char name[64];
@@ -1019,7 +867,8 @@ int cli_cmd_sweep_collect(int argc, char **argv)
         store_merge_stats ms;
         if (shard && access(shard, F_OK) == 0) {
             /* Opened from a local copy: RUN may be on a network file system. */
-            if (copy_file(shard, scratch) != CLI_EXIT_OK) {
+            if (slurm_task_copy_file(shard, scratch, msg, sizeof msg) != 0) {
+                cli_message("%s", msg);
                 ++bad;
             } else if (store_merge(lab, scratch, &ms, &serr) == STORE_OK) {
                 ++merged;
@@ -1027,7 +876,7 @@ int cli_cmd_sweep_collect(int argc, char **argv)
                 cli_message("merge %s: %s", shard, serr.message);
                 ++bad;
             }
-            scratch_remove(scratch);
+            slurm_task_scratch_remove(scratch);
         }
         free(shard);
     }

@@ -23,7 +23,9 @@
  * array found by SEQ.array, else by its job name), the other RUNNING jobs are requeued
  * (store_job_requeue_running_except), and the first round ends the tasks that ended meanwhile.
  * A task (`archsim _job-task DIR BATCH`) runs its job's scene and writes DIR/jobs/ID.db (one
- * result row, written on node-local scratch and copied whole). Finishing a job reads that row
+ * result row, written on node-local scratch and copied whole). Both sides of those files, and
+ * of DIR/task.sh and DIR/jobs/ID.progress, are the exec layer's Slurm task protocol
+ * (slurm_task.h). Finishing a job reads that row
  * (store_result_check: decoded strictly, key and scene consistent) and ends the job in one
  * transaction with store_job_finish, mapping:
  *   result ok                               COMPLETE (result stored)
@@ -56,6 +58,7 @@
 
 #include "codec.h"
 #include "slurm.h"
+#include "slurm_task.h"
 #include "srv.h"
 #include "store_codec.h"
 
@@ -104,29 +107,6 @@ struct srv_slurm {
     double backoff_until;
 };
 
-static int path_in(const srv_slurm *s, char *out, size_t cap, const char *fmt, long long a)
-{
-    char tail[128];
-    snprintf(tail, sizeof tail, fmt, a);
-    return (size_t)snprintf(out, cap, "%s/%s", s->dir, tail) < cap ? 0 : -1;
-}
-
-static int write_file(const char *path, const char *text, mode_t mode)
-{
-    char tmp[PATH_MAX + 8];
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *fp = fopen(tmp, "w");
-    if (!fp)
-        return -1;
-    int bad = fputs(text, fp) < 0;
-    bad |= fclose(fp) != 0;
-    if (bad || chmod(tmp, mode) != 0 || rename(tmp, path) != 0) {
-        unlink(tmp);
-        return -1;
-    }
-    return 0;
-}
-
 static void set_inflight(srv_slurm *s, size_t n)
 {
     pthread_mutex_lock(&s->mu);
@@ -159,36 +139,6 @@ static void finish_job(srv_slurm *s, inflight *f, store_job_state state, const s
     }
 }
 
-/* The result row of job f from its shard: 1 (row filled, checked), 0 (no shard), -1 (a shard
- * that does not hold a valid row for the key: message in msg). */
-static int shard_row(srv_slurm *s, const inflight *f, store_result *row, char *msg, size_t cap)
-{
-    char path[PATH_MAX];
-    memset(row, 0, sizeof *row);
-    if (path_in(s, path, sizeof path, "jobs/%lld.db", (long long)f->job_id) != 0 ||
-        access(path, F_OK) != 0)
-        return 0;
-    store *sh = NULL;
-    store_config cfg = {.path = path, .read_only = 1};
-    store_error err;
-    int rc = -1;
-    if (store_open(&cfg, &sh, &err) != STORE_OK ||
-        store_result_get(sh, f->key, 1, row, &err) != STORE_OK) {
-        snprintf(msg, cap, "shard %.200s: %.250s", path, err.message);
-    } else {
-        arch_error aerr;
-        arch_error_clear(&aerr);
-        if (store_result_check(row, &aerr) != ARCH_OK)
-            snprintf(msg, cap, "shard %.200s: %.100s: %.200s", path, aerr.field, aerr.message);
-        else
-            rc = 1;
-    }
-    store_close(sh);
-    if (rc != 1)
-        store_result_fini(row);
-    return rc;
-}
-
 /* "slurm_" + Slurm's state name in lower case ("slurm_node_fail"): the job's error code. */
 static void slurm_code(char *code, size_t cap, const char *sname)
 {
@@ -205,7 +155,7 @@ static void task_ended(srv_slurm *s, inflight *f, const slurm_job_info *info)
     slurm_state sst = info ? info->state : SLURM_OTHER;
     const char *sname = info ? slurm_state_name(sst) : "unknown to Slurm";
     store_result row;
-    int have = shard_row(s, f, &row, msg, sizeof msg);
+    int have = slurm_task_shard_read(s->dir, (long long)f->job_id, f->key, &row, msg, sizeof msg);
     int cancel_requested = 0;
     store_job job;
     store_error err;
@@ -365,29 +315,15 @@ static void progress(srv_slurm *s)
 {
     for (size_t k = 0; k < s->n_jobs; ++k) {
         inflight *f = &s->jobs[k];
-        char path[PATH_MAX], text[1024];
-        struct stat sb;
-        if (f->done ||
-            path_in(s, path, sizeof path, "jobs/%lld.progress", (long long)f->job_id) != 0 ||
-            stat(path, &sb) != 0 ||
-            (sb.st_mtim.tv_sec == f->progress_mtime.tv_sec &&
-             sb.st_mtim.tv_nsec == f->progress_mtime.tv_nsec))
+        char text[1024];
+        if (f->done || !slurm_task_progress_read(s->dir, (long long)f->job_id,
+                                                 &f->progress_mtime, text, sizeof text))
             continue;
-        f->progress_mtime = sb.st_mtim;
-        FILE *fp = fopen(path, "r");
-        size_t len = fp ? fread(text, 1, sizeof text - 1, fp) : 0;
-        if (fp)
-            fclose(fp);
-        text[len] = '\0';
-        json_t *o = len > 0 && len < sizeof text - 1 ? json_loadb(text, len, 0, NULL) : NULL;
-        if (json_is_object(o)) {
-            store_error err;
-            if (store_job_progress(s->st, f->job_id, text, NULL, &err) != STORE_OK &&
-                err.code != STORE_ENOTFOUND)
-                fprintf(stderr, "archsimd: job %lld: progress: %s\n", (long long)f->job_id,
-                        err.message);
-        }
-        json_decref(o);
+        store_error err;
+        if (store_job_progress(s->st, f->job_id, text, NULL, &err) != STORE_OK &&
+            err.code != STORE_ENOTFOUND)
+            fprintf(stderr, "archsimd: job %lld: progress: %s\n", (long long)f->job_id,
+                    err.message);
     }
 }
 
@@ -441,25 +377,8 @@ static int job_file(srv_slurm *s, const store_job *job, char *msg, size_t cap)
     }
     double budget = srv_job_wall_budget(sc.run.wall_budget, s->pcfg.daemon);
     arch_scene_fini(&sc);
-    char path[PATH_MAX], shard[PATH_MAX], prog[PATH_MAX];
-    json_t *o = json_pack("{s:I,s:s,s:s,s:s,s:f}", "id", (json_int_t)job->id, "key", job->key,
-                          "scene", job->scene, "lineage", job->lineage, "wall_budget", budget);
-    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
-    json_decref(o);
-    int rc = -1;
-    if (text && path_in(s, path, sizeof path, "jobs/%lld.json", (long long)job->id) == 0 &&
-        path_in(s, shard, sizeof shard, "jobs/%lld.db", (long long)job->id) == 0 &&
-        path_in(s, prog, sizeof prog, "jobs/%lld.progress", (long long)job->id) == 0) {
-        unlink(shard); /* an earlier attempt's */
-        unlink(prog);
-        rc = write_file(path, text, 0644);
-        if (rc != 0)
-            snprintf(msg, cap, "%.300s: %s", path, strerror(errno));
-    } else {
-        snprintf(msg, cap, "out of memory");
-    }
-    free(text);
-    return rc;
+    return slurm_task_spec_write(s->dir, (long long)job->id, job->key, job->scene, job->lineage,
+                                 budget, msg, cap);
 }
 
 static void submit(srv_slurm *s)
@@ -507,7 +426,7 @@ static void submit(srv_slurm *s)
     *b = (batch){.seq = seq, .n_tasks = k, .remaining = k};
     ledger_path(s, seq, "txt", bfile, sizeof bfile);
     snprintf(name, sizeof name, "archsimd-%lld", seq); /* found by name after a crash */
-    int rc = write_file(bfile, list, 0644);
+    int rc = slurm_task_write_file(bfile, list, 0644);
     snprintf(out, sizeof out, "%s/logs/%%A_%%a.out", s->dir);
     snprintf(task, sizeof task, "%s/task.sh", s->dir);
     slurm_submit_opts o = {.sbatch = s->sbatch,
@@ -527,7 +446,7 @@ static void submit(srv_slurm *s)
         char afile[PATH_MAX + 64], text[SLURM_JOBID_MAX + 2];
         ledger_path(s, seq, "array", afile, sizeof afile);
         snprintf(text, sizeof text, "%s\n", b->array_id);
-        if (write_file(afile, text, 0644) != 0) /* a restart finds the array by its name */
+        if (slurm_task_write_file(afile, text, 0644) != 0) /* found by its name after a crash */
             fprintf(stderr, "archsimd: %s: %s\n", afile, strerror(errno));
     } else {
         unlink(bfile);
@@ -813,14 +732,8 @@ int srv_slurm_create(const srv_pool_config *pcfg, const srv_slurm_config *scfg, 
     if (make_sub(s, "jobs", errbuf, errcap) || make_sub(s, "batches", errbuf, errcap) ||
         make_sub(s, "logs", errbuf, errcap))
         goto fail;
-    char task[PATH_MAX + 16], text[2 * PATH_MAX + 256];
-    snprintf(task, sizeof task, "%s/task.sh", s->dir);
-    snprintf(text, sizeof text,
-             "#!/bin/sh\n# One job of archsimd --executor slurm: line SLURM_ARRAY_TASK_ID of the "
-             "batch file $1 names it.\nexec '%s' _job-task '%s' \"$1\"\n",
-             scfg->archsim, s->dir);
-    if (strchr(scfg->archsim, '\'') || strchr(s->dir, '\'') || write_file(task, text, 0755) != 0) {
-        snprintf(errbuf, errcap, "--slurm-dir: cannot write %s", task);
+    if (slurm_task_script_write(s->dir, scfg->archsim, err, sizeof err) != 0) {
+        snprintf(errbuf, errcap, "--slurm-dir: %s", err);
         goto fail;
     }
     store_config cfg = {.path = pcfg->db_path};
