@@ -4,7 +4,7 @@
 # continuation step (contract in campaign.h); and the cusp surface: its plan, its branches and
 # folds, its tables (cusp.h). Used by the CLI and the daemon alike.
 add_library(archsim_campaign STATIC campaign_axis.c campaign_row.c campaign_cusp.c
-            campaign_cusp_plan.c campaign_cusp_table.c)
+            campaign_cusp_plan.c campaign_cusp_table.c campaign_sweep.c)
 target_include_directories(archsim_campaign PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(archsim_campaign PUBLIC archsim_store archsim_render archsim_codec
   PRIVATE archsim_warnings m)

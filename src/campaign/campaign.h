@@ -15,6 +15,8 @@
  *                   error — columns in docs/cli.md "sweep"
  *   campaign_step   how one continuation step ended (`archsim chain`, the cusp surface): its
  *                   key, its parent's key, whether it was found stored, its row
+ *   campaign_sweep  a sweep: a base scene over the product of grid axes, each point's scene,
+ *                   key and row, its table (`archsim sweep`, its Slurm tasks and merge job)
  *
  * The cusp surface, a campaign of continuation paths, has its own header (cusp.h).
  *
@@ -156,6 +158,57 @@ void campaign_table_head(codec_buf *b, const char *const *paths, const size_t *l
  * pending), key ("" when the scene did not decode) and the row's error. */
 void campaign_table_line(codec_buf *b, const char *const *values, size_t n,
                          const campaign_row *row, const char *status, const char *key);
+
+/* ---------------------------------------------------------------------------------------------
+ * A sweep (campaign_sweep.c): a base scene over the cartesian product of grid axes (the last
+ * axis varies fastest), every point the base with one "path=value" per axis, then the
+ * wall-budget override, so a point's scene and key are the ones `archsim run --set ...` and
+ * `archsim scene --key` give. Whoever runs the points (forked workers, Slurm array tasks) keeps
+ * each point's state, key and row here; the table is written from them.
+ * ------------------------------------------------------------------------------------------- */
+/* ELSEWHERE: another run over the same points holds the point's claim; looked at again later. */
+typedef enum {
+    CAMPAIGN_POINT_PENDING = 0,
+    CAMPAIGN_POINT_RUNNING,
+    CAMPAIGN_POINT_DONE,
+    CAMPAIGN_POINT_ELSEWHERE
+} campaign_point_state;
+
+/* One grid point and its table row. Text cells are "" when unknown, numbers NaN. */
+typedef struct {
+    campaign_point_state state;
+    char key[65];     /* "" for a scene that does not decode */
+    double started;   /* when it started running (the runner's monotonic seconds) */
+    int skipped;      /* its result was found stored, not run */
+    campaign_row row; /* status: also invalid / crashed / killed / io / canceled / missing */
+} campaign_sweep_point;
+
+typedef struct {
+    campaign_axis axes[CAMPAIGN_SWEEP_MAX_AXES];
+    size_t n_axes;
+    size_t n_points;
+    campaign_sweep_point *points; /* [n_points] */
+    json_t *base;        /* the base scene object, overrides applied (a reference owned) */
+    char budget_set[64]; /* "run.wall_budget=S" or "" */
+} campaign_sweep;
+
+/* Index into axes[a].values of point p. */
+size_t campaign_sweep_index(const campaign_sweep *g, size_t p, size_t a);
+/* The scene of point p into *sc (initialised here, the caller's on ARCH_OK): ARCH_EINVAL
+ * naming the field, ARCH_ENOMEM (campaign_point_scene). */
+arch_status campaign_sweep_scene(const campaign_sweep *g, size_t p, arch_scene *sc,
+                                 arch_error *err);
+/* Point p reset, then its key, or its row `invalid` (state DONE) when its scene does not decode:
+ * ARCH_OK, or ARCH_ENOMEM. */
+arch_status campaign_sweep_decode(campaign_sweep *g, size_t p);
+/* "M=900 kappa_c=1.5" (campaign_axis_label of every axis) into buf (cap > 0). */
+void campaign_sweep_label(const campaign_sweep *g, size_t p, char *buf, size_t cap);
+/* The sweep table (campaign_table_head, then one line a point; a pending point's status is
+ * empty): the header, and point p's line. */
+void campaign_sweep_table_head(const campaign_sweep *g, codec_buf *b);
+void campaign_sweep_table_line(const campaign_sweep *g, size_t p, codec_buf *b);
+/* Releases the axes, the points and the base; accepts a zeroed sweep. */
+void campaign_sweep_fini(campaign_sweep *g);
 
 #ifdef __cplusplus
 }

@@ -77,38 +77,18 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Index of point p along axis a (the last axis varies fastest). */
-size_t sweep_point_index(const sweep *sw, size_t p, size_t a)
-{
-    return campaign_grid_index(sw->axes, sw->n_axes, p, a);
-}
-
 /* ---------------------------------------------------------------------------------------------
  * Scenes and result files.
  * ------------------------------------------------------------------------------------------- */
 
-/* Decode the scene of point p into *sc (initialised here; fini'd by the caller on ARCH_OK). */
-arch_status sweep_point_scene(const sweep *sw, size_t p, arch_scene *sc, arch_error *err)
-{
-    const char *paths[CAMPAIGN_SWEEP_MAX_AXES], *values[CAMPAIGN_SWEEP_MAX_AXES];
-    size_t lens[CAMPAIGN_SWEEP_MAX_AXES];
-    for (size_t a = 0; a < sw->n_axes; ++a) {
-        paths[a] = sw->axes[a].path;
-        lens[a] = sw->axes[a].path_len;
-        values[a] = sw->axes[a].values[sweep_point_index(sw, p, a)];
-    }
-    return campaign_point_scene(sw->base, paths, lens, values, sw->n_axes,
-                                sw->budget_set[0] ? sw->budget_set : NULL, sc, err);
-}
-
-static char *point_path(const sweep *sw, const sweep_point *pt)
+static char *point_path(const sweep *sw, const campaign_sweep_point *pt)
 {
     return cli_key_path(sw->points_dir, pt->key);
 }
 
 /* Fill pt's row from its result file. Returns 0, or -1 when the file is missing or unreadable
  * (the row's status and error say which). */
-static int point_read(const sweep *sw, sweep_point *pt)
+static int point_read(const sweep *sw, campaign_sweep_point *pt)
 {
     char *path = point_path(sw, pt);
     int rc = path ? cli_row_read(path, &pt->row) : -1;
@@ -124,7 +104,7 @@ static int point_read(const sweep *sw, sweep_point *pt)
  * stored or canceled. A claim whose pid no longer exists (a crashed or killed sweep) is stale
  * and is taken over.
  * ------------------------------------------------------------------------------------------- */
-static char *claim_path(const sweep *sw, const sweep_point *pt, const char *suffix)
+static char *claim_path(const sweep *sw, const campaign_sweep_point *pt, const char *suffix)
 {
     size_t n = strlen(sw->points_dir) + strlen(pt->key) + strlen(suffix) + 2;
     char *path = malloc(n);
@@ -149,7 +129,7 @@ static pid_t claim_holder(const char *path)
 }
 
 /* Claim pt for this process: 1 claimed, 0 held by a live process, -1 could not (errno). */
-static int claim_take(const sweep *sw, const sweep_point *pt)
+static int claim_take(const sweep *sw, const campaign_sweep_point *pt)
 {
     char pid_suffix[40];
     snprintf(pid_suffix, sizeof pid_suffix, ".claim.%ld", (long)getpid());
@@ -176,7 +156,7 @@ static int claim_take(const sweep *sw, const sweep_point *pt)
     return rc;
 }
 
-static void claim_drop(const sweep *sw, const sweep_point *pt)
+static void claim_drop(const sweep *sw, const campaign_sweep_point *pt)
 {
     char *path = claim_path(sw, pt, ".claim");
     if (path)
@@ -202,25 +182,25 @@ static void worker_run(const sweep *sw, size_t p)
     int rc;
     arch_error_clear(&err);
     arch_result_init(&res);
-    if (sweep_point_scene(sw, p, &sc, &err) != ARCH_OK) /* decoded once already: cannot fail but OOM */
+    if (campaign_sweep_scene(&sw->grid, p, &sc, &err) != ARCH_OK) /* decoded once already: cannot fail but OOM */
         _exit(CLI_EXIT_INTERNAL);
-    char *stored = point_path(sw, &sw->points[p]);
+    char *stored = point_path(sw, &sw->grid.points[p]);
     if (!stored)
         _exit(CLI_EXIT_INTERNAL);
     if (access(stored, F_OK) == 0) /* stored since this sweep started (another sweep's) */
         _exit(SWEEP_EXIT_STORED);
-    int claim = claim_take(sw, &sw->points[p]);
+    int claim = claim_take(sw, &sw->grid.points[p]);
     if (claim == 0)
         _exit(SWEEP_EXIT_ELSEWHERE);
     if (claim < 0) {
-        cli_message("sweep: cannot claim %s in %s: %s", sw->points[p].key, sw->points_dir,
+        cli_message("sweep: cannot claim %s in %s: %s", sw->grid.points[p].key, sw->points_dir,
                     strerror(errno));
         _exit(CLI_EXIT_IO);
     }
     /* A sweep stores a point before it drops the claim: one that finished between the look
      * above and the claim has left the result. */
     if (access(stored, F_OK) == 0) {
-        claim_drop(sw, &sw->points[p]);
+        claim_drop(sw, &sw->grid.points[p]);
         _exit(SWEEP_EXIT_STORED);
     }
     free(stored);
@@ -232,11 +212,11 @@ static void worker_run(const sweep *sw, size_t p)
     if (res.status == ARCH_ECANCELED) {
         rc = CLI_EXIT_CANCELED; /* nothing stored: the point runs again on resume */
     } else {
-        rc = cli_save_result(sw->points_dir, sw->points[p].key, &sc, &res);
+        rc = cli_save_result(sw->points_dir, sw->grid.points[p].key, &sc, &res);
         if (rc == CLI_EXIT_OK)
             rc = cli_exit_code(res.status);
     }
-    claim_drop(sw, &sw->points[p]);
+    claim_drop(sw, &sw->grid.points[p]);
     arch_result_fini(&res);
     arch_scene_fini(&sc);
     fflush(stderr);
@@ -244,73 +224,15 @@ static void worker_run(const sweep *sw, size_t p)
 }
 
 /* ---------------------------------------------------------------------------------------------
- * The table and the progress line.
+ * The progress line.
  * ------------------------------------------------------------------------------------------- */
-/* Rewrite DIR/table.csv from the rows so far (pending points have an empty status). */
-int sweep_table_write(const sweep *sw)
-{
-    size_t n = strlen(sw->dir) + sizeof "/table.csv";
-    char *path = malloc(n);
-    cli_output out;
-    if (!path) {
-        cli_message("out of memory");
-        return CLI_EXIT_INTERNAL;
-    }
-    snprintf(path, n, "%s/table.csv", sw->dir);
-    int rc = cli_output_open(&out, path);
-    free(path);
-    if (rc != CLI_EXIT_OK)
-        return rc;
-    FILE *fp = out.fp;
-    const char *paths[CAMPAIGN_SWEEP_MAX_AXES], *values[CAMPAIGN_SWEEP_MAX_AXES];
-    size_t lens[CAMPAIGN_SWEEP_MAX_AXES];
-    for (size_t a = 0; a < sw->n_axes; ++a) {
-        paths[a] = sw->axes[a].path;
-        lens[a] = sw->axes[a].path_len;
-    }
-    codec_buf b;
-    codec_buf_init(&b, NULL, NULL);
-    campaign_table_head(&b, paths, lens, sw->n_axes);
-    for (size_t p = 0; p < sw->n_points; ++p) {
-        const sweep_point *pt = &sw->points[p];
-        for (size_t a = 0; a < sw->n_axes; ++a)
-            values[a] = sw->axes[a].values[sweep_point_index(sw, p, a)];
-        campaign_table_line(&b, values, sw->n_axes, &pt->row,
-                            pt->state == POINT_DONE ? pt->row.status : "", pt->key);
-        if (b.len >= CODEC_BUF_FLUSH || p + 1 == sw->n_points) {
-            if (b.data)
-                fputs(b.data, fp);
-            codec_buf_reset(&b);
-        }
-    }
-    if (codec_buf_status(&b) != ARCH_OK) {
-        out.failed = 1;
-        out.errno_saved = ENOMEM;
-    }
-    codec_buf_fini(&b);
-    if (ferror(fp)) {
-        out.failed = 1;
-        out.errno_saved = errno;
-    }
-    return cli_output_commit(&out);
-}
-
-/* "M=900 kappa_c=1.5": the last path component of each axis and the point's value. */
-static void point_label(const sweep *sw, size_t p, char *buf, size_t cap)
-{
-    size_t used = 0;
-    buf[0] = '\0';
-    for (size_t a = 0; a < sw->n_axes && used < cap; ++a)
-        used += campaign_axis_label(&sw->axes[a], sweep_point_index(sw, p, a), a == 0, buf + used, cap - used);
-}
-
 static void progress_line(const sweep *sw, size_t last, double t0)
 {
     size_t done = 0, skipped = 0, failed = 0, running = 0;
-    for (size_t p = 0; p < sw->n_points; ++p) {
-        const sweep_point *pt = &sw->points[p];
-        running += pt->state == POINT_RUNNING;
-        if (pt->state != POINT_DONE)
+    for (size_t p = 0; p < sw->grid.n_points; ++p) {
+        const campaign_sweep_point *pt = &sw->grid.points[p];
+        running += pt->state == CAMPAIGN_POINT_RUNNING;
+        if (pt->state != CAMPAIGN_POINT_DONE)
             continue;
         ++done;
         skipped += pt->skipped;
@@ -319,15 +241,15 @@ static void progress_line(const sweep *sw, size_t last, double t0)
     if (sw->quiet)
         return;
     char label[256] = "";
-    if (last < sw->n_points) {
-        const sweep_point *pt = &sw->points[last];
+    if (last < sw->grid.n_points) {
+        const campaign_sweep_point *pt = &sw->grid.points[last];
         char where[160];
-        point_label(sw, last, where, sizeof where);
+        campaign_sweep_label(&sw->grid, last, where, sizeof where);
         snprintf(label, sizeof label, "; %s: %s %s %s vsl %.3g", where, pt->row.status,
                  pt->row.stop_reason, pt->row.beat_class, pt->row.vsl);
     }
     fprintf(stderr, "%sarchsim: sweep %zu/%zu (%zu skipped, %zu not ok), %zu running, %.0f s%s%s",
-            sw->tty ? "\r\033[K" : "", done, sw->n_points, skipped, failed, running,
+            sw->tty ? "\r\033[K" : "", done, sw->grid.n_points, skipped, failed, running,
             now_seconds() - t0, label, sw->tty ? "" : "\n");
     fflush(stderr);
 }
@@ -337,10 +259,9 @@ static void progress_line(const sweep *sw, size_t last, double t0)
  * ------------------------------------------------------------------------------------------- */
 
 /* A worker ended with wait status ws (canceled: a stop was requested meanwhile): fill its row. */
-static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now, int canceled)
+static void point_finish(const sweep *sw, campaign_sweep_point *pt, int ws, double now, int canceled)
 {
-    pt->state = POINT_DONE;
-    pt->pid = 0;
+    pt->state = CAMPAIGN_POINT_DONE;
     campaign_row *row = &pt->row;
     if (WIFSIGNALED(ws)) {
         cli_copy_text(row->status, sizeof row->status,
@@ -352,7 +273,7 @@ static void point_finish(const sweep *sw, sweep_point *pt, int ws, double now, i
     }
     int code = WIFEXITED(ws) ? WEXITSTATUS(ws) : CLI_EXIT_INTERNAL;
     if (code == SWEEP_EXIT_ELSEWHERE) {
-        pt->state = POINT_ELSEWHERE; /* looked at again once the pool is through */
+        pt->state = CAMPAIGN_POINT_ELSEWHERE; /* looked at again once the pool is through */
         cli_copy_text(row->status, sizeof row->status, "elsewhere");
         return;
     }
@@ -382,7 +303,7 @@ typedef struct {
 static void pool_run(void *user, size_t p)
 {
     const sweep *sw = ((sweep_run_ctx *)user)->sw;
-    if (p == sw->n_points) {
+    if (p == sw->grid.n_points) {
         for (int k = 0; k < (int)(10 * SWEEP_RECHECK) && !exec_stop_requested(); ++k)
             nanosleep(&(struct timespec){.tv_sec = 0, .tv_nsec = 100000000L}, NULL);
         _exit(CLI_EXIT_OK);
@@ -392,24 +313,24 @@ static void pool_run(void *user, size_t p)
 
 static void pool_started(void *user, size_t p, pid_t pid)
 {
-    if (p == ((sweep_run_ctx *)user)->sw->n_points)
+    if (p == ((sweep_run_ctx *)user)->sw->grid.n_points)
         return;
-    sweep_point *pt = &((sweep_run_ctx *)user)->sw->points[p];
-    pt->state = POINT_RUNNING;
-    pt->pid = pid;
+    campaign_sweep_point *pt = &((sweep_run_ctx *)user)->sw->grid.points[p];
+    pt->state = CAMPAIGN_POINT_RUNNING;
+    (void)pid;
     pt->started = now_seconds();
 }
 
 static void pool_done(void *user, const exec_outcome *o)
 {
     sweep *sw = ((sweep_run_ctx *)user)->sw;
-    if (o->task == sw->n_points)
+    if (o->task == sw->grid.n_points)
         return;
-    sweep_point *pt = &sw->points[o->task];
+    campaign_sweep_point *pt = &sw->grid.points[o->task];
     if (o->fork_errno) {
         cli_copy_text(pt->row.status, sizeof pt->row.status, "internal");
         snprintf(pt->row.error, sizeof pt->row.error, "fork: %s", strerror(o->fork_errno));
-        pt->state = POINT_DONE;
+        pt->state = CAMPAIGN_POINT_DONE;
         return;
     }
     point_finish(sw, pt, o->wait_status, now_seconds(), o->canceled);
@@ -419,7 +340,7 @@ static void pool_tick(void *user, size_t last, size_t running)
 {
     (void)running;
     sweep_run_ctx *ctx = user;
-    if (last == ctx->sw->n_points)
+    if (last == ctx->sw->grid.n_points)
         return;
     int trc = sweep_table_write(ctx->sw);
     if (trc != CLI_EXIT_OK)
@@ -431,20 +352,20 @@ static int sweep_execute(sweep *sw)
 {
     sweep_run_ctx ctx = {.sw = sw, .t0 = now_seconds(), .rc = CLI_EXIT_OK};
     size_t todo = 0, invalid = 0;
-    size_t *tasks = malloc((sw->n_points ? sw->n_points : 1) * sizeof *tasks);
+    size_t *tasks = malloc((sw->grid.n_points ? sw->grid.n_points : 1) * sizeof *tasks);
     if (!tasks) {
         cli_message("out of memory");
         return CLI_EXIT_INTERNAL;
     }
-    for (size_t p = 0; p < sw->n_points; ++p) {
-        if (sw->points[p].state == POINT_PENDING)
+    for (size_t p = 0; p < sw->grid.n_points; ++p) {
+        if (sw->grid.points[p].state == CAMPAIGN_POINT_PENDING)
             tasks[todo++] = p;
-        invalid += sw->points[p].state == POINT_DONE && !sw->points[p].skipped;
+        invalid += sw->grid.points[p].state == CAMPAIGN_POINT_DONE && !sw->grid.points[p].skipped;
     }
     if (!sw->quiet)
         cli_message("sweep: %zu points, %zu stored already, %zu invalid, %zu to run on %zu "
                     "worker%s into %s",
-                    sw->n_points, sw->n_points - todo - invalid, invalid, todo, sw->jobs,
+                    sw->grid.n_points, sw->grid.n_points - todo - invalid, invalid, todo, sw->jobs,
                     sw->jobs == 1 ? "" : "s", sw->dir);
     exec_pool_config pc = {.jobs = sw->jobs,
                            .kill_after = sw->wall_budget > 0
@@ -461,9 +382,9 @@ static int sweep_execute(sweep *sw)
     while (es == EXEC_OK) {
         size_t elsewhere = 0;
         todo = 0;
-        for (size_t p = 0; p < sw->n_points; ++p) {
-            sweep_point *pt = &sw->points[p];
-            if (pt->state != POINT_ELSEWHERE)
+        for (size_t p = 0; p < sw->grid.n_points; ++p) {
+            campaign_sweep_point *pt = &sw->grid.points[p];
+            if (pt->state != CAMPAIGN_POINT_ELSEWHERE)
                 continue;
             char *path = point_path(sw, pt), *claim = claim_path(sw, pt, ".claim");
             if (!path || !claim) {
@@ -476,11 +397,11 @@ static int sweep_execute(sweep *sw)
             campaign_row_init(&pt->row);
             if (access(path, F_OK) == 0) {
                 point_read(sw, pt);
-                pt->state = POINT_DONE;
+                pt->state = CAMPAIGN_POINT_DONE;
                 pt->skipped = 1;
                 progress_line(sw, p, ctx.t0);
             } else if (claim_holder(claim) == 0) {
-                pt->state = POINT_PENDING;
+                pt->state = CAMPAIGN_POINT_PENDING;
                 tasks[todo++] = p;
             } else {
                 cli_copy_text(pt->row.status, sizeof pt->row.status, "elsewhere");
@@ -494,7 +415,7 @@ static int sweep_execute(sweep *sw)
         if (sweep_table_write(sw) != CLI_EXIT_OK)
             ctx.rc = CLI_EXIT_IO;
         if (todo == 0)
-            tasks[todo++] = sw->n_points; /* the pause */
+            tasks[todo++] = sw->grid.n_points; /* the pause */
         es = exec_pool_run(&pc, tasks, todo);
     }
     free(tasks);
@@ -507,40 +428,17 @@ static int sweep_execute(sweep *sw)
     return rc == CLI_EXIT_OK && es == EXEC_CANCELED ? CLI_EXIT_CANCELED : rc;
 }
 
-int sweep_point_decode(sweep *sw, size_t p)
-{
-    sweep_point *pt = &sw->points[p];
-    arch_scene sc;
-    arch_error err;
-    arch_error_clear(&err);
-    memset(pt, 0, sizeof *pt);
-    campaign_row_init(&pt->row);
-    arch_status st = sweep_point_scene(sw, p, &sc, &err);
-    if (st == ARCH_OK) {
-        st = codec_cache_key(&sc, NULL, pt->key);
-        arch_scene_fini(&sc);
-    }
-    if (st == ARCH_ENOMEM) {
-        cli_message("out of memory");
-        return CLI_EXIT_INTERNAL;
-    }
-    if (st != ARCH_OK) {
-        pt->key[0] = '\0';
-        pt->state = POINT_DONE;
-        campaign_row_invalid(&pt->row, &err);
-    }
-    return CLI_EXIT_OK;
-}
-
 /* Decode every point's scene once: its key, or its row as `invalid`; a stored result makes it
  * skipped. */
 static int sweep_prepare(sweep *sw)
 {
-    for (size_t p = 0; p < sw->n_points; ++p) {
-        sweep_point *pt = &sw->points[p];
-        if (sweep_point_decode(sw, p) != CLI_EXIT_OK)
+    for (size_t p = 0; p < sw->grid.n_points; ++p) {
+        campaign_sweep_point *pt = &sw->grid.points[p];
+        if (campaign_sweep_decode(&sw->grid, p) != ARCH_OK) {
+            cli_message("out of memory");
             return CLI_EXIT_INTERNAL;
-        if (pt->state == POINT_DONE)
+        }
+        if (pt->state == CAMPAIGN_POINT_DONE)
             continue;
         char *path = point_path(sw, pt);
         if (!path) {
@@ -550,10 +448,10 @@ static int sweep_prepare(sweep *sw)
         struct stat stbuf;
         if (stat(path, &stbuf) == 0 && point_read(sw, pt) == 0 &&
             arch_status_named(pt->row.status) != ARCH_ECANCELED) {
-            pt->state = POINT_DONE;
+            pt->state = CAMPAIGN_POINT_DONE;
             pt->skipped = 1;
         } else {
-            sweep_point fresh = {.state = POINT_PENDING};
+            campaign_sweep_point fresh = {.state = CAMPAIGN_POINT_PENDING};
             memcpy(fresh.key, pt->key, sizeof fresh.key);
             campaign_row_init(&fresh.row);
             *pt = fresh;
@@ -599,16 +497,6 @@ static int load_base(const cli_scene_source *src, json_t **out)
     return CLI_EXIT_OK;
 }
 
-void sweep_fini(sweep *sw)
-{
-    for (size_t a = 0; a < sw->n_axes; ++a)
-        campaign_axis_fini(&sw->axes[a]);
-    free(sw->points);
-    free(sw->points_dir);
-    json_decref(sw->base);
-    json_decref(sw->plan);
-}
-
 int cli_cmd_sweep(int argc, char **argv)
 {
     cli_scene_args args;
@@ -630,11 +518,11 @@ int cli_cmd_sweep(int argc, char **argv)
         } else if ((m = cli_option(argc, argv, &i, "--grid", &value)) != 0) {
             if (m < 0)
                 rc = CLI_EXIT_USAGE;
-            else if (sw.n_axes == CAMPAIGN_SWEEP_MAX_AXES) {
+            else if (sw.grid.n_axes == CAMPAIGN_SWEEP_MAX_AXES) {
                 cli_message("sweep: at most %d --grid axes", CAMPAIGN_SWEEP_MAX_AXES);
                 rc = CLI_EXIT_USAGE;
             } else
-                rc = cli_axis_parse(&sw.axes[sw.n_axes++], value, "sweep: --grid");
+                rc = cli_axis_parse(&sw.grid.axes[sw.grid.n_axes++], value, "sweep: --grid");
         } else if ((m = cli_option(argc, argv, &i, "--jobs", &value)) != 0) {
             char *end;
             long j = m > 0 ? strtol(value, &end, 10) : 0;
@@ -648,7 +536,7 @@ int cli_cmd_sweep(int argc, char **argv)
                 cli_message("sweep: --wall-budget takes seconds >= 0");
                 rc = CLI_EXIT_USAGE;
             } else if (sw.wall_budget > 0) {
-                snprintf(sw.budget_set, sizeof sw.budget_set, "run.wall_budget=%s", value);
+                snprintf(sw.grid.budget_set, sizeof sw.grid.budget_set, "run.wall_budget=%s", value);
             }
         } else if (strcmp(argv[i], "--slurm") == 0) {
             sw.slurm.on = 1;
@@ -695,7 +583,7 @@ int cli_cmd_sweep(int argc, char **argv)
             rc = CLI_EXIT_USAGE;
         }
     }
-    if (rc == CLI_EXIT_OK && sw.n_axes == 0) {
+    if (rc == CLI_EXIT_OK && sw.grid.n_axes == 0) {
         cli_message("sweep: needs at least one --grid path=values\n%s", usage);
         rc = CLI_EXIT_USAGE;
     }
@@ -716,18 +604,18 @@ int cli_cmd_sweep(int argc, char **argv)
         cli_message("sweep: the scene must be a file or --defaults (it is read twice)");
         rc = CLI_EXIT_USAGE;
     }
-    if (rc == CLI_EXIT_OK && campaign_grid_size(sw.axes, sw.n_axes, CAMPAIGN_SWEEP_MAX_POINTS,
-                                                &sw.n_points) != ARCH_OK) {
+    if (rc == CLI_EXIT_OK && campaign_grid_size(sw.grid.axes, sw.grid.n_axes, CAMPAIGN_SWEEP_MAX_POINTS,
+                                                &sw.grid.n_points) != ARCH_OK) {
         cli_message("sweep: more than %d points", CAMPAIGN_SWEEP_MAX_POINTS);
         rc = CLI_EXIT_USAGE;
     }
     if (rc == CLI_EXIT_OK)
-        rc = load_base(&args.src, &sw.base);
+        rc = load_base(&args.src, &sw.grid.base);
     if (rc == CLI_EXIT_OK) {
         size_t n = strlen(sw.dir) + sizeof "/points";
-        sw.points = calloc(sw.n_points, sizeof *sw.points);
+        sw.grid.points = calloc(sw.grid.n_points, sizeof *sw.grid.points);
         sw.points_dir = malloc(n);
-        if (!sw.points || !sw.points_dir) {
+        if (!sw.grid.points || !sw.points_dir) {
             cli_message("out of memory");
             rc = CLI_EXIT_INTERNAL;
         } else {

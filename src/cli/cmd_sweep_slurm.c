@@ -183,11 +183,13 @@ static int row_from_db(store *st, const char *key, campaign_row *row)
  * NULL), a point whose key it holds gets that row and is skipped (done) unless it was canceled. */
 static int points_prepare(sweep *sw, store *st)
 {
-    for (size_t p = 0; p < sw->n_points; ++p) {
-        sweep_point *pt = &sw->points[p];
-        if (sweep_point_decode(sw, p) != CLI_EXIT_OK)
+    for (size_t p = 0; p < sw->grid.n_points; ++p) {
+        campaign_sweep_point *pt = &sw->grid.points[p];
+        if (campaign_sweep_decode(&sw->grid, p) != ARCH_OK) {
+            cli_message("out of memory");
             return CLI_EXIT_INTERNAL;
-        if (pt->state == POINT_DONE)
+        }
+        if (pt->state == CAMPAIGN_POINT_DONE)
             continue;
         if (!st)
             continue;
@@ -195,7 +197,7 @@ static int points_prepare(sweep *sw, store *st)
         if (found < 0)
             return CLI_EXIT_IO;
         if (found && arch_status_named(pt->row.status) != ARCH_ECANCELED) {
-            pt->state = POINT_DONE;
+            pt->state = CAMPAIGN_POINT_DONE;
             pt->skipped = 1;
         } else {
             campaign_row_init(&pt->row);
@@ -211,17 +213,17 @@ static json_t *plan_build(const sweep *sw, const char *out_abs, const char *db_a
                           const size_t *tasks, size_t n_tasks)
 {
     json_t *axes = json_array(), *jt = json_array();
-    for (size_t a = 0; axes && a < sw->n_axes; ++a) {
+    for (size_t a = 0; axes && a < sw->grid.n_axes; ++a) {
         json_t *vals = json_array();
-        for (size_t k = 0; vals && k < sw->axes[a].n; ++k)
-            json_array_append_new(vals, json_string(sw->axes[a].values[k]));
-        json_array_append_new(axes, json_pack("{s:s%,s:o}", "path", sw->axes[a].path,
-                                              sw->axes[a].path_len, "values", vals));
+        for (size_t k = 0; vals && k < sw->grid.axes[a].n; ++k)
+            json_array_append_new(vals, json_string(sw->grid.axes[a].values[k]));
+        json_array_append_new(axes, json_pack("{s:s%,s:o}", "path", sw->grid.axes[a].path,
+                                              sw->grid.axes[a].path_len, "values", vals));
     }
     for (size_t i = 0; jt && i < n_tasks; ++i)
         json_array_append_new(jt, json_integer((json_int_t)tasks[i]));
     return json_pack("{s:s,s:s,s:s,s:O,s:s,s:o,s:o}", "format", PLAN_FORMAT, "out", out_abs, "db",
-                     db_abs, "base", sw->base, "budget_set", sw->budget_set, "axes", axes, "tasks",
+                     db_abs, "base", sw->grid.base, "budget_set", sw->grid.budget_set, "axes", axes, "tasks",
                      jt);
 }
 
@@ -244,17 +246,17 @@ static int plan_load(const char *run, sweep *sw)
     json_t *axes = json_object_get(plan, "axes");
     const char *budget = json_string_value(json_object_get(plan, "budget_set"));
     sw->dir = json_string_value(json_object_get(plan, "out"));
-    sw->base = json_incref(json_object_get(plan, "base"));
+    sw->grid.base = json_incref(json_object_get(plan, "base"));
     if (!format || strcmp(format, PLAN_FORMAT) != 0 || !json_is_array(axes) ||
         json_array_size(axes) == 0 || json_array_size(axes) > CAMPAIGN_SWEEP_MAX_AXES || !sw->dir ||
-        !json_is_object(sw->base) || !budget || strlen(budget) >= sizeof sw->budget_set ||
+        !json_is_object(sw->grid.base) || !budget || strlen(budget) >= sizeof sw->grid.budget_set ||
         !json_is_array(json_object_get(plan, "tasks")) ||
         !json_string_value(json_object_get(plan, "db"))) {
         cli_message("%s/plan.json: not a plan of archsim sweep --slurm (%s)", run, PLAN_FORMAT);
         return CLI_EXIT_USAGE;
     }
-    snprintf(sw->budget_set, sizeof sw->budget_set, "%s", budget);
-    sw->n_points = 1;
+    snprintf(sw->grid.budget_set, sizeof sw->grid.budget_set, "%s", budget);
+    sw->grid.n_points = 1;
     for (size_t a = 0; a < json_array_size(axes); ++a) {
         json_t *ax = json_array_get(axes, a), *vals = json_object_get(ax, "values");
         const char *p = json_string_value(json_object_get(ax, "path"));
@@ -263,7 +265,7 @@ static int plan_load(const char *run, sweep *sw)
             cli_message("%s/plan.json: axes[%zu] has no path or no values", run, a);
             return CLI_EXIT_USAGE;
         }
-        campaign_axis *cx = &sw->axes[sw->n_axes++];
+        campaign_axis *cx = &sw->grid.axes[sw->grid.n_axes++];
         cx->path = p;
         cx->path_len = strlen(p);
         cx->values = calloc(n, sizeof *cx->values);
@@ -276,12 +278,12 @@ static int plan_load(const char *run, sweep *sw)
                 return CLI_EXIT_USAGE;
             }
         }
-        sw->n_points *= n;
+        sw->grid.n_points *= n;
     }
     size_t n = strlen(sw->dir) + sizeof "/points";
-    sw->points = calloc(sw->n_points, sizeof *sw->points);
+    sw->grid.points = calloc(sw->grid.n_points, sizeof *sw->grid.points);
     sw->points_dir = malloc(n);
-    if (!sw->points || !sw->points_dir) {
+    if (!sw->grid.points || !sw->points_dir) {
         cli_message("out of memory");
         return CLI_EXIT_INTERNAL;
     }
@@ -295,7 +297,7 @@ static size_t plan_task_point(const sweep *sw, size_t i)
 {
     json_t *v = json_array_get(json_object_get(sw->plan, "tasks"), i);
     json_int_t p = json_is_integer(v) ? json_integer_value(v) : -1;
-    return p >= 0 && (size_t)p < sw->n_points ? (size_t)p : (size_t)-1;
+    return p >= 0 && (size_t)p < sw->grid.n_points ? (size_t)p : (size_t)-1;
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -511,7 +513,7 @@ int sweep_slurm_run(sweep *sw)
 
     out_abs = absolute(sw->dir);
     db_abs = absolute(db);
-    tasks = malloc(sw->n_points * sizeof *tasks);
+    tasks = malloc(sw->grid.n_points * sizeof *tasks);
     if (!out_abs || !db_abs || !tasks) {
         cli_message("out of memory");
         rc = CLI_EXIT_INTERNAL;
@@ -531,18 +533,18 @@ int sweep_slurm_run(sweep *sw)
         goto done;
     store_close(lab);
     lab = NULL;
-    for (size_t p = 0; p < sw->n_points; ++p) {
-        if (sw->points[p].state == POINT_PENDING)
+    for (size_t p = 0; p < sw->grid.n_points; ++p) {
+        if (sw->grid.points[p].state == CAMPAIGN_POINT_PENDING)
             tasks[n_tasks++] = p;
-        invalid += sw->points[p].state == POINT_DONE && !sw->points[p].skipped;
-        stored += sw->points[p].skipped;
+        invalid += sw->grid.points[p].state == CAMPAIGN_POINT_DONE && !sw->grid.points[p].skipped;
+        stored += sw->grid.points[p].skipped;
     }
     if (n_tasks == 0) { /* nothing for Slurm to do: the table from the lab database now */
         if ((rc = cli_make_dir(sw->dir)) == CLI_EXIT_OK && (rc = sweep_table_write(sw)) == 0 &&
             !sw->quiet)
             cli_message("sweep: %zu points, %zu stored already in %s, %zu invalid, nothing to "
                         "submit; %s/table.csv written",
-                        sw->n_points, stored, db, invalid, sw->dir);
+                        sw->grid.n_points, stored, db, invalid, sw->dir);
         goto done;
     }
     /* Slurm must answer before anything is written. */
@@ -622,7 +624,7 @@ int sweep_slurm_run(sweep *sw)
         cli_message("sweep: %zu points, %zu stored already in %s, %zu invalid, %zu submitted as "
                     "%zu Slurm array(s) (MaxArraySize %zu%s); merge job %s writes %s and "
                     "%s/table.csv when they end; files in %s",
-                    sw->n_points, stored, db, invalid, n_tasks, (n_tasks + chunk - 1) / chunk,
+                    sw->grid.n_points, stored, db, invalid, n_tasks, (n_tasks + chunk - 1) / chunk,
                     t.max_array, throttle, merge_id, db, sw->dir, run);
     }
     printf("%s\n", merge_id);
@@ -692,7 +694,7 @@ int cli_cmd_sweep_task(int argc, char **argv)
         rc = CLI_EXIT_USAGE;
     }
     if (rc == CLI_EXIT_OK) {
-        arch_status st = sweep_point_scene(&sw, p, &sc, &err);
+        arch_status st = campaign_sweep_scene(&sw.grid, p, &sc, &err);
         have_scene = st == ARCH_OK;
         if (st == ARCH_OK)
             st = codec_cache_key(&sc, NULL, key);
@@ -704,11 +706,7 @@ int cli_cmd_sweep_task(int argc, char **argv)
         }
     }
     if (rc == CLI_EXIT_OK) {
-        size_t used = 0;
-        label[0] = '\0';
-        for (size_t a = 0; a < sw.n_axes; ++a)
-            used += campaign_axis_label(&sw.axes[a], sweep_point_index(&sw, p, a), a == 0,
-                                   label + used, sizeof label - used);
+        campaign_sweep_label(&sw.grid, p, label, sizeof label);
         cli_message("task %zu: point %zu (%s), key %s", i, p, label, key);
         snprintf(name, sizeof name, "shards/%zu.db", i);
         char *dst = join(run, name);
@@ -839,7 +837,7 @@ int cli_cmd_sweep_collect(int argc, char **argv)
     ts.n_tasks = n_tasks;
     ts.states = calloc(n_tasks ? n_tasks : 1, sizeof *ts.states);
     ts.job_ids = calloc(n_tasks ? n_tasks : 1, sizeof *ts.job_ids);
-    task_of = calloc(sw.n_points, sizeof *task_of);
+    task_of = calloc(sw.grid.n_points, sizeof *task_of);
     if (!ts.states || !ts.job_ids || !task_of) {
         rc = CLI_EXIT_INTERNAL;
         goto done;
@@ -883,11 +881,11 @@ int cli_cmd_sweep_collect(int argc, char **argv)
     read_states(run, &ts);
     if ((rc = points_prepare(&sw, NULL)) != CLI_EXIT_OK)
         goto done;
-    for (size_t p = 0; p < sw.n_points; ++p) {
-        sweep_point *pt = &sw.points[p];
-        if (pt->state == POINT_DONE) /* invalid */
+    for (size_t p = 0; p < sw.grid.n_points; ++p) {
+        campaign_sweep_point *pt = &sw.grid.points[p];
+        if (pt->state == CAMPAIGN_POINT_DONE) /* invalid */
             continue;
-        pt->state = POINT_DONE;
+        pt->state = CAMPAIGN_POINT_DONE;
         int found = row_from_db(lab, pt->key, &pt->row);
         if (found < 0) {
             rc = CLI_EXIT_IO;
