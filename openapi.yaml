@@ -486,7 +486,8 @@ paths:
         '500':
           description: >-
             The stored result does not decode (code `internal`, field naming the stored member,
-            e.g. `extra.status` or `samples.Q`); nothing stored is sent undecoded.
+            e.g. `extra.status`, `samples.Q`, `t_final` or `created`, as the merge checks it);
+            nothing stored is sent undecoded.
           content:
             application/json:
               schema:
@@ -536,7 +537,8 @@ paths:
         '500':
           description: >-
             The stored result does not decode (code `internal`, field naming the stored member,
-            e.g. `extra.status` or `samples.Q`); nothing stored is sent undecoded.
+            e.g. `extra.status`, `samples.Q`, `t_final` or `created`, as the merge checks it);
+            nothing stored is sent undecoded.
           content:
             application/json:
               schema:

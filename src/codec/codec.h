@@ -236,6 +236,10 @@ int codec_samples_next(codec_samples_cursor *c, codec_buf *b, size_t bytes);
  * store and the service). sc and res are initialised here; on ARCH_OK the caller owns both
  * (arch_scene_fini, arch_result_fini); on failure both are left finalised. Unknown top-level keys
  * are ignored (forward compatibility); the scene is decoded strictly; null numbers become NaN.
+ * What the result claims is held to what the engine writes: an error object exactly when the
+ * status is a failure, its code the status; t_final in [0, run.t_end]; every metric null or
+ * within +-1e12, the metrics' and CASA window times in [0, t_final], the period in (0, t_final],
+ * the frequency positive, amplitudes, speeds, residuals and mean |kappa| not negative.
  * Returns ARCH_OK, ARCH_ENOMEM or ARCH_EINVAL with err->field the JSON path ("samples.theta[4]"). */
 arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_result *res,
                                    arch_error *err);

@@ -694,8 +694,8 @@ static arch_status read_status(const json_t *v, arch_status *out, arch_error *er
 }
 
 /* need_samples: "samples" must be present (a result file); otherwise it is read when present. */
-static arch_status read_result(const json_t *root, int need_samples, arch_scene *sc,
-                               arch_result *res, arch_error *err)
+static arch_status read_members(const json_t *root, int need_samples, arch_scene *sc,
+                                arch_result *res, arch_error *err)
 {
     if (!json_is_object(root))
         return arch_error_set(err, ARCH_EINVAL, "", "a result must be a JSON object (got %s)",
@@ -757,6 +757,118 @@ static arch_status read_result(const json_t *root, int need_samples, arch_scene 
         return arch_error_set(err, ARCH_EINVAL, "z_final", "z_final must be an array (got %s)",
                               codec_json_type_name(z));
     return ARCH_OK;
+}
+
+/* What a decoded result claims, held to what the engine writes (issue 23 item 2): an error
+ * object exactly when the status is a failure, with the status as its code; t_final a number in
+ * [0, run.t_end] (the integrator's stop time is t_end); every metric real null or within
+ * +-CODEC_METRIC_MAX, the window times in [0, t_final], the period in (0, t_final], the
+ * magnitudes (amplitudes, speeds, residuals, curvatures) not negative. */
+#define CODEC_METRIC_MAX 1e12
+
+typedef enum { M_ANY = 0, M_NONNEG, M_POSITIVE, M_TIME, M_PERIOD } metric_rule;
+
+typedef struct {
+    const char *name;
+    size_t offset; /* of the double */
+    metric_rule rule;
+} metric_range;
+
+#define MR(name, rule) {#name, offsetof(arch_metrics, name), rule}
+static const metric_range metric_ranges[] = {
+    MR(period, M_PERIOD),           MR(frequency, M_POSITIVE),
+    MR(vsl_per_beat, M_NONNEG),     MR(vap_per_beat, M_NONNEG),
+    MR(yaw, M_NONNEG),              MR(lateral_amplitude, M_NONNEG),
+    MR(amplitude, M_NONNEG),        MR(wavenumber, M_ANY),
+    MR(periodicity_residual, M_NONNEG), MR(period_change, M_NONNEG),
+    MR(t_begin, M_TIME),            MR(t_end, M_TIME),
+};
+#undef MR
+#define MR(name, rule) {"casa." #name, offsetof(arch_metrics, casa) + offsetof(arch_casa, name), rule}
+static const metric_range casa_ranges[] = {
+    MR(t_begin, M_TIME),  MR(t_end, M_TIME),    MR(vcl, M_NONNEG),      MR(vap, M_NONNEG),
+    MR(vsl, M_NONNEG),    MR(lin, M_NONNEG),    MR(str, M_NONNEG),      MR(wob, M_NONNEG),
+    MR(alh, M_NONNEG),    MR(bcf, M_NONNEG),    MR(beat_frequency_hz, M_NONNEG),
+    MR(vcl_um_s, M_NONNEG), MR(vap_um_s, M_NONNEG), MR(vsl_um_s, M_NONNEG),
+    MR(alh_um, M_NONNEG), MR(bcf_hz, M_NONNEG),
+};
+#undef MR
+
+static int metric_ok(double v, metric_rule rule, double t_final)
+{
+    if (isnan(v))
+        return 1; /* not recorded */
+    if (!(fabs(v) <= CODEC_METRIC_MAX))
+        return 0;
+    switch (rule) {
+    case M_NONNEG:
+        return v >= 0;
+    case M_POSITIVE:
+        return v > 0;
+    case M_TIME:
+        return v >= 0 && v <= t_final;
+    case M_PERIOD:
+        return v > 0 && v <= t_final;
+    default:
+        return 1;
+    }
+}
+
+static arch_status check_metrics(const arch_metrics *m, double t_final, arch_error *err)
+{
+    const struct {
+        const metric_range *r;
+        size_t n;
+    } tables[] = {{metric_ranges, sizeof metric_ranges / sizeof metric_ranges[0]},
+                  {casa_ranges, sizeof casa_ranges / sizeof casa_ranges[0]}};
+    for (size_t t = 0; t < sizeof tables / sizeof tables[0]; ++t)
+        for (size_t i = 0; i < tables[t].n; ++i) {
+            const metric_range *r = &tables[t].r[i];
+            double v = *(const double *)((const char *)m + r->offset);
+            char path[PATH_MAX_LEN];
+            codec_path_key(path, sizeof path, "metrics", r->name);
+            if (!metric_ok(v, r->rule, t_final))
+                return arch_error_set(err, ARCH_EINVAL, path, "%s = %.17g is out of range%s", path, v,
+                                      r->rule == M_TIME || r->rule == M_PERIOD
+                                          ? " (0 .. t_final)"
+                                          : "");
+        }
+    if (m->beats_averaged > m->beats_simulated)
+        return arch_error_set(err, ARCH_EINVAL, "metrics.beats_averaged",
+                              "metrics.beats_averaged exceeds metrics.beats_simulated");
+    for (size_t j = 0; j < m->n_curvature; ++j)
+        if (!metric_ok(m->mean_abs_curvature[j], M_NONNEG, t_final))
+            return arch_error_set(err, ARCH_EINVAL, "metrics.mean_abs_curvature",
+                                  "metrics.mean_abs_curvature[%zu] is out of range", j);
+    return ARCH_OK;
+}
+
+static arch_status check_claims(const json_t *root, const arch_scene *sc, const arch_result *res,
+                                arch_error *err)
+{
+    int has_error = !json_is_null(json_object_get(root, "error"));
+    if (res->status == ARCH_OK && has_error)
+        return arch_error_set(err, ARCH_EINVAL, "error", "a result with status ok has no error");
+    if (res->status != ARCH_OK && !has_error)
+        return arch_error_set(err, ARCH_EINVAL, "error",
+                              "a result with status %s must carry its error object",
+                              arch_status_name(res->status));
+    if (has_error && res->error.code != res->status)
+        return arch_error_set(err, ARCH_EINVAL, "error.code",
+                              "error.code %s is not the status %s", arch_status_name(res->error.code),
+                              arch_status_name(res->status));
+    if (!(res->t_final >= 0 && res->t_final <= sc->run.t_end))
+        return arch_error_set(err, ARCH_EINVAL, "t_final",
+                              "t_final = %.17g is not in [0, run.t_end = %.17g]", res->t_final,
+                              sc->run.t_end);
+    return check_metrics(&res->metrics, res->t_final, err);
+}
+
+static arch_status read_result(const json_t *root, int need_samples, arch_scene *sc,
+                               arch_result *res, arch_error *err)
+{
+    arch_status rc = read_members(root, need_samples, sc, res, err);
+    return rc == ARCH_OK ? check_claims(root, sc, res, err) : rc;
 }
 
 arch_status codec_result_from_json(const json_t *root, arch_scene *sc, arch_result *res,

@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "codec.h"
 #include "store_codec.h"
@@ -43,6 +44,16 @@ arch_status store_result_build(const char *key, const char *scene, const char *l
     return ARCH_OK;
 }
 
+int store_created_valid(int64_t created)
+{
+    if (created == 0)
+        return 1; /* not stored yet: store_result_put stamps it */
+    struct timespec now;
+    clock_gettime(CLOCK_REALTIME, &now);
+    int64_t now_ms = (int64_t)now.tv_sec * 1000 + now.tv_nsec / 1000000;
+    return created >= STORE_CREATED_MIN && created <= now_ms + STORE_CREATED_AHEAD;
+}
+
 arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_result *res,
                                 arch_error *err)
 {
@@ -53,6 +64,15 @@ arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_re
         arch_scene_fini(sc);
         return arch_error_set(err, ARCH_EINVAL, "waveform_format",
                               "waveform_format must be \"" STORE_WAVEFORM_JSON "\"");
+    }
+    if (!store_created_valid(row->created)) {
+        arch_result_init(res);
+        arch_scene_init(sc);
+        arch_scene_fini(sc);
+        return arch_error_set(err, ARCH_EINVAL, "created",
+                              "created = %lld is not a time in milliseconds since the epoch "
+                              "between 2020 and a day from now",
+                              (long long)row->created);
     }
     codec_result_row cr = {.scene = row->scene,
                            .status = row->status,

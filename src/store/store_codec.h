@@ -26,10 +26,20 @@
 arch_status store_result_build(const char *key, const char *scene, const char *lineage,
                                const arch_scene *sc, const arch_result *res, store_result *row);
 
-/* Decode row (with or without its waveform) as codec_result_from_row does; the waveform must be
+/* Decode row (with or without its waveform) as codec_result_from_row does (every column parsed
+ * strictly and held to what the engine writes: status and error, t_final within run.t_end, the
+ * metrics in range; codec.h); created valid (below); the waveform must be
  * in STORE_WAVEFORM_JSON format. sc and res as in codec_result_from_json. */
 arch_status store_result_decode(const store_result *row, arch_scene *sc, arch_result *res,
                                 arch_error *err);
+
+/* A row's created is milliseconds since the epoch from 2020-01-01 (STORE_CREATED_MIN) to a day
+ * from now (clocks of cluster nodes differ; STORE_CREATED_AHEAD), or 0 for a row not stored yet
+ * (store_result_put stamps it). A column that is not an integer reads as -1 (store_result_get).
+ * store_result_decode refuses any other value ("created"). */
+#define STORE_CREATED_MIN INT64_C(1577836800000)
+#define STORE_CREATED_AHEAD INT64_C(86400000)
+int store_created_valid(int64_t created);
 
 /* store_result_decode of the whole row and its claims (above). ARCH_OK or ARCH_EINVAL /
  * ARCH_ENOMEM with err naming the field ("key", "params.S", "extra.status", "samples.Q"). */

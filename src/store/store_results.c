@@ -7,6 +7,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "store_int.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -44,8 +45,13 @@ store_status store_result_from_row(sqlite3_stmt *s, store_result *res, store_err
     res->metrics = store_col_dup(s, 10, &oom);
     res->cost = store_col_dup(s, 11, &oom);
     res->waveform_format = store_col_dup(s, 12, &oom);
-    res->created = sqlite3_column_int64(s, 13);
-    res->t_final = sqlite3_column_double(s, 14);
+    /* A column of the wrong type reads as a value the row check refuses (created -1, t_final
+     * NaN), never as the 0 that SQLite would convert it to. */
+    res->created = sqlite3_column_type(s, 13) == SQLITE_INTEGER ? sqlite3_column_int64(s, 13) : -1;
+    res->t_final = sqlite3_column_type(s, 14) == SQLITE_FLOAT ||
+                           sqlite3_column_type(s, 14) == SQLITE_INTEGER
+                       ? sqlite3_column_double(s, 14)
+                       : NAN;
     res->final_state = store_col_dup(s, 15, &oom);
     res->extra = store_col_dup(s, 16, &oom);
     const void *blob = sqlite3_column_blob(s, 17);

@@ -678,13 +678,15 @@ static void fake_result(const arch_scene *sc, size_t n, arch_result *res)
     res->diag.min_dist_head = INFINITY; /* "never computed" travels as null */
     res->stop_reason = ARCH_STOP_MAX_BEATS;
     res->metrics.beating = 1;
-    res->metrics.period = 1.875;
+    res->metrics.period = 0.1875; /* within t_final: the decoder holds it there */
     res->metrics.wavenumber = 0.8125;
     res->metrics.beats_simulated = 11;
     res->metrics.beat_class = ARCH_CLASS_HYPERACTIVATED;
     res->metrics.stop_reason = ARCH_STOP_MAX_BEATS;
     res->metrics.n_curvature = sc->numerics.Q + 1;
     res->metrics.mean_abs_curvature = filled(res->metrics.n_curvature, 1.3);
+    for (size_t j = 0; j < res->metrics.n_curvature; ++j) /* a mean of |kappa|: not negative */
+        res->metrics.mean_abs_curvature[j] = fabs(res->metrics.mean_abs_curvature[j]);
     res->metrics.per_beat.n = 11;
     res->metrics.per_beat.t = filled(ARCH_BEAT_SERIES_ARRAYS * 11, 2.385);
     res->metrics.per_beat.t[2 * 11] = NAN; /* the first beat's residual: nothing before it */
@@ -776,7 +778,10 @@ static void test_result_round_trip(void)
     CHECK_INT_EQ(json_integer_value(json_object_get(parsed, "model_version")), ARCH_MODEL_VERSION);
 
     /* Decode and compare everything. */
-    CHECK_INT_EQ(codec_result_from_json(parsed, &sc2, &back, &err), ARCH_OK);
+    arch_status back_rc = codec_result_from_json(parsed, &sc2, &back, &err);
+    if (back_rc != ARCH_OK)
+        fprintf(stderr, "decode: %s: %s\n", err.field, err.message);
+    CHECK_INT_EQ(back_rc, ARCH_OK);
     CHECK(scalars_equal(&sc, &sc2));
     CHECK_INT_EQ(back.status, ARCH_ESTEPS);
     CHECK_INT_EQ(back.error.code, ARCH_ESTEPS);
@@ -795,7 +800,7 @@ static void test_result_round_trip(void)
     CHECK(isnan(back.diag.min_dist_head));
     CHECK_INT_EQ(back.stop_reason, ARCH_STOP_MAX_BEATS);
     CHECK_INT_EQ(back.metrics.beating, 1);
-    CHECK_NEAR(back.metrics.period, 1.875, 0);
+    CHECK_NEAR(back.metrics.period, 0.1875, 0);
     CHECK_NEAR(back.metrics.wavenumber, 0.8125, 0);
     CHECK(isnan(back.metrics.yaw)); /* NaN from arch_metrics_init, written as null */
     CHECK_INT_EQ(back.metrics.beats_simulated, 11);

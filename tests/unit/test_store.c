@@ -138,6 +138,16 @@ static store_result valid_result(unsigned n, const char *status)
                 NULL, &valid_tmpl, NULL);
     store_result r = valid_tmpl;
     r.status = (char *)status;
+    if (strcmp(status, "ok") != 0) { /* a failure carries its error, code = status */
+        static char errors[8][160];
+        static unsigned next;
+        char *e = errors[next++ % 8];
+        snprintf(e, sizeof errors[0],
+                 "{\"code\":\"%s\",\"message\":\"failed\",\"field\":\"\",\"t\":0.1,"
+                 "\"foreign\":0}",
+                 status);
+        r.error = e;
+    }
     r.model_version = arch_model_version() + 1 + (int)n;
     CHECK_INT_EQ(codec_cache_key_text(r.model_version, r.lineage, r.scene, r.key), ARCH_OK);
     return r;
@@ -714,6 +724,15 @@ static void db_with_row(const char *name, const store_result *row)
     store_close(b);
 }
 
+/* store_merge of the file name (in the test directory) into st. */
+static store_status merge_named(store *st, const char *name, store_merge_stats *ms,
+                                store_error *err)
+{
+    char path[512];
+    path_in_tmp(path, sizeof path, name);
+    return store_merge(st, path, ms, err);
+}
+
 static size_t result_count(store *st)
 {
     store_stats stats;
@@ -848,10 +867,8 @@ static void test_merge_cannot_poison(void)
         snprintf(sql, sizeof sql, "UPDATE results SET key = '%s', model_version = %d", k27,
                  versions[v]);
         tamper(name, sql);
-        char pb[512];
-        path_in_tmp(pb, sizeof pb, name);
         store_merge_stats ms;
-        CHECK_INT_EQ(store_merge(a, pb, &ms, &err), STORE_EINVAL);
+        CHECK_INT_EQ(merge_named(a, name, &ms, &err), STORE_EINVAL);
         CHECK(strstr(err.message, k27) != NULL);
         CHECK_INT_EQ(result_count(a), 0);
         store_submit_outcome out;
@@ -866,10 +883,8 @@ static void test_merge_cannot_poison(void)
     /* Another version's row under its own key: merged for the record, never a hit. */
     store_result other = valid_result(3, "ok");
     db_with_row("poison_other.db", &other);
-    char po[512];
-    path_in_tmp(po, sizeof po, "poison_other.db");
     store_merge_stats ms;
-    CHECK_INT_EQ(store_merge(a, po, &ms, &err), STORE_OK);
+    CHECK_INT_EQ(merge_named(a, "poison_other.db", &ms, &err), STORE_OK);
     CHECK_INT_EQ(ms.inserted, 1);
     store_submit_outcome out;
     store_job job;
@@ -897,6 +912,108 @@ static void test_merge_cannot_poison(void)
     store_close(a);
     free(scene27);
     store_result_fini(&r25);
+}
+
+/* text with the value of its first member "name" replaced by value (malloc'd). */
+static char *with_member(const char *text, const char *name, const char *value)
+{
+    char pat[64];
+    snprintf(pat, sizeof pat, "\"%s\":", name);
+    const char *at = strstr(text, pat);
+    CHECK(at != NULL);
+    if (!at)
+        return strdup(text);
+    const char *v = at + strlen(pat), *end = v + strcspn(v, ",}");
+    size_t n = (size_t)(v - text) + strlen(value) + strlen(end) + 1;
+    char *out = malloc(n);
+    snprintf(out, n, "%.*s%s%s", (int)(v - text), text, value, end);
+    return out;
+}
+
+/* Issue 23 item 2: merge checks every column as strictly as the engine would have written it,
+ * and the decoder every server reply goes through (store_result_decode) refuses the same row
+ * read back from its file: t_final beyond the scene's t_end, a metric out of range, a created
+ * that is not a timestamp or is far in the future, a status not in the status table, a failure
+ * without its error and a success with one, an error whose code is not the status. */
+static void test_merge_checks_columns(void)
+{
+    store *a = open_db("columns_a.db");
+    store_error err;
+    store_result good = valid_result(0, "ok");
+    char *period = with_member(good.metrics, "period", "1e308");
+    char *t_begin = with_member(good.metrics, "t_begin", "-1");
+    char *amplitude = with_member(good.metrics, "amplitude", "-0.5");
+    static const char *const cv_error =
+        "{\"code\":\"cvode\",\"message\":\"CVODE failed\",\"field\":\"\",\"t\":0.1,\"foreign\":0}";
+    static const char *const nf_error =
+        "{\"code\":\"nonfinite\",\"message\":\"NaN\",\"field\":\"\",\"t\":0.1,\"foreign\":0}";
+    struct {
+        const char *name, *field;
+        const char *status, *error, *metrics, *sql;
+        double t_final;
+        int64_t created;
+    } cases[] = {
+        {"col_tfinal.db", "t_final", NULL, NULL, NULL, NULL, 1e308, 0},
+        {"col_tfinal_neg.db", "t_final", NULL, NULL, NULL, NULL, -0.1, 0},
+        {"col_period.db", "metrics.period", NULL, NULL, period, NULL, NAN, 0},
+        {"col_tbegin.db", "metrics.t_begin", NULL, NULL, t_begin, NULL, NAN, 0},
+        {"col_amplitude.db", "metrics.amplitude", NULL, NULL, amplitude, NULL, NAN, 0},
+        {"col_created_text.db", "created", NULL, NULL, NULL,
+         "UPDATE results SET created = 'yesterday'", NAN, 0},
+        {"col_created_max.db", "created", NULL, NULL, NULL, NULL, NAN, INT64_MAX},
+        {"col_created_old.db", "created", NULL, NULL, NULL, NULL, NAN, 1000},
+        {"col_tfinal_text.db", "t_final", NULL, NULL, NULL,
+         "UPDATE results SET t_final = 'late'", NAN, 0},
+        {"col_status.db", "status", "pwned", NULL, NULL, NULL, NAN, 0},
+        {"col_noerror.db", "error", "cvode", NULL, NULL, NULL, NAN, 0},
+        {"col_okerror.db", "error", "ok", cv_error, NULL, NULL, NAN, 0},
+        {"col_code.db", "error.code", "cvode", nf_error, NULL, NULL, NAN, 0},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        store_result x = valid_result(1, cases[c].status ? cases[c].status : "ok");
+        x.error = (char *)cases[c].error;
+        if (cases[c].metrics)
+            x.metrics = (char *)cases[c].metrics;
+        if (!isnan(cases[c].t_final))
+            x.t_final = cases[c].t_final;
+        x.created = cases[c].created;
+        db_with_row(cases[c].name, &x);
+        if (cases[c].sql)
+            tamper(cases[c].name, cases[c].sql);
+        store_merge_stats ms;
+        CHECK_INT_EQ(merge_named(a, cases[c].name, &ms, &err), STORE_EINVAL);
+        if (!strstr(err.message, cases[c].field))
+            fprintf(stderr, "%s: merge message: %s\n", cases[c].name, err.message);
+        CHECK(strstr(err.message, cases[c].field) != NULL);
+        CHECK(strstr(err.message, x.key) != NULL);
+        CHECK_INT_EQ(result_count(a), 0);
+        /* The row as the daemon reads it back is not served either. */
+        store *b = open_db(cases[c].name);
+        store_result row;
+        CHECK_INT_EQ(store_result_get(b, x.key, 1, &row, &err), STORE_OK);
+        arch_scene sc;
+        arch_result res;
+        arch_error aerr;
+        arch_error_clear(&aerr);
+        arch_status dr = store_result_decode(&row, &sc, &res, &aerr);
+        if (dr == ARCH_OK) {
+            fprintf(stderr, "%s: decoded\n", cases[c].name);
+            arch_result_fini(&res);
+            arch_scene_fini(&sc);
+        }
+        CHECK(dr != ARCH_OK);
+        store_result_fini(&row);
+        store_close(b);
+    }
+    /* The good row itself still merges. */
+    db_with_row("col_good.db", &good);
+    store_merge_stats ms;
+    CHECK_INT_EQ(merge_named(a, "col_good.db", &ms, &err), STORE_OK);
+    CHECK_INT_EQ(ms.inserted, 1);
+    free(period);
+    free(t_begin);
+    free(amplitude);
+    store_close(a);
 }
 
 
@@ -1859,6 +1976,7 @@ int main(void)
     test_merge_and_maintenance();
     test_merge_rejects_crafted_rows();
     test_merge_cannot_poison();
+    test_merge_checks_columns();
     test_busy_and_schema();
     test_migration_v1();
     test_migration_v4();
