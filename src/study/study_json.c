@@ -201,6 +201,30 @@ static void scene_error(arch_error *err)
     memcpy(err->message, message, sizeof message);
 }
 
+/* The base scene the spec makes (study_spec_base: the scene with the spec's t_end, wall_budget
+ * and quick numerics) must be a valid scene, since the canonical text carries it and must decode
+ * again: an error there names the spec's own member (t_end, wall_budget) or scene.<path>. */
+static arch_status check_base(const study_spec *sp, arch_error *err)
+{
+    arch_scene base;
+    if (study_spec_base(sp, &base) != ARCH_OK)
+        return arch_error_set(err, ARCH_ENOMEM, "", "out of memory");
+    arch_error e;
+    arch_error_clear(&e);
+    arch_status rc = arch_scene_validate(&base, &e);
+    arch_scene_fini(&base);
+    if (rc == ARCH_OK)
+        return ARCH_OK;
+    if (rc == ARCH_ENOMEM)
+        return arch_error_set(err, rc, "", "out of memory");
+    if (strcmp(e.field, "run.t_end") == 0 || strcmp(e.field, "run.wall_budget") == 0)
+        return arch_error_set(err, ARCH_EINVAL, e.field + 4, "%s: %s", e.field + 4, e.message);
+    if (err)
+        *err = e;
+    scene_error(err);
+    return ARCH_EINVAL;
+}
+
 static arch_status spec_decode(const json_t *root, study_spec *sp, arch_error *err)
 {
     static const char *const keys[] = {"scene",   "quick",     "t_end", "wall_budget",
@@ -236,7 +260,7 @@ static arch_status spec_decode(const json_t *root, study_spec *sp, arch_error *e
         return rc;
     if ((v = json_object_get(root, "reference")) && (rc = get_reference(v, sp, err)))
         return rc;
-    return ARCH_OK;
+    return check_base(sp, err);
 }
 
 arch_status study_spec_from_json(const json_t *root, study_spec *sp, arch_error *err)

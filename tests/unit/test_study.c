@@ -107,6 +107,11 @@ static void test_decode_errors(void)
     expect_error("{\"t_end\":0}", "t_end");
     expect_error("{\"t_end\":\"long\"}", "t_end");
     expect_error("{\"wall_budget\":-0.5}", "wall_budget");
+    /* The base scene the spec makes is a valid scene, so that its canonical text decodes again
+     * (issue 23 item 6: t_end 200000 was accepted, its canonical text refused). */
+    expect_error("{\"quick\":true,\"t_end\":200000}", "t_end");
+    expect_error("{\"t_end\":200000}", "t_end");
+    expect_error("{\"t_end\":0.05,\"scene\":{\"run\":{\"output_dt\":0.1}}}", "scene.run.output_dt");
     expect_error("{\"scene\":{\"params\":{\"S\":-2.5}}}", "scene.params.S");
     expect_error("{\"scene\":{\"nonsense\":{}}}", "scene.nonsense");
     expect_error("{\"scene\":7}", "scene");
@@ -247,7 +252,6 @@ static void test_plan(void)
     } faults[] = {
         {"{\"quick\":true,\"ladders\":{\"Q\":[20,30]}}", "ladders.Q[1]", "Q=30"},
         {"{\"quick\":true,\"reference\":{\"head_nq\":7}}", "reference.head_nq", "reference"},
-        {"{\"quick\":true,\"t_end\":200000}", "t_end", "reference"},
         {"{\"quick\":true,\"ladders\":{\"head\":[{\"head_nf\":2,\"head_nq\":6},"
          "{\"head_nf\":3,\"head_nq\":9}]}}",
          "ladders.head[1]", "head=3:9"},
