@@ -68,6 +68,9 @@ static const record_field diag_fields[] = {
     {"min_dist_head", offsetof(arch_diagnostics, min_dist_head), K_REAL, 0},
     {"rcond", offsetof(arch_diagnostics, rcond), K_REAL, 0},
     {"repulsion_pairs", offsetof(arch_diagnostics, repulsion_pairs), K_LONG, 1},
+    {"contact_t_first", offsetof(arch_diagnostics, contact_t_first), K_REAL, 1},
+    {"contact_episodes", offsetof(arch_diagnostics, contact_episodes), K_LONG, 1},
+    {"contact_steps", offsetof(arch_diagnostics, contact_steps), K_LONG, 1},
 };
 #define N_DIAG (sizeof diag_fields / sizeof diag_fields[0])
 

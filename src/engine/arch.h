@@ -414,6 +414,11 @@ typedef struct {
     double min_dist_head;        /* min distance of a flagellum midpoint (s > delta) to the head */
     double rcond;                /* LAPACK dgecon reciprocal condition of the reduced system, last RHS */
     long repulsion_pairs;        /* pair distances the repulsion evaluated (0 when it never looked) */
+    /* Contact (two segments crossing, or the flagellum inside the head), checked after every
+     * accepted step whether or not run.stop_on_contact ends the run there: */
+    double contact_t_first;      /* the first accepted step in contact (tau_d); NaN: never */
+    long contact_episodes;       /* entries into contact from a step out of it */
+    long contact_steps;          /* accepted steps in contact */
 } arch_diagnostics;
 
 typedef struct arch_result arch_result; /* defined after the analysis section */

@@ -41,6 +41,9 @@ struct arch_sim {
     int events;          /* switching surfaces located by CVODE's root finding */
     long base[4];        /* CVODE counters accumulated before the last CVodeReInit */
     long base_jac;       /* the same for CVODE's Jacobian evaluations */
+    double contact_t_first;             /* first accepted step in contact (NaN: none yet) */
+    long contact_episodes, contact_steps; /* entries into contact; accepted steps in it */
+    int in_contact;                     /* the last accepted step was in contact */
     int ran;
 };
 
@@ -178,6 +181,7 @@ arch_status arch_sim_create(const arch_scene *sc, arch_sim **out, arch_error *er
     arch_sim *sim = calloc(1, sizeof *sim);
     if (!sim)
         return arch_error_set(err, ARCH_ENOMEM, NULL, "cannot allocate the simulation");
+    sim->contact_t_first = NAN;
     arch_error_clear(&sim->cb_err);
     rc = arch_scene_copy(&sim->scene, sc);
     if (rc != ARCH_OK) {
@@ -385,6 +389,9 @@ static void collect_stats(arch_sim *sim, arch_result *res)
     res->diag.min_dist_head = sim->model.has_head ? d->min_dist_head : INFINITY;
     res->diag.rcond = arch_model_rcond(&sim->model);
     res->diag.repulsion_pairs = d->rep_pairs;
+    res->diag.contact_t_first = sim->contact_t_first;
+    res->diag.contact_episodes = sim->contact_episodes;
+    res->diag.contact_steps = sim->contact_steps;
 }
 
 /* The caller's monotonic clock if it gave one, else the calendar clock (arch_callbacks). */
@@ -470,10 +477,18 @@ arch_status arch_sim_run(arch_sim *sim, const arch_callbacks *cb, arch_result *r
             e->t = t;
             break;
         }
-        if (ro->stop_on_contact) {
+        /* Contact after every accepted step: counted in the diagnostics whether or not it ends
+         * the run (the first time, the entries into contact, the steps spent in it). */
+        {
             char msg[200];
             arch_model_positions(&sim->model, z, sim->xbuf, sim->ybuf);
-            if (arch_model_contact(&sim->model, z, sim->xbuf, sim->ybuf, msg, sizeof msg)) {
+            const int in = arch_model_contact(&sim->model, z, sim->xbuf, sim->ybuf, msg, sizeof msg);
+            if (in && sim->contact_steps++ == 0)
+                sim->contact_t_first = t;
+            if (in && !sim->in_contact)
+                sim->contact_episodes++;
+            sim->in_contact = in;
+            if (in && ro->stop_on_contact) {
                 rc = arch_error_set(e, ARCH_ECONTACT, NULL, "%s", msg);
                 e->t = t;
                 break;
@@ -575,6 +590,9 @@ void arch_result_init(arch_result *res)
     arch_error_clear(&res->error);
     arch_metrics_init(&res->metrics);
     res->stop_reason = ARCH_STOP_T_END;
+    /* not measured until a run says otherwise (and absent from results stored before them) */
+    res->diag.accepted_force_imbalance = res->diag.accepted_moment_imbalance = NAN;
+    res->diag.contact_t_first = NAN;
 }
 
 void arch_result_fini(arch_result *res)

@@ -33,8 +33,10 @@
  *                     three quarters of a circle of radius 0.08 and runs straight on, so its
  *                     last leg crosses the first (segments 5 and 16 at Q = 20). The contact
  *                     check after the first accepted step must end the run, naming those
- *                     segments. The same shape with run.stop_on_contact = false runs to its
- *                     t_end (the check, not the integration, ends the run);
+ *                     segments, and record it (diagnostics.contact_*: first time, one entry,
+ *                     one step). The same shape with run.stop_on_contact = false runs to its
+ *                     t_end (the check, not the integration, ends the run) and records the
+ *                     contact at the same first step; a run that never touches records none;
  * and the status of every one of them (ARCH_OK for the first four).
  */
 #include <stdlib.h>
@@ -182,9 +184,14 @@ int main(void)
     cheap_scene(&sc);
     crossing_shape(&sc);
     sc.run.t_end = 1.0;
+    sc.run.output_dt = 0.01; /* as below: the same first step */
     run_expect(&sc, NULL, &res, ARCH_ECONTACT, "self_contact");
     CHECK(res.t_final > 0.0 && res.t_final < 0.01);
     CHECK_STR_EQ(res.error.message, "flagellum segments 5 and 16 cross (s = 0.225 and 0.775)");
+    const double t_contact = res.t_final;
+    CHECK(res.diag.contact_t_first == t_contact); /* the contact that ended it, recorded */
+    CHECK_INT_EQ(res.diag.contact_episodes, 1);
+    CHECK_INT_EQ(res.diag.contact_steps, 1);
     arch_result_fini(&res);
     cheap_scene(&sc);
     crossing_shape(&sc);
@@ -192,6 +199,22 @@ int main(void)
     sc.run.output_dt = 0.01;
     sc.run.stop_on_contact = 0;
     run_expect(&sc, NULL, &res, ARCH_OK, "t_end");
+    /* the crossings it ran through are in its diagnostics: first at the same step, and on */
+    fprintf(stderr, "past contact: first at t = %.6g, %ld entries, %ld of %ld steps in contact\n",
+            res.diag.contact_t_first, res.diag.contact_episodes, res.diag.contact_steps,
+            res.cost.steps);
+    CHECK(res.diag.contact_t_first == t_contact);
+    CHECK(res.diag.contact_episodes >= 1 && res.diag.contact_steps >= res.diag.contact_episodes);
+    CHECK(res.diag.contact_steps <= res.cost.steps);
+    arch_result_fini(&res);
+    /* a run that never touches itself: nothing recorded */
+    cheap_scene(&sc);
+    sc.run.t_end = 0.05;
+    sc.run.output_dt = 0.01;
+    run_expect(&sc, NULL, &res, ARCH_OK, "t_end");
+    CHECK(isnan(res.diag.contact_t_first));
+    CHECK_INT_EQ(res.diag.contact_episodes, 0);
+    CHECK_INT_EQ(res.diag.contact_steps, 0);
     arch_result_fini(&res);
 
     return check_exit();

@@ -319,6 +319,12 @@ static void check_outcome(const stab_case *c, size_t Q, const arch_result *r)
     if (strcmp(e->status, "step_budget") != 0)
         CHECK(r->status != ARCH_ESTEPS);
     CHECK(r->cost.wall <= 1.1 * c->wall + 5.0);
+    /* the contact check's record: the one contact that ended the run, or none */
+    if (r->status == ARCH_ECONTACT)
+        CHECK(r->diag.contact_t_first == r->t_final && r->diag.contact_episodes == 1 &&
+              r->diag.contact_steps == 1);
+    else
+        CHECK(isnan(r->diag.contact_t_first) && r->diag.contact_steps == 0);
 }
 
 static void check_result(const stab_case *c, const arch_scene *sc, const arch_result *r)

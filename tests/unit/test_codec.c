@@ -674,6 +674,9 @@ static void fake_result(const arch_scene *sc, size_t n, arch_result *res)
     res->diag.max_force_imbalance = 4.75e-13;
     res->diag.accepted_force_imbalance = 3.125e-14;
     res->diag.accepted_moment_imbalance = 2.5e-15;
+    res->diag.contact_t_first = 13.625;
+    res->diag.contact_episodes = 3;
+    res->diag.contact_steps = 47;
     res->diag.rcond = 1.0625e-5;
     res->diag.min_dist_head = INFINITY; /* "never computed" travels as null */
     res->stop_reason = ARCH_STOP_MAX_BEATS;
@@ -796,6 +799,9 @@ static void test_result_round_trip(void)
     CHECK_NEAR(back.diag.max_force_imbalance, 4.75e-13, 0);
     CHECK_NEAR(back.diag.accepted_force_imbalance, 3.125e-14, 0);
     CHECK_NEAR(back.diag.accepted_moment_imbalance, 2.5e-15, 0);
+    CHECK_NEAR(back.diag.contact_t_first, 13.625, 0);
+    CHECK_INT_EQ(back.diag.contact_episodes, 3);
+    CHECK_INT_EQ(back.diag.contact_steps, 47);
     CHECK_NEAR(back.diag.rcond, 1.0625e-5, 0);
     CHECK(isnan(back.diag.min_dist_head));
     CHECK_INT_EQ(back.stop_reason, ARCH_STOP_MAX_BEATS);
