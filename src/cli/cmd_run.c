@@ -65,11 +65,16 @@ static int on_progress(void *user, const arch_progress *p)
 static void report(const arch_result *res, int quiet)
 {
     if (res->status == ARCH_OK) {
+        /* a run past its contacts (run.stop_on_contact = false) says so */
+        char contact[96] = "";
+        if (res->diag.contact_steps > 0)
+            snprintf(contact, sizeof contact, "; in contact from t = %g (%ld entries, %ld steps)",
+                     res->diag.contact_t_first, res->diag.contact_episodes, res->diag.contact_steps);
         if (!quiet)
-            cli_message("ok (%s): t = %g, %zu beats, %zu samples, %ld steps, %.2f s wall",
+            cli_message("ok (%s): t = %g, %zu beats, %zu samples, %ld steps, %.2f s wall%s",
                         arch_stop_reason_name((arch_stop_reason)res->stop_reason), res->t_final,
                         res->metrics.beats_simulated, res->samples.n, res->cost.steps,
-                        res->cost.wall);
+                        res->cost.wall, contact);
         return;
     }
     const arch_error *e = &res->error;

@@ -126,6 +126,19 @@ if [ "$st" != internal ]; then
     [ "$rc" -eq 13 ] && [ "$st" = step_budget ] || fail "max_steps=5: exit $rc, status '$st'"
 fi
 
+# A run past its contacts (run.stop_on_contact = false) ends ok and its closing line says when
+# the contact began and how long it lasted; the same scene with the stop ends self_contact (16).
+# (18, 36.4, 2000, 10) at Q = 20 crosses itself near t = 4.35.
+CROSS="--defaults --set params.M=2000 --set params.kappa_c=10 --set numerics.accuracy=custom
+ --set numerics.Q=20 --set numerics.head_nf=2 --set numerics.head_nq=4 --set run.t_end=6
+ --set run.output_dt=0.5"
+expect 16 "run ended with self_contact at t = 4.35" "" -- run $CROSS --out "$T/x1.json"
+expect 0 "ok (t_end): t = 6," "" -- run $CROSS --set run.stop_on_contact=false --out "$T/x2.json"
+grep -q "; in contact from t = 4.35.* entries, [0-9]* steps)" "$T/err" ||
+    fail "a run past contact does not say so: $(cat "$T/err")"
+expect 0 "" "" -- run "$SRC/examples/quick.json" --set run.t_end=0.3 --out "$T/x3.json"
+grep -q "in contact" "$T/err" && fail "a run without contact mentions one: $(cat "$T/err")"
+
 # SIGINT cancels through the progress callback and still writes the partial result. The run is
 # made endless (no periodic stop, no beat limit, t_end 1e5) so that it cannot end before the
 # signal, however fast the engine is; the signal goes once archsim has its handlers installed
