@@ -336,16 +336,24 @@ static char *point_label(const sweep_plan *p, size_t i)
 /* ---------------------------------------------------------------------------------------------
  * Submit.
  * ------------------------------------------------------------------------------------------- */
+/* 1 if path a is path b, or one of them lies inside the other ("bogus" and "bogus.path": the
+ * codec names the first unknown member, which may be above the axis's last one). */
+static int path_within(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b), n = la < lb ? la : lb;
+    return strncmp(a, b, n) == 0 && (la == lb || (la < lb ? b[n] : a[n]) == '.');
+}
+
 /* The field that a tuple's scene error names: the grid axis or the point's member that set it,
  * else the base scene's field. */
 static void point_field(const sweep_plan *p, size_t i, const char *efield, char *out, size_t cap)
 {
     for (size_t c = 0; efield[0] && c < p->n_cols; ++c) {
-        if (cell(p, i, c) && strcmp(p->cols[c], efield) == 0) {
+        if (cell(p, i, c) && path_within(p->cols[c], efield)) {
             if (p->grid)
                 snprintf(out, cap, "grid[%zu]", c);
             else
-                snprintf(out, cap, "points[%zu].%s", i, efield);
+                snprintf(out, cap, "points[%zu].%s", i, p->cols[c]);
             return;
         }
     }

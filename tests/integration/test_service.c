@@ -2955,6 +2955,10 @@ static void phase_sweep(void)
         {"{\"grid\":[\"params.M=1\"],\"points\":[{}]}", "points", "both"},
         {"{\"grid\":[]}", "grid", "grid"},
         {"{\"grid\":[\"params.nope=1,2\"]}", "grid[0]", "nope"},
+        /* an axis whose path is unknown above its last member (issue 23 item 7: scene.bogus) */
+        {"{\"grid\":[\"bogus.path=1\"]}", "grid[0]", "bogus"},
+        {"{\"grid\":[\"params.M=500\",\"run.bogus.deeper=1\"]}", "grid[1]", "bogus"},
+        {"{\"points\":[{\"params.M\":500},{\"bogus.path\":1}]}", "points[1].bogus.path", "bogus"},
         {"{\"grid\":[\"params.M=500\",\"params.M=900\"]}", "grid[1]", "swept"},
         {"{\"grid\":[\"params.M=900:100:500\"]}", "grid[0]", "range"},
         {"{\"grid\":[\"params.M=1,\"]}", "grid[0]", "trailing"},
