@@ -628,7 +628,9 @@ paths:
         once the step before it is COMPLETE; the first step that ends otherwise stops the chain
         (`failed_step`). Checked before anything is stored, `400` naming the field: the members,
         each step's scene (`steps[1].params.S`), a step or parent whose state has another size
-        (`steps[1].numerics.Q`, `steps[0].effects.end_piece`, ...), a `from` key that the cache
+        (`steps[1].numerics.Q`, `steps[0].effects.end_piece`, ...), a step's scene over the
+        limits of `POST /v1/jobs` (`steps[0].run.output_dt` for `--result-max`,
+        `steps[0].run.t_end` for `--work-max`), a `from` key that the cache
         does not hold or whose result did not end `ok` (`from`). The chain key (hash of the
         canonical chain text and the model version) names one chain: submitting it again returns
         it — `200` with `cached: true` when COMPLETE, `202` while it runs; a chain that ended

@@ -410,9 +410,12 @@ static json_t *chain_json(store *st, const store_chain *c)
 /* ---------------------------------------------------------------------------------------------
  * Submit.
  * ------------------------------------------------------------------------------------------- */
-/* Every step's scene decodes and keeps the state's size of the step before (a dry run of the
- * continuation on a zero state). 0, or -1 with a 400 in reply naming steps[i] and the field. */
-static int spec_check(store *st, const chain_spec *sp, arch_scene *base, srv_reply *reply)
+/* Every step's scene decodes, keeps the state's size of the step before (a dry run of the
+ * continuation on a zero state) and is within the limits of any submitted scene
+ * (srv_scene_check_limits, as POST /v1/jobs). 0, or -1 with a 400 in reply naming steps[i] and
+ * the field. */
+static int spec_check(store *st, const srv_config *cfg, const chain_spec *sp, arch_scene *base,
+                      srv_reply *reply)
 {
     arch_scene prev, cur;
     arch_error err;
@@ -460,6 +463,13 @@ static int spec_check(store *st, const chain_spec *sp, arch_scene *base, srv_rep
             out = -1;
             break;
         }
+        char prefix[48];
+        snprintf(prefix, sizeof prefix, "steps[%zu].", i);
+        if (srv_scene_check_limits(&cur, cfg, prefix, reply) != 0) {
+            arch_scene_fini(&cur);
+            out = -1;
+            break;
+        }
         if (i == 0)
             arch_scene_copy(base, &cur);
         if (have_prev)
@@ -495,7 +505,7 @@ static void chain_submit(const srv_request *req, srv_reply *reply)
     store *st = srv_dbpool_borrow(ctx->db);
     arch_scene base;
     char *canonical = NULL;
-    if (spec_check(st, &sp, &base, reply) != 0)
+    if (spec_check(st, ctx->cfg, &sp, &base, reply) != 0)
         goto done;
     /* Without a scene of its own the chain is defined by its parent and steps alone. */
     canonical = spec_canonical(&sp, sp.scene ? &base : NULL);

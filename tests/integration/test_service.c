@@ -1014,6 +1014,14 @@ typedef struct {
     const char *field;
 } bad_case;
 
+/* Scenes within every field's range but over the daemon's limits together: 10^5 samples (up to
+ * 260 MB as JSON, --result-max) and 16 times the accurate preset's work (--work-max). */
+#define OVER_RESULT_MAX                                                                            \
+    "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":10,\"output_dt\":1e-4}}"
+#define OVER_WORK_MAX                                                                              \
+    "{\"numerics\":{\"Q\":400,\"head_nf\":12,\"head_nq\":12},\"run\":{\"t_end\":1000,"          \
+    "\"output_dt\":10}}"
+
 static void phase_malformed(void)
 {
     daemon_t d;
@@ -1067,14 +1075,8 @@ static void phase_malformed(void)
          "{\"numerics\":{\"Q\":400},\"run\":{\"t_end\":100000,\"stop_when_periodic\":false,"
          "\"max_beats\":0}}",
          400, "run.output_dt"},
-        {"POST", "/v1/jobs", "/v1/jobs", J,
-         "{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":10,"
-         "\"output_dt\":1e-4}}",
-         400, "run.output_dt"},
-        {"POST", "/v1/jobs", "/v1/jobs", J,
-         "{\"numerics\":{\"Q\":400,\"head_nf\":12,\"head_nq\":12},\"run\":{\"t_end\":1000,"
-         "\"output_dt\":10}}",
-         400, "run.t_end"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, OVER_RESULT_MAX, 400, "run.output_dt"},
+        {"POST", "/v1/jobs", "/v1/jobs", J, OVER_WORK_MAX, 400, "run.t_end"},
         /* Invalid UTF-8. */
         {"POST", "/v1/jobs", "/v1/jobs", J, nbsp, 400, "body"},
         {"POST", "/v1/jobs", "/v1/jobs", J, badkey, 400, "body"},
@@ -1165,6 +1167,17 @@ static void phase_malformed(void)
         {"POST", "/v1/chains", "/v1/chains", J, "{\"steps\":[{\"params.nope\":1}]}", 400,
          "steps[0].params.nope"},
         {"POST", "/v1/chains", "/v1/chains", J, "{\"scene\":[],\"steps\":[{}]}", 400, "scene"},
+        /* The limits of POST /v1/jobs, per step (issue 23 item 3: a chain skipped them). */
+        {"POST", "/v1/chains", "/v1/chains", J,
+         "{\"scene\":" OVER_RESULT_MAX ",\"steps\":[{}]}",
+         400, "steps[0].run.output_dt"},
+        {"POST", "/v1/chains", "/v1/chains", J,
+         "{\"scene\":" OVER_WORK_MAX ",\"steps\":[{}]}",
+         400, "steps[0].run.t_end"},
+        {"POST", "/v1/chains", "/v1/chains", J,
+         "{\"scene\":{\"numerics\":{\"Q\":20,\"head_nf\":2,\"head_nq\":4},\"run\":{\"t_end\":10,"
+         "\"output_dt\":1}},\"steps\":[{},{\"run.output_dt\":1e-4}]}",
+         400, "steps[1].run.output_dt"},
         {"POST", "/v1/chains", "/v1/chains", J, "{\"from\":\"abc\",\"steps\":[{}]}", 400, "from"},
         {"POST", "/v1/chains", "/v1/chains", "text/plain", "{}", 415, "Content-Type"},
         {"POST", "/v1/chains", "/v1/chains?x=1", J, "{}", 400, "x"},
