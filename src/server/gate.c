@@ -14,6 +14,10 @@
  *   complete header_timeout_s after the accept gets 408 — a deadline, not an idle timer, so a
  *   byte a second does not keep a connection. The gate allocates nothing per connection
  *   (slots are arrays indexed by descriptor), and the kernel holds the peeked bytes.
+ *   After the hand-over, libmicrohttpd names a connection whose body is still arriving
+ *   (srv_gate_body_due): if it is not complete body_timeout_s after its head, the gate's sweep
+ *   answers 408 on the socket and shuts its read side — libmicrohttpd cannot answer a request
+ *   before its body is in, so a stalled or trickled upload would otherwise just be dropped.
  *
  *   Slots: slot[fd].ip is the index of the connection's address in the address table, or -1.
  *   The gate thread takes slots; it releases those of connections it closes itself, and
@@ -57,6 +61,9 @@ typedef struct {
     pend_state state; /* gate thread only */
     double deadline;  /* gate thread only */
     size_t at;        /* index in pending[] (state != PEND_NONE) */
+    double body_deadline; /* handed over, its body still arriving: when it is due; 0 = none
+                           * (guarded by mu) */
+    size_t body_at;       /* index in bodies[] (body_deadline > 0) */
 } fd_slot;
 
 struct srv_gate {
@@ -74,6 +81,8 @@ struct srv_gate {
     size_t open;
     int *pending; /* descriptors the gate holds (state != PEND_NONE); gate thread only */
     size_t n_pending;
+    int *bodies; /* handed-over descriptors whose body is due by a deadline; guarded by mu */
+    size_t n_bodies;
     char *buf; /* head_max bytes for peeking */
 };
 
@@ -145,9 +154,23 @@ static int slot_take(srv_gate *g, int fd, const struct sockaddr_storage *ss, srv
     return rc;
 }
 
+static void body_drop_locked(srv_gate *g, int fd)
+{
+    fd_slot *s = &g->slot[fd];
+    if (s->body_deadline <= 0)
+        return;
+    int last = g->bodies[--g->n_bodies];
+    g->bodies[s->body_at] = last;
+    g->slot[last].body_at = s->body_at;
+    s->body_deadline = 0;
+}
+
 static void slot_release_locked(srv_gate *g, int fd)
 {
-    if (fd < 0 || (size_t)fd >= g->n_slot || g->slot[fd].ip < 0)
+    if (fd < 0 || (size_t)fd >= g->n_slot)
+        return;
+    body_drop_locked(g, fd);
+    if (g->slot[fd].ip < 0)
         return;
     g->ips[g->slot[fd].ip].count--;
     g->open--;
@@ -158,6 +181,24 @@ void srv_gate_closed(srv_gate *g, int fd)
 {
     pthread_mutex_lock(&g->mu);
     slot_release_locked(g, fd);
+    pthread_mutex_unlock(&g->mu);
+}
+
+void srv_gate_body_due(srv_gate *g, int fd, double seconds)
+{
+    if (!g || fd < 0 || (size_t)fd >= g->n_slot)
+        return;
+    pthread_mutex_lock(&g->mu);
+    fd_slot *s = &g->slot[fd];
+    if (s->ip >= 0 && seconds > 0) {
+        if (s->body_deadline <= 0) {
+            s->body_at = g->n_bodies;
+            g->bodies[g->n_bodies++] = fd;
+        }
+        s->body_deadline = mono_now() + seconds;
+    } else if (seconds <= 0) {
+        body_drop_locked(g, fd);
+    }
     pthread_mutex_unlock(&g->mu);
 }
 
@@ -339,9 +380,33 @@ static void on_accept(srv_gate *g, int lfd)
     }
 }
 
+/* Bodies past their deadline: answered 408 here (libmicrohttpd cannot answer a request whose
+ * body has not arrived), then the read side shut so that libmicrohttpd sees the end and closes
+ * the connection (its srv_gate_closed releases the slot). */
+static void sweep_bodies(srv_gate *g, double now)
+{
+    pthread_mutex_lock(&g->mu);
+    for (size_t i = 0; i < g->n_bodies;) {
+        int fd = g->bodies[i];
+        if (now < g->slot[fd].body_deadline) {
+            ++i;
+            continue;
+        }
+        body_drop_locked(g, fd); /* moves the last entry to i */
+        char msg[96];
+        snprintf(msg, sizeof msg, "the request body did not arrive within %g s",
+                 g->cfg.body_timeout_s);
+        (void)drain(g, fd);
+        send_error(g, fd, SRV_E_TIMEOUT, "body", msg);
+        shutdown(fd, SHUT_RD);
+    }
+    pthread_mutex_unlock(&g->mu);
+}
+
 static void sweep(srv_gate *g)
 {
     double now = mono_now();
+    sweep_bodies(g, now);
     for (size_t i = 0; i < g->n_pending;) {
         int fd = g->pending[i];
         fd_slot *s = &g->slot[fd];
@@ -429,10 +494,11 @@ int srv_gate_start(const srv_gate_config *cfg, const int *fds, size_t n, srv_gat
     g->slot = calloc(g->n_slot, sizeof *g->slot);
     g->ips = calloc(g->n_ips, sizeof *g->ips);
     g->pending = calloc(g->n_slot, sizeof *g->pending);
+    g->bodies = calloc(g->n_slot, sizeof *g->bodies);
     g->buf = malloc(cfg->limits.head_max + 1);
     g->epfd = epoll_create1(EPOLL_CLOEXEC);
     g->wake_fd = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-    if (!g->slot || !g->ips || !g->pending || !g->buf || g->epfd < 0 || g->wake_fd < 0) {
+    if (!g->slot || !g->ips || !g->pending || !g->bodies || !g->buf || g->epfd < 0 || g->wake_fd < 0) {
         snprintf(errbuf, errcap, "gate: %s", strerror(errno ? errno : ENOMEM));
         goto fail;
     }
@@ -491,6 +557,7 @@ void srv_gate_destroy(srv_gate *g)
     free(g->slot);
     free(g->ips);
     free(g->pending);
+    free(g->bodies);
     free(g->buf);
     pthread_mutex_destroy(&g->mu);
     free(g);

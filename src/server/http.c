@@ -13,8 +13,9 @@
  *   more with no data. Per-request state (the body buffer) is allocated on the first call and
  *   freed in the completed callback — whatever happened to the connection. The body is capped
  *   (the gate answers a Content-Length above --body-max with 413 before the body is read),
- *   grown as it arrives, must arrive within --body-timeout of the headers (checked at each
- *   chunk; a stalled upload meets libmicrohttpd's idle timeout, set to the same), and all bodies
+ *   grown as it arrives, must arrive within --body-timeout of the headers (a deadline: the gate
+ *   answers 408 when it passes, srv_gate_body_due, since libmicrohttpd cannot queue a response
+ *   mid-upload; libmicrohttpd's idle timeout, a little later, backs it up), and all bodies
  *   in flight share --body-budget bytes: past it a request gets 503 before its body is read.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -46,6 +47,8 @@ typedef struct {
     char *body;
     size_t len, cap;
     int too_large;
+    int timed_out; /* the body missed --body-timeout: the rest is dropped */
+    int fd;        /* the connection's socket while the gate holds a body deadline, else -1 */
     size_t reserved; /* bytes of --body-budget held (released in completed_cb) */
     double t0;       /* monotonic time of the first call */
 } req_state;
@@ -153,13 +156,15 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
                                  const char *method, const char *version, const char *upload_data,
                                  size_t *upload_data_size, void **con_cls)
 {
-    srv_ctx *ctx = cls;
+    srv_http *h = cls;
+    srv_ctx *ctx = h->ctx;
     const srv_config *cfg = ctx->cfg;
     req_state *rs = *con_cls;
     if (!rs) {
         rs = calloc(1, sizeof *rs);
         if (!rs)
             return MHD_NO;
+        rs->fd = -1;
         *con_cls = rs;
         if (!token_ok(cfg, conn, url)) {
             rs->too_large = 1; /* discard any body */
@@ -190,8 +195,14 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
                     return send_reply(ctx, conn, &r);
                 }
                 rs->reserved = (size_t)n;
+                /* The gate answers 408 at the deadline; libmicrohttpd's idle timeout, later,
+                 * only backs it up. */
+                const union MHD_ConnectionInfo *ci =
+                    MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CONNECTION_FD);
+                rs->fd = ci ? (int)ci->connect_fd : -1;
+                srv_gate_body_due(atomic_load(&h->gate), rs->fd, (double)cfg->body_timeout_s);
                 MHD_set_connection_option(conn, MHD_CONNECTION_OPTION_TIMEOUT,
-                                          (unsigned int)cfg->body_timeout_s);
+                                          (unsigned int)cfg->body_timeout_s + SRV_BODY_GRACE_S);
             }
         }
         return MHD_YES;
@@ -202,12 +213,11 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
         if (rs->too_large)
             return MHD_YES;
         if (mono_now() - rs->t0 > cfg->body_timeout_s) {
-            /* A deadline, not an idle timer: trickling does not extend it. */
-            rs->too_large = 1;
-            char msg[96];
-            snprintf(msg, sizeof msg, "the request body did not arrive within %u s",
-                     cfg->body_timeout_s);
-            return send_error(ctx, conn, SRV_E_TIMEOUT, "body", msg);
+            /* A deadline, not an idle timer: trickling does not extend it. The rest is dropped;
+             * the gate answers 408 (a response cannot be queued mid-upload), or the last call
+             * does when the body completes first. */
+            rs->timed_out = 1;
+            return MHD_YES;
         }
         if (n > cfg->body_max - rs->len) {
             rs->too_large = 1;
@@ -232,6 +242,14 @@ static enum MHD_Result access_cb(void *cls, struct MHD_Connection *conn, const c
         rs->len += n;
         rs->body[rs->len] = '\0';
         return MHD_YES;
+    }
+    if (rs->fd >= 0)
+        srv_gate_body_due(atomic_load(&h->gate), rs->fd, 0); /* the body is in */
+    if (rs->timed_out && !rs->too_large) {
+        char msg[96];
+        snprintf(msg, sizeof msg, "the request body did not arrive within %u s",
+                 cfg->body_timeout_s);
+        return send_error(ctx, conn, SRV_E_TIMEOUT, "body", msg);
     }
     if (rs->too_large) {
         char msg[96];
@@ -354,7 +372,7 @@ int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *err
     h->ctx = ctx;
     h->daemon = MHD_start_daemon(
         MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_NO_LISTEN_SOCKET | MHD_USE_ITC | MHD_USE_ERROR_LOG,
-        0, NULL, NULL, access_cb, ctx, MHD_OPTION_THREAD_POOL_SIZE,
+        0, NULL, NULL, access_cb, h, MHD_OPTION_THREAD_POOL_SIZE,
         (unsigned int)cfg->http_threads, MHD_OPTION_NOTIFY_COMPLETED, completed_cb, ctx,
         MHD_OPTION_NOTIFY_CONNECTION, connection_cb, h, MHD_OPTION_CONNECTION_TIMEOUT,
         (unsigned int)SRV_IDLE_TIMEOUT_S, MHD_OPTION_CONNECTION_LIMIT,
@@ -372,6 +390,7 @@ int srv_http_start(srv_ctx *ctx, srv_http **out, unsigned *bound_port, char *err
                           .conn_max = cfg->conn_max,
                           .per_ip_max = cfg->per_ip_max,
                           .header_timeout_s = cfg->header_timeout_s,
+                          .body_timeout_s = cfg->body_timeout_s,
                           .mhd = h->daemon,
                           .metrics = ctx->metrics};
     srv_gate *g = NULL;

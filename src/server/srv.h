@@ -53,6 +53,7 @@
 #define SRV_HEADERS_MAX 64      /* header lines */
 #define SRV_MHD_POOL_BYTES 131072 /* libmicrohttpd's memory per connection */
 #define SRV_IDLE_TIMEOUT_S 60   /* libmicrohttpd's idle timeout while a reply is read */
+#define SRV_BODY_GRACE_S 5      /* on a body: idle timeout = the gate's deadline + this */
 
 /* Per-scene limits (limits.c). A JSON number of a sample is at most 24 characters plus its
  * separator. The default work limit is 16 times the accurate preset's (Q 160, head_nf 4) over

@@ -53,6 +53,7 @@ typedef struct {
     size_t conn_max;         /* connections open at once (gate and libmicrohttpd); 503 above */
     size_t per_ip_max;       /* of them from one client address; 429 above */
     double header_timeout_s; /* accept → complete head, a deadline that bytes do not reset */
+    double body_timeout_s;   /* head → complete body (srv_gate_body_due), for the message */
     struct MHD_Daemon *mhd;  /* where accepted heads go (started with MHD_USE_NO_LISTEN_SOCKET) */
     srv_metrics *metrics;    /* borrowed; counts the gate's own replies */
 } srv_gate_config;
@@ -69,6 +70,10 @@ void srv_gate_destroy(srv_gate *g);
 /* libmicrohttpd closes connection fd (MHD_CONNECTION_NOTIFY_CLOSED, before the close): its slot
  * is free again. Thread-safe; unknown fds are ignored. */
 void srv_gate_closed(srv_gate *g, int fd);
+/* Handed-over connection fd has a body to come: answer it 408 (field "body") and shut its read
+ * side if the body is not complete within seconds; seconds <= 0 says it is complete (the
+ * deadline is dropped; srv_gate_closed drops it too). Thread-safe; unknown fds are ignored. */
+void srv_gate_body_due(srv_gate *g, int fd, double seconds);
 /* Connections open now (the gate's and libmicrohttpd's). Thread-safe. */
 size_t srv_gate_open(srv_gate *g);
 

@@ -3239,7 +3239,8 @@ static int still_open(int fd)
 static void phase_conns(void)
 {
     daemon_t d;
-    const char *const flags[] = {"--header-timeout", "2", "--conn-per-ip", "5", NULL};
+    const char *const flags[] = {"--header-timeout", "2", "--body-timeout", "2", "--conn-per-ip",
+                                 "5", NULL};
     if (daemon_start(&d, "conns.db", flags) != 0) {
         CHECK(0);
         return;
@@ -3272,6 +3273,35 @@ static void phase_conns(void)
         CHECK(strstr(buf, "408") != NULL && strstr(buf, "\"request_timeout\"") != NULL);
     }
     CHECK(cut);
+    /* A body that stalls (none of its 10 bytes) or trickles (a byte every 0.2 s of 300) gets the
+     * documented 408, field body, at the --body-timeout deadline (issue 23 item 5: 0 bytes). */
+    for (int trickle = 0; trickle < 2; ++trickle) {
+        int b = raw_connect(&d, NULL);
+        CHECK(b >= 0);
+        if (b < 0)
+            continue;
+        char head[200];
+        int hn = snprintf(head, sizeof head,
+                          "POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                          "Content-Length: %d\r\n\r\n",
+                          trickle ? 300 : 10);
+        CHECK(send(b, head, (size_t)hn, MSG_NOSIGNAL) == hn);
+        double tb = now_s();
+        for (int i = 0; trickle && i < 300 && now_s() - tb < 30; ++i) {
+            struct pollfd p = {.fd = b, .events = POLLIN};
+            if (poll(&p, 1, 200) > 0 || send(b, " ", 1, MSG_NOSIGNAL) != 1)
+                break;
+        }
+        char out[2048] = "";
+        raw_read_all(b, out, sizeof out, 30, NULL);
+        close(b);
+        fprintf(stderr, "%s body answered after %.3f s (--body-timeout 2)\n",
+                trickle ? "trickled" : "stalled", now_s() - tb);
+        if (strncmp(out, "HTTP/1.1 408", 12) != 0)
+            fprintf(stderr, "%s body: [%s]\n", trickle ? "trickled" : "stalled", out);
+        CHECK(strncmp(out, "HTTP/1.1 408", 12) == 0);
+        CHECK(strstr(out, "\"request_timeout\"") != NULL && strstr(out, "\"body\"") != NULL);
+    }
     /* Idle connections from 127.0.0.7 (its five slots): each cut at the deadline with 408, and
      * then the address is served again. */
     int few[5];
