@@ -1888,8 +1888,9 @@ components:
             beats_simulated entries: beat b from crossing t[b] for period[b] (tau_d); residual
             (rad), period_change and amplitude_change against beat b - 1 by the stop test's
             comparisons (null for the first beat); rotation (rad) of the swimming direction and
-            chord (L) of the joint over the beat. Absent when there is no complete beat.
-          required: [t, period, residual, period_change, amplitude_change, rotation, chord]
+            displacement dx, dy (L, lab frame) of the joint over the beat. Absent when there is no
+            complete beat.
+          required: [t, period, residual, period_change, amplitude_change, rotation, dx, dy]
           additionalProperties: false
           properties:
             t: {type: array, items: {type: number}}
@@ -1898,7 +1899,8 @@ components:
             period_change: {type: array, items: {type: [number, 'null']}}
             amplitude_change: {type: array, items: {type: [number, 'null']}}
             rotation: {type: array, items: {type: number}}
-            chord: {type: array, items: {type: number}}
+            dx: {type: array, items: {type: number}}
+            dy: {type: array, items: {type: number}}
         casa:
           type: object
           description: |

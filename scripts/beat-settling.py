@@ -12,6 +12,7 @@ Rows without a per-beat series (no complete beat, or stored before it existed) p
 reason and beats only. Standard library only; reads, never writes.
 """
 import json
+import math
 import sqlite3
 import statistics
 import sys
@@ -37,8 +38,9 @@ def stats(metrics, last):
     res, pc = pick("residual"), pick("period_change")
     if not res:
         return None
+    chord = [math.hypot(x, y) for x, y in zip(pb["dx"][-last:], pb["dy"][-last:])]
     return (pb["period"][-1], statistics.median(res), max(res), max(pc),
-            statistics.median(pick("rotation")), statistics.median(pick("chord")))
+            statistics.median(pick("rotation")), statistics.median(chord))
 
 
 def main(argv):

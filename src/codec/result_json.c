@@ -208,7 +208,7 @@ static void put_record(codec_buf *b, const void *rec, const record_field *fields
  * each of metrics.beats_simulated entries. Written when there is a complete beat; absent without
  * one and in results written before it existed: then n stays 0. */
 static const char *const per_beat_names[ARCH_BEAT_SERIES_ARRAYS] = {
-    "t", "period", "residual", "period_change", "amplitude_change", "rotation", "chord"};
+    "t", "period", "residual", "period_change", "amplitude_change", "rotation", "dx", "dy"};
 
 static void put_per_beat(codec_buf *b, const arch_beat_series *p)
 {
@@ -552,7 +552,7 @@ static arch_status read_per_beat(const json_t *obj, size_t beats, arch_beat_seri
         return arch_error_set(
             err, ARCH_EINVAL, "metrics.per_beat",
             "metrics.per_beat must have exactly the %d arrays t, period, residual, "
-            "period_change, amplitude_change, rotation, chord",
+            "period_change, amplitude_change, rotation, dx, dy",
             ARCH_BEAT_SERIES_ARRAYS);
     if (beats == 0)
         return ARCH_OK;
@@ -577,7 +577,8 @@ static arch_status read_per_beat(const json_t *obj, size_t beats, arch_beat_seri
     p->period_change = block + 3 * beats;
     p->amplitude_change = block + 4 * beats;
     p->rotation = block + 5 * beats;
-    p->chord = block + 6 * beats;
+    p->dx = block + 6 * beats;
+    p->dy = block + 7 * beats;
     return ARCH_OK;
 }
 

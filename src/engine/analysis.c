@@ -705,7 +705,7 @@ static double wavenumber(const arch_samples *s, const double *w, double ta, doub
 
 /* The beat-by-beat series of the nc crossings cross[] of the signal sig (docs/metrics.md 3.3):
  * the tracker's three comparisons of each beat with the one before, and each beat's rotation and
- * chord. ARCH_OK or ARCH_ENOMEM. */
+ * displacement. ARCH_OK or ARCH_ENOMEM. */
 static arch_status beat_series(const arch_samples *s, const double *sig, const double *cross,
                                size_t nc, arch_beat_series *out)
 {
@@ -716,9 +716,9 @@ static arch_status beat_series(const arch_samples *s, const double *sig, const d
     double *block = malloc(ARCH_BEAT_SERIES_ARRAYS * nb * sizeof *block);
     if (!block)
         return ARCH_ENOMEM;
-    double *const arrays[ARCH_BEAT_SERIES_ARRAYS] = {block,          block + nb,     block + 2 * nb,
-                                                     block + 3 * nb, block + 4 * nb, block + 5 * nb,
-                                                     block + 6 * nb};
+    double *const arrays[ARCH_BEAT_SERIES_ARRAYS] = {
+        block,          block + nb,     block + 2 * nb, block + 3 * nb,
+        block + 4 * nb, block + 5 * nb, block + 6 * nb, block + 7 * nb};
     out->n = nb;
     out->t = arrays[0];
     out->period = arrays[1];
@@ -726,7 +726,8 @@ static arch_status beat_series(const arch_samples *s, const double *sig, const d
     out->period_change = arrays[3];
     out->amplitude_change = arrays[4];
     out->rotation = arrays[5];
-    out->chord = arrays[6];
+    out->dx = arrays[6];
+    out->dy = arrays[7];
     double rms_prev = NAN;
     for (size_t b = 0; b < nb; ++b) {
         const double c1 = cross[b], c2 = cross[b + 1], T = c2 - c1;
@@ -749,8 +750,8 @@ static arch_status beat_series(const arch_samples *s, const double *sig, const d
         }
         rms_prev = rms;
         out->rotation[b] = interp(s, s->phi, 1, c2) - interp(s, s->phi, 1, c1);
-        out->chord[b] = hypot(interp(s, s->x0, 1, c2) - interp(s, s->x0, 1, c1),
-                              interp(s, s->y0, 1, c2) - interp(s, s->y0, 1, c1));
+        out->dx[b] = interp(s, s->x0, 1, c2) - interp(s, s->x0, 1, c1);
+        out->dy[b] = interp(s, s->y0, 1, c2) - interp(s, s->y0, 1, c1);
     }
     return ARCH_OK;
 }

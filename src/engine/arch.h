@@ -698,10 +698,10 @@ typedef struct {
     double *period_change;    /* |T_b - T_{b-1}| / T_b */
     double *amplitude_change; /* |A_b - A_{b-1}| / A_b, A the RMS of the phase signal over a beat */
     double *rotation;         /* phi(c_{b+1}) - phi(c_b): turn of the swimming direction (rad) */
-    double *chord;            /* |X0(c_{b+1}) - X0(c_b)| (L) */
+    double *dx, *dy;          /* X0(c_{b+1}) - X0(c_b), lab frame (L): the beat's displacement */
 } arch_beat_series;
 
-#define ARCH_BEAT_SERIES_ARRAYS 7 /* t .. chord, in this order in the block */
+#define ARCH_BEAT_SERIES_ARRAYS 8 /* t .. dy, in this order in the block */
 
 /* Metrics of the final stable beats (docs/metrics.md). Caller-owned: arch_metrics_init, then
  * arch_metrics_compute (any number of times), then arch_metrics_fini. Quantities that do not

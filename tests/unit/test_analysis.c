@@ -231,7 +231,7 @@ static void test_travelling_wave(void)
     CHECK_NEAR(m.mean_abs_curvature[Q], 0.0, 0.0);
     CHECK_INT_EQ(m.beat_class, ARCH_CLASS_ACTIVATED); /* progressive, yaw 0.6 rad */
     /* Beat by beat: every complete beat, the first with nothing to compare; a periodic wave
-     * repeats its period, shape and amplitude, turns by nothing and moves v T a beat; the
+     * repeats its period, shape and amplitude, turns by nothing and moves v T along x a beat; the
      * window's residual is the largest of its beats' (the same comparisons). */
     const arch_beat_series *pb = &m.per_beat;
     CHECK_INT_EQ(pb->n, m.beats_simulated);
@@ -240,7 +240,8 @@ static void test_travelling_wave(void)
     for (size_t b = 0; b < pb->n; ++b) {
         CHECK_REL(pb->period[b], p.T1, 1e-6);
         CHECK_NEAR(pb->rotation[b], 0.0, 1e-6);
-        CHECK_REL(pb->chord[b], p.v * p.T1, 1e-6);
+        CHECK_REL(pb->dx[b], p.v * p.T1, 1e-6); /* the drift, along x */
+        CHECK_NEAR(pb->dy[b], 0.0, 1e-9 * p.v * p.T1);
         if (b > 0) {
             CHECK(pb->residual[b] < 1e-3 && pb->period_change[b] < 1e-6);
             CHECK(pb->amplitude_change[b] < 1e-4);
