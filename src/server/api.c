@@ -348,6 +348,20 @@ static int fetch_result(const srv_request *req, const char *key, int with_wavefo
     return 0;
 }
 
+/* A waveform reply over the large-reply budget is refused before its blob is read: the 503
+ * comes at once, not after the multi-megabyte read. 0 to go on, -1 with reply filled. */
+static int large_refused(const srv_request *req, const char *key, srv_reply *reply)
+{
+    if (MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_IF_NONE_MATCH))
+        return 0; /* may be a 304, which needs no budget */
+    store *st = srv_dbpool_borrow(req->ctx->db);
+    store_error err;
+    size_t bytes = 0;
+    store_status rc = store_result_waveform_bytes(st, key, &bytes, &err);
+    srv_dbpool_return(req->ctx->db, st);
+    return rc == STORE_OK ? srv_large_full(req->ctx, bytes, reply) : 0;
+}
+
 /* The result without its samples: the stored row decoded through the codec and encoded again
  * (codec_result_summary_json) with the summary's members (key, lineage, links, ...); nothing
  * stored is copied into the reply as text. */
@@ -398,7 +412,8 @@ static void api_waveform(const srv_request *req, srv_reply *reply, const char *k
         return;
     }
     store_result r;
-    if (fetch_result(req, key, 1, csv ? "csv" : "json", &r, reply) != 0)
+    if (large_refused(req, key, reply) != 0 ||
+        fetch_result(req, key, 1, csv ? "csv" : "json", &r, reply) != 0)
         return;
     if (!r.waveform) {
         store_result_fini(&r);
@@ -434,7 +449,7 @@ static void api_plot(const srv_request *req, srv_reply *reply, const char *key, 
     char suffix[48];
     snprintf(suffix, sizeof suffix, "svg-%s", nm);
     store_result r;
-    if (fetch_result(req, key, 1, suffix, &r, reply) != 0)
+    if (large_refused(req, key, reply) != 0 || fetch_result(req, key, 1, suffix, &r, reply) != 0)
         return;
     if (srv_large_acquire(req->ctx, &r, reply) != 0) {
         store_result_fini(&r);

@@ -386,6 +386,10 @@ size_t srv_large_budget(const srv_config *cfg);
  * 0 (also for a small row, which needs none), or -1 with reply set to 503 (Retry-After 1).
  * release gives back what acquire took for the same row. */
 int srv_large_acquire(srv_ctx *ctx, const store_result *row, srv_reply *reply);
+/* Before a row is loaded: -1 with the same 503 in reply when a waveform of bytes would be large
+ * and the budget is spent now, so that the refusal costs no blob read; else 0 (the token is
+ * still taken by srv_large_acquire once the row is in). */
+int srv_large_full(srv_ctx *ctx, size_t bytes, srv_reply *reply);
 void srv_large_release(srv_ctx *ctx, const store_result *row);
 /* Answer with the waveform of row (read with it; taken and released here) as the JSON samples
  * object or (csv) the waveform CSV table, streamed; the caller's token (srv_large_acquire on

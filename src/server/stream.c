@@ -34,6 +34,22 @@ size_t srv_large_budget(const srv_config *cfg)
     return n ? n : 1;
 }
 
+static int large_busy(srv_reply *reply, size_t budget)
+{
+    srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL,
+                    "%zu large replies (waveforms, plots) are in progress; retry shortly", budget);
+    reply->retry_after = 1;
+    return -1;
+}
+
+int srv_large_full(srv_ctx *ctx, size_t bytes, srv_reply *reply)
+{
+    size_t budget = srv_large_budget(ctx->cfg);
+    if (bytes < SRV_LARGE_BYTES || atomic_load(&ctx->large_replies) < budget)
+        return 0;
+    return large_busy(reply, budget);
+}
+
 int srv_large_acquire(srv_ctx *ctx, const store_result *row, srv_reply *reply)
 {
     if (row->waveform_len < SRV_LARGE_BYTES)
@@ -44,10 +60,7 @@ int srv_large_acquire(srv_ctx *ctx, const store_result *row, srv_reply *reply)
         if (atomic_compare_exchange_weak(&ctx->large_replies, &now, now + 1))
             return 0;
     }
-    srv_reply_error(reply, SRV_E_UNAVAILABLE, NULL,
-                    "%zu large replies (waveforms, plots) are in progress; retry shortly", budget);
-    reply->retry_after = 1;
-    return -1;
+    return large_busy(reply, budget);
 }
 
 void srv_large_release(srv_ctx *ctx, const store_result *row)

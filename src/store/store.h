@@ -240,6 +240,10 @@ store_status store_result_put(store *st, const store_result *res, store_error *e
 /* Fetch by key; waveform only if with_waveform. STORE_ENOTFOUND if absent. */
 store_status store_result_get(store *st, const char *key, int with_waveform, store_result *res,
                               store_error *err);
+/* The size in bytes of the waveform blob stored under key (0 without one), read without the
+ * blob: what a reply will cost before it is loaded. STORE_ENOTFOUND when there is no row. */
+store_status store_result_waveform_bytes(store *st, const char *key, size_t *bytes,
+                                         store_error *err);
 
 /* Query the cache: each has_* selects an exact match on that parameter; keys > after_key ("" =
  * from the start) ascending, at most limit. The waveform is never filled here. */

@@ -119,6 +119,7 @@
       "WHERE results.status <> 'ok' OR NOT " RES_CURRENT("results."))                              \
     X(S_RES_GET,                                                                                   \
       "SELECT " RES_COLS ", CASE WHEN ?2 THEN waveform END FROM results WHERE key = ?1")           \
+    X(S_RES_WAVE_BYTES, "SELECT coalesce(length(waveform), 0) FROM results WHERE key = ?1")      \
     X(S_RES_LIST, "SELECT " RES_COLS ", CASE WHEN ?7 THEN waveform END FROM results "              \
                   "WHERE key > ?1 AND (?2 IS NULL OR S = ?2) AND (?3 IS NULL OR rho = ?3) "        \
                   "AND (?4 IS NULL OR M = ?4) AND (?5 IS NULL OR kappa_c = ?5) "                   \

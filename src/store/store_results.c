@@ -152,6 +152,22 @@ store_status store_result_get(store *st, const char *key, int with_waveform, sto
     return code;
 }
 
+store_status store_result_waveform_bytes(store *st, const char *key, size_t *bytes,
+                                         store_error *err)
+{
+    store_err_clear(err);
+    if (!st || !key || !bytes)
+        return store_fail(err, STORE_EINVAL, "store_result_waveform_bytes: bad argument");
+    sqlite3_stmt *s = store_stmt(st, S_RES_WAVE_BYTES);
+    int rc = sqlite3_bind_text(s, 1, key, -1, SQLITE_TRANSIENT);
+    if (rc != SQLITE_OK)
+        return store_sql_fail(st->db, err, rc, "bind");
+    int64_t n = 0;
+    store_status code = store_row_int64(s, &n, "no such result", "waveform size", err);
+    *bytes = code == STORE_OK && n > 0 ? (size_t)n : 0;
+    return code;
+}
+
 typedef struct {
     store_result_fn fn;
     void *user;

@@ -2118,7 +2118,10 @@ static void phase_large(void)
     long st[3];
     int n200 = 0, n503 = 0;
     for (int k = 0; k < 3; ++k) {
+        double tk = now_s();
         fds[k] = raw_get_hold(&d, wpath, "Accept: text/csv\r\n", &st[k]);
+        if (st[k] == 503) /* refused before the blob is read (issue 23 item 8); printed only */
+            fprintf(stderr, "over-budget waveform: 503 after %.3f s\n", now_s() - tk);
         CHECK(fds[k] >= 0);
         n200 += st[k] == 200;
         n503 += st[k] == 503;

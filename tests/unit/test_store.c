@@ -696,6 +696,10 @@ static void test_merge_and_maintenance(void)
     CHECK_INT_EQ(store_result_get(a, k[0], 0, &got, &err), STORE_OK);
     CHECK_STR_EQ(got.status, "ok");
     store_result_fini(&got);
+    size_t wbytes = 0; /* the blob's size without the blob (the daemon's large-reply check) */
+    CHECK_INT_EQ(store_result_waveform_bytes(a, k[0], &wbytes, &err), STORE_OK);
+    CHECK_INT_EQ(wbytes, valid_tmpl.waveform_len);
+    CHECK_INT_EQ(store_result_waveform_bytes(a, k[3], &wbytes, &err), STORE_ENOTFOUND);
     CHECK_INT_EQ(store_result_get(a, k[1], 1, &got, &err), STORE_OK);
     CHECK_STR_EQ(got.status, "ok");
     CHECK(got.waveform_len > 0);
