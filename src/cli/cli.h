@@ -208,7 +208,9 @@ int cli_table_parse(const char *text, const char *name, render_table *t);
 typedef struct {
     FILE *fp;
     char *path;   /* final path, NULL for stdout */
-    char *tmp;    /* temporary path, NULL for stdout */
+    char *tmp;    /* temporary path, NULL for stdout and for a direct write */
+    int direct;   /* path is a device or FIFO (/dev/null, a pipe): written in place, never
+                   * replaced by a renamed temporary */
     int failed;   /* a write failed; errno_saved has why */
     int errno_saved;
 } cli_output;

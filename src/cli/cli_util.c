@@ -252,6 +252,24 @@ int cli_output_open(cli_output *out, const char *path)
         return CLI_EXIT_OK;
     }
     size_t n = strlen(path);
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+        /* A device or a FIFO: renaming a temporary onto it would replace it by a regular file
+         * (as root, /dev/null itself). Nothing partial can be left in such a file anyway. */
+        out->direct = 1;
+        out->path = malloc(n + 1);
+        if (!out->path) {
+            cli_message("out of memory");
+            return CLI_EXIT_INTERNAL;
+        }
+        memcpy(out->path, path, n + 1);
+        if (!(out->fp = fopen(path, "wb"))) {
+            cli_message("%s: %s", path, strerror(errno));
+            cli_output_abort(out);
+            return CLI_EXIT_IO;
+        }
+        return CLI_EXIT_OK;
+    }
     out->path = malloc(n + 1);
     out->tmp = malloc(n + sizeof ".tmp.XXXXXX");
     if (!out->path || !out->tmp) {
@@ -301,7 +319,7 @@ int cli_output_commit(cli_output *out)
         out->errno_saved = errno;
     }
     if (out->path) {
-        if (!out->failed && fsync(fileno(out->fp)) != 0) {
+        if (!out->failed && !out->direct && fsync(fileno(out->fp)) != 0) {
             out->failed = 1;
             out->errno_saved = errno;
         }
@@ -311,7 +329,7 @@ int cli_output_commit(cli_output *out)
             out->failed = 1;
             out->errno_saved = errno;
         }
-        if (!out->failed && rename(out->tmp, out->path) != 0) {
+        if (!out->failed && !out->direct && rename(out->tmp, out->path) != 0) {
             out->failed = 1;
             out->errno_saved = errno;
         }

@@ -117,6 +117,21 @@ else
 fi
 ls "$T" | grep -q '\.tmp\.' && fail "temporary left behind: $(ls "$T")"
 
+# An output that is a FIFO or a device (/dev/null) is written in place: renaming a temporary onto
+# it would replace it by a regular file (as root, /dev/null itself). A reader of the FIFO gets the
+# whole result and the FIFO is still one afterwards.
+mkfifo "$T/fifo"
+cat "$T/fifo" >"$T/fifo.out" &
+catpid=$!
+expect 0 "" "" -- run "$SRC/examples/quick.json" --set run.t_end=0.3 --out "$T/fifo" --quiet
+if [ -p "$T/fifo" ]; then
+    wait "$catpid"
+    grep -q '"status":"ok"' "$T/fifo.out" || fail "the FIFO's reader got no result"
+else
+    kill "$catpid" 2>/dev/null
+    fail "--out onto a FIFO replaced it by a regular file"
+fi
+
 # Step budget: a stop rule, exit 13 (when the engine can run at all).
 checks=$((checks + 1))
 "$A" run "$SRC/examples/quick.json" --set run.max_steps=5 --out "$T/s.json" --quiet 2>"$T/err"
